@@ -1,0 +1,66 @@
+//! Atomic file writes: a temporary file in the target's directory, then a
+//! rename, so a failed or interrupted write never leaves a partial file.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::error::Error;
+
+/// Writes `bytes` to `path` atomically. With `overwrite == false` an existing
+/// file is refused (exit code 2) and left untouched.
+pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Error> {
+    if !overwrite && path.exists() {
+        return Err(Error::input(format!(
+            "{}: file exists; refusing to overwrite it",
+            path.display()
+        )));
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| {
+        Error::input(format!(
+            "{}: cannot create a file in {}: {e}",
+            path.display(),
+            dir.display()
+        ))
+    })?;
+    tmp.write_all(bytes)
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(|e| Error::input(format!("{}: write failed: {e}", path.display())))?;
+    tmp.persist(path).map_err(|e| {
+        Error::input(format!(
+            "{}: cannot rename into place: {}",
+            path.display(),
+            e.error
+        ))
+    })?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_and_refuses_to_overwrite() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.toml");
+        write_atomic(&p, b"one", false).unwrap();
+        let e = write_atomic(&p, b"two", false).unwrap_err();
+        assert!(e.to_string().contains("refusing to overwrite"));
+        assert_eq!(std::fs::read(&p).unwrap(), b"one");
+        write_atomic(&p, b"two", true).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        // nothing else left behind
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn missing_directory_is_an_input_error() {
+        let e = write_atomic(Path::new("/nonexistent-dir-xyz/a.json"), b"x", true).unwrap_err();
+        assert!(matches!(e, Error::Input(_)));
+        assert!(e.to_string().contains("/nonexistent-dir-xyz/a.json"));
+    }
+}

@@ -1,0 +1,1 @@
+//! Kinematics of the linear delta and the agile-eye wrist.
