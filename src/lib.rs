@@ -8,6 +8,7 @@
 //! the [`tui`]. The headless `run` and the TUI call the same functions.
 
 pub mod analysis;
+pub mod design;
 pub mod error;
 pub mod fsutil;
 pub mod kinematics;

@@ -790,6 +790,30 @@ impl Study {
         Ok(())
     }
 
+    /// Half-width of factor `j` in configuration `config` (Yates order).
+    pub fn factor_half_width(&self, j: usize, config: usize) -> f64 {
+        let f = &self.factors[j];
+        if config >> j & 1 == 1 { f.high } else { f.low }
+    }
+
+    /// The chosen configuration as a study without factors: every factor
+    /// becomes a fixed tolerance at its level in `config`, everything else is
+    /// kept. Random streams are keyed by parameter, not by list position, so
+    /// running this study with the same seed reproduces the statistics of
+    /// `config` in the factorial run exactly.
+    pub fn configuration_study(&self, config: usize) -> Study {
+        let mut out = self.clone();
+        out.factors.clear();
+        for (j, f) in self.factors.iter().enumerate() {
+            out.tolerances.push(Tolerance {
+                param: f.param,
+                half_width: self.factor_half_width(j, config),
+                distribution: f.distribution,
+            });
+        }
+        out
+    }
+
     fn check_magnitude(
         &self,
         key: &str,

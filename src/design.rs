@@ -1,0 +1,57 @@
+//! The full 2^k design in standard (Yates) order: configuration index `c`
+//! has factor `j` at its high level iff bit `j` of `c` is set. Treatment
+//! labels follow the thesis (4.1): `(1)`, `a`, `b`, `ab`, `c`, ...
+
+/// Treatment label of configuration `config` of a design with `k` factors.
+pub fn treatment_label(config: usize, k: usize) -> String {
+    let label: String = (0..k)
+        .filter(|j| config >> j & 1 == 1)
+        .map(|j| char::from(b'a' + j as u8))
+        .collect();
+    if label.is_empty() {
+        "(1)".to_string()
+    } else {
+        label
+    }
+}
+
+/// Coded level (−1 or +1) of factor `j` in configuration `config`.
+pub fn level(config: usize, j: usize) -> i8 {
+    if config >> j & 1 == 1 { 1 } else { -1 }
+}
+
+/// Coded levels of all `k` factors of `config`.
+pub fn levels(config: usize, k: usize) -> Vec<i8> {
+    (0..k).map(|j| level(config, j)).collect()
+}
+
+/// Name of the term with factor bit mask `mask`: factor names joined by `*`.
+pub fn term_name(mask: usize, names: &[String]) -> String {
+    names
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| mask >> j & 1 == 1)
+        .map(|(_, n)| n.as_str())
+        .collect::<Vec<_>>()
+        .join("*")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yates_order_labels() {
+        let labels: Vec<String> = (0..8).map(|c| treatment_label(c, 3)).collect();
+        assert_eq!(labels, ["(1)", "a", "b", "ab", "c", "ac", "bc", "abc"]);
+        assert_eq!(treatment_label(0, 0), "(1)");
+        assert_eq!(levels(5, 3), vec![1, -1, 1]);
+    }
+
+    #[test]
+    fn term_names_join_with_star() {
+        let names: Vec<String> = ["l1", "l2", "l3"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(term_name(0b101, &names), "l1*l3");
+        assert_eq!(term_name(0b010, &names), "l2");
+    }
+}
