@@ -1,1 +1,261 @@
-//! (being written)
+//! The batched Monte Carlo kernel: evaluates a chunk of trials of one
+//! target position for one configuration, structure-of-arrays, no
+//! allocation. The formulas are those of `crate::kinematics`, inlined and
+//! arranged so the compiler can vectorize the trial loop; `mc::reference`
+//! evaluates them plainly and the tests hold the two to 1e-12.
+
+use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
+use crate::mc::plan::{Plan, quantity};
+use crate::mc::sampling::Target;
+use crate::mc::stats::{BINS, Moments, slot};
+
+/// Trials per chunk.
+pub const CHUNK: usize = 256;
+/// Response rows of the kernel output (`Response::index` order).
+pub const ROWS: usize = 9;
+
+/// What is fixed for a target position: the target and the commands the
+/// controller sends (nominal inverse kinematics of delta and wrist).
+#[derive(Clone, Copy, Debug)]
+pub struct Nominal {
+    pub target: Target,
+    pub q_mm: [f64; 3],
+    pub theta_rad: (f64, f64),
+}
+
+impl Nominal {
+    /// `None` if the nominal robot cannot reach the target (validation makes
+    /// this impossible for a valid study; the caller counts it infeasible).
+    pub fn new(plan: &Plan, target: Target) -> Option<Nominal> {
+        let q = delta::inverse(&plan.robot, target.p_mm)?;
+        Some(Nominal {
+            target,
+            q_mm: q,
+            theta_rad: wrist::inverse(target.alpha_rad, target.beta_rad),
+        })
+    }
+}
+
+/// Per-worker buffers, allocated once per work item.
+pub struct Scratch {
+    /// Unit draws, `[source][CHUNK]`.
+    pub draws: Vec<f64>,
+    deltas: Vec<f64>,
+    dirty: [bool; quantity::COUNT],
+    /// Responses, `[row][CHUNK]`.
+    pub out: Vec<f64>,
+    pub ok: Vec<bool>,
+    compact: Vec<f64>,
+}
+
+impl Scratch {
+    pub fn new(plan: &Plan) -> Scratch {
+        Scratch {
+            draws: vec![0.0; plan.sources.len().max(1) * CHUNK],
+            deltas: vec![0.0; quantity::COUNT * CHUNK],
+            dirty: [false; quantity::COUNT],
+            out: vec![0.0; ROWS * CHUNK],
+            ok: vec![true; CHUNK],
+            compact: vec![0.0; CHUNK],
+        }
+    }
+
+    /// Perturbation rows of `config` from the unit draws: row = Σ scale·draw.
+    fn build_deltas(&mut self, plan: &Plan, config: usize, n: usize) {
+        let mut written = [false; quantity::COUNT];
+        for (s, source) in plan.sources.iter().enumerate() {
+            let scale = source.scale[config];
+            if scale == 0.0 {
+                continue;
+            }
+            let draws = &self.draws[s * CHUNK..s * CHUNK + n];
+            for &q in &source.quantities {
+                let row = &mut self.deltas[q * CHUNK..q * CHUNK + n];
+                if written[q] {
+                    for (d, u) in row.iter_mut().zip(draws) {
+                        *d += scale * u;
+                    }
+                } else {
+                    for (d, u) in row.iter_mut().zip(draws) {
+                        *d = scale * u;
+                    }
+                    written[q] = true;
+                }
+            }
+        }
+        for q in 0..quantity::COUNT {
+            if written[q] {
+                self.dirty[q] = true;
+            } else if self.dirty[q] {
+                self.deltas[q * CHUNK..(q + 1) * CHUNK].fill(0.0);
+                self.dirty[q] = false;
+            }
+        }
+    }
+}
+
+/// atan, exact to double precision, with a polynomial for the small
+/// arguments that position errors produce (|x| < 1e-3: the first omitted
+/// term is x⁹/9, below 1e-25 relative).
+#[inline(always)]
+fn atan_small(x: f64) -> f64 {
+    if x.abs() < 1e-3 {
+        let x2 = x * x;
+        x * (1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0))))
+    } else {
+        x.atan()
+    }
+}
+
+/// Evaluates trials `0..n` of the chunk whose unit draws are in
+/// `scratch.draws`, for configuration `config`. Responses land in
+/// `scratch.out`, feasibility in `scratch.ok`; returns the infeasible count.
+pub fn evaluate(
+    plan: &Plan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    debug_assert!(n <= CHUNK);
+    scratch.build_deltas(plan, config, n);
+    if plan.angles {
+        trials::<true>(plan, nominal, scratch, n)
+    } else {
+        trials::<false>(plan, nominal, scratch, n)
+    }
+}
+
+fn trials<const ANGLES: bool>(
+    plan: &Plan,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    use quantity::*;
+    let robot = &plan.robot;
+    let d = &scratch.deltas;
+    let row = |q: usize| &d[q * CHUNK..q * CHUNK + n];
+    let (dl, ds, dr, da, dq) = (
+        [row(LINK), row(LINK + 1), row(LINK + 2)],
+        [row(RAIL_RADIUS), row(RAIL_RADIUS + 1), row(RAIL_RADIUS + 2)],
+        [
+            row(PLATFORM_RADIUS),
+            row(PLATFORM_RADIUS + 1),
+            row(PLATFORM_RADIUS + 2),
+        ],
+        [row(RAIL_ANGLE), row(RAIL_ANGLE + 1), row(RAIL_ANGLE + 2)],
+        [row(SLIDER), row(SLIDER + 1), row(SLIDER + 2)],
+    );
+    let dh = row(WRIST_OFFSET);
+    let joint_cs: [(f64, f64); 3] = std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos());
+    let rail_cs: [(f64, f64); 3] = std::array::from_fn(|i| robot.rail_angle_rad[i].sin_cos());
+    let target = nominal.target.p_mm;
+    let q = nominal.q_mm;
+    let h = robot.wrist_offset_mm;
+    let (out, rest) = scratch.out.split_at_mut(4 * CHUNK);
+    let (ex, rest_a) = out.split_at_mut(CHUNK);
+    let (ey, rest_b) = rest_a.split_at_mut(CHUNK);
+    let (ez, et) = rest_b.split_at_mut(CHUNK);
+    let (roll, rest) = rest.split_at_mut(CHUNK);
+    let (pitch, rest) = rest.split_at_mut(CHUNK);
+    let (shift, _) = rest.split_at_mut(CHUNK);
+    let ok = &mut scratch.ok;
+    let mut infeasible = 0usize;
+    for t in 0..n {
+        let mut c = [[0.0f64; 3]; 3];
+        let mut l = [0.0f64; 3];
+        for i in 0..3 {
+            l[i] = robot.link_mm[i] + dl[i][t];
+            let rail = robot.rail_radius_mm[i] + ds[i][t];
+            let plat = robot.platform_radius_mm[i] + dr[i][t];
+            let (sj, cj) = joint_cs[i];
+            if ANGLES && da[i][t] != 0.0 {
+                let (sr, cr) = (robot.rail_angle_rad[i] + da[i][t]).sin_cos();
+                c[i][0] = rail * cr - plat * cj;
+                c[i][1] = rail * sr - plat * sj;
+            } else {
+                let rho = rail - plat;
+                c[i][0] = rho * rail_cs[i].1;
+                c[i][1] = rho * rail_cs[i].0;
+            }
+            c[i][2] = q[i] + dq[i][t];
+        }
+        let (p, feasible) = match delta::intersect_spheres(c, l) {
+            Some(p) if p[2] > c[0][2] && p[2] > c[1][2] && p[2] > c[2][2] => (p, true),
+            _ => (target, false),
+        };
+        ok[t] = feasible;
+        infeasible += usize::from(!feasible);
+        let e0 = p[0] - target[0];
+        let e1 = p[1] - target[1];
+        let e2 = p[2] - target[2];
+        let pz = p[2];
+        ex[t] = e0 * UM_PER_MM;
+        ey[t] = e1 * UM_PER_MM;
+        ez[t] = e2 * UM_PER_MM;
+        et[t] = (e0 * e0 + e1 * e1 + e2 * e2).sqrt() * UM_PER_MM;
+        let inv_pz = 1.0 / pz;
+        roll[t] = atan_small(e1 * inv_pz) * ARCSEC_PER_RAD;
+        pitch[t] = atan_small(e0 * inv_pz) * ARCSEC_PER_RAD;
+        let lateral2 = e0 * e0 + e1 * e1;
+        let norm = (lateral2 + pz * pz).sqrt();
+        let one_minus_nz = lateral2 / (norm * (norm + pz));
+        let hr = h + dh[t];
+        let dhh = hr - h;
+        shift[t] = (dhh * dhh + 2.0 * h * hr * one_minus_nz).sqrt() * UM_PER_MM;
+    }
+    if plan.wrist {
+        let d1 = row(WRIST_JOINT);
+        let d2 = row(WRIST_JOINT + 1);
+        let (t1, t2) = nominal.theta_rad;
+        let (alpha, beta) = (nominal.target.alpha_rad, nominal.target.beta_rad);
+        let (wr, wp) = scratch.out[7 * CHUNK..9 * CHUNK].split_at_mut(CHUNK);
+        for t in 0..n {
+            let (a, b) = wrist::forward(t1 + d1[t], t2 + d2[t]);
+            wr[t] = (a - alpha) * ARCSEC_PER_RAD;
+            wp[t] = (b - beta) * ARCSEC_PER_RAD;
+        }
+    }
+    infeasible
+}
+
+/// Adds the feasible values of `row` (trials `0..n`) to `moments` and to the
+/// `[under, BINS, over]` histogram `counts` over [lo, hi).
+#[inline]
+pub fn accumulate(
+    values: &[f64],
+    ok: &[bool],
+    infeasible: usize,
+    moments: &mut Moments,
+    counts: &mut [u64],
+    range: (f64, f64),
+    compact: &mut [f64],
+) {
+    let values = if infeasible == 0 {
+        values
+    } else {
+        let mut k = 0;
+        for (v, good) in values.iter().zip(ok) {
+            if *good {
+                compact[k] = *v;
+                k += 1;
+            }
+        }
+        &compact[..k]
+    };
+    moments.merge(&Moments::of_slice(values));
+    let (lo, hi) = range;
+    let inv = BINS as f64 / (hi - lo);
+    for &x in values {
+        counts[slot(x, lo, inv)] += 1;
+    }
+}
+
+impl Scratch {
+    /// Splits the borrow: the response rows and feasibility flags to read,
+    /// and the compaction buffer to use in [`accumulate`].
+    pub fn outputs(&mut self) -> (&[f64], &[bool], &mut [f64]) {
+        (&self.out, &self.ok, &mut self.compact)
+    }
+}
