@@ -42,6 +42,15 @@ pub fn inverse(robot: &Robot, p: [f64; 3]) -> Option<[f64; 3]> {
 /// collinear.
 #[inline]
 pub fn intersect_spheres(c: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
+    let (p, ok) = intersect_spheres_unchecked(c, r);
+    ok.then_some(p)
+}
+
+/// [`intersect_spheres`] without branches, for the batched kernel: always
+/// returns a point, and whether it is a real solution. The arithmetic is
+/// the same operation for operation, so both give the same bits.
+#[inline(always)]
+pub fn intersect_spheres_unchecked(c: [[f64; 3]; 3], r: [f64; 3]) -> ([f64; 3], bool) {
     let a2 = [c[1][0] - c[0][0], c[1][1] - c[0][1], c[1][2] - c[0][2]];
     let a3 = [c[2][0] - c[0][0], c[2][1] - c[0][1], c[2][2] - c[0][2]];
     let r1sq = r[0] * r[0];
@@ -51,9 +60,6 @@ pub fn intersect_spheres(c: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     let g2 = 0.5 * (d22 + r1sq - r[1] * r[1]);
     let g3 = 0.5 * (d33 + r1sq - r[2] * r[2]);
     let det = d22 * d33 - d23 * d23;
-    if !(det > 0.0) {
-        return None;
-    }
     let inv = 1.0 / det;
     let x = (g2 * d33 - g3 * d23) * inv;
     let y = (g3 * d22 - g2 * d23) * inv;
@@ -68,15 +74,16 @@ pub fn intersect_spheres(c: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
         a2[0] * a3[1] - a2[1] * a3[0],
     ];
     let h2 = (r1sq - (r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2])) * inv;
-    if !(h2 >= 0.0) {
-        return None;
-    }
-    let t = h2.sqrt().copysign(n[2]);
-    Some([
-        c[0][0] + r0[0] + t * n[0],
-        c[0][1] + r0[1] + t * n[1],
-        c[0][2] + r0[2] + t * n[2],
-    ])
+    let ok = (det > 0.0) & (h2 >= 0.0);
+    let t = h2.max(0.0).sqrt().copysign(n[2]);
+    (
+        [
+            c[0][0] + r0[0] + t * n[0],
+            c[0][1] + r0[1] + t * n[1],
+            c[0][2] + r0[2] + t * n[2],
+        ],
+        ok,
+    )
 }
 
 /// TCP position for slider heights `q`, or `None` if the geometry has no

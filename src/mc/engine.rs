@@ -201,7 +201,7 @@ fn run_block(
     let mut samples = 0u64;
     let mut scratch = Scratch::new(plan);
     let rows: Vec<usize> = plan.responses.iter().map(|x| x.index()).collect();
-    let rep_base = rep as usize * plan.configs * r;
+    let width = r * (BINS + 2);
     visit(
         plan,
         rep,
@@ -211,20 +211,16 @@ fn run_block(
         |config, s, n, bad| {
             infeasible[config] += bad as u64;
             samples += n as u64;
-            let (out, ok, compact) = s.outputs();
-            for (ri, &row) in rows.iter().enumerate() {
-                let i = config * r + ri;
-                let slot = rep_base + i;
-                kernel::accumulate(
-                    &out[row * CHUNK..row * CHUNK + n],
-                    &ok[..n],
-                    bad,
-                    &mut moments[i],
-                    &mut counts[slot * (BINS + 2)..(slot + 1) * (BINS + 2)],
-                    ranges[i],
-                    compact,
-                );
-            }
+            let base = (rep as usize * plan.configs + config) * width;
+            kernel::accumulate_all(
+                s,
+                &rows,
+                n,
+                bad,
+                &mut moments[config * r..(config + 1) * r],
+                &mut counts[base..base + width],
+                &ranges[config * r..(config + 1) * r],
+            );
         },
     );
     BlockResult {

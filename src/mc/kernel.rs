@@ -46,6 +46,8 @@ pub struct Scratch {
     pub out: Vec<f64>,
     pub ok: Vec<bool>,
     compact: Vec<f64>,
+    ratios: Vec<f64>,
+    slots: Vec<u32>,
 }
 
 impl Scratch {
@@ -57,6 +59,8 @@ impl Scratch {
             out: vec![0.0; ROWS * CHUNK],
             ok: vec![true; CHUNK],
             compact: vec![0.0; CHUNK],
+            ratios: vec![0.0; 2 * CHUNK],
+            slots: vec![0; CHUNK],
         }
     }
 
@@ -94,23 +98,53 @@ impl Scratch {
     }
 }
 
-/// atan, exact to double precision, with a polynomial for the small
-/// arguments that position errors produce (|x| < 1e-3: the first omitted
-/// term is x⁹/9, below 1e-25 relative).
+/// Series for atan on |x| < 1e-3, where position errors put the tilt
+/// ratios: the first omitted term is x⁹/9, below 1e-25 relative. Larger
+/// arguments are redone with `atan` after the vector loop.
+const ATAN_SERIES_LIMIT: f64 = 1e-3;
+
 #[inline(always)]
-fn atan_small(x: f64) -> f64 {
-    if x.abs() < 1e-3 {
-        let x2 = x * x;
-        x * (1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0))))
-    } else {
-        x.atan()
-    }
+fn atan_series(x: f64) -> f64 {
+    let x2 = x * x;
+    x * (1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0))))
 }
 
 /// Evaluates trials `0..n` of the chunk whose unit draws are in
 /// `scratch.draws`, for configuration `config`. Responses land in
 /// `scratch.out`, feasibility in `scratch.ok`; returns the infeasible count.
 pub fn evaluate(
+    plan: &Plan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { evaluate_avx2(plan, config, nominal, scratch, n) };
+        }
+    }
+    evaluate_inline(plan, config, nominal, scratch, n)
+}
+
+/// The same code compiled for AVX2 (no FMA: every operation rounds as in
+/// the baseline build, so both paths give the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn evaluate_avx2(
+    plan: &Plan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    evaluate_inline(plan, config, nominal, scratch, n)
+}
+
+#[inline(always)]
+fn evaluate_inline(
     plan: &Plan,
     config: usize,
     nominal: &Nominal,
@@ -126,6 +160,7 @@ pub fn evaluate(
     }
 }
 
+#[inline(always)]
 fn trials<const ANGLES: bool>(
     plan: &Plan,
     nominal: &Nominal,
@@ -149,7 +184,6 @@ fn trials<const ANGLES: bool>(
     );
     let dh = row(WRIST_OFFSET);
     let joint_cs: [(f64, f64); 3] = std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos());
-    let rail_cs: [(f64, f64); 3] = std::array::from_fn(|i| robot.rail_angle_rad[i].sin_cos());
     let target = nominal.target.p_mm;
     let q = nominal.q_mm;
     let h = robot.wrist_offset_mm;
@@ -160,8 +194,13 @@ fn trials<const ANGLES: bool>(
     let (roll, rest) = rest.split_at_mut(CHUNK);
     let (pitch, rest) = rest.split_at_mut(CHUNK);
     let (shift, _) = rest.split_at_mut(CHUNK);
-    let ok = &mut scratch.ok;
+    let (ratio_roll, ratio_pitch) = scratch.ratios.split_at_mut(CHUNK);
+    let ok = &mut scratch.ok[..n];
+    let (ex, ey, ez, et) = (&mut ex[..n], &mut ey[..n], &mut ez[..n], &mut et[..n]);
+    let (roll, pitch, shift) = (&mut roll[..n], &mut pitch[..n], &mut shift[..n]);
+    let (ratio_roll, ratio_pitch) = (&mut ratio_roll[..n], &mut ratio_pitch[..n]);
     let mut infeasible = 0usize;
+    let mut large = 0usize;
     for t in 0..n {
         let mut c = [[0.0f64; 3]; 3];
         let mut l = [0.0f64; 3];
@@ -176,15 +215,13 @@ fn trials<const ANGLES: bool>(
                 c[i][1] = rail * sr - plat * sj;
             } else {
                 let rho = rail - plat;
-                c[i][0] = rho * rail_cs[i].1;
-                c[i][1] = rho * rail_cs[i].0;
+                c[i][0] = rho * cj;
+                c[i][1] = rho * sj;
             }
             c[i][2] = q[i] + dq[i][t];
         }
-        let (p, feasible) = match delta::intersect_spheres(c, l) {
-            Some(p) if p[2] > c[0][2] && p[2] > c[1][2] && p[2] > c[2][2] => (p, true),
-            _ => (target, false),
-        };
+        let (p, solved) = delta::intersect_spheres_unchecked(c, l);
+        let feasible = solved & (p[2] > c[0][2]) & (p[2] > c[1][2]) & (p[2] > c[2][2]);
         ok[t] = feasible;
         infeasible += usize::from(!feasible);
         let e0 = p[0] - target[0];
@@ -195,15 +232,30 @@ fn trials<const ANGLES: bool>(
         ey[t] = e1 * UM_PER_MM;
         ez[t] = e2 * UM_PER_MM;
         et[t] = (e0 * e0 + e1 * e1 + e2 * e2).sqrt() * UM_PER_MM;
-        let inv_pz = 1.0 / pz;
-        roll[t] = atan_small(e1 * inv_pz) * ARCSEC_PER_RAD;
-        pitch[t] = atan_small(e0 * inv_pz) * ARCSEC_PER_RAD;
+        let xr = e1 / pz;
+        let xp = e0 / pz;
+        ratio_roll[t] = xr;
+        ratio_pitch[t] = xp;
+        large +=
+            usize::from(xr.abs() >= ATAN_SERIES_LIMIT) + usize::from(xp.abs() >= ATAN_SERIES_LIMIT);
+        roll[t] = atan_series(xr) * ARCSEC_PER_RAD;
+        pitch[t] = atan_series(xp) * ARCSEC_PER_RAD;
         let lateral2 = e0 * e0 + e1 * e1;
         let norm = (lateral2 + pz * pz).sqrt();
         let one_minus_nz = lateral2 / (norm * (norm + pz));
         let hr = h + dh[t];
         let dhh = hr - h;
         shift[t] = (dhh * dhh + 2.0 * h * hr * one_minus_nz).sqrt() * UM_PER_MM;
+    }
+    if large > 0 {
+        for t in 0..n {
+            if ratio_roll[t].abs() >= ATAN_SERIES_LIMIT {
+                roll[t] = ratio_roll[t].atan() * ARCSEC_PER_RAD;
+            }
+            if ratio_pitch[t].abs() >= ATAN_SERIES_LIMIT {
+                pitch[t] = ratio_pitch[t].atan() * ARCSEC_PER_RAD;
+            }
+        }
     }
     if plan.wrist {
         let d1 = row(WRIST_JOINT);
@@ -220,42 +272,76 @@ fn trials<const ANGLES: bool>(
     infeasible
 }
 
-/// Adds the feasible values of `row` (trials `0..n`) to `moments` and to the
-/// `[under, BINS, over]` histogram `counts` over [lo, hi).
-#[inline]
-pub fn accumulate(
-    values: &[f64],
-    ok: &[bool],
+/// Adds the chunk's feasible values of every response to `moments[r]` and
+/// to the `[under, BINS, over]` histograms `counts[r]`.
+pub fn accumulate_all(
+    scratch: &mut Scratch,
+    rows: &[usize],
+    n: usize,
     infeasible: usize,
-    moments: &mut Moments,
+    moments: &mut [Moments],
     counts: &mut [u64],
-    range: (f64, f64),
-    compact: &mut [f64],
+    ranges: &[(f64, f64)],
 ) {
-    let values = if infeasible == 0 {
-        values
-    } else {
-        let mut k = 0;
-        for (v, good) in values.iter().zip(ok) {
-            if *good {
-                compact[k] = *v;
-                k += 1;
-            }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { accumulate_avx2(scratch, rows, n, infeasible, moments, counts, ranges) };
+            return;
         }
-        &compact[..k]
-    };
-    moments.merge(&Moments::of_slice(values));
-    let (lo, hi) = range;
-    let inv = BINS as f64 / (hi - lo);
-    for &x in values {
-        counts[slot(x, lo, inv)] += 1;
     }
+    accumulate_inline(scratch, rows, n, infeasible, moments, counts, ranges);
 }
 
-impl Scratch {
-    /// Splits the borrow: the response rows and feasibility flags to read,
-    /// and the compaction buffer to use in [`accumulate`].
-    pub fn outputs(&mut self) -> (&[f64], &[bool], &mut [f64]) {
-        (&self.out, &self.ok, &mut self.compact)
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn accumulate_avx2(
+    scratch: &mut Scratch,
+    rows: &[usize],
+    n: usize,
+    infeasible: usize,
+    moments: &mut [Moments],
+    counts: &mut [u64],
+    ranges: &[(f64, f64)],
+) {
+    accumulate_inline(scratch, rows, n, infeasible, moments, counts, ranges);
+}
+
+#[inline(always)]
+fn accumulate_inline(
+    scratch: &mut Scratch,
+    rows: &[usize],
+    n: usize,
+    infeasible: usize,
+    moments: &mut [Moments],
+    counts: &mut [u64],
+    ranges: &[(f64, f64)],
+) {
+    for (ri, &row) in rows.iter().enumerate() {
+        let values = &scratch.out[row * CHUNK..row * CHUNK + n];
+        let values = if infeasible == 0 {
+            values
+        } else {
+            let mut k = 0;
+            for (v, good) in values.iter().zip(&scratch.ok[..n]) {
+                if *good {
+                    scratch.compact[k] = *v;
+                    k += 1;
+                }
+            }
+            &scratch.compact[..k]
+        };
+        moments[ri].merge(&Moments::of_slice(values));
+        let (lo, hi) = ranges[ri];
+        let inv = BINS as f64 / (hi - lo);
+        let idx = &mut scratch.slots[..values.len()];
+        for (s, &x) in idx.iter_mut().zip(values) {
+            *s = slot(x, lo, inv) as u32;
+        }
+        let h = &mut counts[ri * (BINS + 2)..(ri + 1) * (BINS + 2)];
+        for &s in idx.iter() {
+            h[s as usize] += 1;
+        }
     }
 }

@@ -30,6 +30,12 @@ impl Default for Moments {
     }
 }
 
+/// Pairwise sum of eight lanes in a fixed order.
+#[inline(always)]
+fn lanes_sum(v: &[f64; 8]) -> f64 {
+    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
+}
+
 impl Moments {
     /// Welford's update with one value.
     #[inline]
@@ -42,34 +48,53 @@ impl Moments {
         self.max = self.max.max(x);
     }
 
-    /// Moments of a slice, two-pass (exact mean first, then deviations).
-    /// Used on fixed-size chunks by the kernel, then merged with [`Moments::merge`].
-    #[inline]
+    /// Moments of a slice, two-pass (mean first, then deviations), each
+    /// pass over eight interleaved lanes summed in a fixed order, so it
+    /// vectorizes and stays deterministic. Used on chunks by the kernel,
+    /// then merged with [`Moments::merge`].
+    #[inline(always)]
     pub fn of_slice(xs: &[f64]) -> Moments {
+        const L: usize = 8;
         if xs.is_empty() {
             return Moments::default();
         }
-        let mut sum = 0.0;
-        let mut min = f64::INFINITY;
-        let mut max = f64::NEG_INFINITY;
-        for &x in xs {
-            sum += x;
-            min = min.min(x);
-            max = max.max(x);
+        let mut sum = [0.0f64; L];
+        let mut min = [f64::INFINITY; L];
+        let mut max = [f64::NEG_INFINITY; L];
+        let blocks = xs.chunks_exact(L);
+        let rest = blocks.remainder();
+        for b in blocks {
+            for k in 0..L {
+                sum[k] += b[k];
+                min[k] = min[k].min(b[k]);
+                max[k] = max[k].max(b[k]);
+            }
+        }
+        for (k, &x) in rest.iter().enumerate() {
+            sum[k] += x;
+            min[k] = min[k].min(x);
+            max[k] = max[k].max(x);
         }
         let n = xs.len() as f64;
-        let mean = sum / n;
-        let mut m2 = 0.0;
-        for &x in xs {
+        let mean = lanes_sum(&sum) / n;
+        let mut m2 = [0.0f64; L];
+        let blocks = xs.chunks_exact(L);
+        for b in blocks {
+            for k in 0..L {
+                let d = b[k] - mean;
+                m2[k] += d * d;
+            }
+        }
+        for (k, &x) in rest.iter().enumerate() {
             let d = x - mean;
-            m2 += d * d;
+            m2[k] += d * d;
         }
         Moments {
             n: xs.len() as u64,
             mean,
-            m2,
-            min,
-            max,
+            m2: lanes_sum(&m2),
+            min: min.iter().fold(f64::INFINITY, |a, b| a.min(*b)),
+            max: max.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)),
         }
     }
 
@@ -290,17 +315,13 @@ impl Histogram {
     }
 }
 
-/// Index of the counting slot of `x` in [under, bins..., over] layout.
+/// Index of the counting slot of `x` in the [under, bins..., over] layout:
+/// 0 below `lo` (and NaN), `BINS + 1` at or above `hi`. Branch-free so the
+/// kernel's loop vectorizes; the reference uses the same function.
 #[inline(always)]
 pub fn slot(x: f64, lo: f64, inv_width: f64) -> usize {
-    let pos = (x - lo) * inv_width;
-    if pos < 0.0 {
-        0
-    } else if pos >= BINS as f64 {
-        BINS + 1
-    } else {
-        pos as usize + 1
-    }
+    let pos = ((x - lo) * inv_width).max(-1.0) + 1.0;
+    (pos as usize).min(BINS + 1)
 }
 
 #[cfg(test)]
