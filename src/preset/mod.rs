@@ -1,28 +1,128 @@
 //! Preset files: the TOML schema, parsing with line:column errors, the
 //! embedded presets, and writing a study back to TOML.
+//!
+//! [`parse`] runs in three steps, each with its own error position: the TOML
+//! syntax (toml's span), the schema (serde errors, span and dotted key
+//! path), and the semantic rules of [`Study::validate`] (its key path mapped
+//! back to the key in the text).
+
+mod embedded;
+mod locate;
+mod schema;
+mod write;
+
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::de::DeTable;
 
 use crate::error::Error;
-use crate::study::Study;
+use crate::study::{InvalidStudy, Study};
 
 /// Loads an embedded preset by name, or a preset file by path.
+///
+/// The argument is a path if it names an existing file, contains a `/` or
+/// ends in `.toml`; otherwise it is the name of an embedded preset.
 pub fn load(name_or_path: &str) -> Result<Study, Error> {
-    let _ = name_or_path;
-    Err(Error::internal("preset loading not implemented yet"))
+    let is_path = Path::new(name_or_path).is_file()
+        || name_or_path.contains('/')
+        || name_or_path.ends_with(".toml");
+    if is_path {
+        let text = std::fs::read_to_string(name_or_path).map_err(|e| {
+            Error::input(format!("{name_or_path}: cannot read the preset file: {e}"))
+        })?;
+        return parse(&text, name_or_path);
+    }
+    match embedded().iter().find(|(name, _)| *name == name_or_path) {
+        Some((name, text)) => parse(text, &format!("<{name}>")),
+        None => {
+            let names: Vec<&str> = embedded().iter().map(|(n, _)| *n).collect();
+            Err(Error::input(format!(
+                "unknown preset \"{name_or_path}\"; embedded presets: {} (or give a path to a .toml file)",
+                names.join(", ")
+            )))
+        }
+    }
 }
 
 /// Parses preset TOML; `origin` (file path or `<embedded name>`) prefixes errors.
 pub fn parse(text: &str, origin: &str) -> Result<Study, Error> {
-    let _ = (text, origin);
-    Err(Error::internal("preset parsing not implemented yet"))
+    let root = match DeTable::parse(text) {
+        Ok(root) => root,
+        Err(e) => {
+            let (partial, _) = DeTable::parse_recoverable(text);
+            let key = e
+                .span()
+                .and_then(|s| locate::path_at(partial.get_ref(), s.start));
+            return Err(Error::input(locate::format_error(
+                origin,
+                text,
+                e.span(),
+                key.as_deref(),
+                &format!("TOML syntax error: {}", e.message().trim_end()),
+            )));
+        }
+    };
+    let file = schema::PresetFile::deserialize(toml::de::Deserializer::from(root.clone()))
+        .map_err(|e| Error::input(schema_error(origin, text, &root, &e)))?;
+    let located = |e: InvalidStudy| {
+        let span = locate::locate(root.get_ref(), &e.key);
+        Error::input(locate::format_error(
+            origin,
+            text,
+            span,
+            Some(&e.key),
+            &e.message,
+        ))
+    };
+    let study = file.into_study().map_err(located)?;
+    study.validate().map_err(located)?;
+    Ok(study)
+}
+
+/// A serde error of the schema (unknown key, wrong type, missing key) with
+/// its position and dotted key path.
+fn schema_error(
+    origin: &str,
+    text: &str,
+    root: &toml::Spanned<DeTable<'_>>,
+    e: &toml::de::Error,
+) -> String {
+    let span = e.span();
+    // An error spanning the whole document is about the top level.
+    let at_root = span.as_ref().is_none_or(|s| *s == root.span());
+    let path = match &span {
+        Some(s) if !at_root => locate::path_at(root.get_ref(), s.start),
+        _ => None,
+    };
+    let message = e.message().trim_end();
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|m| m.strip_suffix('`'))
+    {
+        let key = match &path {
+            Some(p) => format!("{p}.{field}"),
+            None => field.to_owned(),
+        };
+        let span = if at_root { Some(0..0) } else { span };
+        return locate::format_error(origin, text, span, Some(&key), "missing required key");
+    }
+    let message = message
+        .replace("expected u32", "expected an integer in 0..=4294967295")
+        .replace(
+            "expected u64",
+            "expected an integer in 0..=9223372036854775807",
+        )
+        .replace("expected f64", "expected a number");
+    locate::format_error(origin, text, span, path.as_deref(), &message)
 }
 
 /// Names and TOML texts of the embedded presets.
 pub fn embedded() -> &'static [(&'static str, &'static str)] {
-    &[]
+    embedded::PRESETS
 }
 
 /// The study as preset TOML, preceded by `header` as `#` comment lines.
 pub fn to_toml(study: &Study, header: &str) -> String {
-    let _ = (study, header);
-    String::new()
+    write::to_toml(study, header)
 }
