@@ -64,9 +64,12 @@ fn contains(span: &Range<usize>, offset: usize) -> bool {
     span.start <= offset && offset < span.end.max(span.start + 1)
 }
 
-/// A key as it is written in a dotted path: bare if possible, else quoted.
-fn path_key(key: &str) -> String {
-    if !key.is_empty()
+/// A key as it is written in a dotted path: bare if possible, else quoted;
+/// parameter names (children of `tolerances`) are always quoted, as
+/// [`crate::study::Study::validate`] writes them.
+fn path_key(parent: Option<&str>, key: &str) -> String {
+    if parent != Some("tolerances")
+        && !key.is_empty()
         && key
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
@@ -80,11 +83,11 @@ fn path_key(key: &str) -> String {
 /// The dotted key path (`factor[2].low`, `tolerances."link_length[1]"`) of
 /// the innermost key or value whose span contains `offset`.
 pub(crate) fn path_at(root: &DeTable<'_>, offset: usize) -> Option<String> {
-    fn in_value(value: &Spanned<DeValue<'_>>, offset: usize) -> Option<String> {
+    fn in_value(key: &str, value: &Spanned<DeValue<'_>>, offset: usize) -> Option<String> {
         match value.get_ref() {
-            DeValue::Table(t) => in_table(t, offset).map(|p| format!(".{p}")),
+            DeValue::Table(t) => in_table(Some(key), t, offset).map(|p| format!(".{p}")),
             DeValue::Array(a) => a.iter().enumerate().find_map(|(i, e)| {
-                let inner = in_value(e, offset);
+                let inner = in_value(key, e, offset);
                 if inner.is_some() || contains(&e.span(), offset) {
                     Some(format!("[{}]{}", i + 1, inner.unwrap_or_default()))
                 } else {
@@ -94,19 +97,19 @@ pub(crate) fn path_at(root: &DeTable<'_>, offset: usize) -> Option<String> {
             _ => None,
         }
     }
-    fn in_table(table: &DeTable<'_>, offset: usize) -> Option<String> {
+    fn in_table(parent: Option<&str>, table: &DeTable<'_>, offset: usize) -> Option<String> {
         // Children first: the innermost match wins.
         for (k, v) in table.iter() {
-            if let Some(rest) = in_value(v, offset) {
-                return Some(format!("{}{rest}", path_key(k.get_ref())));
+            if let Some(rest) = in_value(k.get_ref(), v, offset) {
+                return Some(format!("{}{rest}", path_key(parent, k.get_ref())));
             }
         }
         table
             .iter()
             .find(|(k, v)| contains(&k.span(), offset) || contains(&v.span(), offset))
-            .map(|(k, _)| path_key(k.get_ref()))
+            .map(|(k, _)| path_key(parent, k.get_ref()))
     }
-    in_table(root, offset)
+    in_table(None, root, offset)
 }
 
 /// One segment of a dotted key path: a key and an optional 1-based index.
