@@ -193,16 +193,15 @@ pub(crate) fn locate(root: &DeTable<'_>, path: &str) -> Option<Range<usize>> {
             .find(|(k, _)| same_key(parent, k.get_ref(), &seg.name))?;
         let mut span = key.span();
         let mut value = value;
-        if let Some(i) = seg.index {
-            if let DeValue::Array(a) = value.get_ref() {
-                if let Some(element) = a.iter().nth(i - 1) {
-                    value = element;
-                    if last || !matches!(element.get_ref(), DeValue::Table(_)) {
-                        span = element.span();
-                    }
-                } else {
-                    return Some(span);
-                }
+        if let Some(i) = seg.index
+            && let DeValue::Array(a) = value.get_ref()
+        {
+            let Some(element) = a.get(i - 1) else {
+                return Some(span);
+            };
+            value = element;
+            if last || !matches!(element.get_ref(), DeValue::Table(_)) {
+                span = element.span();
             }
         }
         found = Some(span);
