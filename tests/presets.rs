@@ -228,7 +228,11 @@ fn full_preset_adds_the_slider_encoder_class() {
 fn round_trip(s: &Study, header: &str) {
     let text = to_toml(s, header);
     match parse(&text, "x") {
-        Ok(back) => assert_eq!(&back, s, "\n{text}"),
+        Ok(back) => {
+            assert_eq!(&back, s, "\n{text}");
+            // Bit-exact: `==` does not tell -0.0 from 0.0, `{:?}` does.
+            assert_eq!(format!("{back:?}"), format!("{s:?}"), "\n{text}");
+        }
         Err(e) => panic!("{e}\n{text}"),
     }
 }
@@ -356,12 +360,14 @@ fn zero_factor_exports_round_trip() {
 #[test]
 fn syntax_error() {
     let m = input_error(&replace("samples = 1000", "samples = = 1000"));
-    assert_at(&m, 14, 11, &["syntax"]);
+    assert_at(&m, 14, 11, &["`monte_carlo.samples`", "syntax error"]);
     let m = input_error(&replace(
         "positions = 100",
         "positions = 100\npositions = 1",
     ));
-    assert_at(&m, 14, 1, &["duplicate"]);
+    assert_at(&m, 14, 1, &["duplicate key `positions`"]);
+    let m = input_error(&replace("wrist_offset = 50", "wrist_offset = [50"));
+    assert_at(&m, 7, 1, &["syntax error", "comma"]);
 }
 
 #[test]

@@ -112,6 +112,44 @@ pub(crate) fn path_at(root: &DeTable<'_>, offset: usize) -> Option<String> {
     in_table(None, root, offset)
 }
 
+/// For a syntax error at `offset`: the path of the last key that starts
+/// before it on the same line (`samples = = 1` names `monte_carlo.samples`).
+pub(crate) fn key_on_line(root: &DeTable<'_>, text: &str, offset: usize) -> Option<String> {
+    fn walk(
+        parent: Option<&str>,
+        prefix: &str,
+        table: &DeTable<'_>,
+        out: &mut Vec<(String, usize)>,
+    ) {
+        for (k, v) in table.iter() {
+            let path = format!("{prefix}{}", path_key(parent, k.get_ref()));
+            out.push((path.clone(), k.span().start));
+            match v.get_ref() {
+                DeValue::Table(t) => walk(Some(k.get_ref()), &format!("{path}."), t, out),
+                DeValue::Array(a) => {
+                    for (i, e) in a.iter().enumerate() {
+                        if let DeValue::Table(t) = e.get_ref() {
+                            let element = format!("{path}[{}].", i + 1);
+                            walk(Some(k.get_ref()), &element, t, out);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut keys = Vec::new();
+    walk(None, "", root, &mut keys);
+    let line_start = text
+        .get(..offset)
+        .and_then(|t| t.rfind('\n'))
+        .map_or(0, |i| i + 1);
+    keys.into_iter()
+        .filter(|(_, start)| (line_start..=offset).contains(start))
+        .max_by_key(|(_, start)| *start)
+        .map(|(path, _)| path)
+}
+
 /// One segment of a dotted key path: a key and an optional 1-based index.
 struct Segment {
     name: String,

@@ -51,15 +51,26 @@ pub fn parse(text: &str, origin: &str) -> Result<Study, Error> {
         Ok(root) => root,
         Err(e) => {
             let (partial, _) = DeTable::parse_recoverable(text);
+            let partial = partial.get_ref();
+            // The recovered table can be odd around the error (an unclosed
+            // array swallows the next lines), so only a key that starts on
+            // the error's line is trusted.
             let key = e
                 .span()
-                .and_then(|s| locate::path_at(partial.get_ref(), s.start));
+                .and_then(|s| locate::key_on_line(partial, text, s.start));
+            let mut message = e.message().trim_end().to_owned();
+            // Name the repeated key (it is not in the recovered table).
+            if message == "duplicate key"
+                && let Some(k) = e.span().and_then(|s| text.get(s))
+            {
+                message = format!("duplicate key `{}`", k.trim());
+            }
             return Err(Error::input(locate::format_error(
                 origin,
                 text,
                 e.span(),
                 key.as_deref(),
-                &format!("TOML syntax error: {}", e.message().trim_end()),
+                &format!("TOML syntax error: {message}"),
             )));
         }
     };
