@@ -204,3 +204,39 @@ pub(crate) fn to_toml(study: &Study, header: &str) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_are_toml_floats_that_round_trip() {
+        for (v, text) in [
+            (0.1, "0.1"),
+            (215.0, "215.0"),
+            (-0.0, "-0.0"),
+            (1e16, "1e16"),
+            (1e-300, "1e-300"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(float(v), text);
+        }
+        for v in [0.1 + 0.2, 5e-324, f64::MAX, 1.0 / 3600.0, 123456789.123] {
+            let doc = format!("x = {}", float(v));
+            let back: toml::Table = toml::from_str(&doc).unwrap();
+            assert_eq!(
+                back["x"].as_float().unwrap().to_bits(),
+                v.to_bits(),
+                "{doc}"
+            );
+        }
+    }
+
+    #[test]
+    fn strings_are_escaped() {
+        assert_eq!(string("a\"b\\c\nd\u{1}"), "\"a\\\"b\\\\c\\nd\\u0001\"");
+        let doc = format!("x = {}", string("µ \"q\" \t\r\n\u{7f}"));
+        let back: toml::Table = toml::from_str(&doc).unwrap();
+        assert_eq!(back["x"].as_str(), Some("µ \"q\" \t\r\n\u{7f}"));
+    }
+}
