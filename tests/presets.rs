@@ -266,7 +266,7 @@ fn everything() -> Study {
         positions: u32::MAX,
         samples: 7,
         replicates: 1000,
-        seed: i64::MAX as u64,
+        seed: u64::MAX,
         common_random_numbers: false,
     };
     s.analysis = AnalysisSettings {
@@ -414,6 +414,18 @@ fn wrong_type() {
         "rail_radius = [125.5, \"x\", 1]",
     ));
     assert_at(&m, 4, 23, &["`geometry.rail_radius[2]`", "invalid type"]);
+    let m = input_error(&replace("samples = 1000", "samples = 1000\nseed = -1"));
+    assert_at(&m, 15, 8, &["`monte_carlo.seed`", "integer in 0..="]);
+    let m = input_error(&replace(
+        "samples = 1000",
+        "samples = 1000\ncommon_random_numbers = 1",
+    ));
+    assert_at(
+        &m,
+        15,
+        25,
+        &["`monte_carlo.common_random_numbers`", "boolean"],
+    );
 }
 
 #[test]
@@ -521,6 +533,23 @@ fn semantic_errors_point_at_their_key() {
     // Negative factor level.
     let m = input_error(&with_factor("wrist_offset", "").replace("low = 0.01", "low = -0.01"));
     assert_at(&m, 18, 1, &["`factor[1].low`", "≥ 0"]);
+}
+
+#[test]
+fn semantic_error_on_a_defaulted_key_has_no_line() {
+    // Rails on the platform circle: the (defaulted) rail angles are the key.
+    let m = input_error(&replace("rail_radius = 125.5", "rail_radius = 19.9"));
+    assert!(
+        m.starts_with("bad.toml: `geometry.rail_angle`: ") && m.contains("collinear"),
+        "{m}"
+    );
+    assert_eq!(m.lines().count(), 1, "{m}");
+    // Written out, it is found.
+    let m = input_error(&replace(
+        "rail_radius = 125.5",
+        "rail_radius = 19.9\nrail_angle = [0, 120, 240]",
+    ));
+    assert_at(&m, 5, 1, &["`geometry.rail_angle`", "collinear"]);
 }
 
 #[test]

@@ -122,7 +122,7 @@ fn schema_error(
         .replace("expected u32", "expected an integer in 0..=4294967295")
         .replace(
             "expected u64",
-            "expected an integer in 0..=9223372036854775807",
+            "expected an integer in 0..=18446744073709551615",
         )
         .replace("expected f64", "expected a number");
     locate::format_error(origin, text, span, path.as_deref(), &message)
