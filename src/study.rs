@@ -496,17 +496,20 @@ impl Study {
         1usize << self.factors.len()
     }
 
-    /// Whether any wrist encoder has a non-zero half-width in some configuration.
+    /// Whether the study simulates the wrist: the fixed wrist encoder
+    /// accuracy is non-zero, or a factor or tolerance names a wrist encoder
+    /// (even at 0, so a configuration exported with a wrist factor at a zero
+    /// level keeps the wrist responses and checks of its source study).
     pub fn has_wrist_errors(&self) -> bool {
         self.encoders.wrist_deg > 0.0
             || self
                 .tolerances
                 .iter()
-                .any(|t| matches!(t.param, Param::WristEncoder(_)) && t.half_width > 0.0)
+                .any(|t| matches!(t.param, Param::WristEncoder(_)))
             || self
                 .factors
                 .iter()
-                .any(|f| matches!(f.param, Param::WristEncoder(_)) && (f.low > 0.0 || f.high > 0.0))
+                .any(|f| matches!(f.param, Param::WristEncoder(_)))
     }
 
     /// The responses this study reports, in output order.
@@ -613,11 +616,11 @@ impl Study {
             ));
         }
         let reach = self.worst_reach_mm();
-        for i in 0..CHAINS {
+        for (i, &reach_i) in reach.iter().enumerate() {
             // Keep the links at least ~10° above horizontal everywhere: near
             // 0° the forward kinematics is singular and errors explode.
             let max_reach = g.link_length_mm[i] * 10f64.to_radians().cos();
-            if reach[i] >= max_reach {
+            if reach_i >= max_reach {
                 return Err(invalid(
                     "workspace.radius",
                     format!(
@@ -625,7 +628,7 @@ impl Study {
                          reach of {:.2} mm (|rail_radius − platform_radius| + radius) but link_length = {} mm \
                          allows at most {:.2} mm (link 10° above horizontal); use radius < {:.2} mm",
                         i + 1,
-                        reach[i],
+                        reach_i,
                         g.link_length_mm[i],
                         max_reach,
                         (max_reach - (g.rail_radius_mm[i] - g.platform_radius_mm[i]).abs())
@@ -997,5 +1000,23 @@ mod tests {
         assert_eq!(s.responses().len(), 7);
         s.encoders.wrist_deg = 0.001;
         assert_eq!(s.responses().len(), 9);
+        // a wrist factor at a zero level keeps the wrist responses in the export
+        let mut s = base();
+        s.factors.push(Factor {
+            name: "t1".into(),
+            param: Param::WristEncoder(Some(0)),
+            low: 0.0,
+            high: 0.003,
+            distribution: Distribution::Uniform,
+        });
+        s.checks.push(Check {
+            response: Response::WristPitch,
+            statistic: Statistic::P95,
+            limit: 20.0,
+        });
+        s.validate().unwrap();
+        let exported = s.configuration_study(0);
+        assert_eq!(exported.responses().len(), 9);
+        exported.validate().unwrap();
     }
 }

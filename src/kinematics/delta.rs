@@ -29,7 +29,7 @@ pub fn inverse(robot: &Robot, p: [f64; 3]) -> Option<[f64; 3]> {
         let dx = p[0] - c[0];
         let dy = p[1] - c[1];
         let h2 = robot.link_mm[i] * robot.link_mm[i] - dx * dx - dy * dy;
-        if !(h2 > 0.0) {
+        if h2.is_nan() || h2 <= 0.0 {
             return None;
         }
         *qi = p[2] - h2.sqrt();
@@ -102,6 +102,7 @@ pub fn forward(robot: &Robot, q: [f64; 3]) -> Option<[f64; 3]> {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::study::Geometry;

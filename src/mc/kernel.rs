@@ -87,12 +87,12 @@ impl Scratch {
                 }
             }
         }
-        for q in 0..quantity::COUNT {
-            if written[q] {
-                self.dirty[q] = true;
-            } else if self.dirty[q] {
+        for (q, (dirty, written)) in self.dirty.iter_mut().zip(written).enumerate() {
+            if written {
+                *dirty = true;
+            } else if *dirty {
                 self.deltas[q * CHUNK..(q + 1) * CHUNK].fill(0.0);
-                self.dirty[q] = false;
+                *dirty = false;
             }
         }
     }

@@ -12,6 +12,7 @@ use crate::mc::stats::{BINS, slot};
 use crate::study::Study;
 
 /// Runs the whole study sample by sample (slow; for tests).
+#[allow(clippy::needless_range_loop)] // indices mirror the formulas
 pub fn run(study: &Study) -> StatsTable {
     let plan = Plan::new(study);
     let ranges = pilot_ranges(&plan);
