@@ -11,6 +11,14 @@
 
 use serde::Serialize;
 
+pub mod anova;
+pub mod csv;
+pub mod effects;
+pub mod lenth;
+pub mod model;
+
+pub use csv::parse_csv;
+
 /// Observations of a 2^k design.
 #[derive(Clone, Debug)]
 pub struct FactorialData {
@@ -132,7 +140,92 @@ pub struct ReducedModel {
 
 /// Runs the whole analysis. Errors only on malformed input (ragged `y`,
 /// wrong length, k > 12, non-finite values), with a message naming it.
+///
+/// `statistic` is left empty for the caller. `alpha` must lie in (0, 1).
+/// Details that the contract leaves open:
+/// - `blocked` is ignored when n = 1 (one block has no block SS);
+/// - the error term is `none` (df 0) whenever it has no degrees of freedom,
+///   also for a blocked k = 0 design, where the blocks take all of them;
+/// - pooled terms have no `se`, `t` or `p` (they are the error);
+/// - a 1-df term row's p is its t-test p (identical to F(1, ν) with F = t²);
+/// - Lenth's PSE/ME are `None` for k ≤ 1 and when PSE = 0 (see [`lenth`]);
+/// - the Pareto chart is standardized only when pure error has df > 0 and
+///   a positive MSE (otherwise every |t| would be infinite or missing).
 pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analysis, String> {
-    let _ = (data, options);
-    Err("analysis is not implemented yet".into())
+    let (k, n) = effects::validate(data)?;
+    let alpha = options.alpha;
+    if !(alpha > 0.0 && alpha < 1.0) {
+        return Err(format!("alpha = {alpha}: it must lie strictly between 0 and 1"));
+    }
+    let configs = 1usize << k;
+    let total_n = (n * configs) as f64;
+    let dec = effects::decompose(data, k, n);
+    let (err, pooled) = anova::error_term(&dec, data.blocked, options.pool_order);
+    let se = err
+        .mse
+        .map(|mse| (mse / total_n).sqrt())
+        .filter(|s| s.is_finite() && *s > 0.0);
+
+    let mut term_p = vec![None; configs];
+    let mut effect_rows = Vec::with_capacity(configs.saturating_sub(1));
+    for mask in 1..configs {
+        let coef = dec.coefs[mask];
+        let (se, t) = if pooled[mask] {
+            (None, None)
+        } else {
+            let t = se.map(|s| coef / s).filter(|t| t.is_finite());
+            (err.mse.map(|mse| (mse / total_n).sqrt()), t)
+        };
+        let p = t.and_then(|t| anova::p_t(t, err.df));
+        term_p[mask] = p;
+        let ss = dec.ss[mask];
+        effect_rows.push(Effect {
+            term: crate::design::term_name(mask, &data.factors),
+            order: anova::order(mask),
+            effect: dec.effects[mask],
+            coef,
+            se,
+            t,
+            p,
+            ss,
+            percent: if dec.ss_total > 0.0 {
+                100.0 * ss / dec.ss_total
+            } else {
+                0.0
+            },
+            pooled: pooled[mask],
+        });
+    }
+
+    let lenth = lenth::lenth(&dec.effects[1..], alpha);
+    let mut main_effects = effects::main_effects(&dec, &data.factors);
+    for (j, me) in main_effects.iter_mut().enumerate() {
+        me.p = term_p[1 << j];
+    }
+    let interactions = effects::interactions(&dec, &data.factors);
+    let anova = anova::table(&dec, &data.factors, data.blocked, &pooled, &err, &term_p);
+    let (pareto, significant) = model::pareto(
+        &effect_rows,
+        err.pure,
+        err.df,
+        err.mse,
+        lenth.map(|l| l.1),
+        alpha,
+    );
+    let model = model::reduced_model(data, &dec, &effect_rows, &significant, alpha);
+
+    Ok(Analysis {
+        statistic: String::new(),
+        error_term: err.label,
+        error_df: err.df,
+        lenth_pse: lenth.map(|l| l.0),
+        lenth_me: lenth.map(|l| l.1),
+        grand_mean: dec.grand_mean,
+        effects: effect_rows,
+        main_effects,
+        interactions,
+        anova,
+        pareto,
+        model,
+    })
 }

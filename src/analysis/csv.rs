@@ -1,0 +1,491 @@
+//! Reading a 2^k factorial experiment from CSV text (`deltatol analyze
+//! <CSV>`): a small RFC 4180 reader (quotes, `""` escapes, CRLF), factor
+//! detection (−1/+1 or low/high columns, or the columns named by
+//! `--factors`), `replicate`/`block` columns, and the mapping of the rows,
+//! in any order, to Yates order. One [`FactorialData`] per response column.
+//!
+//! Every error is [`Error::Input`] and names the origin, and where it
+//! applies the line and the column.
+
+use std::collections::HashMap;
+
+use super::FactorialData;
+use super::effects::MAX_FACTORS;
+use crate::design::treatment_label;
+use crate::error::Error;
+
+/// One CSV record and the (1-based) line it starts on.
+struct Record {
+    line: usize,
+    fields: Vec<String>,
+}
+
+/// Splits `text` into records. Unquoted fields are trimmed; blank lines are
+/// skipped.
+fn records(text: &str, origin: &str) -> Result<Vec<Record>, Error> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = Vec::new();
+    let mut fields: Vec<String> = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false; // the current field started with a quote
+    let mut in_quotes = false; // inside the quotes
+    let mut line = 1;
+    let mut record_line = 1;
+    let mut chars = text.chars().peekable();
+
+    fn finish(field: &mut String, quoted: &mut bool, fields: &mut Vec<String>) {
+        let f = std::mem::take(field);
+        fields.push(if *quoted { f } else { f.trim().to_string() });
+        *quoted = false;
+    }
+
+    while let Some(ch) = chars.next() {
+        if in_quotes {
+            match ch {
+                '"' if chars.peek() == Some(&'"') => {
+                    chars.next();
+                    field.push('"');
+                }
+                '"' => in_quotes = false,
+                '\n' => {
+                    line += 1;
+                    field.push('\n');
+                }
+                _ => field.push(ch),
+            }
+            continue;
+        }
+        match ch {
+            '"' if field.trim().is_empty() && !quoted => {
+                field.clear();
+                quoted = true;
+                in_quotes = true;
+            }
+            ',' => finish(&mut field, &mut quoted, &mut fields),
+            '\r' => {}
+            '\n' => {
+                finish(&mut field, &mut quoted, &mut fields);
+                let blank = fields.len() == 1 && fields[0].is_empty();
+                let done = std::mem::take(&mut fields);
+                if !blank {
+                    out.push(Record {
+                        line: record_line,
+                        fields: done,
+                    });
+                }
+                line += 1;
+                record_line = line;
+            }
+            _ if quoted => {
+                if !ch.is_whitespace() {
+                    return Err(Error::input(format!(
+                        "{origin}:{line}: unexpected {ch:?} after a closing quote"
+                    )));
+                }
+            }
+            _ => field.push(ch),
+        }
+    }
+    if in_quotes {
+        return Err(Error::input(format!(
+            "{origin}:{record_line}: a quoted field is not closed"
+        )));
+    }
+    if !field.is_empty() || quoted || !fields.is_empty() {
+        finish(&mut field, &mut quoted, &mut fields);
+        let blank = fields.len() == 1 && fields[0].is_empty();
+        if !blank {
+            out.push(Record {
+                line: record_line,
+                fields,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// `Some(false)` for −1, `Some(true)` for +1 (written `-1`, `−1`, `1`, `+1`, `1.0`, ...).
+fn plus_minus(s: &str) -> Option<bool> {
+    let v = number(s)?;
+    if v == 1.0 {
+        Some(true)
+    } else if v == -1.0 {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// `Some(false)` for low, `Some(true)` for high (any case).
+fn word(s: &str) -> Option<bool> {
+    if s.eq_ignore_ascii_case("low") {
+        Some(false)
+    } else if s.eq_ignore_ascii_case("high") {
+        Some(true)
+    } else {
+        None
+    }
+}
+
+/// A number as written in a cell (also with a leading U+2212 minus).
+fn number(s: &str) -> Option<f64> {
+    let s = s.trim();
+    let v = match s.strip_prefix('−') {
+        Some(rest) => -rest.parse::<f64>().ok()?,
+        None => s.parse::<f64>().ok()?,
+    };
+    Some(v)
+}
+
+/// A factor column: its name, display labels and the level of every row.
+struct Factor {
+    name: String,
+    low: String,
+    high: String,
+    high_in_row: Vec<bool>,
+}
+
+fn quote_list(values: &[&str]) -> String {
+    values
+        .iter()
+        .map(|v| format!("{v:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Reads the levels of column `col` as a factor; `None` if it is not a
+/// −1/+1 or low/high column. With `numbers`, two distinct numbers are also
+/// accepted (the smaller is low) and anything else is an error.
+fn read_factor(
+    rows: &[Record],
+    col: usize,
+    name: &str,
+    origin: &str,
+    numbers: bool,
+) -> Result<Option<Factor>, Error> {
+    let cells = || rows.iter().map(|r| r.fields[col].as_str());
+    if let Some(levels) = cells().map(plus_minus).collect::<Option<Vec<bool>>>() {
+        return Ok(Some(Factor {
+            name: name.to_string(),
+            low: "-1".into(),
+            high: "+1".into(),
+            high_in_row: levels,
+        }));
+    }
+    if let Some(levels) = cells().map(word).collect::<Option<Vec<bool>>>() {
+        return Ok(Some(Factor {
+            name: name.to_string(),
+            low: "low".into(),
+            high: "high".into(),
+            high_in_row: levels,
+        }));
+    }
+    if !numbers {
+        return Ok(None);
+    }
+    // Two distinct numbers, each remembered with its first spelling.
+    let mut distinct: Vec<(f64, &str)> = Vec::new();
+    let mut values = Vec::with_capacity(rows.len());
+    for row in rows {
+        let cell = row.fields[col].as_str();
+        let v = number(cell).filter(|v| v.is_finite()).ok_or_else(|| {
+            Error::input(format!(
+                "{origin}:{}: column {name:?}: {cell:?} is not a level (a factor's values are -1/+1, low/high or two numbers)",
+                row.line
+            ))
+        })?;
+        if !distinct.iter().any(|(d, _)| *d == v) {
+            distinct.push((v, cell));
+        }
+        values.push(v);
+    }
+    if distinct.len() != 2 {
+        let shown: Vec<&str> = distinct.iter().take(5).map(|(_, s)| *s).collect();
+        let more = if distinct.len() > 5 { ", ..." } else { "" };
+        return Err(Error::input(format!(
+            "{origin}: factor column {name:?} has {} distinct values ({}{more}); a factor needs exactly two",
+            distinct.len(),
+            quote_list(&shown)
+        )));
+    }
+    distinct.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let high_value = distinct[1].0;
+    Ok(Some(Factor {
+        name: name.to_string(),
+        low: distinct[0].1.to_string(),
+        high: distinct[1].1.to_string(),
+        high_in_row: values.iter().map(|v| *v == high_value).collect(),
+    }))
+}
+
+/// `configuration "ab" (A=+1, B=+1)`.
+fn describe(config: usize, factors: &[Factor]) -> String {
+    let levels: Vec<String> = factors
+        .iter()
+        .enumerate()
+        .map(|(j, f)| {
+            let level = if config >> j & 1 == 1 { &f.high } else { &f.low };
+            format!("{}={level}", f.name)
+        })
+        .collect();
+    format!(
+        "configuration \"{}\" ({})",
+        treatment_label(config, factors.len()),
+        levels.join(", ")
+    )
+}
+
+/// Parses a factorial experiment; see the module doc. `factors` (from
+/// `--factors`) names the factor columns, in the order that gives their bit
+/// in the configuration index; without it, factors are the −1/+1 and
+/// low/high columns in column order. Returns (column name, data) per
+/// response column, in column order.
+pub fn parse_csv(
+    text: &str,
+    origin: &str,
+    factors: Option<&[String]>,
+) -> Result<Vec<(String, FactorialData)>, Error> {
+    let mut all = records(text, origin)?;
+    if all.is_empty() {
+        return Err(Error::input(format!("{origin}: empty file: a header row is needed")));
+    }
+    let header_record = all.remove(0);
+    let header = header_record.fields;
+    let hl = header_record.line;
+    for (i, name) in header.iter().enumerate() {
+        if name.is_empty() {
+            return Err(Error::input(format!(
+                "{origin}:{hl}: column {} has no name",
+                i + 1
+            )));
+        }
+        if let Some(j) = header[..i].iter().position(|h| h == name) {
+            return Err(Error::input(format!(
+                "{origin}:{hl}: column {name:?} appears twice (columns {} and {})",
+                j + 1,
+                i + 1
+            )));
+        }
+    }
+    let rows = all;
+    if rows.is_empty() {
+        return Err(Error::input(format!("{origin}: no data rows after the header")));
+    }
+    for row in &rows {
+        if row.fields.len() != header.len() {
+            return Err(Error::input(format!(
+                "{origin}:{}: {} fields, but the header has {}",
+                row.line,
+                row.fields.len(),
+                header.len()
+            )));
+        }
+    }
+
+    let is_named = |i: usize| factors.is_some_and(|f| f.iter().any(|n| *n == header[i]));
+    let special = |word: &str| {
+        header
+            .iter()
+            .enumerate()
+            .position(|(i, h)| h.eq_ignore_ascii_case(word) && !is_named(i))
+    };
+    let replicate_col = special("replicate");
+    let block_col = special("block");
+    if replicate_col.is_some() && block_col.is_some() {
+        return Err(Error::input(format!(
+            "{origin}: both a \"replicate\" and a \"block\" column: use one of them"
+        )));
+    }
+    let group_col = replicate_col.or(block_col);
+
+    // Factor columns.
+    let mut factor_cols: Vec<(usize, Factor)> = Vec::new();
+    match factors {
+        Some(names) => {
+            for (i, name) in names.iter().enumerate() {
+                if names[..i].contains(name) {
+                    return Err(Error::input(format!(
+                        "{origin}: --factors names {name:?} twice"
+                    )));
+                }
+                let col = header.iter().position(|h| h == name).ok_or_else(|| {
+                    Error::input(format!(
+                        "{origin}: --factors names {name:?}, which is not a column (columns: {})",
+                        header.join(", ")
+                    ))
+                })?;
+                if let Some(f) = read_factor(&rows, col, name, origin, true)? {
+                    factor_cols.push((col, f));
+                }
+            }
+        }
+        None => {
+            for (col, name) in header.iter().enumerate() {
+                if Some(col) == group_col {
+                    continue;
+                }
+                if let Some(f) = read_factor(&rows, col, name, origin, false)? {
+                    factor_cols.push((col, f));
+                }
+            }
+        }
+    }
+    if factor_cols.is_empty() {
+        return Err(Error::input(format!(
+            "{origin}: no factor column (a factor column holds only -1/+1 or low/high; name others with --factors)"
+        )));
+    }
+    let k = factor_cols.len();
+    if k > MAX_FACTORS {
+        let names: Vec<&str> = factor_cols.iter().map(|(_, f)| f.name.as_str()).collect();
+        return Err(Error::input(format!(
+            "{origin}: {k} factor columns ({}); at most {MAX_FACTORS} are supported",
+            names.join(", ")
+        )));
+    }
+
+    // Response columns and their values.
+    let response_cols: Vec<usize> = (0..header.len())
+        .filter(|c| Some(*c) != group_col && !factor_cols.iter().any(|(fc, _)| fc == c))
+        .collect();
+    if response_cols.is_empty() {
+        return Err(Error::input(format!("{origin}: no response column")));
+    }
+    let mut values: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); response_cols.len()];
+    for row in &rows {
+        for (v, &col) in values.iter_mut().zip(&response_cols) {
+            let cell = &row.fields[col];
+            let x = number(cell).ok_or_else(|| {
+                Error::input(format!(
+                    "{origin}:{}: column {:?}: {cell:?} is not a number",
+                    row.line, header[col]
+                ))
+            })?;
+            if !x.is_finite() {
+                return Err(Error::input(format!(
+                    "{origin}:{}: column {:?}: {cell:?} is not a finite number",
+                    row.line, header[col]
+                )));
+            }
+            v.push(x);
+        }
+    }
+
+    let factor_list: Vec<Factor> = factor_cols.into_iter().map(|(_, f)| f).collect();
+    let config_of: Vec<usize> = (0..rows.len())
+        .map(|i| {
+            factor_list
+                .iter()
+                .enumerate()
+                .map(|(j, f)| usize::from(f.high_in_row[i]) << j)
+                .sum()
+        })
+        .collect();
+    let configs = 1usize << k;
+
+    // slots[c][r] = row index.
+    let slots: Vec<Vec<usize>> = match group_col {
+        Some(gc) => {
+            let what = &header[gc];
+            let mut labels: Vec<&str> = Vec::new();
+            let mut label_of_row = Vec::with_capacity(rows.len());
+            for row in &rows {
+                let label = row.fields[gc].as_str();
+                if label.is_empty() {
+                    return Err(Error::input(format!(
+                        "{origin}:{}: column {what:?} is empty",
+                        row.line
+                    )));
+                }
+                if !labels.contains(&label) {
+                    labels.push(label);
+                }
+                label_of_row.push(label);
+            }
+            let numeric: Option<Vec<f64>> = labels.iter().map(|l| number(l)).collect();
+            if let Some(nums) = numeric {
+                let mut order: Vec<usize> = (0..labels.len()).collect();
+                order.sort_by(|&a, &b| nums[a].total_cmp(&nums[b]));
+                labels = order.into_iter().map(|i| labels[i]).collect();
+            }
+            let index: HashMap<&str, usize> =
+                labels.iter().enumerate().map(|(i, l)| (*l, i)).collect();
+            let mut grid: Vec<Vec<Option<usize>>> = vec![vec![None; labels.len()]; configs];
+            for (i, row) in rows.iter().enumerate() {
+                let r = index.get(label_of_row[i]).copied().unwrap_or_default();
+                let slot = &mut grid[config_of[i]][r];
+                if let Some(first) = *slot {
+                    return Err(Error::input(format!(
+                        "{origin}:{}: {} appears twice in {what} {:?} (also on line {})",
+                        row.line,
+                        describe(config_of[i], &factor_list),
+                        labels[r],
+                        rows[first].line
+                    )));
+                }
+                *slot = Some(i);
+            }
+            let mut slots = Vec::with_capacity(configs);
+            for (c, row) in grid.into_iter().enumerate() {
+                let mut filled = Vec::with_capacity(row.len());
+                for (r, slot) in row.into_iter().enumerate() {
+                    match slot {
+                        Some(i) => filled.push(i),
+                        None => {
+                            return Err(Error::input(format!(
+                                "{origin}: {} is missing from {what} {:?}",
+                                describe(c, &factor_list),
+                                labels[r]
+                            )));
+                        }
+                    }
+                }
+                slots.push(filled);
+            }
+            slots
+        }
+        None => {
+            let mut slots: Vec<Vec<usize>> = vec![Vec::new(); configs];
+            for (i, &c) in config_of.iter().enumerate() {
+                slots[c].push(i);
+            }
+            if let Some(c) = slots.iter().position(Vec::is_empty) {
+                return Err(Error::input(format!(
+                    "{origin}: {} is missing",
+                    describe(c, &factor_list)
+                )));
+            }
+            let n = slots[0].len();
+            if let Some(c) = slots.iter().position(|s| s.len() != n) {
+                return Err(Error::input(format!(
+                    "{origin}: {} appears {} times but {} {n} times; every configuration needs the same number of replicates",
+                    describe(c, &factor_list),
+                    slots[c].len(),
+                    describe(0, &factor_list)
+                )));
+            }
+            slots
+        }
+    };
+
+    let names: Vec<String> = factor_list.iter().map(|f| f.name.clone()).collect();
+    let blocked = block_col.is_some();
+    Ok(response_cols
+        .iter()
+        .zip(&values)
+        .map(|(&col, v)| {
+            let y = slots
+                .iter()
+                .map(|s| s.iter().map(|&i| v[i]).collect())
+                .collect();
+            (
+                header[col].clone(),
+                FactorialData {
+                    factors: names.clone(),
+                    y,
+                    blocked,
+                },
+            )
+        })
+        .collect())
+}

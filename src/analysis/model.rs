@@ -1,0 +1,117 @@
+//! The Pareto chart of the effects (standardized against pure error, or
+//! absolute effects against Lenth's ME) and the hierarchical reduced model
+//! with its fitted values and residuals.
+
+use super::effects::{Decomposition, synthesize_in_place};
+use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
+use crate::design::term_name;
+
+/// The Pareto chart and, per mask (index 0 unused), whether the bar is
+/// significant. `effects[mask − 1]` is term `mask`.
+///
+/// Standardized (|t| against t(1 − α/2, error df)) when the error is pure
+/// with df > 0 and a positive MSE; otherwise |effect| against Lenth's ME
+/// (also when pure error is exactly zero, where every t would be infinite).
+pub fn pareto(
+    effects: &[Effect],
+    pure_error: bool,
+    error_df: u32,
+    mse: Option<f64>,
+    lenth_me: Option<f64>,
+    alpha: f64,
+) -> (Pareto, Vec<bool>) {
+    let standardized = pure_error && error_df > 0 && mse.is_some_and(|m| m > 0.0);
+    let (kind, reference) = if standardized {
+        (
+            "standardized",
+            super::lenth::t_quantile(1.0 - alpha / 2.0, f64::from(error_df)),
+        )
+    } else {
+        ("effect", lenth_me)
+    };
+    let mut significant = vec![false; effects.len() + 1];
+    let mut bars: Vec<ParetoBar> = effects
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let value = if standardized {
+                e.t.map_or(0.0, f64::abs)
+            } else {
+                e.effect.abs()
+            };
+            let sig = reference.is_some_and(|r| value > r);
+            significant[i + 1] = sig;
+            ParetoBar {
+                term: e.term.clone(),
+                value,
+                significant: sig,
+            }
+        })
+        .collect();
+    // Stable: ties stay in Yates order.
+    bars.sort_by(|a, b| b.value.total_cmp(&a.value));
+    (
+        Pareto {
+            kind: kind.into(),
+            reference,
+            bars,
+        },
+        significant,
+    )
+}
+
+/// The reduced model: terms with p < α (or, without a p, significant on the
+/// Pareto chart), closed under taking sub-terms so the model is
+/// hierarchical. Fitted values per configuration and residuals per
+/// observation.
+pub fn reduced_model(
+    data: &FactorialData,
+    dec: &Decomposition,
+    effects: &[Effect],
+    pareto_significant: &[bool],
+    alpha: f64,
+) -> ReducedModel {
+    let configs = 1usize << dec.k;
+    let mut in_model = vec![false; configs];
+    for (i, e) in effects.iter().enumerate() {
+        let mask = i + 1;
+        in_model[mask] = match e.p {
+            Some(p) => p < alpha,
+            None => pareto_significant[mask],
+        };
+    }
+    // Downward closure: visiting masks from the largest, each selected term
+    // selects its sub-terms with one factor fewer, which are visited later.
+    for mask in (1..configs).rev() {
+        if in_model[mask] {
+            for j in 0..dec.k {
+                let sub = mask & !(1 << j);
+                if sub != mask && sub != 0 {
+                    in_model[sub] = true;
+                }
+            }
+        }
+    }
+    let mut v = vec![0.0; configs];
+    v[0] = dec.grand_mean;
+    let mut terms = Vec::new();
+    for mask in 1..configs {
+        if in_model[mask] {
+            v[mask] = dec.coefs[mask];
+            terms.push(term_name(mask, &data.factors));
+        }
+    }
+    synthesize_in_place(&mut v);
+    let fitted = v;
+    let residuals = data
+        .y
+        .iter()
+        .zip(&fitted)
+        .map(|(row, f)| row.iter().map(|y| y - f).collect())
+        .collect();
+    ReducedModel {
+        terms,
+        fitted,
+        residuals,
+    }
+}
