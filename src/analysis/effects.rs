@@ -239,7 +239,7 @@ pub fn interactions(dec: &Decomposition, names: &[String]) -> Vec<Interaction> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Tiny deterministic generator (xorshift64*), uniform in [0, 1).

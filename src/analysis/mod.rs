@@ -229,3 +229,258 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
         model,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use effects::tests::Rng;
+
+    fn names(k: usize) -> Vec<String> {
+        (0..k).map(|j| format!("x{j}")).collect()
+    }
+
+    fn random_data(k: usize, n: usize, seed: u64, blocked: bool) -> FactorialData {
+        let mut rng = Rng::new(seed);
+        FactorialData {
+            factors: names(k),
+            y: (0..1 << k)
+                .map(|c| {
+                    (0..n)
+                        .map(|_| 5.0 * rng.next() + if c & 1 == 1 { 12.0 } else { 0.0 })
+                        .collect()
+                })
+                .collect(),
+            blocked,
+        }
+    }
+
+    fn opts(pool_order: u32) -> AnalysisOptions {
+        AnalysisOptions {
+            pool_order,
+            alpha: 0.05,
+        }
+    }
+
+    /// Every f64 in the analysis is finite (no NaN/inf hidden anywhere).
+    fn assert_finite(a: &Analysis) {
+        let mut all: Vec<f64> = vec![a.grand_mean];
+        all.extend(a.lenth_pse);
+        all.extend(a.lenth_me);
+        for e in &a.effects {
+            all.extend([e.effect, e.coef, e.ss, e.percent]);
+            all.extend(e.se.iter().chain(&e.t).chain(&e.p));
+        }
+        for m in &a.main_effects {
+            all.extend([m.low_mean, m.high_mean, m.effect]);
+            all.extend(m.p);
+        }
+        for i in &a.interactions {
+            all.extend(i.means.iter().flatten());
+        }
+        for r in &a.anova {
+            all.push(r.ss);
+            all.extend(r.ms.iter().chain(&r.f).chain(&r.p));
+        }
+        all.extend(a.pareto.reference);
+        all.extend(a.pareto.bars.iter().map(|b| b.value));
+        all.extend(&a.model.fitted);
+        all.extend(a.model.residuals.iter().flatten());
+        assert!(all.iter().all(|v| v.is_finite()), "non-finite value in {a:?}");
+    }
+
+    fn row<'a>(a: &'a Analysis, source: &str) -> Option<&'a AnovaRow> {
+        a.anova.iter().find(|r| r.source == source)
+    }
+
+    #[test]
+    fn anova_rows_add_up_to_total_on_random_data() {
+        for (k, n, blocked, pool) in [
+            (3, 3, false, 3),
+            (4, 2, true, 3),
+            (5, 1, false, 3),
+            (6, 1, false, 4),
+            (2, 4, true, 3),
+        ] {
+            let a = analyze(&random_data(k, n, 100 + k as u64, blocked), &opts(pool)).unwrap();
+            assert_finite(&a);
+            let total = row(&a, "Total").unwrap();
+            assert_eq!(total.df as usize, n * (1 << k) - 1);
+            let model = row(&a, "Model").unwrap();
+            let error = row(&a, "Error").map_or((0, 0.0), |r| (r.df, r.ss));
+            // Model + Error = Total, in SS and df.
+            assert!((model.ss + error.1 - total.ss).abs() < 1e-9 * total.ss);
+            assert_eq!(model.df + error.0, total.df);
+            // All terms (pooled or not) + blocks + pure error = Total.
+            let terms: f64 = a.effects.iter().map(|e| e.ss).sum();
+            let blocks = row(&a, "Blocks").map_or(0.0, |r| r.ss);
+            let pure = if n > 1 { error.1 } else { 0.0 };
+            assert!((terms + blocks + pure - total.ss).abs() < 1e-9 * total.ss);
+            let pct: f64 = a.effects.iter().map(|e| e.percent).sum();
+            assert!(pct <= 100.0 + 1e-9);
+            // Group rows hold the sums of their term rows.
+            let linear = row(&a, "Linear").unwrap();
+            let mains: f64 = a.effects.iter().filter(|e| e.order == 1).map(|e| e.ss).sum();
+            assert!((linear.ss - mains).abs() < 1e-9 * total.ss.max(1.0));
+            assert_eq!(linear.df as usize, k);
+        }
+    }
+
+    #[test]
+    fn residuals_sum_to_zero_and_fit_is_hierarchical() {
+        for (k, n, blocked) in [(3, 2, false), (5, 1, false), (4, 3, true), (1, 3, false)] {
+            let data = random_data(k, n, 7 * k as u64 + 1, blocked);
+            let a = analyze(&data, &opts(3)).unwrap();
+            let sum: f64 = a.model.residuals.iter().flatten().sum();
+            assert!(sum.abs() < 1e-9, "k={k}: residual sum {sum}");
+            // Factor x0 carries a large effect by construction.
+            assert!(a.model.terms.contains(&"x0".to_string()), "k={k}: {:?} {:?}", a.model.terms, a.effects[0]);
+            for term in &a.model.terms {
+                for part in term.split('*') {
+                    assert!(a.model.terms.iter().any(|t| t == part), "{term} without {part}");
+                }
+            }
+            // Fitted = ȳ + Σ coef · sign, checked naively.
+            for (c, f) in a.model.fitted.iter().enumerate() {
+                let mut expect = a.grand_mean;
+                for (i, e) in a.effects.iter().enumerate() {
+                    if a.model.terms.contains(&e.term) {
+                        let mask = i + 1;
+                        let lows = (mask & !c).count_ones();
+                        expect += if lows % 2 == 0 { e.coef } else { -e.coef };
+                    }
+                }
+                assert!((f - expect).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn saturated_unreplicated_design_has_no_error() {
+        let a = analyze(&random_data(2, 1, 3, false), &opts(3)).unwrap();
+        assert_finite(&a);
+        assert_eq!(a.error_term, "none");
+        assert_eq!(a.error_df, 0);
+        assert!(a.effects.iter().all(|e| e.se.is_none() && e.p.is_none()));
+        assert!(row(&a, "Error").is_none());
+        assert!(row(&a, "Model").unwrap().f.is_none());
+        assert_eq!(a.pareto.kind, "effect");
+        // m = 3 effects: Lenth works with df 1.
+        assert!(a.lenth_me.is_some());
+    }
+
+    #[test]
+    fn constant_response_gives_no_nan() {
+        for (k, n) in [(3, 2), (3, 1), (0, 3)] {
+            let data = FactorialData {
+                factors: names(k),
+                y: vec![vec![4.0; n]; 1 << k],
+                blocked: false,
+            };
+            let a = analyze(&data, &opts(2)).unwrap();
+            assert_finite(&a);
+            assert!(a.effects.iter().all(|e| e.t.is_none() && e.percent == 0.0));
+            assert_eq!(a.lenth_pse, None);
+            assert!(a.pareto.bars.iter().all(|b| !b.significant));
+            assert!(a.model.terms.is_empty());
+        }
+    }
+
+    #[test]
+    fn k_zero_works() {
+        let data = FactorialData {
+            factors: vec![],
+            y: vec![vec![1.0, 2.0, 6.0]],
+            blocked: false,
+        };
+        let a = analyze(&data, &opts(3)).unwrap();
+        assert_finite(&a);
+        assert!(a.effects.is_empty() && a.main_effects.is_empty() && a.interactions.is_empty());
+        assert!(a.pareto.bars.is_empty());
+        assert_eq!((a.lenth_pse, a.lenth_me), (None, None));
+        let sources: Vec<&str> = a.anova.iter().map(|r| r.source.as_str()).collect();
+        assert_eq!(sources, ["Error", "Total"]);
+        assert_eq!(a.error_df, 2);
+        assert!((a.grand_mean - 3.0).abs() < 1e-12);
+        assert!((a.anova[1].ss - 14.0).abs() < 1e-12);
+        assert_eq!(a.model.fitted, vec![3.0]);
+
+        let single = FactorialData {
+            factors: vec![],
+            y: vec![vec![5.0]],
+            blocked: true,
+        };
+        let a = analyze(&single, &opts(3)).unwrap();
+        assert_finite(&a);
+        assert_eq!(a.error_term, "none");
+        let sources: Vec<&str> = a.anova.iter().map(|r| r.source.as_str()).collect();
+        assert_eq!(sources, ["Total"]);
+    }
+
+    #[test]
+    fn one_factor_has_no_lenth() {
+        let a = analyze(&random_data(1, 1, 9, false), &opts(3)).unwrap();
+        assert_eq!((a.lenth_pse, a.lenth_me), (None, None));
+        assert_eq!(a.pareto.reference, None);
+        assert_eq!(a.pareto.bars.len(), 1);
+    }
+
+    #[test]
+    fn malformed_input_is_an_error() {
+        let mut d = random_data(3, 2, 1, false);
+        d.y.truncate(7);
+        assert!(analyze(&d, &opts(3)).unwrap_err().contains("needs 8"));
+        let mut d = random_data(3, 2, 1, false);
+        d.y[5].pop();
+        assert!(analyze(&d, &opts(3)).unwrap_err().contains("ac has 1 replicates"));
+        let mut d = random_data(3, 2, 1, false);
+        d.y[2][0] = f64::INFINITY;
+        assert!(analyze(&d, &opts(3)).unwrap_err().contains("not a finite number"));
+        let d = FactorialData {
+            factors: names(13),
+            y: vec![vec![0.0]; 1 << 13],
+            blocked: false,
+        };
+        assert!(analyze(&d, &opts(3)).unwrap_err().contains("at most 12"));
+        let d = random_data(2, 2, 1, false);
+        let bad = AnalysisOptions {
+            pool_order: 3,
+            alpha: 1.5,
+        };
+        assert!(analyze(&d, &bad).unwrap_err().contains("alpha"));
+    }
+
+    #[test]
+    fn pareto_is_sorted_with_ties_in_yates_order() {
+        // y = 2·x0 + 2·x1 exactly: effects of x0 and x1 tie.
+        let data = FactorialData {
+            factors: names(3),
+            y: (0..8usize)
+                .map(|c| vec![2.0 * (c & 1) as f64 + 2.0 * (c >> 1 & 1) as f64 + 0.1 * (c >> 2) as f64])
+                .collect(),
+            blocked: false,
+        };
+        let a = analyze(&data, &opts(3)).unwrap();
+        let terms: Vec<&str> = a.pareto.bars.iter().map(|b| b.term.as_str()).collect();
+        assert_eq!(&terms[..3], ["x0", "x1", "x2"]);
+        assert!(a.pareto.bars.windows(2).all(|w| w[0].value >= w[1].value));
+    }
+
+    /// `cargo test --release --lib analysis -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn timing_2_to_the_12() {
+        for (n, pool) in [(1, 3), (1, 13), (2, 3)] {
+            let data = random_data(12, n, 42, false);
+            let runs = 20;
+            let start = std::time::Instant::now();
+            for _ in 0..runs {
+                std::hint::black_box(analyze(std::hint::black_box(&data), &opts(pool)).unwrap());
+            }
+            let per = start.elapsed().as_secs_f64() * 1e3 / runs as f64;
+            println!("2^12, n = {n}, pool_order = {pool}: {per:.3} ms per analyze");
+            if n == 1 {
+                assert!(per < 10.0, "{per} ms");
+            }
+        }
+    }
+}
