@@ -5,9 +5,8 @@
 
 use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
 
-use super::AnovaRow;
+use super::{AnovaRow, Effect};
 use super::effects::Decomposition;
-use crate::design::term_name;
 
 /// The denominator of every t and F.
 #[derive(Clone, Debug)]
@@ -134,15 +133,14 @@ fn group_name(order: u32) -> String {
     }
 }
 
-/// The ANOVA table. `term_p[mask]` is the t-test p of each term, reused for
-/// its 1-df row (F(1, ν) = t²(ν), so the p is the same).
+/// The ANOVA table. `effects[mask − 1]` is term `mask`; its t-test p is
+/// reused for its 1-df row (F(1, ν) = t²(ν), so the p is the same).
 pub fn table(
     dec: &Decomposition,
-    names: &[String],
+    effects: &[Effect],
     blocked: bool,
     pooled: &[bool],
     err: &ErrorTerm,
-    term_p: &[Option<f64>],
 ) -> Vec<AnovaRow> {
     let configs = 1usize << dec.k;
     let blocked = blocked && dec.n > 1;
@@ -180,12 +178,12 @@ pub fn table(
             let ss = dec.ss[mask];
             let ms = Some(ss);
             rows.push(AnovaRow {
-                source: term_name(mask, names),
+                source: effects[mask - 1].term.clone(),
                 df: 1,
                 ss,
                 ms,
                 f: f_ratio(ms, err.mse),
-                p: term_p[mask],
+                p: effects[mask - 1].p,
             });
         }
     }

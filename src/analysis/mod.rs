@@ -203,7 +203,7 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
         me.p = term_p[1 << j];
     }
     let interactions = effects::interactions(&dec, &data.factors);
-    let anova = anova::table(&dec, &data.factors, data.blocked, &pooled, &err, &term_p);
+    let anova = anova::table(&dec, &effect_rows, data.blocked, &pooled, &err);
     let (pareto, significant) = model::pareto(
         &effect_rows,
         err.pure,

@@ -4,7 +4,6 @@
 
 use super::effects::{Decomposition, synthesize_in_place};
 use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
-use crate::design::term_name;
 
 /// The Pareto chart and, per mask (index 0 unused), whether the bar is
 /// significant. `effects[mask − 1]` is term `mask`.
@@ -98,7 +97,7 @@ pub fn reduced_model(
     for mask in 1..configs {
         if in_model[mask] {
             v[mask] = dec.coefs[mask];
-            terms.push(term_name(mask, &data.factors));
+            terms.push(effects[mask - 1].term.clone());
         }
     }
     synthesize_in_place(&mut v);
