@@ -60,11 +60,11 @@ fn example_6_1_plasma_etch() {
     let terms: Vec<&str> = a.effects.iter().map(|e| e.term.as_str()).collect();
     assert_eq!(terms, ["A", "B", "A*B", "C", "A*C", "B*C", "A*B*C"]);
     for (term, e, ss) in [
-        ("A", -101.625, 41_310.5625),
+        ("A", -101.625, 41310.5625),
         ("B", 7.375, 217.5625),
-        ("A*B", -24.875, 2_475.0625),
-        ("C", 306.125, 374_850.0625),
-        ("A*C", -153.625, 94_402.5625),
+        ("A*B", -24.875, 2475.0625),
+        ("C", 306.125, 374850.0625),
+        ("A*C", -153.625, 94402.5625),
         ("B*C", -2.125, 18.0625),
         ("A*B*C", 5.625, 126.5625),
     ] {
@@ -78,10 +78,10 @@ fn example_6_1_plasma_etch() {
     assert_eq!(a.error_df, 8);
     let error = row(&a, "Error");
     assert_eq!(error.df, 8);
-    close(error.ss, 18_020.50, 1e-6, "SS_E");
+    close(error.ss, 18020.50, 1e-6, "SS_E");
     let total = row(&a, "Total");
     assert_eq!(total.df, 15);
-    close(total.ss, 531_420.9375, 1e-6, "SS_T");
+    close(total.ss, 531420.9375, 1e-6, "SS_T");
     close(row(&a, "A").f.unwrap(), 18.34, 0.005, "F_A");
     close(row(&a, "C").f.unwrap(), 166.41, 0.005, "F_C");
     close(row(&a, "A*C").f.unwrap(), 41.91, 0.005, "F_AC");
@@ -91,10 +91,15 @@ fn example_6_1_plasma_etch() {
     close(a.grand_mean, 776.0625, 1e-9, "grand mean");
 
     // SE Coef = sqrt(MSE / N); t = coef / se, and t² = F for a 1-df term.
-    let se = (18_020.5f64 / 8.0 / 16.0).sqrt();
+    let se = (18020.5f64 / 8.0 / 16.0).sqrt();
     let ea = &a.effects[0];
     close(ea.se.unwrap(), se, 1e-9, "se");
-    close(ea.t.unwrap().powi(2), row(&a, "A").f.unwrap(), 1e-9, "t² = F");
+    close(
+        ea.t.unwrap().powi(2),
+        row(&a, "A").f.unwrap(),
+        1e-9,
+        "t² = F",
+    );
 
     let sources: Vec<&str> = a.anova.iter().map(|r| r.source.as_str()).collect();
     assert_eq!(
@@ -117,8 +122,13 @@ fn example_6_1_plasma_etch() {
     );
     let model = row(&a, "Model");
     assert_eq!(model.df, 7);
-    close(model.ss, 531_420.9375 - 18_020.5, 1e-6, "SS_Model");
-    close(row(&a, "Linear").ss, 41_310.5625 + 217.5625 + 374_850.0625, 1e-6, "Linear");
+    close(model.ss, 531420.9375 - 18020.5, 1e-6, "SS_Model");
+    close(
+        row(&a, "Linear").ss,
+        41310.5625 + 217.5625 + 374850.0625,
+        1e-6,
+        "Linear",
+    );
 
     assert_eq!(a.pareto.kind, "standardized");
     close(a.pareto.reference.unwrap(), 2.306, 0.0005, "t(0.975, 8)");
@@ -132,8 +142,18 @@ fn example_6_1_plasma_etch() {
     assert_eq!(sig, ["C", "A*C", "A"]);
     assert_eq!(a.model.terms, ["A", "C", "A*C"]);
     // Fitted from the model: ȳ ± coefficients; (1) = 776.0625 + 50.8125 − 153.0625 − 76.8125.
-    close(a.model.fitted[0], 776.0625 + 50.8125 - 153.0625 - 76.8125, 1e-9, "fitted (1)");
-    close(a.model.residuals[0][0], 550.0 - a.model.fitted[0], 1e-9, "residual");
+    close(
+        a.model.fitted[0],
+        776.0625 + 50.8125 - 153.0625 - 76.8125,
+        1e-9,
+        "fitted (1)",
+    );
+    close(
+        a.model.residuals[0][0],
+        550.0 - a.model.fitted[0],
+        1e-9,
+        "residual",
+    );
 
     let me = &a.main_effects[2];
     assert_eq!(me.factor, "C");
@@ -204,7 +224,12 @@ fn example_6_2_filtration_rate_lenth() {
         + 4.0 * (2.625f64.powi(2) + 1.375f64.powi(2));
     close(row(&a, "Error").ss, pooled_ss, 1e-9, "pooled SS_E");
     assert!(a.anova.iter().all(|r| r.source != "A*B*C"));
-    assert!(a.effects.iter().filter(|e| e.pooled).all(|e| e.t.is_none() && e.p.is_none()));
+    assert!(
+        a.effects
+            .iter()
+            .filter(|e| e.pooled)
+            .all(|e| e.t.is_none() && e.p.is_none())
+    );
     assert_eq!(a.model.terms, ["A", "C", "A*C", "D", "A*D"]);
 }
 
@@ -237,7 +262,17 @@ fn example_7_1_blocked_chemical_process() {
     let sources: Vec<&str> = a.anova.iter().map(|r| r.source.as_str()).collect();
     assert_eq!(
         sources,
-        ["Model", "Blocks", "Linear", "A", "B", "2-Way Interactions", "A*B", "Error", "Total"]
+        [
+            "Model",
+            "Blocks",
+            "Linear",
+            "A",
+            "B",
+            "2-Way Interactions",
+            "A*B",
+            "Error",
+            "Total"
+        ]
     );
     assert_eq!(row(&a, "Model").df, 5);
 }

@@ -5,8 +5,8 @@
 
 use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
 
-use super::{AnovaRow, Effect};
 use super::effects::Decomposition;
+use super::{AnovaRow, Effect};
 
 /// The denominator of every t and F.
 #[derive(Clone, Debug)]
@@ -173,7 +173,12 @@ pub fn table(
             continue;
         }
         let ss = masks.iter().map(|&m| dec.ss[m]).sum();
-        rows.push(tested_row(group_name(o as u32), masks.len() as u32, ss, err));
+        rows.push(tested_row(
+            group_name(o as u32),
+            masks.len() as u32,
+            ss,
+            err,
+        ));
         for &mask in masks {
             let ss = dec.ss[mask];
             let ms = Some(ss);

@@ -224,7 +224,11 @@ fn describe(config: usize, factors: &[Factor]) -> String {
         .iter()
         .enumerate()
         .map(|(j, f)| {
-            let level = if config >> j & 1 == 1 { &f.high } else { &f.low };
+            let level = if config >> j & 1 == 1 {
+                &f.high
+            } else {
+                &f.low
+            };
             format!("{}={level}", f.name)
         })
         .collect();
@@ -247,7 +251,9 @@ pub fn parse_csv(
 ) -> Result<Vec<(String, FactorialData)>, Error> {
     let mut all = records(text, origin)?;
     if all.is_empty() {
-        return Err(Error::input(format!("{origin}: empty file: a header row is needed")));
+        return Err(Error::input(format!(
+            "{origin}: empty file: a header row is needed"
+        )));
     }
     let header_record = all.remove(0);
     let header = header_record.fields;
@@ -269,7 +275,9 @@ pub fn parse_csv(
     }
     let rows = all;
     if rows.is_empty() {
-        return Err(Error::input(format!("{origin}: no data rows after the header")));
+        return Err(Error::input(format!(
+            "{origin}: no data rows after the header"
+        )));
     }
     for row in &rows {
         if row.fields.len() != header.len() {
@@ -518,14 +526,20 @@ mod tests {
 
     #[test]
     fn rows_map_to_yates_order_with_row_order_replicates() {
-        let parsed = parse("A,B,y\n1,1,4\n-1,-1,1\n+1,-1,2\n-1,1,3\n-1,-1,11\n1,-1,12\n-1,1,13\n1,1,14\n");
+        let parsed =
+            parse("A,B,y\n1,1,4\n-1,-1,1\n+1,-1,2\n-1,1,3\n-1,-1,11\n1,-1,12\n-1,1,13\n1,1,14\n");
         assert_eq!(parsed.len(), 1);
         let (name, d) = &parsed[0];
         assert_eq!(name, "y");
         assert_eq!(d.factors, owned(&["A", "B"]));
         assert_eq!(
             d.y,
-            vec![vec![1.0, 11.0], vec![2.0, 12.0], vec![3.0, 13.0], vec![4.0, 14.0]]
+            vec![
+                vec![1.0, 11.0],
+                vec![2.0, 12.0],
+                vec![3.0, 13.0],
+                vec![4.0, 14.0]
+            ]
         );
         assert!(!d.blocked);
     }
@@ -539,7 +553,10 @@ mod tests {
         let d = &parsed[0].1;
         assert_eq!(d.factors, owned(&["speed", "Load"]));
         assert_eq!(d.y, vec![vec![1.5], vec![2.5], vec![3.5], vec![4.5]]);
-        assert_eq!(parsed[1].1.y, vec![vec![7.0], vec![8.0], vec![9.0], vec![10.0]]);
+        assert_eq!(
+            parsed[1].1.y,
+            vec![vec![7.0], vec![8.0], vec![9.0], vec![10.0]]
+        );
     }
 
     #[test]
@@ -559,19 +576,41 @@ mod tests {
         // (1): P low, T low → 1; a: P high, T low → 3; b: P low, T high → 2.
         assert_eq!(d.y, vec![vec![1.0], vec![3.0], vec![2.0], vec![4.0]]);
 
-        let m = input_message(parse_csv("T,y\n1,1\n2,2\n3,3\n", "data.csv", Some(&owned(&["T"]))));
+        let m = input_message(parse_csv(
+            "T,y\n1,1\n2,2\n3,3\n",
+            "data.csv",
+            Some(&owned(&["T"])),
+        ));
         assert_eq!(
             m,
             "data.csv: factor column \"T\" has 3 distinct values (\"1\", \"2\", \"3\"); a factor needs exactly two"
         );
-        let m = input_message(parse_csv("T,y\n1,1\nx,2\n", "data.csv", Some(&owned(&["T"]))));
-        assert!(m.starts_with("data.csv:3: column \"T\": \"x\" is not a level"), "{m}");
-        let m = input_message(parse_csv("T,y\n1,1\n2,2\n", "data.csv", Some(&owned(&["Q"]))));
-        assert!(m.starts_with("data.csv: --factors names \"Q\", which is not a column"), "{m}");
+        let m = input_message(parse_csv(
+            "T,y\n1,1\nx,2\n",
+            "data.csv",
+            Some(&owned(&["T"])),
+        ));
+        assert!(
+            m.starts_with("data.csv:3: column \"T\": \"x\" is not a level"),
+            "{m}"
+        );
+        let m = input_message(parse_csv(
+            "T,y\n1,1\n2,2\n",
+            "data.csv",
+            Some(&owned(&["Q"])),
+        ));
+        assert!(
+            m.starts_with("data.csv: --factors names \"Q\", which is not a column"),
+            "{m}"
+        );
         let m = input_message(parse_csv(text, "data.csv", Some(&owned(&["P", "P"]))));
         assert!(m.contains("names \"P\" twice"), "{m}");
         // A missing configuration with numeric levels shows the numbers.
-        let m = input_message(parse_csv("T,P,y\n20,1,1\n80,1,2\n20,2,3\n", "data.csv", Some(&owned(&["T", "P"]))));
+        let m = input_message(parse_csv(
+            "T,P,y\n20,1,1\n80,1,2\n20,2,3\n",
+            "data.csv",
+            Some(&owned(&["T", "P"])),
+        ));
         assert_eq!(m, "data.csv: configuration \"ab\" (T=80, P=2) is missing");
     }
 
@@ -602,7 +641,9 @@ mod tests {
             err("A,block,y\n1,,4\n"),
             "data.csv:2: column \"block\" is empty"
         );
-        assert!(err("A,block,replicate,y\n1,1,1,4\n").contains("both a \"replicate\" and a \"block\""));
+        assert!(
+            err("A,block,replicate,y\n1,1,1,4\n").contains("both a \"replicate\" and a \"block\"")
+        );
     }
 
     #[test]
@@ -623,9 +664,15 @@ mod tests {
             err("A,y\n1,1\n-1,2\n1,3\n"),
             "data.csv: configuration \"a\" (A=+1) appears 2 times but configuration \"(1)\" (A=-1) 1 times; every configuration needs the same number of replicates"
         );
-        assert_eq!(err("A,B\n1,1\n-1,-1\n1,-1\n-1,1\n"), "data.csv: no response column");
+        assert_eq!(
+            err("A,B\n1,1\n-1,-1\n1,-1\n-1,1\n"),
+            "data.csv: no response column"
+        );
         assert!(err("x,y\n1.5,2\n2.5,3\n").starts_with("data.csv: no factor column"));
-        assert_eq!(err("A,y\n1,2,3\n"), "data.csv:2: 3 fields, but the header has 2");
+        assert_eq!(
+            err("A,y\n1,2,3\n"),
+            "data.csv:2: 3 fields, but the header has 2"
+        );
         assert_eq!(err(""), "data.csv: empty file: a header row is needed");
         assert_eq!(err("A,y\n"), "data.csv: no data rows after the header");
         assert_eq!(err("A,,y\n1,2,3\n"), "data.csv:1: column 2 has no name");
@@ -633,8 +680,14 @@ mod tests {
             err("y,A,y\n1,1,1\n"),
             "data.csv:1: column \"y\" appears twice (columns 1 and 3)"
         );
-        assert_eq!(err("A,y\n1,\"2\n"), "data.csv:2: a quoted field is not closed");
-        assert_eq!(err("A,y\n1,\"2\"x\n"), "data.csv:2: unexpected 'x' after a closing quote");
+        assert_eq!(
+            err("A,y\n1,\"2\n"),
+            "data.csv:2: a quoted field is not closed"
+        );
+        assert_eq!(
+            err("A,y\n1,\"2\"x\n"),
+            "data.csv:2: unexpected 'x' after a closing quote"
+        );
         let wide: Vec<String> = (0..13).map(|j| format!("f{j}")).collect();
         let text = format!("{},y\n{},2.5\n", wide.join(","), vec!["1"; 13].join(","));
         assert!(err(&text).contains("13 factor columns"), "{}", err(&text));
@@ -643,6 +696,9 @@ mod tests {
     #[test]
     fn quoted_fields_span_lines_and_keep_line_numbers() {
         let text = "A,\"y\ny\"\n1,1\n-1,\"x\"\n";
-        assert_eq!(err(text), "data.csv:4: column \"y\\ny\": \"x\" is not a number");
+        assert_eq!(
+            err(text),
+            "data.csv:4: column \"y\\ny\": \"x\" is not a number"
+        );
     }
 }

@@ -358,10 +358,18 @@ pub(crate) mod tests {
         assert!(validate(&d).unwrap_err().contains("needs 4"));
         let mut d = random_data(2, 2, 1, false);
         d.y[3].push(1.0);
-        assert!(validate(&d).unwrap_err().contains("configuration ab has 3 replicates"));
+        assert!(
+            validate(&d)
+                .unwrap_err()
+                .contains("configuration ab has 3 replicates")
+        );
         let mut d = random_data(2, 2, 1, false);
         d.y[1][1] = f64::NAN;
-        assert!(validate(&d).unwrap_err().contains("configuration a, replicate 2"));
+        assert!(
+            validate(&d)
+                .unwrap_err()
+                .contains("configuration a, replicate 2")
+        );
         let mut d = random_data(1, 1, 1, false);
         d.y = vec![vec![], vec![]];
         assert!(validate(&d).unwrap_err().contains("no observations"));

@@ -155,7 +155,9 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
     let (k, n) = effects::validate(data)?;
     let alpha = options.alpha;
     if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(format!("alpha = {alpha}: it must lie strictly between 0 and 1"));
+        return Err(format!(
+            "alpha = {alpha}: it must lie strictly between 0 and 1"
+        ));
     }
     let configs = 1usize << k;
     let total_n = (n * configs) as f64;
@@ -285,7 +287,10 @@ mod tests {
         all.extend(a.pareto.bars.iter().map(|b| b.value));
         all.extend(&a.model.fitted);
         all.extend(a.model.residuals.iter().flatten());
-        assert!(all.iter().all(|v| v.is_finite()), "non-finite value in {a:?}");
+        assert!(
+            all.iter().all(|v| v.is_finite()),
+            "non-finite value in {a:?}"
+        );
     }
 
     fn row<'a>(a: &'a Analysis, source: &str) -> Option<&'a AnovaRow> {
@@ -319,7 +324,12 @@ mod tests {
             assert!(pct <= 100.0 + 1e-9);
             // Group rows hold the sums of their term rows.
             let linear = row(&a, "Linear").unwrap();
-            let mains: f64 = a.effects.iter().filter(|e| e.order == 1).map(|e| e.ss).sum();
+            let mains: f64 = a
+                .effects
+                .iter()
+                .filter(|e| e.order == 1)
+                .map(|e| e.ss)
+                .sum();
             assert!((linear.ss - mains).abs() < 1e-9 * total.ss.max(1.0));
             assert_eq!(linear.df as usize, k);
         }
@@ -333,10 +343,18 @@ mod tests {
             let sum: f64 = a.model.residuals.iter().flatten().sum();
             assert!(sum.abs() < 1e-9, "k={k}: residual sum {sum}");
             // Factor x0 carries a large effect by construction.
-            assert!(a.model.terms.contains(&"x0".to_string()), "k={k}: {:?} {:?}", a.model.terms, a.effects[0]);
+            assert!(
+                a.model.terms.contains(&"x0".to_string()),
+                "k={k}: {:?} {:?}",
+                a.model.terms,
+                a.effects[0]
+            );
             for term in &a.model.terms {
                 for part in term.split('*') {
-                    assert!(a.model.terms.iter().any(|t| t == part), "{term} without {part}");
+                    assert!(
+                        a.model.terms.iter().any(|t| t == part),
+                        "{term} without {part}"
+                    );
                 }
             }
             // Fitted = ȳ + Σ coef · sign, checked naively.
@@ -431,10 +449,18 @@ mod tests {
         assert!(analyze(&d, &opts(3)).unwrap_err().contains("needs 8"));
         let mut d = random_data(3, 2, 1, false);
         d.y[5].pop();
-        assert!(analyze(&d, &opts(3)).unwrap_err().contains("ac has 1 replicates"));
+        assert!(
+            analyze(&d, &opts(3))
+                .unwrap_err()
+                .contains("ac has 1 replicates")
+        );
         let mut d = random_data(3, 2, 1, false);
         d.y[2][0] = f64::INFINITY;
-        assert!(analyze(&d, &opts(3)).unwrap_err().contains("not a finite number"));
+        assert!(
+            analyze(&d, &opts(3))
+                .unwrap_err()
+                .contains("not a finite number")
+        );
         let d = FactorialData {
             factors: names(13),
             y: vec![vec![0.0]; 1 << 13],
@@ -455,7 +481,9 @@ mod tests {
         let data = FactorialData {
             factors: names(3),
             y: (0..8usize)
-                .map(|c| vec![2.0 * (c & 1) as f64 + 2.0 * (c >> 1 & 1) as f64 + 0.1 * (c >> 2) as f64])
+                .map(|c| {
+                    vec![2.0 * (c & 1) as f64 + 2.0 * (c >> 1 & 1) as f64 + 0.1 * (c >> 2) as f64]
+                })
                 .collect(),
             blocked: false,
         };
