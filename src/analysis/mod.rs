@@ -163,10 +163,9 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
     let total_n = (n * configs) as f64;
     let dec = effects::decompose(data, k, n);
     let (err, pooled) = anova::error_term(&dec, data.blocked, options.pool_order);
-    let se = err
-        .mse
-        .map(|mse| (mse / total_n).sqrt())
-        .filter(|s| s.is_finite() && *s > 0.0);
+    // SE Coef = sqrt(MSE / N); a t needs it positive.
+    let se = err.mse.map(|mse| (mse / total_n).sqrt());
+    let se_positive = se.filter(|s| s.is_finite() && *s > 0.0);
 
     let mut term_p = vec![None; configs];
     let mut effect_rows = Vec::with_capacity(configs.saturating_sub(1));
@@ -175,8 +174,8 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
         let (se, t) = if pooled[mask] {
             (None, None)
         } else {
-            let t = se.map(|s| coef / s).filter(|t| t.is_finite());
-            (err.mse.map(|mse| (mse / total_n).sqrt()), t)
+            let t = se_positive.map(|s| coef / s).filter(|t| t.is_finite());
+            (se, t)
         };
         let p = t.and_then(|t| anova::p_t(t, err.df));
         term_p[mask] = p;
@@ -401,6 +400,33 @@ mod tests {
             assert!(a.pareto.bars.iter().all(|b| !b.significant));
             assert!(a.model.terms.is_empty());
         }
+    }
+
+    #[test]
+    fn zero_pure_error_falls_back_to_lenth() {
+        // Replicates agree exactly: MSE = 0, every t would be infinite.
+        let mut rng = Rng::new(21);
+        let data = FactorialData {
+            factors: names(3),
+            y: (0..8).map(|_| vec![rng.next(); 2]).collect(),
+            blocked: false,
+        };
+        let a = analyze(&data, &opts(3)).unwrap();
+        assert_finite(&a);
+        assert_eq!(a.error_term, "pure error (2 replicates)");
+        assert_eq!(a.pareto.kind, "effect");
+        assert_eq!(a.pareto.reference, a.lenth_me);
+        assert!(a.effects.iter().all(|e| e.se == Some(0.0) && e.t.is_none()));
+        assert!(row(&a, "Model").unwrap().f.is_none());
+    }
+
+    #[test]
+    fn blocked_without_replicates_has_no_block_row() {
+        let a = analyze(&random_data(3, 1, 4, true), &opts(3)).unwrap();
+        assert!(row(&a, "Blocks").is_none());
+        assert_eq!(a.error_term, "pooled interactions of order ≥ 3");
+        assert_eq!(a.error_df, 1);
+        assert_eq!(row(&a, "Model").unwrap().df, 6);
     }
 
     #[test]

@@ -9,7 +9,7 @@ use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
 /// significant. `effects[mask − 1]` is term `mask`.
 ///
 /// Standardized (|t| against t(1 − α/2, error df)) when the error is pure
-/// with df > 0 and a positive MSE; otherwise |effect| against Lenth's ME
+/// with df > 0 and a positive MSE (so every term has a t); otherwise |effect| against Lenth's ME
 /// (also when pure error is exactly zero, where every t would be infinite).
 pub fn pareto(
     effects: &[Effect],
@@ -19,7 +19,10 @@ pub fn pareto(
     lenth_me: Option<f64>,
     alpha: f64,
 ) -> (Pareto, Vec<bool>) {
-    let standardized = pure_error && error_df > 0 && mse.is_some_and(|m| m > 0.0);
+    let standardized = pure_error
+        && error_df > 0
+        && mse.is_some_and(|m| m > 0.0)
+        && effects.iter().all(|e| e.t.is_some());
     let (kind, reference) = if standardized {
         (
             "standardized",
