@@ -86,6 +86,12 @@ mod tests {
         assert!((pse - 5.25).abs() < 1e-12);
         let t = t_quantile(0.975, 7.0 / 3.0).unwrap();
         assert!((me - t * 5.25).abs() < 1e-9);
+        // Just inside the cut 2.5 · s0 = 15: kept, PSE = 1.5 · 4.
+        let e = [1.0, -2.0, 3.0, -4.0, 5.0, 6.0, 14.5];
+        assert!((lenth(&e, 0.05).unwrap().0 - 6.0).abs() < 1e-12);
+        // Exactly at the cut: dropped (strict inequality).
+        let e = [1.0, -2.0, 3.0, -4.0, 5.0, 6.0, -15.0];
+        assert!((lenth(&e, 0.05).unwrap().0 - 5.25).abs() < 1e-12);
     }
 
     #[test]
