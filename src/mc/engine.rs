@@ -98,7 +98,7 @@ pub fn visit(
     for pos in positions {
         streams.clear();
         for (k, nominal) in nominals.iter_mut().enumerate() {
-            let config = (!plan.common_random_numbers).then_some(k);
+            let config = (!plan.common_random_numbers).then(|| plan.config_keys[k]);
             let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config);
             *nominal = Nominal::new(plan, target_of(&mut rng));
             for s in &plan.sources {

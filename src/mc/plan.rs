@@ -10,7 +10,7 @@
 //! unit draw times the configuration's half-width.
 
 use crate::kinematics::Robot;
-use crate::mc::sampling::key_of;
+use crate::mc::sampling::{key_of, mix64};
 use crate::study::{CHAINS, Distribution, Param, Response, Study, WRIST_JOINTS};
 
 /// Perturbed quantities, in kernel units (mm, rad).
@@ -58,6 +58,10 @@ pub struct Plan {
     pub angles: bool,
     /// Whether wrist responses are evaluated.
     pub wrist: bool,
+    /// Stream key of each configuration when common random numbers are off:
+    /// a hash of every source's key, distribution and half-width in that
+    /// configuration, so it names the configuration by content.
+    pub config_keys: Vec<u64>,
 }
 
 fn quantities_of(param: Param) -> Vec<usize> {
@@ -165,6 +169,18 @@ impl Plan {
                 .iter()
                 .any(|q| (quantity::RAIL_ANGLE..quantity::RAIL_ANGLE + CHAINS).contains(q))
         });
+        let config_keys = (0..configs)
+            .map(|c| {
+                let mut parts: Vec<(u64, u64)> = sources
+                    .iter()
+                    .map(|s| (s.key ^ (s.distribution as u64) << 56, s.scale[c].to_bits()))
+                    .collect();
+                parts.sort_unstable();
+                parts.iter().fold(0x636f_6e66_6967_0001u64, |h, (k, v)| {
+                    mix64(mix64(h ^ k) ^ v)
+                })
+            })
+            .collect();
         let responses = study.responses();
         let wrist = responses.contains(&Response::WristRoll);
         let w = &study.workspace;
@@ -185,6 +201,7 @@ impl Plan {
             sources,
             angles,
             wrist,
+            config_keys,
         }
     }
 }

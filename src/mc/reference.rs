@@ -27,7 +27,7 @@ pub fn run(study: &Study) -> StatsTable {
     for rep in 0..plan.replicates {
         for pos in 0..plan.positions {
             for config in 0..plan.configs {
-                let key = (!plan.common_random_numbers).then_some(config);
+                let key = (!plan.common_random_numbers).then(|| plan.config_keys[config]);
                 let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, key);
                 let target = sampling::target(
                     &mut rng,

@@ -3,8 +3,11 @@
 //! Every stream is keyed by what it is for, never by a thread or by work
 //! order: (seed, replicate, position, source key) for the unit draws of one
 //! source over the trials of a position, (seed, replicate, position, TARGET)
-//! for the target position. Without common random numbers the
-//! configuration index is part of the key as well. Source keys are derived
+//! for the target position. Without common random numbers the key also
+//! holds the configuration's own key ([`crate::mc::plan::Plan::config_keys`]:
+//! a hash of its sources and half-widths, not of its index), so a
+//! configuration draws the same numbers in a factorial run and exported on
+//! its own. Source keys are derived
 //! from the parameter name, so a source draws the same numbers whatever
 //! else the study contains: the exported single configuration sees exactly
 //! the draws it saw in the factorial run.
@@ -36,20 +39,20 @@ pub fn key_of(name: &str) -> u64 {
     mix64(h)
 }
 
-/// The stream for (seed, replicate, position, key, configuration or none).
+/// The stream for (seed, replicate, position, key, configuration key or none).
 pub fn stream(
     seed: u64,
     replicate: u32,
     position: u32,
     key: u64,
-    config: Option<usize>,
+    config: Option<u64>,
 ) -> Xoshiro256PlusPlus {
     let mut h = mix64(seed ^ 0x6465_6c74_6174_6f6c);
     h = mix64(h ^ u64::from(replicate));
     h = mix64(h ^ (u64::from(position) << 1 | 1));
     h = mix64(h ^ key);
     if let Some(c) = config {
-        h = mix64(h ^ (c as u64).wrapping_add(0x9e37_79b9_7f4a_7c15));
+        h = mix64(h ^ c.wrapping_add(0x9e37_79b9_7f4a_7c15));
     }
     Xoshiro256PlusPlus::seed_from_u64(h)
 }
@@ -145,7 +148,7 @@ mod tests {
     #[test]
     fn streams_depend_on_every_key_part_only() {
         let draw =
-            |s: u64, r: u32, p: u32, k: u64, c: Option<usize>| stream(s, r, p, k, c).next_u64();
+            |s: u64, r: u32, p: u32, k: u64, c: Option<u64>| stream(s, r, p, k, c).next_u64();
         let base = draw(1, 0, 0, 7, None);
         assert_eq!(base, draw(1, 0, 0, 7, None));
         for other in [
