@@ -62,9 +62,10 @@ pub fn pareto(
     )
 }
 
-/// The reduced model: terms with p < α (or, without a p, significant on the
-/// Pareto chart), closed under taking sub-terms so the model is
-/// hierarchical. Fitted values per configuration and residuals per
+/// The reduced model: terms with p < α; when the design has no error term
+/// at all (no term has a p), the terms significant on the Pareto chart.
+/// Pooled terms are the error estimate and never enter. Closed under taking
+/// sub-terms so the model is hierarchical. Fitted values per configuration and residuals per
 /// observation.
 pub fn reduced_model(
     data: &FactorialData,
@@ -75,11 +76,12 @@ pub fn reduced_model(
 ) -> ReducedModel {
     let configs = 1usize << dec.k;
     let mut in_model = vec![false; configs];
+    let any_p = effects.iter().any(|e| e.p.is_some());
     for (i, e) in effects.iter().enumerate() {
         let mask = i + 1;
         in_model[mask] = match e.p {
             Some(p) => p < alpha,
-            None => pareto_significant[mask],
+            None => !any_p && !e.pooled && pareto_significant[mask],
         };
     }
     // Downward closure: visiting masks from the largest, each selected term
@@ -115,5 +117,65 @@ pub fn reduced_model(
         terms,
         fitted,
         residuals,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::analysis::{AnalysisOptions, FactorialData, analyze};
+
+    #[test]
+    fn pooled_terms_never_enter_the_reduced_model() {
+        // 2^3 unreplicated; ABC is the pooled error term and is made large.
+        // A and the large ABC both stand out; only A may be in the model.
+        let sign = |c: usize, mask: usize| {
+            if (c & mask).count_ones() % 2 == 0 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        let y: Vec<Vec<f64>> = (0..8)
+            .map(|c| {
+                let a = if c & 1 == 1 { 1.0 } else { -1.0 };
+                let b = if c & 2 == 2 { 1.0 } else { -1.0 };
+                vec![10.0 + 5.0 * a + 0.01 * b + 3.0 * sign(c, 0b111) * -1.0 + 0.001 * c as f64]
+            })
+            .collect();
+        let data = FactorialData {
+            factors: vec!["A".into(), "B".into(), "C".into()],
+            y,
+            blocked: false,
+        };
+        let a = analyze(
+            &data,
+            &AnalysisOptions {
+                pool_order: 3,
+                alpha: 0.05,
+            },
+        )
+        .unwrap();
+        let abc = a.effects.iter().find(|e| e.term == "A*B*C").unwrap();
+        assert!(abc.pooled && abc.effect.abs() > 1.0);
+        assert!(
+            !a.model.terms.iter().any(|t| t == "A*B*C"),
+            "{:?}",
+            a.model.terms
+        );
+        // and without any error term, the Pareto (Lenth) significance decides
+        let none = analyze(
+            &data,
+            &AnalysisOptions {
+                pool_order: 4,
+                alpha: 0.05,
+            },
+        )
+        .unwrap();
+        assert_eq!(none.error_term, "none");
+        assert!(
+            none.model.terms.iter().any(|t| t == "A"),
+            "{:?}",
+            none.model.terms
+        );
     }
 }
