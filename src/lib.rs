@@ -8,6 +8,8 @@
 //! the [`tui`]. The headless `run` and the TUI call the same functions.
 
 pub mod analysis;
+pub mod bench;
+pub mod cli;
 pub mod design;
 pub mod error;
 pub mod fsutil;

@@ -41,13 +41,27 @@ pub fn t_quantile(q: f64, df: f64) -> Option<f64> {
     t.is_finite().then_some(t)
 }
 
+/// Relative size below which an effect counts as structurally zero.
+pub const STRUCTURAL_ZERO: f64 = 1e-13;
+
 /// (PSE, ME) of `effects` at level `alpha`; see the module doc for `None`.
 pub fn lenth(effects: &[f64], alpha: f64) -> Option<(f64, f64)> {
-    let m = effects.len();
+    // Effects that are exactly zero are structural, not noise: in a
+    // simulation with common random numbers a factor that cannot act on a
+    // response (the wrist offset on the position error) gives bit-identical
+    // responses at both levels, so it and all its interactions are 0. Left
+    // in, they drag the medians to 0 and the margin with them, so Lenth's
+    // method runs on the m non-zero effects.
+    let largest = effects.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    let mut abs: Vec<f64> = effects
+        .iter()
+        .map(|e| e.abs())
+        .filter(|a| *a > STRUCTURAL_ZERO * largest)
+        .collect();
+    let m = abs.len();
     if m < 2 {
         return None;
     }
-    let mut abs: Vec<f64> = effects.iter().map(|e| e.abs()).collect();
     let s0 = 1.5 * median(&mut abs)?;
     let mut trimmed: Vec<f64> = abs.into_iter().filter(|a| *a < 2.5 * s0).collect();
     let pse = 1.5 * median(&mut trimmed)?;
@@ -75,6 +89,17 @@ mod tests {
         assert!((t_quantile(0.975, 5.0).unwrap() - 2.5706).abs() < 1e-4);
         assert!((t_quantile(0.975, 8.0).unwrap() - 2.3060).abs() < 1e-4);
         assert_eq!(t_quantile(0.975, 0.0), None);
+    }
+
+    #[test]
+    fn structural_zeros_are_left_out() {
+        let e = [1.0, -2.0, 3.0, -4.0, 5.0, 6.0, 100.0];
+        let with_zeros = [
+            1.0, 0.0, -2.0, 0.0, 3.0, 0.0, -4.0, 0.0, 5.0, 0.0, 6.0, 0.0, 100.0, 0.0,
+        ];
+        assert_eq!(lenth(&with_zeros, 0.05), lenth(&e, 0.05));
+        assert!(lenth(&with_zeros, 0.05).is_some());
+        assert_eq!(lenth(&[0.0, 0.0, 3.0], 0.05), None);
     }
 
     #[test]

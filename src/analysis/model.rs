@@ -162,20 +162,26 @@ mod tests {
             "{:?}",
             a.model.terms
         );
-        // and without any error term, the Pareto (Lenth) significance decides
+        // Without any error term the Pareto (Lenth) significance decides:
+        // Montgomery's filtration example, where A, C, D, AC, AD stand out.
+        let y = [
+            45.0, 71.0, 48.0, 65.0, 68.0, 60.0, 80.0, 65.0, 43.0, 100.0, 45.0, 104.0, 75.0, 86.0,
+            70.0, 96.0,
+        ];
+        let data = FactorialData {
+            factors: vec!["A".into(), "B".into(), "C".into(), "D".into()],
+            y: y.iter().map(|v| vec![*v]).collect(),
+            blocked: false,
+        };
         let none = analyze(
             &data,
             &AnalysisOptions {
-                pool_order: 4,
+                pool_order: 5,
                 alpha: 0.05,
             },
         )
         .unwrap();
         assert_eq!(none.error_term, "none");
-        assert!(
-            none.model.terms.iter().any(|t| t == "A"),
-            "{:?}",
-            none.model.terms
-        );
+        assert_eq!(none.model.terms, ["A", "C", "A*C", "D", "A*D"]);
     }
 }

@@ -47,7 +47,7 @@ pub struct Scratch {
     pub ok: Vec<bool>,
     compact: Vec<f64>,
     ratios: Vec<f64>,
-    slots: Vec<u32>,
+    slots: Vec<i32>,
 }
 
 impl Scratch {
@@ -337,7 +337,7 @@ fn accumulate_inline(
         let inv = BINS as f64 / (hi - lo);
         let idx = &mut scratch.slots[..values.len()];
         for (s, &x) in idx.iter_mut().zip(values) {
-            *s = slot(x, lo, inv) as u32;
+            *s = slot(x, lo, inv) as i32;
         }
         let h = &mut counts[ri * (BINS + 2)..(ri + 1) * (BINS + 2)];
         for &s in idx.iter() {

@@ -158,15 +158,16 @@ impl StatsTable {
                 ci95: (f64::NAN, f64::NAN),
             };
         }
+        let cdf = stats::Cdf::new(h);
         Summary {
             n: m.n,
             mean: m.mean,
             std: m.std(),
             rms: m.rms(),
-            p95: h.abs_quantile(0.95),
+            p95: cdf.abs_quantile(0.95),
             min: m.min,
             max: m.max,
-            ci95: (h.quantile(0.025), h.quantile(0.975)),
+            ci95: (cdf.quantile(0.025), cdf.quantile(0.975)),
         }
     }
 
@@ -186,13 +187,34 @@ impl StatsTable {
         )
     }
 
+    /// Value of `statistic` for one replicate of a configuration (only the
+    /// percentile needs the histogram).
+    pub fn value_rep(
+        &self,
+        rep: usize,
+        config: usize,
+        response: usize,
+        statistic: Statistic,
+    ) -> f64 {
+        let m = &self.moments[self.slot(rep, config, response)];
+        if m.n == 0 {
+            return f64::NAN;
+        }
+        match statistic {
+            Statistic::Std => m.std(),
+            Statistic::Mean => m.mean,
+            Statistic::Rms => m.rms(),
+            Statistic::P95 => self.histogram_rep(rep, config, response).abs_quantile(0.95),
+        }
+    }
+
     /// Value of `statistic` per configuration and replicate: the observations
     /// of the factorial analysis, `y[config][rep]`.
     pub fn observations(&self, response: usize, statistic: Statistic) -> Vec<Vec<f64>> {
         (0..self.configs)
             .map(|c| {
                 (0..self.replicates)
-                    .map(|r| self.summary_rep(r, c, response).get(statistic))
+                    .map(|r| self.value_rep(r, c, response, statistic))
                     .collect()
             })
             .collect()

@@ -166,85 +166,17 @@ impl Histogram {
     /// Empirical CDF at `x`, linear within bins; the underflow mass is spread
     /// over [min, lo) and the overflow mass over [hi, max].
     pub fn cdf(&self, x: f64) -> f64 {
-        let n = self.total();
-        if n == 0 {
-            return 0.0;
-        }
-        let n = n as f64;
-        if x < self.min {
-            return 0.0;
-        }
-        if x >= self.max {
-            return 1.0;
-        }
-        let under = self.under as f64;
-        if x < self.lo {
-            let span = self.lo - self.min;
-            let frac = if span > 0.0 {
-                (x - self.min) / span
-            } else {
-                1.0
-            };
-            return under * frac / n;
-        }
-        let mut below = under;
-        let w = self.bin_width();
-        if x < self.hi && w > 0.0 {
-            let pos = (x - self.lo) / w;
-            let i = (pos.floor() as usize).min(self.bins.len() - 1);
-            below += self.bins[..i].iter().sum::<u64>() as f64;
-            below += self.bins[i] as f64 * (pos - i as f64).clamp(0.0, 1.0);
-            return below / n;
-        }
-        below += self.bins.iter().sum::<u64>() as f64;
-        let span = self.max - self.hi;
-        let frac = if span > 0.0 {
-            (x - self.hi) / span
-        } else {
-            0.0
-        };
-        (below + self.over as f64 * frac.clamp(0.0, 1.0)) / n
+        Cdf::new(self).at(x)
     }
 
-    /// The q-quantile (0 ≤ q ≤ 1) by inverting [`Histogram::cdf`].
+    /// The q-quantile (0 ≤ q ≤ 1), inverting [`Histogram::cdf`].
     pub fn quantile(&self, q: f64) -> f64 {
-        if self.total() == 0 {
-            return f64::NAN;
-        }
-        let (mut a, mut b) = (self.min, self.max);
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            if self.cdf(m) < q {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        0.5 * (a + b)
+        Cdf::new(self).quantile(q)
     }
 
     /// The q-quantile of |x|: the t ≥ 0 with P(−t ≤ x ≤ t) = q.
     pub fn abs_quantile(&self, q: f64) -> f64 {
-        if self.total() == 0 {
-            return f64::NAN;
-        }
-        let mut a = 0.0;
-        let mut b = self.min.abs().max(self.max.abs());
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            if self.cdf(m) - self.cdf(-m) < q {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        0.5 * (a + b)
+        Cdf::new(self).abs_quantile(q)
     }
 
     /// Adds another histogram over the same range.
@@ -315,13 +247,108 @@ impl Histogram {
     }
 }
 
+/// A histogram's piecewise-linear CDF, with prefix sums so that one
+/// evaluation is O(1) and a quantile O(log BINS).
+pub struct Cdf<'a> {
+    h: &'a Histogram,
+    /// Cumulative count at the left edge of bin i (i = 0..=bins).
+    edges: Vec<f64>,
+    n: f64,
+}
+
+impl<'a> Cdf<'a> {
+    pub fn new(h: &'a Histogram) -> Cdf<'a> {
+        let mut edges = Vec::with_capacity(h.bins.len() + 1);
+        let mut acc = h.under as f64;
+        edges.push(acc);
+        for &c in &h.bins {
+            acc += c as f64;
+            edges.push(acc);
+        }
+        Cdf {
+            h,
+            edges,
+            n: h.total() as f64,
+        }
+    }
+
+    pub fn at(&self, x: f64) -> f64 {
+        let h = self.h;
+        if self.n == 0.0 || x < h.min {
+            return 0.0;
+        }
+        if x >= h.max {
+            return 1.0;
+        }
+        let under = h.under as f64;
+        if x < h.lo {
+            let span = h.lo - h.min;
+            let frac = if span > 0.0 { (x - h.min) / span } else { 1.0 };
+            return under * frac / self.n;
+        }
+        let w = h.bin_width();
+        if x < h.hi && w > 0.0 {
+            let pos = (x - h.lo) / w;
+            let i = (pos as usize).min(h.bins.len() - 1);
+            let below = self.edges[i] + h.bins[i] as f64 * (pos - i as f64).clamp(0.0, 1.0);
+            return below / self.n;
+        }
+        let below = self.edges[h.bins.len()];
+        let span = h.max - h.hi;
+        let frac = if span > 0.0 { (x - h.hi) / span } else { 0.0 };
+        (below + h.over as f64 * frac.clamp(0.0, 1.0)) / self.n
+    }
+
+    /// Bisection on the monotone CDF between min and max.
+    pub fn quantile(&self, q: f64) -> f64 {
+        if self.n == 0.0 {
+            return f64::NAN;
+        }
+        let (mut a, mut b) = (self.h.min, self.h.max);
+        for _ in 0..100 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if self.at(m) < q {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        0.5 * (a + b)
+    }
+
+    pub fn abs_quantile(&self, q: f64) -> f64 {
+        if self.n == 0.0 {
+            return f64::NAN;
+        }
+        let mut a = 0.0;
+        let mut b = self.h.min.abs().max(self.h.max.abs());
+        for _ in 0..100 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if self.at(m) - self.at(-m) < q {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        0.5 * (a + b)
+    }
+}
+
 /// Index of the counting slot of `x` in the [under, bins..., over] layout:
 /// 0 below `lo` (and NaN), `BINS + 1` at or above `hi`. Branch-free so the
 /// kernel's loop vectorizes; the reference uses the same function.
 #[inline(always)]
 pub fn slot(x: f64, lo: f64, inv_width: f64) -> usize {
-    let pos = ((x - lo) * inv_width).max(-1.0) + 1.0;
-    (pos as usize).min(BINS + 1)
+    // clamp in floating point, then an i32 conversion (vectorizes; a
+    // saturating u64 conversion does not)
+    let pos = (((x - lo) * inv_width).max(-1.0) + 1.0).min((BINS + 1) as f64);
+    pos as i32 as usize
 }
 
 #[cfg(test)]

@@ -1,1 +1,60 @@
-//! Text, JSON and CSV reports of a snapshot.
+//! Reports of a finished (or cancelled) run: the plain-text report, JSON,
+//! the per-configuration CSV, and the evaluation of the study's checks.
+//! Everything here reads a [`Snapshot`]; nothing is computed twice.
+
+pub mod csv;
+pub mod json;
+pub mod text;
+
+use crate::design::treatment_label;
+use crate::mc::Snapshot;
+use crate::study::{Check, Response, Statistic};
+
+/// A check evaluated on a snapshot: the worst configuration decides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckResult {
+    pub response: Response,
+    pub statistic: Statistic,
+    pub limit: f64,
+    /// Largest value of the statistic over all configurations.
+    pub value: f64,
+    /// Label of the configuration with that value.
+    pub config: String,
+    pub pass: bool,
+}
+
+/// Whether configuration `config` meets `check`.
+pub fn check_value(snapshot: &Snapshot, check: &Check, config: usize) -> Option<f64> {
+    let r = snapshot.table.response_index(check.response)?;
+    let v = snapshot.table.summary(config, r).get(check.statistic);
+    v.is_finite().then_some(v)
+}
+
+/// Every check of the study: passes when no configuration exceeds the limit.
+pub fn evaluate_checks(snapshot: &Snapshot) -> Vec<CheckResult> {
+    let k = snapshot.study.factors.len();
+    snapshot
+        .study
+        .checks
+        .iter()
+        .map(|check| {
+            let mut worst = (f64::NEG_INFINITY, 0usize);
+            let mut missing = false;
+            for c in 0..snapshot.table.configs {
+                match check_value(snapshot, check, c) {
+                    Some(v) if v > worst.0 => worst = (v, c),
+                    Some(_) => {}
+                    None => missing = true,
+                }
+            }
+            CheckResult {
+                response: check.response,
+                statistic: check.statistic,
+                limit: check.limit,
+                value: if missing { f64::NAN } else { worst.0 },
+                config: treatment_label(worst.1, k),
+                pass: !missing && worst.0 <= check.limit,
+            }
+        })
+        .collect()
+}

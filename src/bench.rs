@@ -1,0 +1,141 @@
+//! `deltatol bench`: a fixed workload anyone can run. The embedded `thesis`
+//! preset (2^6 configurations) scaled to the requested number of samples,
+//! run with one thread and with all threads, full statistics (every
+//! response, histograms, the analysis after each round). Also times the
+//! first snapshot of the unscaled preset and one analysis of a 2^12 design.
+
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use crate::analysis::{AnalysisOptions, FactorialData, analyze};
+use crate::error::Error;
+use crate::mc::{self, RunOptions};
+use crate::preset;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Peak resident memory of this process so far, MiB (Linux; `None` elsewhere).
+pub fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// Time to the first published snapshot of `study` with all threads.
+fn first_snapshot(study: &crate::study::Study) -> Result<Duration, Error> {
+    let cancel = AtomicBool::new(false);
+    let start = Instant::now();
+    let mut first = None;
+    mc::run(study, &RunOptions::default(), &cancel, &mut |_| {
+        if first.is_none() {
+            first = Some(start.elapsed());
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    })
+    .map_err(Error::internal)?;
+    first.ok_or_else(|| Error::internal("no snapshot was published"))
+}
+
+pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
+    let base = preset::load("thesis")?;
+    let configs = base.configurations() as u64;
+    let trials = 1000u64;
+    let positions = (samples / configs / trials).clamp(1, u64::from(u32::MAX));
+    let mut study = base.clone();
+    study.monte_carlo.positions = positions as u32;
+    study.monte_carlo.samples = trials as u32;
+    let total = study.total_samples();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
+         median of {repeat} runs; {cores} cores available"
+    );
+    let mut rates = Vec::new();
+    let mut thread_counts = vec![1];
+    if cores > 1 {
+        thread_counts.push(cores);
+    }
+    for &threads in &thread_counts {
+        let mut secs = Vec::new();
+        for _ in 0..repeat {
+            let cancel = AtomicBool::new(false);
+            let start = Instant::now();
+            let snap = mc::run(
+                &study,
+                &RunOptions {
+                    threads: Some(threads),
+                },
+                &cancel,
+                &mut |_| {},
+            )
+            .map_err(Error::internal)?;
+            secs.push(start.elapsed().as_secs_f64());
+            if snap.samples_done != total {
+                return Err(Error::internal("benchmark run ended early"));
+            }
+        }
+        let s = median(secs);
+        let rate = total as f64 / s;
+        rates.push(rate);
+        println!(
+            "  {threads} thread{}: {:>8.1} M samples/s  {:>6.2} ns/sample  ({:.3} s per run)",
+            if threads == 1 { " " } else { "s" },
+            rate / 1e6,
+            1e9 / rate,
+            s
+        );
+    }
+    if rates.len() == 2 {
+        println!(
+            "  speed-up with {} threads: {:.2}×",
+            thread_counts[1],
+            rates[1] / rates[0]
+        );
+    }
+    let firsts: Vec<f64> = (0..repeat.max(5))
+        .map(|_| first_snapshot(&base).map(|d| d.as_secs_f64() * 1e3))
+        .collect::<Result<_, _>>()?;
+    println!(
+        "  first complete snapshot of `thesis` (100 × 1000): {:.2} ms (median)",
+        median(firsts)
+    );
+    // one analysis of an unreplicated 2^12 design
+    let k = 12;
+    let data = FactorialData {
+        factors: (0..k).map(|j| format!("f{j}")).collect(),
+        y: (0..1usize << k)
+            .map(|c| vec![10.0 + (c.count_ones() as f64) + ((c * 7919) % 13) as f64 * 0.01])
+            .collect(),
+        blocked: false,
+    };
+    let options = AnalysisOptions {
+        pool_order: 3,
+        alpha: 0.05,
+    };
+    let mut times = Vec::new();
+    for _ in 0..20 {
+        let start = Instant::now();
+        analyze(&data, &options).map_err(Error::internal)?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    println!(
+        "  one analysis of a 2^12 design (4095 effects, ANOVA): {:.2} ms (median of 20)",
+        median(times)
+    );
+    match peak_rss_mib() {
+        Some(m) => println!("  peak resident memory: {m:.1} MiB"),
+        None => println!("  peak resident memory: not available on this system"),
+    }
+    Ok(())
+}

@@ -1,0 +1,84 @@
+//! Command-line definitions (clap derive). `main.rs` dispatches.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "deltatol",
+    version,
+    about = "Tolerance analysis of a linear delta robot with an agile-eye wrist: 2^k factorial design, Monte Carlo, effects and ANOVA.",
+    long_about = "Tolerance analysis of a linear delta robot with an agile-eye wrist.\n\n\
+        Without a command, opens the interactive explorer on the `thesis` preset.\n\
+        Exit codes: 0 ok, 1 a check failed, 2 invalid input or usage, 3 internal error."
+)]
+pub struct Cli {
+    /// No colours in the explorer (also when NO_COLOR is set).
+    #[arg(long, global = true)]
+    pub no_color: bool,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a preset headless: text report, JSON, CSV, pass/fail checks.
+    Run {
+        /// Embedded preset name (see `deltatol presets`) or path to a .toml file.
+        preset: String,
+        /// Write the JSON report to PATH, or `-` for standard output (instead of the text report).
+        #[arg(long, value_name = "PATH|-")]
+        json: Option<String>,
+        /// Write per-configuration statistics as CSV to PATH.
+        #[arg(long, value_name = "PATH")]
+        csv: Option<PathBuf>,
+        /// Override the preset's random seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
+        /// No progress bar and no text report (failed checks still go to stderr).
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Factorial analysis of external data (e.g. measurements of a prototype).
+    Analyze {
+        /// CSV with a header row: factor columns (−1/+1 or low/high), optional
+        /// `replicate` or `block` column, every other column a response.
+        csv: PathBuf,
+        /// Factor columns, in this order (default: the two-level columns).
+        #[arg(long, value_delimiter = ',', value_name = "A,B,…")]
+        factors: Option<Vec<String>>,
+        /// Write the JSON analysis to PATH, or `-` for standard output.
+        #[arg(long, value_name = "PATH|-")]
+        json: Option<String>,
+        /// Unreplicated designs: interactions of this order and up form the error term.
+        #[arg(long, default_value_t = 3)]
+        pool_order: u32,
+        /// Significance level.
+        #[arg(long, default_value_t = 0.05)]
+        alpha: f64,
+    },
+    /// List the embedded presets, or print one as TOML to start from.
+    Presets {
+        /// Preset to print.
+        name: Option<String>,
+    },
+    /// Open the interactive explorer on a preset.
+    Tui {
+        /// Embedded preset name or path to a .toml file.
+        #[arg(default_value = "thesis")]
+        preset: String,
+    },
+    /// Measure throughput on a fixed workload (the thesis preset, scaled).
+    Bench {
+        /// Samples per measured run (configurations × positions × trials).
+        #[arg(long, default_value_t = 64_000_000)]
+        samples: u64,
+        /// Runs per thread count; the median is reported.
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+    },
+}

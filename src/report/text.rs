@@ -1,0 +1,310 @@
+//! The plain-text report: run summary, then per response the Pareto bars
+//! with the reference line, the main-effects table and the ANOVA, then the
+//! checks. Meant for terminals and CI logs (UTF-8, no colour).
+
+use std::fmt::Write;
+
+use crate::analysis::Analysis;
+use crate::design::treatment_label;
+use crate::mc::Snapshot;
+use crate::report::{CheckResult, evaluate_checks};
+
+/// Bars shown per Pareto chart; the rest are summarised in one line.
+const PARETO_BARS: usize = 15;
+const BAR_WIDTH: usize = 36;
+
+/// A number with about four significant digits.
+pub fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e6).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{x:.decimals$}")
+    }
+}
+
+fn p_text(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 0.0001 => "<0.0001".into(),
+        Some(p) => format!("{p:.4}"),
+        None => "—".into(),
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "—".into(), sig)
+}
+
+/// The Pareto chart as text lines.
+pub fn pareto(a: &Analysis, out: &mut String) {
+    let p = &a.pareto;
+    if p.bars.is_empty() {
+        return;
+    }
+    let what = if p.kind == "standardized" {
+        "|t| (standardized effect)"
+    } else {
+        "|effect|"
+    };
+    let reference = match (p.kind.as_str(), p.reference) {
+        ("standardized", Some(r)) => format!("reference t = {}", sig(r)),
+        (_, Some(r)) => format!("reference Lenth ME = {}", sig(r)),
+        _ => "no reference line".into(),
+    };
+    let _ = writeln!(out, "  Pareto of {what}, {reference}; * significant");
+    let top = p
+        .bars
+        .iter()
+        .map(|b| b.value)
+        .fold(0.0f64, f64::max)
+        .max(p.reference.unwrap_or(0.0));
+    let scale = if top > 0.0 {
+        BAR_WIDTH as f64 / top
+    } else {
+        0.0
+    };
+    let ref_col = p
+        .reference
+        .map(|r| ((r * scale).round() as usize).min(BAR_WIDTH));
+    let name_w = p
+        .bars
+        .iter()
+        .take(PARETO_BARS)
+        .map(|b| b.term.chars().count())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    for b in p.bars.iter().take(PARETO_BARS) {
+        let len = (b.value * scale).round() as usize;
+        let bar: String = (0..=BAR_WIDTH)
+            .map(|i| {
+                if Some(i) == ref_col {
+                    '│'
+                } else if i < len {
+                    '█'
+                } else {
+                    ' '
+                }
+            })
+            .collect();
+        let mark = if b.significant { "*" } else { " " };
+        let _ = writeln!(out, "  {:<name_w$} {bar} {}{mark}", b.term, sig(b.value));
+    }
+    let rest = p.bars.len().saturating_sub(PARETO_BARS);
+    if rest > 0 {
+        let sig_rest = p
+            .bars
+            .iter()
+            .skip(PARETO_BARS)
+            .filter(|b| b.significant)
+            .count();
+        let _ = writeln!(out, "  … {rest} smaller terms ({sig_rest} significant)");
+    }
+}
+
+/// Main effects and ANOVA of one response.
+pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
+    if !a.main_effects.is_empty() {
+        let _ = writeln!(out, "  Main effects ({unit}):");
+        let w = a
+            .main_effects
+            .iter()
+            .map(|m| m.factor.chars().count())
+            .max()
+            .unwrap_or(6)
+            .max(6);
+        let _ = writeln!(
+            out,
+            "    {:<w$} {:>12} {:>12} {:>12} {:>8}",
+            "factor", "low mean", "high mean", "effect", "p"
+        );
+        for m in &a.main_effects {
+            let _ = writeln!(
+                out,
+                "    {:<w$} {:>12} {:>12} {:>12} {:>8}",
+                m.factor,
+                sig(m.low_mean),
+                sig(m.high_mean),
+                sig(m.effect),
+                p_text(m.p)
+            );
+        }
+    }
+    let _ = writeln!(out, "  ANOVA (error term: {}):", a.error_term);
+    let w = a
+        .anova
+        .iter()
+        .map(|r| r.source.chars().count())
+        .max()
+        .unwrap_or(6)
+        .clamp(6, 28);
+    let _ = writeln!(
+        out,
+        "    {:<w$} {:>5} {:>12} {:>12} {:>10} {:>8}",
+        "Source", "DF", "SS", "MS", "F", "p"
+    );
+    let mut hidden = 0;
+    for row in &a.anova {
+        let is_term = !matches!(
+            row.source.as_str(),
+            "Model" | "Linear" | "Blocks" | "Error" | "Total"
+        ) && !row.source.ends_with("Interactions");
+        let main = is_term && !row.source.contains('*');
+        let shown = !is_term || main || row.p.is_some_and(|p| p < 0.05);
+        if !shown {
+            hidden += 1;
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "    {:<w$} {:>5} {:>12} {:>12} {:>10} {:>8}",
+            row.source,
+            row.df,
+            sig(row.ss),
+            opt(row.ms),
+            opt(row.f),
+            p_text(row.p)
+        );
+    }
+    if hidden > 0 {
+        let _ = writeln!(
+            out,
+            "    ({hidden} interaction rows with p ≥ 0.05 not shown; see --json)"
+        );
+    }
+    if !a.model.terms.is_empty() {
+        let _ = writeln!(out, "  Reduced model: {}", a.model.terms.join(" + "));
+    }
+}
+
+fn checks_section(results: &[CheckResult], out: &mut String) {
+    if results.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\nChecks (every configuration must meet the limit):");
+    for c in results {
+        let unit = c.response.unit();
+        let _ = writeln!(
+            out,
+            "  {} {} {} ≤ {} {unit}: worst {} {unit} in configuration {}",
+            if c.pass { "PASS" } else { "FAIL" },
+            c.response,
+            c.statistic,
+            sig(c.limit),
+            sig(c.value),
+            c.config
+        );
+    }
+}
+
+/// The whole report of a run.
+pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
+    let study = &snapshot.study;
+    let table = &snapshot.table;
+    let mc = &study.monte_carlo;
+    let k = study.factors.len();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "deltatol {} — {} ({source})",
+        env!("CARGO_PKG_VERSION"),
+        study.name
+    );
+    if !study.description.is_empty() {
+        let _ = writeln!(out, "{}", study.description);
+    }
+    let names: Vec<&str> = study.factors.iter().map(|f| f.name.as_str()).collect();
+    let _ = writeln!(
+        out,
+        "configurations {} (2^{k}{}{}), replicates {}, {} positions × {} samples each, common random numbers {}",
+        table.configs,
+        if k > 0 { ": " } else { "" },
+        names.join(", "),
+        mc.replicates,
+        mc.positions,
+        mc.samples,
+        if mc.common_random_numbers {
+            "on"
+        } else {
+            "off"
+        },
+    );
+    let _ = writeln!(
+        out,
+        "samples {} ({}), infeasible {}, {:.3} s, {:.1} M samples/s on {} threads, seed {}",
+        snapshot.samples_done,
+        if snapshot.is_partial() {
+            "PARTIAL: run cancelled"
+        } else {
+            "complete"
+        },
+        table.infeasible_total(),
+        snapshot.elapsed.as_secs_f64(),
+        snapshot.samples_per_second() / 1e6,
+        snapshot.threads,
+        mc.seed,
+    );
+    if snapshot.analysis.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nStatistics ({}):",
+            if k == 0 {
+                "one configuration"
+            } else {
+                "no analysis"
+            }
+        );
+        for c in 0..table.configs {
+            let _ = writeln!(out, "  configuration {}", treatment_label(c, k));
+            for (ri, r) in table.responses.iter().enumerate() {
+                let s = table.summary(c, ri);
+                let _ = writeln!(
+                    out,
+                    "    {:<12} mean {:>10}  std {:>10}  rms {:>10}  p95 {:>10}  95% interval [{}, {}] {}",
+                    r.name(),
+                    sig(s.mean),
+                    sig(s.std),
+                    sig(s.rms),
+                    sig(s.p95),
+                    sig(s.ci95.0),
+                    sig(s.ci95.1),
+                    r.unit()
+                );
+            }
+        }
+    }
+    for (a, r) in snapshot.analysis.iter().zip(&table.responses) {
+        let _ = writeln!(
+            out,
+            "\n{} ({}), statistic {}:",
+            r.name(),
+            r.unit(),
+            a.statistic
+        );
+        pareto(a, &mut out);
+        analysis_tables(a, r.unit(), &mut out);
+    }
+    checks_section(&evaluate_checks(snapshot), &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sig;
+
+    #[test]
+    fn four_significant_digits() {
+        assert_eq!(sig(12.34567), "12.35");
+        assert_eq!(sig(0.012345), "0.01235");
+        assert_eq!(sig(1234.5), "1234");
+        assert_eq!(sig(-3.0), "-3.000");
+        assert_eq!(sig(1.5e-5), "1.500e-5");
+        assert_eq!(sig(f64::NAN), "—");
+    }
+}
