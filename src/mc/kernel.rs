@@ -7,7 +7,7 @@
 use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::Target;
-use crate::mc::stats::{BINS, Moments, slot};
+use crate::mc::stats::{BINS, Moments, chunk_pass};
 
 /// Trials per chunk.
 pub const CHUNK: usize = 256;
@@ -332,13 +332,10 @@ fn accumulate_inline(
             }
             &scratch.compact[..k]
         };
-        moments[ri].merge(&Moments::of_slice(values));
         let (lo, hi) = ranges[ri];
         let inv = BINS as f64 / (hi - lo);
         let idx = &mut scratch.slots[..values.len()];
-        for (s, &x) in idx.iter_mut().zip(values) {
-            *s = slot(x, lo, inv) as i32;
-        }
+        moments[ri].merge(&chunk_pass(values, lo, inv, idx));
         let h = &mut counts[ri * (BINS + 2)..(ri + 1) * (BINS + 2)];
         for &s in idx.iter() {
             h[s as usize] += 1;

@@ -63,17 +63,19 @@ impl Moments {
         let mut max = [f64::NEG_INFINITY; L];
         let blocks = xs.chunks_exact(L);
         let rest = blocks.remainder();
+        // compare-and-select (not f64::min/max, whose NaN rules cost a fix-up
+        // per lane); the kernel never passes NaN
         for b in blocks {
             for k in 0..L {
                 sum[k] += b[k];
-                min[k] = min[k].min(b[k]);
-                max[k] = max[k].max(b[k]);
+                min[k] = if b[k] < min[k] { b[k] } else { min[k] };
+                max[k] = if b[k] > max[k] { b[k] } else { max[k] };
             }
         }
         for (k, &x) in rest.iter().enumerate() {
             sum[k] += x;
-            min[k] = min[k].min(x);
-            max[k] = max[k].max(x);
+            min[k] = if x < min[k] { x } else { min[k] };
+            max[k] = if x > max[k] { x } else { max[k] };
         }
         let n = xs.len() as f64;
         let mean = lanes_sum(&sum) / n;
@@ -340,15 +342,143 @@ impl<'a> Cdf<'a> {
     }
 }
 
+/// Moments of a chunk and the histogram slot of every value, in one pass.
+///
+/// Shifted sums over four interleaved lanes (value i goes to lane i mod 4):
+/// d = x − x₀ with x₀ the first value, S = Σd, Q = Σd², then
+/// mean = x₀ + S/n and m2 = Q − S²/n. The shift keeps the cancellation in
+/// m2 to about the ratio (mean − x₀)²/variance, i.e. a bit or two. The lanes
+/// are summed in a fixed order, so the AVX2 path (one lane per vector
+/// element) and the portable path give the same bits.
+pub fn chunk_pass(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { chunk_pass_avx2(xs, lo, inv_width, slots) };
+        }
+    }
+    chunk_pass_portable(xs, lo, inv_width, slots)
+}
+
+/// Lane sums → moments (shared by both paths).
+#[inline(always)]
+fn finish_lanes(
+    n: usize,
+    x0: f64,
+    s: [f64; 4],
+    q: [f64; 4],
+    mn: [f64; 4],
+    mx: [f64; 4],
+) -> Moments {
+    let nf = n as f64;
+    let sum = (s[0] + s[1]) + (s[2] + s[3]);
+    let sq = (q[0] + q[1]) + (q[2] + q[3]);
+    let min = |a: f64, b: f64| if b < a { b } else { a };
+    let max = |a: f64, b: f64| if b > a { b } else { a };
+    Moments {
+        n: n as u64,
+        mean: x0 + sum / nf,
+        m2: (sq - sum * sum / nf).max(0.0),
+        min: min(min(mn[0], mn[1]), min(mn[2], mn[3])),
+        max: max(max(mx[0], mx[1]), max(mx[2], mx[3])),
+    }
+}
+
+#[inline(always)]
+fn lane_step(
+    x: f64,
+    x0: f64,
+    k: usize,
+    s: &mut [f64; 4],
+    q: &mut [f64; 4],
+    mn: &mut [f64; 4],
+    mx: &mut [f64; 4],
+) {
+    let d = x - x0;
+    s[k] += d;
+    q[k] += d * d;
+    mn[k] = if x < mn[k] { x } else { mn[k] };
+    mx[k] = if x > mx[k] { x } else { mx[k] };
+}
+
+pub fn chunk_pass_portable(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+    let Some(&x0) = xs.first() else {
+        return Moments::default();
+    };
+    let (mut s, mut q) = ([0.0; 4], [0.0; 4]);
+    let (mut mn, mut mx) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    for (i, (&x, slot_i)) in xs.iter().zip(slots.iter_mut()).enumerate() {
+        lane_step(x, x0, i & 3, &mut s, &mut q, &mut mn, &mut mx);
+        *slot_i = slot(x, lo, inv_width) as i32;
+    }
+    finish_lanes(xs.len(), x0, s, q, mn, mx)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn chunk_pass_avx2(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+    use std::arch::x86_64::*;
+    let Some(&x0) = xs.first() else {
+        return Moments::default();
+    };
+    let n = xs.len().min(slots.len());
+    let whole = n / 4 * 4;
+    let (mut s, mut q) = ([0.0; 4], [0.0; 4]);
+    let (mut mn, mut mx) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    // SAFETY: loads and stores stay within xs[..whole] and slots[..whole]
+    // (unaligned forms); everything else is register arithmetic.
+    unsafe {
+        let vx0 = _mm256_set1_pd(x0);
+        let vlo = _mm256_set1_pd(lo);
+        let vinv = _mm256_set1_pd(inv_width);
+        let minus_one = _mm256_set1_pd(-1.0);
+        let one = _mm256_set1_pd(1.0);
+        let top = _mm256_set1_pd((BINS + 1) as f64);
+        let (mut vs, mut vq) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let (mut vmn, mut vmx) = (
+            _mm256_set1_pd(f64::INFINITY),
+            _mm256_set1_pd(f64::NEG_INFINITY),
+        );
+        let mut i = 0;
+        while i < whole {
+            let x = _mm256_loadu_pd(xs.as_ptr().add(i));
+            let d = _mm256_sub_pd(x, vx0);
+            vs = _mm256_add_pd(vs, d);
+            vq = _mm256_add_pd(vq, _mm256_mul_pd(d, d));
+            // MINPD(x, m) = x < m ? x : m, as in the portable lane step
+            vmn = _mm256_min_pd(x, vmn);
+            vmx = _mm256_max_pd(x, vmx);
+            // slot(): MAXPD(t, −1) gives −1 for NaN, like f64::max
+            let t = _mm256_mul_pd(_mm256_sub_pd(x, vlo), vinv);
+            let t = _mm256_min_pd(_mm256_add_pd(_mm256_max_pd(t, minus_one), one), top);
+            _mm_storeu_si128(slots.as_mut_ptr().add(i).cast(), _mm256_cvttpd_epi32(t));
+            i += 4;
+        }
+        _mm256_storeu_pd(s.as_mut_ptr(), vs);
+        _mm256_storeu_pd(q.as_mut_ptr(), vq);
+        _mm256_storeu_pd(mn.as_mut_ptr(), vmn);
+        _mm256_storeu_pd(mx.as_mut_ptr(), vmx);
+    }
+    for i in whole..n {
+        lane_step(xs[i], x0, i & 3, &mut s, &mut q, &mut mn, &mut mx);
+        slots[i] = slot(xs[i], lo, inv_width) as i32;
+    }
+    finish_lanes(n, x0, s, q, mn, mx)
+}
+
 /// Index of the counting slot of `x` in the [under, bins..., over] layout:
 /// 0 below `lo` (and NaN), `BINS + 1` at or above `hi`. Branch-free so the
 /// kernel's loop vectorizes; the reference uses the same function.
 #[inline(always)]
 pub fn slot(x: f64, lo: f64, inv_width: f64) -> usize {
-    // clamp in floating point, then an i32 conversion (vectorizes; a
-    // saturating u64 conversion does not)
+    // Clamp in floating point: `max` maps NaN to −1, so `pos` is a finite
+    // number in [0, BINS + 1] for every x, ±∞ and NaN included.
     let pos = (((x - lo) * inv_width).max(-1.0) + 1.0).min((BINS + 1) as f64);
-    pos as i32 as usize
+    // SAFETY: `pos` is finite and in [0, BINS + 1] (see above), so it fits
+    // an i32; the unchecked conversion vectorizes where `as` does not.
+    let i: i32 = unsafe { pos.to_int_unchecked() };
+    i as usize
 }
 
 #[cfg(test)]
@@ -449,6 +579,37 @@ mod tests {
             "{} vs {p95}",
             h.abs_quantile(0.95)
         );
+    }
+
+    #[test]
+    fn chunk_pass_paths_agree_bit_for_bit_and_match_two_pass() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        for n in [1usize, 3, 4, 7, 256, 255] {
+            let xs: Vec<f64> = (0..n).map(|_| 50.0 + 3.0 * rng.random::<f64>()).collect();
+            let (mut a, mut b) = (vec![0; n], vec![0; n]);
+            let fast = chunk_pass(&xs, 49.0, BINS as f64 / 6.0, &mut a);
+            let portable = chunk_pass_portable(&xs, 49.0, BINS as f64 / 6.0, &mut b);
+            assert_eq!(fast, portable, "n = {n}");
+            assert_eq!(a, b);
+            for (x, s) in xs.iter().zip(&a) {
+                assert_eq!(*s as usize, slot(*x, 49.0, BINS as f64 / 6.0));
+            }
+            let two = Moments::of_slice(&xs);
+            assert_eq!(fast.n, two.n);
+            assert!((fast.mean - two.mean).abs() < 1e-13 * two.mean);
+            assert!(
+                (fast.m2 - two.m2).abs() <= 1e-10 * two.m2.max(1e-300),
+                "{} {}",
+                fast.m2,
+                two.m2
+            );
+            assert_eq!((fast.min, fast.max), (two.min, two.max));
+        }
+        // out-of-range values and NaN land in under/overflow
+        let xs = [f64::NAN, -1e300, 1e300, f64::INFINITY];
+        let mut s = vec![0; 4];
+        chunk_pass(&xs, 0.0, 1.0, &mut s);
+        assert_eq!(s, vec![0, 0, (BINS + 1) as i32, (BINS + 1) as i32]);
     }
 
     #[test]
