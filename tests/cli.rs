@@ -184,7 +184,8 @@ fn bad_preset(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
 #[test]
 fn bad_presets_exit_2_with_file_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "syntax",
             Box::new(|t: String| t.replace("radius = 80.0", "radius = 80.0.0")),

@@ -129,7 +129,7 @@ mod tests {
         // 2^3 unreplicated; ABC is the pooled error term and is made large.
         // A and the large ABC both stand out; only A may be in the model.
         let sign = |c: usize, mask: usize| {
-            if (c & mask).count_ones() % 2 == 0 {
+            if (c & mask).count_ones().is_multiple_of(2) {
                 1.0
             } else {
                 -1.0
@@ -139,7 +139,7 @@ mod tests {
             .map(|c| {
                 let a = if c & 1 == 1 { 1.0 } else { -1.0 };
                 let b = if c & 2 == 2 { 1.0 } else { -1.0 };
-                vec![10.0 + 5.0 * a + 0.01 * b + 3.0 * sign(c, 0b111) * -1.0 + 0.001 * c as f64]
+                vec![10.0 + 5.0 * a + 0.01 * b + -(3.0 * sign(c, 0b111)) + 0.001 * c as f64]
             })
             .collect();
         let data = FactorialData {
