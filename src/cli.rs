@@ -15,7 +15,7 @@ use clap::{Parser, Subcommand};
 )]
 pub struct Cli {
     /// No colours in the explorer (also when NO_COLOR is set).
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub no_color: bool,
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -71,6 +71,9 @@ pub enum Command {
         /// Embedded preset name or path to a .toml file.
         #[arg(default_value = "thesis")]
         preset: String,
+        /// No colours (also when NO_COLOR is set).
+        #[arg(long)]
+        no_color: bool,
     },
     /// Measure throughput on a fixed workload (the thesis preset, scaled).
     Bench {
