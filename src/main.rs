@@ -39,7 +39,10 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
     let no_color = cli.no_color;
     match cli.command {
         None => explore("thesis", no_color),
-        Some(Command::Tui { preset, no_color: tui_no_color }) => explore(&preset, no_color || tui_no_color),
+        Some(Command::Tui {
+            preset,
+            no_color: tui_no_color,
+        }) => explore(&preset, no_color || tui_no_color),
         Some(Command::Run {
             preset,
             json,

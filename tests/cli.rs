@@ -466,3 +466,28 @@ fn a_malformed_csv_exits_2_naming_the_line() {
         .assert()
         .code(2);
 }
+
+#[test]
+fn bench_reports_throughput_latency_and_memory() {
+    let out = deltatol()
+        .args(["bench", "--samples", "1000000", "--repeat", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for needle in [
+        "64 configurations × 15 positions × 1000 samples = 960000 samples per run",
+        "1 thread :",
+        "M samples/s",
+        "ns/sample",
+        "first complete snapshot",
+        "2^12 design",
+        "peak resident memory:",
+    ] {
+        assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+    }
+}

@@ -125,8 +125,8 @@ fn thesis_preset_is_the_chapter_5_design() {
         s.checks,
         [Check {
             response: Response::Et,
-            statistic: Statistic::Std,
-            limit: 60.0
+            statistic: Statistic::P95,
+            limit: 300.0,
         }]
     );
 }
@@ -160,8 +160,8 @@ fn encoders_preset_varies_the_slider_encoders() {
         s.checks,
         [Check {
             response: Response::Et,
-            statistic: Statistic::Std,
-            limit: 30.0
+            statistic: Statistic::P95,
+            limit: 50.0,
         }]
     );
 }
@@ -220,7 +220,7 @@ fn full_preset_adds_the_slider_encoder_class() {
         [Check {
             response: Response::Et,
             statistic: Statistic::P95,
-            limit: 150.0
+            limit: 300.0,
         }]
     );
 }

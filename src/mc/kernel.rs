@@ -41,7 +41,7 @@ pub struct Scratch {
     /// Unit draws, `[source][CHUNK]`.
     pub draws: Vec<f64>,
     deltas: Vec<f64>,
-    dirty: [bool; quantity::COUNT],
+    zeros: Vec<f64>,
     /// Responses, `[row][CHUNK]`.
     pub out: Vec<f64>,
     pub ok: Vec<bool>,
@@ -55,7 +55,7 @@ impl Scratch {
         Scratch {
             draws: vec![0.0; plan.sources.len().max(1) * CHUNK],
             deltas: vec![0.0; quantity::COUNT * CHUNK],
-            dirty: [false; quantity::COUNT],
+            zeros: vec![0.0; CHUNK],
             out: vec![0.0; ROWS * CHUNK],
             ok: vec![true; CHUNK],
             compact: vec![0.0; CHUNK],
@@ -64,37 +64,71 @@ impl Scratch {
         }
     }
 
-    /// Perturbation rows of `config` from the unit draws: row = Σ scale·draw.
-    fn build_deltas(&mut self, plan: &Plan, config: usize, n: usize) {
-        let mut written = [false; quantity::COUNT];
+    /// Where each quantity's perturbation comes from in `config`: no
+    /// source (a zero row, scale 0), one source (its draw row and its
+    /// half-width: the kernel multiplies in the trial loop, with no copy), or
+    /// several (their sum Σ scale·draw built in `deltas`, scale 1). The kernel
+    /// computes nominal + scale·row, the same operations as the reference.
+    fn feeds(&mut self, plan: &Plan, config: usize, n: usize) -> [Feed; quantity::COUNT] {
+        let mut feeds = [Feed::Zero; quantity::COUNT];
         for (s, source) in plan.sources.iter().enumerate() {
             let scale = source.scale[config];
             if scale == 0.0 {
                 continue;
             }
-            let draws = &self.draws[s * CHUNK..s * CHUNK + n];
             for &q in &source.quantities {
-                let row = &mut self.deltas[q * CHUNK..q * CHUNK + n];
-                if written[q] {
-                    for (d, u) in row.iter_mut().zip(draws) {
-                        *d += scale * u;
+                feeds[q] = match feeds[q] {
+                    Feed::Zero => Feed::Draw { source: s, scale },
+                    Feed::Draw {
+                        source: first,
+                        scale: first_scale,
+                    } => {
+                        let (draws, deltas) = (&self.draws, &mut self.deltas);
+                        let row = &mut deltas[q * CHUNK..q * CHUNK + n];
+                        let a = &draws[first * CHUNK..first * CHUNK + n];
+                        let b = &draws[s * CHUNK..s * CHUNK + n];
+                        for ((d, u), v) in row.iter_mut().zip(a).zip(b) {
+                            *d = first_scale * u + scale * v;
+                        }
+                        Feed::Sum
                     }
-                } else {
-                    for (d, u) in row.iter_mut().zip(draws) {
-                        *d = scale * u;
+                    Feed::Sum => {
+                        let (draws, deltas) = (&self.draws, &mut self.deltas);
+                        let row = &mut deltas[q * CHUNK..q * CHUNK + n];
+                        for (d, v) in row.iter_mut().zip(&draws[s * CHUNK..s * CHUNK + n]) {
+                            *d += scale * v;
+                        }
+                        Feed::Sum
                     }
-                    written[q] = true;
-                }
+                };
             }
         }
-        for (q, (dirty, written)) in self.dirty.iter_mut().zip(written).enumerate() {
-            if written {
-                *dirty = true;
-            } else if *dirty {
-                self.deltas[q * CHUNK..(q + 1) * CHUNK].fill(0.0);
-                *dirty = false;
-            }
-        }
+        feeds
+    }
+}
+
+/// See [`Scratch::feeds`].
+#[derive(Clone, Copy, Debug)]
+enum Feed {
+    Zero,
+    Draw { source: usize, scale: f64 },
+    Sum,
+}
+
+/// The (row, scale) of a feed: perturbation of trial t = scale·row[t].
+#[inline(always)]
+fn feed<'a>(
+    draws: &'a [f64],
+    deltas: &'a [f64],
+    zeros: &'a [f64],
+    feed: Feed,
+    q: usize,
+    n: usize,
+) -> (&'a [f64], f64) {
+    match feed {
+        Feed::Zero => (&zeros[..n], 0.0),
+        Feed::Draw { source, scale } => (&draws[source * CHUNK..source * CHUNK + n], scale),
+        Feed::Sum => (&deltas[q * CHUNK..q * CHUNK + n], 1.0),
     }
 }
 
@@ -152,11 +186,11 @@ fn evaluate_inline(
     n: usize,
 ) -> usize {
     debug_assert!(n <= CHUNK);
-    scratch.build_deltas(plan, config, n);
+    let feeds = scratch.feeds(plan, config, n);
     if plan.angles {
-        trials::<true>(plan, nominal, scratch, n)
+        trials::<true>(plan, nominal, scratch, &feeds, n)
     } else {
-        trials::<false>(plan, nominal, scratch, n)
+        trials::<false>(plan, nominal, scratch, &feeds, n)
     }
 }
 
@@ -165,12 +199,13 @@ fn trials<const ANGLES: bool>(
     plan: &Plan,
     nominal: &Nominal,
     scratch: &mut Scratch,
+    feeds: &[Feed; quantity::COUNT],
     n: usize,
 ) -> usize {
     use quantity::*;
     let robot = &plan.robot;
-    let d = &scratch.deltas;
-    let row = |q: usize| &d[q * CHUNK..q * CHUNK + n];
+    let (draws, deltas, zeros) = (&scratch.draws, &scratch.deltas, &scratch.zeros);
+    let row = |q: usize| feed(draws, deltas, zeros, feeds[q], q, n);
     let (dl, ds, dr, da, dq) = (
         [row(LINK), row(LINK + 1), row(LINK + 2)],
         [row(RAIL_RADIUS), row(RAIL_RADIUS + 1), row(RAIL_RADIUS + 2)],
@@ -205,12 +240,13 @@ fn trials<const ANGLES: bool>(
         let mut c = [[0.0f64; 3]; 3];
         let mut l = [0.0f64; 3];
         for i in 0..3 {
-            l[i] = robot.link_mm[i] + dl[i][t];
-            let rail = robot.rail_radius_mm[i] + ds[i][t];
-            let plat = robot.platform_radius_mm[i] + dr[i][t];
+            l[i] = robot.link_mm[i] + dl[i].1 * dl[i].0[t];
+            let rail = robot.rail_radius_mm[i] + ds[i].1 * ds[i].0[t];
+            let plat = robot.platform_radius_mm[i] + dr[i].1 * dr[i].0[t];
             let (sj, cj) = joint_cs[i];
-            if ANGLES && da[i][t] != 0.0 {
-                let (sr, cr) = (robot.rail_angle_rad[i] + da[i][t]).sin_cos();
+            let angle = if ANGLES { da[i].1 * da[i].0[t] } else { 0.0 };
+            if ANGLES && angle != 0.0 {
+                let (sr, cr) = (robot.rail_angle_rad[i] + angle).sin_cos();
                 c[i][0] = rail * cr - plat * cj;
                 c[i][1] = rail * sr - plat * sj;
             } else {
@@ -218,7 +254,7 @@ fn trials<const ANGLES: bool>(
                 c[i][0] = rho * cj;
                 c[i][1] = rho * sj;
             }
-            c[i][2] = q[i] + dq[i][t];
+            c[i][2] = q[i] + dq[i].1 * dq[i].0[t];
         }
         let (p, solved) = delta::intersect_spheres_unchecked(c, l);
         let feasible = solved & (p[2] > c[0][2]) & (p[2] > c[1][2]) & (p[2] > c[2][2]);
@@ -243,7 +279,7 @@ fn trials<const ANGLES: bool>(
         let lateral2 = e0 * e0 + e1 * e1;
         let norm = (lateral2 + pz * pz).sqrt();
         let one_minus_nz = lateral2 / (norm * (norm + pz));
-        let hr = h + dh[t];
+        let hr = h + dh.1 * dh.0[t];
         let dhh = hr - h;
         shift[t] = (dhh * dhh + 2.0 * h * hr * one_minus_nz).sqrt() * UM_PER_MM;
     }
@@ -264,7 +300,7 @@ fn trials<const ANGLES: bool>(
         let (alpha, beta) = (nominal.target.alpha_rad, nominal.target.beta_rad);
         let (wr, wp) = scratch.out[7 * CHUNK..9 * CHUNK].split_at_mut(CHUNK);
         for t in 0..n {
-            let (a, b) = wrist::forward(t1 + d1[t], t2 + d2[t]);
+            let (a, b) = wrist::forward(t1 + d1.1 * d1.0[t], t2 + d2.1 * d2.0[t]);
             wr[t] = (a - alpha) * ARCSEC_PER_RAD;
             wp[t] = (b - beta) * ARCSEC_PER_RAD;
         }
