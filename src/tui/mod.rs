@@ -1,1 +1,128 @@
-//! The interactive explorer.
+//! The interactive explorer: edit a study, watch a background run fill the
+//! Pareto, effects, histogram and configuration panes, choose a
+//! configuration and export it.
+//!
+//! [`app`] holds the state and the pure `update`; [`event`] the event
+//! channel and the input thread; [`runtime`] carries out commands (engine,
+//! re-analysis, file writes); [`digest`] precomputes per-snapshot display
+//! statistics off the UI thread; [`ui`] draws; [`terminal`] restores the
+//! terminal. The main loop ([`run_loop`]) is generic over ratatui's
+//! `Backend`, so tests drive it with `TestBackend`.
+
+pub mod app;
+pub mod digest;
+pub mod event;
+pub mod runtime;
+pub mod setup_fields;
+pub mod terminal;
+#[doc(hidden)]
+pub mod testing;
+pub mod ui;
+
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use ratatui::Terminal;
+use ratatui::backend::{Backend, CrosstermBackend};
+
+use crate::error::Error;
+use crate::study::Study;
+
+use app::{App, Command};
+use event::Event;
+
+/// At most this many redraws per second.
+const MAX_FPS: u64 = 20;
+
+pub struct TuiOptions {
+    /// No colours at all (also when the `NO_COLOR` variable is non-empty).
+    pub no_color: bool,
+    /// Preset name or path, for headers and default file names.
+    pub source: String,
+}
+
+/// Whether colours are off: `options.no_color` or a non-empty `NO_COLOR`.
+pub fn colors_off(no_color: bool) -> bool {
+    no_color || std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
+}
+
+/// Runs the explorer on the terminal until the user quits.
+pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
+    let mut app = App::new(study, options.source, colors_off(options.no_color));
+    let guard = terminal::TerminalGuard::enter()
+        .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
+    let mut term = Terminal::new(CrosstermBackend::new(std::io::stdout()))
+        .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
+    let (tx, rx) = mpsc::channel();
+    event::spawn_input(tx.clone())
+        .map_err(|e| Error::internal(format!("cannot start the input thread: {e}")))?;
+    let mut rt = runtime::Runtime::new(tx);
+    let result = run_loop(&mut term, &mut app, &rx, |c| rt.execute(c));
+    drop(rt);
+    drop(guard);
+    result
+}
+
+/// The main loop: draw, block on the channel, apply everything pending,
+/// redraw (at most `MAX_FPS` times a second, only after something arrived).
+/// Returns when the app quits or every sender is gone.
+pub fn run_loop<B: Backend>(
+    terminal: &mut Terminal<B>,
+    app: &mut App,
+    rx: &Receiver<Event>,
+    mut execute: impl FnMut(Command),
+) -> Result<(), Error> {
+    let frame = Duration::from_millis(1000 / MAX_FPS);
+    let draw = |terminal: &mut Terminal<B>, app: &App| {
+        terminal
+            .draw(|f| ui::draw(f, app))
+            .map(|_| ())
+            .map_err(|e| Error::internal(format!("cannot draw: {e}")))
+    };
+    draw(terminal, app)?;
+    let mut last_draw = Instant::now();
+    loop {
+        let Ok(first) = rx.recv() else {
+            return Ok(());
+        };
+        // A resize needs no handling: ratatui resizes on the next draw.
+        let mut handle = |app: &mut App, e: Event| {
+            for c in app.update(e) {
+                execute(c);
+            }
+        };
+        handle(app, first);
+        // Everything already pending, then more until the frame is due; a
+        // flood past the due time is cut off so the screen still updates.
+        let due = last_draw + frame;
+        let mut late = 0;
+        loop {
+            if app.quit {
+                return Ok(());
+            }
+            let now = Instant::now();
+            let next = match rx.try_recv() {
+                Ok(e) if now < due || late < 256 => {
+                    late += usize::from(now >= due);
+                    Some(e)
+                }
+                Ok(e) => {
+                    handle(app, e);
+                    None
+                }
+                Err(_) if now >= due => None,
+                Err(_) => match rx.recv_timeout(due - now) {
+                    Ok(e) => Some(e),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => return Ok(()),
+                },
+            };
+            match next {
+                Some(e) => handle(app, e),
+                None => break,
+            }
+        }
+        draw(terminal, app)?;
+        last_draw = Instant::now();
+    }
+}

@@ -1,0 +1,112 @@
+//! The display digest of a snapshot: every per-configuration summary, the
+//! pass/fail of every configuration against the study's checks, and the
+//! pooled histogram and summary per response. It is computed once per
+//! snapshot on a worker thread, so drawing a frame never computes
+//! statistics (quantiles of 2^k histograms are too slow for a frame).
+
+use crate::mc::{Histogram, Moments, Snapshot, Summary};
+
+/// Bins of the pooled (all configurations) histogram.
+pub const POOLED_BINS: usize = 256;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Digest {
+    pub configs: usize,
+    pub responses: usize,
+    /// `[config * responses + response]`.
+    pub summaries: Vec<Summary>,
+    /// Per configuration: `None` when the study has no checks (or a checked
+    /// response is not in the table), else whether every check passes.
+    pub pass: Vec<Option<bool>>,
+    /// Per response: all configurations pooled.
+    pub pooled: Vec<(Summary, Histogram)>,
+}
+
+impl Digest {
+    /// Digests `snapshot` (on the worker thread, never while drawing).
+    pub fn of(snapshot: &Snapshot) -> Digest {
+        let table = &snapshot.table;
+        let nr = table.responses.len();
+        let mut summaries = Vec::with_capacity(table.configs * nr);
+        for c in 0..table.configs {
+            for r in 0..nr {
+                summaries.push(table.summary(c, r));
+            }
+        }
+        let checks: Vec<_> = snapshot
+            .study
+            .checks
+            .iter()
+            .map(|ch| (table.response_index(ch.response), ch.statistic, ch.limit))
+            .collect();
+        let pass = (0..table.configs)
+            .map(|c| {
+                if checks.is_empty() {
+                    return None;
+                }
+                let mut all = true;
+                for (r, statistic, limit) in &checks {
+                    let r = (*r)?;
+                    let s = summaries[c * nr + r];
+                    if s.n == 0 {
+                        return None;
+                    }
+                    // NaN (no feasible sample) fails.
+                    all &= s.get(*statistic) <= *limit;
+                }
+                Some(all)
+            })
+            .collect();
+        let pooled = (0..nr)
+            .map(|r| {
+                let parts: Vec<Histogram> =
+                    (0..table.configs).map(|c| table.histogram(c, r)).collect();
+                let hist = Histogram::pooled(&parts, POOLED_BINS);
+                let mut m = Moments::default();
+                for c in 0..table.configs {
+                    m.merge(&table.moments_pooled(c, r));
+                }
+                (summary_of(&m, &hist), hist)
+            })
+            .collect();
+        Digest {
+            configs: table.configs,
+            responses: nr,
+            summaries,
+            pass,
+            pooled,
+        }
+    }
+
+    pub fn summary(&self, config: usize, response: usize) -> Option<&Summary> {
+        if response >= self.responses {
+            return None;
+        }
+        self.summaries.get(config * self.responses + response)
+    }
+}
+
+fn summary_of(m: &Moments, h: &Histogram) -> Summary {
+    if m.n == 0 {
+        return Summary {
+            n: 0,
+            mean: f64::NAN,
+            std: f64::NAN,
+            rms: f64::NAN,
+            p95: f64::NAN,
+            min: f64::NAN,
+            max: f64::NAN,
+            ci95: (f64::NAN, f64::NAN),
+        };
+    }
+    Summary {
+        n: m.n,
+        mean: m.mean,
+        std: m.std(),
+        rms: m.rms(),
+        p95: h.abs_quantile(0.95),
+        min: m.min,
+        max: m.max,
+        ci95: (h.quantile(0.025), h.quantile(0.975)),
+    }
+}

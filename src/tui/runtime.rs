@@ -1,0 +1,166 @@
+//! Carries out the app's [`Command`]s: runs the engine on background
+//! threads, digests each snapshot on a worker thread, re-analyses off the UI
+//! thread, and writes files. Results come back as [`Event`]s on the one
+//! channel the main loop blocks on.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::mpsc::{self, Sender};
+
+use crate::fsutil::write_atomic;
+use crate::mc::Snapshot;
+use crate::mc::engine::{self, RunHandle, RunOptions};
+
+use super::app::Command;
+use super::digest::Digest;
+use super::event::{Event, WriteOutcome};
+
+pub struct Runtime {
+    tx: Sender<Event>,
+    run: Option<RunHandle>,
+    options: RunOptions,
+}
+
+/// Writes a file for `e` / `w`: refuses an existing file unless `overwrite`.
+pub fn write_file(path: &Path, contents: &str, overwrite: bool) -> WriteOutcome {
+    if !overwrite && path.exists() {
+        return WriteOutcome::Exists;
+    }
+    match write_atomic(path, contents.as_bytes(), overwrite) {
+        Ok(()) => WriteOutcome::Written,
+        Err(e) => WriteOutcome::Failed(e.to_string()),
+    }
+}
+
+impl Runtime {
+    pub fn new(tx: Sender<Event>) -> Runtime {
+        Runtime {
+            tx,
+            run: None,
+            options: RunOptions::default(),
+        }
+    }
+
+    /// With explicit engine options (tests limit the threads).
+    pub fn with_options(tx: Sender<Event>, options: RunOptions) -> Runtime {
+        Runtime {
+            tx,
+            run: None,
+            options,
+        }
+    }
+
+    pub fn execute(&mut self, command: Command) {
+        match command {
+            Command::StartRun { generation, study } => {
+                self.cancel();
+                self.run = Some(self.spawn_run(generation, *study));
+            }
+            Command::CancelRun => {
+                if let Some(h) = &self.run {
+                    h.cancel();
+                }
+            }
+            Command::Analyze {
+                generation,
+                round,
+                study,
+                table,
+                statistic,
+            } => {
+                let tx = self.tx.clone();
+                let spawned = std::thread::Builder::new()
+                    .name("tui-analysis".into())
+                    .spawn(move || {
+                        let result = engine::analyze_table(&study, &table, statistic);
+                        let _ = tx.send(Event::Analysis {
+                            generation,
+                            round,
+                            statistic,
+                            result,
+                        });
+                    });
+                if let Err(e) = spawned {
+                    let _ = self.tx.send(Event::Analysis {
+                        generation,
+                        round,
+                        statistic,
+                        result: Err(format!("cannot start the analysis thread: {e}")),
+                    });
+                }
+            }
+            Command::Write {
+                kind,
+                path,
+                contents,
+                overwrite,
+            } => {
+                let outcome = write_file(&path, &contents, overwrite);
+                let _ = self.tx.send(Event::Written {
+                    kind,
+                    path,
+                    outcome,
+                });
+            }
+            Command::Quit => self.cancel(),
+        }
+    }
+
+    /// Cancels the current run without waiting for its round to end: the
+    /// handle (whose drop joins) is dropped on a thread of its own.
+    fn cancel(&mut self) {
+        if let Some(h) = self.run.take() {
+            h.cancel();
+            if !h.is_finished() {
+                let _ = std::thread::Builder::new()
+                    .name("tui-run-drop".into())
+                    .spawn(move || drop(h));
+            }
+        }
+    }
+
+    fn spawn_run(&self, generation: u64, study: crate::study::Study) -> RunHandle {
+        // Snapshots go to a digest worker that keeps only the newest one
+        // when it falls behind, so a slow digest never delays the engine.
+        let (snap_tx, snap_rx) = mpsc::channel::<Snapshot>();
+        let tx = self.tx.clone();
+        let _ = std::thread::Builder::new()
+            .name("tui-digest".into())
+            .spawn(move || {
+                while let Ok(mut snapshot) = snap_rx.recv() {
+                    while let Ok(newer) = snap_rx.try_recv() {
+                        snapshot = newer;
+                    }
+                    let digest = Arc::new(Digest::of(&snapshot));
+                    let event = Event::Snapshot {
+                        generation,
+                        snapshot: Arc::new(snapshot),
+                        digest,
+                    };
+                    if tx.send(event).is_err() {
+                        return;
+                    }
+                }
+            });
+        let err_tx = self.tx.clone();
+        engine::spawn(
+            study,
+            self.options.clone(),
+            move |s| {
+                let _ = snap_tx.send(s);
+            },
+            move |message| {
+                let _ = err_tx.send(Event::RunFailed {
+                    generation,
+                    message,
+                });
+            },
+        )
+    }
+}
+
+impl Drop for Runtime {
+    fn drop(&mut self) {
+        self.cancel();
+    }
+}

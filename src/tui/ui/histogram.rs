@@ -1,0 +1,127 @@
+//! The histogram pane: a text histogram of the selected response for the
+//! selected configuration, or all configurations pooled (`p`), with mean,
+//! std, p95 and the 95 % coverage interval in µm or arcsec. The summaries
+//! come from the snapshot's digest; drawing only re-bins counts to columns.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::{Theme, notice, num, pad, pane_block, rpad};
+use crate::design::treatment_label;
+use crate::mc::{Histogram, Summary};
+use crate::tui::app::{App, Pane};
+
+const EIGHTHS: [&str; 9] = [" ", "▁", "▂", "▃", "▄", "▅", "▆", "▇", "█"];
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let r = app.response_index();
+    let which = match (&app.results, app.selected_config()) {
+        (Some(res), _) if app.pooled => {
+            format!("all {} pooled", res.digest.configs)
+        }
+        (Some(res), Some(c)) => treatment_label(c, res.snapshot.study.factors.len()),
+        _ => "-".into(),
+    };
+    let title = format!("Histogram: {} {which} (p)", app.response);
+    let block = pane_block(title, Pane::Histogram, app, theme);
+    let inner = block.inner(area);
+    frame.render_widget(block, area);
+    if inner.height == 0 {
+        return;
+    }
+    let Some(res) = &app.results else {
+        return notice(frame, inner, "no samples yet: press r to run", theme);
+    };
+    let data: Option<(Summary, Histogram)> = if app.pooled {
+        res.digest.pooled.get(r).cloned()
+    } else {
+        app.selected_config().and_then(|c| {
+            let s = *res.digest.summary(c, r)?;
+            (r < res.snapshot.table.responses.len())
+                .then(|| (s, res.snapshot.table.histogram(c, r)))
+        })
+    };
+    let Some((s, h)) = data else {
+        return notice(frame, inner, "no data for this selection", theme);
+    };
+    let unit = app.response.unit();
+    let w = inner.width as usize;
+    let mut lines = vec![
+        Line::raw(pad(
+            &format!(
+                "mean {} std {} p95 {} {unit}",
+                num(s.mean),
+                num(s.std),
+                num(s.p95)
+            ),
+            w,
+        )),
+        Line::raw(pad(
+            &format!(
+                "95%: [{}, {}] {unit}  n={}",
+                num(s.ci95.0),
+                num(s.ci95.1),
+                s.n
+            ),
+            w,
+        )),
+    ];
+    let chart_h = (inner.height as usize).saturating_sub(lines.len() + 1);
+    if s.n == 0 || chart_h == 0 {
+        lines.truncate(inner.height as usize);
+        frame.render_widget(Paragraph::new(lines), inner);
+        return;
+    }
+    lines.extend(chart(&h, w, chart_h, theme));
+    let lo = num(h.lo);
+    let hi = num(h.hi);
+    let mut axis = format!("{lo}{}", rpad(&hi, w.saturating_sub(lo.chars().count())));
+    if h.under + h.over > 0 {
+        let tails = format!(" ‹{} {}›", h.under, h.over);
+        if axis.chars().count() + tails.chars().count() <= w {
+            axis = format!(
+                "{lo}{}{}",
+                rpad(
+                    &hi,
+                    w.saturating_sub(lo.chars().count() + tails.chars().count())
+                ),
+                tails
+            );
+        }
+    }
+    lines.push(Line::styled(axis, theme.dim()));
+    frame.render_widget(Paragraph::new(lines), inner);
+}
+
+/// Column heights of the histogram's bins re-binned onto `width` columns,
+/// drawn `height` lines tall with eighth blocks.
+fn chart(h: &Histogram, width: usize, height: usize, theme: &Theme) -> Vec<Line<'static>> {
+    let n = h.bins.len();
+    if width == 0 || n == 0 {
+        return Vec::new();
+    }
+    let cols: Vec<u64> = (0..width)
+        .map(|j| {
+            let a = j * n / width;
+            let b = ((j + 1) * n / width).max(a + 1).min(n);
+            h.bins[a..b].iter().sum()
+        })
+        .collect();
+    let max = cols.iter().copied().max().unwrap_or(0).max(1) as f64;
+    let levels: Vec<usize> = cols
+        .iter()
+        .map(|c| ((*c as f64 / max) * (height * 8) as f64).round() as usize)
+        .collect();
+    (0..height)
+        .map(|row| {
+            let base = (height - 1 - row) * 8;
+            let text: String = levels
+                .iter()
+                .map(|l| EIGHTHS[l.saturating_sub(base).min(8)])
+                .collect();
+            Line::from(Span::styled(text, theme.bar()))
+        })
+        .collect()
+}

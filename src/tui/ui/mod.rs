@@ -1,0 +1,251 @@
+//! Drawing: the layout of the panes for the terminal size, the colour theme
+//! (16 named ANSI colours only, or none), small text helpers, and the
+//! "terminal too small" notice. One file per pane draws that pane from
+//! `&App`; nothing here changes state or computes statistics.
+
+pub mod configs;
+pub mod effects;
+pub mod help;
+pub mod histogram;
+pub mod pareto;
+pub mod setup;
+pub mod status;
+
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Paragraph, Wrap};
+
+use super::app::{App, Pane};
+
+/// Below this size only the notice is drawn.
+pub const MIN_WIDTH: u16 = 60;
+pub const MIN_HEIGHT: u16 = 16;
+
+/// Styles; without colour, bold and reverse carry the meaning.
+#[derive(Clone, Copy, Debug)]
+pub struct Theme {
+    pub color: bool,
+}
+
+impl Theme {
+    pub fn fg(&self, c: Color) -> Style {
+        if self.color {
+            Style::default().fg(c)
+        } else {
+            Style::default()
+        }
+    }
+    pub fn border(&self, focused: bool) -> Style {
+        match (focused, self.color) {
+            (true, true) => Style::default()
+                .fg(Color::Cyan)
+                .add_modifier(Modifier::BOLD),
+            (true, false) => Style::default().add_modifier(Modifier::BOLD),
+            (false, _) => Style::default(),
+        }
+    }
+    pub fn title(&self) -> Style {
+        Style::default().add_modifier(Modifier::BOLD)
+    }
+    pub fn significant(&self) -> Style {
+        self.fg(Color::Red).add_modifier(Modifier::BOLD)
+    }
+    pub fn bar(&self) -> Style {
+        self.fg(Color::Blue)
+    }
+    pub fn reference(&self) -> Style {
+        self.fg(Color::Yellow).add_modifier(Modifier::BOLD)
+    }
+    pub fn selected(&self) -> Style {
+        Style::default().add_modifier(Modifier::REVERSED)
+    }
+    pub fn error(&self) -> Style {
+        self.fg(Color::Red).add_modifier(Modifier::BOLD)
+    }
+    pub fn ok(&self) -> Style {
+        self.fg(Color::Green)
+    }
+    pub fn stale(&self) -> Style {
+        if self.color {
+            Style::default()
+                .fg(Color::Yellow)
+                .add_modifier(Modifier::BOLD)
+        } else {
+            Style::default().add_modifier(Modifier::REVERSED)
+        }
+    }
+    pub fn dim(&self) -> Style {
+        self.fg(Color::DarkGray)
+    }
+    pub fn header(&self) -> Style {
+        Style::default().add_modifier(Modifier::UNDERLINED)
+    }
+}
+
+/// `s` cut or padded to `w` characters, left-aligned.
+pub fn pad(s: &str, w: usize) -> String {
+    let n = s.chars().count();
+    if n > w {
+        if w == 0 {
+            return String::new();
+        }
+        let mut out: String = s.chars().take(w - 1).collect();
+        out.push('…');
+        out
+    } else {
+        format!("{s}{}", " ".repeat(w - n))
+    }
+}
+
+/// `s` cut or padded to `w` characters, right-aligned.
+pub fn rpad(s: &str, w: usize) -> String {
+    let n = s.chars().count();
+    if n >= w {
+        pad(s, w)
+    } else {
+        format!("{}{s}", " ".repeat(w - n))
+    }
+}
+
+/// A value with about four significant digits; `—` when not a number.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if a >= 10_000.0 {
+        format!("{x:.3e}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else if a >= 10.0 {
+        format!("{x:.2}")
+    } else if a >= 1.0 {
+        format!("{x:.3}")
+    } else if a >= 0.001 {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// A p value: `<0.001`, `0.034`, or `—`.
+pub fn pval(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p.is_finite() && p < 0.001 => "<0.001".into(),
+        Some(p) if p.is_finite() => format!("{p:.3}"),
+        _ => "—".into(),
+    }
+}
+
+/// The bordered block of a pane; the title says `stale` when the results
+/// on screen came from other settings than the edited ones.
+pub fn pane_block<'a>(title: String, pane: Pane, app: &App, theme: &Theme) -> Block<'a> {
+    let focused = app.focus == pane;
+    let mut spans = vec![Span::styled(format!(" {title} "), theme.title())];
+    if pane != Pane::Setup && app.stale() {
+        spans.push(Span::styled("stale ", theme.stale()));
+    }
+    Block::default()
+        .borders(Borders::ALL)
+        .border_style(theme.border(focused))
+        .title(Line::from(spans))
+}
+
+/// A one-line notice in an otherwise empty pane.
+pub fn notice(frame: &mut Frame, area: Rect, text: &str, theme: &Theme) {
+    frame.render_widget(
+        Paragraph::new(Line::styled(text.to_string(), theme.dim())).wrap(Wrap { trim: true }),
+        area,
+    );
+}
+
+/// Where each pane goes for a terminal area (status excluded).
+pub struct Areas {
+    pub setup: Rect,
+    pub pareto: Rect,
+    pub effects: Option<Rect>,
+    pub histogram: Option<Rect>,
+    pub configs: Rect,
+    pub status: Rect,
+}
+
+pub fn layout(area: Rect, app: &App) -> Areas {
+    let [main, status] = Layout::vertical([Constraint::Min(0), Constraint::Length(2)]).areas(area);
+    if area.width >= 120 && area.height >= 36 {
+        let [left, right] =
+            Layout::horizontal([Constraint::Percentage(48), Constraint::Min(0)]).areas(main);
+        let [setup, configs] =
+            Layout::vertical([Constraint::Percentage(58), Constraint::Min(0)]).areas(left);
+        let [pareto, effects, histogram] = Layout::vertical([
+            Constraint::Percentage(36),
+            Constraint::Percentage(30),
+            Constraint::Min(0),
+        ])
+        .areas(right);
+        Areas {
+            setup,
+            pareto,
+            effects: Some(effects),
+            histogram: Some(histogram),
+            configs,
+            status,
+        }
+    } else {
+        let [top, bottom] =
+            Layout::vertical([Constraint::Percentage(50), Constraint::Min(0)]).areas(main);
+        let left = Constraint::Length(main.width * 11 / 20);
+        let [setup, pareto] = Layout::horizontal([left, Constraint::Min(0)]).areas(top);
+        let [configs, lower_right] = Layout::horizontal([left, Constraint::Min(0)]).areas(bottom);
+        let (effects, histogram) = if app.lower_right == Pane::Effects {
+            (Some(lower_right), None)
+        } else {
+            (None, Some(lower_right))
+        };
+        Areas {
+            setup,
+            pareto,
+            effects,
+            histogram,
+            configs,
+            status,
+        }
+    }
+}
+
+/// Draws one frame.
+pub fn draw(frame: &mut Frame, app: &App) {
+    let theme = Theme {
+        color: !app.no_color,
+    };
+    let area = frame.area();
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        let text = vec![
+            Line::styled("terminal too small", theme.error()),
+            Line::from(format!(
+                "{}x{}: need at least {MIN_WIDTH}x{MIN_HEIGHT}",
+                area.width, area.height
+            )),
+            Line::from("q quits"),
+        ];
+        frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
+        return;
+    }
+    let a = layout(area, app);
+    setup::render(frame, a.setup, app, &theme);
+    pareto::render(frame, a.pareto, app, &theme);
+    if let Some(r) = a.effects {
+        effects::render(frame, r, app, &theme);
+    }
+    if let Some(r) = a.histogram {
+        histogram::render(frame, r, app, &theme);
+    }
+    configs::render(frame, a.configs, app, &theme);
+    status::render(frame, a.status, app, &theme);
+    if app.help {
+        help::render(frame, area, &theme);
+    }
+}

@@ -1,0 +1,154 @@
+//! The Pareto pane: `analysis.pareto` of the selected response drawn as
+//! horizontal bars exactly as the analysis orders them (largest first), the
+//! reference (t critical value or Lenth's ME) as a marker column, and
+//! significant bars marked with colour and a `*`.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::{Theme, notice, num, pad, pane_block, rpad};
+use crate::analysis::Pareto;
+use crate::tui::app::{App, Pane};
+
+/// `(value label, reference label)` for a Pareto kind.
+pub fn kind_labels(kind: &str) -> (&'static str, &'static str) {
+    if kind == "standardized" {
+        ("|t|", "t crit")
+    } else {
+        ("|effect|", "Lenth ME")
+    }
+}
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let response = app.response;
+    let analysis = app.analysis();
+    let title = match &analysis {
+        Some((a, _)) if !a.is_empty() => {
+            let a = &a[app.response_index().min(a.len() - 1)];
+            format!("Pareto: {response} {}", a.statistic)
+        }
+        _ => format!("Pareto: {response}"),
+    };
+    let block = pane_block(title, Pane::Pareto, app, theme);
+    let inner = block.inner(area);
+    frame.render_widget(block, area);
+    if inner.height == 0 {
+        return;
+    }
+    let Some((analyses, pending)) = analysis else {
+        return notice(frame, inner, "no results yet: press r to run", theme);
+    };
+    let Some(a) = analyses.get(app.response_index()) else {
+        let text = if app
+            .results
+            .as_ref()
+            .is_some_and(|r| r.snapshot.study.factors.is_empty())
+        {
+            "no factors: nothing to rank (a adds one in Setup)"
+        } else {
+            "no analysis in this snapshot yet"
+        };
+        return notice(frame, inner, text, theme);
+    };
+    let mut lines = Vec::new();
+    let (value_label, ref_label) = kind_labels(&a.pareto.kind);
+    let mut head = vec![Span::raw(format!(
+        "{value_label} vs {ref_label} {}",
+        a.pareto.reference.map_or("—".into(), num)
+    ))];
+    if pending {
+        head.push(Span::styled(
+            format!(" (re-analysing on {}…)", app.statistic),
+            theme.dim(),
+        ));
+    }
+    lines.push(Line::from(head));
+    lines.push(Line::styled(
+        pad(&format!("error: {}", a.error_term), inner.width as usize),
+        theme.dim(),
+    ));
+    let rows = (inner.height as usize).saturating_sub(lines.len());
+    lines.extend(bar_lines(&a.pareto, inner.width as usize, rows, theme));
+    frame.render_widget(Paragraph::new(lines), inner);
+}
+
+/// The bar lines, at most `rows` of them (the last says how many more).
+pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Line<'static>> {
+    let mut out = Vec::new();
+    if rows == 0 {
+        return out;
+    }
+    if p.bars.is_empty() {
+        out.push(Line::styled("no terms", theme.dim()));
+        return out;
+    }
+    let term_w = p
+        .bars
+        .iter()
+        .map(|b| b.term.chars().count())
+        .max()
+        .unwrap_or(1)
+        .clamp(2, 12)
+        + 1;
+    let value_w = 8;
+    let bar_w = width.saturating_sub(term_w + value_w + 1).max(1);
+    let max = p
+        .bars
+        .iter()
+        .map(|b| b.value)
+        .chain(p.reference)
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    let scale = |v: f64| -> usize {
+        if max > 0.0 && v.is_finite() {
+            ((v / max) * bar_w as f64).round().clamp(0.0, bar_w as f64) as usize
+        } else {
+            0
+        }
+    };
+    // Reference marker column (the last column when it equals the maximum).
+    let ref_col = p.reference.map(|r| scale(r).min(bar_w - 1));
+    let shown = if p.bars.len() > rows {
+        rows - 1
+    } else {
+        p.bars.len()
+    };
+    for b in p.bars.iter().take(shown) {
+        let len = scale(b.value);
+        let mut spans = Vec::new();
+        let mark = if b.significant { "*" } else { " " };
+        let term = format!("{}{mark}", pad(&b.term, term_w - 1));
+        let style = if b.significant {
+            theme.significant()
+        } else {
+            ratatui::style::Style::default()
+        };
+        spans.push(Span::styled(term, style));
+        let bar_style = if b.significant {
+            theme.significant()
+        } else {
+            theme.bar()
+        };
+        for col in 0..bar_w {
+            let on_ref = ref_col == Some(col);
+            let (ch, st) = match (col < len, on_ref) {
+                (true, true) => ("┃", theme.reference()),
+                (false, true) => ("│", theme.reference()),
+                (true, false) => ("█", bar_style),
+                (false, false) => (" ", ratatui::style::Style::default()),
+            };
+            spans.push(Span::styled(ch, st));
+        }
+        spans.push(Span::raw(rpad(&num(b.value), value_w)));
+        out.push(Line::from(spans));
+    }
+    if shown < p.bars.len() {
+        out.push(Line::styled(
+            format!("… {} smaller terms", p.bars.len() - shown),
+            theme.dim(),
+        ));
+    }
+    out
+}

@@ -1,0 +1,166 @@
+//! The setup pane: the editable table of factors, encoders, fixed
+//! tolerances, Monte Carlo settings, nominal geometry and working volume,
+//! with the cell under the cursor highlighted, the inline editor, and the
+//! reason an edit was refused.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Wrap};
+
+use super::{Theme, pad, pane_block};
+use crate::tui::app::{App, Mode, Pane};
+use crate::tui::setup_fields::{self as fields, Field};
+
+fn dist_short(s: &str, narrow: bool) -> String {
+    if narrow {
+        s.chars().take(4).collect()
+    } else {
+        s.to_string()
+    }
+}
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let title = if app.unsaved() {
+        format!("Setup: {} (edited)", app.study.name)
+    } else {
+        format!("Setup: {}", app.study.name)
+    };
+    let block = pane_block(title, Pane::Setup, app, theme);
+    let inner = block.inner(area);
+    frame.render_widget(block, area);
+    if inner.height == 0 || inner.width == 0 {
+        return;
+    }
+    let width = inner.width as usize;
+
+    // The refusal reason takes the bottom lines while editing.
+    let error = match &app.mode {
+        Mode::Edit { error: Some(e), .. } => Some(e.clone()),
+        _ => None,
+    };
+    let error_lines = match &error {
+        Some(e) => ((e.chars().count() / width.max(1)) + 1).min(4) as u16,
+        None => 0,
+    }
+    .min(inner.height.saturating_sub(2));
+    let table = Rect {
+        height: inner.height - error_lines,
+        ..inner
+    };
+
+    let rows = app.setup_rows();
+    let h = table.height as usize;
+    let max_offset = rows.len().saturating_sub(h);
+    let offset = app.setup_row.saturating_sub(h / 2).min(max_offset);
+
+    let editing = match &app.mode {
+        Mode::Edit { field, buffer, .. } => Some((*field, buffer.as_str())),
+        _ => None,
+    };
+    let focused = app.focus == Pane::Setup;
+
+    // Factor columns: letter, name, parameter, low, high, distribution.
+    let k = app.study.factors.len();
+    let name_w = (0..k)
+        .map(|i| {
+            fields::text(&app.study, Field::FactorName(i))
+                .chars()
+                .count()
+        })
+        .max()
+        .unwrap_or(4)
+        .clamp(4, 10);
+    let param_w = (0..k)
+        .map(|i| {
+            fields::text(&app.study, Field::FactorParam(i))
+                .chars()
+                .count()
+        })
+        .max()
+        .unwrap_or(9)
+        .clamp(9, 18);
+    let num_w = 7;
+    let narrow = 2 + name_w + 1 + param_w + 1 + 2 * (num_w + 1) + 10 > width;
+
+    let mut lines = Vec::with_capacity(h);
+    for (i, row) in rows.iter().enumerate().skip(offset).take(h) {
+        if row.section {
+            lines.push(Line::styled(pad(&row.label, width), theme.header()));
+            if row.label.starts_with("Factors") && k > 0 && lines.len() < h {
+                // Column titles under the factors' section title.
+                let t = format!(
+                    "  {} {} {} {} dist",
+                    pad("name", name_w),
+                    pad("parameter", param_w),
+                    pad("low", num_w),
+                    pad("high", num_w)
+                );
+                lines.push(Line::styled(pad(&t, width), theme.dim()));
+            }
+            continue;
+        }
+        let mut spans: Vec<Span> = Vec::new();
+        let is_factor = matches!(row.cells.first(), Some(Field::FactorName(_)));
+        let label_w = if is_factor { 2 } else { 13 };
+        spans.push(Span::raw(pad(&row.label, label_w)));
+        for (j, field) in row.cells.iter().enumerate() {
+            let w = match field {
+                Field::FactorName(_) => name_w,
+                Field::FactorParam(_) => param_w,
+                Field::FactorLow(_) | Field::FactorHigh(_) => num_w,
+                Field::FactorDist(_) | Field::ToleranceDist(_) => {
+                    if narrow {
+                        4
+                    } else {
+                        10
+                    }
+                }
+                _ => 8,
+            };
+            let here = focused
+                && i == app.setup_row
+                && j == app.setup_col.min(row.cells.len().saturating_sub(1));
+            let text = match editing {
+                Some((f, buffer)) if f == *field && here => format!("{buffer}▏"),
+                _ => {
+                    let t = fields::text(&app.study, *field);
+                    if matches!(field, Field::FactorDist(_) | Field::ToleranceDist(_)) {
+                        dist_short(&t, narrow)
+                    } else {
+                        t
+                    }
+                }
+            };
+            let cell = if editing.is_some_and(|(f, _)| f == *field) && here {
+                // The editor may grow past the column.
+                let room = width.saturating_sub(spans.iter().map(|s| s.width()).sum());
+                pad(&text, w.max(text.chars().count()).min(room))
+            } else {
+                pad(&text, w)
+            };
+            let style = if here {
+                theme.selected()
+            } else {
+                ratatui::style::Style::default()
+            };
+            spans.push(Span::styled(cell, style));
+            spans.push(Span::raw(" "));
+        }
+        lines.push(Line::from(spans));
+    }
+    lines.truncate(h);
+    frame.render_widget(Paragraph::new(lines), table);
+
+    if let Some(e) = error {
+        let r = Rect {
+            y: inner.y + table.height,
+            height: error_lines,
+            ..inner
+        };
+        frame.render_widget(
+            Paragraph::new(Line::styled(format!("✗ {e}"), theme.error())).wrap(Wrap { trim: true }),
+            r,
+        );
+    }
+}

@@ -1,0 +1,141 @@
+//! The status lines: run state (idle / running round r of R / cancelled /
+//! done / failed, and `stale` when the edited study is not the one the
+//! results came from), a progress gauge, samples/s, ETA, infeasible count,
+//! the settings the results came from; below, the message, prompt or key hints.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::{Theme, pad};
+use crate::tui::app::{App, Level, Mode, RunStatus};
+use crate::tui::event::WriteKind;
+
+fn si(x: f64) -> String {
+    if x >= 1e6 {
+        format!("{:.1}M", x / 1e6)
+    } else if x >= 1e3 {
+        format!("{:.1}k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+fn duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "—".into();
+    }
+    let s = s.round() as u64;
+    if s >= 3600 {
+        format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+    } else {
+        format!("{}:{:02}", s / 60, s % 60)
+    }
+}
+
+/// The state word of the status line.
+pub fn state_name(app: &App) -> String {
+    match app.run {
+        RunStatus::Idle => "idle".into(),
+        RunStatus::Running => match &app.results {
+            Some(r) if app.results_generation == app.generation => {
+                format!(
+                    "running round {} of {}",
+                    r.snapshot.round, r.snapshot.rounds
+                )
+            }
+            _ => "starting".into(),
+        },
+        RunStatus::Cancelling => "cancelling".into(),
+        RunStatus::Finished => app
+            .results
+            .as_ref()
+            .map_or("done".into(), |r| r.snapshot.state.name().to_string()),
+        RunStatus::Failed => "failed".into(),
+    }
+}
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let w = area.width as usize;
+    let mut top: Vec<Span> = Vec::new();
+    let state = state_name(app);
+    let state_style = match app.run {
+        RunStatus::Failed => theme.error(),
+        RunStatus::Running => theme.ok(),
+        _ => theme.title(),
+    };
+    top.push(Span::styled(format!(" {state} "), state_style));
+    if app.stale() {
+        top.push(Span::styled(" stale ", theme.stale()));
+    }
+    if let Some(r) = &app.results {
+        let s = &r.snapshot;
+        let f = s.fraction_done().clamp(0.0, 1.0);
+        let gauge_w = 12;
+        let filled = (f * gauge_w as f64).round() as usize;
+        top.push(Span::raw(format!(
+            " [{}{}] {:>3.0}%",
+            "#".repeat(filled),
+            ".".repeat(gauge_w - filled),
+            f * 100.0
+        )));
+        let rate = s.samples_per_second();
+        top.push(Span::raw(format!("  {}/s", si(rate))));
+        if app.run == RunStatus::Running && f > 0.0 && f < 1.0 {
+            let eta = s.elapsed.as_secs_f64() * (1.0 - f) / f;
+            top.push(Span::raw(format!("  ETA {}", duration(eta))));
+        }
+        let inf = s.table.infeasible_total();
+        let inf_style = if inf > 0 {
+            theme.error()
+        } else {
+            ratatui::style::Style::default()
+        };
+        top.push(Span::styled(format!("  infeasible {inf}"), inf_style));
+        let mc = &s.study.monte_carlo;
+        top.push(Span::styled(
+            format!(
+                "  results: {} seed {} {}x{}x{}",
+                s.study.name, mc.seed, mc.positions, mc.samples, mc.replicates
+            ),
+            theme.dim(),
+        ));
+    }
+    let bottom = match &app.mode {
+        Mode::Prompt { kind, buffer } => {
+            let what = match kind {
+                WriteKind::Export => "export to",
+                WriteKind::Preset => "write preset to",
+            };
+            Line::from(vec![
+                Span::styled(format!(" {what}: "), theme.title()),
+                Span::raw(format!("{buffer}▏")),
+                Span::styled("  Enter write · Esc cancel", theme.dim()),
+            ])
+        }
+        Mode::ConfirmOverwrite | Mode::ConfirmQuit => Line::styled(
+            pad(
+                &format!(
+                    " {}",
+                    app.message.as_ref().map_or("(y/n)", |(_, m)| m.as_str())
+                ),
+                w,
+            ),
+            theme.stale(),
+        ),
+        Mode::Edit { .. } => Line::styled(
+            " editing: Enter confirm · Esc cancel · Ctrl-U clear",
+            theme.dim(),
+        ),
+        Mode::Normal => match &app.message {
+            Some((Level::Error, m)) => Line::styled(pad(&format!(" {m}"), w), theme.error()),
+            Some((Level::Info, m)) => Line::raw(pad(&format!(" {m}"), w)),
+            None => Line::styled(
+                " ? help · q quit · r run · x cancel · Tab pane · Enter edit · [ ] response · s stat · c choose · e export · w write",
+                theme.dim(),
+            ),
+        },
+    };
+    frame.render_widget(Paragraph::new(vec![Line::from(top), bottom]), area);
+}
