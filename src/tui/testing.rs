@@ -55,7 +55,7 @@ pub fn study(k: usize) -> Study {
     s.checks = vec![Check {
         response: Response::Et,
         statistic: Statistic::Std,
-        limit: 9.0,
+        limit: 7.0,
     }];
     s
 }

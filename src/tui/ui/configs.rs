@@ -31,7 +31,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let k = res.snapshot.study.factors.len();
     let w = inner.width as usize;
-    let label_w = k.clamp(3, 12);
+    let label_w = k.clamp(5, 12);
     let levels_w = k.clamp(6, 12);
     let value_w = 10;
     let header = format!(

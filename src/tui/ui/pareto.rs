@@ -119,7 +119,7 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
         let len = scale(b.value);
         let mut spans = Vec::new();
         let mark = if b.significant { "*" } else { " " };
-        let term = format!("{}{mark}", pad(&b.term, term_w - 1));
+        let term = pad(&format!("{}{mark}", b.term), term_w);
         let style = if b.significant {
             theme.significant()
         } else {

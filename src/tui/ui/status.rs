@@ -58,33 +58,37 @@ pub fn state_name(app: &App) -> String {
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let w = area.width as usize;
-    let mut top: Vec<Span> = Vec::new();
+    // (priority, span): the lowest priorities go first when the line is too
+    // long; the state, `stale` and the settings the results came from stay.
+    let mut top: Vec<(u8, Span)> = Vec::new();
     let state = state_name(app);
     let state_style = match app.run {
         RunStatus::Failed => theme.error(),
         RunStatus::Running => theme.ok(),
         _ => theme.title(),
     };
-    top.push(Span::styled(format!(" {state} "), state_style));
+    top.push((9, Span::styled(format!(" {state} "), state_style)));
     if app.stale() {
-        top.push(Span::styled(" stale ", theme.stale()));
+        top.push((9, Span::styled(" stale ", theme.stale())));
     }
     if let Some(r) = &app.results {
         let s = &r.snapshot;
         let f = s.fraction_done().clamp(0.0, 1.0);
-        let gauge_w = 12;
+        let gauge_w = 10;
         let filled = (f * gauge_w as f64).round() as usize;
-        top.push(Span::raw(format!(
-            " [{}{}] {:>3.0}%",
-            "#".repeat(filled),
-            ".".repeat(gauge_w - filled),
-            f * 100.0
-        )));
-        let rate = s.samples_per_second();
-        top.push(Span::raw(format!("  {}/s", si(rate))));
+        top.push((
+            5,
+            Span::raw(format!(
+                " [{}{}] {:>3.0}%",
+                "#".repeat(filled),
+                ".".repeat(gauge_w - filled),
+                f * 100.0
+            )),
+        ));
+        top.push((2, Span::raw(format!(" {}/s", si(s.samples_per_second())))));
         if app.run == RunStatus::Running && f > 0.0 && f < 1.0 {
             let eta = s.elapsed.as_secs_f64() * (1.0 - f) / f;
-            top.push(Span::raw(format!("  ETA {}", duration(eta))));
+            top.push((3, Span::raw(format!(" ETA {}", duration(eta)))));
         }
         let inf = s.table.infeasible_total();
         let inf_style = if inf > 0 {
@@ -92,16 +96,32 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         } else {
             ratatui::style::Style::default()
         };
-        top.push(Span::styled(format!("  infeasible {inf}"), inf_style));
+        top.push((4, Span::styled(format!(" infeasible {inf}"), inf_style)));
         let mc = &s.study.monte_carlo;
-        top.push(Span::styled(
-            format!(
-                "  results: {} seed {} {}x{}x{}",
-                s.study.name, mc.seed, mc.positions, mc.samples, mc.replicates
+        top.push((
+            8,
+            Span::styled(
+                format!(
+                    " · results of {} seed {} {}x{}x{}",
+                    s.study.name, mc.seed, mc.positions, mc.samples, mc.replicates
+                ),
+                theme.dim(),
             ),
-            theme.dim(),
         ));
     }
+    while top.iter().map(|(_, s)| s.width()).sum::<usize>() > w {
+        let Some(i) = top
+            .iter()
+            .enumerate()
+            .filter(|(_, (p, _))| *p < 9)
+            .min_by_key(|(_, (p, _))| *p)
+            .map(|(i, _)| i)
+        else {
+            break;
+        };
+        top.remove(i);
+    }
+    let top: Vec<Span> = top.into_iter().map(|(_, s)| s).collect();
     let bottom = match &app.mode {
         Mode::Prompt { kind, buffer } => {
             let what = match kind {

@@ -1,0 +1,364 @@
+//! The explorer's state machine driven by key sequences (no terminal, no
+//! threads): inline validation, stale results and restarts, re-analysis
+//! requests, choosing and exporting, overwrite and quit confirmations.
+
+use crossterm::event::KeyCode;
+use deltatol::study::Statistic;
+use deltatol::tui::app::{App, Command, Mode, Pane, RunStatus};
+use deltatol::tui::event::{Event, WriteKind};
+use deltatol::tui::runtime::write_file;
+use deltatol::tui::setup_fields::Field;
+use deltatol::tui::testing::{app_with_results, chars, ctrl, key, snapshot, snapshot_event, study};
+
+fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
+    events.into_iter().flat_map(|e| app.update(e)).collect()
+}
+
+fn goto(app: &mut App, field: Field) {
+    let rows = app.setup_rows();
+    let (row, col) = rows
+        .iter()
+        .enumerate()
+        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
+        .expect("field on screen");
+    app.focus = Pane::Setup;
+    app.setup_row = row;
+    app.setup_col = col;
+    assert_eq!(app.setup_field(), Some(field));
+}
+
+/// Replaces the cell's text with `text` and presses Enter.
+fn edit(app: &mut App, field: Field, text: &str) -> Vec<Command> {
+    goto(app, field);
+    let mut ev = vec![key(KeyCode::Enter), ctrl('u')];
+    ev.extend(chars(text));
+    ev.push(key(KeyCode::Enter));
+    feed(app, ev)
+}
+
+/// Carries out the write commands the way the runtime does and feeds the
+/// outcome back.
+fn perform_writes(app: &mut App, commands: Vec<Command>) -> usize {
+    let mut n = 0;
+    for c in commands {
+        if let Command::Write {
+            kind,
+            path,
+            contents,
+            overwrite,
+        } = c
+        {
+            n += 1;
+            let outcome = write_file(&path, &contents, overwrite);
+            let more = app.update(Event::Written {
+                kind,
+                path,
+                outcome,
+            });
+            n += perform_writes(app, more);
+        }
+    }
+    n
+}
+
+#[test]
+fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
+    let mut app = App::new(study(3), "fixture", true);
+    let before = app.study.clone();
+
+    let cmds = edit(&mut app, Field::Positions, "0");
+    assert!(cmds.is_empty());
+    assert_eq!(app.study, before, "old value kept");
+    match &app.mode {
+        Mode::Edit { error: Some(e), .. } => {
+            assert!(e.contains("monte_carlo.positions"), "{e}");
+            assert!(e.contains("≥ 1"), "{e}");
+        }
+        m => panic!("still editing with the reason shown, got {m:?}"),
+    }
+    let (_, message) = app.message.clone().expect("a message");
+    assert!(message.contains("old value kept"), "{message}");
+
+    // Unparsable text: the parser's reason.
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    assert_eq!(app.mode, Mode::Normal);
+    edit(&mut app, Field::FactorLow(0), "abc");
+    assert!(
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("not a number")),
+        "{:?}",
+        app.mode
+    );
+    // A semantic rule of Study::validate (low == high).
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    edit(&mut app, Field::FactorLow(0), "0.05");
+    assert!(
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor[1].high")),
+        "{:?}",
+        app.mode
+    );
+    assert_eq!(app.study, before);
+    assert!(!app.unsaved());
+
+    // A valid value is taken.
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    edit(&mut app, Field::Positions, "25");
+    assert_eq!(app.mode, Mode::Normal);
+    assert_eq!(app.study.monte_carlo.positions, 25);
+    assert!(app.unsaved());
+}
+
+#[test]
+fn editing_while_running_marks_stale_and_restarts() {
+    let mut app = app_with_results(study(3), 1, 4);
+    assert_eq!(app.run, RunStatus::Running);
+    assert!(!app.stale());
+    let cmds = edit(&mut app, Field::Samples, "30");
+    assert!(app.stale(), "results came from other settings");
+    assert!(matches!(cmds.first(), Some(Command::CancelRun)), "{cmds:?}");
+    match cmds.get(1) {
+        Some(Command::StartRun { generation, study }) => {
+            assert_eq!(*generation, 2);
+            assert_eq!(study.monte_carlo.samples, 30);
+        }
+        other => panic!("restart expected, got {other:?}"),
+    }
+    // A late snapshot of the old run is ignored.
+    let old = snapshot(&study(3), 200, 2, 4);
+    app.update(snapshot_event(1, old));
+    assert_eq!(app.results.as_ref().unwrap().snapshot.round, 1);
+    assert_eq!(app.results_generation, 1);
+    // The new run's snapshot is taken and is not stale.
+    let new = snapshot(&app.study.clone(), 200, 1, 4);
+    app.update(snapshot_event(2, new));
+    assert!(!app.stale());
+
+    // Editing when idle only marks stale.
+    let mut idle = app_with_results(study(3), 4, 4);
+    assert_eq!(idle.run, RunStatus::Finished);
+    let cmds = edit(&mut idle, Field::Seed, "7");
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert!(idle.stale());
+}
+
+#[test]
+fn s_requests_a_reanalysis_off_the_ui_thread() {
+    let mut app = app_with_results(study(3), 4, 4);
+    assert_eq!(app.statistic, Statistic::Std);
+    let cmds = feed(&mut app, vec![key(KeyCode::Char('s'))]);
+    let (generation, round, table, st) = match cmds.as_slice() {
+        [
+            Command::Analyze {
+                generation,
+                round,
+                study,
+                table,
+                statistic,
+            },
+        ] => {
+            assert_eq!(
+                **study,
+                app.results
+                    .as_ref()
+                    .unwrap()
+                    .snapshot
+                    .study
+                    .as_ref()
+                    .clone()
+            );
+            (*generation, *round, table.clone(), *statistic)
+        }
+        other => panic!("one Analyze expected, got {other:?}"),
+    };
+    assert_eq!(st, Statistic::Mean);
+    // Until it is back the old analysis is shown, marked pending.
+    let (a, pending) = app.analysis().unwrap();
+    assert!(pending);
+    assert_eq!(a[0].statistic, "std");
+    let result = Ok(deltatol::tui::testing::analysis_of(&study(3), &table, st));
+    app.update(Event::Analysis {
+        generation,
+        round,
+        statistic: st,
+        result,
+    });
+    let (a, pending) = app.analysis().unwrap();
+    assert!(!pending);
+    assert_eq!(a[0].statistic, "mean");
+    // Back to std after a full cycle: the snapshot's own analysis, no request.
+    let cmds = feed(&mut app, chars("sss"));
+    assert_eq!(app.statistic, Statistic::Std);
+    assert_eq!(
+        cmds.iter()
+            .filter(|c| matches!(c, Command::Analyze { .. }))
+            .count(),
+        1,
+        "rms asked (p95 waits for it), std needs nothing: {cmds:?}"
+    );
+}
+
+#[test]
+fn choose_then_export_writes_the_configuration_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = app_with_results(study(3), 4, 4);
+    app.focus = Pane::Configs;
+    feed(
+        &mut app,
+        vec![key(KeyCode::Down), key(KeyCode::Down), key(KeyCode::Down)],
+    );
+    assert_eq!(app.selected_config(), Some(3));
+    feed(&mut app, chars("c"));
+    assert_eq!(app.chosen, Some(3));
+    feed(&mut app, chars("e"));
+    match &app.mode {
+        Mode::Prompt { kind, buffer } => {
+            assert_eq!(*kind, WriteKind::Export);
+            assert_eq!(buffer, "fixture-ab.toml");
+        }
+        m => panic!("path prompt expected, got {m:?}"),
+    }
+    let path = dir.path().join("chosen.toml");
+    let mut ev = vec![ctrl('u')];
+    ev.extend(chars(path.to_str().unwrap()));
+    ev.push(key(KeyCode::Enter));
+    let cmds = feed(&mut app, ev);
+    assert_eq!(perform_writes(&mut app, cmds), 1);
+    let text = std::fs::read_to_string(&path).expect("file written");
+    assert!(
+        text.contains("ab"),
+        "header names the configuration: {text}"
+    );
+    assert!(text.contains("seed 1"), "{text}");
+    assert!(text.contains("et std ="), "{text}");
+    let loaded = deltatol::preset::load(path.to_str().unwrap()).expect("parses");
+    assert_eq!(loaded, study(3).configuration_study(3));
+    let (_, m) = app.message.clone().unwrap();
+    assert!(m.contains("exported"), "{m}");
+}
+
+#[test]
+fn export_needs_a_chosen_configuration() {
+    let mut app = app_with_results(study(2), 4, 4);
+    let cmds = feed(&mut app, chars("e"));
+    assert!(cmds.is_empty());
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(app.message.unwrap().1.contains("choose a configuration"));
+}
+
+#[test]
+fn the_default_name_of_configuration_1_is_1() {
+    let mut app = app_with_results(study(2), 4, 4);
+    feed(&mut app, chars("ce"));
+    assert!(
+        matches!(&app.mode, Mode::Prompt { buffer, .. } if buffer == "fixture-1.toml"),
+        "{:?}",
+        app.mode
+    );
+}
+
+#[test]
+fn overwrite_is_refused_without_confirmation() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("edited.toml");
+    std::fs::write(&path, "old").unwrap();
+    let mut app = App::new(study(2), "fixture", true);
+    edit(&mut app, Field::Seed, "9");
+    let write = |app: &mut App| {
+        let mut ev = chars("w");
+        ev.push(ctrl('u'));
+        ev.extend(chars(path.to_str().unwrap()));
+        ev.push(key(KeyCode::Enter));
+        let cmds = feed(app, ev);
+        perform_writes(app, cmds)
+    };
+    write(&mut app);
+    assert_eq!(app.mode, Mode::ConfirmOverwrite);
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+    // n: nothing written.
+    let cmds = feed(&mut app, chars("n"));
+    assert!(cmds.is_empty());
+    assert_eq!(app.mode, Mode::Normal);
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+    assert!(app.unsaved());
+    // y: written, and the edits count as saved.
+    write(&mut app);
+    assert_eq!(app.mode, Mode::ConfirmOverwrite);
+    let cmds = feed(&mut app, chars("y"));
+    assert_eq!(perform_writes(&mut app, cmds), 1);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_ne!(text, "old");
+    assert_eq!(
+        deltatol::preset::load(path.to_str().unwrap()).unwrap(),
+        app.study
+    );
+    assert!(!app.unsaved());
+}
+
+#[test]
+fn quit_with_unsaved_edits_asks() {
+    let mut app = App::new(study(2), "fixture", true);
+    let cmds = feed(&mut app, chars("q"));
+    assert!(app.quit, "nothing edited: quits at once");
+    assert!(matches!(cmds.as_slice(), [Command::Quit]));
+
+    let mut app = App::new(study(2), "fixture", true);
+    edit(&mut app, Field::Seed, "5");
+    let cmds = feed(&mut app, chars("q"));
+    assert!(cmds.is_empty());
+    assert!(!app.quit);
+    assert_eq!(app.mode, Mode::ConfirmQuit);
+    feed(&mut app, chars("n"));
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(!app.quit);
+    feed(&mut app, vec![ctrl('c')]);
+    assert_eq!(app.mode, Mode::ConfirmQuit);
+    let cmds = feed(&mut app, chars("y"));
+    assert!(app.quit);
+    assert!(matches!(cmds.as_slice(), [Command::Quit]));
+}
+
+#[test]
+fn encoder_becomes_a_factor_and_factors_can_be_deleted() {
+    let mut app = App::new(study(2), "fixture", true);
+    goto(&mut app, Field::EncoderSlider);
+    feed(&mut app, chars("a"));
+    assert_eq!(app.study.factors.len(), 3);
+    let f = &app.study.factors[2];
+    assert_eq!(f.param.to_string(), "slider_encoder");
+    assert_eq!((f.low, f.high), (0.01, 0.02));
+    assert_eq!(app.setup_field(), Some(Field::FactorName(2)));
+    feed(&mut app, chars("d"));
+    assert_eq!(app.study.factors.len(), 2);
+    assert_eq!(app.study, study(2));
+    // d elsewhere explains itself.
+    goto(&mut app, Field::Seed);
+    feed(&mut app, chars("d"));
+    assert!(app.message.clone().unwrap().1.contains("factor row"));
+}
+
+#[test]
+fn choices_cycle_on_enter() {
+    let mut app = App::new(study(1), "fixture", true);
+    goto(&mut app, Field::FactorDist(0));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.study.factors[0].distribution.name(), "normal");
+    goto(&mut app, Field::CommonRandomNumbers);
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert!(!app.study.monte_carlo.common_random_numbers);
+}
+
+#[test]
+fn responses_sort_and_cancel() {
+    let mut app = app_with_results(study(3), 1, 4);
+    assert_eq!(app.response.name(), "et");
+    feed(&mut app, chars("]"));
+    assert_eq!(app.response.name(), "roll");
+    feed(&mut app, chars("1"));
+    assert_eq!(app.response.name(), "ex");
+    feed(&mut app, chars("4"));
+    // Sorting by value: the largest std is abc (all factors high).
+    feed(&mut app, chars("oo"));
+    assert_eq!(app.config_order.first(), Some(&7));
+    let cmds = feed(&mut app, chars("x"));
+    assert!(matches!(cmds.as_slice(), [Command::CancelRun]));
+    assert_eq!(app.run, RunStatus::Cancelling);
+}

@@ -1,0 +1,227 @@
+//! Rendering of every pane on fixed data with ratatui's `TestBackend`, at
+//! 80×24 and 120×40, as insta text snapshots; the "terminal too small"
+//! notice; the colour rules (16 named colours, none with no_color); and an
+//! ignored timing test of one frame with 2^10 configurations.
+
+use crossterm::event::KeyCode;
+use deltatol::tui::app::{App, Pane};
+use deltatol::tui::testing::{app_with_results, buffer_text, chars, key, study};
+use deltatol::tui::ui;
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::style::Color;
+
+fn terminal(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| ui::draw(f, app)).unwrap();
+    t
+}
+
+fn screen(app: &App, w: u16, h: u16) -> String {
+    buffer_text(terminal(app, w, h).backend().buffer())
+}
+
+fn results_app() -> App {
+    let mut app = app_with_results(study(4), 2, 4);
+    // Choose configuration `a` and put the cursor on `b`.
+    app.focus = Pane::Configs;
+    for e in [key(KeyCode::Down)]
+        .into_iter()
+        .chain(chars("c"))
+        .chain([key(KeyCode::Down)])
+    {
+        app.update(e);
+    }
+    app
+}
+
+#[test]
+fn idle_before_any_run_80x24() {
+    let app = App::new(study(3), "fixture", true);
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("press r to run"), "{s}");
+    assert!(s.contains(" idle"), "{s}");
+    insta::assert_snapshot!("idle_80x24", s);
+}
+
+#[test]
+fn results_80x24_histogram() {
+    let app = results_app();
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("Pareto: et std"), "{s}");
+    assert!(s.contains("|effect| vs Lenth ME"), "{s}");
+    assert!(s.contains("l1*"), "significant bar marked: {s}");
+    assert!(s.contains('│') || s.contains('┃'), "reference marker: {s}");
+    assert!(s.contains("Histogram: et b"), "{s}");
+    assert!(s.contains("running round 2 of 4"), "{s}");
+    assert!(s.contains("✓ a"), "chosen marked: {s}");
+    insta::assert_snapshot!("results_80x24_histogram", s);
+}
+
+#[test]
+fn results_80x24_effects_and_interactions() {
+    let mut app = results_app();
+    app.update(key(KeyCode::BackTab)); // Configs → Histogram
+    app.update(key(KeyCode::BackTab)); // → Effects
+    assert_eq!(app.focus, Pane::Effects);
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("Main effects: et std, um"), "{s}");
+    assert!(s.contains("factor"), "{s}");
+    insta::assert_snapshot!("results_80x24_effects", s);
+    app.update(key(KeyCode::Char('i')));
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("Interactions: et"), "{s}");
+    assert!(s.contains("l1×l2"), "{s}");
+    insta::assert_snapshot!("results_80x24_interactions", s);
+}
+
+#[test]
+fn results_80x24_pooled_and_angles() {
+    let mut app = results_app();
+    for e in chars("p]") {
+        app.update(e);
+    }
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("roll all 16 pooled"), "{s}");
+    assert!(s.contains("arcsec"), "{s}");
+    insta::assert_snapshot!("results_80x24_pooled_roll", s);
+}
+
+#[test]
+fn results_120x40_all_panes() {
+    let app = results_app();
+    let s = screen(&app, 120, 40);
+    for pane in [
+        "Setup:",
+        "Pareto:",
+        "Main effects:",
+        "Histogram:",
+        "Configurations:",
+    ] {
+        assert!(s.contains(pane), "{pane} missing:\n{s}");
+    }
+    insta::assert_snapshot!("results_120x40", s);
+}
+
+#[test]
+fn stale_and_editing_120x40() {
+    let mut app = results_app();
+    app.focus = Pane::Setup;
+    // Positions row: edit to an invalid value.
+    let rows = app.setup_rows();
+    app.setup_row = rows.iter().position(|r| r.label == "positions").unwrap();
+    app.setup_col = 0;
+    for e in [key(KeyCode::Enter), deltatol::tui::testing::ctrl('u')]
+        .into_iter()
+        .chain(chars("0"))
+        .chain([key(KeyCode::Enter)])
+    {
+        app.update(e);
+    }
+    let s = screen(&app, 120, 40);
+    assert!(s.contains("monte_carlo.positions"), "{s}");
+    assert!(!s.contains("stale"), "nothing changed yet: {s}");
+    insta::assert_snapshot!("invalid_edit_120x40", s);
+    for e in [key(KeyCode::Esc), key(KeyCode::Down)]
+        .into_iter()
+        .chain([key(KeyCode::Enter), deltatol::tui::testing::ctrl('u')])
+        .chain(chars("40"))
+        .chain([key(KeyCode::Enter)])
+    {
+        app.update(e);
+    }
+    assert_eq!(app.study.monte_carlo.samples, 40);
+    let s = screen(&app, 120, 40);
+    assert!(s.contains("stale"), "{s}");
+    insta::assert_snapshot!("stale_120x40", s);
+}
+
+#[test]
+fn help_overlay_80x24() {
+    let mut app = results_app();
+    app.update(key(KeyCode::Char('?')));
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("Keys"), "{s}");
+    assert!(s.contains("export the chosen configuration"), "{s}");
+    insta::assert_snapshot!("help_80x24", s);
+    app.update(key(KeyCode::Esc));
+    assert!(!screen(&app, 80, 24).contains("export the chosen configuration"));
+}
+
+#[test]
+fn export_prompt_80x24() {
+    let mut app = results_app();
+    app.update(key(KeyCode::Char('e')));
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("export to: fixture-a.toml"), "{s}");
+}
+
+#[test]
+fn too_small_is_a_notice_not_a_panic() {
+    let app = results_app();
+    let s = screen(&app, 40, 10);
+    assert!(s.contains("terminal too small"), "{s}");
+    insta::assert_snapshot!("too_small_40x10", s);
+    for (w, h) in [(1, 1), (0, 0), (59, 30), (200, 15), (60, 16)] {
+        let _ = screen(&app, w, h);
+    }
+}
+
+fn colours(t: &Terminal<TestBackend>) -> Vec<Color> {
+    t.backend()
+        .buffer()
+        .content()
+        .iter()
+        .flat_map(|c| [c.fg, c.bg])
+        .collect()
+}
+
+#[test]
+fn only_named_colours_and_none_without_colour() {
+    let mut app = results_app();
+    app.no_color = false;
+    let t = terminal(&app, 120, 40);
+    let used = colours(&t);
+    assert!(
+        used.iter().any(|c| *c == Color::Red),
+        "significant bars are red"
+    );
+    assert!(
+        used.iter()
+            .all(|c| !matches!(c, Color::Rgb(..) | Color::Indexed(_))),
+        "only the 16 named colours"
+    );
+    app.no_color = true;
+    let t = terminal(&app, 120, 40);
+    assert!(
+        colours(&t).iter().all(|c| *c == Color::Reset),
+        "no colour at all with no_color"
+    );
+}
+
+/// `cargo test --release --test tui_render -- --ignored --nocapture frame_time`
+#[test]
+#[ignore]
+fn frame_time_with_1024_configurations() {
+    let mut app = app_with_results(study(10), 2, 4);
+    assert_eq!(app.config_order.len(), 1024);
+    app.focus = Pane::Configs;
+    app.update(key(KeyCode::Char('o'))); // sorted by value
+    app.update(key(KeyCode::End));
+    let mut t = Terminal::new(TestBackend::new(120, 40)).unwrap();
+    t.draw(|f| ui::draw(f, &app)).unwrap();
+    let n = 200;
+    let start = std::time::Instant::now();
+    for i in 0..n {
+        // Force a full redraw each time: move the cursor.
+        app.update(key(if i % 2 == 0 {
+            KeyCode::Up
+        } else {
+            KeyCode::Down
+        }));
+        t.draw(|f| ui::draw(f, &app)).unwrap();
+    }
+    let per_frame = start.elapsed() / n;
+    println!("one 120x40 frame with 1024 configurations: {per_frame:?}");
+    assert!(per_frame.as_secs_f64() < 0.005, "{per_frame:?}");
+}
