@@ -1,0 +1,175 @@
+//! The explorer with the real runtime and engine: edit → run → snapshots
+//! arrive on the channel → choose → export → the exported file, run headless
+//! with `mc::engine::run`, reproduces the statistics the explorer showed for
+//! that configuration. Also the main loop on a `TestBackend`.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::{self, Receiver};
+use std::time::{Duration, Instant};
+
+use crossterm::event::KeyCode;
+use deltatol::mc::engine::{self, RunOptions};
+use deltatol::tui::app::{App, Mode, Pane, RunStatus};
+use deltatol::tui::event::Event;
+use deltatol::tui::runtime::Runtime;
+use deltatol::tui::setup_fields::Field;
+use deltatol::tui::testing::{buffer_text, chars, ctrl, key, study};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn small_study() -> deltatol::study::Study {
+    let mut s = study(3);
+    s.monte_carlo.positions = 8;
+    s.monte_carlo.samples = 50;
+    s
+}
+
+/// Feeds `events`, carrying out the commands.
+fn press(app: &mut App, rt: &mut Runtime, events: Vec<Event>) {
+    for e in events {
+        for c in app.update(e) {
+            rt.execute(c);
+        }
+    }
+}
+
+/// Applies channel events until `done(app)`, at most 60 s.
+fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&App) -> bool) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !done(app) {
+        assert!(
+            app.run != RunStatus::Failed,
+            "run failed: {:?}",
+            app.run_error
+        );
+        let left = deadline.saturating_duration_since(Instant::now());
+        let e = rx
+            .recv_timeout(left)
+            .unwrap_or_else(|_| panic!("timed out; message {:?}", app.message));
+        press(app, rt, vec![e]);
+    }
+}
+
+#[test]
+fn edit_run_export_and_the_export_reproduces_the_statistics() {
+    let (tx, rx) = mpsc::channel();
+    let mut rt = Runtime::with_options(tx, RunOptions { threads: Some(2) });
+    let mut app = App::new(small_study(), "fixture", true);
+
+    // Edit the seed (valid), then run.
+    let row = app
+        .setup_rows()
+        .iter()
+        .position(|r| r.cells.contains(&Field::Seed))
+        .unwrap();
+    app.setup_row = row;
+    let mut ev = vec![key(KeyCode::Enter), ctrl('u')];
+    ev.extend(chars("42"));
+    ev.push(key(KeyCode::Enter));
+    ev.extend(chars("r"));
+    press(&mut app, &mut rt, ev);
+    assert_eq!(app.study.monte_carlo.seed, 42);
+    assert_eq!(app.run, RunStatus::Running);
+    until(&mut app, &mut rt, &rx, |a| a.run == RunStatus::Finished);
+    assert!(app.run_error.is_none(), "{:?}", app.run_error);
+    let res = app.results.clone().unwrap();
+    assert!(!app.stale());
+    assert!(
+        !res.snapshot.analysis.is_empty(),
+        "the engine attaches the analysis"
+    );
+
+    // Choose configuration 5 (ac) and export it.
+    app.focus = Pane::Configs;
+    press(&mut app, &mut rt, vec![key(KeyCode::Down); 5]);
+    let chosen = app.selected_config().unwrap();
+    assert_eq!(chosen, 5);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ac.toml");
+    let mut ev = chars("ce");
+    ev.push(ctrl('u'));
+    ev.extend(chars(path.to_str().unwrap()));
+    ev.push(key(KeyCode::Enter));
+    press(&mut app, &mut rt, ev);
+    until(&mut app, &mut rt, &rx, |a| {
+        a.message
+            .as_ref()
+            .is_some_and(|(_, m)| m.contains("exported"))
+    });
+
+    let loaded = deltatol::preset::load(path.to_str().unwrap()).unwrap();
+    assert!(loaded.factors.is_empty());
+    assert_eq!(loaded.monte_carlo.seed, 42);
+    let cancel = AtomicBool::new(false);
+    let last = engine::run(&loaded, &RunOptions::default(), &cancel, &mut |_| {}).unwrap();
+    for (r, resp) in res.snapshot.table.responses.iter().enumerate() {
+        let shown = res.digest.summary(chosen, r).unwrap();
+        let again = last
+            .table
+            .summary(0, last.table.response_index(*resp).unwrap());
+        assert_eq!(shown.n, again.n, "{resp}");
+        assert_eq!(shown.mean, again.mean, "{resp}");
+        assert_eq!(shown.std, again.std, "{resp}");
+        assert_eq!(shown.p95, again.p95, "{resp}");
+    }
+
+    // `s` re-analyses off the UI thread and the result comes back.
+    press(&mut app, &mut rt, chars("s"));
+    until(&mut app, &mut rt, &rx, |a| {
+        a.analysis().is_some_and(|(_, p)| !p)
+    });
+    assert_eq!(app.analysis().unwrap().0[0].statistic, "mean");
+}
+
+#[test]
+fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
+    let (tx, rx) = mpsc::channel();
+    let mut rt = Runtime::with_options(tx, RunOptions { threads: Some(1) });
+    let mut s = small_study();
+    s.monte_carlo.positions = 200;
+    let mut app = App::new(s, "fixture", true);
+    press(&mut app, &mut rt, chars("r"));
+    until(&mut app, &mut rt, &rx, |a| a.results.is_some());
+    assert_eq!(app.generation, 1);
+    // Edit the positions while running: generation 2.
+    app.setup_row = app
+        .setup_rows()
+        .iter()
+        .position(|r| r.cells.contains(&Field::Positions))
+        .unwrap();
+    let mut ev = vec![key(KeyCode::Enter), ctrl('u')];
+    ev.extend(chars("16"));
+    ev.push(key(KeyCode::Enter));
+    press(&mut app, &mut rt, ev);
+    assert_eq!(app.generation, 2);
+    assert!(app.stale());
+    until(&mut app, &mut rt, &rx, |a| {
+        a.run == RunStatus::Finished && a.results_generation == 2
+    });
+    assert!(!app.stale());
+    assert_eq!(
+        app.results.unwrap().snapshot.study.monte_carlo.positions,
+        16
+    );
+}
+
+#[test]
+fn main_loop_draws_runs_and_quits_on_a_test_backend() {
+    let (tx, rx) = mpsc::channel();
+    let mut rt = Runtime::with_options(tx.clone(), RunOptions { threads: Some(1) });
+    let mut app = App::new(small_study(), "fixture", true);
+    let mut term = Terminal::new(TestBackend::new(100, 32)).unwrap();
+    // r, then q once the run is done: sent from another thread.
+    let keys = std::thread::spawn(move || {
+        tx.send(key(KeyCode::Char('r'))).unwrap();
+        std::thread::sleep(Duration::from_secs(3));
+        tx.send(key(KeyCode::Char('q'))).unwrap();
+    });
+    deltatol::tui::run_loop(&mut term, &mut app, &rx, |c| rt.execute(c)).unwrap();
+    keys.join().unwrap();
+    assert!(app.quit);
+    assert_eq!(app.mode, Mode::Normal);
+    let s = buffer_text(term.backend().buffer());
+    assert!(s.contains("Pareto: et std"), "{s}");
+    assert!(s.contains('█'), "bars drawn: {s}");
+}

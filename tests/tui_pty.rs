@@ -1,0 +1,150 @@
+//! End to end: the real `deltatol` binary in a pseudo-terminal (100×32)
+//! read through a vt100 parser. Press `r`, wait for Pareto bars, choose a
+//! configuration, export it to the default path in a temporary working
+//! directory, quit, and check the file parses and the terminal was restored
+//! (alternate screen left, cursor shown).
+
+use std::io::{Read, Write};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use portable_pty::{CommandBuilder, PtySize, native_pty_system};
+
+struct Screen {
+    parser: Arc<Mutex<vt100::Parser>>,
+    raw: Arc<Mutex<Vec<u8>>>,
+}
+
+impl Screen {
+    fn text(&self) -> String {
+        self.parser.lock().unwrap().screen().contents()
+    }
+    fn wait_for(&self, what: &str, pred: impl Fn(&str) -> bool, secs: u64) -> String {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        loop {
+            let t = self.text();
+            if pred(&t) {
+                return t;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "timed out waiting for {what}:\n{t}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+#[test]
+fn run_export_and_quit_in_a_pty() {
+    let dir = tempfile::tempdir().unwrap();
+    let pty = native_pty_system()
+        .openpty(PtySize {
+            rows: 32,
+            cols: 100,
+            pixel_width: 0,
+            pixel_height: 0,
+        })
+        .unwrap();
+    let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_deltatol"));
+    cmd.args(["tui", "thesis"]);
+    cmd.cwd(dir.path());
+    cmd.env("TERM", "xterm-256color");
+    cmd.env_remove("NO_COLOR");
+    let mut child = pty.slave.spawn_command(cmd).unwrap();
+    drop(pty.slave);
+    let mut reader = pty.master.try_clone_reader().unwrap();
+    let mut writer = pty.master.take_writer().unwrap();
+
+    let screen = Screen {
+        parser: Arc::new(Mutex::new(vt100::Parser::new(
+            std::num::NonZeroU16::new(32).unwrap(),
+            std::num::NonZeroU16::new(100).unwrap(),
+            0,
+        ))),
+        raw: Arc::new(Mutex::new(Vec::new())),
+    };
+    let (parser, raw) = (Arc::clone(&screen.parser), Arc::clone(&screen.raw));
+    let pump = std::thread::spawn(move || {
+        let mut buf = [0u8; 8192];
+        loop {
+            match reader.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    parser.lock().unwrap().process(&buf[..n]);
+                    raw.lock().unwrap().extend_from_slice(&buf[..n]);
+                }
+            }
+        }
+    });
+    let mut send = |s: &str| {
+        writer.write_all(s.as_bytes()).unwrap();
+        writer.flush().unwrap();
+    };
+
+    screen.wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    assert!(screen.parser.lock().unwrap().screen().alternate_screen());
+    send("r");
+    screen.wait_for(
+        "Pareto bars",
+        |t| t.contains("Pareto: et std") && t.lines().any(|l| l.contains("██")),
+        20,
+    );
+    // Configurations pane: Shift-Tab from Setup; choose the second row (a).
+    send("\x1b[Z");
+    send("j");
+    send("c");
+    screen.wait_for("chosen", |t| t.contains("chose configuration a"), 5);
+    send("e");
+    screen.wait_for(
+        "the path prompt",
+        |t| t.contains("export to: thesis-a.toml"),
+        5,
+    );
+    send("\r");
+    screen.wait_for("exported", |t| t.contains("exported thesis-a.toml"), 10);
+    send("q");
+    // No edits: q quits at once; answer a prompt if one shows anyway.
+    std::thread::sleep(Duration::from_millis(300));
+    if screen.text().contains("quit anyway") {
+        send("y");
+    }
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "did not exit:\n{}",
+            screen.text()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    drop(pty.master);
+    let _ = pump.join();
+    assert!(status.success(), "{status:?}");
+
+    let parser = screen.parser.lock().unwrap();
+    assert!(!parser.screen().alternate_screen(), "alternate screen left");
+    assert!(!parser.screen().hide_cursor(), "cursor shown again");
+    let raw = screen.raw.lock().unwrap();
+    let raw = String::from_utf8_lossy(&raw);
+    assert!(
+        raw.contains("\x1b[?1049l"),
+        "leave-alternate-screen sequence seen"
+    );
+    assert!(!raw.contains("\x1b[?1000h"), "no mouse capture");
+    assert!(
+        !raw.contains("38;2;") && !raw.contains("38;5;"),
+        "no RGB or indexed colours"
+    );
+
+    let path = dir.path().join("thesis-a.toml");
+    let text = std::fs::read_to_string(&path).expect("exported file");
+    assert!(text.contains("Configuration a of `thesis`"), "{text}");
+    let study = deltatol::preset::load(path.to_str().unwrap()).expect("parses");
+    assert!(study.factors.is_empty());
+    let thesis = deltatol::preset::load("thesis").unwrap();
+    assert_eq!(study, thesis.configuration_study(1));
+}
