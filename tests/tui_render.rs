@@ -182,10 +182,7 @@ fn only_named_colours_and_none_without_colour() {
     app.no_color = false;
     let t = terminal(&app, 120, 40);
     let used = colours(&t);
-    assert!(
-        used.iter().any(|c| *c == Color::Red),
-        "significant bars are red"
-    );
+    assert!(used.contains(&Color::Red), "significant bars are red");
     assert!(
         used.iter()
             .all(|c| !matches!(c, Color::Rgb(..) | Color::Indexed(_))),
