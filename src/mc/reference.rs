@@ -12,6 +12,7 @@ use crate::mc::stats::{BINS, slot};
 use crate::study::Study;
 
 /// Runs the whole study sample by sample (slow; for tests).
+#[allow(clippy::needless_range_loop)] // indices mirror the formulas
 pub fn run(study: &Study) -> StatsTable {
     let plan = Plan::new(study);
     let ranges = pilot_ranges(&plan);
@@ -26,7 +27,7 @@ pub fn run(study: &Study) -> StatsTable {
     for rep in 0..plan.replicates {
         for pos in 0..plan.positions {
             for config in 0..plan.configs {
-                let key = (!plan.common_random_numbers).then_some(config);
+                let key = (!plan.common_random_numbers).then(|| plan.config_keys[config]);
                 let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, key);
                 let target = sampling::target(
                     &mut rng,
