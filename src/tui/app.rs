@@ -446,6 +446,12 @@ impl App {
         }
         if snapshot.state != RunState::Running {
             self.run = RunStatus::Finished;
+            self.set_info(format!(
+                "run {generation} {}: {} samples in {:.1} s",
+                snapshot.state.name(),
+                snapshot.samples_done,
+                snapshot.elapsed.as_secs_f64()
+            ));
         }
         self.results = Some(Results { snapshot, digest });
         self.results_generation = generation;

@@ -16,10 +16,7 @@ use crate::tui::app::{App, Pane};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let n = app.config_order.len();
-    let title = format!(
-        "Configurations: {n}, sort {} (o), c choose",
-        app.sort.name()
-    );
+    let title = format!("Configurations: {n}, sort {}", app.sort.name());
     let block = pane_block(title, Pane::Configs, app, theme);
     let inner = block.inner(area);
     frame.render_widget(block, area);
@@ -33,20 +30,18 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let w = inner.width as usize;
     let label_w = k.clamp(5, 12);
     let levels_w = k.clamp(6, 12);
-    let value_w = 10;
+    let value_title = format!(
+        "{}({}) {}",
+        app.statistic,
+        app.response,
+        app.response.unit()
+    );
+    let value_w = value_title.chars().count().max(10);
     let header = format!(
         "  {} {} {} check",
         pad("label", label_w),
         pad("levels", levels_w),
-        rpad(
-            &format!(
-                "{}({}) {}",
-                app.statistic,
-                app.response,
-                app.response.unit()
-            ),
-            value_w.max(8)
-        ),
+        rpad(&value_title, value_w),
     );
     let mut lines = vec![Line::styled(pad(&header, w), theme.header())];
     let rows = (inner.height as usize).saturating_sub(1);
@@ -66,7 +61,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             "{mark}{} {} {} ",
             pad(&treatment_label(c, k), label_w),
             pad(&levels, levels_w),
-            rpad(&num(app.config_value(c)), value_w.max(8)),
+            rpad(&num(app.config_value(c)), value_w),
         );
         let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
             Some(true) => ("pass", theme.ok()),

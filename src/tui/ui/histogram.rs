@@ -48,25 +48,20 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let unit = app.response.unit();
     let w = inner.width as usize;
+    let stats = format!("mean {} std {} p95 {}", num(s.mean), num(s.std), num(s.p95));
+    let with_unit = format!("{stats} {unit}");
+    let interval = format!("95%: [{}, {}] {unit}", num(s.ci95.0), num(s.ci95.1));
+    let with_n = format!("{interval}  n={}", s.n);
+    let fit = |long: String, short: String| {
+        if long.chars().count() <= w {
+            long
+        } else {
+            short
+        }
+    };
     let mut lines = vec![
-        Line::raw(pad(
-            &format!(
-                "mean {} std {} p95 {} {unit}",
-                num(s.mean),
-                num(s.std),
-                num(s.p95)
-            ),
-            w,
-        )),
-        Line::raw(pad(
-            &format!(
-                "95%: [{}, {}] {unit}  n={}",
-                num(s.ci95.0),
-                num(s.ci95.1),
-                s.n
-            ),
-            w,
-        )),
+        Line::raw(pad(&fit(with_unit, stats), w)),
+        Line::raw(pad(&fit(with_n, interval), w)),
     ];
     let chart_h = (inner.height as usize).saturating_sub(lines.len() + 1);
     if s.n == 0 || chart_h == 0 {
@@ -74,9 +69,22 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         frame.render_widget(Paragraph::new(lines), inner);
         return;
     }
-    lines.extend(chart(&h, w, chart_h, theme));
-    let lo = num(h.lo);
-    let hi = num(h.hi);
+    // Only the occupied bins: the engine's ranges are wider than the data.
+    let first = h.bins.iter().position(|c| *c > 0).unwrap_or(0);
+    let last = h
+        .bins
+        .iter()
+        .rposition(|c| *c > 0)
+        .unwrap_or(h.bins.len().saturating_sub(1));
+    let bw = h.bin_width();
+    let window: &[u64] = if h.bins.is_empty() {
+        &[]
+    } else {
+        &h.bins[first..=last.max(first)]
+    };
+    lines.extend(chart(window, w, chart_h, theme));
+    let lo = num(h.lo + first as f64 * bw);
+    let hi = num(h.lo + (last + 1) as f64 * bw);
     let mut axis = format!("{lo}{}", rpad(&hi, w.saturating_sub(lo.chars().count())));
     if h.under + h.over > 0 {
         let tails = format!(" ‹{} {}›", h.under, h.over);
@@ -95,18 +103,19 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// Column heights of the histogram's bins re-binned onto `width` columns,
+/// Column heights of `bins` re-binned onto `width` columns,
 /// drawn `height` lines tall with eighth blocks.
-fn chart(h: &Histogram, width: usize, height: usize, theme: &Theme) -> Vec<Line<'static>> {
-    let n = h.bins.len();
+fn chart(bins: &[u64], width: usize, height: usize, theme: &Theme) -> Vec<Line<'static>> {
+    let n = bins.len();
     if width == 0 || n == 0 {
         return Vec::new();
     }
     let cols: Vec<u64> = (0..width)
         .map(|j| {
-            let a = j * n / width;
+            // Fewer bins than columns: each bin spans several columns.
+            let a = (j * n / width).min(n - 1);
             let b = ((j + 1) * n / width).max(a + 1).min(n);
-            h.bins[a..b].iter().sum()
+            bins[a..b].iter().sum()
         })
         .collect();
     let max = cols.iter().copied().max().unwrap_or(0).max(1) as f64;

@@ -54,10 +54,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let mut lines = Vec::new();
     let (value_label, ref_label) = kind_labels(&a.pareto.kind);
-    let mut head = vec![Span::raw(format!(
-        "{value_label} vs {ref_label} {}",
-        a.pareto.reference.map_or("—".into(), num)
-    ))];
+    let significant = a.pareto.bars.iter().filter(|b| b.significant).count();
+    let mut head = vec![Span::raw(match a.pareto.reference {
+        Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", num(r)),
+        None => format!("{value_label}, no reference line ({significant} *)"),
+    })];
     if pending {
         head.push(Span::styled(
             format!(" (re-analysing on {}…)", app.statistic),
@@ -84,13 +85,19 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
         out.push(Line::styled("no terms", theme.dim()));
         return out;
     }
+    let shown = if p.bars.len() > rows {
+        rows - 1
+    } else {
+        p.bars.len()
+    };
     let term_w = p
         .bars
         .iter()
-        .map(|b| b.term.chars().count())
+        .take(shown)
+        .map(|b| b.term.chars().count() + usize::from(b.significant))
         .max()
         .unwrap_or(1)
-        .clamp(2, 12)
+        .clamp(2, 14)
         + 1;
     let value_w = 8;
     let bar_w = width.saturating_sub(term_w + value_w + 1).max(1);
@@ -110,11 +117,6 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
     };
     // Reference marker column (the last column when it equals the maximum).
     let ref_col = p.reference.map(|r| scale(r).min(bar_w - 1));
-    let shown = if p.bars.len() > rows {
-        rows - 1
-    } else {
-        p.bars.len()
-    };
     for b in p.bars.iter().take(shown) {
         let len = scale(b.value);
         let mut spans = Vec::new();

@@ -80,8 +80,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .max()
         .unwrap_or(9)
         .clamp(9, 18);
-    let num_w = 7;
-    let narrow = 2 + name_w + 1 + param_w + 1 + 2 * (num_w + 1) + 10 > width;
+    // Wide: full distribution names; narrow: 4 letters and tighter numbers.
+    let narrow = 2 + name_w + 1 + param_w + 1 + 2 * 8 + 10 > width;
+    let num_w = if narrow { 6 } else { 7 };
 
     let mut lines = Vec::with_capacity(h);
     for (i, row) in rows.iter().enumerate().skip(offset).take(h) {

@@ -102,8 +102,16 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             8,
             Span::styled(
                 format!(
-                    " · results of {} seed {} {}x{}x{}",
-                    s.study.name, mc.seed, mc.positions, mc.samples, mc.replicates
+                    " · {} seed {} {}x{}{}",
+                    s.study.name,
+                    mc.seed,
+                    mc.positions,
+                    mc.samples,
+                    if mc.replicates > 1 {
+                        format!("x{}", mc.replicates)
+                    } else {
+                        String::new()
+                    }
                 ),
                 theme.dim(),
             ),
