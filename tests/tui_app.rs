@@ -362,3 +362,38 @@ fn responses_sort_and_cancel() {
     assert!(matches!(cmds.as_slice(), [Command::CancelRun]));
     assert_eq!(app.run, RunStatus::Cancelling);
 }
+
+#[test]
+fn the_digest_matches_the_table_and_the_checks() {
+    let app = app_with_results(study(3), 4, 4);
+    let r = app.results.as_ref().unwrap();
+    let et = r
+        .snapshot
+        .table
+        .response_index(deltatol::study::Response::Et)
+        .unwrap();
+    for c in 0..8 {
+        let s = r.digest.summary(c, et).unwrap();
+        assert_eq!(*s, r.snapshot.table.summary(c, et));
+        // The fixture's check: et std <= 7 um.
+        assert_eq!(r.digest.pass[c], Some(s.std <= 7.0), "config {c}");
+    }
+    assert!(r.digest.pass.contains(&Some(true)) && r.digest.pass.contains(&Some(false)));
+    let (pooled, hist) = &r.digest.pooled[et];
+    assert_eq!(pooled.n, 8 * 200);
+    assert_eq!(hist.total(), 8 * 200);
+}
+
+#[test]
+fn ctrl_c_while_editing_leaves_the_editor_and_asks_to_quit() {
+    let mut app = App::new(study(2), "fixture", true);
+    edit(&mut app, Field::Seed, "3");
+    goto(&mut app, Field::Samples);
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert!(matches!(app.mode, Mode::Edit { .. }));
+    feed(&mut app, vec![ctrl('c')]);
+    assert_eq!(app.mode, Mode::ConfirmQuit);
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(!app.quit);
+}

@@ -35,9 +35,16 @@ impl Screen {
     }
 }
 
-#[test]
-fn run_export_and_quit_in_a_pty() {
-    let dir = tempfile::tempdir().unwrap();
+struct Session {
+    screen: Screen,
+    child: Box<dyn portable_pty::Child + Send + Sync>,
+    writer: Box<dyn Write + Send>,
+    master: Box<dyn portable_pty::MasterPty + Send>,
+    pump: std::thread::JoinHandle<()>,
+}
+
+/// Starts `deltatol args...` in a 100×32 pty in `cwd`.
+fn start(args: &[&str], cwd: &std::path::Path, no_color: bool) -> Session {
     let pty = native_pty_system()
         .openpty(PtySize {
             rows: 32,
@@ -47,15 +54,18 @@ fn run_export_and_quit_in_a_pty() {
         })
         .unwrap();
     let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_deltatol"));
-    cmd.args(["tui", "thesis"]);
-    cmd.cwd(dir.path());
+    cmd.args(args);
+    cmd.cwd(cwd);
     cmd.env("TERM", "xterm-256color");
-    cmd.env_remove("NO_COLOR");
-    let mut child = pty.slave.spawn_command(cmd).unwrap();
+    if no_color {
+        cmd.env("NO_COLOR", "1");
+    } else {
+        cmd.env_remove("NO_COLOR");
+    }
+    let child = pty.slave.spawn_command(cmd).unwrap();
     drop(pty.slave);
     let mut reader = pty.master.try_clone_reader().unwrap();
-    let mut writer = pty.master.take_writer().unwrap();
-
+    let writer = pty.master.take_writer().unwrap();
     let screen = Screen {
         parser: Arc::new(Mutex::new(vt100::Parser::new(
             std::num::NonZeroU16::new(32).unwrap(),
@@ -77,52 +87,97 @@ fn run_export_and_quit_in_a_pty() {
             }
         }
     });
-    let mut send = |s: &str| {
-        writer.write_all(s.as_bytes()).unwrap();
-        writer.flush().unwrap();
-    };
+    Session {
+        screen,
+        child,
+        writer,
+        master: pty.master,
+        pump,
+    }
+}
 
-    screen.wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
-    assert!(screen.parser.lock().unwrap().screen().alternate_screen());
-    send("r");
-    screen.wait_for(
+impl Session {
+    fn send(&mut self, s: &str) {
+        self.writer.write_all(s.as_bytes()).unwrap();
+        self.writer.flush().unwrap();
+    }
+
+    /// Waits (≤ 10 s) for the exit; returns the raw output.
+    fn finish(mut self) -> (portable_pty::ExitStatus, Screen) {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let status = loop {
+            if let Some(s) = self.child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "did not exit:\n{}",
+                self.screen.text()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        drop(self.writer);
+        drop(self.master);
+        let _ = self.pump.join();
+        (status, self.screen)
+    }
+}
+
+#[test]
+fn no_color_means_no_colour_escapes() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = start(&["tui", "thesis"], dir.path(), true);
+    s.screen
+        .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    s.send("q");
+    let (status, screen) = s.finish();
+    assert!(status.success(), "{status:?}");
+    let raw = screen.raw.lock().unwrap();
+    let raw = String::from_utf8_lossy(&raw);
+    for sgr in ["38;5;", "48;5;", "38;2;", "48;2;"] {
+        assert!(!raw.contains(sgr), "colour escape {sgr:?} with NO_COLOR");
+    }
+    assert!(raw.contains("\x1b[?1049l"), "alternate screen left");
+}
+
+#[test]
+fn run_export_and_quit_in_a_pty() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = start(&["tui", "thesis"], dir.path(), false);
+    s.screen
+        .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    assert!(s.screen.parser.lock().unwrap().screen().alternate_screen());
+    s.send("r");
+    s.screen.wait_for(
         "Pareto bars",
         |t| t.contains("Pareto: et std") && t.lines().any(|l| l.contains("██")),
         20,
     );
+    // Let the run finish so its "done" message cannot hide the next ones.
+    s.screen
+        .wait_for("the run to finish", |t| t.contains("run 1 done"), 60);
     // Configurations pane: Shift-Tab from Setup; choose the second row (a).
-    send("\x1b[Z");
-    send("j");
-    send("c");
-    screen.wait_for("chosen", |t| t.contains("chose configuration a"), 5);
-    send("e");
-    screen.wait_for(
+    s.send("\x1b[Z");
+    s.send("j");
+    s.send("c");
+    s.screen
+        .wait_for("chosen", |t| t.contains("chose configuration a"), 5);
+    s.send("e");
+    s.screen.wait_for(
         "the path prompt",
         |t| t.contains("export to: thesis-a.toml"),
         5,
     );
-    send("\r");
-    screen.wait_for("exported", |t| t.contains("exported thesis-a.toml"), 10);
-    send("q");
-    // No edits: q quits at once; answer a prompt if one shows anyway.
+    s.send("\r");
+    s.screen
+        .wait_for("exported", |t| t.contains("exported thesis-a.toml"), 10);
+    s.send("q");
+    // No edits: q quits at once; answer the prompt if one shows anyway.
     std::thread::sleep(Duration::from_millis(300));
-    if screen.text().contains("quit anyway") {
-        send("y");
+    if s.screen.text().contains("quit anyway") {
+        s.send("y");
     }
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "did not exit:\n{}",
-            screen.text()
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    drop(pty.master);
-    let _ = pump.join();
+    let (status, screen) = s.finish();
     assert!(status.success(), "{status:?}");
 
     let parser = screen.parser.lock().unwrap();
@@ -136,9 +191,19 @@ fn run_export_and_quit_in_a_pty() {
     );
     assert!(!raw.contains("\x1b[?1000h"), "no mouse capture");
     assert!(
-        !raw.contains("38;2;") && !raw.contains("38;5;"),
-        "no RGB or indexed colours"
+        !raw.contains("38;2;") && !raw.contains("48;2;"),
+        "no RGB colours"
     );
+    // crossterm writes even the 16 named colours as `38;5;N`: N must be < 16.
+    for prefix in ["38;5;", "48;5;"] {
+        for (i, _) in raw.match_indices(prefix) {
+            let n: String = raw[i + prefix.len()..]
+                .chars()
+                .take_while(|c| c.is_ascii_digit())
+                .collect();
+            assert!(n.parse::<u32>().unwrap() < 16, "colour index {n}");
+        }
+    }
 
     let path = dir.path().join("thesis-a.toml");
     let text = std::fs::read_to_string(&path).expect("exported file");

@@ -778,7 +778,19 @@ impl App {
                 }
             }
             Pane::Effects => {
-                self.effects_scroll = (self.effects_scroll as isize + dy).max(0) as usize;
+                let len = self
+                    .analysis()
+                    .and_then(|(a, _)| a.get(self.response_index()))
+                    .map_or(0, |a| {
+                        if self.interactions {
+                            a.interactions.len()
+                        } else {
+                            a.main_effects.len()
+                        }
+                    });
+                self.effects_scroll = (self.effects_scroll as isize + dy)
+                    .clamp(0, len.saturating_sub(1) as isize)
+                    as usize;
             }
             Pane::Pareto => {
                 if dx != 0 {
@@ -904,7 +916,7 @@ impl App {
             _ if is_ctrl(&key, 'u') => buffer.clear(),
             _ if is_ctrl(&key, 'c') => {
                 self.mode = Mode::Normal;
-                return;
+                return self.ask_quit(out);
             }
             _ => match key_char(&key) {
                 Some(c) => buffer.push(c),
@@ -947,7 +959,7 @@ impl App {
             _ if is_ctrl(&key, 'u') => buffer.clear(),
             _ if is_ctrl(&key, 'c') => {
                 self.mode = Mode::Normal;
-                return;
+                return self.ask_quit(out);
             }
             _ => match key_char(&key) {
                 Some(c) => buffer.push(c),
