@@ -272,7 +272,19 @@ fn overwrite_is_refused_without_confirmation() {
     };
     write(&mut app);
     assert_eq!(app.mode, Mode::ConfirmOverwrite);
+    assert!(
+        app.question()
+            .unwrap()
+            .contains("exists: overwrite it? (y/n)")
+    );
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+    // A snapshot arriving meanwhile does not hide the question.
+    app.update(snapshot_event(
+        app.generation,
+        snapshot(&app.study.clone(), 10, 1, 1),
+    ));
+    assert_eq!(app.mode, Mode::ConfirmOverwrite);
+    assert!(app.question().is_some());
     // n: nothing written.
     let cmds = feed(&mut app, chars("n"));
     assert!(cmds.is_empty());
@@ -306,6 +318,7 @@ fn quit_with_unsaved_edits_asks() {
     assert!(cmds.is_empty());
     assert!(!app.quit);
     assert_eq!(app.mode, Mode::ConfirmQuit);
+    assert!(app.question().unwrap().contains("quit anyway"));
     feed(&mut app, chars("n"));
     assert_eq!(app.mode, Mode::Normal);
     assert!(!app.quit);

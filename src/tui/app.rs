@@ -363,6 +363,18 @@ impl App {
         fields::rows(&self.study)
     }
 
+    /// The y/n question of a confirmation mode.
+    pub fn question(&self) -> Option<String> {
+        match self.mode {
+            Mode::ConfirmOverwrite => Some(match &self.pending_write {
+                Some(p) => format!("{} exists: overwrite it? (y/n)", p.path.display()),
+                None => "the file exists: overwrite it? (y/n)".into(),
+            }),
+            Mode::ConfirmQuit => Some("unsaved edits (w writes them): quit anyway? (y/n)".into()),
+            _ => None,
+        }
+    }
+
     /// The setup cell under the cursor.
     pub fn setup_field(&self) -> Option<Field> {
         let rows = self.setup_rows();
@@ -564,7 +576,14 @@ impl App {
                 {
                     self.saved = study;
                 }
+                let partial = self
+                    .results
+                    .as_ref()
+                    .is_some_and(|r| r.snapshot.is_partial());
                 let what = match kind {
+                    WriteKind::Export if partial => {
+                        "exported (from partial results: a full run may differ)"
+                    }
                     WriteKind::Export => "exported",
                     WriteKind::Preset => "wrote the edited preset to",
                 };
@@ -573,7 +592,7 @@ impl App {
             }
             WriteOutcome::Exists => {
                 self.mode = Mode::ConfirmOverwrite;
-                self.set_info(format!("{} exists: overwrite? (y/n)", path.display()));
+                self.message = None;
             }
             WriteOutcome::Failed(e) => {
                 self.pending_write = None;
@@ -638,7 +657,7 @@ impl App {
     fn ask_quit(&mut self, out: &mut Vec<Command>) {
         if self.unsaved() {
             self.mode = Mode::ConfirmQuit;
-            self.set_info("unsaved edits (w writes them): quit anyway? (y/n)");
+            self.message = None;
         } else {
             self.quit = true;
             out.push(Command::Quit);

@@ -76,7 +76,20 @@ pub fn rows(study: &Study) -> Vec<Row> {
             ],
         ));
     }
-    out.push(section("Encoders ± (a: make it a factor)"));
+    let varied = |p: Param| study.factors.iter().find(|f| f.param.conflicts_with(p));
+    let note = match (
+        varied(Param::SliderEncoder(None)),
+        varied(Param::WristEncoder(None)),
+    ) {
+        (None, None) => "a: make one a factor".to_string(),
+        (s, w) => s
+            .into_iter()
+            .chain(w)
+            .map(|f| format!("{} varies {}", f.name, f.param))
+            .collect::<Vec<_>>()
+            .join(", "),
+    };
+    out.push(section(format!("Encoders ± ({note})")));
     out.push(row("slider mm", vec![Field::EncoderSlider]));
     out.push(row("wrist deg", vec![Field::EncoderWrist]));
     if !study.tolerances.is_empty() {

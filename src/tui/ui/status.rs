@@ -143,13 +143,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             ])
         }
         Mode::ConfirmOverwrite | Mode::ConfirmQuit => Line::styled(
-            pad(
-                &format!(
-                    " {}",
-                    app.message.as_ref().map_or("(y/n)", |(_, m)| m.as_str())
-                ),
-                w,
-            ),
+            pad(&format!(" {}", app.question().unwrap_or_default()), w),
             theme.stale(),
         ),
         Mode::Edit { .. } => Line::styled(
