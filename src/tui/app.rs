@@ -226,6 +226,39 @@ fn is_ctrl(key: &KeyEvent, c: char) -> bool {
     key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char(c)
 }
 
+/// What a key does to a one-line editor (cell editor and path prompt).
+enum Line {
+    Changed,
+    Unchanged,
+    Submit,
+    Cancel,
+    /// Ctrl-C: leave the editor and ask to quit.
+    Interrupt,
+}
+
+fn edit_line(key: &KeyEvent, buffer: &mut String) -> Line {
+    match key.code {
+        KeyCode::Esc => Line::Cancel,
+        KeyCode::Enter => Line::Submit,
+        KeyCode::Backspace => {
+            buffer.pop();
+            Line::Changed
+        }
+        _ if is_ctrl(key, 'c') => Line::Interrupt,
+        _ if is_ctrl(key, 'u') => {
+            buffer.clear();
+            Line::Changed
+        }
+        _ => match key_char(key) {
+            Some(c) => {
+                buffer.push(c);
+                Line::Changed
+            }
+            None => Line::Unchanged,
+        },
+    }
+}
+
 /// `thesis` → `thesis`; `dir/my-study.toml` → `my-study`.
 pub fn preset_stem(source: &str) -> String {
     let stem = Path::new(source)
@@ -910,43 +943,34 @@ impl App {
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {
-        match key.code {
-            KeyCode::Esc => {
+        match edit_line(&key, &mut buffer) {
+            Line::Cancel => {
                 self.mode = Mode::Normal;
                 self.message = None;
-                return;
             }
-            KeyCode::Enter => {
-                match self.commit(field, &buffer, out) {
-                    None => self.mode = Mode::Normal,
-                    Some(e) => {
-                        self.mode = Mode::Edit {
-                            field,
-                            buffer,
-                            error: Some(e),
-                        }
+            Line::Interrupt => {
+                self.mode = Mode::Normal;
+                self.ask_quit(out);
+            }
+            Line::Submit => match self.commit(field, &buffer, out) {
+                None => self.mode = Mode::Normal,
+                Some(e) => {
+                    self.mode = Mode::Edit {
+                        field,
+                        buffer,
+                        error: Some(e),
                     }
                 }
-                return;
-            }
-            KeyCode::Backspace => {
-                buffer.pop();
-            }
-            _ if is_ctrl(&key, 'u') => buffer.clear(),
-            _ if is_ctrl(&key, 'c') => {
-                self.mode = Mode::Normal;
-                return self.ask_quit(out);
-            }
-            _ => match key_char(&key) {
-                Some(c) => buffer.push(c),
-                None => return,
             },
+            Line::Changed => {
+                self.mode = Mode::Edit {
+                    field,
+                    buffer,
+                    error: None,
+                }
+            }
+            Line::Unchanged => {}
         }
-        self.mode = Mode::Edit {
-            field,
-            buffer,
-            error: None,
-        };
     }
 
     fn on_prompt_key(
@@ -956,13 +980,16 @@ impl App {
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {
-        match key.code {
-            KeyCode::Esc => {
+        match edit_line(&key, &mut buffer) {
+            Line::Cancel => {
                 self.mode = Mode::Normal;
                 self.set_info("not written");
-                return;
             }
-            KeyCode::Enter => {
+            Line::Interrupt => {
+                self.mode = Mode::Normal;
+                self.ask_quit(out);
+            }
+            Line::Submit => {
                 let path = buffer.trim();
                 if path.is_empty() {
                     self.set_error("type a file name");
@@ -970,22 +997,10 @@ impl App {
                 }
                 self.mode = Mode::Normal;
                 self.write(kind, PathBuf::from(path), out);
-                return;
             }
-            KeyCode::Backspace => {
-                buffer.pop();
-            }
-            _ if is_ctrl(&key, 'u') => buffer.clear(),
-            _ if is_ctrl(&key, 'c') => {
-                self.mode = Mode::Normal;
-                return self.ask_quit(out);
-            }
-            _ => match key_char(&key) {
-                Some(c) => buffer.push(c),
-                None => return,
-            },
+            Line::Changed => self.mode = Mode::Prompt { kind, buffer },
+            Line::Unchanged => {}
         }
-        self.mode = Mode::Prompt { kind, buffer };
     }
 
     fn start_run(&mut self, out: &mut Vec<Command>) {
