@@ -410,3 +410,25 @@ fn ctrl_c_while_editing_leaves_the_editor_and_asks_to_quit() {
     assert_eq!(app.mode, Mode::Normal);
     assert!(!app.quit);
 }
+
+#[test]
+fn a_stale_export_writes_the_settings_the_results_came_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = app_with_results(study(2), 4, 4);
+    edit(&mut app, Field::Seed, "77");
+    assert!(app.stale());
+    app.focus = Pane::Configs;
+    let path = dir.path().join("x.toml");
+    let mut ev = vec![key(KeyCode::Down)];
+    ev.extend(chars("ce"));
+    ev.push(ctrl('u'));
+    ev.extend(chars(path.to_str().unwrap()));
+    ev.push(key(KeyCode::Enter));
+    let cmds = feed(&mut app, ev);
+    assert_eq!(perform_writes(&mut app, cmds), 1);
+    let loaded = deltatol::preset::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(loaded, study(2).configuration_study(1));
+    assert_eq!(loaded.monte_carlo.seed, 1, "not the edited seed");
+    let (_, m) = app.message.clone().unwrap();
+    assert!(m.contains("not the newer edits"), "{m}");
+}

@@ -613,14 +613,19 @@ impl App {
                     .results
                     .as_ref()
                     .is_some_and(|r| r.snapshot.is_partial());
-                let what = match kind {
-                    WriteKind::Export if partial => {
-                        "exported (from partial results: a full run may differ)"
+                let mut text = match kind {
+                    WriteKind::Export => format!("exported {}", path.display()),
+                    WriteKind::Preset => {
+                        format!("wrote the edited preset to {}", path.display())
                     }
-                    WriteKind::Export => "exported",
-                    WriteKind::Preset => "wrote the edited preset to",
                 };
-                self.set_info(format!("{what} {}", path.display()));
+                if kind == WriteKind::Export && partial {
+                    text.push_str(" (from partial results: a full run may differ)");
+                }
+                if kind == WriteKind::Export && self.stale() {
+                    text.push_str(" (the settings of the results on screen, not the newer edits)");
+                }
+                self.set_info(text);
                 self.mode = Mode::Normal;
             }
             WriteOutcome::Exists => {
@@ -1147,9 +1152,6 @@ impl App {
         if contents.trim().is_empty() {
             self.set_error("the preset writer returned nothing (preset::to_toml not available)");
             return;
-        }
-        if kind == WriteKind::Export && self.stale() {
-            self.set_info("exporting the settings of the results on screen, not the newer edits");
         }
         self.pending_write = Some(PendingWrite {
             kind,
