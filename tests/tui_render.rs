@@ -67,6 +67,7 @@ fn results_80x24_effects_and_interactions() {
     let s = screen(&app, 80, 24);
     assert!(s.contains("Main effects: et std, um"), "{s}");
     assert!(s.contains("factor"), "{s}");
+    assert!(s.contains("0.031*"), "the p column fits at 80 columns: {s}");
     insta::assert_snapshot!("results_80x24_effects", s);
     app.update(key(KeyCode::Char('i')));
     let s = screen(&app, 80, 24);

@@ -33,23 +33,31 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let w = inner.width as usize;
     let mut lines: Vec<Line> = Vec::new();
+    let width_of = |xs: &mut dyn Iterator<Item = String>| xs.map(|x| x.chars().count()).max();
     let body: Vec<Line> = if app.interactions {
-        let nw = a
+        // Columns as wide as the numbers; names get what is left.
+        let vw =
+            width_of(&mut a.interactions.iter().flat_map(|i| {
+                [i.means[0][0], i.means[0][1], i.means[1][0], i.means[1][1]].map(num)
+            }))
+            .unwrap_or(4)
+            .max(4);
+        let names = a
             .interactions
             .iter()
             .map(|i| i.a.chars().count() + i.b.chars().count() + 1)
             .max()
-            .unwrap_or(3)
-            .clamp(3, 16);
+            .unwrap_or(3);
+        let nw = names.min(w.saturating_sub(4 * (vw + 1))).max(3);
         lines.push(Line::styled(
             pad(
                 &format!(
                     "{} {} {} {} {}",
                     pad("a×b", nw),
-                    rpad("a- b-", 9),
-                    rpad("a- b+", 9),
-                    rpad("a+ b-", 9),
-                    rpad("a+ b+", 9)
+                    rpad("a-b-", vw),
+                    rpad("a-b+", vw),
+                    rpad("a+b-", vw),
+                    rpad("a+b+", vw)
                 ),
                 w,
             ),
@@ -64,49 +72,63 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                     Line::raw(format!(
                         "{} {} {} {} {}",
                         pad(&format!("{}×{}", i.a, i.b), nw),
-                        rpad(&num(i.means[0][0]), 9),
-                        rpad(&num(i.means[0][1]), 9),
-                        rpad(&num(i.means[1][0]), 9),
-                        rpad(&num(i.means[1][1]), 9)
+                        rpad(&num(i.means[0][0]), vw),
+                        rpad(&num(i.means[0][1]), vw),
+                        rpad(&num(i.means[1][0]), vw),
+                        rpad(&num(i.means[1][1]), vw)
                     ))
                 })
                 .collect()
         }
     } else {
-        let nw = a
+        let vw = width_of(
+            &mut a
+                .main_effects
+                .iter()
+                .flat_map(|m| [m.low_mean, m.high_mean, m.effect].map(num)),
+        )
+        .unwrap_or(4)
+        .max(4);
+        let pw = width_of(&mut a.main_effects.iter().map(|m| pval(m.p)))
+            .unwrap_or(1)
+            .max(1);
+        let names = a
             .main_effects
             .iter()
             .map(|m| m.factor.chars().count())
             .max()
             .unwrap_or(6)
-            .clamp(6, 14);
+            .max(6);
+        // name, three numbers, p and the `*` of a significant effect.
+        let nw = names.min(w.saturating_sub(3 * (vw + 1) + pw + 2)).max(4);
+        let effect = if vw >= 6 { "effect" } else { "eff" };
         lines.push(Line::styled(
             pad(
                 &format!(
                     "{} {} {} {} {}",
                     pad("factor", nw),
-                    rpad("low", 8),
-                    rpad("high", 8),
-                    rpad("effect", 8),
-                    rpad("p", 6)
+                    rpad("low", vw),
+                    rpad("high", vw),
+                    rpad(effect, vw),
+                    rpad("p", pw)
                 ),
                 w,
             ),
             theme.header(),
         ));
+        let alpha = app_alpha(app);
         a.main_effects
             .iter()
             .map(|m| {
                 let text = format!(
                     "{} {} {} {} {}",
                     pad(&m.factor, nw),
-                    rpad(&num(m.low_mean), 8),
-                    rpad(&num(m.high_mean), 8),
-                    rpad(&num(m.effect), 8),
-                    rpad(&pval(m.p), 6)
+                    rpad(&num(m.low_mean), vw),
+                    rpad(&num(m.high_mean), vw),
+                    rpad(&num(m.effect), vw),
+                    rpad(&pval(m.p), pw)
                 );
-                let significant = m.p.is_some_and(|p| p < app_alpha(app));
-                if significant {
+                if m.p.is_some_and(|p| p < alpha) {
                     Line::styled(format!("{text}*"), theme.significant())
                 } else {
                     Line::raw(text)
