@@ -30,7 +30,7 @@ impl Screen {
                 Instant::now() < deadline,
                 "timed out waiting for {what}:\n{t}"
             );
-            std::thread::sleep(Duration::from_millis(50));
+            std::thread::sleep(Duration::from_millis(5));
         }
     }
 }
@@ -147,15 +147,37 @@ fn run_export_and_quit_in_a_pty() {
     s.screen
         .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
     assert!(s.screen.parser.lock().unwrap().screen().alternate_screen());
+    let started = Instant::now();
     s.send("r");
     s.screen.wait_for(
         "Pareto bars",
         |t| t.contains("Pareto: et std") && t.lines().any(|l| l.contains("██")),
         20,
     );
+    let first = started.elapsed();
+    // A key while the engine keeps both cores busy.
+    let pressed = Instant::now();
+    s.send("?");
+    s.screen
+        .wait_for("the help overlay", |t| t.contains("this help"), 5);
+    let answered = pressed.elapsed();
+    println!("first Pareto bars after r: {first:?}; key answered while running: {answered:?}");
+    assert!(answered < Duration::from_millis(500), "{answered:?}");
+    assert!(first < Duration::from_secs(5), "{first:?}");
+    s.send("?");
+    s.screen
+        .wait_for("the help closed", |t| !t.contains("this help"), 5);
     // Let the run finish so its "done" message cannot hide the next ones.
     s.screen
         .wait_for("the run to finish", |t| t.contains("run 1 done"), 60);
+    let pressed = Instant::now();
+    s.send("?");
+    s.screen
+        .wait_for("the help overlay", |t| t.contains("this help"), 5);
+    println!("key answered when idle: {:?}", pressed.elapsed());
+    s.send("?");
+    s.screen
+        .wait_for("the help closed", |t| !t.contains("this help"), 5);
     // Configurations pane: Shift-Tab from Setup; choose the second row (a).
     s.send("\x1b[Z");
     s.send("j");

@@ -64,7 +64,8 @@ pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
 }
 
 /// The main loop: draw, block on the channel, apply everything pending,
-/// redraw (at most `MAX_FPS` times a second, only after something arrived).
+/// redraw (only after something arrived; at once after a key, else at most
+/// `MAX_FPS` times a second).
 /// Returns when the app quits or every sender is gone.
 pub fn run_loop<B: Backend>(
     terminal: &mut Terminal<B>,
@@ -86,12 +87,17 @@ pub fn run_loop<B: Backend>(
             return Ok(());
         };
         // A resize needs no handling: ratatui resizes on the next draw.
+        // Keys are drawn at once (people type slower than 20 keys a second);
+        // snapshots wait for the frame, so a fast run redraws ≤ MAX_FPS times.
+        // Applies one event; tells whether it was a key.
         let mut handle = |app: &mut App, e: Event| {
+            let key = matches!(e, Event::Key(_));
             for c in app.update(e) {
                 execute(c);
             }
+            key
         };
-        handle(app, first);
+        let mut key_seen = handle(app, first);
         // Everything already pending, then more until the frame is due; a
         // flood past the due time is cut off so the screen still updates.
         let due = last_draw + frame;
@@ -107,10 +113,10 @@ pub fn run_loop<B: Backend>(
                     Some(e)
                 }
                 Ok(e) => {
-                    handle(app, e);
+                    key_seen |= handle(app, e);
                     None
                 }
-                Err(_) if now >= due => None,
+                Err(_) if now >= due || key_seen => None,
                 Err(_) => match rx.recv_timeout(due - now) {
                     Ok(e) => Some(e),
                     Err(RecvTimeoutError::Timeout) => None,
@@ -118,7 +124,7 @@ pub fn run_loop<B: Backend>(
                 },
             };
             match next {
-                Some(e) => handle(app, e),
+                Some(e) => key_seen |= handle(app, e),
                 None => break,
             }
         }
