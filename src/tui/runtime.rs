@@ -34,11 +34,7 @@ pub fn write_file(path: &Path, contents: &str, overwrite: bool) -> WriteOutcome 
 
 impl Runtime {
     pub fn new(tx: Sender<Event>) -> Runtime {
-        Runtime {
-            tx,
-            run: None,
-            options: RunOptions::default(),
-        }
+        Runtime::with_options(tx, RunOptions::default())
     }
 
     /// With explicit engine options (tests limit the threads).
