@@ -1,0 +1,237 @@
+//! End to end: the real `deltatol` binary in a pseudo-terminal (100×32)
+//! read through a vt100 parser. Press `r`, wait for Pareto bars, choose a
+//! configuration, export it to the default path in a temporary working
+//! directory, quit, and check the file parses and the terminal was restored
+//! (alternate screen left, cursor shown).
+
+use std::io::{Read, Write};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use portable_pty::{CommandBuilder, PtySize, native_pty_system};
+
+struct Screen {
+    parser: Arc<Mutex<vt100::Parser>>,
+    raw: Arc<Mutex<Vec<u8>>>,
+}
+
+impl Screen {
+    fn text(&self) -> String {
+        self.parser.lock().unwrap().screen().contents()
+    }
+    fn wait_for(&self, what: &str, pred: impl Fn(&str) -> bool, secs: u64) -> String {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        loop {
+            let t = self.text();
+            if pred(&t) {
+                return t;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "timed out waiting for {what}:\n{t}"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+struct Session {
+    screen: Screen,
+    child: Box<dyn portable_pty::Child + Send + Sync>,
+    writer: Box<dyn Write + Send>,
+    master: Box<dyn portable_pty::MasterPty + Send>,
+    pump: std::thread::JoinHandle<()>,
+}
+
+/// Starts `deltatol args...` in a 100×32 pty in `cwd`.
+fn start(args: &[&str], cwd: &std::path::Path, no_color: bool) -> Session {
+    let pty = native_pty_system()
+        .openpty(PtySize {
+            rows: 32,
+            cols: 100,
+            pixel_width: 0,
+            pixel_height: 0,
+        })
+        .unwrap();
+    let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_deltatol"));
+    cmd.args(args);
+    cmd.cwd(cwd);
+    cmd.env("TERM", "xterm-256color");
+    if no_color {
+        cmd.env("NO_COLOR", "1");
+    } else {
+        cmd.env_remove("NO_COLOR");
+    }
+    let child = pty.slave.spawn_command(cmd).unwrap();
+    drop(pty.slave);
+    let mut reader = pty.master.try_clone_reader().unwrap();
+    let writer = pty.master.take_writer().unwrap();
+    let screen = Screen {
+        parser: Arc::new(Mutex::new(vt100::Parser::new(
+            std::num::NonZeroU16::new(32).unwrap(),
+            std::num::NonZeroU16::new(100).unwrap(),
+            0,
+        ))),
+        raw: Arc::new(Mutex::new(Vec::new())),
+    };
+    let (parser, raw) = (Arc::clone(&screen.parser), Arc::clone(&screen.raw));
+    let pump = std::thread::spawn(move || {
+        let mut buf = [0u8; 8192];
+        loop {
+            match reader.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    parser.lock().unwrap().process(&buf[..n]);
+                    raw.lock().unwrap().extend_from_slice(&buf[..n]);
+                }
+            }
+        }
+    });
+    Session {
+        screen,
+        child,
+        writer,
+        master: pty.master,
+        pump,
+    }
+}
+
+impl Session {
+    fn send(&mut self, s: &str) {
+        self.writer.write_all(s.as_bytes()).unwrap();
+        self.writer.flush().unwrap();
+    }
+
+    /// Waits (≤ 10 s) for the exit; returns the raw output.
+    fn finish(mut self) -> (portable_pty::ExitStatus, Screen) {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let status = loop {
+            if let Some(s) = self.child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "did not exit:\n{}",
+                self.screen.text()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        drop(self.writer);
+        drop(self.master);
+        let _ = self.pump.join();
+        (status, self.screen)
+    }
+}
+
+#[test]
+fn no_color_means_no_colour_escapes() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = start(&["tui", "thesis"], dir.path(), true);
+    s.screen
+        .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    s.send("q");
+    let (status, screen) = s.finish();
+    assert!(status.success(), "{status:?}");
+    let raw = screen.raw.lock().unwrap();
+    let raw = String::from_utf8_lossy(&raw);
+    for sgr in ["38;5;", "48;5;", "38;2;", "48;2;"] {
+        assert!(!raw.contains(sgr), "colour escape {sgr:?} with NO_COLOR");
+    }
+    assert!(raw.contains("\x1b[?1049l"), "alternate screen left");
+}
+
+#[test]
+fn run_export_and_quit_in_a_pty() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = start(&["tui", "thesis"], dir.path(), false);
+    s.screen
+        .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    assert!(s.screen.parser.lock().unwrap().screen().alternate_screen());
+    let started = Instant::now();
+    s.send("r");
+    s.screen.wait_for(
+        "Pareto bars",
+        |t| t.contains("Pareto: et std") && t.lines().any(|l| l.contains("██")),
+        20,
+    );
+    let first = started.elapsed();
+    // A key while the engine keeps both cores busy.
+    let pressed = Instant::now();
+    s.send("?");
+    s.screen
+        .wait_for("the help overlay", |t| t.contains("this help"), 5);
+    let answered = pressed.elapsed();
+    println!("first Pareto bars after r: {first:?}; key answered while running: {answered:?}");
+    assert!(answered < Duration::from_millis(500), "{answered:?}");
+    assert!(first < Duration::from_secs(5), "{first:?}");
+    s.send("?");
+    s.screen
+        .wait_for("the help closed", |t| !t.contains("this help"), 5);
+    // Let the run finish so its "done" message cannot hide the next ones.
+    s.screen
+        .wait_for("the run to finish", |t| t.contains("run 1 done"), 60);
+    let pressed = Instant::now();
+    s.send("?");
+    s.screen
+        .wait_for("the help overlay", |t| t.contains("this help"), 5);
+    println!("key answered when idle: {:?}", pressed.elapsed());
+    s.send("?");
+    s.screen
+        .wait_for("the help closed", |t| !t.contains("this help"), 5);
+    // Configurations pane: Shift-Tab from Setup; choose the second row (a).
+    s.send("\x1b[Z");
+    s.send("j");
+    s.send("c");
+    s.screen
+        .wait_for("chosen", |t| t.contains("chose configuration a"), 5);
+    s.send("e");
+    s.screen.wait_for(
+        "the path prompt",
+        |t| t.contains("export to: thesis-a.toml"),
+        5,
+    );
+    s.send("\r");
+    s.screen
+        .wait_for("exported", |t| t.contains("exported thesis-a.toml"), 10);
+    s.send("q");
+    // No edits: q quits at once; answer the prompt if one shows anyway.
+    std::thread::sleep(Duration::from_millis(300));
+    if s.screen.text().contains("quit anyway") {
+        s.send("y");
+    }
+    let (status, screen) = s.finish();
+    assert!(status.success(), "{status:?}");
+
+    let parser = screen.parser.lock().unwrap();
+    assert!(!parser.screen().alternate_screen(), "alternate screen left");
+    assert!(!parser.screen().hide_cursor(), "cursor shown again");
+    let raw = screen.raw.lock().unwrap();
+    let raw = String::from_utf8_lossy(&raw);
+    assert!(
+        raw.contains("\x1b[?1049l"),
+        "leave-alternate-screen sequence seen"
+    );
+    assert!(!raw.contains("\x1b[?1000h"), "no mouse capture");
+    assert!(
+        !raw.contains("38;2;") && !raw.contains("48;2;"),
+        "no RGB colours"
+    );
+    // crossterm writes even the 16 named colours as `38;5;N`: N must be < 16.
+    for prefix in ["38;5;", "48;5;"] {
+        for (i, _) in raw.match_indices(prefix) {
+            let n: String = raw[i + prefix.len()..]
+                .chars()
+                .take_while(|c| c.is_ascii_digit())
+                .collect();
+            assert!(n.parse::<u32>().unwrap() < 16, "colour index {n}");
+        }
+    }
+
+    let path = dir.path().join("thesis-a.toml");
+    let text = std::fs::read_to_string(&path).expect("exported file");
+    assert!(text.contains("Configuration a of `thesis`"), "{text}");
+    let study = deltatol::preset::load(path.to_str().unwrap()).expect("parses");
+    assert!(study.factors.is_empty());
+    let thesis = deltatol::preset::load("thesis").unwrap();
+    assert_eq!(study, thesis.configuration_study(1));
+}
