@@ -206,9 +206,31 @@ fn example_6_2_filtration_rate_lenth() {
     close(a.lenth_pse.unwrap(), 2.625, 1e-9, "PSE");
     close(a.lenth_me.unwrap(), 2.5706 * 2.625, 0.0005, "ME");
     close(a.lenth_me.unwrap(), 6.75, 0.005, "ME printed");
-    assert_eq!(a.pareto.kind, "effect");
-    assert_eq!(a.pareto.reference, a.lenth_me);
-    let sig: Vec<&str> = a
+    // With the 3- and 4-way interactions pooled there is an error term: the
+    // Pareto shows standardized effects of the ten model terms against
+    // t(0.975, 5), and its verdict is the one of the p values.
+    assert_eq!(a.pareto.kind, "standardized");
+    close(a.pareto.reference.unwrap(), 2.5706, 1e-4, "t(0.975, 5)");
+    assert_eq!(a.pareto.bars.len(), 10);
+    for b in &a.pareto.bars {
+        let e = a.effects.iter().find(|e| e.term == b.term).unwrap();
+        assert!(!e.pooled);
+        assert_eq!(b.significant, e.p.unwrap() < 0.05, "{}", b.term);
+    }
+    // Nothing pooled (the full model, as in Montgomery's Lenth analysis):
+    // |effect| against Lenth's ME, and A, C, D, AC, AD stand out.
+    let full = analyze(
+        &data,
+        &AnalysisOptions {
+            pool_order: 5,
+            ..options()
+        },
+    )
+    .unwrap();
+    assert_eq!(full.error_term, "none");
+    assert_eq!(full.pareto.kind, "effect");
+    assert_eq!(full.pareto.reference, full.lenth_me);
+    let sig: Vec<&str> = full
         .pareto
         .bars
         .iter()
@@ -216,7 +238,7 @@ fn example_6_2_filtration_rate_lenth() {
         .map(|b| b.term.as_str())
         .collect();
     assert_eq!(sig, ["A", "A*C", "A*D", "D", "C"]);
-    assert_eq!(a.pareto.bars.len(), 15);
+    assert_eq!(full.pareto.bars.len(), 15);
     assert_eq!(a.error_term, "pooled interactions of order ≥ 3");
     assert_eq!(a.error_df, 5);
     // Pooled error: SS of the five 3- and 4-way terms, 4 · effect² each.

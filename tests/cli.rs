@@ -134,7 +134,11 @@ fn text_report_has_summary_pareto_main_effects_and_anova() {
         text.contains("samples 320000 (complete), infeasible 0"),
         "{text}"
     );
-    assert!(text.contains("reference Lenth ME ="), "{text}");
+    // one replicate, 3-way and higher pooled: standardized effects against t(0.975, 42)
+    assert!(
+        text.contains("Pareto of |t| (standardized effect), reference t = 2.018"),
+        "{text}"
+    );
     assert!(text.contains("Main effects (um):"));
     assert!(text.contains("2-Way Interactions"));
     // the wrist offset cannot move the platform: its effect on ex is exactly 0

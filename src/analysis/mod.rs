@@ -205,14 +205,8 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
     }
     let interactions = effects::interactions(&dec, &data.factors);
     let anova = anova::table(&dec, &effect_rows, data.blocked, &pooled, &err);
-    let (pareto, significant) = model::pareto(
-        &effect_rows,
-        err.pure,
-        err.df,
-        err.mse,
-        lenth.map(|l| l.1),
-        alpha,
-    );
+    let (pareto, significant) =
+        model::pareto(&effect_rows, err.df, err.mse, lenth.map(|l| l.1), alpha);
     let model = model::reduced_model(data, &dec, &effect_rows, &significant, alpha);
 
     Ok(Analysis {

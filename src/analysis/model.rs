@@ -1,6 +1,6 @@
-//! The Pareto chart of the effects (standardized against pure error, or
-//! absolute effects against Lenth's ME) and the hierarchical reduced model
-//! with its fitted values and residuals.
+//! The Pareto chart of the effects (standardized against the error term, or
+//! absolute effects against Lenth's ME when there is none) and the
+//! hierarchical reduced model with its fitted values and residuals.
 
 use super::effects::{Decomposition, synthesize_in_place};
 use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
@@ -8,21 +8,25 @@ use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
 /// The Pareto chart and, per mask (index 0 unused), whether the bar is
 /// significant. `effects[mask − 1]` is term `mask`.
 ///
-/// Standardized (|t| against t(1 − α/2, error df)) when the error is pure
-/// with df > 0 and a positive MSE (so every term has a t); otherwise |effect| against Lenth's ME
-/// (also when pure error is exactly zero, where every t would be infinite).
+/// Standardized (|t| against t(1 − α/2, error df)) whenever the analysis
+/// has an error term with df > 0 and a positive MSE, pure error from
+/// replicates or the pooled high-order interactions of an unreplicated
+/// design: the bars then agree with the p values of the tables and the
+/// ANOVA, and pooled terms (the error itself) get no bar, as in Minitab's
+/// chart of a reduced model. Without an error term (nothing pooled, one
+/// replicate), or with an error of exactly zero (every t infinite):
+/// |effect| of every term against Lenth's ME, as Minitab draws it for an
+/// unreplicated full model.
 pub fn pareto(
     effects: &[Effect],
-    pure_error: bool,
     error_df: u32,
     mse: Option<f64>,
     lenth_me: Option<f64>,
     alpha: f64,
 ) -> (Pareto, Vec<bool>) {
-    let standardized = pure_error
-        && error_df > 0
+    let standardized = error_df > 0
         && mse.is_some_and(|m| m > 0.0)
-        && effects.iter().all(|e| e.t.is_some());
+        && effects.iter().filter(|e| !e.pooled).all(|e| e.t.is_some());
     let (kind, reference) = if standardized {
         (
             "standardized",
@@ -35,6 +39,7 @@ pub fn pareto(
     let mut bars: Vec<ParetoBar> = effects
         .iter()
         .enumerate()
+        .filter(|(_, e)| !(standardized && e.pooled))
         .map(|(i, e)| {
             let value = if standardized {
                 e.t.map_or(0.0, f64::abs)

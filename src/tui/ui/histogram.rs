@@ -110,18 +110,24 @@ fn chart(bins: &[u64], width: usize, height: usize, theme: &Theme) -> Vec<Line<'
     if width == 0 || n == 0 {
         return Vec::new();
     }
-    let cols: Vec<u64> = (0..width)
+    // Mean count per bin of each column (a density): columns that cover 3
+    // and 4 bins alternately would otherwise draw a comb.
+    let cols: Vec<f64> = (0..width)
         .map(|j| {
             // Fewer bins than columns: each bin spans several columns.
             let a = (j * n / width).min(n - 1);
             let b = ((j + 1) * n / width).max(a + 1).min(n);
-            bins[a..b].iter().sum()
+            bins[a..b].iter().sum::<u64>() as f64 / (b - a) as f64
         })
         .collect();
-    let max = cols.iter().copied().max().unwrap_or(0).max(1) as f64;
+    let max = cols
+        .iter()
+        .copied()
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
     let levels: Vec<usize> = cols
         .iter()
-        .map(|c| ((*c as f64 / max) * (height * 8) as f64).round() as usize)
+        .map(|c| ((*c / max) * (height * 8) as f64).round() as usize)
         .collect();
     (0..height)
         .map(|row| {
@@ -133,4 +139,36 @@ fn chart(bins: &[u64], width: usize, height: usize, theme: &Theme) -> Vec<Line<'
             Line::from(Span::styled(text, theme.bar()))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text(lines: &[Line<'_>]) -> Vec<String> {
+        lines
+            .iter()
+            .map(|l| l.spans.iter().map(|s| s.content.as_ref()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn a_flat_histogram_draws_flat_columns_whatever_the_bin_to_column_ratio() {
+        let theme = Theme { color: false };
+        for (bins, width) in [(144, 43), (256, 70), (20, 43), (43, 43)] {
+            let lines = chart(&vec![100; bins], width, 4, &theme);
+            for row in text(&lines) {
+                assert_eq!(row.chars().count(), width);
+                assert!(
+                    row.chars().all(|c| c == '█'),
+                    "{bins} bins on {width} columns: {row:?}"
+                );
+            }
+        }
+        // and a single peak stays a single peak
+        let mut bins = vec![0; 100];
+        bins[50] = 10;
+        let top = &text(&chart(&bins, 25, 2, &theme))[0];
+        assert_eq!(top.chars().filter(|c| *c != ' ').count(), 1, "{top:?}");
+    }
 }
