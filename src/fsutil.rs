@@ -19,7 +19,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Er
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| {
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".deltatol-");
+    // tempfile creates private (0600) files and the rename keeps the mode; a
+    // report or preset gets the user's usual mode instead (0666 less umask).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(|e| {
         Error::input(format!(
             "{}: cannot create a file in {}: {e}",
             path.display(),
@@ -55,6 +64,14 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         // nothing else left behind
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        // the usual mode, not tempfile's private 0600
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+            assert_ne!(mode, 0o600, "{mode:o}");
+            assert!(mode & 0o400 != 0 && mode & 0o200 != 0);
+        }
     }
 
     #[test]
