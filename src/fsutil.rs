@@ -37,9 +37,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Er
     })?;
     tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
-        .map_err(|e| Error::input(format!("{}: write failed: {e}", path.display())))?;
+        .map_err(|e| Error::internal(format!("{}: write failed: {e}", path.display())))?;
     tmp.persist(path).map_err(|e| {
-        Error::input(format!(
+        Error::internal(format!(
             "{}: cannot rename into place: {}",
             path.display(),
             e.error

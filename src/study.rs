@@ -486,6 +486,12 @@ fn finite(key: &str, value: f64) -> Result<(), InvalidStudy> {
     }
 }
 
+/// Largest replicates × configurations: each keeps 9 × 258 histogram counts
+/// in the table and in every worker's buffer (about 150 MB per copy here).
+pub const MAX_HISTOGRAM_SETS: u64 = 8192;
+/// Largest number of samples of one run.
+pub const MAX_SAMPLES: u64 = 1_000_000_000_000_000;
+
 /// Half-widths above this fraction of the dimension they perturb are refused:
 /// they are not manufacturing tolerances any more and break the model.
 const MAX_RELATIVE_TOLERANCE: f64 = 0.05;
@@ -532,10 +538,10 @@ impl Study {
 
     /// Total samples of a complete run: configurations × replicates × positions × samples.
     pub fn total_samples(&self) -> u64 {
-        self.configurations() as u64
-            * u64::from(self.monte_carlo.replicates)
-            * u64::from(self.monte_carlo.positions)
-            * u64::from(self.monte_carlo.samples)
+        (self.configurations() as u64)
+            .saturating_mul(u64::from(self.monte_carlo.replicates))
+            .saturating_mul(u64::from(self.monte_carlo.positions))
+            .saturating_mul(u64::from(self.monte_carlo.samples))
     }
 
     /// Largest horizontal distance from a slider's sphere centre to the
@@ -596,6 +602,16 @@ impl Study {
         non_negative("workspace.radius", w.radius_mm)?;
         finite("workspace.z_min", w.z_min_mm)?;
         finite("workspace.z_max", w.z_max_mm)?;
+        if w.z_min_mm <= 0.0 {
+            return Err(invalid(
+                "workspace.z_min",
+                format!(
+                    "must be > 0 mm (got {} mm): heights are measured up from the rail base, \
+                     and the tilt angles atan(e / p'_z) need the platform above it",
+                    w.z_min_mm
+                ),
+            ));
+        }
         if w.z_min_mm >= w.z_max_mm {
             return Err(invalid(
                 "workspace.z_min",
@@ -647,6 +663,26 @@ impl Study {
         }
         if mc.replicates == 0 {
             return Err(invalid("monte_carlo.replicates", "must be ≥ 1 (got 0)"));
+        }
+        let slots = u64::from(mc.replicates) << self.factors.len().min(MAX_FACTORS);
+        if slots > MAX_HISTOGRAM_SETS {
+            return Err(invalid(
+                "monte_carlo.replicates",
+                format!(
+                    "replicates × configurations = {slots} is more than {MAX_HISTOGRAM_SETS}: every one keeps \
+                     a histogram per response (and one per worker thread), so use fewer replicates or factors"
+                ),
+            ));
+        }
+        if u128::from(mc.positions) * u128::from(mc.samples) * u128::from(slots)
+            > u128::from(MAX_SAMPLES)
+        {
+            return Err(invalid(
+                "monte_carlo.samples",
+                format!(
+                    "configurations × replicates × positions × samples is more than {MAX_SAMPLES:e}"
+                ),
+            ));
         }
         if mc.replicates > 1000 {
             return Err(invalid(
@@ -831,6 +867,10 @@ impl Study {
         let (reference, what) = match param {
             Param::LinkLength(i) => (min_of(&g.link_length_mm, i), "the link length"),
             Param::RailRadius(i) => (min_of(&g.rail_radius_mm, i), "the rail radius"),
+            // the platform radius itself, unless it is 0 (joints at the centre)
+            Param::PlatformRadius(i) if min_of(&g.platform_radius_mm, i) > 0.0 => {
+                (min_of(&g.platform_radius_mm, i), "the platform radius")
+            }
             Param::PlatformRadius(i) => (min_of(&g.rail_radius_mm, i), "the rail radius"),
             Param::WristOffset => (g.wrist_offset_mm, "the wrist offset"),
             Param::SliderEncoder(_) => (
@@ -938,6 +978,36 @@ mod tests {
         let mut s = base();
         s.monte_carlo.positions = 0;
         assert_eq!(s.validate().unwrap_err().key, "monte_carlo.positions");
+
+        let mut s = base();
+        s.workspace.z_min_mm = -300.0;
+        s.workspace.z_max_mm = -100.0;
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.key, "workspace.z_min");
+        assert!(e.message.contains("> 0"), "{e}");
+
+        let mut s = base();
+        s.monte_carlo.replicates = 200;
+        s.factors = (0..6)
+            .map(|i| Factor {
+                name: format!("f{i}"),
+                param: Param::RailAngle((i % 3) as u8),
+                low: 0.0,
+                high: 0.01,
+                distribution: Distribution::Uniform,
+            })
+            .collect();
+        assert_eq!(s.validate().unwrap_err().key, "monte_carlo.replicates");
+
+        // 5 % of the platform radius (19.9 mm), not of the rail radius
+        let mut s = base();
+        s.tolerances.push(Tolerance {
+            param: Param::PlatformRadius(None),
+            half_width: 5.0,
+            distribution: Distribution::Uniform,
+        });
+        let e = s.validate().unwrap_err();
+        assert!(e.message.contains("platform radius"), "{e}");
 
         let mut s = base();
         s.workspace.radius_mm = 150.0;

@@ -90,7 +90,13 @@ fn studies() -> Vec<Study> {
     c.encoders.wrist_deg = 5.0 / 3600.0;
     c.monte_carlo.positions = 4;
     c.monte_carlo.samples = 257;
-    vec![a, b, c]
+
+    // independent streams and a factor whose low level is exact (0): the
+    // exported low configuration has no such source at all
+    let mut d = b.clone();
+    d.name = "independent-zero-level".into();
+    d.factors[0].low = 0.0;
+    vec![a, b, c, d]
 }
 
 fn run(study: &Study, threads: usize) -> Snapshot {

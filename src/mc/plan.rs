@@ -171,8 +171,11 @@ impl Plan {
         });
         let config_keys = (0..configs)
             .map(|c| {
+                // a source at half-width 0 contributes nothing, and is absent
+                // from the exported configuration: it must not enter the key
                 let mut parts: Vec<(u64, u64)> = sources
                     .iter()
+                    .filter(|s| s.scale[c] != 0.0)
                     .map(|s| (s.key ^ (s.distribution as u64) << 56, s.scale[c].to_bits()))
                     .collect();
                 parts.sort_unstable();

@@ -39,21 +39,25 @@ pub fn evaluate_checks(snapshot: &Snapshot) -> Vec<CheckResult> {
         .iter()
         .map(|check| {
             let mut worst = (f64::NEG_INFINITY, 0usize);
-            let mut missing = false;
+            let mut missing = None;
             for c in 0..snapshot.table.configs {
                 match check_value(snapshot, check, c) {
                     Some(v) if v > worst.0 => worst = (v, c),
                     Some(_) => {}
-                    None => missing = true,
+                    None => missing = missing.or(Some(c)),
                 }
+            }
+            // a configuration without data fails the check, and is named
+            if let Some(c) = missing {
+                worst = (f64::NAN, c);
             }
             CheckResult {
                 response: check.response,
                 statistic: check.statistic,
                 limit: check.limit,
-                value: if missing { f64::NAN } else { worst.0 },
+                value: worst.0,
                 config: treatment_label(worst.1, k),
-                pass: !missing && worst.0 <= check.limit,
+                pass: missing.is_none() && worst.0 <= check.limit,
             }
         })
         .collect()
