@@ -459,7 +459,7 @@ fn positive(key: &str, value: f64) -> Result<(), InvalidStudy> {
     } else {
         Err(invalid(
             key,
-            format!("must be a finite number > 0 (got {value})"),
+            format!("must be a finite number > 0 (got {value:?})"),
         ))
     }
 }
@@ -470,7 +470,7 @@ fn non_negative(key: &str, value: f64) -> Result<(), InvalidStudy> {
     } else {
         Err(invalid(
             key,
-            format!("must be a finite number ≥ 0 (got {value})"),
+            format!("must be a finite number ≥ 0 (got {value:?})"),
         ))
     }
 }
@@ -481,7 +481,7 @@ fn finite(key: &str, value: f64) -> Result<(), InvalidStudy> {
     } else {
         Err(invalid(
             key,
-            format!("must be a finite number (got {value})"),
+            format!("must be a finite number (got {value:?})"),
         ))
     }
 }
@@ -606,7 +606,7 @@ impl Study {
             return Err(invalid(
                 "workspace.z_min",
                 format!(
-                    "must be > 0 mm (got {} mm): heights are measured up from the rail base, \
+                    "must be > 0 mm (got {:?} mm): heights are measured up from the rail base, \
                      and the tilt angles atan(e / p'_z) need the platform above it",
                     w.z_min_mm
                 ),
@@ -616,7 +616,7 @@ impl Study {
             return Err(invalid(
                 "workspace.z_min",
                 format!(
-                    "must be below workspace.z_max (got z_min = {} mm, z_max = {} mm)",
+                    "must be below workspace.z_max (got z_min = {:?} mm, z_max = {:?} mm)",
                     w.z_min_mm, w.z_max_mm
                 ),
             ));
@@ -626,7 +626,7 @@ impl Study {
             return Err(invalid(
                 "workspace.wrist_tilt",
                 format!(
-                    "must be in 0 ≤ wrist_tilt < 80 deg (got {})",
+                    "must be in 0 ≤ wrist_tilt < 80 deg (got {:?})",
                     w.wrist_tilt_deg
                 ),
             ));
@@ -695,7 +695,7 @@ impl Study {
         if !(a.alpha > 0.0 && a.alpha < 1.0) {
             return Err(invalid(
                 "analysis.alpha",
-                format!("must be in 0 < alpha < 1 (got {})", a.alpha),
+                format!("must be in 0 < alpha < 1 (got {:?})", a.alpha),
             ));
         }
         if a.pool_order < 2 {
@@ -883,7 +883,7 @@ impl Study {
                 if half_width > 5.0 {
                     return Err(invalid(
                         key,
-                        format!("must be in 0..=5 deg (got {half_width})"),
+                        format!("must be in 0..=5 deg (got {half_width:?})"),
                     ));
                 }
                 return Ok(());
@@ -894,7 +894,7 @@ impl Study {
             return Err(invalid(
                 key,
                 format!(
-                    "{half_width} mm is more than 5 % of {what} ({reference} mm); allowed 0..={max} mm"
+                    "{half_width:?} mm is more than 5 % of {what} ({reference:?} mm); allowed 0..={max:?} mm"
                 ),
             ));
         }

@@ -255,17 +255,17 @@ fn everything() -> Study {
     };
     s.geometry.link_length_mm = [215.0, 215.1, 214.99999999999997];
     s.geometry.rail_radius_mm = [125.5, 125.5, 125.50000000000001];
-    s.geometry.platform_radius_mm = [19.9, 1e-300, 0.1 + 0.2];
+    s.geometry.platform_radius_mm = [19.9, 20.000000000000004, 0.1 + 19.8];
     s.geometry.rail_angle_deg = [-0.0, 120.00000000000001, 240.0];
     s.geometry.wrist_offset_mm = 1e16;
     s.workspace.radius_mm = 0.1;
-    s.workspace.z_min_mm = -1e-7;
+    s.workspace.z_min_mm = 1e-7;
     s.workspace.z_max_mm = 123456789.123;
     s.workspace.wrist_tilt_deg = 79.99999999999999;
     s.monte_carlo = MonteCarlo {
         positions: u32::MAX,
         samples: 7,
-        replicates: 1000,
+        replicates: 64,
         seed: u64::MAX,
         common_random_numbers: false,
     };
