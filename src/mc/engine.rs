@@ -1,9 +1,12 @@
 //! Runs a study in rounds on a rayon pool and publishes snapshots.
 //!
-//! Work is cut by the study alone, never by the thread count: a round is a
-//! range of target positions (the schedule grows 1, 2, 4, … up to 1/16 of
-//! the positions, so the first complete snapshot comes at once), and a round
-//! is split into at most eight blocks of positions per replicate. Each block
+//! Work is cut by the study's positions and samples alone, never by the
+//! thread count or the number of configurations: a round is a range of
+//! target positions (one position first, so the first complete snapshot
+//! comes at once, then doubling rounds of at least 64k trials per
+//! configuration, up to 1/16 of the positions; see [`schedule`]), and a
+//! round is split into at most sixteen blocks of positions per replicate (so
+//! two threads are never more than one small block apart). Each block
 //! yields its own moments, merged into the table in block order, so the
 //! floating-point result is the same for any number of threads. Histogram
 //! counts are integers and go straight into per-thread buffers (locked once
@@ -33,24 +36,34 @@ pub struct RunOptions {
 }
 
 /// Positions of the pilot that fixes the histogram ranges (replicate 0).
-pub const PILOT_POSITIONS: u32 = 8;
+pub const PILOT_POSITIONS: u32 = 4;
 /// Trials per pilot position.
-pub const PILOT_TRIALS: u32 = 128;
+pub const PILOT_TRIALS: u32 = 64;
 /// Widening of the pilot range on each side, in units of its span.
 const PILOT_WIDEN: f64 = 0.55;
 /// Blocks per round and replicate.
-const BLOCKS_PER_ROUND: u32 = 8;
+const BLOCKS_PER_ROUND: u32 = 16;
 
-/// The rounds: position ranges covering 0..positions.
-pub fn schedule(positions: u32) -> Vec<Range<u32>> {
-    let cap = positions.div_ceil(16).max(1);
+/// Least trials per configuration in a round after the first: a round costs
+/// a merge, a snapshot and an analysis, which this much work outweighs.
+const MIN_ROUND_TRIALS: u32 = 1 << 16;
+
+/// The rounds: position ranges covering 0..positions. The first round is one
+/// position (the first complete snapshot at once), then rounds double, each
+/// with at least [`MIN_ROUND_TRIALS`] trials per configuration and at most
+/// 1/16 of the positions (unless that is less). The schedule depends on
+/// positions and samples only, never on the number of configurations, so a
+/// configuration exported on its own is merged in the same order.
+pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
+    let least = MIN_ROUND_TRIALS.div_ceil(samples.max(1)).max(1);
+    let cap = positions.div_ceil(16).max(least);
     let mut out = Vec::new();
     let (mut start, mut size) = (0u32, 1u32);
     while start < positions {
-        let n = size.min(cap).min(positions - start);
+        let n = size.min(positions - start);
         out.push(start..start + n);
         start += n;
-        size = size.saturating_mul(2).min(cap);
+        size = size.saturating_mul(2).clamp(least, cap);
     }
     out
 }
@@ -274,7 +287,7 @@ pub fn run_unchecked(
         .map(|_| Mutex::new(vec![0; counts_len]))
         .collect();
     let study_arc = Arc::new(study.clone());
-    let rounds = schedule(plan.positions);
+    let rounds = schedule(plan.positions, plan.samples);
     let samples_total = study.total_samples();
     let mut samples_done = 0u64;
     let mut state = RunState::Running;
@@ -459,20 +472,34 @@ mod tests {
 
     #[test]
     fn schedule_covers_all_positions_and_starts_small() {
-        for p in [1u32, 2, 7, 100, 1000, 10_000] {
-            let s = schedule(p);
-            assert_eq!(s[0], 0..1);
-            assert_eq!(s.last().map(|r| r.end), Some(p));
-            for w in s.windows(2) {
-                assert_eq!(w[0].end, w[1].start);
-            }
-            assert!(s.len() <= 16 + 16, "{p}: {} rounds", s.len());
-            for r in &s {
-                let b = blocks(r);
-                assert!(b.len() <= BLOCKS_PER_ROUND as usize);
-                assert_eq!(b.first().map(|x| x.start), Some(r.start));
-                assert_eq!(b.last().map(|x| x.end), Some(r.end));
+        for p in [1u32, 2, 7, 15, 100, 1000, 10_000] {
+            for samples in [1u32, 100, 1000, 100_000] {
+                let s = schedule(p, samples);
+                assert_eq!(s[0], 0..1);
+                assert_eq!(s.last().map(|r| r.end), Some(p));
+                for w in s.windows(2) {
+                    assert_eq!(w[0].end, w[1].start);
+                }
+                assert!(s.len() <= 32, "{p} × {samples}: {} rounds", s.len());
+                for r in &s[1..s.len().saturating_sub(1).max(1)] {
+                    // every middle round does enough work to outweigh its cost
+                    assert!(
+                        u64::from(r.end - r.start) * u64::from(samples)
+                            >= u64::from(MIN_ROUND_TRIALS)
+                            || r.end - r.start >= p.div_ceil(16),
+                        "{p} × {samples}: round {r:?}"
+                    );
+                }
+                for r in &s {
+                    let b = blocks(r);
+                    assert!(b.len() <= BLOCKS_PER_ROUND as usize);
+                    assert_eq!(b.first().map(|x| x.start), Some(r.start));
+                    assert_eq!(b.last().map(|x| x.end), Some(r.end));
+                }
             }
         }
+        // many rounds on big runs, so the explorer keeps moving
+        assert!(schedule(10_000, 1000).len() >= 16);
+        assert_eq!(schedule(15, 1000).len(), 2);
     }
 }
