@@ -229,7 +229,10 @@ fn an_exported_configuration_reproduces_its_statistics() {
 #[test]
 fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     let mut study = studies()[0].clone();
-    study.monte_carlo.positions = 200;
+    // enough work for six rounds (each round ≥ 64k trials per configuration)
+    study.monte_carlo.positions = 3000;
+    study.monte_carlo.samples = 100;
+    assert_eq!(mc::engine::schedule(3000, 100).len(), 6);
     let mut seen: Vec<(u64, RunState)> = Vec::new();
     let cancel = AtomicBool::new(false);
     let last = mc::run(
@@ -267,7 +270,7 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     let done = run(&study, 2);
     assert_eq!(done.state, RunState::Done);
     assert_eq!(done.samples_done, study.total_samples());
-    assert_eq!(done.positions_done, 200);
+    assert_eq!(done.positions_done, 3000);
 }
 
 #[test]
