@@ -68,13 +68,19 @@ pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
     out
 }
 
-/// Blocks of one round for one replicate.
+/// Blocks of one round for one replicate: up to sixteen near-equal ranges
+/// (sizes differ by at most one position), so no thread waits on a big last
+/// block.
 fn blocks(range: &Range<u32>) -> Vec<Range<u32>> {
     let len = range.end - range.start;
-    let size = len.div_ceil(BLOCKS_PER_ROUND).max(1);
-    (range.start..range.end)
-        .step_by(size as usize)
-        .map(|s| s..(s + size).min(range.end))
+    let count = len.clamp(1, BLOCKS_PER_ROUND);
+    (0..count)
+        .map(|i| {
+            let a = range.start + (u64::from(len) * u64::from(i) / u64::from(count)) as u32;
+            let b = range.start + (u64::from(len) * u64::from(i + 1) / u64::from(count)) as u32;
+            a..b
+        })
+        .filter(|b| !b.is_empty())
         .collect()
 }
 
@@ -493,6 +499,12 @@ mod tests {
                 for r in &s {
                     let b = blocks(r);
                     assert!(b.len() <= BLOCKS_PER_ROUND as usize);
+                    let sizes: Vec<u32> = b.iter().map(|x| x.end - x.start).collect();
+                    let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+                    assert!(hi - lo <= 1, "unbalanced blocks {sizes:?}");
+                    for w in b.windows(2) {
+                        assert_eq!(w[0].end, w[1].start);
+                    }
                     assert_eq!(b.first().map(|x| x.start), Some(r.start));
                     assert_eq!(b.last().map(|x| x.end), Some(r.end));
                 }
