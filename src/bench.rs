@@ -59,16 +59,17 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
-         median of {repeat} runs; {cores} cores available"
+         median of {repeat} interleaved runs per thread count; {cores} cores available"
     );
-    let mut rates = Vec::new();
     let mut thread_counts = vec![1];
     if cores > 1 {
         thread_counts.push(cores);
     }
-    for &threads in &thread_counts {
-        let mut secs = Vec::new();
-        for _ in 0..repeat {
+    // Interleaved (1, all, 1, all, …) so both thread counts see the same
+    // machine: on a shared host, speed drifts over minutes.
+    let mut secs: Vec<Vec<f64>> = vec![Vec::new(); thread_counts.len()];
+    for _ in 0..repeat {
+        for (k, &threads) in thread_counts.iter().enumerate() {
             let cancel = AtomicBool::new(false);
             let start = Instant::now();
             let snap = mc::run(
@@ -80,12 +81,15 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
                 &mut |_| {},
             )
             .map_err(Error::internal)?;
-            secs.push(start.elapsed().as_secs_f64());
+            secs[k].push(start.elapsed().as_secs_f64());
             if snap.samples_done != total {
                 return Err(Error::internal("benchmark run ended early"));
             }
         }
-        let s = median(secs);
+    }
+    let mut rates = Vec::new();
+    for (k, &threads) in thread_counts.iter().enumerate() {
+        let s = median(secs[k].clone());
         let rate = total as f64 / s;
         rates.push(rate);
         println!(
