@@ -55,6 +55,34 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The summary of a stream from its moments and histogram (NaN
+    /// everywhere for an empty stream).
+    pub fn of(m: &Moments, h: &Histogram) -> Summary {
+        if m.n == 0 {
+            return Summary {
+                n: 0,
+                mean: f64::NAN,
+                std: f64::NAN,
+                rms: f64::NAN,
+                p95: f64::NAN,
+                min: f64::NAN,
+                max: f64::NAN,
+                ci95: (f64::NAN, f64::NAN),
+            };
+        }
+        let cdf = stats::Cdf::new(h);
+        Summary {
+            n: m.n,
+            mean: m.mean,
+            std: m.std(),
+            rms: m.rms(),
+            p95: cdf.abs_quantile(0.95),
+            min: m.min,
+            max: m.max,
+            ci95: (cdf.quantile(0.025), cdf.quantile(0.975)),
+        }
+    }
+
     pub fn get(&self, statistic: Statistic) -> f64 {
         match statistic {
             Statistic::Std => self.std,
@@ -145,35 +173,9 @@ impl StatsTable {
         m
     }
 
-    fn summarize(m: &Moments, h: &Histogram) -> Summary {
-        if m.n == 0 {
-            return Summary {
-                n: 0,
-                mean: f64::NAN,
-                std: f64::NAN,
-                rms: f64::NAN,
-                p95: f64::NAN,
-                min: f64::NAN,
-                max: f64::NAN,
-                ci95: (f64::NAN, f64::NAN),
-            };
-        }
-        let cdf = stats::Cdf::new(h);
-        Summary {
-            n: m.n,
-            mean: m.mean,
-            std: m.std(),
-            rms: m.rms(),
-            p95: cdf.abs_quantile(0.95),
-            min: m.min,
-            max: m.max,
-            ci95: (cdf.quantile(0.025), cdf.quantile(0.975)),
-        }
-    }
-
     /// Summary of a configuration over all replicates.
     pub fn summary(&self, config: usize, response: usize) -> Summary {
-        Self::summarize(
+        Summary::of(
             &self.moments_pooled(config, response),
             &self.histogram(config, response),
         )
@@ -181,7 +183,7 @@ impl StatsTable {
 
     /// Summary of one replicate of a configuration.
     pub fn summary_rep(&self, rep: usize, config: usize, response: usize) -> Summary {
-        Self::summarize(
+        Summary::of(
             &self.moments[self.slot(rep, config, response)],
             &self.histogram_rep(rep, config, response),
         )

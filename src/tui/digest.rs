@@ -66,7 +66,7 @@ impl Digest {
                 for c in 0..table.configs {
                     m.merge(&table.moments_pooled(c, r));
                 }
-                (summary_of(&m, &hist), hist)
+                (Summary::of(&m, &hist), hist)
             })
             .collect();
         Digest {
@@ -83,30 +83,5 @@ impl Digest {
             return None;
         }
         self.summaries.get(config * self.responses + response)
-    }
-}
-
-fn summary_of(m: &Moments, h: &Histogram) -> Summary {
-    if m.n == 0 {
-        return Summary {
-            n: 0,
-            mean: f64::NAN,
-            std: f64::NAN,
-            rms: f64::NAN,
-            p95: f64::NAN,
-            min: f64::NAN,
-            max: f64::NAN,
-            ci95: (f64::NAN, f64::NAN),
-        };
-    }
-    Summary {
-        n: m.n,
-        mean: m.mean,
-        std: m.std(),
-        rms: m.rms(),
-        p95: h.abs_quantile(0.95),
-        min: m.min,
-        max: m.max,
-        ci95: (h.quantile(0.025), h.quantile(0.975)),
     }
 }
