@@ -102,16 +102,12 @@ impl Runtime {
         }
     }
 
-    /// Cancels the current run without waiting for its round to end: the
-    /// handle (whose drop joins) is dropped on a thread of its own.
+    /// Cancels the current run without waiting for its round to end
+    /// (dropping a [`RunHandle`] cancels and detaches; the engine thread
+    /// ends after its round, and its late snapshots carry an old generation).
     fn cancel(&mut self) {
         if let Some(h) = self.run.take() {
             h.cancel();
-            if !h.is_finished() {
-                let _ = std::thread::Builder::new()
-                    .name("tui-run-drop".into())
-                    .spawn(move || drop(h));
-            }
         }
     }
 
