@@ -287,7 +287,7 @@ pub fn run_unchecked(
     let ranges = pilot_ranges(&plan);
     let r = plan.responses.len();
     let reps = plan.replicates as usize;
-    let mut table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges.clone());
+    let mut table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let counts_len = table.counts.len();
     let thread_counts: Vec<Mutex<Vec<u64>>> = (0..threads)
         .map(|_| Mutex::new(vec![0; counts_len]))
@@ -306,13 +306,14 @@ pub fn run_unchecked(
         let items: Vec<(u32, Range<u32>)> = (0..plan.replicates)
             .flat_map(|rep| blocks(range).into_iter().map(move |b| (rep, b)))
             .collect();
+        let ranges = &table.ranges;
         let results: Vec<BlockResult> = pool.install(|| {
             items
                 .par_iter()
                 .map(|(rep, b)| {
                     let tid = rayon::current_thread_index().unwrap_or(0) % threads;
                     let mut counts = thread_counts[tid].lock().unwrap_or_else(|e| e.into_inner());
-                    run_block(&plan, *rep, b.clone(), &ranges, &mut counts)
+                    run_block(&plan, *rep, b.clone(), ranges, &mut counts)
                 })
                 .collect()
         });
@@ -430,9 +431,6 @@ impl RunHandle {
     /// Asks the run to stop after the current round.
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
-    }
-    pub fn is_finished(&self) -> bool {
-        self.thread.as_ref().is_none_or(|t| t.is_finished())
     }
     /// Waits for the run's thread to end.
     pub fn join(mut self) {

@@ -309,43 +309,10 @@ fn trials<const ANGLES: bool>(
 }
 
 /// Adds the chunk's feasible values of every response to `moments[r]` and
-/// to the `[under, BINS, over]` histograms `counts[r]`.
+/// to the `[under, BINS, over]` histograms `counts[r]`. The arithmetic is in
+/// [`chunk_pass`], which picks its SIMD path itself; what is left here is a
+/// copy and integer increments.
 pub fn accumulate_all(
-    scratch: &mut Scratch,
-    rows: &[usize],
-    n: usize,
-    infeasible: usize,
-    moments: &mut [Moments],
-    counts: &mut [u64],
-    ranges: &[(f64, f64)],
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { accumulate_avx2(scratch, rows, n, infeasible, moments, counts, ranges) };
-            return;
-        }
-    }
-    accumulate_inline(scratch, rows, n, infeasible, moments, counts, ranges);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn accumulate_avx2(
-    scratch: &mut Scratch,
-    rows: &[usize],
-    n: usize,
-    infeasible: usize,
-    moments: &mut [Moments],
-    counts: &mut [u64],
-    ranges: &[(f64, f64)],
-) {
-    accumulate_inline(scratch, rows, n, infeasible, moments, counts, ranges);
-}
-
-#[inline(always)]
-fn accumulate_inline(
     scratch: &mut Scratch,
     rows: &[usize],
     n: usize,

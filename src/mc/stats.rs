@@ -30,12 +30,6 @@ impl Default for Moments {
     }
 }
 
-/// Pairwise sum of eight lanes in a fixed order.
-#[inline(always)]
-fn lanes_sum(v: &[f64; 8]) -> f64 {
-    ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]))
-}
-
 impl Moments {
     /// Welford's update with one value.
     #[inline]
@@ -46,58 +40,6 @@ impl Moments {
         self.m2 += delta * (x - self.mean);
         self.min = self.min.min(x);
         self.max = self.max.max(x);
-    }
-
-    /// Moments of a slice, two-pass (mean first, then deviations), each
-    /// pass over eight interleaved lanes summed in a fixed order, so it
-    /// vectorizes and stays deterministic. Used on chunks by the kernel,
-    /// then merged with [`Moments::merge`].
-    #[inline(always)]
-    pub fn of_slice(xs: &[f64]) -> Moments {
-        const L: usize = 8;
-        if xs.is_empty() {
-            return Moments::default();
-        }
-        let mut sum = [0.0f64; L];
-        let mut min = [f64::INFINITY; L];
-        let mut max = [f64::NEG_INFINITY; L];
-        let blocks = xs.chunks_exact(L);
-        let rest = blocks.remainder();
-        // compare-and-select (not f64::min/max, whose NaN rules cost a fix-up
-        // per lane); the kernel never passes NaN
-        for b in blocks {
-            for k in 0..L {
-                sum[k] += b[k];
-                min[k] = if b[k] < min[k] { b[k] } else { min[k] };
-                max[k] = if b[k] > max[k] { b[k] } else { max[k] };
-            }
-        }
-        for (k, &x) in rest.iter().enumerate() {
-            sum[k] += x;
-            min[k] = if x < min[k] { x } else { min[k] };
-            max[k] = if x > max[k] { x } else { max[k] };
-        }
-        let n = xs.len() as f64;
-        let mean = lanes_sum(&sum) / n;
-        let mut m2 = [0.0f64; L];
-        let blocks = xs.chunks_exact(L);
-        for b in blocks {
-            for k in 0..L {
-                let d = b[k] - mean;
-                m2[k] += d * d;
-            }
-        }
-        for (k, &x) in rest.iter().enumerate() {
-            let d = x - mean;
-            m2[k] += d * d;
-        }
-        Moments {
-            n: xs.len() as u64,
-            mean,
-            m2: lanes_sum(&m2),
-            min: min.iter().fold(f64::INFINITY, |a, b| a.min(*b)),
-            max: max.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)),
-        }
     }
 
     /// Chan et al.'s pairwise merge. `self` then `other`: the order is part of
@@ -491,6 +433,19 @@ mod tests {
         (0..n).map(|_| 3.0 + 1e-3 * rng.random::<f64>()).collect()
     }
 
+    /// Plain two-pass moments, the yardstick of the streaming ones.
+    fn two_pass_moments(xs: &[f64]) -> Moments {
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        Moments {
+            n: xs.len() as u64,
+            mean,
+            m2: xs.iter().map(|x| (x - mean) * (x - mean)).sum(),
+            min: xs.iter().cloned().fold(f64::INFINITY, f64::min),
+            max: xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+
     fn two_pass(xs: &[f64]) -> (f64, f64) {
         let n = xs.len() as f64;
         let mean = xs.iter().sum::<f64>() / n;
@@ -504,9 +459,11 @@ mod tests {
         let (mean, std) = two_pass(&xs);
         let mut w = Moments::default();
         xs.iter().for_each(|x| w.push(*x));
+        // chunks of the kernel's one-pass statistics, merged as the engine does
         let mut chunked = Moments::default();
+        let mut slots = vec![0; 256];
         for c in xs.chunks(256) {
-            chunked.merge(&Moments::of_slice(c));
+            chunked.merge(&chunk_pass(c, 3.0, 1.0, &mut slots));
         }
         for m in [w, chunked] {
             assert_eq!(m.n, xs.len() as u64);
@@ -594,7 +551,7 @@ mod tests {
             for (x, s) in xs.iter().zip(&a) {
                 assert_eq!(*s as usize, slot(*x, 49.0, BINS as f64 / 6.0));
             }
-            let two = Moments::of_slice(&xs);
+            let two = two_pass_moments(&xs);
             assert_eq!(fast.n, two.n);
             assert!((fast.mean - two.mean).abs() < 1e-13 * two.mean);
             assert!(

@@ -23,7 +23,7 @@ pub struct CheckResult {
     pub pass: bool,
 }
 
-/// Whether configuration `config` meets `check`.
+/// The value `check` tests in configuration `config` (`None` without data).
 pub fn check_value(snapshot: &Snapshot, check: &Check, config: usize) -> Option<f64> {
     let r = snapshot.table.response_index(check.response)?;
     let v = snapshot.table.summary(config, r).get(check.statistic);
