@@ -181,14 +181,6 @@ impl StatsTable {
         )
     }
 
-    /// Summary of one replicate of a configuration.
-    pub fn summary_rep(&self, rep: usize, config: usize, response: usize) -> Summary {
-        Summary::of(
-            &self.moments[self.slot(rep, config, response)],
-            &self.histogram_rep(rep, config, response),
-        )
-    }
-
     /// Value of `statistic` for one replicate of a configuration (only the
     /// percentile needs the histogram).
     pub fn value_rep(
