@@ -46,7 +46,9 @@ pub struct Scratch {
     pub out: Vec<f64>,
     pub ok: Vec<bool>,
     compact: Vec<f64>,
-    ratios: Vec<f64>,
+    /// Trials outside the series' range, `[CHUNK]`.
+    outside: Vec<bool>,
+    /// Histogram slots, `[response][CHUNK]`.
     slots: Vec<i32>,
 }
 
@@ -59,8 +61,8 @@ impl Scratch {
             out: vec![0.0; ROWS * CHUNK],
             ok: vec![true; CHUNK],
             compact: vec![0.0; CHUNK],
-            ratios: vec![0.0; 2 * CHUNK],
-            slots: vec![0; CHUNK],
+            outside: vec![false; CHUNK],
+            slots: vec![0; ROWS * CHUNK],
         }
     }
 
@@ -132,15 +134,36 @@ fn feed<'a>(
     }
 }
 
-/// Series for atan on |x| < 1e-3, where position errors put the tilt
-/// ratios: the first omitted term is x⁹/9, below 1e-25 relative. Larger
-/// arguments are redone with `atan` after the vector loop.
-const ATAN_SERIES_LIMIT: f64 = 1e-3;
+/// Where the kernel's series hold: both tilt ratios e_x/p'_z and e_y/p'_z
+/// below 1e-3 in magnitude (position errors of a few micrometres to a few
+/// tenths of a millimetre put them near 1e-6 to 1e-3). A trial outside is
+/// evaluated again with `atan`, the division and the square root, after the
+/// vector loop.
+const SERIES_LIMIT: f64 = 1e-3;
 
+/// atan x = x − x³/3 + x⁵/5 − x⁷/7 + …: for |x| < 1e-3 the first omitted
+/// term, x⁹/9, is below 1e-24 of x.
 #[inline(always)]
 fn atan_series(x: f64) -> f64 {
     let x2 = x * x;
     x * (1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0))))
+}
+
+/// 1 − n_z of the platform normal n = (e_x, e_y, p'_z)/N from
+/// u = (e_x² + e_y²)/p'_z² = tan²β + tan²α: n_z = (1 + u)^(−1/2), so
+/// 1 − n_z = u/2 − 3u²/8 + 5u³/16 − 35u⁴/128 + …. Within the series limit
+/// u < 2e-6, and the first omitted term is below 1e-17 of u/2.
+#[inline(always)]
+fn one_minus_nz_series(u: f64) -> f64 {
+    u * (0.5 - u * (3.0 / 8.0 - u * (5.0 / 16.0)))
+}
+
+/// The same quantity in closed form, for any u ≥ 0, without cancellation:
+/// 1 − 1/√(1+u) = u / (√(1+u)·(√(1+u) + 1)).
+#[inline(always)]
+fn one_minus_nz_exact(u: f64) -> f64 {
+    let w = (1.0 + u).sqrt();
+    u / (w * (w + 1.0))
 }
 
 /// Evaluates trials `0..n` of the chunk whose unit draws are in
@@ -194,6 +217,112 @@ fn evaluate_inline(
     }
 }
 
+/// What one trial reads: the perturbation rows and the position's nominal values.
+struct Inputs<'a> {
+    dl: [(&'a [f64], f64); 3],
+    ds: [(&'a [f64], f64); 3],
+    dr: [(&'a [f64], f64); 3],
+    da: [(&'a [f64], f64); 3],
+    dq: [(&'a [f64], f64); 3],
+    dh: (&'a [f64], f64),
+    joint_cs: [(f64, f64); 3],
+    nominal: &'a Nominal,
+}
+
+/// The platform responses of one trial.
+#[derive(Clone, Copy)]
+struct Platform {
+    ex: f64,
+    ey: f64,
+    ez: f64,
+    et: f64,
+    roll: f64,
+    pitch: f64,
+    shift: f64,
+    feasible: bool,
+    /// Outside [`SERIES_LIMIT`]: evaluate again with `SERIES = false`.
+    outside: bool,
+}
+
+/// Trial `t`: perturbed geometry, forward kinematics, errors, tilt and
+/// shift. With `SERIES` the tilt and 1 − n_z use the series above (no
+/// division but one, no `atan`), valid where `outside` is false; without,
+/// the closed forms of `kinematics::tilt`.
+#[inline(always)]
+fn platform<const ANGLES: bool, const SERIES: bool>(
+    robot: &crate::kinematics::Robot,
+    x: &Inputs<'_>,
+    t: usize,
+) -> Platform {
+    let mut c = [[0.0f64; 3]; 3];
+    let mut l = [0.0f64; 3];
+    let q = x.nominal.q_mm;
+    for i in 0..3 {
+        l[i] = robot.link_mm[i] + x.dl[i].1 * x.dl[i].0[t];
+        let rail = robot.rail_radius_mm[i] + x.ds[i].1 * x.ds[i].0[t];
+        let plat = robot.platform_radius_mm[i] + x.dr[i].1 * x.dr[i].0[t];
+        let (sj, cj) = x.joint_cs[i];
+        let angle = if ANGLES {
+            x.da[i].1 * x.da[i].0[t]
+        } else {
+            0.0
+        };
+        if ANGLES && angle != 0.0 {
+            let (sr, cr) = (robot.rail_angle_rad[i] + angle).sin_cos();
+            c[i][0] = rail * cr - plat * cj;
+            c[i][1] = rail * sr - plat * sj;
+        } else {
+            let rho = rail - plat;
+            c[i][0] = rho * cj;
+            c[i][1] = rho * sj;
+        }
+        c[i][2] = q[i] + x.dq[i].1 * x.dq[i].0[t];
+    }
+    let (p, solved) = delta::intersect_spheres_unchecked(c, l);
+    let feasible = solved & (p[2] > c[0][2]) & (p[2] > c[1][2]) & (p[2] > c[2][2]);
+    let target = x.nominal.target.p_mm;
+    let e0 = p[0] - target[0];
+    let e1 = p[1] - target[1];
+    let e2 = p[2] - target[2];
+    let et = (e0 * e0 + e1 * e1 + e2 * e2).sqrt();
+    let (xr, xp, roll, pitch, u, outside);
+    if SERIES {
+        let inv_pz = 1.0 / p[2];
+        xr = e1 * inv_pz;
+        xp = e0 * inv_pz;
+        roll = atan_series(xr);
+        pitch = atan_series(xp);
+        outside = (xr.abs() >= SERIES_LIMIT) | (xp.abs() >= SERIES_LIMIT);
+    } else {
+        xr = e1 / p[2];
+        xp = e0 / p[2];
+        roll = xr.atan();
+        pitch = xp.atan();
+        outside = false;
+    }
+    u = xr * xr + xp * xp;
+    let one_minus_nz = if SERIES {
+        one_minus_nz_series(u)
+    } else {
+        one_minus_nz_exact(u)
+    };
+    let h = robot.wrist_offset_mm;
+    let hr = h + x.dh.1 * x.dh.0[t];
+    let dhh = hr - h;
+    let shift = (dhh * dhh + 2.0 * h * hr * one_minus_nz).sqrt();
+    Platform {
+        ex: e0 * UM_PER_MM,
+        ey: e1 * UM_PER_MM,
+        ez: e2 * UM_PER_MM,
+        et: et * UM_PER_MM,
+        roll: roll * ARCSEC_PER_RAD,
+        pitch: pitch * ARCSEC_PER_RAD,
+        shift: shift * UM_PER_MM,
+        feasible,
+        outside,
+    }
+}
+
 #[inline(always)]
 fn trials<const ANGLES: bool>(
     plan: &Plan,
@@ -206,22 +335,20 @@ fn trials<const ANGLES: bool>(
     let robot = &plan.robot;
     let (draws, deltas, zeros) = (&scratch.draws, &scratch.deltas, &scratch.zeros);
     let row = |q: usize| feed(draws, deltas, zeros, feeds[q], q, n);
-    let (dl, ds, dr, da, dq) = (
-        [row(LINK), row(LINK + 1), row(LINK + 2)],
-        [row(RAIL_RADIUS), row(RAIL_RADIUS + 1), row(RAIL_RADIUS + 2)],
-        [
+    let inputs = Inputs {
+        dl: [row(LINK), row(LINK + 1), row(LINK + 2)],
+        ds: [row(RAIL_RADIUS), row(RAIL_RADIUS + 1), row(RAIL_RADIUS + 2)],
+        dr: [
             row(PLATFORM_RADIUS),
             row(PLATFORM_RADIUS + 1),
             row(PLATFORM_RADIUS + 2),
         ],
-        [row(RAIL_ANGLE), row(RAIL_ANGLE + 1), row(RAIL_ANGLE + 2)],
-        [row(SLIDER), row(SLIDER + 1), row(SLIDER + 2)],
-    );
-    let dh = row(WRIST_OFFSET);
-    let joint_cs: [(f64, f64); 3] = std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos());
-    let target = nominal.target.p_mm;
-    let q = nominal.q_mm;
-    let h = robot.wrist_offset_mm;
+        da: [row(RAIL_ANGLE), row(RAIL_ANGLE + 1), row(RAIL_ANGLE + 2)],
+        dq: [row(SLIDER), row(SLIDER + 1), row(SLIDER + 2)],
+        dh: row(WRIST_OFFSET),
+        joint_cs: std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos()),
+        nominal,
+    };
     let (out, rest) = scratch.out.split_at_mut(4 * CHUNK);
     let (ex, rest_a) = out.split_at_mut(CHUNK);
     let (ey, rest_b) = rest_a.split_at_mut(CHUNK);
@@ -229,67 +356,27 @@ fn trials<const ANGLES: bool>(
     let (roll, rest) = rest.split_at_mut(CHUNK);
     let (pitch, rest) = rest.split_at_mut(CHUNK);
     let (shift, _) = rest.split_at_mut(CHUNK);
-    let (ratio_roll, ratio_pitch) = scratch.ratios.split_at_mut(CHUNK);
     let ok = &mut scratch.ok[..n];
+    let outside = &mut scratch.outside[..n];
     let (ex, ey, ez, et) = (&mut ex[..n], &mut ey[..n], &mut ez[..n], &mut et[..n]);
     let (roll, pitch, shift) = (&mut roll[..n], &mut pitch[..n], &mut shift[..n]);
-    let (ratio_roll, ratio_pitch) = (&mut ratio_roll[..n], &mut ratio_pitch[..n]);
     let mut infeasible = 0usize;
-    let mut large = 0usize;
+    let mut redo = 0usize;
     for t in 0..n {
-        let mut c = [[0.0f64; 3]; 3];
-        let mut l = [0.0f64; 3];
-        for i in 0..3 {
-            l[i] = robot.link_mm[i] + dl[i].1 * dl[i].0[t];
-            let rail = robot.rail_radius_mm[i] + ds[i].1 * ds[i].0[t];
-            let plat = robot.platform_radius_mm[i] + dr[i].1 * dr[i].0[t];
-            let (sj, cj) = joint_cs[i];
-            let angle = if ANGLES { da[i].1 * da[i].0[t] } else { 0.0 };
-            if ANGLES && angle != 0.0 {
-                let (sr, cr) = (robot.rail_angle_rad[i] + angle).sin_cos();
-                c[i][0] = rail * cr - plat * cj;
-                c[i][1] = rail * sr - plat * sj;
-            } else {
-                let rho = rail - plat;
-                c[i][0] = rho * cj;
-                c[i][1] = rho * sj;
-            }
-            c[i][2] = q[i] + dq[i].1 * dq[i].0[t];
-        }
-        let (p, solved) = delta::intersect_spheres_unchecked(c, l);
-        let feasible = solved & (p[2] > c[0][2]) & (p[2] > c[1][2]) & (p[2] > c[2][2]);
-        ok[t] = feasible;
-        infeasible += usize::from(!feasible);
-        let e0 = p[0] - target[0];
-        let e1 = p[1] - target[1];
-        let e2 = p[2] - target[2];
-        let pz = p[2];
-        ex[t] = e0 * UM_PER_MM;
-        ey[t] = e1 * UM_PER_MM;
-        ez[t] = e2 * UM_PER_MM;
-        et[t] = (e0 * e0 + e1 * e1 + e2 * e2).sqrt() * UM_PER_MM;
-        let xr = e1 / pz;
-        let xp = e0 / pz;
-        ratio_roll[t] = xr;
-        ratio_pitch[t] = xp;
-        large +=
-            usize::from(xr.abs() >= ATAN_SERIES_LIMIT) + usize::from(xp.abs() >= ATAN_SERIES_LIMIT);
-        roll[t] = atan_series(xr) * ARCSEC_PER_RAD;
-        pitch[t] = atan_series(xp) * ARCSEC_PER_RAD;
-        let lateral2 = e0 * e0 + e1 * e1;
-        let norm = (lateral2 + pz * pz).sqrt();
-        let one_minus_nz = lateral2 / (norm * (norm + pz));
-        let hr = h + dh.1 * dh.0[t];
-        let dhh = hr - h;
-        shift[t] = (dhh * dhh + 2.0 * h * hr * one_minus_nz).sqrt() * UM_PER_MM;
+        let v = platform::<ANGLES, true>(robot, &inputs, t);
+        (ex[t], ey[t], ez[t], et[t]) = (v.ex, v.ey, v.ez, v.et);
+        (roll[t], pitch[t], shift[t]) = (v.roll, v.pitch, v.shift);
+        ok[t] = v.feasible;
+        outside[t] = v.outside;
+        infeasible += usize::from(!v.feasible);
+        redo += usize::from(v.outside);
     }
-    if large > 0 {
+    if redo > 0 {
         for t in 0..n {
-            if ratio_roll[t].abs() >= ATAN_SERIES_LIMIT {
-                roll[t] = ratio_roll[t].atan() * ARCSEC_PER_RAD;
-            }
-            if ratio_pitch[t].abs() >= ATAN_SERIES_LIMIT {
-                pitch[t] = ratio_pitch[t].atan() * ARCSEC_PER_RAD;
+            if outside[t] {
+                let v = platform::<ANGLES, false>(robot, &inputs, t);
+                (ex[t], ey[t], ez[t], et[t]) = (v.ex, v.ey, v.ez, v.et);
+                (roll[t], pitch[t], shift[t]) = (v.roll, v.pitch, v.shift);
             }
         }
     }
@@ -312,6 +399,11 @@ fn trials<const ANGLES: bool>(
 /// to the `[under, BINS, over]` histograms `counts[r]`. The arithmetic is in
 /// [`chunk_pass`], which picks its SIMD path itself; what is left here is a
 /// copy and integer increments.
+///
+/// The increments go response by response within each trial, not trial by
+/// trial within each response: neighbouring trials of one response often
+/// fall in the same bin, and back-to-back increments of one counter wait on
+/// each other's store. Integer counts do not depend on the order.
 pub fn accumulate_all(
     scratch: &mut Scratch,
     rows: &[usize],
@@ -321,6 +413,7 @@ pub fn accumulate_all(
     counts: &mut [u64],
     ranges: &[(f64, f64)],
 ) {
+    let mut len = n;
     for (ri, &row) in rows.iter().enumerate() {
         let values = &scratch.out[row * CHUNK..row * CHUNK + n];
         let values = if infeasible == 0 {
@@ -335,13 +428,68 @@ pub fn accumulate_all(
             }
             &scratch.compact[..k]
         };
+        len = values.len();
         let (lo, hi) = ranges[ri];
         let inv = BINS as f64 / (hi - lo);
-        let idx = &mut scratch.slots[..values.len()];
+        let idx = &mut scratch.slots[ri * CHUNK..ri * CHUNK + len];
         moments[ri].merge(&chunk_pass(values, lo, inv, idx));
-        let h = &mut counts[ri * (BINS + 2)..(ri + 1) * (BINS + 2)];
-        for &s in idx.iter() {
-            h[s as usize] += 1;
+    }
+    let width = BINS + 2;
+    let counts = &mut counts[..rows.len() * width];
+    match rows.len() {
+        // the presets' response counts, unrolled
+        7 => scatter::<7>(&scratch.slots, len, counts),
+        9 => scatter::<9>(&scratch.slots, len, counts),
+        _ => {
+            for t in 0..len {
+                for ri in 0..rows.len() {
+                    counts[ri * width + scratch.slots[ri * CHUNK + t] as usize] += 1;
+                }
+            }
         }
+    }
+}
+
+/// The increments of [`accumulate_all`] for `R` responses.
+#[inline(always)]
+fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u64]) {
+    let width = BINS + 2;
+    let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
+    assert!(counts.len() >= R * width);
+    for t in 0..len {
+        for (ri, row) in rows.iter().enumerate() {
+            let k = ri * width + row[t] as usize;
+            debug_assert!(row[t] >= 0 && (row[t] as usize) < width);
+            // SAFETY: `slot` returns 0..=BINS + 1 for every value (NaN and
+            // ±∞ included), so k < R·width ≤ counts.len(), asserted above.
+            unsafe { *counts.get_unchecked_mut(k) += 1 };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_agree_with_the_closed_forms_inside_their_limit() {
+        // at the limit and below: within a few ulps of the closed forms
+        for k in 0..=1000 {
+            let x = SERIES_LIMIT * f64::from(k) / 1000.0;
+            for x in [x, -x] {
+                let (a, b) = (atan_series(x), x.atan());
+                assert!((a - b).abs() <= 4.5e-16 * b.abs(), "atan {x}: {a} vs {b}");
+            }
+            let u = 2.0 * x * x; // tan²α + tan²β with both at x
+            let (a, b) = (one_minus_nz_series(u), one_minus_nz_exact(u));
+            assert!((a - b).abs() <= 1e-15 * b, "1 − n_z {u}: {a} vs {b}");
+        }
+        // and the closed form is the geometry: n = (ex, ey, pz)/N
+        let (ex, ey, pz) = (0.3f64, -0.4f64, 250.0f64);
+        let n = (ex * ex + ey * ey + pz * pz).sqrt();
+        let u = (ex * ex + ey * ey) / (pz * pz);
+        assert!((one_minus_nz_exact(u) - (1.0 - pz / n)).abs() < 1e-15);
+        // far outside, the series would be wrong: the kernel must not use it
+        assert!((atan_series(0.3) - 0.3f64.atan()).abs() > 1e-7);
     }
 }
