@@ -241,9 +241,19 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
         &cancel,
         &mut |s| {
             seen.push((s.samples_done, s.state));
-            // every snapshot covers every configuration
+            // every snapshot covers every configuration, and its histograms
+            // hold exactly the samples of its moments: none of a round the
+            // workers have started but the snapshot does not include
             for c in 0..s.table.configs {
                 assert!(s.table.samples_config(c) > 0);
+                for r in 0..s.table.responses.len() {
+                    assert_eq!(s.table.histogram(c, r).total(), s.table.samples_config(c));
+                }
+            }
+            if seen.len() == 1 {
+                // a slow subscriber: the workers run ahead meanwhile, as far
+                // as the engine lets them
+                std::thread::sleep(std::time::Duration::from_millis(60));
             }
             if seen.len() == 3 {
                 cancel.store(true, Ordering::Relaxed);

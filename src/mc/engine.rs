@@ -8,18 +8,25 @@
 //! round is split into at most sixteen blocks of positions per replicate (so
 //! two threads are never more than one small block apart). Each block
 //! yields its own moments, merged into the table in block order, so the
-//! floating-point result is the same for any number of threads. Histogram
-//! counts are integers and go straight into per-thread buffers (locked once
-//! per block, never per sample), whose sum is order-independent.
+//! floating-point result is the same for any number of threads.
+//!
+//! The rounds are pipelined, not separated by barriers: the workers take
+//! blocks in order from one list covering every round, while the calling
+//! thread waits for each round's blocks, merges them, analyses and
+//! publishes. A worker may run at most one round ahead of the last merged
+//! one. Histogram counts are integers and go straight into per-thread
+//! buffers, one for even and one for odd rounds (locked once per block,
+//! never per sample); the merge of round k drains the buffers of its
+//! parity, which no worker touches until round k + 1 is merged. Integer
+//! sums do not depend on the order.
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 
 use crate::analysis::{Analysis, AnalysisOptions, FactorialData, analyze};
 use crate::mc::kernel::{self, CHUNK, Nominal, Scratch};
@@ -162,16 +169,60 @@ pub fn visit(
 /// the pilot's extremes exactly on bin edges, where the last bit of a value
 /// decides the bin).
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
+    let extremes = (0..plan.positions.min(PILOT_POSITIONS))
+        .map(|pos| pilot_position(plan, pos))
+        .reduce(combine_extremes);
+    pilot_widen(plan, extremes)
+}
+
+/// [`pilot_ranges`] with the pilot positions spread over the calling
+/// thread and `pool`: min and max do not depend on the order, so the
+/// ranges are the same bits.
+fn pilot_ranges_on(plan: &Plan, pool: Option<&rayon::ThreadPool>) -> Vec<(f64, f64)> {
+    let positions = plan.positions.min(PILOT_POSITIONS);
+    let next = AtomicUsize::new(0);
+    let found: Mutex<Option<Extremes>> = Mutex::new(None);
+    let job = || {
+        loop {
+            let pos = next.fetch_add(1, Ordering::Relaxed);
+            if pos >= positions as usize {
+                break;
+            }
+            let e = pilot_position(plan, pos as u32);
+            let mut f = lock(&found);
+            *f = Some(match f.take() {
+                Some(acc) => combine_extremes(acc, e),
+                None => e,
+            });
+        }
+    };
+    match pool {
+        Some(pool) => pool.in_place_scope(|scope| {
+            for _ in 0..pool.current_num_threads() {
+                scope.spawn(|_| job());
+            }
+            job();
+        }),
+        None => job(),
+    }
+    let extremes = found.into_inner().unwrap_or_else(|e| e.into_inner());
+    pilot_widen(plan, extremes)
+}
+
+/// Per [config][response] (min, max) of the feasible values.
+type Extremes = (Vec<f64>, Vec<f64>);
+
+/// The extremes of one pilot position.
+fn pilot_position(plan: &Plan, pos: u32) -> Extremes {
     let r = plan.responses.len();
     let mut lo = vec![f64::INFINITY; plan.configs * r];
     let mut hi = vec![f64::NEG_INFINITY; plan.configs * r];
     let mut scratch = Scratch::new(plan);
-    let positions = 0..plan.positions.min(PILOT_POSITIONS);
     let trials = plan.samples.min(PILOT_TRIALS);
     visit(
         plan,
         0,
-        positions,
+        pos..pos + 1,
         trials,
         &mut scratch,
         |config, s, n, _| {
@@ -188,6 +239,23 @@ pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
             }
         },
     );
+    (lo, hi)
+}
+
+fn combine_extremes(mut a: Extremes, b: Extremes) -> Extremes {
+    for (x, y) in a.0.iter_mut().zip(&b.0) {
+        *x = x.min(*y);
+    }
+    for (x, y) in a.1.iter_mut().zip(&b.1) {
+        *x = x.max(*y);
+    }
+    a
+}
+
+fn pilot_widen(plan: &Plan, extremes: Option<Extremes>) -> Vec<(f64, f64)> {
+    let Some((lo, hi)) = extremes else {
+        return vec![(-1.0, 1.0); plan.configs * plan.responses.len()];
+    };
     lo.iter()
         .zip(&hi)
         .map(|(&a, &b)| {
@@ -279,84 +347,52 @@ pub fn run_unchecked(
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("deltatol-mc-{i}"))
-        .build()
-        .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
-    let ranges = pilot_ranges(&plan);
-    let r = plan.responses.len();
+    // The calling thread works too: the pool holds the other threads.
+    let pool = if threads > 1 {
+        let helpers = threads - 1;
+        Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(helpers)
+                .thread_name(|i| format!("deltatol-mc-{}", i + 1))
+                .build()
+                .map_err(|e| format!("cannot start {helpers} worker threads: {e}"))?,
+        )
+    } else {
+        None
+    };
+    let ranges = pilot_ranges_on(&plan, pool.as_ref());
     let reps = plan.replicates as usize;
-    let mut table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
-    let counts_len = table.counts.len();
-    let thread_counts: Vec<Mutex<Vec<u64>>> = (0..threads)
-        .map(|_| Mutex::new(vec![0; counts_len]))
-        .collect();
-    let study_arc = Arc::new(study.clone());
+    let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let rounds = schedule(plan.positions, plan.samples);
-    let samples_total = study.total_samples();
-    let mut samples_done = 0u64;
-    let mut state = RunState::Running;
-    let mut last: Option<Snapshot> = None;
-    for (round, range) in rounds.iter().enumerate() {
-        if cancel.load(Ordering::Relaxed) {
-            state = RunState::Cancelled;
-            break;
-        }
-        let items: Vec<(u32, Range<u32>)> = (0..plan.replicates)
-            .flat_map(|rep| blocks(range).into_iter().map(move |b| (rep, b)))
-            .collect();
-        let ranges = &table.ranges;
-        let results: Vec<BlockResult> = pool.install(|| {
-            items
-                .par_iter()
-                .map(|(rep, b)| {
-                    let tid = rayon::current_thread_index().unwrap_or(0) % threads;
-                    let mut counts = thread_counts[tid].lock().unwrap_or_else(|e| e.into_inner());
-                    run_block(&plan, *rep, b.clone(), ranges, &mut counts)
-                })
-                .collect()
-        });
-        for res in &results {
-            for c in 0..plan.configs {
-                for ri in 0..r {
-                    let slot = table.slot(res.rep, c, ri);
-                    table.moments[slot].merge(&res.moments[c * r + ri]);
-                }
-                table.infeasible[res.rep * plan.configs + c] += res.infeasible[c];
+    let work = Work::new(&plan, &rounds, threads, table.counts.len());
+    let mut lead = Lead {
+        study,
+        study_arc: Arc::new(study.clone()),
+        plan: &plan,
+        rounds: &rounds,
+        start,
+        threads,
+        table,
+        merged: 0,
+        samples_done: 0,
+        last: None,
+    };
+    let ranges = lead.table.ranges.clone();
+    let outcome = match &pool {
+        Some(pool) => pool.in_place_scope(|scope| {
+            for worker in 1..threads {
+                let (work, plan, ranges) = (&work, &plan, &ranges);
+                scope.spawn(move |_| work.helper(plan, worker, ranges, cancel));
             }
-            samples_done += res.samples;
-        }
-        table.counts.fill(0);
-        for tc in &thread_counts {
-            let tc = tc.lock().unwrap_or_else(|e| e.into_inner());
-            for (a, b) in table.counts.iter_mut().zip(tc.iter()) {
-                *a += b;
-            }
-        }
-        let positions_done = range.end;
-        let done = round + 1 == rounds.len();
-        if done {
-            state = RunState::Done;
-        }
-        let analysis = analyze_table(study, &table, study.analysis.statistic)?;
-        let snapshot = Snapshot {
-            study: Arc::clone(&study_arc),
-            state,
-            round: round + 1,
-            rounds: rounds.len(),
-            positions_done,
-            samples_done,
-            samples_total,
-            elapsed: start.elapsed(),
-            threads,
-            table: Arc::new(table.clone()),
-            analysis,
-        };
-        publish(&snapshot);
-        last = Some(snapshot);
-    }
-    match last {
+            let outcome = lead.run(&work, &ranges, cancel, publish);
+            // Stops the helpers however the lead ended (done, cancelled, error).
+            work.stop();
+            outcome
+        }),
+        None => lead.run(&work, &ranges, cancel, publish),
+    };
+    let state = outcome?;
+    match lead.last {
         Some(mut s) if state == RunState::Cancelled => {
             s.state = RunState::Cancelled;
             s.elapsed = start.elapsed();
@@ -366,21 +402,304 @@ pub fn run_unchecked(
         Some(s) => Ok(s),
         None => {
             let s = Snapshot {
-                study: study_arc,
+                study: lead.study_arc,
                 state: RunState::Cancelled,
                 round: 0,
                 rounds: rounds.len(),
                 positions_done: 0,
                 samples_done: 0,
-                samples_total,
+                samples_total: study.total_samples(),
                 elapsed: start.elapsed(),
                 threads,
-                table: Arc::new(table),
+                table: Arc::new(lead.table),
                 analysis: Vec::new(),
             };
             publish(&s);
             Ok(s)
         }
+    }
+}
+
+/// A block of work: the positions of one replicate in one round.
+struct Item {
+    round: usize,
+    rep: u32,
+    positions: Range<u32>,
+}
+
+/// What the calling thread and the helpers share.
+struct Work {
+    /// Every block of every round, in merge order.
+    items: Vec<Item>,
+    /// `items[round_start[k]..round_start[k + 1]]` are round k's blocks.
+    round_start: Vec<usize>,
+    /// Index of the next item to take. Item 0 (round 0, the first
+    /// snapshot) is the calling thread's, so it can publish as soon as it
+    /// is done; helpers start at 1.
+    next: AtomicUsize,
+    progress: Mutex<Progress>,
+    /// Signalled when a block is done (the calling thread waits on it).
+    block_done: Condvar,
+    /// Signalled when a round is merged or the run stops (helpers wait on it).
+    round_merged: Condvar,
+    /// `[thread][round parity]` histogram counts of the unmerged rounds.
+    counts: Vec<[Mutex<Vec<u64>>; 2]>,
+}
+
+struct Progress {
+    results: Vec<Option<BlockResult>>,
+    /// Blocks done per round.
+    done: Vec<usize>,
+    /// Rounds merged into the table so far.
+    merged: usize,
+    stop: bool,
+}
+
+/// How long the calling thread sleeps between looks at the cancel flag
+/// while it waits for blocks.
+const CANCEL_POLL: Duration = Duration::from_millis(5);
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Work {
+    fn new(plan: &Plan, rounds: &[Range<u32>], threads: usize, counts_len: usize) -> Work {
+        let mut items = Vec::new();
+        let mut round_start = vec![0];
+        for (round, range) in rounds.iter().enumerate() {
+            for rep in 0..plan.replicates {
+                for positions in blocks(range) {
+                    items.push(Item {
+                        round,
+                        rep,
+                        positions,
+                    });
+                }
+            }
+            round_start.push(items.len());
+        }
+        Work {
+            progress: Mutex::new(Progress {
+                results: std::iter::repeat_with(|| None).take(items.len()).collect(),
+                done: vec![0; rounds.len()],
+                merged: 0,
+                stop: false,
+            }),
+            items,
+            round_start,
+            next: AtomicUsize::new(1),
+            block_done: Condvar::new(),
+            round_merged: Condvar::new(),
+            counts: (0..threads)
+                .map(|_| {
+                    [
+                        Mutex::new(vec![0; counts_len]),
+                        Mutex::new(vec![0; counts_len]),
+                    ]
+                })
+                .collect(),
+        }
+    }
+
+    /// Runs item `i` on thread `worker` and files its result.
+    fn run_item(&self, plan: &Plan, worker: usize, ranges: &[(f64, f64)], i: usize) {
+        let item = &self.items[i];
+        let result = {
+            let mut counts = lock(&self.counts[worker][item.round % 2]);
+            run_block(plan, item.rep, item.positions.clone(), ranges, &mut counts)
+        };
+        let mut g = lock(&self.progress);
+        g.results[i] = Some(result);
+        g.done[item.round] += 1;
+        drop(g);
+        self.block_done.notify_one();
+    }
+
+    /// A helper thread: takes items in order until none is left or the run
+    /// stops. An item of round k waits until round k − 2 is merged (the
+    /// buffers of its parity are drained then).
+    fn helper(&self, plan: &Plan, worker: usize, ranges: &[(f64, f64)], cancel: &AtomicBool) {
+        loop {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            let Some(item) = self.items.get(i) else {
+                break;
+            };
+            {
+                let mut g = lock(&self.progress);
+                while !g.stop && item.round >= g.merged + 2 {
+                    g = self.round_merged.wait(g).unwrap_or_else(|e| e.into_inner());
+                }
+                if g.stop {
+                    break;
+                }
+            }
+            self.run_item(plan, worker, ranges, i);
+        }
+    }
+
+    fn stop(&self) {
+        lock(&self.progress).stop = true;
+        self.round_merged.notify_all();
+    }
+
+    fn round_len(&self, round: usize) -> usize {
+        self.round_start[round + 1] - self.round_start[round]
+    }
+
+    /// Round `round`'s results if all its blocks are done, else `None`.
+    fn try_take_round(&self, round: usize) -> Option<Vec<BlockResult>> {
+        let mut g = lock(&self.progress);
+        (g.done[round] == self.round_len(round)).then(|| self.take(&mut g, round))
+    }
+
+    /// Waits for every block of `round`; `None` if the run is cancelled first.
+    fn wait_round(&self, round: usize, cancel: &AtomicBool) -> Option<Vec<BlockResult>> {
+        let mut g = lock(&self.progress);
+        while g.done[round] < self.round_len(round) {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            g = self
+                .block_done
+                .wait_timeout(g, CANCEL_POLL)
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+        Some(self.take(&mut g, round))
+    }
+
+    fn take(&self, g: &mut Progress, round: usize) -> Vec<BlockResult> {
+        let range = self.round_start[round]..self.round_start[round + 1];
+        g.results[range]
+            .iter_mut()
+            .filter_map(Option::take)
+            .collect()
+    }
+
+    /// Adds round `round`'s counts (its parity's buffers) to `total`,
+    /// zeroes those buffers and lets the helpers run one round further.
+    fn drain_counts(&self, round: usize, total: &mut [u64]) {
+        for per_thread in &self.counts {
+            let mut c = lock(&per_thread[round % 2]);
+            for (a, b) in total.iter_mut().zip(c.iter_mut()) {
+                *a += *b;
+                *b = 0;
+            }
+        }
+        lock(&self.progress).merged = round + 1;
+        self.round_merged.notify_all();
+    }
+}
+
+/// The calling thread's side of a run: it works like a helper, and merges
+/// and publishes each round as soon as its last block is in.
+struct Lead<'a> {
+    study: &'a Study,
+    study_arc: Arc<Study>,
+    plan: &'a Plan,
+    rounds: &'a [Range<u32>],
+    start: Instant,
+    threads: usize,
+    table: StatsTable,
+    /// Rounds merged (and published) so far.
+    merged: usize,
+    samples_done: u64,
+    last: Option<Snapshot>,
+}
+
+impl Lead<'_> {
+    /// Works and publishes until every round is merged (`Done`) or the
+    /// cancel flag is seen (`Cancelled`).
+    fn run(
+        &mut self,
+        work: &Work,
+        ranges: &[(f64, f64)],
+        cancel: &AtomicBool,
+        publish: &mut dyn FnMut(&Snapshot),
+    ) -> Result<RunState, String> {
+        let mut next = Some(0);
+        loop {
+            while self.merged < self.rounds.len() {
+                let Some(results) = work.try_take_round(self.merged) else {
+                    break;
+                };
+                self.merge(work, results, publish)?;
+            }
+            if self.merged == self.rounds.len() {
+                return Ok(RunState::Done);
+            }
+            if cancel.load(Ordering::Relaxed) {
+                return Ok(RunState::Cancelled);
+            }
+            let item = next
+                .take()
+                .unwrap_or_else(|| work.next.fetch_add(1, Ordering::Relaxed));
+            let round = work.items.get(item).map(|it| it.round);
+            // Without an item, or one two rounds ahead: merge the next round
+            // first (its blocks are all taken, so they finish).
+            while round.is_none_or(|r| r >= self.merged + 2) && self.merged < self.rounds.len() {
+                let Some(results) = work.wait_round(self.merged, cancel) else {
+                    return Ok(RunState::Cancelled);
+                };
+                self.merge(work, results, publish)?;
+                if round.is_none() {
+                    break;
+                }
+            }
+            if round.is_some() {
+                work.run_item(self.plan, 0, ranges, item);
+            }
+        }
+    }
+
+    /// Merges round `self.merged` into the table and publishes it.
+    fn merge(
+        &mut self,
+        work: &Work,
+        results: Vec<BlockResult>,
+        publish: &mut dyn FnMut(&Snapshot),
+    ) -> Result<(), String> {
+        let (configs, r) = (self.plan.configs, self.plan.responses.len());
+        let round = self.merged;
+        let table = &mut self.table;
+        for res in &results {
+            for c in 0..configs {
+                for ri in 0..r {
+                    let slot = table.slot(res.rep, c, ri);
+                    table.moments[slot].merge(&res.moments[c * r + ri]);
+                }
+                table.infeasible[res.rep * configs + c] += res.infeasible[c];
+            }
+            self.samples_done += res.samples;
+        }
+        work.drain_counts(round, &mut table.counts);
+        self.merged += 1;
+        let state = if self.merged == self.rounds.len() {
+            RunState::Done
+        } else {
+            RunState::Running
+        };
+        let analysis = analyze_table(self.study, table, self.study.analysis.statistic)?;
+        let snapshot = Snapshot {
+            study: Arc::clone(&self.study_arc),
+            state,
+            round: round + 1,
+            rounds: self.rounds.len(),
+            positions_done: self.rounds[round].end,
+            samples_done: self.samples_done,
+            samples_total: self.study.total_samples(),
+            elapsed: self.start.elapsed(),
+            threads: self.threads,
+            table: Arc::new(table.clone()),
+            analysis,
+        };
+        publish(&snapshot);
+        self.last = Some(snapshot);
+        Ok(())
     }
 }
 
