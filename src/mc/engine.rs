@@ -5,8 +5,10 @@
 //! target positions (one position first, so the first complete snapshot
 //! comes at once, then doubling rounds of at least 64k trials per
 //! configuration, up to 1/16 of the positions; see [`schedule`]), and a
-//! round is split into at most sixteen blocks of positions per replicate (so
-//! two threads are never more than one small block apart). Each block
+//! round is split into at most sixteen blocks per replicate, cut at chunks
+//! of 256 trials, not only at positions (so two threads are never more than
+//! one small block apart, and even a one-position round is shared; the
+//! random streams are keyed by chunk, see `sampling`). Each block
 //! yields its own moments, merged into the table in block order, so the
 //! floating-point result is the same for any number of threads.
 //!
@@ -50,6 +52,9 @@ pub const PILOT_TRIALS: u32 = 64;
 const PILOT_WIDEN: f64 = 0.55;
 /// Blocks per round and replicate.
 const BLOCKS_PER_ROUND: u32 = 16;
+/// Blocks of the last round per replicate: nothing follows it that a
+/// thread could go on with, so it is cut finer.
+const BLOCKS_LAST_ROUND: u32 = 64;
 
 /// Least trials per configuration in a round after the first: a round costs
 /// a merge, a snapshot and an analysis, which this much work outweighs.
@@ -75,34 +80,40 @@ pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
     out
 }
 
-/// Blocks of one round for one replicate: up to sixteen near-equal ranges
-/// (sizes differ by at most one position), so no thread waits on a big last
-/// block.
-fn blocks(range: &Range<u32>) -> Vec<Range<u32>> {
-    let len = range.end - range.start;
-    let count = len.clamp(1, BLOCKS_PER_ROUND);
+/// Chunks of [`CHUNK`] trials per position (the last one may be partial).
+pub fn chunks_per_position(samples: u32) -> u64 {
+    u64::from(samples).div_ceil(CHUNK as u64).max(1)
+}
+
+/// Blocks of one round for one replicate: up to `most` near-equal ranges
+/// of work units (unit u is chunk u mod c of position u div c, with c
+/// chunks per position; sizes differ by at most one chunk), so no thread
+/// waits on a big last block, and a round of a single position is still
+/// shared by all threads.
+fn blocks(range: &Range<u32>, chunks: u64, most: u32) -> Vec<Range<u64>> {
+    let (start, end) = (
+        u64::from(range.start) * chunks,
+        u64::from(range.end) * chunks,
+    );
+    let len = end - start;
+    let count = len.clamp(1, u64::from(most));
     (0..count)
-        .map(|i| {
-            let a = range.start + (u64::from(len) * u64::from(i) / u64::from(count)) as u32;
-            let b = range.start + (u64::from(len) * u64::from(i + 1) / u64::from(count)) as u32;
-            a..b
-        })
+        .map(|i| start + len * i / count..start + len * (i + 1) / count)
         .filter(|b| !b.is_empty())
         .collect()
 }
 
-/// Visits every (position, chunk, configuration) of `positions` in
-/// replicate `rep`, trials `0..trials`, in a fixed order, handing the
-/// evaluated chunk to `sink(config, scratch, n, infeasible)`.
+/// Visits every (chunk, configuration) of the work `units` (see [`blocks`])
+/// of replicate `rep`, trials `0..trials` per position, in a fixed order,
+/// handing the evaluated chunk to `sink(config, scratch, n, infeasible)`.
 pub fn visit(
     plan: &Plan,
     rep: u32,
-    positions: Range<u32>,
+    units: Range<u64>,
     trials: u32,
     scratch: &mut Scratch,
     mut sink: impl FnMut(usize, &mut Scratch, usize, usize),
 ) {
-    let sources = plan.sources.len();
     let target_of = |rng: &mut Xoshiro256PlusPlus| {
         sampling::target(
             rng,
@@ -112,40 +123,41 @@ pub fn visit(
             plan.wrist_tilt_rad,
         )
     };
+    let crn = plan.common_random_numbers;
     // Without common random numbers every configuration has its own target and
     // streams; with them, one set serves all. Allocated per block, not per sample.
-    let per_config = if plan.common_random_numbers {
-        1
-    } else {
-        plan.configs
-    };
+    let per_config = if crn { 1 } else { plan.configs };
     let mut nominals: Vec<Option<Nominal>> = vec![None; per_config];
-    let mut streams: Vec<Xoshiro256PlusPlus> = Vec::with_capacity(per_config * sources);
-    for pos in positions {
-        streams.clear();
+    let chunks = chunks_per_position(trials);
+    let mut unit = units.start;
+    while unit < units.end {
+        let pos = (unit / chunks) as u32;
+        let first = unit % chunks;
+        let last = (units.end - u64::from(pos) * chunks).min(chunks);
         for (k, nominal) in nominals.iter_mut().enumerate() {
-            let config = (!plan.common_random_numbers).then(|| plan.config_keys[k]);
+            let config = (!crn).then(|| plan.config_keys[k]);
             let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config);
             *nominal = Nominal::new(plan, target_of(&mut rng));
-            for s in &plan.sources {
-                streams.push(sampling::stream(plan.seed, rep, pos, s.key, config));
-            }
         }
-        let mut start = 0;
-        while start < trials {
+        for chunk in first..last {
+            let start = chunk as u32 * CHUNK as u32;
             let n = (trials - start).min(CHUNK as u32) as usize;
             for config in 0..plan.configs {
-                let k = if plan.common_random_numbers {
-                    0
-                } else {
-                    config
-                };
-                if config == 0 || !plan.common_random_numbers {
+                let k = if crn { 0 } else { config };
+                if config == 0 || !crn {
+                    let key = (!crn).then(|| plan.config_keys[k]);
                     for (s, source) in plan.sources.iter().enumerate() {
-                        let rng = &mut streams[k * sources + s];
+                        let mut rng = sampling::chunk_stream(
+                            plan.seed,
+                            rep,
+                            pos,
+                            chunk as u32,
+                            source.key,
+                            key,
+                        );
                         sampling::fill_unit(
                             source.distribution,
-                            rng,
+                            &mut rng,
                             &mut scratch.draws[s * CHUNK..s * CHUNK + n],
                         );
                     }
@@ -159,8 +171,8 @@ pub fn visit(
                 };
                 sink(config, scratch, n, infeasible);
             }
-            start += n as u32;
         }
+        unit = u64::from(pos) * chunks + last;
     }
 }
 
@@ -219,23 +231,24 @@ fn pilot_position(plan: &Plan, pos: u32) -> Extremes {
     let mut hi = vec![f64::NEG_INFINITY; plan.configs * r];
     let mut scratch = Scratch::new(plan);
     let trials = plan.samples.min(PILOT_TRIALS);
+    let chunks = chunks_per_position(trials);
     visit(
         plan,
         0,
-        pos..pos + 1,
+        u64::from(pos) * chunks..u64::from(pos + 1) * chunks,
         trials,
         &mut scratch,
         |config, s, n, _| {
             for ri in 0..r {
                 let row = plan.responses[ri].index();
                 let i = config * r + ri;
-                for t in 0..n {
-                    if s.ok[t] {
-                        let x = s.out[row * CHUNK + t];
-                        lo[i] = lo[i].min(x);
-                        hi[i] = hi[i].max(x);
-                    }
+                // branch-free (it vectorizes); a NaN never replaces a bound
+                let (mut a, mut b) = (lo[i], hi[i]);
+                for (&x, &good) in s.out[row * CHUNK..row * CHUNK + n].iter().zip(&s.ok[..n]) {
+                    a = if good & (x < a) { x } else { a };
+                    b = if good & (x > b) { x } else { b };
                 }
+                (lo[i], hi[i]) = (a, b);
             }
         },
     );
@@ -278,23 +291,23 @@ struct BlockResult {
 fn run_block(
     plan: &Plan,
     rep: u32,
-    positions: Range<u32>,
+    units: Range<u64>,
     ranges: &[(f64, f64)],
     counts: &mut [u64],
+    scratch: &mut Scratch,
 ) -> BlockResult {
     let r = plan.responses.len();
     let mut moments = vec![Moments::default(); plan.configs * r];
     let mut infeasible = vec![0u64; plan.configs];
     let mut samples = 0u64;
-    let mut scratch = Scratch::new(plan);
     let rows: Vec<usize> = plan.responses.iter().map(|x| x.index()).collect();
     let width = r * (BINS + 2);
     visit(
         plan,
         rep,
-        positions,
+        units,
         plan.samples,
-        &mut scratch,
+        scratch,
         |config, s, n, bad| {
             infeasible[config] += bad as u64;
             samples += n as u64;
@@ -372,7 +385,7 @@ pub fn run_unchecked(
         rounds: &rounds,
         start,
         threads,
-        table,
+        table: Arc::new(table),
         merged: 0,
         samples_done: 0,
         last: None,
@@ -411,7 +424,7 @@ pub fn run_unchecked(
                 samples_total: study.total_samples(),
                 elapsed: start.elapsed(),
                 threads,
-                table: Arc::new(lead.table),
+                table: lead.table,
                 analysis: Vec::new(),
             };
             publish(&s);
@@ -420,11 +433,12 @@ pub fn run_unchecked(
     }
 }
 
-/// A block of work: the positions of one replicate in one round.
+/// A block of work: a range of work units (chunks of positions, see
+/// [`blocks`]) of one replicate in one round.
 struct Item {
     round: usize,
     rep: u32,
-    positions: Range<u32>,
+    units: Range<u64>,
 }
 
 /// What the calling thread and the helpers share.
@@ -467,14 +481,16 @@ impl Work {
     fn new(plan: &Plan, rounds: &[Range<u32>], threads: usize, counts_len: usize) -> Work {
         let mut items = Vec::new();
         let mut round_start = vec![0];
+        let chunks = chunks_per_position(plan.samples);
         for (round, range) in rounds.iter().enumerate() {
             for rep in 0..plan.replicates {
-                for positions in blocks(range) {
-                    items.push(Item {
-                        round,
-                        rep,
-                        positions,
-                    });
+                let most = if round + 1 == rounds.len() {
+                    BLOCKS_LAST_ROUND
+                } else {
+                    BLOCKS_PER_ROUND
+                };
+                for units in blocks(range, chunks, most) {
+                    items.push(Item { round, rep, units });
                 }
             }
             round_start.push(items.len());
@@ -503,11 +519,19 @@ impl Work {
     }
 
     /// Runs item `i` on thread `worker` and files its result.
-    fn run_item(&self, plan: &Plan, worker: usize, ranges: &[(f64, f64)], i: usize) {
+    fn run_item(
+        &self,
+        plan: &Plan,
+        worker: usize,
+        ranges: &[(f64, f64)],
+        i: usize,
+        scratch: &mut Scratch,
+    ) {
         let item = &self.items[i];
         let result = {
             let mut counts = lock(&self.counts[worker][item.round % 2]);
-            run_block(plan, item.rep, item.positions.clone(), ranges, &mut counts)
+            let units = item.units.clone();
+            run_block(plan, item.rep, units, ranges, &mut counts, scratch)
         };
         let mut g = lock(&self.progress);
         g.results[i] = Some(result);
@@ -520,6 +544,7 @@ impl Work {
     /// stops. An item of round k waits until round k − 2 is merged (the
     /// buffers of its parity are drained then).
     fn helper(&self, plan: &Plan, worker: usize, ranges: &[(f64, f64)], cancel: &AtomicBool) {
+        let mut scratch = Scratch::new(plan);
         loop {
             if cancel.load(Ordering::Relaxed) {
                 break;
@@ -537,7 +562,7 @@ impl Work {
                     break;
                 }
             }
-            self.run_item(plan, worker, ranges, i);
+            self.run_item(plan, worker, ranges, i, &mut scratch);
         }
     }
 
@@ -604,7 +629,9 @@ struct Lead<'a> {
     rounds: &'a [Range<u32>],
     start: Instant,
     threads: usize,
-    table: StatsTable,
+    /// Shared with the snapshots; copied on write only while a subscriber
+    /// still holds an older one.
+    table: Arc<StatsTable>,
     /// Rounds merged (and published) so far.
     merged: usize,
     samples_done: u64,
@@ -622,6 +649,7 @@ impl Lead<'_> {
         publish: &mut dyn FnMut(&Snapshot),
     ) -> Result<RunState, String> {
         let mut next = Some(0);
+        let mut scratch = Scratch::new(self.plan);
         loop {
             while self.merged < self.rounds.len() {
                 let Some(results) = work.try_take_round(self.merged) else {
@@ -639,9 +667,13 @@ impl Lead<'_> {
                 .take()
                 .unwrap_or_else(|| work.next.fetch_add(1, Ordering::Relaxed));
             let round = work.items.get(item).map(|it| it.round);
-            // Without an item, or one two rounds ahead: merge the next round
-            // first (its blocks are all taken, so they finish).
-            while round.is_none_or(|r| r >= self.merged + 2) && self.merged < self.rounds.len() {
+            // Without an item, or with one two rounds ahead, or one past
+            // round 0 while round 0 (the first snapshot) is still out:
+            // merge the next round first (its blocks are all taken, so they
+            // finish).
+            let ahead =
+                |merged: usize| round.is_none_or(|r| r >= merged + 2 || (merged == 0 && r > 0));
+            while ahead(self.merged) && self.merged < self.rounds.len() {
                 let Some(results) = work.wait_round(self.merged, cancel) else {
                     return Ok(RunState::Cancelled);
                 };
@@ -651,7 +683,7 @@ impl Lead<'_> {
                 }
             }
             if round.is_some() {
-                work.run_item(self.plan, 0, ranges, item);
+                work.run_item(self.plan, 0, ranges, item, &mut scratch);
             }
         }
     }
@@ -665,7 +697,10 @@ impl Lead<'_> {
     ) -> Result<(), String> {
         let (configs, r) = (self.plan.configs, self.plan.responses.len());
         let round = self.merged;
-        let table = &mut self.table;
+        // The last snapshot is published already: dropping it here leaves the
+        // table unshared unless a subscriber kept a copy.
+        self.last = None;
+        let table = Arc::make_mut(&mut self.table);
         for res in &results {
             for c in 0..configs {
                 for ri in 0..r {
@@ -694,7 +729,7 @@ impl Lead<'_> {
             samples_total: self.study.total_samples(),
             elapsed: self.start.elapsed(),
             threads: self.threads,
-            table: Arc::new(table.clone()),
+            table: Arc::clone(&self.table),
             analysis,
         };
         publish(&snapshot);
@@ -813,17 +848,22 @@ mod tests {
                         "{p} × {samples}: round {r:?}"
                     );
                 }
+                let chunks = chunks_per_position(samples);
                 for r in &s {
-                    let b = blocks(r);
+                    let b = blocks(r, chunks, BLOCKS_PER_ROUND);
                     assert!(b.len() <= BLOCKS_PER_ROUND as usize);
-                    let sizes: Vec<u32> = b.iter().map(|x| x.end - x.start).collect();
+                    let sizes: Vec<u64> = b.iter().map(|x| x.end - x.start).collect();
                     let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
                     assert!(hi - lo <= 1, "unbalanced blocks {sizes:?}");
                     for w in b.windows(2) {
                         assert_eq!(w[0].end, w[1].start);
                     }
-                    assert_eq!(b.first().map(|x| x.start), Some(r.start));
-                    assert_eq!(b.last().map(|x| x.end), Some(r.end));
+                    let units = |p: u32| u64::from(p) * chunks;
+                    assert_eq!(b.first().map(|x| x.start), Some(units(r.start)));
+                    assert_eq!(b.last().map(|x| x.end), Some(units(r.end)));
+                    // a round is shared as widely as its chunks allow
+                    let all = units(r.end) - units(r.start);
+                    assert_eq!(b.len() as u64, all.min(u64::from(BLOCKS_PER_ROUND)));
                 }
             }
         }

@@ -346,7 +346,7 @@ fn trials<const ANGLES: bool>(
         da: [row(RAIL_ANGLE), row(RAIL_ANGLE + 1), row(RAIL_ANGLE + 2)],
         dq: [row(SLIDER), row(SLIDER + 1), row(SLIDER + 2)],
         dh: row(WRIST_OFFSET),
-        joint_cs: std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos()),
+        joint_cs: plan.joint_sin_cos,
         nominal,
     };
     let (out, rest) = scratch.out.split_at_mut(4 * CHUNK);

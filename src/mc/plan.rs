@@ -41,6 +41,8 @@ pub struct Source {
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub robot: Robot,
+    /// (sin, cos) of each platform joint angle, once per run.
+    pub joint_sin_cos: [(f64, f64); 3],
     pub radius_mm: f64,
     pub z_min_mm: f64,
     pub z_max_mm: f64,
@@ -189,6 +191,10 @@ impl Plan {
         let w = &study.workspace;
         let mc = &study.monte_carlo;
         Plan {
+            joint_sin_cos: {
+                let robot = Robot::nominal(&study.geometry);
+                std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos())
+            },
             robot: Robot::nominal(&study.geometry),
             radius_mm: w.radius_mm,
             z_min_mm: w.z_min_mm,

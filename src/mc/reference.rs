@@ -6,6 +6,7 @@
 use crate::kinematics::{ARCSEC_PER_RAD, delta, tilt, wrist};
 use crate::mc::StatsTable;
 use crate::mc::engine::pilot_ranges;
+use crate::mc::kernel::CHUNK;
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::{self, TARGET};
 use crate::mc::stats::{BINS, slot};
@@ -41,8 +42,17 @@ pub fn run(study: &Study) -> StatsTable {
                     .iter()
                     .map(|s| {
                         let mut v = vec![0.0; samples];
-                        let mut rng = sampling::stream(plan.seed, rep, pos, s.key, key);
-                        sampling::fill_unit(s.distribution, &mut rng, &mut v);
+                        for (chunk, part) in v.chunks_mut(CHUNK).enumerate() {
+                            let mut rng = sampling::chunk_stream(
+                                plan.seed,
+                                rep,
+                                pos,
+                                chunk as u32,
+                                s.key,
+                                key,
+                            );
+                            sampling::fill_unit(s.distribution, &mut rng, part);
+                        }
                         v
                     })
                     .collect();

@@ -1,9 +1,12 @@
 //! Keyed random streams and the unit distributions.
 //!
 //! Every stream is keyed by what it is for, never by a thread or by work
-//! order: (seed, replicate, position, source key) for the unit draws of one
-//! source over the trials of a position, (seed, replicate, position, TARGET)
-//! for the target position. Without common random numbers the key also
+//! order: (seed, replicate, position, chunk, source key) for the unit draws
+//! of one source over one chunk of 256 trials of a position ([`chunk_stream`]),
+//! (seed, replicate, position, TARGET) for the target position. Keying by
+//! chunk lets any chunk be drawn on its own, so work can be cut finer than
+//! a position and a run can later be extended by more trials without
+//! changing the ones it has. Without common random numbers the key also
 //! holds the configuration's own key ([`crate::mc::plan::Plan::config_keys`]:
 //! a hash of its sources and half-widths, not of its index), so a
 //! configuration draws the same numbers in a factorial run and exported on
@@ -55,6 +58,20 @@ pub fn stream(
         h = mix64(h ^ c.wrapping_add(0x9e37_79b9_7f4a_7c15));
     }
     Xoshiro256PlusPlus::seed_from_u64(h)
+}
+
+/// The stream of unit draws of source `key` for trials
+/// `chunk·CHUNK..(chunk + 1)·CHUNK` of a position.
+pub fn chunk_stream(
+    seed: u64,
+    replicate: u32,
+    position: u32,
+    chunk: u32,
+    key: u64,
+    config: Option<u64>,
+) -> Xoshiro256PlusPlus {
+    let chunk_key = mix64(key ^ mix64(u64::from(chunk).wrapping_add(0x6368_756e_6b00_0001)));
+    stream(seed, replicate, position, chunk_key, config)
 }
 
 /// A uniform double in [0, 1) from the top 53 bits.
@@ -161,6 +178,11 @@ mod tests {
             assert_ne!(base, other);
         }
         assert_ne!(key_of("link_length[1]"), key_of("link_length[2]"));
+        let chunk = |c: u32, k: u64| chunk_stream(1, 0, 0, c, k, None).next_u64();
+        assert_eq!(chunk(3, 7), chunk(3, 7));
+        assert_ne!(chunk(3, 7), chunk(4, 7));
+        assert_ne!(chunk(3, 7), chunk(3, 8));
+        assert_ne!(chunk(0, 7), base);
     }
 
     #[test]
