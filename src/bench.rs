@@ -47,7 +47,40 @@ fn first_snapshot(study: &crate::study::Study) -> Result<Duration, Error> {
     first.ok_or_else(|| Error::internal("no snapshot was published"))
 }
 
+/// Why the benchmark stopped before its end.
+enum Stop {
+    /// Standard output was closed (`deltatol bench | head -2`): not an error.
+    Closed,
+    Failed(Error),
+}
+
+impl From<Error> for Stop {
+    fn from(e: Error) -> Self {
+        Stop::Failed(e)
+    }
+}
+
+/// Writes one line to standard output (as it is measured, not at the end).
+fn line(text: std::fmt::Arguments<'_>) -> Result<(), Stop> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Stop::Closed),
+        Err(e) => Err(Stop::Failed(Error::internal(format!(
+            "cannot write to standard output: {e}"
+        )))),
+    }
+}
+
 pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
+    match measure(samples, repeat) {
+        Ok(()) | Err(Stop::Closed) => Ok(()),
+        Err(Stop::Failed(e)) => Err(e),
+    }
+}
+
+fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let base = preset::load("thesis")?;
     let configs = base.configurations() as u64;
     let trials = 1000u64;
@@ -57,10 +90,10 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
     study.monte_carlo.samples = trials as u32;
     let total = study.total_samples();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
+    line(format_args!(
         "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
          median of {repeat} interleaved runs per thread count; {cores} cores available"
-    );
+    ))?;
     let mut thread_counts = vec![1];
     if cores > 1 {
         thread_counts.push(cores);
@@ -83,7 +116,7 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
             .map_err(Error::internal)?;
             secs[k].push(start.elapsed().as_secs_f64());
             if snap.samples_done != total {
-                return Err(Error::internal("benchmark run ended early"));
+                return Err(Error::internal("benchmark run ended early").into());
             }
         }
     }
@@ -92,28 +125,28 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
         let s = median(secs[k].clone());
         let rate = total as f64 / s;
         rates.push(rate);
-        println!(
+        line(format_args!(
             "  {threads} thread{}: {:>8.1} M samples/s  {:>6.2} ns/sample  ({:.3} s per run)",
             if threads == 1 { " " } else { "s" },
             rate / 1e6,
             1e9 / rate,
             s
-        );
+        ))?;
     }
     if rates.len() == 2 {
-        println!(
+        line(format_args!(
             "  speed-up with {} threads: {:.2}×",
             thread_counts[1],
             rates[1] / rates[0]
-        );
+        ))?;
     }
     let firsts: Vec<f64> = (0..repeat.max(5))
         .map(|_| first_snapshot(&base).map(|d| d.as_secs_f64() * 1e3))
         .collect::<Result<_, _>>()?;
-    println!(
+    line(format_args!(
         "  first complete snapshot of `thesis` (100 × 1000): {:.2} ms (median)",
         median(firsts)
-    );
+    ))?;
     // one analysis of an unreplicated 2^12 design
     let k = 12;
     let data = FactorialData {
@@ -133,13 +166,15 @@ pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
         analyze(&data, &options).map_err(Error::internal)?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    println!(
+    line(format_args!(
         "  one analysis of a 2^12 design (4095 effects, ANOVA): {:.2} ms (median of 20)",
         median(times)
-    );
+    ))?;
     match peak_rss_mib() {
-        Some(m) => println!("  peak resident memory: {m:.1} MiB"),
-        None => println!("  peak resident memory: not available on this system"),
+        Some(m) => line(format_args!("  peak resident memory: {m:.1} MiB"))?,
+        None => line(format_args!(
+            "  peak resident memory: not available on this system"
+        ))?,
     }
     Ok(())
 }
