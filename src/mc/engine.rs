@@ -362,18 +362,11 @@ pub fn run_unchecked(
         .max(1);
     // The calling thread works too: the pool holds the other threads.
     let pool = if threads > 1 {
-        let helpers = threads - 1;
-        Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(helpers)
-                .thread_name(|i| format!("deltatol-mc-{}", i + 1))
-                .build()
-                .map_err(|e| format!("cannot start {helpers} worker threads: {e}"))?,
-        )
+        Some(helper_pool(threads - 1)?)
     } else {
         None
     };
-    let ranges = pilot_ranges_on(&plan, pool.as_ref());
+    let ranges = pilot_ranges_on(&plan, pool.as_deref());
     let reps = plan.replicates as usize;
     let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let rounds = schedule(plan.positions, plan.samples);
@@ -431,6 +424,25 @@ pub fn run_unchecked(
             Ok(s)
         }
     }
+}
+
+/// The pool of `helpers` helper threads, started on first use and kept for
+/// the process (the explorer starts a run at every edit; a thread start is
+/// a visible part of a short run).
+fn helper_pool(helpers: usize) -> Result<Arc<rayon::ThreadPool>, String> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = lock(&POOLS);
+    if let Some((_, pool)) = pools.iter().find(|(n, _)| *n == helpers) {
+        return Ok(Arc::clone(pool));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(helpers)
+        .thread_name(|i| format!("deltatol-mc-{}", i + 1))
+        .build()
+        .map_err(|e| format!("cannot start {helpers} worker threads: {e}"))?;
+    let pool = Arc::new(pool);
+    pools.push((helpers, Arc::clone(&pool)));
+    Ok(pool)
 }
 
 /// A block of work: a range of work units (chunks of positions, see
