@@ -487,7 +487,8 @@ fn finite(key: &str, value: f64) -> Result<(), InvalidStudy> {
 }
 
 /// Largest replicates × configurations: each keeps 9 × 258 histogram counts
-/// in the table and in every worker's buffer (about 150 MB per copy here).
+/// in the table and in every worker's two half-size (u32) round buffers
+/// (about 150 MB per copy here).
 pub const MAX_HISTOGRAM_SETS: u64 = 8192;
 /// Largest number of samples of one run.
 pub const MAX_SAMPLES: u64 = 1_000_000_000_000_000;

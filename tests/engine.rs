@@ -343,3 +343,27 @@ fn zero_tolerances_give_zero_error() {
         limit: 1.0,
     };
 }
+
+#[test]
+fn a_panicking_subscriber_does_not_hang_the_worker_threads() {
+    let mut study = studies()[0].clone();
+    study.monte_carlo.positions = 3000;
+    study.monte_carlo.samples = 100;
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let outcome = std::panic::catch_unwind(|| {
+            let cancel = AtomicBool::new(false);
+            mc::run(
+                &study,
+                &RunOptions { threads: Some(2) },
+                &cancel,
+                &mut |_| panic!("subscriber failed"),
+            )
+        });
+        let _ = tx.send(outcome.is_err());
+    });
+    let panicked = rx
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("the run hung after its subscriber panicked");
+    assert!(panicked, "the panic is passed on to the caller");
+}

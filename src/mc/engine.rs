@@ -5,19 +5,20 @@
 //! target positions (one position first, so the first complete snapshot
 //! comes at once, then doubling rounds of at least 64k trials per
 //! configuration, up to 1/16 of the positions; see [`schedule`]), and a
-//! round is split into at most sixteen blocks per replicate, cut at chunks
+//! round is split into at most sixteen blocks per replicate (64 in the last
+//! round, after which there is nothing to go on with), cut at chunks
 //! of 256 trials, not only at positions (so two threads are never more than
 //! one small block apart, and even a one-position round is shared; the
 //! random streams are keyed by chunk, see `sampling`). Each block
 //! yields its own moments, merged into the table in block order, so the
 //! floating-point result is the same for any number of threads.
 //!
-//! The rounds are pipelined, not separated by barriers: the workers take
-//! blocks in order from one list covering every round, while the calling
-//! thread waits for each round's blocks, merges them, analyses and
-//! publishes. A worker may run at most one round ahead of the last merged
+//! The rounds are pipelined, not separated by barriers: the threads take
+//! blocks in order from one list covering every round; the calling thread
+//! is one of them, and it also merges, analyses and publishes each round as
+//! soon as the round's last block is in. A worker may run at most one round ahead of the last merged
 //! one. Histogram counts are integers and go straight into per-thread
-//! buffers, one for even and one for odd rounds (locked once per block,
+//! buffers (u32), one for even and one for odd rounds (locked once per block,
 //! never per sample); the merge of round k drains the buffers of its
 //! parity, which no worker touches until round k + 1 is merged. Integer
 //! sums do not depend on the order.
@@ -63,12 +64,16 @@ const MIN_ROUND_TRIALS: u32 = 1 << 16;
 /// The rounds: position ranges covering 0..positions. The first round is one
 /// position (the first complete snapshot at once), then rounds double, each
 /// with at least [`MIN_ROUND_TRIALS`] trials per configuration and at most
-/// 1/16 of the positions (unless that is less). The schedule depends on
+/// 1/16 of the positions (unless that is less), and always fewer than 2³²
+/// trials per configuration. The schedule depends on
 /// positions and samples only, never on the number of configurations, so a
 /// configuration exported on its own is merged in the same order.
 pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
     let least = MIN_ROUND_TRIALS.div_ceil(samples.max(1)).max(1);
-    let cap = positions.div_ceil(16).max(least);
+    // below 2³² trials per configuration in a round: a worker counts one
+    // round in u32
+    let most = (u32::MAX / samples.max(1)).max(1);
+    let cap = positions.div_ceil(16).max(least).min(most);
     let mut out = Vec::new();
     let (mut start, mut size) = (0u32, 1u32);
     while start < positions {
@@ -293,7 +298,7 @@ fn run_block(
     rep: u32,
     units: Range<u64>,
     ranges: &[(f64, f64)],
-    counts: &mut [u64],
+    counts: &mut [u32],
     scratch: &mut Scratch,
 ) -> BlockResult {
     let r = plan.responses.len();
@@ -390,10 +395,13 @@ pub fn run_unchecked(
                 let (work, plan, ranges) = (&work, &plan, &ranges);
                 scope.spawn(move |_| work.helper(plan, worker, ranges, cancel));
             }
-            let outcome = lead.run(&work, &ranges, cancel, publish);
-            // Stops the helpers however the lead ended (done, cancelled, error).
-            work.stop();
-            outcome
+            // Stops the helpers however the lead ends (done, cancelled,
+            // error, panic).
+            let _stop = StopOnDrop {
+                work: &work,
+                armed: true,
+            };
+            lead.run(&work, &ranges, cancel, publish)
         }),
         None => lead.run(&work, &ranges, cancel, publish),
     };
@@ -407,9 +415,10 @@ pub fn run_unchecked(
         }
         Some(s) => Ok(s),
         None => {
+            // cancelled before the first round, or nothing to run
             let s = Snapshot {
                 study: lead.study_arc,
-                state: RunState::Cancelled,
+                state,
                 round: 0,
                 rounds: rounds.len(),
                 positions_done: 0,
@@ -468,8 +477,10 @@ struct Work {
     block_done: Condvar,
     /// Signalled when a round is merged or the run stops (helpers wait on it).
     round_merged: Condvar,
-    /// `[thread][round parity]` histogram counts of the unmerged rounds.
-    counts: Vec<[Mutex<Vec<u64>>; 2]>,
+    /// `[thread][round parity]` histogram counts of the unmerged rounds
+    /// (u32: a round has fewer than 2³² trials per configuration, see
+    /// [`schedule`]; both together take the memory of one u64 copy).
+    counts: Vec<[Mutex<Vec<u32>>; 2]>,
 }
 
 struct Progress {
@@ -479,6 +490,30 @@ struct Progress {
     /// Rounds merged into the table so far.
     merged: usize,
     stop: bool,
+    /// A thread panicked in a block: its round never completes.
+    failed: bool,
+}
+
+/// Stops the run when dropped: the lead holds one for the whole scope, and
+/// every block holds one until it has filed its result, so a panic on any
+/// thread releases the others (the scope then passes the panic on) instead
+/// of leaving them waiting for a round that never completes.
+struct StopOnDrop<'a> {
+    work: &'a Work,
+    armed: bool,
+}
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        if self.armed {
+            let mut g = lock(&self.work.progress);
+            g.stop = true;
+            g.failed |= std::thread::panicking();
+            drop(g);
+            self.work.round_merged.notify_all();
+            self.work.block_done.notify_all();
+        }
+    }
 }
 
 /// How long the calling thread sleeps between looks at the cancel flag
@@ -513,6 +548,7 @@ impl Work {
                 done: vec![0; rounds.len()],
                 merged: 0,
                 stop: false,
+                failed: false,
             }),
             items,
             round_start,
@@ -540,11 +576,16 @@ impl Work {
         scratch: &mut Scratch,
     ) {
         let item = &self.items[i];
+        let mut guard = StopOnDrop {
+            work: self,
+            armed: true,
+        };
         let result = {
             let mut counts = lock(&self.counts[worker][item.round % 2]);
             let units = item.units.clone();
             run_block(plan, item.rep, units, ranges, &mut counts, scratch)
         };
+        guard.armed = false;
         let mut g = lock(&self.progress);
         g.results[i] = Some(result);
         g.done[item.round] += 1;
@@ -578,11 +619,6 @@ impl Work {
         }
     }
 
-    fn stop(&self) {
-        lock(&self.progress).stop = true;
-        self.round_merged.notify_all();
-    }
-
     fn round_len(&self, round: usize) -> usize {
         self.round_start[round + 1] - self.round_start[round]
     }
@@ -593,11 +629,12 @@ impl Work {
         (g.done[round] == self.round_len(round)).then(|| self.take(&mut g, round))
     }
 
-    /// Waits for every block of `round`; `None` if the run is cancelled first.
+    /// Waits for every block of `round`; `None` if the run is cancelled
+    /// first, or a thread failed.
     fn wait_round(&self, round: usize, cancel: &AtomicBool) -> Option<Vec<BlockResult>> {
         let mut g = lock(&self.progress);
         while g.done[round] < self.round_len(round) {
-            if cancel.load(Ordering::Relaxed) {
+            if cancel.load(Ordering::Relaxed) || g.failed {
                 return None;
             }
             g = self
@@ -623,7 +660,7 @@ impl Work {
         for per_thread in &self.counts {
             let mut c = lock(&per_thread[round % 2]);
             for (a, b) in total.iter_mut().zip(c.iter_mut()) {
-                *a += *b;
+                *a += u64::from(*b);
                 *b = 0;
             }
         }
@@ -663,7 +700,7 @@ impl Lead<'_> {
         let mut next = Some(0);
         let mut scratch = Scratch::new(self.plan);
         loop {
-            while self.merged < self.rounds.len() {
+            while self.merged < self.rounds.len() && !cancel.load(Ordering::Relaxed) {
                 let Some(results) = work.try_take_round(self.merged) else {
                     break;
                 };
@@ -687,6 +724,9 @@ impl Lead<'_> {
                 |merged: usize| round.is_none_or(|r| r >= merged + 2 || (merged == 0 && r > 0));
             while ahead(self.merged) && self.merged < self.rounds.len() {
                 let Some(results) = work.wait_round(self.merged, cancel) else {
+                    if lock(&work.progress).failed {
+                        return Err("a worker thread failed".to_string());
+                    }
                     return Ok(RunState::Cancelled);
                 };
                 self.merge(work, results, publish)?;
@@ -794,7 +834,8 @@ pub struct RunHandle {
 }
 
 impl RunHandle {
-    /// Asks the run to stop after the current round.
+    /// Asks the run to stop: the threads finish the blocks they are on, and
+    /// the last published snapshot is the result (state `Cancelled`).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
     }
@@ -807,7 +848,7 @@ impl RunHandle {
 }
 
 impl Drop for RunHandle {
-    /// Cancels without waiting: the thread ends after its current round.
+    /// Cancels without waiting: the thread ends after the blocks in progress.
     fn drop(&mut self) {
         self.cancel();
     }
@@ -877,6 +918,17 @@ mod tests {
                     let all = units(r.end) - units(r.start);
                     assert_eq!(b.len() as u64, all.min(u64::from(BLOCKS_PER_ROUND)));
                 }
+            }
+        }
+        // a worker counts a round in u32: fewer than 2³² trials per configuration
+        for (p, samples) in [(1_000_000u32, 100_000u32), (100, u32::MAX), (u32::MAX, 2)] {
+            let s = schedule(p, samples);
+            assert_eq!(s.last().map(|r| r.end), Some(p));
+            for r in &s {
+                assert!(
+                    u64::from(r.end - r.start) * u64::from(samples) <= u64::from(u32::MAX),
+                    "{p} × {samples}: round {r:?}"
+                );
             }
         }
         // many rounds on big runs, so the explorer keeps moving

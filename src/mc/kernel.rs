@@ -247,7 +247,9 @@ struct Platform {
 /// Trial `t`: perturbed geometry, forward kinematics, errors, tilt and
 /// shift. With `SERIES` the tilt and 1 − n_z use the series above (no
 /// division but one, no `atan`), valid where `outside` is false; without,
-/// the closed forms of `kinematics::tilt`.
+/// `atan` and [`one_minus_nz_exact`], the closed forms of
+/// `kinematics::tilt` written in the tilt ratios (equal to its
+/// e²/(N(N + p′z)) for p′z > 0, which validation guarantees).
 #[inline(always)]
 fn platform<const ANGLES: bool, const SERIES: bool>(
     robot: &crate::kinematics::Robot,
@@ -396,7 +398,9 @@ fn trials<const ANGLES: bool>(
 }
 
 /// Adds the chunk's feasible values of every response to `moments[r]` and
-/// to the `[under, BINS, over]` histograms `counts[r]`. The arithmetic is in
+/// to the `[under, BINS, over]` histograms `counts[r]` (a worker's counts
+/// of one round: [`crate::mc::engine::schedule`] keeps a round below 2³²
+/// trials per configuration). The arithmetic is in
 /// [`chunk_pass`], which picks its SIMD path itself; what is left here is a
 /// copy and integer increments.
 ///
@@ -410,7 +414,7 @@ pub fn accumulate_all(
     n: usize,
     infeasible: usize,
     moments: &mut [Moments],
-    counts: &mut [u64],
+    counts: &mut [u32],
     ranges: &[(f64, f64)],
 ) {
     let mut len = n;
@@ -452,7 +456,7 @@ pub fn accumulate_all(
 
 /// The increments of [`accumulate_all`] for `R` responses.
 #[inline(always)]
-fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u64]) {
+fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u32]) {
     let width = BINS + 2;
     let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
     assert!(counts.len() >= R * width);
@@ -460,8 +464,9 @@ fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u64]) {
         for (ri, row) in rows.iter().enumerate() {
             let k = ri * width + row[t] as usize;
             debug_assert!(row[t] >= 0 && (row[t] as usize) < width);
-            // SAFETY: `slot` returns 0..=BINS + 1 for every value (NaN and
-            // ±∞ included), so k < R·width ≤ counts.len(), asserted above.
+            // SAFETY: `chunk_pass` (both paths: `slot`, and the AVX2 clamp
+            // before `cvttpd`) gives 0..=BINS + 1 for every value, NaN and ±∞
+            // included, so k < R·width ≤ counts.len(), asserted above.
             unsafe { *counts.get_unchecked_mut(k) += 1 };
         }
     }
