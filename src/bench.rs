@@ -109,6 +109,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
                 &study,
                 &RunOptions {
                     threads: Some(threads),
+                    ..Default::default()
                 },
                 &cancel,
                 &mut |_| {},

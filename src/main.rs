@@ -153,7 +153,10 @@ fn run(
         bar
     });
     let cancel = AtomicBool::new(false);
-    let options = mc::RunOptions { threads };
+    let options = mc::RunOptions {
+        threads,
+        ..Default::default()
+    };
     let snapshot = mc::run(&study, &options, &cancel, &mut |s| {
         if let Some(bar) = &progress {
             bar.set_position(s.samples_done);

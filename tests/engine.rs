@@ -105,6 +105,7 @@ fn run(study: &Study, threads: usize) -> Snapshot {
         study,
         &RunOptions {
             threads: Some(threads),
+            ..Default::default()
         },
         &cancel,
         &mut |_| {},
@@ -237,7 +238,10 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     let cancel = AtomicBool::new(false);
     let last = mc::run(
         &study,
-        &RunOptions { threads: Some(2) },
+        &RunOptions {
+            threads: Some(2),
+            ..Default::default()
+        },
         &cancel,
         &mut |s| {
             seen.push((s.samples_done, s.state));
@@ -303,7 +307,10 @@ fn infeasible_samples_are_counted_never_averaged() {
     let cancel = AtomicBool::new(false);
     let snap = mc::engine::run_unchecked(
         &study,
-        &RunOptions { threads: Some(2) },
+        &RunOptions {
+            threads: Some(2),
+            ..Default::default()
+        },
         &cancel,
         &mut |_| {},
     )
@@ -355,7 +362,10 @@ fn a_panicking_subscriber_does_not_hang_the_worker_threads() {
             let cancel = AtomicBool::new(false);
             mc::run(
                 &study,
-                &RunOptions { threads: Some(2) },
+                &RunOptions {
+                    threads: Some(2),
+                    ..Default::default()
+                },
                 &cancel,
                 &mut |_| panic!("subscriber failed"),
             )
@@ -366,4 +376,28 @@ fn a_panicking_subscriber_does_not_hang_the_worker_threads() {
         .recv_timeout(std::time::Duration::from_secs(20))
         .expect("the run hung after its subscriber panicked");
     assert!(panicked, "the panic is passed on to the caller");
+}
+
+#[test]
+fn narrow_and_wide_histogram_buffers_count_alike() {
+    // u32 buffers are chosen unless a round could reach 2³² trials per
+    // configuration; the wide ones must give the same table
+    for study in studies() {
+        let table = |width| {
+            let cancel = AtomicBool::new(false);
+            let options = RunOptions {
+                threads: Some(2),
+                count_width: Some(width),
+            };
+            mc::run(&study, &options, &cancel, &mut |_| {})
+                .unwrap()
+                .table
+        };
+        assert_eq!(
+            table(mc::engine::CountWidth::Narrow),
+            table(mc::engine::CountWidth::Wide),
+            "{}",
+            study.name
+        );
+    }
 }

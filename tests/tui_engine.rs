@@ -53,7 +53,13 @@ fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&A
 #[test]
 fn edit_run_export_and_the_export_reproduces_the_statistics() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(tx, RunOptions { threads: Some(2) });
+    let mut rt = Runtime::with_options(
+        tx,
+        RunOptions {
+            threads: Some(2),
+            ..Default::default()
+        },
+    );
     let mut app = App::new(small_study(), "fixture", true);
 
     // Edit the seed (valid), then run.
@@ -124,7 +130,13 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
 #[test]
 fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(tx, RunOptions { threads: Some(1) });
+    let mut rt = Runtime::with_options(
+        tx,
+        RunOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
     let mut s = small_study();
     s.monte_carlo.positions = 200;
     let mut app = App::new(s, "fixture", true);
@@ -156,7 +168,13 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
 #[test]
 fn main_loop_draws_runs_and_quits_on_a_test_backend() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(tx.clone(), RunOptions { threads: Some(1) });
+    let mut rt = Runtime::with_options(
+        tx.clone(),
+        RunOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
     let mut app = App::new(small_study(), "fixture", true);
     let mut term = Terminal::new(TestBackend::new(100, 32)).unwrap();
     // r, then q once the run is done: sent from another thread.

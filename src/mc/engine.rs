@@ -32,7 +32,7 @@ use std::time::{Duration, Instant};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::analysis::{Analysis, AnalysisOptions, FactorialData, analyze};
-use crate::mc::kernel::{self, CHUNK, Nominal, Scratch};
+use crate::mc::kernel::{self, CHUNK, Count, Nominal, Scratch};
 use crate::mc::plan::Plan;
 use crate::mc::sampling::{self, TARGET};
 use crate::mc::stats::{BINS, Moments};
@@ -43,6 +43,10 @@ use crate::study::{Statistic, Study};
 pub struct RunOptions {
     /// Worker threads; `None` = all cores. Results do not depend on it.
     pub threads: Option<usize>,
+    /// The width of the workers' histogram buffers, for the tests of both
+    /// (`None`: the narrowest that cannot overflow).
+    #[doc(hidden)]
+    pub count_width: Option<CountWidth>,
 }
 
 /// Positions of the pilot that fixes the histogram ranges (replicate 0).
@@ -64,16 +68,12 @@ const MIN_ROUND_TRIALS: u32 = 1 << 16;
 /// The rounds: position ranges covering 0..positions. The first round is one
 /// position (the first complete snapshot at once), then rounds double, each
 /// with at least [`MIN_ROUND_TRIALS`] trials per configuration and at most
-/// 1/16 of the positions (unless that is less), and always fewer than 2³²
-/// trials per configuration. The schedule depends on
+/// 1/16 of the positions (unless that is less). The schedule depends on
 /// positions and samples only, never on the number of configurations, so a
 /// configuration exported on its own is merged in the same order.
 pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
     let least = MIN_ROUND_TRIALS.div_ceil(samples.max(1)).max(1);
-    // below 2³² trials per configuration in a round: a worker counts one
-    // round in u32
-    let most = (u32::MAX / samples.max(1)).max(1);
-    let cap = positions.div_ceil(16).max(least).min(most);
+    let cap = positions.div_ceil(16).max(least);
     let mut out = Vec::new();
     let (mut start, mut size) = (0u32, 1u32);
     while start < positions {
@@ -293,12 +293,12 @@ struct BlockResult {
     samples: u64,
 }
 
-fn run_block(
+fn run_block<C: Count>(
     plan: &Plan,
     rep: u32,
     units: Range<u64>,
     ranges: &[(f64, f64)],
-    counts: &mut [u32],
+    counts: &mut [C],
     scratch: &mut Scratch,
 ) -> BlockResult {
     let r = plan.responses.len();
@@ -375,7 +375,10 @@ pub fn run_unchecked(
     let reps = plan.replicates as usize;
     let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let rounds = schedule(plan.positions, plan.samples);
-    let work = Work::new(&plan, &rounds, threads, table.counts.len());
+    let width = options
+        .count_width
+        .unwrap_or_else(|| CountWidth::of(&rounds, plan.samples));
+    let work = Work::new(&plan, &rounds, threads, table.counts.len(), width);
     let mut lead = Lead {
         study,
         study_arc: Arc::new(study.clone()),
@@ -462,6 +465,72 @@ struct Item {
     units: Range<u64>,
 }
 
+/// Per-thread, per-round-parity histogram counts. A bin of one round
+/// counts at most the round's trials per configuration: u32 unless a round
+/// has 2³² or more (in u32 both parities together take the memory of one
+/// u64 copy, as a single buffer per thread did).
+enum Buffers {
+    Narrow(Vec<[Mutex<Vec<u32>>; 2]>),
+    Wide(Vec<[Mutex<Vec<u64>>; 2]>),
+}
+
+/// The width of [`Buffers`].
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CountWidth {
+    Narrow,
+    Wide,
+}
+
+impl CountWidth {
+    /// The narrowest that cannot overflow for `rounds` of `samples` trials
+    /// per position.
+    fn of(rounds: &[Range<u32>], samples: u32) -> CountWidth {
+        let most = rounds.iter().map(|r| r.end - r.start).max().unwrap_or(0);
+        if u64::from(most) * u64::from(samples) <= u64::from(u32::MAX) {
+            CountWidth::Narrow
+        } else {
+            CountWidth::Wide
+        }
+    }
+}
+
+impl Buffers {
+    fn new(width: CountWidth, threads: usize, len: usize) -> Buffers {
+        fn make<C: Count>(threads: usize, len: usize) -> Vec<[Mutex<Vec<C>>; 2]> {
+            (0..threads)
+                .map(|_| {
+                    [
+                        Mutex::new(vec![C::default(); len]),
+                        Mutex::new(vec![C::default(); len]),
+                    ]
+                })
+                .collect()
+        }
+        match width {
+            CountWidth::Narrow => Buffers::Narrow(make(threads, len)),
+            CountWidth::Wide => Buffers::Wide(make(threads, len)),
+        }
+    }
+
+    /// Adds the `parity` buffers of every thread to `total` and zeroes them.
+    fn drain(&self, parity: usize, total: &mut [u64]) {
+        fn drain<C: Count>(buffers: &[[Mutex<Vec<C>>; 2]], parity: usize, total: &mut [u64]) {
+            for per_thread in buffers {
+                let mut c = lock(&per_thread[parity]);
+                for (a, b) in total.iter_mut().zip(c.iter_mut()) {
+                    *a += b.widen();
+                    *b = C::default();
+                }
+            }
+        }
+        match self {
+            Buffers::Narrow(b) => drain(b, parity, total),
+            Buffers::Wide(b) => drain(b, parity, total),
+        }
+    }
+}
+
 /// What the calling thread and the helpers share.
 struct Work {
     /// Every block of every round, in merge order.
@@ -477,10 +546,8 @@ struct Work {
     block_done: Condvar,
     /// Signalled when a round is merged or the run stops (helpers wait on it).
     round_merged: Condvar,
-    /// `[thread][round parity]` histogram counts of the unmerged rounds
-    /// (u32: a round has fewer than 2³² trials per configuration, see
-    /// [`schedule`]; both together take the memory of one u64 copy).
-    counts: Vec<[Mutex<Vec<u32>>; 2]>,
+    /// `[thread][round parity]` histogram counts of the unmerged rounds.
+    counts: Buffers,
 }
 
 struct Progress {
@@ -525,7 +592,13 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl Work {
-    fn new(plan: &Plan, rounds: &[Range<u32>], threads: usize, counts_len: usize) -> Work {
+    fn new(
+        plan: &Plan,
+        rounds: &[Range<u32>],
+        threads: usize,
+        counts_len: usize,
+        width: CountWidth,
+    ) -> Work {
         let mut items = Vec::new();
         let mut round_start = vec![0];
         let chunks = chunks_per_position(plan.samples);
@@ -555,14 +628,7 @@ impl Work {
             next: AtomicUsize::new(1),
             block_done: Condvar::new(),
             round_merged: Condvar::new(),
-            counts: (0..threads)
-                .map(|_| {
-                    [
-                        Mutex::new(vec![0; counts_len]),
-                        Mutex::new(vec![0; counts_len]),
-                    ]
-                })
-                .collect(),
+            counts: Buffers::new(width, threads, counts_len),
         }
     }
 
@@ -580,10 +646,16 @@ impl Work {
             work: self,
             armed: true,
         };
-        let result = {
-            let mut counts = lock(&self.counts[worker][item.round % 2]);
-            let units = item.units.clone();
-            run_block(plan, item.rep, units, ranges, &mut counts, scratch)
+        let (rep, units, parity) = (item.rep, item.units.clone(), item.round % 2);
+        let result = match &self.counts {
+            Buffers::Narrow(b) => {
+                let mut counts = lock(&b[worker][parity]);
+                run_block(plan, rep, units, ranges, &mut counts, scratch)
+            }
+            Buffers::Wide(b) => {
+                let mut counts = lock(&b[worker][parity]);
+                run_block(plan, rep, units, ranges, &mut counts, scratch)
+            }
         };
         guard.armed = false;
         let mut g = lock(&self.progress);
@@ -657,13 +729,7 @@ impl Work {
     /// Adds round `round`'s counts (its parity's buffers) to `total`,
     /// zeroes those buffers and lets the helpers run one round further.
     fn drain_counts(&self, round: usize, total: &mut [u64]) {
-        for per_thread in &self.counts {
-            let mut c = lock(&per_thread[round % 2]);
-            for (a, b) in total.iter_mut().zip(c.iter_mut()) {
-                *a += u64::from(*b);
-                *b = 0;
-            }
-        }
+        self.counts.drain(round % 2, total);
         lock(&self.progress).merged = round + 1;
         self.round_merged.notify_all();
     }
@@ -920,17 +986,12 @@ mod tests {
                 }
             }
         }
-        // a worker counts a round in u32: fewer than 2³² trials per configuration
-        for (p, samples) in [(1_000_000u32, 100_000u32), (100, u32::MAX), (u32::MAX, 2)] {
-            let s = schedule(p, samples);
-            assert_eq!(s.last().map(|r| r.end), Some(p));
-            for r in &s {
-                assert!(
-                    u64::from(r.end - r.start) * u64::from(samples) <= u64::from(u32::MAX),
-                    "{p} × {samples}: round {r:?}"
-                );
-            }
-        }
+        // a worker counts a round in u32 unless a round could reach 2³²
+        let width = |p: u32, samples: u32| CountWidth::of(&schedule(p, samples), samples);
+        assert_eq!(width(1000, 1000), CountWidth::Narrow);
+        assert_eq!(width(10_000_000, 100_000), CountWidth::Wide);
+        assert_eq!(width(16, u32::MAX), CountWidth::Narrow);
+        assert_eq!(width(17, u32::MAX), CountWidth::Wide);
         // many rounds on big runs, so the explorer keeps moving
         assert!(schedule(10_000, 1000).len() >= 16);
         assert_eq!(schedule(15, 1000).len(), 2);

@@ -9,6 +9,33 @@ use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::Target;
 use crate::mc::stats::{BINS, Moments, chunk_pass};
 
+/// A histogram counter: u32 where a round cannot reach 2³² trials per
+/// configuration (the engine decides), else u64.
+pub trait Count: Copy + Default + Send + 'static {
+    fn bump(&mut self);
+    fn widen(self) -> u64;
+}
+
+impl Count for u32 {
+    #[inline(always)]
+    fn bump(&mut self) {
+        *self += 1;
+    }
+    fn widen(self) -> u64 {
+        u64::from(self)
+    }
+}
+
+impl Count for u64 {
+    #[inline(always)]
+    fn bump(&mut self) {
+        *self += 1;
+    }
+    fn widen(self) -> u64 {
+        self
+    }
+}
+
 /// Trials per chunk.
 pub const CHUNK: usize = 256;
 /// Response rows of the kernel output (`Response::index` order).
@@ -399,8 +426,7 @@ fn trials<const ANGLES: bool>(
 
 /// Adds the chunk's feasible values of every response to `moments[r]` and
 /// to the `[under, BINS, over]` histograms `counts[r]` (a worker's counts
-/// of one round: [`crate::mc::engine::schedule`] keeps a round below 2³²
-/// trials per configuration). The arithmetic is in
+/// of one round, u32 or u64: see [`Count`]). The arithmetic is in
 /// [`chunk_pass`], which picks its SIMD path itself; what is left here is a
 /// copy and integer increments.
 ///
@@ -408,13 +434,13 @@ fn trials<const ANGLES: bool>(
 /// trial within each response: neighbouring trials of one response often
 /// fall in the same bin, and back-to-back increments of one counter wait on
 /// each other's store. Integer counts do not depend on the order.
-pub fn accumulate_all(
+pub fn accumulate_all<C: Count>(
     scratch: &mut Scratch,
     rows: &[usize],
     n: usize,
     infeasible: usize,
     moments: &mut [Moments],
-    counts: &mut [u32],
+    counts: &mut [C],
     ranges: &[(f64, f64)],
 ) {
     let mut len = n;
@@ -442,12 +468,12 @@ pub fn accumulate_all(
     let counts = &mut counts[..rows.len() * width];
     match rows.len() {
         // the presets' response counts, unrolled
-        7 => scatter::<7>(&scratch.slots, len, counts),
-        9 => scatter::<9>(&scratch.slots, len, counts),
+        7 => scatter::<7, C>(&scratch.slots, len, counts),
+        9 => scatter::<9, C>(&scratch.slots, len, counts),
         _ => {
             for t in 0..len {
                 for ri in 0..rows.len() {
-                    counts[ri * width + scratch.slots[ri * CHUNK + t] as usize] += 1;
+                    counts[ri * width + scratch.slots[ri * CHUNK + t] as usize].bump();
                 }
             }
         }
@@ -456,7 +482,7 @@ pub fn accumulate_all(
 
 /// The increments of [`accumulate_all`] for `R` responses.
 #[inline(always)]
-fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u32]) {
+fn scatter<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
     let width = BINS + 2;
     let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
     assert!(counts.len() >= R * width);
@@ -467,7 +493,7 @@ fn scatter<const R: usize>(slots: &[i32], len: usize, counts: &mut [u32]) {
             // SAFETY: `chunk_pass` (both paths: `slot`, and the AVX2 clamp
             // before `cvttpd`) gives 0..=BINS + 1 for every value, NaN and ±∞
             // included, so k < R·width ≤ counts.len(), asserted above.
-            unsafe { *counts.get_unchecked_mut(k) += 1 };
+            unsafe { counts.get_unchecked_mut(k).bump() };
         }
     }
 }
