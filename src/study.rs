@@ -487,8 +487,9 @@ fn finite(key: &str, value: f64) -> Result<(), InvalidStudy> {
 }
 
 /// Largest replicates × configurations: each keeps 9 × 258 histogram counts
-/// in the table and in every worker's two half-size (u32) round buffers
-/// (about 150 MB per copy here).
+/// in the table (u64) and in every worker thread's two round buffers (u32,
+/// or u64 in runs whose rounds could reach 2³² trials per configuration):
+/// about 150 MB per u64 copy here.
 pub const MAX_HISTOGRAM_SETS: u64 = 8192;
 /// Largest number of samples of one run.
 pub const MAX_SAMPLES: u64 = 1_000_000_000_000_000;
@@ -671,7 +672,7 @@ impl Study {
                 "monte_carlo.replicates",
                 format!(
                     "replicates × configurations = {slots} is more than {MAX_HISTOGRAM_SETS}: every one keeps \
-                     a histogram per response (and one per worker thread), so use fewer replicates or factors"
+                     a histogram per response (and two per worker thread), so use fewer replicates or factors"
                 ),
             ));
         }

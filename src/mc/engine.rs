@@ -16,11 +16,13 @@
 //! The rounds are pipelined, not separated by barriers: the threads take
 //! blocks in order from one list covering every round; the calling thread
 //! is one of them, and it also merges, analyses and publishes each round as
-//! soon as the round's last block is in. A worker may run at most one round ahead of the last merged
-//! one. Histogram counts are integers and go straight into per-thread
-//! buffers (u32), one for even and one for odd rounds (locked once per block,
-//! never per sample); the merge of round k drains the buffers of its
-//! parity, which no worker touches until round k + 1 is merged. Integer
+//! soon as the round's last block is in. While round k is the next to
+//! merge, threads may work on rounds k and k + 1, no further. Histogram
+//! counts are integers and go straight into per-thread buffers (u32, or u64
+//! if a round could reach 2³² trials per configuration), one for even and
+//! one for odd rounds (locked once per block, never per sample); the merge
+//! of round k drains the buffers of its parity, which no thread touches
+//! again before round k + 2, allowed only once round k is merged. Integer
 //! sums do not depend on the order.
 
 use std::ops::Range;
@@ -44,7 +46,8 @@ pub struct RunOptions {
     /// Worker threads; `None` = all cores. Results do not depend on it.
     pub threads: Option<usize>,
     /// The width of the workers' histogram buffers, for the tests of both
-    /// (`None`: the narrowest that cannot overflow).
+    /// (`None`, or `Narrow` where that could overflow: the narrowest that
+    /// cannot).
     #[doc(hidden)]
     pub count_width: Option<CountWidth>,
 }
@@ -375,9 +378,11 @@ pub fn run_unchecked(
     let reps = plan.replicates as usize;
     let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let rounds = schedule(plan.positions, plan.samples);
-    let width = options
-        .count_width
-        .unwrap_or_else(|| CountWidth::of(&rounds, plan.samples));
+    // never narrower than the run needs
+    let width = match (options.count_width, CountWidth::of(&rounds, plan.samples)) {
+        (Some(CountWidth::Wide), _) | (_, CountWidth::Wide) => CountWidth::Wide,
+        _ => CountWidth::Narrow,
+    };
     let work = Work::new(&plan, &rounds, threads, table.counts.len(), width);
     let mut lead = Lead {
         study,
@@ -705,9 +710,12 @@ impl Work {
     /// first, or a thread failed.
     fn wait_round(&self, round: usize, cancel: &AtomicBool) -> Option<Vec<BlockResult>> {
         let mut g = lock(&self.progress);
-        while g.done[round] < self.round_len(round) {
+        loop {
             if cancel.load(Ordering::Relaxed) || g.failed {
                 return None;
+            }
+            if g.done[round] == self.round_len(round) {
+                break;
             }
             g = self
                 .block_done
@@ -755,7 +763,7 @@ struct Lead<'a> {
 
 impl Lead<'_> {
     /// Works and publishes until every round is merged (`Done`) or the
-    /// cancel flag is seen (`Cancelled`).
+    /// cancel flag is seen (`Cancelled`); an error if a helper failed.
     fn run(
         &mut self,
         work: &Work,
@@ -774,6 +782,9 @@ impl Lead<'_> {
             }
             if self.merged == self.rounds.len() {
                 return Ok(RunState::Done);
+            }
+            if lock(&work.progress).failed {
+                return Err("a worker thread failed".to_string());
             }
             if cancel.load(Ordering::Relaxed) {
                 return Ok(RunState::Cancelled);
@@ -800,7 +811,7 @@ impl Lead<'_> {
                     break;
                 }
             }
-            if round.is_some() {
+            if round.is_some() && !cancel.load(Ordering::Relaxed) {
                 work.run_item(self.plan, 0, ranges, item, &mut scratch);
             }
         }

@@ -102,9 +102,9 @@ impl Runtime {
         }
     }
 
-    /// Cancels the current run without waiting for its round to end
-    /// (dropping a [`RunHandle`] cancels and detaches; the engine thread
-    /// ends after its round, and its late snapshots carry an old generation).
+    /// Cancels the current run without waiting for it (dropping a
+    /// [`RunHandle`] cancels and detaches; the engine's threads end after
+    /// the blocks they are on, and late snapshots carry an old generation).
     fn cancel(&mut self) {
         if let Some(h) = self.run.take() {
             h.cancel();
