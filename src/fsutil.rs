@@ -9,6 +9,39 @@ use crate::error::Error;
 /// Writes `bytes` to `path` atomically. With `overwrite == false` an existing
 /// file is refused (exit code 2) and left untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Error> {
+    let staged = stage(path, bytes, overwrite)?;
+    persist(path, staged)
+}
+
+/// Writes several files as a set: every one goes to a temporary file next
+/// to its target first, and only when all of them are written are they
+/// renamed into place. A failed write (a full disk, a missing directory)
+/// leaves every target untouched.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), Error> {
+    let staged = files
+        .iter()
+        .map(|(path, bytes)| stage(path, bytes, true))
+        .collect::<Result<Vec<_>, _>>()?;
+    for ((path, _), tmp) in files.iter().zip(staged) {
+        persist(path, tmp)?;
+    }
+    Ok(())
+}
+
+fn persist(path: &Path, tmp: tempfile::NamedTempFile) -> Result<(), Error> {
+    tmp.persist(path).map_err(|e| {
+        Error::internal(format!(
+            "{}: cannot rename into place: {}",
+            path.display(),
+            e.error
+        ))
+    })?;
+    Ok(())
+}
+
+/// `bytes` in a synced temporary file in `path`'s directory (removed when
+/// dropped unless persisted).
+fn stage(path: &Path, bytes: &[u8], overwrite: bool) -> Result<tempfile::NamedTempFile, Error> {
     if !overwrite && path.exists() {
         return Err(Error::input(format!(
             "{}: file exists; refusing to overwrite it",
@@ -38,19 +71,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Er
     tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
         .map_err(|e| Error::internal(format!("{}: write failed: {e}", path.display())))?;
-    tmp.persist(path).map_err(|e| {
-        Error::internal(format!(
-            "{}: cannot rename into place: {}",
-            path.display(),
-            e.error
-        ))
-    })?;
-    Ok(())
+    Ok(tmp)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_set_of_files_is_written_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (
+            dir.path().join("report.json"),
+            dir.path().join("configs.csv"),
+        );
+        std::fs::write(&a, "old").unwrap();
+        // the second target cannot be written: the first keeps its old text
+        let missing = dir.path().join("no-such-dir").join("configs.csv");
+        let e = write_all_atomic(&[(&a, b"new"), (&missing, b"x")]).unwrap_err();
+        assert!(e.to_string().contains("no-such-dir"), "{e}");
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old");
+        // and no temporary file is left behind
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+        // both writable: both written
+        write_all_atomic(&[(&a, b"new"), (&b, b"x")]).unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "new");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "x");
+    }
 
     #[test]
     fn writes_and_refuses_to_overwrite() {

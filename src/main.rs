@@ -166,17 +166,22 @@ fn run(
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    let json_value = json.map(|_| report::json::run_report(&snapshot, source));
-    if let (Some(path), Some(value)) = (json, &json_value) {
-        let text = report::json::to_string(value);
-        if path == "-" {
-            print_stdout(&text)?;
-        } else {
-            fsutil::write_atomic(Path::new(path), text.as_bytes(), true)?;
-        }
+    let json_text =
+        json.map(|_| report::json::to_string(&report::json::run_report(&snapshot, source)));
+    let csv_text = csv.map(|_| report::csv::configs_csv(&snapshot));
+    // the report files as a set: both written, or neither
+    let mut files: Vec<(&Path, &[u8])> = Vec::new();
+    if let (Some(path), Some(text)) = (json, &json_text)
+        && path != "-"
+    {
+        files.push((Path::new(path), text.as_bytes()));
     }
-    if let Some(path) = csv {
-        fsutil::write_atomic(path, report::csv::configs_csv(&snapshot).as_bytes(), true)?;
+    if let (Some(path), Some(text)) = (csv, &csv_text) {
+        files.push((path, text.as_bytes()));
+    }
+    fsutil::write_all_atomic(&files)?;
+    if let (Some("-"), Some(text)) = (json, &json_text) {
+        print_stdout(text)?;
     }
     if !quiet && json != Some("-") {
         print_stdout(&report::text::run_report(&snapshot, source))?;
