@@ -62,14 +62,10 @@ impl From<Error> for Stop {
 
 /// Writes one line to standard output (as it is measured, not at the end).
 fn line(text: std::fmt::Arguments<'_>) -> Result<(), Stop> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Stop::Closed),
-        Err(e) => Err(Stop::Failed(Error::internal(format!(
-            "cannot write to standard output: {e}"
-        )))),
+    if crate::fsutil::write_stdout(&format!("{text}\n"))? {
+        Ok(())
+    } else {
+        Err(Stop::Closed)
     }
 }
 

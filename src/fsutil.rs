@@ -6,6 +6,20 @@ use std::path::Path;
 
 use crate::error::Error;
 
+/// Writes `text` to standard output and flushes it. `Ok(false)` when the
+/// reader has gone (a closed pipe, as in `| head`): not an error of ours,
+/// but nothing more needs writing.
+pub fn write_stdout(text: &str) -> Result<bool, Error> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(Error::internal(format!(
+            "cannot write to standard output: {e}"
+        ))),
+    }
+}
+
 /// Writes `bytes` to `path` atomically. With `overwrite == false` an existing
 /// file is refused (exit code 2) and left untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Error> {

@@ -2,7 +2,7 @@
 //! errors to exit codes (0 ok, 1 a check failed, 2 invalid input or usage,
 //! 3 internal error).
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
@@ -111,15 +111,7 @@ fn check_output(path: &Path) -> Result<(), Error> {
 }
 
 fn print_stdout(text: &str) -> Result<(), Error> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Ok(()) => Ok(()),
-        // a closed pipe (`| head`) is not an error of ours
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(Error::internal(format!(
-            "cannot write to standard output: {e}"
-        ))),
-    }
+    fsutil::write_stdout(text).map(|_| ())
 }
 
 fn run(

@@ -135,6 +135,7 @@ pub fn visit(
     // Without common random numbers every configuration has its own target and
     // streams; with them, one set serves all. Allocated per block, not per sample.
     let per_config = if crn { 1 } else { plan.configs };
+    let config_key = |k: usize| (!crn).then(|| plan.config_keys[k]);
     let mut nominals: Vec<Option<Nominal>> = vec![None; per_config];
     let chunks = chunks_per_position(trials);
     let mut unit = units.start;
@@ -143,8 +144,7 @@ pub fn visit(
         let first = unit % chunks;
         let last = (units.end - u64::from(pos) * chunks).min(chunks);
         for (k, nominal) in nominals.iter_mut().enumerate() {
-            let config = (!crn).then(|| plan.config_keys[k]);
-            let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config);
+            let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config_key(k));
             *nominal = Nominal::new(plan, target_of(&mut rng));
         }
         for chunk in first..last {
@@ -153,7 +153,7 @@ pub fn visit(
             for config in 0..plan.configs {
                 let k = if crn { 0 } else { config };
                 if config == 0 || !crn {
-                    let key = (!crn).then(|| plan.config_keys[k]);
+                    let key = config_key(k);
                     for (s, source) in plan.sources.iter().enumerate() {
                         let mut rng = sampling::chunk_stream(
                             plan.seed,
@@ -189,10 +189,7 @@ pub fn visit(
 /// the pilot's extremes exactly on bin edges, where the last bit of a value
 /// decides the bin).
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
-    let extremes = (0..plan.positions.min(PILOT_POSITIONS))
-        .map(|pos| pilot_position(plan, pos))
-        .reduce(combine_extremes);
-    pilot_widen(plan, extremes)
+    pilot_ranges_on(plan, None)
 }
 
 /// [`pilot_ranges`] with the pilot positions spread over the calling
@@ -608,12 +605,12 @@ impl Work {
         let mut round_start = vec![0];
         let chunks = chunks_per_position(plan.samples);
         for (round, range) in rounds.iter().enumerate() {
+            let most = if round + 1 == rounds.len() {
+                BLOCKS_LAST_ROUND
+            } else {
+                BLOCKS_PER_ROUND
+            };
             for rep in 0..plan.replicates {
-                let most = if round + 1 == rounds.len() {
-                    BLOCKS_LAST_ROUND
-                } else {
-                    BLOCKS_PER_ROUND
-                };
                 for units in blocks(range, chunks, most) {
                     items.push(Item { round, rep, units });
                 }
