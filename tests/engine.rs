@@ -401,3 +401,32 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
         );
     }
 }
+
+#[test]
+fn a_cancelled_run_leaves_nothing_behind_for_the_next() {
+    // Finished runs hand their (zeroed) worker buffers on to the next run of
+    // the same shape; a cancelled run's buffers still hold counts and must
+    // not be.
+    let mut study = studies()[0].clone();
+    study.monte_carlo.positions = 3000;
+    study.monte_carlo.samples = 100;
+    let full = run(&study, 2);
+    assert_eq!(full.state, RunState::Done);
+    let cancel = AtomicBool::new(false);
+    let options = RunOptions {
+        threads: Some(2),
+        ..Default::default()
+    };
+    let cut = mc::run(&study, &options, &cancel, &mut |_| {
+        // the helper is on the next rounds' blocks by now
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        cancel.store(true, Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(cut.state, RunState::Cancelled);
+    for _ in 0..2 {
+        let again = run(&study, 2);
+        assert_eq!(*again.table, *full.table);
+        assert_eq!(again.analysis, full.analysis);
+    }
+}

@@ -10,20 +10,26 @@
 //! of 256 trials, not only at positions (so two threads are never more than
 //! one small block apart, and even a one-position round is shared; the
 //! random streams are keyed by chunk, see `sampling`). Each block
-//! yields its own moments, merged into the table in block order, so the
-//! floating-point result is the same for any number of threads.
+//! yields its own moments, folded in block order, so the floating-point
+//! result is the same for any number of threads.
 //!
-//! The rounds are pipelined, not separated by barriers: the threads take
-//! blocks in order from one list covering every round; the calling thread
-//! is one of them, and it also merges, analyses and publishes each round as
-//! soon as the round's last block is in. While round k is the next to
-//! merge, threads may work on rounds k and k + 1, no further. Histogram
-//! counts are integers and go straight into per-thread buffers (u32, or u64
-//! if a round could reach 2³² trials per configuration), one for even and
-//! one for odd rounds (locked once per block, never per sample); the merge
-//! of round k drains the buffers of its parity, which no thread touches
-//! again before round k + 2, allowed only once round k is merged. Integer
-//! sums do not depend on the order.
+//! The threads first share the pilot that fixes the histogram ranges (by
+//! position; whichever finishes the last one sets the ranges). The rounds
+//! are pipelined, not separated by barriers: the threads take blocks in
+//! order from one list covering every round; the calling thread is one of
+//! them, and between its own blocks it folds the finished blocks of the
+//! round being merged, in order, so when the round's last block is in,
+//! little is left before it is merged, analysed and published. While round
+//! k is the next to merge, threads may work on rounds k and k + 1, no
+//! further. Histogram counts are integers and go straight into per-thread
+//! buffers (u32, or u64 if a round could reach 2³² trials per
+//! configuration), one for even and one for odd rounds (locked once per
+//! block, never per sample); the merge of round k drains the buffers of its
+//! parity, which no thread touches again before round k + 2, allowed only
+//! once round k is merged. Integer sums do not depend on the order. In the
+//! last round the calling thread drains its own buffer as soon as it has
+//! no block left, while the others finish theirs. A finished run's buffers
+//! are all zero and are kept for the next run of the same shape.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -187,42 +193,14 @@ pub fn visit(
 /// Histogram ranges per [config][response] from the pilot: the pilot's
 /// [min, max] widened by 0.55 of its span on each side (not 0.5: that puts
 /// the pilot's extremes exactly on bin edges, where the last bit of a value
-/// decides the bin).
+/// decides the bin). This is the sequential form, for the reference; a run
+/// spreads the pilot positions over its threads ([`Work::pilot`]): min and
+/// max do not depend on the order, so the ranges are the same bits.
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
-    pilot_ranges_on(plan, None)
-}
-
-/// [`pilot_ranges`] with the pilot positions spread over the calling
-/// thread and `pool`: min and max do not depend on the order, so the
-/// ranges are the same bits.
-fn pilot_ranges_on(plan: &Plan, pool: Option<&rayon::ThreadPool>) -> Vec<(f64, f64)> {
-    let positions = plan.positions.min(PILOT_POSITIONS);
-    let next = AtomicUsize::new(0);
-    let found: Mutex<Option<Extremes>> = Mutex::new(None);
-    let job = || {
-        loop {
-            let pos = next.fetch_add(1, Ordering::Relaxed);
-            if pos >= positions as usize {
-                break;
-            }
-            let e = pilot_position(plan, pos as u32);
-            let mut f = lock(&found);
-            *f = Some(match f.take() {
-                Some(acc) => combine_extremes(acc, e),
-                None => e,
-            });
-        }
-    };
-    match pool {
-        Some(pool) => pool.in_place_scope(|scope| {
-            for _ in 0..pool.current_num_threads() {
-                scope.spawn(|_| job());
-            }
-            job();
-        }),
-        None => job(),
-    }
-    let extremes = found.into_inner().unwrap_or_else(|e| e.into_inner());
+    let mut scratch = Scratch::new(plan);
+    let extremes = (0..plan.positions.min(PILOT_POSITIONS))
+        .map(|pos| pilot_position(plan, pos, &mut scratch))
+        .reduce(combine_extremes);
     pilot_widen(plan, extremes)
 }
 
@@ -230,11 +208,10 @@ fn pilot_ranges_on(plan: &Plan, pool: Option<&rayon::ThreadPool>) -> Vec<(f64, f
 type Extremes = (Vec<f64>, Vec<f64>);
 
 /// The extremes of one pilot position.
-fn pilot_position(plan: &Plan, pos: u32) -> Extremes {
+fn pilot_position(plan: &Plan, pos: u32, scratch: &mut Scratch) -> Extremes {
     let r = plan.responses.len();
     let mut lo = vec![f64::INFINITY; plan.configs * r];
     let mut hi = vec![f64::NEG_INFINITY; plan.configs * r];
-    let mut scratch = Scratch::new(plan);
     let trials = plan.samples.min(PILOT_TRIALS);
     let chunks = chunks_per_position(trials);
     visit(
@@ -242,7 +219,7 @@ fn pilot_position(plan: &Plan, pos: u32) -> Extremes {
         0,
         u64::from(pos) * chunks..u64::from(pos + 1) * chunks,
         trials,
-        &mut scratch,
+        scratch,
         |config, s, n, _| {
             for ri in 0..r {
                 let row = plan.responses[ri].index();
@@ -371,34 +348,48 @@ pub fn run_unchecked(
     } else {
         None
     };
-    let ranges = pilot_ranges_on(&plan, pool.as_deref());
-    let reps = plan.replicates as usize;
-    let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
     let rounds = schedule(plan.positions, plan.samples);
     // never narrower than the run needs
     let width = match (options.count_width, CountWidth::of(&rounds, plan.samples)) {
         (Some(CountWidth::Wide), _) | (_, CountWidth::Wide) => CountWidth::Wide,
         _ => CountWidth::Narrow,
     };
-    let work = Work::new(&plan, &rounds, threads, table.counts.len(), width);
-    let mut lead = Lead {
-        study,
-        study_arc: Arc::new(study.clone()),
-        plan: &plan,
-        rounds: &rounds,
-        start,
-        threads,
-        table: Arc::new(table),
-        merged: 0,
-        samples_done: 0,
-        last: None,
+    let counts_len = plan.replicates as usize * plan.configs * plan.responses.len() * (BINS + 2);
+    let work = Work::new(&plan, &rounds, threads, counts_len, width);
+    let study_arc = Arc::new(study.clone());
+    let lead = |work: &Work, publish: &mut dyn FnMut(&Snapshot)| {
+        let mut scratch = Scratch::new(&plan);
+        work.pilot(&plan, &mut scratch, cancel);
+        let Some(ranges) = work.wait_ranges(cancel) else {
+            return work.stopped().map(|state| (state, None));
+        };
+        let reps = plan.replicates as usize;
+        let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges.to_vec());
+        let mut lead = Lead {
+            study,
+            study_arc: Arc::clone(&study_arc),
+            plan: &plan,
+            rounds: &rounds,
+            start,
+            threads,
+            pending: vec![Moments::default(); table.moments.len()],
+            pending_infeasible: vec![0; table.infeasible.len()],
+            pending_samples: 0,
+            cursor: 0,
+            staged: false,
+            table: Arc::new(table),
+            merged: 0,
+            samples_done: 0,
+            last: None,
+        };
+        let state = lead.run(work, &ranges, &mut scratch, cancel, publish)?;
+        Ok((state, Some(lead)))
     };
-    let ranges = lead.table.ranges.clone();
     let outcome = match &pool {
         Some(pool) => pool.in_place_scope(|scope| {
             for worker in 1..threads {
-                let (work, plan, ranges) = (&work, &plan, &ranges);
-                scope.spawn(move |_| work.helper(plan, worker, ranges, cancel));
+                let (work, plan) = (&work, &plan);
+                scope.spawn(move |_| work.helper(plan, worker, cancel));
             }
             // Stops the helpers however the lead ends (done, cancelled,
             // error, panic).
@@ -406,12 +397,26 @@ pub fn run_unchecked(
                 work: &work,
                 armed: true,
             };
-            lead.run(&work, &ranges, cancel, publish)
+            lead(&work, publish)
         }),
-        None => lead.run(&work, &ranges, cancel, publish),
+        None => lead(&work, publish),
     };
-    let state = outcome?;
-    match lead.last {
+    let (state, lead) = outcome?;
+    let (last, table) = match lead {
+        Some(lead) => (lead.last, lead.table),
+        None => {
+            // stopped before the pilot was done
+            let ranges = work.ranges().unwrap_or_else(|| pilot_widen(&plan, None));
+            let reps = plan.replicates as usize;
+            let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
+            (None, Arc::new(table))
+        }
+    };
+    if state == RunState::Done {
+        // every round is drained, so the buffers are all zero
+        work.counts.keep();
+    }
+    match last {
         Some(mut s) if state == RunState::Cancelled => {
             s.state = RunState::Cancelled;
             s.elapsed = start.elapsed();
@@ -422,7 +427,7 @@ pub fn run_unchecked(
         None => {
             // cancelled before the first round, or nothing to run
             let s = Snapshot {
-                study: lead.study_arc,
+                study: study_arc,
                 state,
                 round: 0,
                 rounds: rounds.len(),
@@ -431,7 +436,7 @@ pub fn run_unchecked(
                 samples_total: study.total_samples(),
                 elapsed: start.elapsed(),
                 threads,
-                table: lead.table,
+                table,
                 analysis: Vec::new(),
             };
             publish(&s);
@@ -497,7 +502,16 @@ impl CountWidth {
     }
 }
 
+/// The buffers of the last finished runs, all zero, most recent first, for
+/// the next run of the same shape: new ones are a visible part of a short
+/// run (zeroing them, and on a virtual machine the page faults of fresh
+/// memory), and the explorer starts a run at every edit. Two shapes, for
+/// `bench`, which alternates one thread and all threads.
+static SPARE_BUFFERS: Mutex<Vec<Buffers>> = Mutex::new(Vec::new());
+const SPARE_SHAPES: usize = 2;
+
 impl Buffers {
+    /// Zeroed buffers: the spare ones if they have this shape.
     fn new(width: CountWidth, threads: usize, len: usize) -> Buffers {
         fn make<C: Count>(threads: usize, len: usize) -> Vec<[Mutex<Vec<C>>; 2]> {
             (0..threads)
@@ -509,14 +523,40 @@ impl Buffers {
                 })
                 .collect()
         }
+        let mut spare = lock(&SPARE_BUFFERS);
+        if let Some(i) = spare
+            .iter()
+            .position(|b| b.shape() == (width, threads, len))
+        {
+            return spare.remove(i);
+        }
+        drop(spare);
         match width {
             CountWidth::Narrow => Buffers::Narrow(make(threads, len)),
             CountWidth::Wide => Buffers::Wide(make(threads, len)),
         }
     }
 
-    /// Adds the `parity` buffers of every thread to `total` and zeroes them.
-    fn drain(&self, parity: usize, total: &mut [u64]) {
+    /// Keeps these buffers for the next run. Only for buffers that are all
+    /// zero: those of a run whose every round was drained.
+    fn keep(self) {
+        let mut spare = lock(&SPARE_BUFFERS);
+        spare.insert(0, self);
+        spare.truncate(SPARE_SHAPES);
+    }
+
+    fn shape(&self) -> (CountWidth, usize, usize) {
+        fn len<C>(b: &[[Mutex<Vec<C>>; 2]]) -> usize {
+            b.first().map_or(0, |per_thread| lock(&per_thread[0]).len())
+        }
+        match self {
+            Buffers::Narrow(b) => (CountWidth::Narrow, b.len(), len(b)),
+            Buffers::Wide(b) => (CountWidth::Wide, b.len(), len(b)),
+        }
+    }
+
+    /// Adds the `parity` buffers of `threads` to `total` and zeroes them.
+    fn drain(&self, threads: Range<usize>, parity: usize, total: &mut [u64]) {
         fn drain<C: Count>(buffers: &[[Mutex<Vec<C>>; 2]], parity: usize, total: &mut [u64]) {
             for per_thread in buffers {
                 let mut c = lock(&per_thread[parity]);
@@ -527,8 +567,8 @@ impl Buffers {
             }
         }
         match self {
-            Buffers::Narrow(b) => drain(b, parity, total),
-            Buffers::Wide(b) => drain(b, parity, total),
+            Buffers::Narrow(b) => drain(b.get(threads).unwrap_or_default(), parity, total),
+            Buffers::Wide(b) => drain(b.get(threads).unwrap_or_default(), parity, total),
         }
     }
 }
@@ -543,16 +583,25 @@ struct Work {
     /// snapshot) is the calling thread's, so it can publish as soon as it
     /// is done; helpers start at 1.
     next: AtomicUsize,
+    /// Positions of the pilot, and the next one to take.
+    pilot_positions: u32,
+    pilot_next: AtomicUsize,
     progress: Mutex<Progress>,
     /// Signalled when a block is done (the calling thread waits on it).
     block_done: Condvar,
-    /// Signalled when a round is merged or the run stops (helpers wait on it).
-    round_merged: Condvar,
+    /// Signalled when the ranges are set, a round is merged or the run
+    /// stops (helpers wait on it).
+    released: Condvar,
     /// `[thread][round parity]` histogram counts of the unmerged rounds.
     counts: Buffers,
 }
 
 struct Progress {
+    /// The pilot positions done so far, and their extremes.
+    pilot_done: u32,
+    pilot: Option<Extremes>,
+    /// The histogram ranges, set by the thread that finishes the pilot.
+    ranges: Option<Arc<Vec<(f64, f64)>>>,
     results: Vec<Option<BlockResult>>,
     /// Blocks done per round.
     done: Vec<usize>,
@@ -579,7 +628,7 @@ impl Drop for StopOnDrop<'_> {
             g.stop = true;
             g.failed |= std::thread::panicking();
             drop(g);
-            self.work.round_merged.notify_all();
+            self.work.released.notify_all();
             self.work.block_done.notify_all();
         }
     }
@@ -588,6 +637,9 @@ impl Drop for StopOnDrop<'_> {
 /// How long the calling thread sleeps between looks at the cancel flag
 /// while it waits for blocks.
 const CANCEL_POLL: Duration = Duration::from_millis(5);
+
+/// How long a thread spins before it sleeps in a wait (see [`Work::wait`]).
+const SPIN: Duration = Duration::from_micros(500);
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
@@ -617,8 +669,13 @@ impl Work {
             }
             round_start.push(items.len());
         }
+        let pilot_positions = plan.positions.min(PILOT_POSITIONS);
         Work {
             progress: Mutex::new(Progress {
+                pilot_done: 0,
+                pilot: None,
+                // without pilot positions there is nothing to wait for
+                ranges: (pilot_positions == 0).then(|| Arc::new(pilot_widen(plan, None))),
                 results: std::iter::repeat_with(|| None).take(items.len()).collect(),
                 done: vec![0; rounds.len()],
                 merged: 0,
@@ -628,9 +685,92 @@ impl Work {
             items,
             round_start,
             next: AtomicUsize::new(1),
+            pilot_positions,
+            pilot_next: AtomicUsize::new(0),
             block_done: Condvar::new(),
-            round_merged: Condvar::new(),
+            released: Condvar::new(),
             counts: Buffers::new(width, threads, counts_len),
+        }
+    }
+
+    /// Takes pilot positions until none is left; the thread that finishes
+    /// the last one sets the ranges ([`pilot_ranges`], the same bits).
+    fn pilot(&self, plan: &Plan, scratch: &mut Scratch, cancel: &AtomicBool) {
+        while !cancel.load(Ordering::Relaxed) {
+            let pos = self.pilot_next.fetch_add(1, Ordering::Relaxed);
+            if pos >= self.pilot_positions as usize {
+                break;
+            }
+            let mut guard = StopOnDrop {
+                work: self,
+                armed: true,
+            };
+            let e = pilot_position(plan, pos as u32, scratch);
+            guard.armed = false;
+            let mut g = lock(&self.progress);
+            g.pilot = Some(match g.pilot.take() {
+                Some(acc) => combine_extremes(acc, e),
+                None => e,
+            });
+            g.pilot_done += 1;
+            if g.pilot_done == self.pilot_positions {
+                let extremes = g.pilot.take();
+                g.ranges = Some(Arc::new(pilot_widen(plan, extremes)));
+                drop(g);
+                self.released.notify_all();
+            }
+        }
+    }
+
+    /// The histogram ranges once the pilot is done; `None` if the run is
+    /// cancelled or stops first.
+    fn wait_ranges(&self, cancel: &AtomicBool) -> Option<Arc<Vec<(f64, f64)>>> {
+        self.wait(&self.released, |g| {
+            if let Some(r) = &g.ranges {
+                Some(Some(Arc::clone(r)))
+            } else {
+                (g.stop || cancel.load(Ordering::Relaxed)).then_some(None)
+            }
+        })
+    }
+
+    /// Waits until `ready` gives an answer. It spins a little first (a wait
+    /// for another thread's last block is short, and on a virtual machine a
+    /// sleeping thread takes tens of microseconds to wake), then sleeps on
+    /// `cv`, looking again at least every [`CANCEL_POLL`].
+    fn wait<R>(&self, cv: &Condvar, mut ready: impl FnMut(&Progress) -> Option<R>) -> R {
+        let spin_until = Instant::now() + SPIN;
+        let mut g = lock(&self.progress);
+        loop {
+            if let Some(answer) = ready(&g) {
+                return answer;
+            }
+            if Instant::now() < spin_until {
+                drop(g);
+                for _ in 0..64 {
+                    std::hint::spin_loop();
+                }
+                std::thread::yield_now();
+                g = lock(&self.progress);
+            } else {
+                g = cv
+                    .wait_timeout(g, CANCEL_POLL)
+                    .unwrap_or_else(|e| e.into_inner())
+                    .0;
+            }
+        }
+    }
+
+    fn ranges(&self) -> Option<Vec<(f64, f64)>> {
+        lock(&self.progress).ranges.as_ref().map(|r| r.to_vec())
+    }
+
+    /// How a run that stopped early ends: an error if a thread failed.
+    fn stopped(&self) -> Result<RunState, String> {
+        if lock(&self.progress).failed {
+            Err("a worker thread failed".to_string())
+        } else {
+            Ok(RunState::Cancelled)
         }
     }
 
@@ -667,11 +807,15 @@ impl Work {
         self.block_done.notify_one();
     }
 
-    /// A helper thread: takes items in order until none is left or the run
-    /// stops. An item of round k waits until round k − 2 is merged (the
-    /// buffers of its parity are drained then).
-    fn helper(&self, plan: &Plan, worker: usize, ranges: &[(f64, f64)], cancel: &AtomicBool) {
+    /// A helper thread: its share of the pilot, then items in order until
+    /// none is left or the run stops. An item of round k waits until round
+    /// k − 2 is merged (the buffers of its parity are drained then).
+    fn helper(&self, plan: &Plan, worker: usize, cancel: &AtomicBool) {
         let mut scratch = Scratch::new(plan);
+        self.pilot(plan, &mut scratch, cancel);
+        let Some(ranges) = self.wait_ranges(cancel) else {
+            return;
+        };
         loop {
             if cancel.load(Ordering::Relaxed) {
                 break;
@@ -683,13 +827,13 @@ impl Work {
             {
                 let mut g = lock(&self.progress);
                 while !g.stop && item.round >= g.merged + 2 {
-                    g = self.round_merged.wait(g).unwrap_or_else(|e| e.into_inner());
+                    g = self.released.wait(g).unwrap_or_else(|e| e.into_inner());
                 }
                 if g.stop {
                     break;
                 }
             }
-            self.run_item(plan, worker, ranges, i, &mut scratch);
+            self.run_item(plan, worker, &ranges, i, &mut scratch);
         }
     }
 
@@ -697,46 +841,37 @@ impl Work {
         self.round_start[round + 1] - self.round_start[round]
     }
 
-    /// Round `round`'s results if all its blocks are done, else `None`.
-    fn try_take_round(&self, round: usize) -> Option<Vec<BlockResult>> {
-        let mut g = lock(&self.progress);
-        (g.done[round] == self.round_len(round)).then(|| self.take(&mut g, round))
+    fn round_complete(&self, round: usize) -> bool {
+        lock(&self.progress).done[round] == self.round_len(round)
     }
 
-    /// Waits for every block of `round`; `None` if the run is cancelled
-    /// first, or a thread failed.
-    fn wait_round(&self, round: usize, cancel: &AtomicBool) -> Option<Vec<BlockResult>> {
-        let mut g = lock(&self.progress);
-        loop {
-            if cancel.load(Ordering::Relaxed) || g.failed {
-                return None;
+    /// Waits for every block of `round`; false if the run is cancelled
+    /// first (unless `cancel` is `None`), or a thread failed.
+    fn wait_round(&self, round: usize, cancel: Option<&AtomicBool>) -> bool {
+        self.wait(&self.block_done, |g| {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || g.failed {
+                Some(false)
+            } else {
+                (g.done[round] == self.round_len(round)).then_some(true)
             }
-            if g.done[round] == self.round_len(round) {
-                break;
-            }
-            g = self
-                .block_done
-                .wait_timeout(g, CANCEL_POLL)
-                .unwrap_or_else(|e| e.into_inner())
-                .0;
-        }
-        Some(self.take(&mut g, round))
+        })
     }
 
-    fn take(&self, g: &mut Progress, round: usize) -> Vec<BlockResult> {
-        let range = self.round_start[round]..self.round_start[round + 1];
-        g.results[range]
+    /// The results of the done items `from..`, in order, up to the first
+    /// that is not done or `end`.
+    fn take_done(&self, from: usize, end: usize) -> Vec<BlockResult> {
+        let mut g = lock(&self.progress);
+        g.results[from..end]
             .iter_mut()
-            .filter_map(Option::take)
+            .map_while(Option::take)
             .collect()
     }
 
-    /// Adds round `round`'s counts (its parity's buffers) to `total`,
-    /// zeroes those buffers and lets the helpers run one round further.
-    fn drain_counts(&self, round: usize, total: &mut [u64]) {
-        self.counts.drain(round % 2, total);
+    /// Round `round`'s counts (its parity's buffers) of `threads` are in the
+    /// table: lets the helpers run one round further.
+    fn release(&self, round: usize) {
         lock(&self.progress).merged = round + 1;
-        self.round_merged.notify_all();
+        self.released.notify_all();
     }
 }
 
@@ -749,6 +884,17 @@ struct Lead<'a> {
     rounds: &'a [Range<u32>],
     start: Instant,
     threads: usize,
+    /// The blocks of round `merged` folded so far (items `..cursor`), in
+    /// block order: folded between the lead's own blocks, so the merge at
+    /// the round's end has little left to do.
+    pending: Vec<Moments>,
+    pending_infeasible: Vec<u64>,
+    pending_samples: u64,
+    cursor: usize,
+    /// The lead's counts of the last round are in the table (added while
+    /// the helpers finish their last blocks): the run ends `Done`, a cancel
+    /// notwithstanding, as only blocks in progress are left.
+    staged: bool,
     /// Shared with the snapshots; copied on write only while a subscriber
     /// still holds an older one.
     table: Arc<StatsTable>,
@@ -760,22 +906,23 @@ struct Lead<'a> {
 
 impl Lead<'_> {
     /// Works and publishes until every round is merged (`Done`) or the
-    /// cancel flag is seen (`Cancelled`); an error if a helper failed.
+    /// cancel flag is seen before the last round is staged (`Cancelled`);
+    /// an error if a helper failed.
     fn run(
         &mut self,
         work: &Work,
         ranges: &[(f64, f64)],
+        scratch: &mut Scratch,
         cancel: &AtomicBool,
         publish: &mut dyn FnMut(&Snapshot),
     ) -> Result<RunState, String> {
         let mut next = Some(0);
-        let mut scratch = Scratch::new(self.plan);
         loop {
-            while self.merged < self.rounds.len() && !cancel.load(Ordering::Relaxed) {
-                let Some(results) = work.try_take_round(self.merged) else {
-                    break;
-                };
-                self.merge(work, results, publish)?;
+            while self.merged < self.rounds.len()
+                && !self.cancelled(cancel)
+                && work.round_complete(self.merged)
+            {
+                self.merge(work, publish)?;
             }
             if self.merged == self.rounds.len() {
                 return Ok(RunState::Done);
@@ -783,13 +930,19 @@ impl Lead<'_> {
             if lock(&work.progress).failed {
                 return Err("a worker thread failed".to_string());
             }
-            if cancel.load(Ordering::Relaxed) {
+            if self.cancelled(cancel) {
                 return Ok(RunState::Cancelled);
             }
             let item = next
                 .take()
                 .unwrap_or_else(|| work.next.fetch_add(1, Ordering::Relaxed));
             let round = work.items.get(item).map(|it| it.round);
+            if round.is_none() {
+                // nothing left to take: use the wait for the helpers' last
+                // blocks
+                self.fold(work);
+                self.stage(work);
+            }
             // Without an item, or with one two rounds ahead, or one past
             // round 0 while round 0 (the first snapshot) is still out:
             // merge the next round first (its blocks are all taken, so they
@@ -797,48 +950,91 @@ impl Lead<'_> {
             let ahead =
                 |merged: usize| round.is_none_or(|r| r >= merged + 2 || (merged == 0 && r > 0));
             while ahead(self.merged) && self.merged < self.rounds.len() {
-                let Some(results) = work.wait_round(self.merged, cancel) else {
-                    if lock(&work.progress).failed {
-                        return Err("a worker thread failed".to_string());
-                    }
-                    return Ok(RunState::Cancelled);
-                };
-                self.merge(work, results, publish)?;
+                let cancel = (!self.staged).then_some(cancel);
+                if !work.wait_round(self.merged, cancel) {
+                    return work.stopped();
+                }
+                self.merge(work, publish)?;
                 if round.is_none() {
                     break;
                 }
             }
             if round.is_some() && !cancel.load(Ordering::Relaxed) {
-                work.run_item(self.plan, 0, ranges, item, &mut scratch);
+                work.run_item(self.plan, 0, ranges, item, scratch);
+                self.fold(work);
             }
         }
     }
 
-    /// Merges round `self.merged` into the table and publishes it.
-    fn merge(
-        &mut self,
-        work: &Work,
-        results: Vec<BlockResult>,
-        publish: &mut dyn FnMut(&Snapshot),
-    ) -> Result<(), String> {
+    /// The cancel flag is set, and the run is not past [`Lead::stage`].
+    fn cancelled(&self, cancel: &AtomicBool) -> bool {
+        !self.staged && cancel.load(Ordering::Relaxed)
+    }
+
+    /// Folds the done blocks of round `merged` that follow those folded
+    /// already into `pending`, in block order.
+    fn fold(&mut self, work: &Work) {
+        let Some(&end) = work.round_start.get(self.merged + 1) else {
+            return;
+        };
         let (configs, r) = (self.plan.configs, self.plan.responses.len());
+        for res in work.take_done(self.cursor, end) {
+            let base = res.rep * configs;
+            for (c, m) in res.moments.chunks_exact(r).enumerate() {
+                let slot = (base + c) * r;
+                for (p, m) in self.pending[slot..slot + r].iter_mut().zip(m) {
+                    p.merge(m);
+                }
+                self.pending_infeasible[base + c] += res.infeasible[c];
+            }
+            self.pending_samples += res.samples;
+            self.cursor += 1;
+        }
+    }
+
+    /// In the last round, once the lead has no block left: adds its own
+    /// counts to the table while the helpers finish their last blocks, so
+    /// the merge has only theirs left to add. From here on the table is no
+    /// longer the last snapshot's, so the run finishes even if cancelled:
+    /// a cancel waits for the blocks in progress anyway, and no other is
+    /// left.
+    fn stage(&mut self, work: &Work) {
+        if self.staged || self.merged + 1 != self.rounds.len() {
+            return;
+        }
+        self.last = None;
+        let table = Arc::make_mut(&mut self.table);
+        work.counts.drain(0..1, self.merged % 2, &mut table.counts);
+        self.staged = true;
+    }
+
+    /// Merges round `self.merged` (every block done) into the table and
+    /// publishes it.
+    fn merge(&mut self, work: &Work, publish: &mut dyn FnMut(&Snapshot)) -> Result<(), String> {
         let round = self.merged;
+        self.fold(work);
         // The last snapshot is published already: dropping it here leaves the
         // table unshared unless a subscriber kept a copy.
         self.last = None;
         let table = Arc::make_mut(&mut self.table);
-        for res in &results {
-            for c in 0..configs {
-                for ri in 0..r {
-                    let slot = table.slot(res.rep, c, ri);
-                    table.moments[slot].merge(&res.moments[c * r + ri]);
-                }
-                table.infeasible[res.rep * configs + c] += res.infeasible[c];
-            }
-            self.samples_done += res.samples;
+        let first = if self.staged { 1 } else { 0 };
+        work.counts
+            .drain(first..self.threads, round % 2, &mut table.counts);
+        work.release(round);
+        for (m, p) in table.moments.iter_mut().zip(&mut self.pending) {
+            m.merge(p);
+            *p = Moments::default();
         }
-        work.drain_counts(round, &mut table.counts);
+        for (a, p) in table
+            .infeasible
+            .iter_mut()
+            .zip(&mut self.pending_infeasible)
+        {
+            *a += std::mem::take(p);
+        }
+        self.samples_done += std::mem::take(&mut self.pending_samples);
         self.merged += 1;
+        self.cursor = work.round_start[self.merged];
         let state = if self.merged == self.rounds.len() {
             RunState::Done
         } else {
@@ -909,7 +1105,8 @@ pub struct RunHandle {
 
 impl RunHandle {
     /// Asks the run to stop: the threads finish the blocks they are on, and
-    /// the last published snapshot is the result (state `Cancelled`).
+    /// the last published snapshot is the result (state `Cancelled`), unless
+    /// the run had no block left to start: it then finishes (`Done`).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
     }
