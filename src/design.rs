@@ -27,13 +27,18 @@ pub fn levels(config: usize, k: usize) -> Vec<i8> {
 
 /// Name of the term with factor bit mask `mask`: factor names joined by `*`.
 pub fn term_name(mask: usize, names: &[String]) -> String {
-    names
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| mask >> j & 1 == 1)
-        .map(|(_, n)| n.as_str())
-        .collect::<Vec<_>>()
-        .join("*")
+    let mut out = String::with_capacity(names.iter().map(|n| n.len() + 1).sum());
+    let mut first = true;
+    for (j, n) in names.iter().enumerate() {
+        if mask >> j & 1 == 1 {
+            if !first {
+                out.push('*');
+            }
+            out.push_str(n);
+            first = false;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

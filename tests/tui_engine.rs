@@ -138,7 +138,8 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
         },
     );
     let mut s = small_study();
-    s.monte_carlo.positions = 200;
+    // many rounds (a study of up to 2^14 trials per configuration is one)
+    s.monte_carlo.positions = 2000;
     let mut app = App::new(s, "fixture", true);
     press(&mut app, &mut rt, chars("r"));
     until(&mut app, &mut rt, &rx, |a| a.results.is_some());

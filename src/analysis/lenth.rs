@@ -33,12 +33,33 @@ pub fn median(values: &mut [f64]) -> Option<f64> {
 
 /// `t(q, df)`, the q-quantile of Student's t with `df` degrees of freedom;
 /// `None` if `df` is not positive or the result is not finite.
+///
+/// Remembered per thread for the last few (q, df): the inverse is
+/// iterative, and a run asks for the same two quantiles (Pareto reference,
+/// Lenth's ME) of every response in every round.
 pub fn t_quantile(q: f64, df: f64) -> Option<f64> {
     if !(df > 0.0 && q > 0.0 && q < 1.0) {
         return None;
     }
-    let t = StudentsT::new(0.0, 1.0, df).ok()?.inverse_cdf(q);
-    t.is_finite().then_some(t)
+    type Memo = std::cell::RefCell<Vec<((u64, u64), Option<f64>)>>;
+    thread_local! {
+        static MEMO: Memo = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    let key = (q.to_bits(), df.to_bits());
+    if let Some(t) = MEMO.with_borrow(|m| m.iter().find(|(k, _)| *k == key).map(|e| e.1)) {
+        return t;
+    }
+    let t = StudentsT::new(0.0, 1.0, df)
+        .ok()
+        .map(|d| d.inverse_cdf(q))
+        .filter(|t| t.is_finite());
+    MEMO.with_borrow_mut(|m| {
+        if m.len() == 8 {
+            m.remove(0);
+        }
+        m.push((key, t));
+    });
+    t
 }
 
 /// Relative size below which an effect counts as structurally zero.

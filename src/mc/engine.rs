@@ -25,11 +25,13 @@
 //! buffers (u32, or u64 if a round could reach 2³² trials per
 //! configuration), one for even and one for odd rounds (locked once per
 //! block, never per sample); the merge of round k drains the buffers of its
-//! parity, which no thread touches again before round k + 2, allowed only
-//! once round k is merged. Integer sums do not depend on the order. In the
-//! last round the calling thread drains its own buffer as soon as it has
-//! no block left, while the others finish theirs. A finished run's buffers
-//! are all zero and are kept for the next run of the same shape.
+//! parity (reads them, and marks them stale: each thread zeroes its own
+//! before it counts into it again), which no thread touches again before
+//! round k + 2, allowed only once round k is merged. Integer sums do not
+//! depend on the order. In the last round the calling thread drains its
+//! own buffer as soon as it has no block left, while the others finish
+//! theirs. A run's buffers are kept, stale, for the next run of the same
+//! shape.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -74,13 +76,24 @@ const BLOCKS_LAST_ROUND: u32 = 64;
 /// a merge, a snapshot and an analysis, which this much work outweighs.
 const MIN_ROUND_TRIALS: u32 = 1 << 16;
 
-/// The rounds: position ranges covering 0..positions. The first round is one
+/// A study of at most this many trials per configuration runs in one round:
+/// every round costs a merge, a snapshot and an analysis (about 0.3 ms with
+/// 64 configurations), and such a study is over (in about 8 ms with 64
+/// configurations on two cores) before a first snapshot would help.
+const ONE_ROUND_TRIALS: u64 = 1 << 14;
+
+/// The rounds: position ranges covering 0..positions. A study of at most
+/// [`ONE_ROUND_TRIALS`] trials per configuration is one round. Otherwise
+/// the first round is one
 /// position (the first complete snapshot at once), then rounds double, each
 /// with at least [`MIN_ROUND_TRIALS`] trials per configuration and at most
 /// 1/16 of the positions (unless that is less). The schedule depends on
 /// positions and samples only, never on the number of configurations, so a
 /// configuration exported on its own is merged in the same order.
 pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
+    if positions > 0 && u64::from(positions) * u64::from(samples) <= ONE_ROUND_TRIALS {
+        return std::iter::once(0..positions).collect();
+    }
     let least = MIN_ROUND_TRIALS.div_ceil(samples.max(1)).max(1);
     let cap = positions.div_ceil(16).max(least);
     let mut out = Vec::new();
@@ -360,11 +373,13 @@ pub fn run_unchecked(
     let lead = |work: &Work, publish: &mut dyn FnMut(&Snapshot)| {
         let mut scratch = Scratch::new(&plan);
         work.pilot(&plan, &mut scratch, cancel);
+        // (made while the other threads may still be on the pilot)
+        let reps = plan.replicates as usize;
+        let mut table = StatsTable::new(plan.configs, reps, plan.responses.clone(), Vec::new());
         let Some(ranges) = work.wait_ranges(cancel) else {
             return work.stopped().map(|state| (state, None));
         };
-        let reps = plan.replicates as usize;
-        let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges.to_vec());
+        table.ranges = ranges.to_vec();
         let mut lead = Lead {
             study,
             study_arc: Arc::clone(&study_arc),
@@ -412,10 +427,7 @@ pub fn run_unchecked(
             (None, Arc::new(table))
         }
     };
-    if state == RunState::Done {
-        // every round is drained, so the buffers are all zero
-        work.counts.keep();
-    }
+    work.counts.keep();
     match last {
         Some(mut s) if state == RunState::Cancelled => {
             s.state = RunState::Cancelled;
@@ -477,8 +489,28 @@ struct Item {
 /// has 2³² or more (in u32 both parities together take the memory of one
 /// u64 copy, as a single buffer per thread did).
 enum Buffers {
-    Narrow(Vec<[Mutex<Vec<u32>>; 2]>),
-    Wide(Vec<[Mutex<Vec<u64>>; 2]>),
+    Narrow(Vec<[Mutex<Counts<u32>>; 2]>),
+    Wide(Vec<[Mutex<Counts<u64>>; 2]>),
+}
+
+/// One thread's counts of one round parity.
+struct Counts<C> {
+    bins: Vec<C>,
+    /// Drained (or left from an earlier run), not yet zeroed: its thread
+    /// zeroes it before it counts into it again, in its own cache, so the
+    /// drain only reads the other threads' buffers.
+    stale: bool,
+}
+
+impl<C: Count> Counts<C> {
+    /// The bins to count into, zeroed first if stale.
+    fn fresh(&mut self) -> &mut [C] {
+        if self.stale {
+            self.bins.fill(C::default());
+            self.stale = false;
+        }
+        &mut self.bins
+    }
 }
 
 /// The width of [`Buffers`].
@@ -502,26 +534,25 @@ impl CountWidth {
     }
 }
 
-/// The buffers of the last finished runs, all zero, most recent first, for
-/// the next run of the same shape: new ones are a visible part of a short
-/// run (zeroing them, and on a virtual machine the page faults of fresh
-/// memory), and the explorer starts a run at every edit. Two shapes, for
-/// `bench`, which alternates one thread and all threads.
+/// The buffers of the last runs, all stale, most recent first, for the next
+/// run of the same shape: new ones are a visible part of a short run (on a
+/// virtual machine, the page faults of fresh memory), and the explorer
+/// starts a run at every edit. Two shapes, for `bench`, which alternates
+/// one thread and all threads.
 static SPARE_BUFFERS: Mutex<Vec<Buffers>> = Mutex::new(Vec::new());
 const SPARE_SHAPES: usize = 2;
 
 impl Buffers {
-    /// Zeroed buffers: the spare ones if they have this shape.
+    /// Zeroed (or stale) buffers: the spare ones if they have this shape.
     fn new(width: CountWidth, threads: usize, len: usize) -> Buffers {
-        fn make<C: Count>(threads: usize, len: usize) -> Vec<[Mutex<Vec<C>>; 2]> {
-            (0..threads)
-                .map(|_| {
-                    [
-                        Mutex::new(vec![C::default(); len]),
-                        Mutex::new(vec![C::default(); len]),
-                    ]
+        fn make<C: Count>(threads: usize, len: usize) -> Vec<[Mutex<Counts<C>>; 2]> {
+            let counts = || {
+                Mutex::new(Counts {
+                    bins: vec![C::default(); len],
+                    stale: false,
                 })
-                .collect()
+            };
+            (0..threads).map(|_| [counts(), counts()]).collect()
         }
         let mut spare = lock(&SPARE_BUFFERS);
         if let Some(i) = spare
@@ -537,17 +568,27 @@ impl Buffers {
         }
     }
 
-    /// Keeps these buffers for the next run. Only for buffers that are all
-    /// zero: those of a run whose every round was drained.
+    /// Keeps these buffers for the next run, stale: a cancelled run leaves
+    /// counts in them.
     fn keep(self) {
+        fn stale<C>(b: &[[Mutex<Counts<C>>; 2]]) {
+            for c in b.iter().flatten() {
+                lock(c).stale = true;
+            }
+        }
+        match &self {
+            Buffers::Narrow(b) => stale(b),
+            Buffers::Wide(b) => stale(b),
+        }
         let mut spare = lock(&SPARE_BUFFERS);
         spare.insert(0, self);
         spare.truncate(SPARE_SHAPES);
     }
 
     fn shape(&self) -> (CountWidth, usize, usize) {
-        fn len<C>(b: &[[Mutex<Vec<C>>; 2]]) -> usize {
-            b.first().map_or(0, |per_thread| lock(&per_thread[0]).len())
+        fn len<C>(b: &[[Mutex<Counts<C>>; 2]]) -> usize {
+            b.first()
+                .map_or(0, |per_thread| lock(&per_thread[0]).bins.len())
         }
         match self {
             Buffers::Narrow(b) => (CountWidth::Narrow, b.len(), len(b)),
@@ -555,15 +596,20 @@ impl Buffers {
         }
     }
 
-    /// Adds the `parity` buffers of `threads` to `total` and zeroes them.
+    /// Adds the `parity` buffers of `threads` that are not stale to `total`
+    /// and marks them stale (a stale one holds counts drained already, or
+    /// none of this run).
     fn drain(&self, threads: Range<usize>, parity: usize, total: &mut [u64]) {
-        fn drain<C: Count>(buffers: &[[Mutex<Vec<C>>; 2]], parity: usize, total: &mut [u64]) {
+        fn drain<C: Count>(buffers: &[[Mutex<Counts<C>>; 2]], parity: usize, total: &mut [u64]) {
             for per_thread in buffers {
                 let mut c = lock(&per_thread[parity]);
-                for (a, b) in total.iter_mut().zip(c.iter_mut()) {
-                    *a += b.widen();
-                    *b = C::default();
+                if c.stale {
+                    continue;
                 }
+                for (a, b) in total.iter_mut().zip(&c.bins) {
+                    *a += b.widen();
+                }
+                c.stale = true;
             }
         }
         match self {
@@ -792,11 +838,11 @@ impl Work {
         let result = match &self.counts {
             Buffers::Narrow(b) => {
                 let mut counts = lock(&b[worker][parity]);
-                run_block(plan, rep, units, ranges, &mut counts, scratch)
+                run_block(plan, rep, units, ranges, counts.fresh(), scratch)
             }
             Buffers::Wide(b) => {
                 let mut counts = lock(&b[worker][parity]);
-                run_block(plan, rep, units, ranges, &mut counts, scratch)
+                run_block(plan, rep, units, ranges, counts.fresh(), scratch)
             }
         };
         guard.armed = false;
@@ -1017,9 +1063,9 @@ impl Lead<'_> {
         // table unshared unless a subscriber kept a copy.
         self.last = None;
         let table = Arc::make_mut(&mut self.table);
-        let first = if self.staged { 1 } else { 0 };
+        // (the lead's own are stale if staged)
         work.counts
-            .drain(first..self.threads, round % 2, &mut table.counts);
+            .drain(0..self.threads, round % 2, &mut table.counts);
         work.release(round);
         for (m, p) in table.moments.iter_mut().zip(&mut self.pending) {
             m.merge(p);
@@ -1157,7 +1203,19 @@ mod tests {
         for p in [1u32, 2, 7, 15, 100, 1000, 10_000] {
             for samples in [1u32, 100, 1000, 100_000] {
                 let s = schedule(p, samples);
-                assert_eq!(s[0], 0..1);
+                if u64::from(p) * u64::from(samples) <= ONE_ROUND_TRIALS {
+                    assert_eq!(
+                        s,
+                        std::iter::once(0..p).collect::<Vec<_>>(),
+                        "{p} × {samples}: one round"
+                    );
+                } else {
+                    assert_eq!(
+                        s[0],
+                        0..1,
+                        "{p} × {samples}: the first round is one position"
+                    );
+                }
                 assert_eq!(s.last().map(|r| r.end), Some(p));
                 for w in s.windows(2) {
                     assert_eq!(w[0].end, w[1].start);
@@ -1199,6 +1257,10 @@ mod tests {
         assert_eq!(width(17, u32::MAX), CountWidth::Wide);
         // many rounds on big runs, so the explorer keeps moving
         assert!(schedule(10_000, 1000).len() >= 16);
-        assert_eq!(schedule(15, 1000).len(), 2);
+        // a small study is one round
+        let small = schedule(15, 1000);
+        assert_eq!((small.len(), small.first()), (1, Some(&(0..15))));
+        assert_eq!(schedule(17, 1000).len(), 2);
+        assert_eq!(schedule(0, 1000), []);
     }
 }
