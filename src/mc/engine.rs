@@ -30,8 +30,8 @@
 //! round k + 2, allowed only once round k is merged. Integer sums do not
 //! depend on the order. In the last round the calling thread drains its
 //! own buffer as soon as it has no block left, while the others finish
-//! theirs. A run's buffers are kept, stale, for the next run of the same
-//! shape.
+//! theirs, and all threads share the last round's analysis by response.
+//! A run's buffers are kept, stale, for the next run of the same shape.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -131,13 +131,15 @@ fn blocks(range: &Range<u32>, chunks: u64, most: u32) -> Vec<Range<u64>> {
 }
 
 /// Visits every (chunk, configuration) of the work `units` (see [`blocks`])
-/// of replicate `rep`, trials `0..trials` per position, in a fixed order,
-/// handing the evaluated chunk to `sink(config, scratch, n, infeasible)`.
+/// of replicate `rep`, trials `0..trials` per position, `configs` of the
+/// plan's, in a fixed order, handing the evaluated chunk to
+/// `sink(config, scratch, n, infeasible)`.
 pub fn visit(
     plan: &Plan,
     rep: u32,
     units: Range<u64>,
     trials: u32,
+    configs: Range<usize>,
     scratch: &mut Scratch,
     mut sink: impl FnMut(usize, &mut Scratch, usize, usize),
 ) {
@@ -153,25 +155,25 @@ pub fn visit(
     let crn = plan.common_random_numbers;
     // Without common random numbers every configuration has its own target and
     // streams; with them, one set serves all. Allocated per block, not per sample.
-    let per_config = if crn { 1 } else { plan.configs };
+    let own = if crn { 0..1 } else { configs.clone() };
     let config_key = |k: usize| (!crn).then(|| plan.config_keys[k]);
-    let mut nominals: Vec<Option<Nominal>> = vec![None; per_config];
+    let mut nominals: Vec<Option<Nominal>> = vec![None; own.len()];
     let chunks = chunks_per_position(trials);
     let mut unit = units.start;
     while unit < units.end {
         let pos = (unit / chunks) as u32;
         let first = unit % chunks;
         let last = (units.end - u64::from(pos) * chunks).min(chunks);
-        for (k, nominal) in nominals.iter_mut().enumerate() {
+        for (k, nominal) in own.clone().zip(nominals.iter_mut()) {
             let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config_key(k));
             *nominal = Nominal::new(plan, target_of(&mut rng));
         }
         for chunk in first..last {
             let start = chunk as u32 * CHUNK as u32;
             let n = (trials - start).min(CHUNK as u32) as usize;
-            for config in 0..plan.configs {
+            for config in configs.clone() {
                 let k = if crn { 0 } else { config };
-                if config == 0 || !crn {
+                if config == configs.start || !crn {
                     let key = config_key(k);
                     for (s, source) in plan.sources.iter().enumerate() {
                         let mut rng = sampling::chunk_stream(
@@ -189,7 +191,7 @@ pub fn visit(
                         );
                     }
                 }
-                let infeasible = match &nominals[k] {
+                let infeasible = match &nominals[k - own.start] {
                     Some(nominal) => kernel::evaluate(plan, config, nominal, scratch, n),
                     None => {
                         scratch.ok[..n].fill(false);
@@ -211,32 +213,47 @@ pub fn visit(
 /// max do not depend on the order, so the ranges are the same bits.
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
     let mut scratch = Scratch::new(plan);
-    let extremes = (0..plan.positions.min(PILOT_POSITIONS))
-        .map(|pos| pilot_position(plan, pos, &mut scratch))
-        .reduce(combine_extremes);
+    let mut extremes = None;
+    for pos in 0..plan.positions.min(PILOT_POSITIONS) {
+        let piece = pilot_piece(plan, pos, 0..plan.configs, &mut scratch);
+        absorb_extremes(plan, &mut extremes, &piece, 0);
+    }
     pilot_widen(plan, extremes)
 }
 
 /// Per [config][response] (min, max) of the feasible values.
 type Extremes = (Vec<f64>, Vec<f64>);
 
-/// The extremes of one pilot position.
-fn pilot_position(plan: &Plan, pos: u32, scratch: &mut Scratch) -> Extremes {
+/// The pilot is cut into pieces of a position and a slice of the
+/// configurations, so the threads, which do not start at the same moment,
+/// finish it together.
+const PILOT_SLICES: usize = 4;
+
+/// The `configs` slice of the configurations: the `slice`-th of `slices`.
+fn config_slice(plan: &Plan, slice: usize, slices: usize) -> Range<usize> {
+    plan.configs * slice / slices..plan.configs * (slice + 1) / slices
+}
+
+/// The extremes of one pilot position for `configs`, per
+/// [config − configs.start][response].
+fn pilot_piece(plan: &Plan, pos: u32, configs: Range<usize>, scratch: &mut Scratch) -> Extremes {
     let r = plan.responses.len();
-    let mut lo = vec![f64::INFINITY; plan.configs * r];
-    let mut hi = vec![f64::NEG_INFINITY; plan.configs * r];
+    let mut lo = vec![f64::INFINITY; configs.len() * r];
+    let mut hi = vec![f64::NEG_INFINITY; configs.len() * r];
     let trials = plan.samples.min(PILOT_TRIALS);
     let chunks = chunks_per_position(trials);
+    let first = configs.start;
     visit(
         plan,
         0,
         u64::from(pos) * chunks..u64::from(pos + 1) * chunks,
         trials,
+        configs,
         scratch,
         |config, s, n, _| {
             for ri in 0..r {
                 let row = plan.responses[ri].index();
-                let i = config * r + ri;
+                let i = (config - first) * r + ri;
                 // branch-free (it vectorizes); a NaN never replaces a bound
                 let (mut a, mut b) = (lo[i], hi[i]);
                 for (&x, &good) in s.out[row * CHUNK..row * CHUNK + n].iter().zip(&s.ok[..n]) {
@@ -250,14 +267,19 @@ fn pilot_position(plan: &Plan, pos: u32, scratch: &mut Scratch) -> Extremes {
     (lo, hi)
 }
 
-fn combine_extremes(mut a: Extremes, b: Extremes) -> Extremes {
-    for (x, y) in a.0.iter_mut().zip(&b.0) {
+/// Takes `piece`, the extremes of configurations from `first` on, into
+/// `all` (min and max: the order does not matter).
+fn absorb_extremes(plan: &Plan, all: &mut Option<Extremes>, piece: &Extremes, first: usize) {
+    let len = plan.configs * plan.responses.len();
+    let (lo, hi) =
+        all.get_or_insert_with(|| (vec![f64::INFINITY; len], vec![f64::NEG_INFINITY; len]));
+    let at = first * plan.responses.len();
+    for (x, y) in lo[at..].iter_mut().zip(&piece.0) {
         *x = x.min(*y);
     }
-    for (x, y) in a.1.iter_mut().zip(&b.1) {
+    for (x, y) in hi[at..].iter_mut().zip(&piece.1) {
         *x = x.max(*y);
     }
-    a
 }
 
 fn pilot_widen(plan: &Plan, extremes: Option<Extremes>) -> Vec<(f64, f64)> {
@@ -302,6 +324,7 @@ fn run_block<C: Count>(
         rep,
         units,
         plan.samples,
+        0..plan.configs,
         scratch,
         |config, s, n, bad| {
             infeasible[config] += bad as u64;
@@ -404,7 +427,7 @@ pub fn run_unchecked(
         Some(pool) => pool.in_place_scope(|scope| {
             for worker in 1..threads {
                 let (work, plan) = (&work, &plan);
-                scope.spawn(move |_| work.helper(plan, worker, cancel));
+                scope.spawn(move |_| work.helper(study, plan, worker, cancel));
             }
             // Stops the helpers however the lead ends (done, cancelled,
             // error, panic).
@@ -629,8 +652,10 @@ struct Work {
     /// snapshot) is the calling thread's, so it can publish as soon as it
     /// is done; helpers start at 1.
     next: AtomicUsize,
-    /// Positions of the pilot, and the next one to take.
-    pilot_positions: u32,
+    /// Pieces of the pilot (positions × configuration slices), their
+    /// slices, and the next one to take.
+    pilot_pieces: usize,
+    pilot_slices: usize,
     pilot_next: AtomicUsize,
     progress: Mutex<Progress>,
     /// Signalled when a block is done (the calling thread waits on it).
@@ -643,8 +668,8 @@ struct Work {
 }
 
 struct Progress {
-    /// The pilot positions done so far, and their extremes.
-    pilot_done: u32,
+    /// The pilot pieces done so far, and their extremes.
+    pilot_done: usize,
     pilot: Option<Extremes>,
     /// The histogram ranges, set by the thread that finishes the pilot.
     ranges: Option<Arc<Vec<(f64, f64)>>>,
@@ -656,6 +681,11 @@ struct Progress {
     stop: bool,
     /// A thread panicked in a block: its round never completes.
     failed: bool,
+    /// The last round's table once merged: every thread takes responses of
+    /// it to analyse, in turn (the helpers have nothing else left to do).
+    last_table: Option<Arc<StatsTable>>,
+    next_response: usize,
+    analyses: Vec<Option<AnalysisResult>>,
 }
 
 /// Stops the run when dropped: the lead holds one for the whole scope, and
@@ -715,23 +745,28 @@ impl Work {
             }
             round_start.push(items.len());
         }
-        let pilot_positions = plan.positions.min(PILOT_POSITIONS);
+        let pilot_slices = PILOT_SLICES.clamp(1, plan.configs.max(1));
+        let pilot_pieces = plan.positions.min(PILOT_POSITIONS) as usize * pilot_slices;
         Work {
             progress: Mutex::new(Progress {
                 pilot_done: 0,
                 pilot: None,
                 // without pilot positions there is nothing to wait for
-                ranges: (pilot_positions == 0).then(|| Arc::new(pilot_widen(plan, None))),
+                ranges: (pilot_pieces == 0).then(|| Arc::new(pilot_widen(plan, None))),
                 results: std::iter::repeat_with(|| None).take(items.len()).collect(),
                 done: vec![0; rounds.len()],
                 merged: 0,
                 stop: false,
                 failed: false,
+                last_table: None,
+                next_response: 0,
+                analyses: Vec::new(),
             }),
             items,
             round_start,
             next: AtomicUsize::new(1),
-            pilot_positions,
+            pilot_pieces,
+            pilot_slices,
             pilot_next: AtomicUsize::new(0),
             block_done: Condvar::new(),
             released: Condvar::new(),
@@ -739,27 +774,27 @@ impl Work {
         }
     }
 
-    /// Takes pilot positions until none is left; the thread that finishes
+    /// Takes pilot pieces until none is left; the thread that finishes
     /// the last one sets the ranges ([`pilot_ranges`], the same bits).
     fn pilot(&self, plan: &Plan, scratch: &mut Scratch, cancel: &AtomicBool) {
         while !cancel.load(Ordering::Relaxed) {
-            let pos = self.pilot_next.fetch_add(1, Ordering::Relaxed);
-            if pos >= self.pilot_positions as usize {
+            let i = self.pilot_next.fetch_add(1, Ordering::Relaxed);
+            if i >= self.pilot_pieces {
                 break;
             }
             let mut guard = StopOnDrop {
                 work: self,
                 armed: true,
             };
-            let e = pilot_position(plan, pos as u32, scratch);
+            let (pos, slice) = (i / self.pilot_slices, i % self.pilot_slices);
+            let configs = config_slice(plan, slice, self.pilot_slices);
+            let first = configs.start;
+            let piece = pilot_piece(plan, pos as u32, configs, scratch);
             guard.armed = false;
             let mut g = lock(&self.progress);
-            g.pilot = Some(match g.pilot.take() {
-                Some(acc) => combine_extremes(acc, e),
-                None => e,
-            });
+            absorb_extremes(plan, &mut g.pilot, &piece, first);
             g.pilot_done += 1;
-            if g.pilot_done == self.pilot_positions {
+            if g.pilot_done == self.pilot_pieces {
                 let extremes = g.pilot.take();
                 g.ranges = Some(Arc::new(pilot_widen(plan, extremes)));
                 drop(g);
@@ -771,7 +806,7 @@ impl Work {
     /// The histogram ranges once the pilot is done; `None` if the run is
     /// cancelled or stops first.
     fn wait_ranges(&self, cancel: &AtomicBool) -> Option<Arc<Vec<(f64, f64)>>> {
-        self.wait(&self.released, |g| {
+        self.wait(&self.released, SPIN, |g| {
             if let Some(r) = &g.ranges {
                 Some(Some(Arc::clone(r)))
             } else {
@@ -780,12 +815,17 @@ impl Work {
         })
     }
 
-    /// Waits until `ready` gives an answer. It spins a little first (a wait
+    /// Waits until `ready` gives an answer. It spins for `spin` first (a wait
     /// for another thread's last block is short, and on a virtual machine a
     /// sleeping thread takes tens of microseconds to wake), then sleeps on
     /// `cv`, looking again at least every [`CANCEL_POLL`].
-    fn wait<R>(&self, cv: &Condvar, mut ready: impl FnMut(&Progress) -> Option<R>) -> R {
-        let spin_until = Instant::now() + SPIN;
+    fn wait<R>(
+        &self,
+        cv: &Condvar,
+        spin: Duration,
+        mut ready: impl FnMut(&Progress) -> Option<R>,
+    ) -> R {
+        let spin_until = Instant::now() + spin;
         let mut g = lock(&self.progress);
         loop {
             if let Some(answer) = ready(&g) {
@@ -856,7 +896,7 @@ impl Work {
     /// A helper thread: its share of the pilot, then items in order until
     /// none is left or the run stops. An item of round k waits until round
     /// k − 2 is merged (the buffers of its parity are drained then).
-    fn helper(&self, plan: &Plan, worker: usize, cancel: &AtomicBool) {
+    fn helper(&self, study: &Study, plan: &Plan, worker: usize, cancel: &AtomicBool) {
         let mut scratch = Scratch::new(plan);
         self.pilot(plan, &mut scratch, cancel);
         let Some(ranges) = self.wait_ranges(cancel) else {
@@ -881,6 +921,79 @@ impl Work {
             }
             self.run_item(plan, worker, &ranges, i, &mut scratch);
         }
+        // No block left: wait for the last round's table and take a share of
+        // its analysis (spinning longer: the lead is on its last block).
+        let table = self.wait(&self.released, 4 * SPIN, |g| {
+            if g.stop {
+                Some(None)
+            } else {
+                g.last_table.as_ref().map(|t| Some(Arc::clone(t)))
+            }
+        });
+        if let Some(table) = table {
+            self.analyze_some(study, &table);
+        }
+    }
+
+    /// Takes responses of the last round's `table` in turn and analyses
+    /// them, until none is left.
+    fn analyze_some(&self, study: &Study, table: &StatsTable) {
+        loop {
+            let ri = {
+                let mut g = lock(&self.progress);
+                let ri = g.next_response;
+                if ri >= g.analyses.len() || g.stop {
+                    return;
+                }
+                g.next_response += 1;
+                ri
+            };
+            let mut guard = StopOnDrop {
+                work: self,
+                armed: true,
+            };
+            let a = analyze_response(study, table, ri, study.analysis.statistic);
+            guard.armed = false;
+            lock(&self.progress).analyses[ri] = Some(a);
+            self.block_done.notify_one();
+        }
+    }
+
+    /// The analysis of the last round's `table`, shared by every thread (the
+    /// calling thread's side).
+    fn analyze_last(
+        &self,
+        study: &Study,
+        table: &Arc<StatsTable>,
+    ) -> Result<Vec<Analysis>, String> {
+        let r = table.responses.len();
+        if study.factors.is_empty() {
+            return Ok(Vec::new());
+        }
+        {
+            let mut g = lock(&self.progress);
+            g.analyses = std::iter::repeat_with(|| None).take(r).collect();
+            g.next_response = 0;
+            g.last_table = Some(Arc::clone(table));
+        }
+        self.released.notify_all();
+        self.analyze_some(study, table);
+        let done = self.wait(&self.block_done, SPIN, |g| {
+            if g.failed {
+                Some(false)
+            } else {
+                g.analyses.iter().all(Option::is_some).then_some(true)
+            }
+        });
+        let results = {
+            let mut g = lock(&self.progress);
+            g.last_table = None;
+            std::mem::take(&mut g.analyses)
+        };
+        if !done {
+            return Err("a worker thread failed".to_string());
+        }
+        collect_analyses(study, results.into_iter().flatten())
     }
 
     fn round_len(&self, round: usize) -> usize {
@@ -894,7 +1007,7 @@ impl Work {
     /// Waits for every block of `round`; false if the run is cancelled
     /// first (unless `cancel` is `None`), or a thread failed.
     fn wait_round(&self, round: usize, cancel: Option<&AtomicBool>) -> bool {
-        self.wait(&self.block_done, |g| {
+        self.wait(&self.block_done, SPIN, |g| {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || g.failed {
                 Some(false)
             } else {
@@ -1086,7 +1199,11 @@ impl Lead<'_> {
         } else {
             RunState::Running
         };
-        let analysis = analyze_table(self.study, table, self.study.analysis.statistic)?;
+        let analysis = if state == RunState::Done && self.threads > 1 {
+            work.analyze_last(self.study, &self.table)?
+        } else {
+            analyze_table(self.study, table, self.study.analysis.statistic)?
+        };
         let snapshot = Snapshot {
             study: Arc::clone(&self.study_arc),
             state,
@@ -1115,30 +1232,56 @@ pub fn analyze_table(
     table: &StatsTable,
     statistic: Statistic,
 ) -> Result<Vec<Analysis>, String> {
-    if study.factors.is_empty() {
-        return Ok(Vec::new());
+    let results =
+        (0..table.responses.len()).map(|ri| analyze_response(study, table, ri, statistic));
+    collect_analyses(study, results)
+}
+
+/// The analysis of response `ri` of `table`; `None` while some
+/// configuration has no feasible sample yet.
+fn analyze_response(
+    study: &Study,
+    table: &StatsTable,
+    ri: usize,
+    statistic: Statistic,
+) -> AnalysisResult {
+    let y = table.observations(ri, statistic);
+    if y.iter().flatten().any(|v| !v.is_finite()) {
+        return Ok(None);
     }
-    let factors: Vec<String> = study.factors.iter().map(|f| f.name.clone()).collect();
+    let data = FactorialData {
+        factors: study.factors.iter().map(|f| f.name.clone()).collect(),
+        y,
+        blocked: study.monte_carlo.common_random_numbers && table.replicates > 1,
+    };
     let options = AnalysisOptions {
         pool_order: study.analysis.pool_order,
         alpha: study.analysis.alpha,
     };
-    let blocked = study.monte_carlo.common_random_numbers && table.replicates > 1;
-    let mut out = Vec::with_capacity(table.responses.len());
-    for ri in 0..table.responses.len() {
-        let y = table.observations(ri, statistic);
-        if y.iter().flatten().any(|v| !v.is_finite()) {
-            return Ok(Vec::new());
+    let mut a = analyze(&data, &options)
+        .map_err(|e| format!("analysis of {}: {e}", table.responses[ri]))?;
+    a.statistic = statistic.name().to_string();
+    Ok(Some(a))
+}
+
+/// One response's analysis (see [`analyze_response`]).
+type AnalysisResult = Result<Option<Analysis>, String>;
+
+/// Every response's analysis, in order: empty without factors or if some
+/// response has none yet; the first error, if any.
+fn collect_analyses(
+    study: &Study,
+    results: impl IntoIterator<Item = AnalysisResult>,
+) -> Result<Vec<Analysis>, String> {
+    if study.factors.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for a in results {
+        match a? {
+            Some(a) => out.push(a),
+            None => return Ok(Vec::new()),
         }
-        let data = FactorialData {
-            factors: factors.clone(),
-            y,
-            blocked,
-        };
-        let mut a = analyze(&data, &options)
-            .map_err(|e| format!("analysis of {}: {e}", table.responses[ri]))?;
-        a.statistic = statistic.name().to_string();
-        out.push(a);
     }
     Ok(out)
 }
