@@ -745,7 +745,12 @@ impl Work {
             }
             round_start.push(items.len());
         }
-        let pilot_slices = PILOT_SLICES.clamp(1, plan.configs.max(1));
+        // (one thread has nobody to finish with)
+        let pilot_slices = if threads > 1 {
+            PILOT_SLICES.clamp(1, plan.configs.max(1))
+        } else {
+            1
+        };
         let pilot_pieces = plan.positions.min(PILOT_POSITIONS) as usize * pilot_slices;
         Work {
             progress: Mutex::new(Progress {
