@@ -3,6 +3,8 @@
 //! run with one thread and with all threads, full statistics (every
 //! response, histograms, the analysis after each round). Also times the
 //! first snapshot of the unscaled preset and one analysis of a 2^12 design.
+//! With `--scaling`, the per-sample time at three sizes a decade apart,
+//! measured interleaved so that all three see the same machine.
 
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -69,52 +71,125 @@ fn line(text: std::fmt::Arguments<'_>) -> Result<(), Stop> {
     }
 }
 
-pub fn run(samples: u64, repeat: u32) -> Result<(), Error> {
-    match measure(samples, repeat) {
+pub fn run(samples: u64, repeat: u32, scaling: bool) -> Result<(), Error> {
+    let outcome = if scaling {
+        measure_scaling(samples, repeat)
+    } else {
+        measure(samples, repeat)
+    };
+    match outcome {
         Ok(()) | Err(Stop::Closed) => Ok(()),
         Err(Stop::Failed(e)) => Err(e),
     }
 }
 
-fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
-    let base = preset::load("thesis")?;
+/// The `thesis` preset scaled to about `samples` samples (1000 trials per
+/// position, at least one position).
+fn scaled(base: &crate::study::Study, samples: u64) -> crate::study::Study {
     let configs = base.configurations() as u64;
     let trials = 1000u64;
     let positions = (samples / configs / trials).clamp(1, u64::from(u32::MAX));
     let mut study = base.clone();
     study.monte_carlo.positions = positions as u32;
     study.monte_carlo.samples = trials as u32;
+    study
+}
+
+/// The thread counts measured: 1, and all cores if more than one.
+fn thread_counts() -> Vec<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores > 1 { vec![1, cores] } else { vec![1] }
+}
+
+/// Seconds of one complete run of `study` on `threads` threads.
+fn time_run(study: &crate::study::Study, threads: usize) -> Result<f64, Stop> {
+    let cancel = AtomicBool::new(false);
+    let start = Instant::now();
+    let snap = mc::run(
+        study,
+        &RunOptions {
+            threads: Some(threads),
+            ..Default::default()
+        },
+        &cancel,
+        &mut |_| {},
+    )
+    .map_err(Error::internal)?;
+    let secs = start.elapsed().as_secs_f64();
+    if snap.samples_done != study.total_samples() {
+        return Err(Error::internal("benchmark run ended early").into());
+    }
+    Ok(secs)
+}
+
+/// `--scaling`: ns per sample at `samples` / 100, / 10 and `samples`, each
+/// thread count, `repeat` rounds of all of them interleaved (the smaller
+/// sizes run more often per round, so that every size gets about the same
+/// time), and each size against the largest.
+fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
+    let base = preset::load("thesis")?;
+    let studies: Vec<_> = [samples / 100, samples / 10, samples]
+        .iter()
+        .map(|&n| scaled(&base, n))
+        .collect();
+    let threads = thread_counts();
+    let sizes: Vec<String> = studies.iter().map(|s| s.total_samples().to_string()).collect();
+    line(format_args!(
+        "deltatol bench --scaling: thesis preset at {} samples; {repeat} interleaved rounds, \
+         median ns per sample; {} cores available",
+        sizes.join(", "),
+        threads.last().copied().unwrap_or(1)
+    ))?;
+    let largest = studies.last().map_or(1, |s| s.total_samples());
+    // ns per sample, [thread count][size]
+    let mut ns: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); studies.len()]; threads.len()];
+    for _ in 0..repeat {
+        for (j, study) in studies.iter().enumerate() {
+            let runs = (largest / study.total_samples().max(1)).clamp(1, 10);
+            for _ in 0..runs {
+                for (k, &t) in threads.iter().enumerate() {
+                    let secs = time_run(study, t)?;
+                    ns[k][j].push(secs * 1e9 / study.total_samples() as f64);
+                }
+            }
+        }
+    }
+    for (k, &t) in threads.iter().enumerate() {
+        let medians: Vec<f64> = ns[k].iter().map(|v| median(v.clone())).collect();
+        let last = medians.last().copied().unwrap_or(f64::NAN);
+        let cells: Vec<String> = sizes
+            .iter()
+            .zip(&medians)
+            .map(|(n, m)| format!("{n}: {m:.2} ns ({:+.1} %)", 100.0 * (m / last - 1.0)))
+            .collect();
+        line(format_args!(
+            "  {t} thread{}: {}",
+            if t == 1 { " " } else { "s" },
+            cells.join("   ")
+        ))?;
+    }
+    Ok(())
+}
+
+fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
+    let base = preset::load("thesis")?;
+    let configs = base.configurations() as u64;
+    let study = scaled(&base, samples);
+    let positions = study.monte_carlo.positions;
+    let trials = study.monte_carlo.samples;
     let total = study.total_samples();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     line(format_args!(
         "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
          median of {repeat} interleaved runs per thread count; {cores} cores available"
     ))?;
-    let mut thread_counts = vec![1];
-    if cores > 1 {
-        thread_counts.push(cores);
-    }
+    let thread_counts = thread_counts();
     // Interleaved (1, all, 1, all, …) so both thread counts see the same
     // machine: on a shared host, speed drifts over minutes.
     let mut secs: Vec<Vec<f64>> = vec![Vec::new(); thread_counts.len()];
     for _ in 0..repeat {
         for (k, &threads) in thread_counts.iter().enumerate() {
-            let cancel = AtomicBool::new(false);
-            let start = Instant::now();
-            let snap = mc::run(
-                &study,
-                &RunOptions {
-                    threads: Some(threads),
-                    ..Default::default()
-                },
-                &cancel,
-                &mut |_| {},
-            )
-            .map_err(Error::internal)?;
-            secs[k].push(start.elapsed().as_secs_f64());
-            if snap.samples_done != total {
-                return Err(Error::internal("benchmark run ended early").into());
-            }
+            secs[k].push(time_run(&study, threads)?);
         }
     }
     let mut rates = Vec::new();

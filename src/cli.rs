@@ -83,5 +83,9 @@ pub enum Command {
         /// Runs per thread count; the median is reported.
         #[arg(long, default_value_t = 3)]
         repeat: u32,
+        /// Per-sample time at --samples / 100, / 10 and --samples (e.g.
+        /// `--scaling --samples 100000000`), interleaved, against the largest.
+        #[arg(long)]
+        scaling: bool,
     },
 }

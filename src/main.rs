@@ -66,8 +66,12 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
             alpha,
         }) => analyze(&csv, factors.as_deref(), json.as_deref(), pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
-        Some(Command::Bench { samples, repeat }) => {
-            bench::run(samples, repeat.max(1))?;
+        Some(Command::Bench {
+            samples,
+            repeat,
+            scaling,
+        }) => {
+            bench::run(samples, repeat.max(1), scaling)?;
             Ok(exit::OK)
         }
     }
