@@ -133,7 +133,10 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
         .map(|&n| scaled(&base, n))
         .collect();
     let threads = thread_counts();
-    let sizes: Vec<String> = studies.iter().map(|s| s.total_samples().to_string()).collect();
+    let sizes: Vec<String> = studies
+        .iter()
+        .map(|s| s.total_samples().to_string())
+        .collect();
     line(format_args!(
         "deltatol bench --scaling: thesis preset at {} samples; {repeat} interleaved rounds, \
          median ns per sample; {} cores available",

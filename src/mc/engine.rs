@@ -243,6 +243,7 @@ fn pilot_piece(plan: &Plan, pos: u32, configs: Range<usize>, scratch: &mut Scrat
     let trials = plan.samples.min(PILOT_TRIALS);
     let chunks = chunks_per_position(trials);
     let first = configs.start;
+    let mut penalty = [0.0; CHUNK];
     visit(
         plan,
         0,
@@ -251,20 +252,67 @@ fn pilot_piece(plan: &Plan, pos: u32, configs: Range<usize>, scratch: &mut Scrat
         configs,
         scratch,
         |config, s, n, _| {
+            for (p, &ok) in penalty.iter_mut().zip(&s.ok[..n]) {
+                *p = if ok { 0.0 } else { f64::INFINITY };
+            }
             for ri in 0..r {
                 let row = plan.responses[ri].index();
                 let i = (config - first) * r + ri;
-                // branch-free (it vectorizes); a NaN never replaces a bound
-                let (mut a, mut b) = (lo[i], hi[i]);
-                for (&x, &good) in s.out[row * CHUNK..row * CHUNK + n].iter().zip(&s.ok[..n]) {
-                    a = if good & (x < a) { x } else { a };
-                    b = if good & (x > b) { x } else { b };
-                }
-                (lo[i], hi[i]) = (a, b);
+                (lo[i], hi[i]) = extremes(
+                    &s.out[row * CHUNK..row * CHUNK + n],
+                    &penalty[..n],
+                    (lo[i], hi[i]),
+                );
             }
         },
     );
     (lo, hi)
+}
+
+/// (min, max) of `start` and those `values` whose `penalty` is 0 (it is
+/// +∞ for an infeasible trial, which then counts as +∞ for the min and −∞
+/// for the max, or NaN); `f64::min` and `f64::max` pass over a NaN, so a
+/// NaN never replaces a bound. In eight independent lanes so that it
+/// vectorizes (one running min and max would be a chain of dependent
+/// compares), with AVX2 where the CPU has it. Min and max do not depend on
+/// the order, so neither the lanes nor the instruction set change a result.
+fn extremes(values: &[f64], penalty: &[f64], start: (f64, f64)) -> (f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { extremes_avx2(values, penalty, start) };
+        }
+    }
+    extremes_inline(values, penalty, start)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn extremes_avx2(values: &[f64], penalty: &[f64], start: (f64, f64)) -> (f64, f64) {
+    extremes_inline(values, penalty, start)
+}
+
+#[inline(always)]
+fn extremes_inline(values: &[f64], penalty: &[f64], start: (f64, f64)) -> (f64, f64) {
+    const LANES: usize = 8;
+    let (mut lo, mut hi) = ([start.0; LANES], [start.1; LANES]);
+    let (xs, ps) = (values.chunks_exact(LANES), penalty.chunks_exact(LANES));
+    let (x_rest, p_rest) = (xs.remainder(), ps.remainder());
+    for (x, p) in xs.zip(ps) {
+        for j in 0..LANES {
+            lo[j] = lo[j].min(x[j] + p[j]);
+            hi[j] = hi[j].max(x[j] - p[j]);
+        }
+    }
+    for (j, (&x, &p)) in x_rest.iter().zip(p_rest).enumerate() {
+        lo[j] = lo[j].min(x + p);
+        hi[j] = hi[j].max(x - p);
+    }
+    (
+        lo.into_iter().fold(start.0, f64::min),
+        hi.into_iter().fold(start.1, f64::max),
+    )
 }
 
 /// Takes `piece`, the extremes of configurations from `first` on, into
@@ -1345,6 +1393,46 @@ pub fn spawn(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn extremes_are_those_of_the_valid_values_for_any_length() {
+        for n in [0usize, 1, 7, 8, 9, 64, 255] {
+            let ok: Vec<bool> = (0..n).map(|i| i % 3 != 1).collect();
+            // valid values in [-50, 50] with some NaN; invalid ones far
+            // outside, infinite too
+            let values: Vec<f64> = (0..n)
+                .map(|i| match (ok[i], i % 4) {
+                    (true, 0) if i % 5 == 0 => f64::NAN,
+                    (true, _) => (i * 37 % 101) as f64 - 50.0,
+                    (false, 0) => f64::NEG_INFINITY,
+                    (false, 1) => f64::INFINITY,
+                    (false, 2) => -1e300,
+                    (false, _) => 1e300,
+                })
+                .collect();
+            let penalty: Vec<f64> = ok
+                .iter()
+                .map(|&k| if k { 0.0 } else { f64::INFINITY })
+                .collect();
+            let valid = || {
+                values
+                    .iter()
+                    .zip(&ok)
+                    .filter(|(x, k)| **k && !x.is_nan())
+                    .map(|(x, _)| *x)
+            };
+            let want = (
+                valid().fold(f64::INFINITY, f64::min),
+                valid().fold(f64::NEG_INFINITY, f64::max),
+            );
+            let start = (f64::INFINITY, f64::NEG_INFINITY);
+            assert_eq!(extremes(&values, &penalty, start), want, "n = {n}");
+            assert_eq!(extremes_inline(&values, &penalty, start), want, "n = {n}");
+            // a start bound holds unless a valid value passes it
+            let wide = (-1e9, 1e9);
+            assert_eq!(extremes(&values, &penalty, wide), wide, "n = {n}");
+        }
+    }
 
     #[test]
     fn schedule_covers_all_positions_and_starts_small() {
