@@ -516,3 +516,37 @@ fn bench_stops_quietly_when_its_reader_goes_away() {
     assert!(out.status.success(), "exit {:?}: {stderr}", out.status);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn bench_scaling_compares_three_sizes_against_the_largest() {
+    let out = deltatol()
+        .args([
+            "bench",
+            "--scaling",
+            "--samples",
+            "1000000",
+            "--repeat",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    // 10^4 and 10^5 are below one position of the preset: 64 000 samples
+    assert!(
+        text.starts_with("deltatol bench --scaling: thesis preset at 64000, 64000, 960000 samples"),
+        "{text}"
+    );
+    let threads = text.lines().filter(|l| l.contains("thread")).count();
+    assert!(threads >= 2, "a line per thread count:\n{text}");
+    for l in text.lines().skip(1) {
+        // three sizes, the last against itself
+        assert_eq!(l.matches(" ns (").count(), 3, "{l}");
+        assert!(l.contains("960000: "), "{l}");
+        assert!(l.trim_end().ends_with("(+0.0 %)"), "{l}");
+    }
+}
