@@ -233,7 +233,7 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     // enough work for six rounds (each round ≥ 64k trials per configuration)
     study.monte_carlo.positions = 3000;
     study.monte_carlo.samples = 100;
-    assert_eq!(mc::engine::schedule(3000, 100).len(), 6);
+    assert_eq!(mc::engine::schedule(3000, 100, 1).len(), 6);
     let mut seen: Vec<(u64, RunState)> = Vec::new();
     let cancel = AtomicBool::new(false);
     let last = mc::run(
@@ -404,9 +404,9 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
 
 #[test]
 fn a_cancelled_run_leaves_nothing_behind_for_the_next() {
-    // Finished runs hand their (zeroed) worker buffers on to the next run of
-    // the same shape; a cancelled run's buffers still hold counts and must
-    // not be.
+    // A run hands its worker buffers on to the next run of the same shape,
+    // marked stale: a cancelled run's still hold counts, which the next run
+    // must zero before it counts, and never drain.
     let mut study = studies()[0].clone();
     study.monte_carlo.positions = 3000;
     study.monte_carlo.samples = 100;

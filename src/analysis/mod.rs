@@ -134,7 +134,7 @@ pub struct ReducedModel {
     pub terms: Vec<String>,
     /// Per configuration (Yates order).
     pub fitted: Vec<f64>,
-    /// `residuals[c][r]` = y[c][r] − fitted[c].
+    /// `residuals[c][r] = y[c][r] − fitted[c]`.
     pub residuals: Vec<Vec<f64>>,
 }
 

@@ -1,10 +1,11 @@
 //! Runs a study in rounds on a rayon pool and publishes snapshots.
 //!
-//! Work is cut by the study's positions and samples alone, never by the
-//! thread count or the number of configurations: a round is a range of
-//! target positions (one position first, so the first complete snapshot
+//! Work is cut by the study's positions, samples and replicates alone, never
+//! by the thread count or the number of configurations: a round is a range
+//! of target positions (one position first, so the first complete snapshot
 //! comes at once, then doubling rounds of at least 64k trials per
-//! configuration, up to 1/16 of the positions; see [`schedule`]), and a
+//! configuration, up to 1/16 of the positions; a small study is a single
+//! round; see [`schedule`]), and a
 //! round is split into at most sixteen blocks per replicate (64 in the last
 //! round, after which there is nothing to go on with), cut at chunks
 //! of 256 trials, not only at positions (so two threads are never more than
@@ -13,8 +14,9 @@
 //! yields its own moments, folded in block order, so the floating-point
 //! result is the same for any number of threads.
 //!
-//! The threads first share the pilot that fixes the histogram ranges (by
-//! position; whichever finishes the last one sets the ranges). The rounds
+//! The threads first share the pilot that fixes the histogram ranges (in
+//! pieces of a position and a slice of the configurations; whichever thread
+//! finishes the last piece sets the ranges). The rounds
 //! are pipelined, not separated by barriers: the threads take blocks in
 //! order from one list covering every round; the calling thread is one of
 //! them, and between its own blocks it folds the finished blocks of the
@@ -76,22 +78,24 @@ const BLOCKS_LAST_ROUND: u32 = 64;
 /// a merge, a snapshot and an analysis, which this much work outweighs.
 const MIN_ROUND_TRIALS: u32 = 1 << 16;
 
-/// A study of at most this many trials per configuration runs in one round:
-/// every round costs a merge, a snapshot and an analysis (about 0.3 ms with
-/// 64 configurations), and such a study is over (in about 8 ms with 64
-/// configurations on two cores) before a first snapshot would help.
+/// A study of at most this many trials per configuration, all replicates
+/// together, runs in one round: every round costs a merge, a snapshot and an
+/// analysis (about 0.3 ms with 64 configurations), and such a study is over
+/// before a first snapshot would help (in about 8 ms with 64 configurations
+/// on two cores; with 2^12 configurations, the most, about 0.5 s).
 const ONE_ROUND_TRIALS: u64 = 1 << 14;
 
 /// The rounds: position ranges covering 0..positions. A study of at most
-/// [`ONE_ROUND_TRIALS`] trials per configuration is one round. Otherwise
-/// the first round is one
-/// position (the first complete snapshot at once), then rounds double, each
-/// with at least [`MIN_ROUND_TRIALS`] trials per configuration and at most
-/// 1/16 of the positions (unless that is less). The schedule depends on
-/// positions and samples only, never on the number of configurations, so a
-/// configuration exported on its own is merged in the same order.
-pub fn schedule(positions: u32, samples: u32) -> Vec<Range<u32>> {
-    if positions > 0 && u64::from(positions) * u64::from(samples) <= ONE_ROUND_TRIALS {
+/// `ONE_ROUND_TRIALS` (2^14) trials per configuration (positions × samples ×
+/// replicates) is one round. Otherwise the first round is one position (the
+/// first complete snapshot at once), then rounds double, each with at least
+/// `MIN_ROUND_TRIALS` (2^16) trials per configuration and at most 1/16 of the
+/// positions (unless that is less). The schedule never depends on the
+/// number of configurations, so a configuration exported on its own (with
+/// the same positions, samples and replicates) is merged in the same order.
+pub fn schedule(positions: u32, samples: u32, replicates: u32) -> Vec<Range<u32>> {
+    let trials = u64::from(positions) * u64::from(samples) * u64::from(replicates);
+    if positions > 0 && trials <= ONE_ROUND_TRIALS {
         return std::iter::once(0..positions).collect();
     }
     let least = MIN_ROUND_TRIALS.div_ceil(samples.max(1)).max(1);
@@ -130,7 +134,7 @@ fn blocks(range: &Range<u32>, chunks: u64, most: u32) -> Vec<Range<u64>> {
         .collect()
 }
 
-/// Visits every (chunk, configuration) of the work `units` (see [`blocks`])
+/// Visits every (chunk, configuration) of the work `units` (see `blocks`)
 /// of replicate `rep`, trials `0..trials` per position, `configs` of the
 /// plan's, in a fixed order, handing the evaluated chunk to
 /// `sink(config, scratch, n, infeasible)`.
@@ -205,12 +209,12 @@ pub fn visit(
     }
 }
 
-/// Histogram ranges per [config][response] from the pilot: the pilot's
+/// Histogram ranges per `[config][response]` from the pilot: the pilot's
 /// [min, max] widened by 0.55 of its span on each side (not 0.5: that puts
 /// the pilot's extremes exactly on bin edges, where the last bit of a value
 /// decides the bin). This is the sequential form, for the reference; a run
-/// spreads the pilot positions over its threads ([`Work::pilot`]): min and
-/// max do not depend on the order, so the ranges are the same bits.
+/// spreads the pilot over its threads in pieces: min and max do not depend
+/// on the order, so the ranges are the same bits.
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
     let mut scratch = Scratch::new(plan);
     let mut extremes = None;
@@ -432,7 +436,7 @@ pub fn run_unchecked(
     } else {
         None
     };
-    let rounds = schedule(plan.positions, plan.samples);
+    let rounds = schedule(plan.positions, plan.samples, plan.replicates);
     // never narrower than the run needs
     let width = match (options.count_width, CountWidth::of(&rounds, plan.samples)) {
         (Some(CountWidth::Wide), _) | (_, CountWidth::Wide) => CountWidth::Wide,
@@ -491,8 +495,9 @@ pub fn run_unchecked(
     let (last, table) = match lead {
         Some(lead) => (lead.last, lead.table),
         None => {
-            // stopped before the pilot was done
-            let ranges = work.ranges().unwrap_or_else(|| pilot_widen(&plan, None));
+            // stopped before the lead had the ranges: whether a helper
+            // happened to finish the pilot does not show (no sample is in)
+            let ranges = pilot_widen(&plan, None);
             let reps = plan.replicates as usize;
             let table = StatsTable::new(plan.configs, reps, plan.responses.clone(), ranges);
             (None, Arc::new(table))
@@ -612,6 +617,9 @@ impl CountWidth {
 /// one thread and all threads.
 static SPARE_BUFFERS: Mutex<Vec<Buffers>> = Mutex::new(Vec::new());
 const SPARE_SHAPES: usize = 2;
+/// Buffers bigger than this, all threads and both parities, are not kept
+/// (2^12 configurations with nine responses take 76 MB per thread in u32).
+const SPARE_BYTES: usize = 32 << 20;
 
 impl Buffers {
     /// Zeroed (or stale) buffers: the spare ones if they have this shape.
@@ -639,9 +647,19 @@ impl Buffers {
         }
     }
 
-    /// Keeps these buffers for the next run, stale: a cancelled run leaves
-    /// counts in them.
+    /// Keeps these buffers for the next run, stale (a cancelled run leaves
+    /// counts in them), unless they are big: then the memory goes back.
     fn keep(self) {
+        let (width, threads, len) = self.shape();
+        let bytes = match width {
+            CountWidth::Narrow => 4,
+            CountWidth::Wide => 8,
+        } * 2
+            * threads
+            * len;
+        if bytes > SPARE_BYTES {
+            return;
+        }
         fn stale<C>(b: &[[Mutex<Counts<C>>; 2]]) {
             for c in b.iter().flatten() {
                 lock(c).stale = true;
@@ -900,10 +918,6 @@ impl Work {
         }
     }
 
-    fn ranges(&self) -> Option<Vec<(f64, f64)>> {
-        lock(&self.progress).ranges.as_ref().map(|r| r.to_vec())
-    }
-
     /// How a run that stopped early ends: an error if a thread failed.
     fn stopped(&self) -> Result<RunState, String> {
         if lock(&self.progress).failed {
@@ -950,6 +964,17 @@ impl Work {
     /// none is left or the run stops. An item of round k waits until round
     /// k − 2 is merged (the buffers of its parity are drained then).
     fn helper(&self, study: &Study, plan: &Plan, worker: usize, cancel: &AtomicBool) {
+        // a panic anywhere in a helper stops the run (the lead would wait
+        // for it otherwise)
+        let mut guard = StopOnDrop {
+            work: self,
+            armed: true,
+        };
+        self.help(study, plan, worker, cancel);
+        guard.armed = false;
+    }
+
+    fn help(&self, study: &Study, plan: &Plan, worker: usize, cancel: &AtomicBool) {
         let mut scratch = Scratch::new(plan);
         self.pilot(plan, &mut scratch, cancel);
         let Some(ranges) = self.wait_ranges(cancel) else {
@@ -976,6 +1001,9 @@ impl Work {
         }
         // No block left: wait for the last round's table and take a share of
         // its analysis (spinning longer: the lead is on its last block).
+        if study.factors.is_empty() || cancel.load(Ordering::Relaxed) {
+            return;
+        }
         let table = self.wait(&self.released, 4 * SPIN, |g| {
             if g.stop {
                 Some(None)
@@ -1032,7 +1060,7 @@ impl Work {
         self.released.notify_all();
         self.analyze_some(study, table);
         let done = self.wait(&self.block_done, SPIN, |g| {
-            if g.failed {
+            if g.failed || g.stop {
                 Some(false)
             } else {
                 g.analyses.iter().all(Option::is_some).then_some(true)
@@ -1058,10 +1086,10 @@ impl Work {
     }
 
     /// Waits for every block of `round`; false if the run is cancelled
-    /// first (unless `cancel` is `None`), or a thread failed.
+    /// first (unless `cancel` is `None`), or a thread failed or stopped.
     fn wait_round(&self, round: usize, cancel: Option<&AtomicBool>) -> bool {
         self.wait(&self.block_done, SPIN, |g| {
-            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || g.failed {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || g.failed || g.stop {
                 Some(false)
             } else {
                 (g.done[round] == self.round_len(round)).then_some(true)
@@ -1438,7 +1466,7 @@ mod tests {
     fn schedule_covers_all_positions_and_starts_small() {
         for p in [1u32, 2, 7, 15, 100, 1000, 10_000] {
             for samples in [1u32, 100, 1000, 100_000] {
-                let s = schedule(p, samples);
+                let s = schedule(p, samples, 1);
                 if u64::from(p) * u64::from(samples) <= ONE_ROUND_TRIALS {
                     assert_eq!(
                         s,
@@ -1486,17 +1514,19 @@ mod tests {
             }
         }
         // a worker counts a round in u32 unless a round could reach 2³²
-        let width = |p: u32, samples: u32| CountWidth::of(&schedule(p, samples), samples);
+        let width = |p: u32, samples: u32| CountWidth::of(&schedule(p, samples, 1), samples);
         assert_eq!(width(1000, 1000), CountWidth::Narrow);
         assert_eq!(width(10_000_000, 100_000), CountWidth::Wide);
         assert_eq!(width(16, u32::MAX), CountWidth::Narrow);
         assert_eq!(width(17, u32::MAX), CountWidth::Wide);
         // many rounds on big runs, so the explorer keeps moving
-        assert!(schedule(10_000, 1000).len() >= 16);
+        assert!(schedule(10_000, 1000, 1).len() >= 16);
         // a small study is one round
-        let small = schedule(15, 1000);
+        let small = schedule(15, 1000, 1);
         assert_eq!((small.len(), small.first()), (1, Some(&(0..15))));
-        assert_eq!(schedule(17, 1000).len(), 2);
-        assert_eq!(schedule(0, 1000), []);
+        assert_eq!(schedule(17, 1000, 1).len(), 2);
+        // replicates count: 15 × 1000 × 2 trials per configuration
+        assert_eq!(schedule(15, 1000, 2).first(), Some(&(0..1)));
+        assert_eq!(schedule(0, 1000, 1), []);
     }
 }
