@@ -109,6 +109,7 @@ fn time_run(study: &crate::study::Study, threads: usize) -> Result<f64, Stop> {
         study,
         &RunOptions {
             threads: Some(threads),
+            reuse_buffers: true,
             ..Default::default()
         },
         &cancel,

@@ -388,6 +388,7 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
             let options = RunOptions {
                 threads: Some(2),
                 count_width: Some(width),
+                ..Default::default()
             };
             mc::run(&study, &options, &cancel, &mut |_| {})
                 .unwrap()
@@ -404,29 +405,36 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
 
 #[test]
 fn a_cancelled_run_leaves_nothing_behind_for_the_next() {
-    // A run hands its worker buffers on to the next run of the same shape,
-    // marked stale: a cancelled run's still hold counts, which the next run
-    // must zero before it counts, and never drain.
+    // With `reuse_buffers`, a run hands its worker buffers on to the next run
+    // of the same shape, marked stale: a cancelled run's still hold counts,
+    // which the next run must zero before it counts, and never drain.
     let mut study = studies()[0].clone();
     study.monte_carlo.positions = 3000;
     study.monte_carlo.samples = 100;
-    let full = run(&study, 2);
-    assert_eq!(full.state, RunState::Done);
-    let cancel = AtomicBool::new(false);
     let options = RunOptions {
         threads: Some(2),
+        reuse_buffers: true,
         ..Default::default()
     };
-    let cut = mc::run(&study, &options, &cancel, &mut |_| {
-        // the helper is on the next rounds' blocks by now
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        cancel.store(true, Ordering::Relaxed);
-    })
-    .unwrap();
-    assert_eq!(cut.state, RunState::Cancelled);
+    let once = |cancel_after_first: bool| {
+        let cancel = AtomicBool::new(false);
+        mc::run(&study, &options, &cancel, &mut |_| {
+            if cancel_after_first {
+                // the helper is on the next rounds' blocks by now
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                cancel.store(true, Ordering::Relaxed);
+            }
+        })
+        .unwrap()
+    };
+    let full = run(&study, 2);
+    assert_eq!(full.state, RunState::Done);
     for _ in 0..2 {
-        let again = run(&study, 2);
-        assert_eq!(*again.table, *full.table);
-        assert_eq!(again.analysis, full.analysis);
+        assert_eq!(once(true).state, RunState::Cancelled);
+        for _ in 0..2 {
+            let again = once(false);
+            assert_eq!(*again.table, *full.table);
+            assert_eq!(again.analysis, full.analysis);
+        }
     }
 }

@@ -33,7 +33,8 @@
 //! depend on the order. In the last round the calling thread drains its
 //! own buffer as soon as it has no block left, while the others finish
 //! theirs, and all threads share the last round's analysis by response.
-//! A run's buffers are kept, stale, for the next run of the same shape.
+//! With `reuse_buffers` (the explorer, `bench`) a run's buffers are kept,
+//! stale, for the next run of the same shape.
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -55,6 +56,10 @@ use crate::study::{Statistic, Study};
 pub struct RunOptions {
     /// Worker threads; `None` = all cores. Results do not depend on it.
     pub threads: Option<usize>,
+    /// Keep this run's worker buffers for the next run of the same shape (the
+    /// explorer and `bench`, which run again and again; a single run would
+    /// only hold on to the memory).
+    pub reuse_buffers: bool,
     /// The width of the workers' histogram buffers, for the tests of both
     /// (`None`, or `Narrow` where that could overflow: the narrowest that
     /// cannot).
@@ -503,7 +508,9 @@ pub fn run_unchecked(
             (None, Arc::new(table))
         }
     };
-    work.counts.keep();
+    if options.reuse_buffers {
+        work.counts.keep();
+    }
     match last {
         Some(mut s) if state == RunState::Cancelled => {
             s.state = RunState::Cancelled;

@@ -34,7 +34,12 @@ pub fn write_file(path: &Path, contents: &str, overwrite: bool) -> WriteOutcome 
 
 impl Runtime {
     pub fn new(tx: Sender<Event>) -> Runtime {
-        Runtime::with_options(tx, RunOptions::default())
+        // a run at every edit: each hands its buffers on to the next
+        let options = RunOptions {
+            reuse_buffers: true,
+            ..Default::default()
+        };
+        Runtime::with_options(tx, options)
     }
 
     /// With explicit engine options (tests limit the threads).
