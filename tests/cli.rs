@@ -35,6 +35,17 @@ fn json_of(args: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// Standard output of a run that must succeed (exit 0).
+fn stdout_ok(args: &[&str]) -> String {
+    let out = deltatol().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 fn without_timing(mut v: Value) -> Value {
     let o = v.as_object_mut().unwrap();
     for k in ["seconds", "samples_per_second", "threads"] {
@@ -402,23 +413,15 @@ fn analyze_gives_the_textbook_tables_for_a_csv() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("etch.csv");
     std::fs::write(&csv, ETCH_CSV).unwrap();
-    let out = deltatol()
-        .args([
-            "analyze",
-            csv.to_str().unwrap(),
-            "--factors",
-            "A,B,C",
-            "--json",
-            "-",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let text = stdout_ok(&[
+        "analyze",
+        csv.to_str().unwrap(),
+        "--factors",
+        "A,B,C",
+        "--json",
+        "-",
+    ]);
+    let v: Value = serde_json::from_str(&text).unwrap();
     let a = &v["analysis"]["etch"];
     let effect = |t: &str| {
         a["effects"]
@@ -473,16 +476,7 @@ fn a_malformed_csv_exits_2_naming_the_line() {
 
 #[test]
 fn bench_reports_throughput_latency_and_memory() {
-    let out = deltatol()
-        .args(["bench", "--samples", "1000000", "--repeat", "1"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = stdout_ok(&["bench", "--samples", "1000000", "--repeat", "1"]);
     for needle in [
         "64 configurations × 15 positions × 1000 samples = 960000 samples per run",
         "1 thread :",
@@ -519,23 +513,14 @@ fn bench_stops_quietly_when_its_reader_goes_away() {
 
 #[test]
 fn bench_scaling_compares_three_sizes_against_the_largest() {
-    let out = deltatol()
-        .args([
-            "bench",
-            "--scaling",
-            "--samples",
-            "1000000",
-            "--repeat",
-            "1",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = stdout_ok(&[
+        "bench",
+        "--scaling",
+        "--samples",
+        "1000000",
+        "--repeat",
+        "1",
+    ]);
     // 10^4 and 10^5 are below one position of the preset: 64 000 samples
     assert!(
         text.starts_with("deltatol bench --scaling: thesis preset at 64000, 64000, 960000 samples"),
