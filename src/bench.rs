@@ -101,6 +101,15 @@ fn thread_counts() -> Vec<usize> {
     if cores > 1 { vec![1, cores] } else { vec![1] }
 }
 
+/// "1 thread " or "N threads", aligned.
+fn threads_label(threads: usize) -> String {
+    if threads == 1 {
+        "1 thread ".to_string()
+    } else {
+        format!("{threads} threads")
+    }
+}
+
 /// Seconds of one complete run of `study` on `threads` threads.
 fn time_run(study: &crate::study::Study, threads: usize) -> Result<f64, Stop> {
     let cancel = AtomicBool::new(false);
@@ -167,8 +176,8 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
             .map(|(n, m)| format!("{n}: {m:.2} ns ({:+.1} %)", 100.0 * (m / last - 1.0)))
             .collect();
         line(format_args!(
-            "  {t} thread{}: {}",
-            if t == 1 { " " } else { "s" },
+            "  {}: {}",
+            threads_label(t),
             cells.join("   ")
         ))?;
     }
@@ -182,12 +191,12 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let positions = study.monte_carlo.positions;
     let trials = study.monte_carlo.samples;
     let total = study.total_samples();
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let thread_counts = thread_counts();
+    let cores = thread_counts.last().copied().unwrap_or(1);
     line(format_args!(
         "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
          median of {repeat} interleaved runs per thread count; {cores} cores available"
     ))?;
-    let thread_counts = thread_counts();
     // Interleaved (1, all, 1, all, …) so both thread counts see the same
     // machine: on a shared host, speed drifts over minutes.
     let mut secs: Vec<Vec<f64>> = vec![Vec::new(); thread_counts.len()];
@@ -202,8 +211,8 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
         let rate = total as f64 / s;
         rates.push(rate);
         line(format_args!(
-            "  {threads} thread{}: {:>8.1} M samples/s  {:>6.2} ns/sample  ({:.3} s per run)",
-            if threads == 1 { " " } else { "s" },
+            "  {}: {:>8.1} M samples/s  {:>6.2} ns/sample  ({:.3} s per run)",
+            threads_label(threads),
             rate / 1e6,
             1e9 / rate,
             s

@@ -752,7 +752,7 @@ struct Progress {
     /// Rounds merged into the table so far.
     merged: usize,
     stop: bool,
-    /// A thread panicked in a block: its round never completes.
+    /// A thread panicked: what it was on never completes.
     failed: bool,
     /// The last round's table once merged: every thread takes responses of
     /// it to analyse, in turn (the helpers have nothing else left to do).
@@ -762,9 +762,10 @@ struct Progress {
 }
 
 /// Stops the run when dropped: the lead holds one for the whole scope, and
-/// every block holds one until it has filed its result, so a panic on any
-/// thread releases the others (the scope then passes the panic on) instead
-/// of leaving them waiting for a round that never completes.
+/// every helper one for its whole life (disarmed when it returns), so a
+/// panic on any thread releases the others (the scope then passes the
+/// panic on) instead of leaving them waiting for a round that never
+/// completes.
 struct StopOnDrop<'a> {
     work: &'a Work,
     armed: bool,
@@ -860,15 +861,10 @@ impl Work {
             if i >= self.pilot_pieces {
                 break;
             }
-            let mut guard = StopOnDrop {
-                work: self,
-                armed: true,
-            };
             let (pos, slice) = (i / self.pilot_slices, i % self.pilot_slices);
             let configs = config_slice(plan, slice, self.pilot_slices);
             let first = configs.start;
             let piece = pilot_piece(plan, pos as u32, configs, scratch);
-            guard.armed = false;
             let mut g = lock(&self.progress);
             absorb_extremes(plan, &mut g.pilot, &piece, first);
             g.pilot_done += 1;
@@ -944,10 +940,6 @@ impl Work {
         scratch: &mut Scratch,
     ) {
         let item = &self.items[i];
-        let mut guard = StopOnDrop {
-            work: self,
-            armed: true,
-        };
         let (rep, units, parity) = (item.rep, item.units.clone(), item.round % 2);
         let result = match &self.counts {
             Buffers::Narrow(b) => {
@@ -959,7 +951,6 @@ impl Work {
                 run_block(plan, rep, units, ranges, counts.fresh(), scratch)
             }
         };
-        guard.armed = false;
         let mut g = lock(&self.progress);
         g.results[i] = Some(result);
         g.done[item.round] += 1;
@@ -1036,12 +1027,7 @@ impl Work {
                 g.next_response += 1;
                 ri
             };
-            let mut guard = StopOnDrop {
-                work: self,
-                armed: true,
-            };
             let a = analyze_response(study, table, ri, study.analysis.statistic);
-            guard.armed = false;
             lock(&self.progress).analyses[ri] = Some(a);
             self.block_done.notify_one();
         }
@@ -1088,8 +1074,12 @@ impl Work {
         self.round_start[round + 1] - self.round_start[round]
     }
 
+    fn round_done(&self, g: &Progress, round: usize) -> bool {
+        g.done[round] == self.round_len(round)
+    }
+
     fn round_complete(&self, round: usize) -> bool {
-        lock(&self.progress).done[round] == self.round_len(round)
+        self.round_done(&lock(&self.progress), round)
     }
 
     /// Waits for every block of `round`; false if the run is cancelled
@@ -1099,7 +1089,7 @@ impl Work {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) || g.failed || g.stop {
                 Some(false)
             } else {
-                (g.done[round] == self.round_len(round)).then_some(true)
+                self.round_done(g, round).then_some(true)
             }
         })
     }
