@@ -48,4 +48,46 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// Longest line of an error message, in characters: input echoed in a
+/// message (a 100 MB one-line preset, a huge CSV cell) is cut to this.
+pub const MESSAGE_LINE_CHARS: usize = 400;
+
+/// `message` with every line cut to [`MESSAGE_LINE_CHARS`] characters and
+/// an ellipsis.
+pub fn clip_lines(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(8 * MESSAGE_LINE_CHARS));
+    for (i, line) in message.lines().enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        match line.char_indices().nth(MESSAGE_LINE_CHARS) {
+            Some((cut, _)) => {
+                out.push_str(&line[..cut]);
+                out.push('…');
+            }
+            None => out.push_str(line),
+        }
+    }
+    out
+}
+
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_lines_are_cut_with_an_ellipsis() {
+        let long = format!(
+            "a.toml:1:5: unknown key `{}`\nnext line",
+            "x".repeat(10_000)
+        );
+        let clipped = clip_lines(&long);
+        let first = clipped.lines().next().unwrap();
+        assert_eq!(first.chars().count(), MESSAGE_LINE_CHARS + 1);
+        assert!(first.ends_with('…') && first.starts_with("a.toml:1:5: unknown key"));
+        assert_eq!(clipped.lines().nth(1), Some("next line"));
+        assert_eq!(clip_lines("short"), "short");
+    }
+}

@@ -1,8 +1,18 @@
-//! Atomic file writes: a temporary file in the target's directory, then a
-//! rename, so a failed or interrupted write never leaves a partial file.
+//! Files in and out.
+//!
+//! Outputs are written atomically: a temporary file in the target's
+//! directory, then a rename, so a failed or interrupted write never leaves a
+//! partial file. Targets are resolved before a run ([`resolve_output`]): a
+//! symlink is followed to its target, a device or FIFO is written through,
+//! a directory, a missing or unwritable directory, or two outputs naming
+//! one file are refused.
+//!
+//! Inputs are read only from regular files, up to a size cap
+//! ([`read_text`]), so `/dev/zero` or a FIFO without a writer cannot hang
+//! or exhaust the machine.
 
-use std::io::Write;
-use std::path::Path;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 
@@ -20,26 +30,189 @@ pub fn write_stdout(text: &str) -> Result<bool, Error> {
     }
 }
 
+/// Largest preset file read, in bytes.
+pub const PRESET_CAP_BYTES: u64 = 16 << 20;
+/// Largest CSV file `analyze` reads, in bytes.
+pub const CSV_CAP_BYTES: u64 = 256 << 20;
+
+/// Reads a UTF-8 text file of at most `cap` bytes. `what` names the file's
+/// role in messages ("preset file", "CSV file"). Directories, devices,
+/// FIFOs and sockets are refused, as is invalid UTF-8 (with its line:column).
+pub fn read_text(path: &Path, cap: u64, what: &str) -> Result<String, Error> {
+    let shown = path.display();
+    let meta = std::fs::metadata(path)
+        .map_err(|e| Error::input(format!("{shown}: cannot read the {what}: {e}")))?;
+    if meta.is_dir() {
+        return Err(Error::input(format!(
+            "{shown}: is a directory, not a {what}"
+        )));
+    }
+    if !meta.is_file() {
+        return Err(Error::input(format!(
+            "{shown}: is not a regular file (a device, FIFO or socket); the {what} must be a regular file"
+        )));
+    }
+    let too_large = || {
+        Error::input(format!(
+            "{shown}: the {what} is larger than the limit of {} MiB",
+            cap >> 20
+        ))
+    };
+    if meta.len() > cap {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+        .map_err(|e| Error::input(format!("{shown}: cannot read the {what}: {e}")))?;
+    if bytes.len() as u64 > cap {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let column = String::from_utf8_lossy(&valid[line_start..])
+            .chars()
+            .count()
+            + 1;
+        Error::input(format!(
+            "{shown}:{line}:{column}: invalid UTF-8; the {what} must be UTF-8 text"
+        ))
+    })
+}
+
+/// Where an output goes, resolved before the run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Output {
+    /// A regular file (or a new one): replaced atomically.
+    Replace(PathBuf),
+    /// A device or FIFO (e.g. `/dev/null`): written through, never replaced.
+    Through(PathBuf),
+}
+
+impl Output {
+    pub fn path(&self) -> &Path {
+        match self {
+            Output::Replace(p) | Output::Through(p) => p,
+        }
+    }
+}
+
+/// Resolves an output path before a run: follows a symlink to its target,
+/// refuses a directory, a missing directory and one where no file can be
+/// created (found now, not after the run).
+pub fn resolve_output(path: &Path) -> Result<Output, Error> {
+    let shown = path.display();
+    let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    // metadata follows symlinks: what is written is the link's target
+    let target = match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(Error::input(format!("{shown}: is a directory"))),
+        Ok(m) if !m.is_file() => return Ok(Output::Through(path.to_path_buf())),
+        Ok(_) if is_link => std::fs::canonicalize(path)
+            .map_err(|e| Error::input(format!("{shown}: cannot resolve the symbolic link: {e}")))?,
+        Err(_) if is_link => {
+            return Err(Error::input(format!(
+                "{shown}: is a symbolic link to a file that does not exist"
+            )));
+        }
+        _ => path.to_path_buf(),
+    };
+    let dir = parent_dir(&target);
+    if !dir.is_dir() {
+        return Err(Error::input(format!(
+            "{shown}: directory {} does not exist",
+            dir.display()
+        )));
+    }
+    // the one reliable test of writability: create (and drop) a file there
+    tempfile::Builder::new()
+        .prefix(".deltatol-")
+        .tempfile_in(dir)
+        .map_err(|e| {
+            Error::input(format!(
+                "{shown}: cannot create a file in {}: {e}",
+                dir.display()
+            ))
+        })?;
+    Ok(Output::Replace(target))
+}
+
+/// The file a path names, for comparing paths: canonical where it exists,
+/// else its canonical directory joined with its name.
+pub fn identity(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| {
+        let dir =
+            std::fs::canonicalize(parent_dir(path)).unwrap_or_else(|_| parent_dir(path).into());
+        match path.file_name() {
+            Some(name) => dir.join(name),
+            None => dir,
+        }
+    })
+}
+
+/// Refuses outputs that name the input or each other: `(flag, output)`
+/// pairs, e.g. `("--json", …)`, and the input file if there is one.
+pub fn refuse_clashes(input: Option<&Path>, outputs: &[(&str, &Output)]) -> Result<(), Error> {
+    let input_id = input.map(identity);
+    for (i, (flag, out)) in outputs.iter().enumerate() {
+        let id = identity(out.path());
+        if matches!(out, Output::Replace(_)) && input_id.as_ref() == Some(&id) {
+            return Err(Error::input(format!(
+                "{flag} {}: is the input file; refusing to overwrite it",
+                out.path().display()
+            )));
+        }
+        for (other_flag, other) in &outputs[..i] {
+            if matches!(out, Output::Replace(_)) && identity(other.path()) == id {
+                return Err(Error::input(format!(
+                    "{other_flag} and {flag} both name {}; give each output its own file",
+                    out.path().display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes resolved outputs as a set: every file to be replaced is staged
+/// first; devices and FIFOs are written through; only then are the staged
+/// files renamed into place.
+pub fn write_outputs(files: &[(&Output, &[u8])]) -> Result<(), Error> {
+    let staged = files
+        .iter()
+        .filter_map(|(out, bytes)| match out {
+            Output::Replace(p) => Some(stage(p, bytes, true).map(|t| (p, t))),
+            Output::Through(_) => None,
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for (out, bytes) in files {
+        if let Output::Through(p) = out {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(p)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(|e| Error::internal(format!("{}: write failed: {e}", p.display())))?;
+        }
+    }
+    for (path, tmp) in staged {
+        persist(path, tmp)?;
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically. With `overwrite == false` an existing
 /// file is refused (exit code 2) and left untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Error> {
     let staged = stage(path, bytes, overwrite)?;
     persist(path, staged)
-}
-
-/// Writes several files as a set: every one goes to a temporary file next
-/// to its target first, and only when all of them are written are they
-/// renamed into place. A failed write (a full disk, a missing directory)
-/// leaves every target untouched.
-pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), Error> {
-    let staged = files
-        .iter()
-        .map(|(path, bytes)| stage(path, bytes, true))
-        .collect::<Result<Vec<_>, _>>()?;
-    for ((path, _), tmp) in files.iter().zip(staged) {
-        persist(path, tmp)?;
-    }
-    Ok(())
 }
 
 fn persist(path: &Path, tmp: tempfile::NamedTempFile) -> Result<(), Error> {
@@ -62,10 +235,7 @@ fn stage(path: &Path, bytes: &[u8], overwrite: bool) -> Result<tempfile::NamedTe
             path.display()
         )));
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let dir = parent_dir(path);
     let mut builder = tempfile::Builder::new();
     builder.prefix(".deltatol-");
     // tempfile creates private (0600) files and the rename keeps the mode; a
@@ -102,7 +272,8 @@ mod tests {
         std::fs::write(&a, "old").unwrap();
         // the second target cannot be written: the first keeps its old text
         let missing = dir.path().join("no-such-dir").join("configs.csv");
-        let e = write_all_atomic(&[(&a, b"new"), (&missing, b"x")]).unwrap_err();
+        let (out_a, out_missing) = (Output::Replace(a.clone()), Output::Replace(missing));
+        let e = write_outputs(&[(&out_a, b"new"), (&out_missing, b"x")]).unwrap_err();
         assert!(e.to_string().contains("no-such-dir"), "{e}");
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "old");
         // and no temporary file is left behind
@@ -112,7 +283,8 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         // both writable: both written
-        write_all_atomic(&[(&a, b"new"), (&b, b"x")]).unwrap();
+        let out_b = Output::Replace(b.clone());
+        write_outputs(&[(&out_a, b"new"), (&out_b, b"x")]).unwrap();
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "new");
         assert_eq!(std::fs::read_to_string(&b).unwrap(), "x");
     }
@@ -144,5 +316,99 @@ mod tests {
         let e = write_atomic(Path::new("/nonexistent-dir-xyz/a.json"), b"x", true).unwrap_err();
         assert!(matches!(e, Error::Input(_)));
         assert!(e.to_string().contains("/nonexistent-dir-xyz/a.json"));
+    }
+
+    #[test]
+    fn inputs_must_be_regular_utf8_files_under_the_cap() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_text(dir.path(), 100, "preset file").unwrap_err();
+        assert!(
+            e.to_string().contains("is a directory, not a preset file"),
+            "{e}"
+        );
+        #[cfg(unix)]
+        {
+            let e = read_text(Path::new("/dev/zero"), 100, "preset file").unwrap_err();
+            assert!(e.to_string().contains("not a regular file"), "{e}");
+        }
+        let big = dir.path().join("big.toml");
+        std::fs::write(&big, vec![b'#'; 101]).unwrap();
+        let e = read_text(&big, 100, "preset file").unwrap_err();
+        assert!(e.to_string().contains("larger than the limit"), "{e}");
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, b"name = 1\nab = \"x\xffy\"\n").unwrap();
+        let e = read_text(&bad, 100, "preset file").unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("bad.toml:2:8: invalid UTF-8; the preset file must be UTF-8 text"),
+            "{e}"
+        );
+        let ok = dir.path().join("ok.toml");
+        std::fs::write(&ok, "name = \"x\"\n").unwrap();
+        assert_eq!(
+            read_text(&ok, 100, "preset file").unwrap(),
+            "name = \"x\"\n"
+        );
+    }
+
+    #[test]
+    fn outputs_are_resolved_before_the_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = resolve_output(dir.path()).unwrap_err();
+        assert!(e.to_string().contains("is a directory"), "{e}");
+        let e = resolve_output(&dir.path().join("nope").join("r.json")).unwrap_err();
+        assert!(e.to_string().contains("does not exist"), "{e}");
+        let plain = dir.path().join("r.json");
+        assert_eq!(
+            resolve_output(&plain).unwrap(),
+            Output::Replace(plain.clone())
+        );
+        #[cfg(unix)]
+        {
+            // a device is written through, never renamed over
+            let null = resolve_output(Path::new("/dev/null")).unwrap();
+            assert_eq!(null, Output::Through("/dev/null".into()));
+            write_outputs(&[(&null, b"discarded")]).unwrap();
+            use std::os::unix::fs::FileTypeExt;
+            assert!(
+                std::fs::metadata("/dev/null")
+                    .unwrap()
+                    .file_type()
+                    .is_char_device()
+            );
+            // a symlink is followed: its target is replaced, the link stays a link
+            let target = dir.path().join("target.json");
+            std::fs::write(&target, "old").unwrap();
+            let link = dir.path().join("link.json");
+            std::os::unix::fs::symlink(&target, &link).unwrap();
+            let out = resolve_output(&link).unwrap();
+            write_outputs(&[(&out, b"new")]).unwrap();
+            assert!(
+                std::fs::symlink_metadata(&link)
+                    .unwrap()
+                    .file_type()
+                    .is_symlink()
+            );
+            assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        }
+    }
+
+    #[test]
+    fn outputs_may_not_name_the_input_or_each_other() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("p.toml");
+        std::fs::write(&input, "x").unwrap();
+        let same = Output::Replace(dir.path().join(".").join("p.toml"));
+        let e = refuse_clashes(Some(&input), &[("--json", &same)]).unwrap_err();
+        assert!(
+            e.to_string().contains("--json") && e.to_string().contains("is the input file"),
+            "{e}"
+        );
+        let x = Output::Replace(dir.path().join("x"));
+        let e = refuse_clashes(None, &[("--json", &x), ("--csv", &x)]).unwrap_err();
+        assert!(e.to_string().contains("--json and --csv both name"), "{e}");
+        let y = Output::Replace(dir.path().join("y"));
+        refuse_clashes(Some(&input), &[("--json", &x), ("--csv", &y)]).unwrap();
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), "x");
     }
 }

@@ -17,5 +17,6 @@ pub mod kinematics;
 pub mod mc;
 pub mod preset;
 pub mod report;
+pub mod signals;
 pub mod study;
 pub mod tui;

@@ -5,13 +5,12 @@
 use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 
 use clap::Parser;
 
 use deltatol::cli::{Cli, Command};
-use deltatol::error::{Error, exit};
-use deltatol::{analysis, bench, fsutil, mc, preset, report, tui};
+use deltatol::error::{self, Error, exit};
+use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, tui};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -29,7 +28,7 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("deltatol: {e}");
+            eprintln!("deltatol: {}", error::clip_lines(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }
@@ -95,27 +94,45 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
     Ok(exit::OK)
 }
 
-/// Refuses an output path whose directory does not exist, before the run.
-fn check_output(path: &Path) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(Error::input(format!(
-            "{}: directory {} does not exist",
-            path.display(),
-            dir.display()
-        )));
-    }
-    if path.is_dir() {
-        return Err(Error::input(format!("{}: is a directory", path.display())));
-    }
-    Ok(())
-}
-
 fn print_stdout(text: &str) -> Result<(), Error> {
     fsutil::write_stdout(text).map(|_| ())
+}
+
+/// The input file behind a preset argument, if it names one.
+fn input_file(source: &str) -> Option<&Path> {
+    let path = Path::new(source);
+    path.is_file().then_some(path)
+}
+
+/// Resolves the output flags before the run, refusing clashes with the input
+/// and with each other.
+fn resolve_outputs<'a>(
+    input: Option<&Path>,
+    flags: &[(&'a str, Option<&Path>)],
+) -> Result<Vec<(&'a str, fsutil::Output)>, Error> {
+    let mut outputs = Vec::new();
+    for (flag, path) in flags {
+        if let Some(path) = path {
+            let out =
+                fsutil::resolve_output(path).map_err(|e| Error::input(format!("{flag} {e}")))?;
+            outputs.push((*flag, out));
+        }
+    }
+    let named: Vec<(&str, &fsutil::Output)> = outputs.iter().map(|(f, o)| (*f, o)).collect();
+    fsutil::refuse_clashes(input, &named)?;
+    Ok(outputs)
+}
+
+/// The worker-thread limit: more threads than this only slow a run down.
+fn check_threads(threads: Option<usize>) -> Result<(), Error> {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    match threads {
+        Some(n) if n > 4 * cores => Err(Error::input(format!(
+            "--threads {n}: at most 4 × the {cores} cores of this machine ({})",
+            4 * cores
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn run(
@@ -126,16 +143,14 @@ fn run(
     threads: Option<usize>,
     quiet: bool,
 ) -> Result<u8, Error> {
+    check_threads(threads)?;
     let mut study = preset::load(source)?;
     if let Some(seed) = seed {
         study.monte_carlo.seed = seed;
     }
-    if let Some(path) = json.filter(|p| *p != "-") {
-        check_output(Path::new(path))?;
-    }
-    if let Some(path) = csv {
-        check_output(path)?;
-    }
+    let json_file = json.filter(|p| *p != "-").map(Path::new);
+    let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
+    let signals = signals::Stop::install()?;
     let progress = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(study.total_samples());
         bar.set_style(
@@ -148,12 +163,11 @@ fn run(
         bar.set_message(study.name.clone());
         bar
     });
-    let cancel = AtomicBool::new(false);
     let options = mc::RunOptions {
         threads,
         ..Default::default()
     };
-    let snapshot = mc::run(&study, &options, &cancel, &mut |s| {
+    let snapshot = mc::run(&study, &options, signals.flag(), &mut |s| {
         if let Some(bar) = &progress {
             bar.set_position(s.samples_done);
         }
@@ -163,24 +177,39 @@ fn run(
         bar.finish_and_clear();
     }
     let json_text =
-        json.map(|_| report::json::to_string(&report::json::run_report(&snapshot, source)));
+        json.map(|_| report::json::to_string(&report::json::RunReport::new(&snapshot, source)));
     let csv_text = csv.map(|_| report::csv::configs_csv(&snapshot));
     // the report files as a set: both written, or neither
-    let mut files: Vec<(&Path, &[u8])> = Vec::new();
-    if let (Some(path), Some(text)) = (json, &json_text)
-        && path != "-"
-    {
-        files.push((Path::new(path), text.as_bytes()));
+    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
+    for (flag, out) in &outputs {
+        let text = if *flag == "--json" {
+            &json_text
+        } else {
+            &csv_text
+        };
+        if let Some(text) = text {
+            files.push((out, text.as_bytes()));
+        }
     }
-    if let (Some(path), Some(text)) = (csv, &csv_text) {
-        files.push((path, text.as_bytes()));
-    }
-    fsutil::write_all_atomic(&files)?;
+    fsutil::write_outputs(&files)?;
     if let (Some("-"), Some(text)) = (json, &json_text) {
         print_stdout(text)?;
     }
     if !quiet && json != Some("-") {
         print_stdout(&report::text::run_report(&snapshot, source))?;
+    }
+    if let Some(code) = signals.exit_code() {
+        eprintln!(
+            "deltatol: stopped by a signal after {} of {} samples{}",
+            snapshot.samples_done,
+            snapshot.samples_total,
+            if files.is_empty() {
+                ""
+            } else {
+                "; the report is marked cancelled"
+            }
+        );
+        return Ok(code);
     }
     let failed: Vec<_> = report::evaluate_checks(&snapshot)
         .into_iter()
@@ -221,8 +250,11 @@ fn analyze(
             "--pool-order must be ≥ 2 (got {pool_order})"
         )));
     }
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+    let outputs = resolve_outputs(
+        Some(path),
+        &[("--json", json.filter(|p| *p != "-").map(Path::new))],
+    )?;
+    let text = fsutil::read_text(path, fsutil::CSV_CAP_BYTES, "CSV file")?;
     let origin = path.display().to_string();
     let datasets = analysis::parse_csv(&text, &origin, factors)?;
     let options = analysis::AnalysisOptions { pool_order, alpha };
@@ -233,25 +265,16 @@ fn analyze(
         a.statistic = name.clone();
         analyses.push(a);
     }
-    if let Some(path_or_dash) = json {
-        let factors: Vec<&String> = datasets
-            .first()
-            .map(|(_, d)| d.factors.iter().collect())
-            .unwrap_or_default();
-        let value = serde_json::json!({
-            "source": origin,
-            "factors": factors,
-            "responses": datasets.iter().map(|(n, _)| n).collect::<Vec<_>>(),
-            "replicates": datasets.first().map_or(0, |(_, d)| d.y.first().map_or(0, Vec::len)),
-            "blocked": datasets.first().is_some_and(|(_, d)| d.blocked),
-            "analysis": report::json::analysis_map(datasets.iter().map(|(n, _)| n.clone()), &analyses),
-        });
-        let text = report::json::to_string(&value);
-        if path_or_dash == "-" {
+    if json.is_some() {
+        let text = report::json::to_string(&report::json::AnalyzeReport::new(
+            &origin, &datasets, &analyses,
+        ));
+        if json == Some("-") {
             return print_stdout(&text).map(|_| exit::OK);
         }
-        check_output(Path::new(path_or_dash))?;
-        fsutil::write_atomic(Path::new(path_or_dash), text.as_bytes(), true)?;
+        let files: Vec<(&fsutil::Output, &[u8])> =
+            outputs.iter().map(|(_, o)| (o, text.as_bytes())).collect();
+        fsutil::write_outputs(&files)?;
     }
     let mut out = String::new();
     for ((name, data), a) in datasets.iter().zip(&analyses) {

@@ -1,44 +1,52 @@
 //! Per-configuration statistics as CSV: one row per configuration, the
 //! coded levels, then mean, std, rms, p95, min, max and n of every response
-//! (µm or arcsec, as the column names say).
-
-use std::fmt::Write;
+//! (µm or arcsec, as the column names say). A non-finite value is an empty
+//! field.
 
 use crate::design::{level, treatment_label};
 use crate::mc::Snapshot;
+
+/// The statistics columns of each response, in order.
+const STATISTICS: [&str; 6] = ["mean", "std", "rms", "p95", "min", "max"];
 
 pub fn configs_csv(snapshot: &Snapshot) -> String {
     let study = &snapshot.study;
     let table = &snapshot.table;
     let k = study.factors.len();
-    let mut out = String::from("label");
-    for f in &study.factors {
-        let _ = write!(out, ",{}", f.name);
-    }
+    let mut header = vec!["label".to_string()];
+    header.extend(study.factors.iter().map(|f| f.name.clone()));
     for r in &table.responses {
-        for stat in ["mean", "std", "rms", "p95", "min", "max"] {
-            let _ = write!(out, ",{}_{}_{}", r.name(), stat, r.unit());
-        }
-        let _ = write!(out, ",{}_n", r.name());
+        header.extend(
+            STATISTICS
+                .iter()
+                .map(|stat| format!("{}_{}_{}", r.name(), stat, r.unit())),
+        );
+        header.push(format!("{}_n", r.name()));
     }
-    out.push_str(",infeasible\n");
+    header.push("infeasible".into());
+    let mut rows = vec![header];
     for c in 0..table.configs {
-        out.push_str(&treatment_label(c, k));
-        for j in 0..k {
-            let _ = write!(out, ",{}", level(c, j));
-        }
+        let mut row = vec![treatment_label(c, k)];
+        row.extend((0..k).map(|j| level(c, j).to_string()));
         for ri in 0..table.responses.len() {
             let s = table.summary(c, ri);
-            for v in [s.mean, s.std, s.rms, s.p95, s.min, s.max] {
+            row.extend([s.mean, s.std, s.rms, s.p95, s.min, s.max].iter().map(|v| {
                 if v.is_finite() {
-                    let _ = write!(out, ",{v:?}");
+                    format!("{v:?}")
                 } else {
-                    out.push(',');
+                    String::new()
                 }
-            }
-            let _ = write!(out, ",{}", s.n);
+            }));
+            row.push(s.n.to_string());
         }
-        let _ = writeln!(out, ",{}", table.infeasible_config(c));
+        row.push(table.infeasible_config(c).to_string());
+        rows.push(row);
     }
-    out
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    for row in &rows {
+        // writing to memory cannot fail
+        let _ = writer.write_record(row);
+    }
+    let bytes = writer.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
 }

@@ -1,122 +1,245 @@
-//! The JSON report (schema in the README). Non-finite numbers are `null`.
+//! The JSON reports, as types: the README's schema is these structs.
+//!
+//! Non-finite numbers are written as `null` (serde_json's rule for `f64`).
 //! Everything except `seconds`, `samples_per_second` and `threads` is the
-//! same for any thread count.
+//! same for any thread count. Maps keyed by response keep the study's
+//! response order.
 
-use serde_json::{Map, Value, json};
+use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, FactorialData};
 use crate::design::{levels, treatment_label};
-use crate::mc::Snapshot;
+use crate::mc::{Snapshot, Summary};
 use crate::report::evaluate_checks;
 
-fn num(x: f64) -> Value {
-    if x.is_finite() { json!(x) } else { Value::Null }
+/// The report of `deltatol run`.
+#[derive(Serialize)]
+pub struct RunReport<'a> {
+    pub preset: &'a str,
+    pub source: &'a str,
+    pub description: &'a str,
+    pub seed: u64,
+    /// `done`, or `cancelled` when the run was stopped.
+    pub state: &'static str,
+    pub partial: bool,
+    pub factors: Vec<FactorReport<'a>>,
+    pub responses: Vec<&'static str>,
+    pub units: ByResponse<&'static str>,
+    pub monte_carlo: MonteCarloReport,
+    pub configs: Vec<ConfigReport>,
+    pub analysis: ByResponse<&'a Analysis>,
+    pub checks: Vec<CheckReport>,
+    pub samples: u64,
+    pub infeasible: u64,
+    pub seconds: f64,
+    pub samples_per_second: f64,
+    pub threads: usize,
 }
 
-/// The report of a run.
-pub fn run_report(snapshot: &Snapshot, source: &str) -> Value {
-    let study = &snapshot.study;
-    let table = &snapshot.table;
-    let k = study.factors.len();
-    let responses: Vec<&str> = table.responses.iter().map(|r| r.name()).collect();
-    let units: Map<String, Value> = table
-        .responses
-        .iter()
-        .map(|r| (r.name().to_string(), json!(r.unit())))
-        .collect();
-    let factors: Vec<Value> = study
-        .factors
-        .iter()
-        .map(|f| {
-            json!({
-                "name": f.name,
-                "parameter": f.param.to_string(),
-                "low": f.low,
-                "high": f.high,
-                "distribution": f.distribution.name(),
-                "unit": f.param.unit(),
-            })
-        })
-        .collect();
-    let configs: Vec<Value> = (0..table.configs)
-        .map(|c| {
-            let stats: Map<String, Value> = table
-                .responses
-                .iter()
-                .enumerate()
-                .map(|(ri, r)| {
-                    let s = table.summary(c, ri);
-                    (
-                        r.name().to_string(),
-                        json!({
-                            "mean": num(s.mean), "std": num(s.std), "rms": num(s.rms), "p95": num(s.p95),
-                            "min": num(s.min), "max": num(s.max), "n": s.n,
-                            "ci95": [num(s.ci95.0), num(s.ci95.1)],
-                        }),
-                    )
-                })
-                .collect();
-            json!({
-                "label": treatment_label(c, k),
-                "levels": levels(c, k),
-                "infeasible": table.infeasible_config(c),
-                "stats": stats,
-            })
-        })
-        .collect();
-    let checks: Vec<Value> = evaluate_checks(snapshot)
-        .iter()
-        .map(|c| {
-            json!({
-                "response": c.response.name(),
-                "statistic": c.statistic.name(),
-                "limit": c.limit,
-                "unit": c.response.unit(),
-                "value": num(c.value),
-                "config": c.config,
-                "pass": c.pass,
-            })
-        })
-        .collect();
-    json!({
-        "preset": study.name,
-        "source": source,
-        "description": study.description,
-        "seed": study.monte_carlo.seed,
-        "state": snapshot.state.name(),
-        "partial": snapshot.is_partial(),
-        "factors": factors,
-        "responses": responses,
-        "units": units,
-        "monte_carlo": {
-            "positions": study.monte_carlo.positions,
-            "samples": study.monte_carlo.samples,
-            "replicates": study.monte_carlo.replicates,
-            "common_random_numbers": study.monte_carlo.common_random_numbers,
-        },
-        "configs": configs,
-        "analysis": analysis_map(table.responses.iter().map(|r| r.name().to_string()), &snapshot.analysis),
-        "checks": checks,
-        "samples": snapshot.samples_done,
-        "infeasible": table.infeasible_total(),
-        "seconds": snapshot.elapsed.as_secs_f64(),
-        "samples_per_second": snapshot.samples_per_second(),
-        "threads": snapshot.threads,
-    })
+#[derive(Serialize)]
+pub struct FactorReport<'a> {
+    pub name: &'a str,
+    pub parameter: String,
+    /// Half-widths, mm or deg (`unit`).
+    pub low: f64,
+    pub high: f64,
+    pub distribution: &'static str,
+    pub unit: &'static str,
 }
 
-/// `{response: analysis}`; analyses serialize with null for missing values.
-pub fn analysis_map(names: impl Iterator<Item = String>, analyses: &[Analysis]) -> Value {
-    let map: Map<String, Value> = names
-        .zip(analyses)
-        .map(|(n, a)| (n, serde_json::to_value(a).unwrap_or(Value::Null)))
-        .collect();
-    Value::Object(map)
+#[derive(Serialize)]
+pub struct MonteCarloReport {
+    pub positions: u32,
+    pub samples: u32,
+    pub replicates: u32,
+    pub common_random_numbers: bool,
+}
+
+#[derive(Serialize)]
+pub struct ConfigReport {
+    /// Yates label: `(1)`, `a`, `ab`, …
+    pub label: String,
+    /// Coded levels −1/+1 of the factors, in preset order.
+    pub levels: Vec<i8>,
+    pub infeasible: u64,
+    pub stats: ByResponse<StatsReport>,
+}
+
+/// One response's statistics in one configuration (µm or arcsec).
+#[derive(Serialize)]
+pub struct StatsReport {
+    pub mean: f64,
+    pub std: f64,
+    pub rms: f64,
+    pub p95: f64,
+    pub min: f64,
+    pub max: f64,
+    pub n: u64,
+    pub ci95: [f64; 2],
+}
+
+impl From<Summary> for StatsReport {
+    fn from(s: Summary) -> Self {
+        StatsReport {
+            mean: s.mean,
+            std: s.std,
+            rms: s.rms,
+            p95: s.p95,
+            min: s.min,
+            max: s.max,
+            n: s.n,
+            ci95: [s.ci95.0, s.ci95.1],
+        }
+    }
+}
+
+#[derive(Serialize)]
+pub struct CheckReport {
+    pub response: &'static str,
+    pub statistic: &'static str,
+    pub limit: f64,
+    pub unit: &'static str,
+    /// The worst configuration's value.
+    pub value: f64,
+    /// That configuration's label.
+    pub config: String,
+    pub pass: bool,
+}
+
+/// The report of `deltatol analyze`.
+#[derive(Serialize)]
+pub struct AnalyzeReport<'a> {
+    pub source: &'a str,
+    pub factors: &'a [String],
+    pub responses: Vec<&'a str>,
+    pub replicates: usize,
+    pub blocked: bool,
+    pub analysis: ByResponse<&'a Analysis>,
+}
+
+/// A JSON object keyed by response (or CSV column) name, in the given order.
+pub struct ByResponse<T>(pub Vec<(String, T)>);
+
+impl<T: Serialize> Serialize for ByResponse<T> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+impl<'a> RunReport<'a> {
+    /// The report of a run's snapshot; `source` is the preset name or path.
+    pub fn new(snapshot: &'a Snapshot, source: &'a str) -> Self {
+        let study = &snapshot.study;
+        let table = &snapshot.table;
+        let k = study.factors.len();
+        let names = || table.responses.iter().map(|r| r.name().to_string());
+        let factors = study
+            .factors
+            .iter()
+            .map(|f| FactorReport {
+                name: &f.name,
+                parameter: f.param.to_string(),
+                low: f.low,
+                high: f.high,
+                distribution: f.distribution.name(),
+                unit: f.param.unit(),
+            })
+            .collect();
+        let configs = (0..table.configs)
+            .map(|c| ConfigReport {
+                label: treatment_label(c, k),
+                levels: levels(c, k),
+                infeasible: table.infeasible_config(c),
+                stats: ByResponse(
+                    names()
+                        .enumerate()
+                        .map(|(ri, name)| (name, table.summary(c, ri).into()))
+                        .collect(),
+                ),
+            })
+            .collect();
+        let checks = evaluate_checks(snapshot)
+            .into_iter()
+            .map(|c| CheckReport {
+                response: c.response.name(),
+                statistic: c.statistic.name(),
+                limit: c.limit,
+                unit: c.response.unit(),
+                value: c.value,
+                config: c.config,
+                pass: c.pass,
+            })
+            .collect();
+        let mc = &study.monte_carlo;
+        RunReport {
+            preset: &study.name,
+            source,
+            description: &study.description,
+            seed: mc.seed,
+            state: snapshot.state.name(),
+            partial: snapshot.is_partial(),
+            factors,
+            responses: table.responses.iter().map(|r| r.name()).collect(),
+            units: ByResponse(
+                table
+                    .responses
+                    .iter()
+                    .map(|r| (r.name().to_string(), r.unit()))
+                    .collect(),
+            ),
+            monte_carlo: MonteCarloReport {
+                positions: mc.positions,
+                samples: mc.samples,
+                replicates: mc.replicates,
+                common_random_numbers: mc.common_random_numbers,
+            },
+            configs,
+            analysis: ByResponse(names().zip(&snapshot.analysis).collect()),
+            checks,
+            samples: snapshot.samples_done,
+            infeasible: table.infeasible_total(),
+            seconds: snapshot.elapsed.as_secs_f64(),
+            samples_per_second: snapshot.samples_per_second(),
+            threads: snapshot.threads,
+        }
+    }
+}
+
+impl<'a> AnalyzeReport<'a> {
+    /// The report of `analyze` on `datasets` (one per response column) and
+    /// their `analyses`, in the same order.
+    pub fn new(
+        source: &'a str,
+        datasets: &'a [(String, FactorialData)],
+        analyses: &'a [Analysis],
+    ) -> Self {
+        let first = datasets.first().map(|(_, d)| d);
+        AnalyzeReport {
+            source,
+            factors: first.map_or(&[], |d| d.factors.as_slice()),
+            responses: datasets.iter().map(|(n, _)| n.as_str()).collect(),
+            replicates: first.map_or(0, |d| d.y.first().map_or(0, Vec::len)),
+            blocked: first.is_some_and(|d| d.blocked),
+            analysis: ByResponse(
+                datasets
+                    .iter()
+                    .map(|(n, _)| n.clone())
+                    .zip(analyses)
+                    .collect(),
+            ),
+        }
+    }
 }
 
 /// Pretty JSON text with a final newline.
-pub fn to_string(value: &Value) -> String {
-    let mut s = serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".into());
+pub fn to_string(report: &impl Serialize) -> String {
+    // serializing these types cannot fail: every map key is a string
+    let mut s = serde_json::to_string_pretty(report).unwrap_or_else(|_| "null".into());
     s.push('\n');
     s
 }
