@@ -47,11 +47,16 @@ const MAX_ITERATIONS: usize = 50;
 /// 2 to 500 with the built-in patterns).
 const SINGULAR_CONDITION: f64 = 1e5;
 
-/// A fitted calibration of one robot.
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters a method fits at the most.
+pub const MAX_FITTED: usize = 9;
+
+/// A fitted calibration of one robot (no allocation: the Monte Carlo loop
+/// fits one per robot).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitResult {
-    /// Fitted parameter changes, in the units of [`Fitted`] (mm, rad, slope).
-    pub theta: Vec<f64>,
+    /// Fitted parameter changes, in the units of [`Fitted`] (mm, rad, slope);
+    /// the first `params.len()` entries are used.
+    pub theta: [f64; MAX_FITTED],
     /// Root mean square of the probe residuals after the fit, mm.
     pub residual_rms_mm: f64,
     pub converged: bool,
@@ -86,6 +91,7 @@ impl Calibration {
         bed_z_mm: f64,
     ) -> Result<Calibration, CalibrationError> {
         let params = method.parameters();
+        debug_assert!(params.len() <= MAX_FITTED);
         let points = pattern.points(nominal.robot.rail_angle_rad, probe_radius_mm);
         if points.len() < params.len() {
             return Err(CalibrationError::TooFewPoints {
@@ -188,23 +194,23 @@ impl Calibration {
     /// `scratch` holds one value per probe point.
     pub fn fit(&self, readings: &[f64], scratch: &mut [f64]) -> FitResult {
         let p = self.params.len();
-        let mut theta = vec![0.0; p];
+        let mut theta = [0.0; MAX_FITTED];
         let mut result = FitResult {
-            theta: vec![0.0; p],
+            theta,
             residual_rms_mm: f64::NAN,
             converged: false,
             iterations: 0,
         };
         for iteration in 1..=MAX_ITERATIONS {
             result.iterations = iteration;
-            if !self.predicted(&theta, scratch) {
+            if !self.predicted(&theta[..p], scratch) {
                 return result;
             }
             for (s, h) in scratch.iter_mut().zip(readings) {
                 *s = h - *s;
             }
             let mut largest: f64 = 0.0;
-            for (c, t) in theta.iter_mut().enumerate() {
+            for (c, t) in theta[..p].iter_mut().enumerate() {
                 let step: f64 = (0..readings.len())
                     .map(|r| self.pseudo_inverse[(c, r)] * scratch[r])
                     .sum();
@@ -219,7 +225,7 @@ impl Calibration {
                 break;
             }
         }
-        result.residual_rms_mm = self.residual_rms(readings, &theta, scratch);
+        result.residual_rms_mm = self.residual_rms(readings, &theta[..p], scratch);
         result.theta = theta;
         result
     }
@@ -232,7 +238,7 @@ impl Calibration {
         let mut scratch = vec![0.0; n];
         let mut lambda = 1e-3;
         let mut result = FitResult {
-            theta: theta.clone(),
+            theta: [0.0; MAX_FITTED],
             residual_rms_mm: f64::NAN,
             converged: false,
             iterations: 0,
@@ -279,7 +285,7 @@ impl Calibration {
             }
         }
         result.residual_rms_mm = cost;
-        result.theta = theta;
+        result.theta[..p].copy_from_slice(&theta);
         result
     }
 

@@ -58,7 +58,12 @@ fn calibrate(method: Method, real: &Machine) -> (f64, f64, f64, Vec<f64>) {
     assert!(fit.converged, "{fit:?}");
     let belief = cal.believed(&fit.theta);
     let (worst, worst_d) = errors(real, &belief);
-    (fit.residual_rms_mm, worst, worst_d, fit.theta)
+    (
+        fit.residual_rms_mm,
+        worst,
+        worst_d,
+        fit.theta[..cal.params.len()].to_vec(),
+    )
 }
 
 /// Largest |e| and largest dimensional error of `real` commanded by `belief`.
@@ -264,4 +269,38 @@ fn bad_setups_are_refused() {
     assert!(matches!(e, CalibrationError::Singular { .. }), "{e}");
     assert_eq!(Method::Full9.parameters().len(), 9);
     assert!(Method::Tilt8.parameters().contains(&Fitted::TiltY));
+}
+
+/// The cost of one robot's probing and fit: `cargo test --release --lib
+/// fit_cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn fit_cost() {
+    let cal = calibration(Method::Standard6);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let robots: Vec<Machine> = (0..20_000)
+        .map(|_| {
+            let mut real = nominal();
+            for i in 0..3 {
+                real.robot.link_mm[i] += 0.2 * (rng.random::<f64>() - 0.5);
+                real.robot.rail_radius_mm[i] += 0.4 * (rng.random::<f64>() - 0.5);
+            }
+            real
+        })
+        .collect();
+    let mut h = vec![0.0; cal.points.len()];
+    let mut scratch = vec![0.0; h.len()];
+    let start = std::time::Instant::now();
+    let mut iterations = 0;
+    for real in &robots {
+        cal.readings(real, &mut h);
+        let fit = cal.fit(&h, &mut scratch);
+        iterations += fit.iterations;
+    }
+    let each = start.elapsed().as_secs_f64() / robots.len() as f64;
+    eprintln!(
+        "probe + fit: {:.2} µs per robot, {:.1} chord iterations",
+        each * 1e6,
+        iterations as f64 / robots.len() as f64
+    );
 }
