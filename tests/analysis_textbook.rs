@@ -1,7 +1,9 @@
 //! Textbook examples (Montgomery, Design and Analysis of Experiments) run
 //! through the public analysis API, asserted to the printed digits.
 
-use deltatol::analysis::{Analysis, AnalysisOptions, FactorialData, analyze, parse_csv};
+use deltatol::analysis::{
+    Analysis, AnalysisOptions, FactorialData, ParetoKind, analyze, parse_csv,
+};
 
 fn names(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
@@ -130,7 +132,7 @@ fn example_6_1_plasma_etch() {
         "Linear",
     );
 
-    assert_eq!(a.pareto.kind, "standardized");
+    assert_eq!(a.pareto.kind, ParetoKind::Standardized);
     close(a.pareto.reference.unwrap(), 2.306, 0.0005, "t(0.975, 8)");
     let sig: Vec<&str> = a
         .pareto
@@ -209,7 +211,7 @@ fn example_6_2_filtration_rate_lenth() {
     // With the 3- and 4-way interactions pooled there is an error term: the
     // Pareto shows standardized effects of the ten model terms against
     // t(0.975, 5), and its verdict is the one of the p values.
-    assert_eq!(a.pareto.kind, "standardized");
+    assert_eq!(a.pareto.kind, ParetoKind::Standardized);
     close(a.pareto.reference.unwrap(), 2.5706, 1e-4, "t(0.975, 5)");
     assert_eq!(a.pareto.bars.len(), 10);
     for b in &a.pareto.bars {
@@ -228,7 +230,7 @@ fn example_6_2_filtration_rate_lenth() {
     )
     .unwrap();
     assert_eq!(full.error_term, "none");
-    assert_eq!(full.pareto.kind, "effect");
+    assert_eq!(full.pareto.kind, ParetoKind::Effect);
     assert_eq!(full.pareto.reference, full.lenth_me);
     let sig: Vec<&str> = full
         .pareto

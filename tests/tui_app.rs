@@ -2,13 +2,15 @@
 //! threads): inline validation, stale results and restarts, re-analysis
 //! requests, choosing and exporting, overwrite and quit confirmations.
 
+mod support;
+
 use crossterm::event::KeyCode;
 use deltatol::study::Statistic;
 use deltatol::tui::app::{App, Command, Mode, Pane, RunStatus};
 use deltatol::tui::event::{Event, WriteKind};
 use deltatol::tui::runtime::write_file;
 use deltatol::tui::setup_fields::Field;
-use deltatol::tui::testing::{app_with_results, chars, ctrl, key, snapshot, snapshot_event, study};
+use support::tui::{app_with_results, chars, ctrl, key, snapshot, snapshot_event, study};
 
 fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
     events.into_iter().flat_map(|e| app.update(e)).collect()
@@ -21,9 +23,9 @@ fn goto(app: &mut App, field: Field) {
         .enumerate()
         .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
         .expect("field on screen");
-    app.focus = Pane::Setup;
-    app.setup_row = row;
-    app.setup_col = col;
+    app.view.focus = Pane::Setup;
+    app.view.setup.row = row;
+    app.view.setup.col = col;
     assert_eq!(app.setup_field(), Some(field));
 }
 
@@ -64,11 +66,11 @@ fn perform_writes(app: &mut App, commands: Vec<Command>) -> usize {
 #[test]
 fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
     let mut app = App::new(study(3), "fixture", true);
-    let before = app.study.clone();
+    let before = app.session.study.clone();
 
     let cmds = edit(&mut app, Field::Positions, "0");
     assert!(cmds.is_empty());
-    assert_eq!(app.study, before, "old value kept");
+    assert_eq!(app.session.study, before, "old value kept");
     match &app.mode {
         Mode::Edit { error: Some(e), .. } => {
             assert!(e.contains("monte_carlo.positions"), "{e}");
@@ -96,24 +98,24 @@ fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
         "{:?}",
         app.mode
     );
-    assert_eq!(app.study, before);
-    assert!(!app.unsaved());
+    assert_eq!(app.session.study, before);
+    assert!(!app.session.unsaved());
 
     // A valid value is taken.
     feed(&mut app, vec![key(KeyCode::Esc)]);
     edit(&mut app, Field::Positions, "25");
     assert_eq!(app.mode, Mode::Normal);
-    assert_eq!(app.study.monte_carlo.positions, 25);
-    assert!(app.unsaved());
+    assert_eq!(app.session.study.monte_carlo.positions, 25);
+    assert!(app.session.unsaved());
 }
 
 #[test]
 fn editing_while_running_marks_stale_and_restarts() {
     let mut app = app_with_results(study(3), 1, 4);
-    assert_eq!(app.run, RunStatus::Running);
-    assert!(!app.stale());
+    assert_eq!(app.session.run, RunStatus::Running);
+    assert!(!app.session.stale());
     let cmds = edit(&mut app, Field::Samples, "30");
-    assert!(app.stale(), "results came from other settings");
+    assert!(app.session.stale(), "results came from other settings");
     assert!(matches!(cmds.first(), Some(Command::CancelRun)), "{cmds:?}");
     match cmds.get(1) {
         Some(Command::StartRun { generation, study }) => {
@@ -125,25 +127,25 @@ fn editing_while_running_marks_stale_and_restarts() {
     // A late snapshot of the old run is ignored.
     let old = snapshot(&study(3), 200, 2, 4);
     app.update(snapshot_event(1, old));
-    assert_eq!(app.results.as_ref().unwrap().snapshot.round, 1);
-    assert_eq!(app.results_generation, 1);
+    assert_eq!(app.session.results.as_ref().unwrap().snapshot.round, 1);
+    assert_eq!(app.session.results_generation, 1);
     // The new run's snapshot is taken and is not stale.
-    let new = snapshot(&app.study.clone(), 200, 1, 4);
+    let new = snapshot(&app.session.study.clone(), 200, 1, 4);
     app.update(snapshot_event(2, new));
-    assert!(!app.stale());
+    assert!(!app.session.stale());
 
     // Editing when idle only marks stale.
     let mut idle = app_with_results(study(3), 4, 4);
-    assert_eq!(idle.run, RunStatus::Finished);
+    assert_eq!(idle.session.run, RunStatus::Finished);
     let cmds = edit(&mut idle, Field::Seed, "7");
     assert!(cmds.is_empty(), "{cmds:?}");
-    assert!(idle.stale());
+    assert!(idle.session.stale());
 }
 
 #[test]
 fn s_requests_a_reanalysis_off_the_ui_thread() {
     let mut app = app_with_results(study(3), 4, 4);
-    assert_eq!(app.statistic, Statistic::Std);
+    assert_eq!(app.session.statistic, Statistic::Std);
     let cmds = feed(&mut app, vec![key(KeyCode::Char('s'))]);
     let (generation, round, table, st) = match cmds.as_slice() {
         [
@@ -157,7 +159,8 @@ fn s_requests_a_reanalysis_off_the_ui_thread() {
         ] => {
             assert_eq!(
                 **study,
-                app.results
+                app.session
+                    .results
                     .as_ref()
                     .unwrap()
                     .snapshot
@@ -171,22 +174,22 @@ fn s_requests_a_reanalysis_off_the_ui_thread() {
     };
     assert_eq!(st, Statistic::Mean);
     // Until it is back the old analysis is shown, marked pending.
-    let (a, pending) = app.analysis().unwrap();
+    let (a, pending) = app.session.analysis().unwrap();
     assert!(pending);
     assert_eq!(a[0].statistic, "std");
-    let result = Ok(deltatol::tui::testing::analysis_of(&study(3), &table, st));
+    let result = Ok(support::tui::analysis_of(&study(3), &table, st));
     app.update(Event::Analysis {
         generation,
         round,
         statistic: st,
         result,
     });
-    let (a, pending) = app.analysis().unwrap();
+    let (a, pending) = app.session.analysis().unwrap();
     assert!(!pending);
     assert_eq!(a[0].statistic, "mean");
     // Back to std after a full cycle: the snapshot's own analysis, no request.
     let cmds = feed(&mut app, chars("sss"));
-    assert_eq!(app.statistic, Statistic::Std);
+    assert_eq!(app.session.statistic, Statistic::Std);
     assert_eq!(
         cmds.iter()
             .filter(|c| matches!(c, Command::Analyze { .. }))
@@ -200,14 +203,14 @@ fn s_requests_a_reanalysis_off_the_ui_thread() {
 fn choose_then_export_writes_the_configuration_study() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = app_with_results(study(3), 4, 4);
-    app.focus = Pane::Configs;
+    app.view.focus = Pane::Configs;
     feed(
         &mut app,
         vec![key(KeyCode::Down), key(KeyCode::Down), key(KeyCode::Down)],
     );
-    assert_eq!(app.selected_config(), Some(3));
+    assert_eq!(app.view.configs.selected(), Some(3));
     feed(&mut app, chars("c"));
-    assert_eq!(app.chosen, Some(3));
+    assert_eq!(app.view.configs.chosen, Some(3));
     feed(&mut app, chars("e"));
     match &app.mode {
         Mode::Prompt { kind, buffer } => {
@@ -280,8 +283,8 @@ fn overwrite_is_refused_without_confirmation() {
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
     // A snapshot arriving meanwhile does not hide the question.
     app.update(snapshot_event(
-        app.generation,
-        snapshot(&app.study.clone(), 10, 1, 1),
+        app.session.generation,
+        snapshot(&app.session.study.clone(), 10, 1, 1),
     ));
     assert_eq!(app.mode, Mode::ConfirmOverwrite);
     assert!(app.question().is_some());
@@ -290,7 +293,7 @@ fn overwrite_is_refused_without_confirmation() {
     assert!(cmds.is_empty());
     assert_eq!(app.mode, Mode::Normal);
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
-    assert!(app.unsaved());
+    assert!(app.session.unsaved());
     // y: written, and the edits count as saved.
     write(&mut app);
     assert_eq!(app.mode, Mode::ConfirmOverwrite);
@@ -300,9 +303,9 @@ fn overwrite_is_refused_without_confirmation() {
     assert_ne!(text, "old");
     assert_eq!(
         deltatol::preset::load(path.to_str().unwrap()).unwrap(),
-        app.study
+        app.session.study
     );
-    assert!(!app.unsaved());
+    assert!(!app.session.unsaved());
 }
 
 #[test]
@@ -334,14 +337,14 @@ fn encoder_becomes_a_factor_and_factors_can_be_deleted() {
     let mut app = App::new(study(2), "fixture", true);
     goto(&mut app, Field::EncoderSlider);
     feed(&mut app, chars("a"));
-    assert_eq!(app.study.factors.len(), 3);
-    let f = &app.study.factors[2];
+    assert_eq!(app.session.study.factors.len(), 3);
+    let f = &app.session.study.factors[2];
     assert_eq!(f.param.to_string(), "slider_encoder");
     assert_eq!((f.low, f.high), (0.01, 0.02));
     assert_eq!(app.setup_field(), Some(Field::FactorName(2)));
     feed(&mut app, chars("d"));
-    assert_eq!(app.study.factors.len(), 2);
-    assert_eq!(app.study, study(2));
+    assert_eq!(app.session.study.factors.len(), 2);
+    assert_eq!(app.session.study, study(2));
     // d elsewhere explains itself.
     goto(&mut app, Field::Seed);
     feed(&mut app, chars("d"));
@@ -353,33 +356,33 @@ fn choices_cycle_on_enter() {
     let mut app = App::new(study(1), "fixture", true);
     goto(&mut app, Field::FactorDist(0));
     feed(&mut app, vec![key(KeyCode::Enter)]);
-    assert_eq!(app.study.factors[0].distribution.name(), "normal");
+    assert_eq!(app.session.study.factors[0].distribution.name(), "normal");
     goto(&mut app, Field::CommonRandomNumbers);
     feed(&mut app, vec![key(KeyCode::Enter)]);
-    assert!(!app.study.monte_carlo.common_random_numbers);
+    assert!(!app.session.study.monte_carlo.common_random_numbers);
 }
 
 #[test]
 fn responses_sort_and_cancel() {
     let mut app = app_with_results(study(3), 1, 4);
-    assert_eq!(app.response.name(), "et");
+    assert_eq!(app.view.response.name(), "et");
     feed(&mut app, chars("]"));
-    assert_eq!(app.response.name(), "roll");
+    assert_eq!(app.view.response.name(), "roll");
     feed(&mut app, chars("1"));
-    assert_eq!(app.response.name(), "ex");
+    assert_eq!(app.view.response.name(), "ex");
     feed(&mut app, chars("4"));
     // Sorting by value: the largest std is abc (all factors high).
     feed(&mut app, chars("oo"));
-    assert_eq!(app.config_order.first(), Some(&7));
+    assert_eq!(app.view.configs.order.first(), Some(&7));
     let cmds = feed(&mut app, chars("x"));
     assert!(matches!(cmds.as_slice(), [Command::CancelRun]));
-    assert_eq!(app.run, RunStatus::Cancelling);
+    assert_eq!(app.session.run, RunStatus::Cancelling);
 }
 
 #[test]
 fn the_digest_matches_the_table_and_the_checks() {
     let app = app_with_results(study(3), 4, 4);
-    let r = app.results.as_ref().unwrap();
+    let r = app.session.results.as_ref().unwrap();
     let et = r
         .snapshot
         .table
@@ -416,8 +419,8 @@ fn a_stale_export_writes_the_settings_the_results_came_from() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = app_with_results(study(2), 4, 4);
     edit(&mut app, Field::Seed, "77");
-    assert!(app.stale());
-    app.focus = Pane::Configs;
+    assert!(app.session.stale());
+    app.view.focus = Pane::Configs;
     let path = dir.path().join("x.toml");
     let mut ev = vec![key(KeyCode::Down)];
     ev.extend(chars("ce"));

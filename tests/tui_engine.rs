@@ -3,6 +3,8 @@
 //! with `mc::engine::run`, reproduces the statistics the explorer showed for
 //! that configuration. Also the main loop on a `TestBackend`.
 
+mod support;
+
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
@@ -13,9 +15,9 @@ use deltatol::tui::app::{App, Mode, Pane, RunStatus};
 use deltatol::tui::event::Event;
 use deltatol::tui::runtime::Runtime;
 use deltatol::tui::setup_fields::Field;
-use deltatol::tui::testing::{buffer_text, chars, ctrl, key, study};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use support::tui::{buffer_text, chars, ctrl, key, study};
 
 fn small_study() -> deltatol::study::Study {
     let mut s = study(3);
@@ -38,9 +40,9 @@ fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&A
     let deadline = Instant::now() + Duration::from_secs(60);
     while !done(app) {
         assert!(
-            app.run != RunStatus::Failed,
+            app.session.run != RunStatus::Failed,
             "run failed: {:?}",
-            app.run_error
+            app.session.run_error
         );
         let left = deadline.saturating_duration_since(Instant::now());
         let e = rx
@@ -68,27 +70,33 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
         .iter()
         .position(|r| r.cells.contains(&Field::Seed))
         .unwrap();
-    app.setup_row = row;
+    app.view.setup.row = row;
     let mut ev = vec![key(KeyCode::Enter), ctrl('u')];
     ev.extend(chars("42"));
     ev.push(key(KeyCode::Enter));
     ev.extend(chars("r"));
     press(&mut app, &mut rt, ev);
-    assert_eq!(app.study.monte_carlo.seed, 42);
-    assert_eq!(app.run, RunStatus::Running);
-    until(&mut app, &mut rt, &rx, |a| a.run == RunStatus::Finished);
-    assert!(app.run_error.is_none(), "{:?}", app.run_error);
-    let res = app.results.clone().unwrap();
-    assert!(!app.stale());
+    assert_eq!(app.session.study.monte_carlo.seed, 42);
+    assert_eq!(app.session.run, RunStatus::Running);
+    until(&mut app, &mut rt, &rx, |a| {
+        a.session.run == RunStatus::Finished
+    });
+    assert!(
+        app.session.run_error.is_none(),
+        "{:?}",
+        app.session.run_error
+    );
+    let res = app.session.results.clone().unwrap();
+    assert!(!app.session.stale());
     assert!(
         !res.snapshot.analysis.is_empty(),
         "the engine attaches the analysis"
     );
 
     // Choose configuration 5 (ac) and export it.
-    app.focus = Pane::Configs;
+    app.view.focus = Pane::Configs;
     press(&mut app, &mut rt, vec![key(KeyCode::Down); 5]);
-    let chosen = app.selected_config().unwrap();
+    let chosen = app.view.configs.selected().unwrap();
     assert_eq!(chosen, 5);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ac.toml");
@@ -122,9 +130,9 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
     // `s` re-analyses off the UI thread and the result comes back.
     press(&mut app, &mut rt, chars("s"));
     until(&mut app, &mut rt, &rx, |a| {
-        a.analysis().is_some_and(|(_, p)| !p)
+        a.session.analysis().is_some_and(|(_, p)| !p)
     });
-    assert_eq!(app.analysis().unwrap().0[0].statistic, "mean");
+    assert_eq!(app.session.analysis().unwrap().0[0].statistic, "mean");
 }
 
 #[test]
@@ -142,10 +150,10 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     s.monte_carlo.positions = 2000;
     let mut app = App::new(s, "fixture", true);
     press(&mut app, &mut rt, chars("r"));
-    until(&mut app, &mut rt, &rx, |a| a.results.is_some());
-    assert_eq!(app.generation, 1);
+    until(&mut app, &mut rt, &rx, |a| a.session.results.is_some());
+    assert_eq!(app.session.generation, 1);
     // Edit the positions while running: generation 2.
-    app.setup_row = app
+    app.view.setup.row = app
         .setup_rows()
         .iter()
         .position(|r| r.cells.contains(&Field::Positions))
@@ -154,14 +162,20 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     ev.extend(chars("16"));
     ev.push(key(KeyCode::Enter));
     press(&mut app, &mut rt, ev);
-    assert_eq!(app.generation, 2);
-    assert!(app.stale());
+    assert_eq!(app.session.generation, 2);
+    assert!(app.session.stale());
     until(&mut app, &mut rt, &rx, |a| {
-        a.run == RunStatus::Finished && a.results_generation == 2
+        a.session.run == RunStatus::Finished && a.session.results_generation == 2
     });
-    assert!(!app.stale());
+    assert!(!app.session.stale());
     assert_eq!(
-        app.results.unwrap().snapshot.study.monte_carlo.positions,
+        app.session
+            .results
+            .unwrap()
+            .snapshot
+            .study
+            .monte_carlo
+            .positions,
         16
     );
 }

@@ -3,17 +3,18 @@
 //! notice; the colour rules (16 named colours, none with no_color); and an
 //! ignored timing test of one frame with 2^10 configurations.
 
+mod support;
+
 use crossterm::event::KeyCode;
 use deltatol::tui::app::{App, Pane};
-use deltatol::tui::testing::{app_with_results, buffer_text, chars, key, study};
-use deltatol::tui::ui;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
+use support::tui::{app_with_results, buffer_text, chars, key, study};
 
 fn terminal(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| ui::draw(f, app)).unwrap();
+    t.draw(|f| deltatol::tui::draw(f, app)).unwrap();
     t
 }
 
@@ -24,7 +25,7 @@ fn screen(app: &App, w: u16, h: u16) -> String {
 fn results_app() -> App {
     let mut app = app_with_results(study(4), 2, 4);
     // Choose configuration `a` and put the cursor on `b`.
-    app.focus = Pane::Configs;
+    app.view.focus = Pane::Configs;
     for e in [key(KeyCode::Down)]
         .into_iter()
         .chain(chars("c"))
@@ -63,7 +64,7 @@ fn results_80x24_effects_and_interactions() {
     let mut app = results_app();
     app.update(key(KeyCode::BackTab)); // Configs → Histogram
     app.update(key(KeyCode::BackTab)); // → Effects
-    assert_eq!(app.focus, Pane::Effects);
+    assert_eq!(app.view.focus, Pane::Effects);
     let s = screen(&app, 80, 24);
     assert!(s.contains("Main effects: et std, um"), "{s}");
     assert!(s.contains("factor"), "{s}");
@@ -107,12 +108,12 @@ fn results_120x40_all_panes() {
 #[test]
 fn stale_and_editing_120x40() {
     let mut app = results_app();
-    app.focus = Pane::Setup;
+    app.view.focus = Pane::Setup;
     // Positions row: edit to an invalid value.
     let rows = app.setup_rows();
-    app.setup_row = rows.iter().position(|r| r.label == "positions").unwrap();
-    app.setup_col = 0;
-    for e in [key(KeyCode::Enter), deltatol::tui::testing::ctrl('u')]
+    app.view.setup.row = rows.iter().position(|r| r.label == "positions").unwrap();
+    app.view.setup.col = 0;
+    for e in [key(KeyCode::Enter), support::tui::ctrl('u')]
         .into_iter()
         .chain(chars("0"))
         .chain([key(KeyCode::Enter)])
@@ -125,13 +126,13 @@ fn stale_and_editing_120x40() {
     insta::assert_snapshot!("invalid_edit_120x40", s);
     for e in [key(KeyCode::Esc), key(KeyCode::Down)]
         .into_iter()
-        .chain([key(KeyCode::Enter), deltatol::tui::testing::ctrl('u')])
+        .chain([key(KeyCode::Enter), support::tui::ctrl('u')])
         .chain(chars("40"))
         .chain([key(KeyCode::Enter)])
     {
         app.update(e);
     }
-    assert_eq!(app.study.monte_carlo.samples, 40);
+    assert_eq!(app.session.study.monte_carlo.samples, 40);
     let s = screen(&app, 120, 40);
     assert!(s.contains("stale"), "{s}");
     insta::assert_snapshot!("stale_120x40", s);
@@ -202,12 +203,12 @@ fn only_named_colours_and_none_without_colour() {
 #[ignore]
 fn frame_time_with_1024_configurations() {
     let mut app = app_with_results(study(10), 2, 4);
-    assert_eq!(app.config_order.len(), 1024);
-    app.focus = Pane::Configs;
+    assert_eq!(app.view.configs.order.len(), 1024);
+    app.view.focus = Pane::Configs;
     app.update(key(KeyCode::Char('o'))); // sorted by value
     app.update(key(KeyCode::End));
     let mut t = Terminal::new(TestBackend::new(120, 40)).unwrap();
-    t.draw(|f| ui::draw(f, &app)).unwrap();
+    t.draw(|f| deltatol::tui::draw(f, &app)).unwrap();
     let n = 200;
     let start = std::time::Instant::now();
     for i in 0..n {
@@ -217,7 +218,7 @@ fn frame_time_with_1024_configurations() {
         } else {
             KeyCode::Down
         }));
-        t.draw(|f| ui::draw(f, &app)).unwrap();
+        t.draw(|f| deltatol::tui::draw(f, &app)).unwrap();
     }
     let per_frame = start.elapsed() / n;
     println!("one 120x40 frame with 1024 configurations: {per_frame:?}");

@@ -112,12 +112,20 @@ pub struct AnovaRow {
 /// What the Pareto chart draws.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Pareto {
-    /// `standardized` (|t| against t(1 − α/2, error df)) when the design has
-    /// pure error, `effect` (|effect| against Lenth's ME) when unreplicated.
-    pub kind: String,
+    pub kind: ParetoKind,
     pub reference: Option<f64>,
     /// Largest first.
     pub bars: Vec<ParetoBar>,
+}
+
+/// What the bars of a Pareto chart are (`standardized` or `effect` in JSON).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ParetoKind {
+    /// |t| against t(1 − α/2, error df): the design has pure error.
+    Standardized,
+    /// |effect| against Lenth's ME: unreplicated.
+    Effect,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -374,7 +382,7 @@ mod tests {
         assert!(a.effects.iter().all(|e| e.se.is_none() && e.p.is_none()));
         assert!(row(&a, "Error").is_none());
         assert!(row(&a, "Model").unwrap().f.is_none());
-        assert_eq!(a.pareto.kind, "effect");
+        assert_eq!(a.pareto.kind, ParetoKind::Effect);
         // m = 3 effects: Lenth works with df 1.
         assert!(a.lenth_me.is_some());
     }
@@ -408,7 +416,7 @@ mod tests {
         let a = analyze(&data, &opts(3)).unwrap();
         assert_finite(&a);
         assert_eq!(a.error_term, "pure error (2 replicates)");
-        assert_eq!(a.pareto.kind, "effect");
+        assert_eq!(a.pareto.kind, ParetoKind::Effect);
         assert_eq!(a.pareto.reference, a.lenth_me);
         assert!(a.effects.iter().all(|e| e.se == Some(0.0) && e.t.is_none()));
         assert!(row(&a, "Model").unwrap().f.is_none());

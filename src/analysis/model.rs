@@ -3,7 +3,7 @@
 //! hierarchical reduced model with its fitted values and residuals.
 
 use super::effects::{Decomposition, synthesize_in_place};
-use super::{Effect, FactorialData, Pareto, ParetoBar, ReducedModel};
+use super::{Effect, FactorialData, Pareto, ParetoBar, ParetoKind, ReducedModel};
 
 /// The Pareto chart and, per mask (index 0 unused), whether the bar is
 /// significant. `effects[mask − 1]` is term `mask`.
@@ -29,11 +29,11 @@ pub fn pareto(
         && effects.iter().filter(|e| !e.pooled).all(|e| e.t.is_some());
     let (kind, reference) = if standardized {
         (
-            "standardized",
+            ParetoKind::Standardized,
             super::lenth::t_quantile(1.0 - alpha / 2.0, f64::from(error_df)),
         )
     } else {
-        ("effect", lenth_me)
+        (ParetoKind::Effect, lenth_me)
     };
     let mut significant = vec![false; effects.len() + 1];
     let mut bars: Vec<ParetoBar> = effects
@@ -59,7 +59,7 @@ pub fn pareto(
     bars.sort_by(|a, b| b.value.total_cmp(&a.value));
     (
         Pareto {
-            kind: kind.into(),
+            kind,
             reference,
             bars,
         },

@@ -4,6 +4,7 @@
 
 pub mod csv;
 pub mod json;
+pub mod number;
 pub mod text;
 
 use crate::design::treatment_label;

@@ -5,37 +5,19 @@
 use std::fmt::Write;
 
 use crate::analysis::Analysis;
+use crate::analysis::ParetoKind;
 use crate::design::treatment_label;
 use crate::mc::Snapshot;
+use crate::report::number::p_value;
 use crate::report::{CheckResult, evaluate_checks};
+
+pub use super::number::sig;
 
 /// Bars shown per Pareto chart; the rest are summarised in one line.
 const PARETO_BARS: usize = 15;
 const BAR_WIDTH: usize = 36;
-
-/// A number with about four significant digits.
-pub fn sig(x: f64) -> String {
-    if !x.is_finite() {
-        return "—".into();
-    }
-    let a = x.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e6).contains(&a) {
-        format!("{x:.3e}")
-    } else {
-        let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
-        format!("{x:.decimals$}")
-    }
-}
-
-fn p_text(p: Option<f64>) -> String {
-    match p {
-        Some(p) if p < 0.0001 => "<0.0001".into(),
-        Some(p) => format!("{p:.4}"),
-        None => "—".into(),
-    }
-}
+/// Decimals of p values.
+const P_DECIMALS: usize = 4;
 
 fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), sig)
@@ -47,13 +29,12 @@ pub fn pareto(a: &Analysis, out: &mut String) {
     if p.bars.is_empty() {
         return;
     }
-    let what = if p.kind == "standardized" {
-        "|t| (standardized effect)"
-    } else {
-        "|effect|"
+    let what = match p.kind {
+        ParetoKind::Standardized => "|t| (standardized effect)",
+        ParetoKind::Effect => "|effect|",
     };
-    let reference = match (p.kind.as_str(), p.reference) {
-        ("standardized", Some(r)) => format!("reference t = {}", sig(r)),
+    let reference = match (p.kind, p.reference) {
+        (ParetoKind::Standardized, Some(r)) => format!("reference t = {}", sig(r)),
         (_, Some(r)) => format!("reference Lenth ME = {}", sig(r)),
         _ => "no reference line".into(),
     };
@@ -132,7 +113,7 @@ pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
                 sig(m.low_mean),
                 sig(m.high_mean),
                 sig(m.effect),
-                p_text(m.p)
+                p_value(m.p, P_DECIMALS)
             );
         }
     }
@@ -169,7 +150,7 @@ pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
             sig(row.ss),
             opt(row.ms),
             opt(row.f),
-            p_text(row.p)
+            p_value(row.p, P_DECIMALS)
         );
     }
     if hidden > 0 {
@@ -292,19 +273,4 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
     }
     checks_section(&evaluate_checks(snapshot), &mut out);
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::sig;
-
-    #[test]
-    fn four_significant_digits() {
-        assert_eq!(sig(12.34567), "12.35");
-        assert_eq!(sig(0.012345), "0.01235");
-        assert_eq!(sig(1234.5), "1234");
-        assert_eq!(sig(-3.0), "-3.000");
-        assert_eq!(sig(1.5e-5), "1.500e-5");
-        assert_eq!(sig(f64::NAN), "—");
-    }
 }

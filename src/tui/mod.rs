@@ -2,22 +2,31 @@
 //! Pareto, effects, histogram and configuration panes, choose a
 //! configuration and export it.
 //!
-//! [`app`] holds the state and the pure `update`; [`event`] the event
-//! channel and the input thread; [`runtime`] carries out commands (engine,
-//! re-analysis, file writes); [`digest`] precomputes per-snapshot display
-//! statistics off the UI thread; [`ui`] draws; [`terminal`] restores the
-//! terminal. The main loop ([`run_loop`]) is generic over ratatui's
-//! `Backend`, so tests drive it with `TestBackend`.
+//! [`app`] holds the state and the pure `update`: a session (study, runs,
+//! results), the per-pane view state and the modal state; keys reach it
+//! through one keymap, which also makes the help overlay and the README's
+//! key table.
+//!
+//! [`event`] is the event channel and the input thread; [`runtime`]
+//! carries out commands (engine, re-analysis, file writes); [`digest`]
+//! precomputes per-snapshot display statistics off the UI thread; the
+//! drawing ([`draw`]) reads the app and changes nothing. The main loop
+//! ([`run_loop`]) is generic over ratatui's `Backend`, so tests drive it
+//! with `TestBackend`.
 
 pub mod app;
 pub mod digest;
 pub mod event;
+mod export;
+mod keymap;
 pub mod runtime;
+mod session;
 pub mod setup_fields;
-pub mod terminal;
-#[doc(hidden)]
-pub mod testing;
-pub mod ui;
+mod terminal;
+mod ui;
+mod view;
+
+pub use ui::draw;
 
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -34,6 +43,7 @@ use event::Event;
 /// At most this many redraws per second.
 const MAX_FPS: u64 = 20;
 
+/// How `deltatol tui` starts the explorer.
 pub struct TuiOptions {
     /// No colours at all (also when the `NO_COLOR` variable is non-empty).
     pub no_color: bool,

@@ -1,85 +1,96 @@
 //! The configurations pane: the 2^k configurations (treatment label, coded
 //! levels, the selected statistic of the selected response, pass/fail
 //! against the study's checks) in the chosen sort order, the cursor and the
-//! chosen configuration. Only the visible rows are formatted, so a frame
-//! costs the same for 2^3 and 2^12 configurations.
+//! chosen configuration.
+//!
+//! The table pages by whole screens and holds only the visible rows, so a
+//! frame costs the same for 2^3 and 2^12 configurations.
 
 use ratatui::Frame;
-use ratatui::layout::Rect;
-use ratatui::style::Style;
-use ratatui::text::{Line, Span};
-use ratatui::widgets::Paragraph;
+use ratatui::layout::{Constraint, Rect};
+use ratatui::text::Line;
+use ratatui::widgets::{Cell, Row, Table, TableState};
 
-use super::{Theme, notice, num, pad, pane_block, rpad};
+use super::{Theme, notice, pane_block};
 use crate::design::treatment_label;
+use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
+use crate::tui::keymap::{Action, normal_key};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let n = app.config_order.len();
-    let title = format!("Configurations: {n}, sort {}", app.sort.name());
+    let view = &app.view.configs;
+    let n = view.order.len();
+    let title = format!("Configurations: {n}, sort {}", view.sort.name());
     let block = pane_block(title, Pane::Configs, app, theme);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
         return;
     }
-    let Some(res) = &app.results else {
-        return notice(frame, inner, "no configurations yet: press r to run", theme);
+    let Some(res) = &app.session.results else {
+        let text = format!(
+            "no configurations yet: press {} to run",
+            normal_key(Action::Run)
+        );
+        return notice(frame, inner, &text, theme);
     };
     let k = res.snapshot.study.factors.len();
-    let w = inner.width as usize;
-    let label_w = k.clamp(5, 12);
-    let levels_w = k.clamp(6, 12);
-    let value_title = format!(
-        "{}({}) {}",
-        app.statistic,
-        app.response,
-        app.response.unit()
-    );
-    let value_w = value_title.chars().count().max(10);
-    let header = format!(
-        "  {} {} {} check",
-        pad("label", label_w),
-        pad("levels", levels_w),
-        rpad(&value_title, value_w),
-    );
-    let mut lines = vec![Line::styled(pad(&header, w), theme.header())];
+    let response = app.view.response;
+    let value_title = format!("{}({response}) {}", app.session.statistic, response.unit());
+    let widths = [
+        // the chosen mark
+        Constraint::Length(1),
+        Constraint::Length(k.clamp(5, 12) as u16),
+        Constraint::Length(k.clamp(6, 12) as u16),
+        Constraint::Length(value_title.chars().count().max(10) as u16),
+        Constraint::Length(5),
+    ];
+    let header = Row::new([
+        Cell::from(""),
+        Cell::from("label"),
+        Cell::from("levels"),
+        Cell::from(Line::from(value_title).right_aligned()),
+        Cell::from("check"),
+    ])
+    .style(theme.header());
     let rows = (inner.height as usize).saturating_sub(1);
-    if rows == 0 {
-        frame.render_widget(Paragraph::new(lines), inner);
-        return;
-    }
-    let offset = (app.config_cursor / rows) * rows;
+    // whole pages: the first row of the cursor's page
+    let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
     let has_checks = !res.snapshot.study.checks.is_empty();
-    for (pos, &c) in app.config_order.iter().enumerate().skip(offset).take(rows) {
-        let chosen = app.chosen == Some(c);
-        let mark = if chosen { "✓ " } else { "  " };
-        let levels: String = (0..k)
-            .map(|j| if c >> j & 1 == 1 { '+' } else { '-' })
-            .collect();
-        let text = format!(
-            "{mark}{} {} {} ",
-            pad(&treatment_label(c, k), label_w),
-            pad(&levels, levels_w),
-            rpad(&num(app.config_value(c)), value_w),
-        );
-        let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
-            Some(true) => ("pass", theme.ok()),
-            Some(false) => ("FAIL", theme.error()),
-            None if has_checks => ("…", theme.dim()),
-            None => ("—", theme.dim()),
-        };
-        let base = if pos == app.config_cursor {
-            theme.selected()
-        } else if chosen {
-            theme.title()
-        } else {
-            Style::default()
-        };
-        lines.push(Line::from(vec![
-            Span::styled(text, base),
-            Span::styled(check, base.patch(check_style)),
-        ]));
-    }
-    frame.render_widget(Paragraph::new(lines), inner);
+    let body = view
+        .order
+        .iter()
+        .enumerate()
+        .skip(offset)
+        .take(rows)
+        .map(|(pos, &c)| {
+            let chosen = view.chosen == Some(c);
+            let levels: String = (0..k)
+                .map(|j| if c >> j & 1 == 1 { '+' } else { '-' })
+                .collect();
+            let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
+                Some(true) => ("pass", theme.ok()),
+                Some(false) => ("FAIL", theme.error()),
+                None if has_checks => ("…", theme.dim()),
+                None => ("—", theme.dim()),
+            };
+            let row = Row::new([
+                Cell::from(if chosen { "✓" } else { "" }),
+                Cell::from(treatment_label(c, k)),
+                Cell::from(levels),
+                Cell::from(Line::from(sig(app.config_value(c))).right_aligned()),
+                Cell::from(check).style(check_style),
+            ]);
+            // the cursor's highlight alone on the cursor's row
+            if chosen && pos != view.cursor {
+                row.style(theme.title())
+            } else {
+                row
+            }
+        });
+    let table = Table::new(body, widths)
+        .header(header)
+        .row_highlight_style(theme.selected());
+    let mut state = TableState::default().with_selected(view.cursor.checked_sub(offset));
+    frame.render_stateful_widget(table, inner, &mut state);
 }

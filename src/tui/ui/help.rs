@@ -1,40 +1,21 @@
-//! The `?` overlay: every key of the explorer. [`KEYS`] is the one list
-//! (the README's key table is copied from it).
+//! The help overlay: one line per row of the keymap, the keys and what
+//! they do, in the keymap's order (the README's key table is made from the
+//! same rows).
 
 use ratatui::Frame;
-use ratatui::layout::Rect;
+use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
-use ratatui::widgets::{Block, Borders, Clear, Paragraph};
+use ratatui::widgets::{Block, Borders, Clear, Row, Table};
 
-use super::{Theme, pad};
+use super::{Theme, cut};
+use crate::tui::keymap::KEYMAP;
 
-pub const KEYS: &[(&str, &str)] = &[
-    ("q / Ctrl-C", "quit (asks y/n when there are unsaved edits)"),
-    ("?", "this help (Esc or ? closes it)"),
-    ("Tab / Shift-Tab", "next / previous pane"),
-    ("arrows / h j k l", "move (cells, configurations, scroll)"),
-    ("PgUp PgDn g G", "page / first / last"),
-    ("Enter", "edit the cell (cycles choices) / confirm"),
-    ("Esc", "cancel the edit or prompt"),
-    (
-        "a / d",
-        "setup: add a factor (on an encoder row: make it one) / delete",
-    ),
-    ("r", "run, or restart with the edited settings"),
-    ("x", "cancel the run"),
-    ("[ ] or 1-9", "previous / next response, or response n"),
-    ("s", "cycle the statistic: std, mean, rms, p95"),
-    ("o", "cycle the configurations' sort order"),
-    ("c", "choose the selected configuration"),
-    ("e", "export the chosen configuration to TOML"),
-    ("w", "write the edited study to TOML"),
-    ("i", "main effects / two-way interactions"),
-    ("p", "histogram: selected configuration / all pooled"),
-];
+/// Width of the keys column.
+const KEYS_WIDTH: u16 = 17;
 
 pub fn render(frame: &mut Frame, area: Rect, theme: &Theme) {
     let w = (area.width.saturating_sub(4)).min(78);
-    let h = (KEYS.len() as u16 + 2).min(area.height);
+    let h = (KEYMAP.len() as u16 + 2).min(area.height);
     let r = Rect {
         x: area.x + (area.width - w) / 2,
         y: area.y + (area.height - h) / 2,
@@ -46,11 +27,11 @@ pub fn render(frame: &mut Frame, area: Rect, theme: &Theme) {
         .borders(Borders::ALL)
         .border_style(theme.border(true))
         .title(Line::styled(" Keys ", theme.title()));
-    let inner = block.inner(r);
-    frame.render_widget(block, r);
-    let lines: Vec<Line> = KEYS
+    let what_width = usize::from(block.inner(r).width.saturating_sub(KEYS_WIDTH + 1));
+    let rows = KEYMAP
         .iter()
-        .map(|(k, what)| Line::raw(pad(&format!("{} {what}", pad(k, 17)), inner.width as usize)))
-        .collect();
-    frame.render_widget(Paragraph::new(lines), inner);
+        .map(|row| Row::new([row.keys.to_string(), cut(row.what, what_width)]));
+    let table =
+        Table::new(rows, [Constraint::Length(KEYS_WIDTH), Constraint::Fill(1)]).block(block);
+    frame.render_widget(table, r);
 }

@@ -8,36 +8,43 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, num, pad, pane_block, rpad};
+use super::{Theme, notice, pad, pane_block, rpad};
 use crate::design::treatment_label;
 use crate::mc::{Histogram, Summary};
+use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
+use crate::tui::keymap::{Action, normal_key};
 
 const EIGHTHS: [&str; 9] = [" ", "▁", "▂", "▃", "▄", "▅", "▆", "▇", "█"];
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let r = app.response_index();
-    let which = match (&app.results, app.selected_config()) {
-        (Some(res), _) if app.pooled => {
+    let which = match (&app.session.results, app.view.configs.selected()) {
+        (Some(res), _) if app.view.histogram.pooled => {
             format!("all {} pooled", res.digest.configs)
         }
         (Some(res), Some(c)) => treatment_label(c, res.snapshot.study.factors.len()),
         _ => "-".into(),
     };
-    let title = format!("Histogram: {} {which} (p)", app.response);
+    let title = format!(
+        "Histogram: {} {which} ({})",
+        app.view.response,
+        normal_key(Action::TogglePooled)
+    );
     let block = pane_block(title, Pane::Histogram, app, theme);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
         return;
     }
-    let Some(res) = &app.results else {
-        return notice(frame, inner, "no samples yet: press r to run", theme);
+    let Some(res) = &app.session.results else {
+        let text = format!("no samples yet: press {} to run", normal_key(Action::Run));
+        return notice(frame, inner, &text, theme);
     };
-    let data: Option<(Summary, Histogram)> = if app.pooled {
+    let data: Option<(Summary, Histogram)> = if app.view.histogram.pooled {
         res.digest.pooled.get(r).cloned()
     } else {
-        app.selected_config().and_then(|c| {
+        app.view.configs.selected().and_then(|c| {
             let s = *res.digest.summary(c, r)?;
             (r < res.snapshot.table.responses.len())
                 .then(|| (s, res.snapshot.table.histogram(c, r)))
@@ -46,11 +53,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let Some((s, h)) = data else {
         return notice(frame, inner, "no data for this selection", theme);
     };
-    let unit = app.response.unit();
+    let unit = app.view.response.unit();
     let w = inner.width as usize;
-    let stats = format!("mean {} std {} p95 {}", num(s.mean), num(s.std), num(s.p95));
+    let stats = format!("mean {} std {} p95 {}", sig(s.mean), sig(s.std), sig(s.p95));
     let with_unit = format!("{stats} {unit}");
-    let interval = format!("95%: [{}, {}] {unit}", num(s.ci95.0), num(s.ci95.1));
+    let interval = format!("95%: [{}, {}] {unit}", sig(s.ci95.0), sig(s.ci95.1));
     let with_n = format!("{interval}  n={}", s.n);
     let fit = |long: String, short: String| {
         if long.chars().count() <= w {
@@ -83,8 +90,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         &h.bins[first..=last.max(first)]
     };
     lines.extend(chart(window, w, chart_h, theme));
-    let lo = num(h.lo + first as f64 * bw);
-    let hi = num(h.lo + (last + 1) as f64 * bw);
+    let lo = sig(h.lo + first as f64 * bw);
+    let hi = sig(h.lo + (last + 1) as f64 * bw);
     let mut axis = format!("{lo}{}", rpad(&hi, w.saturating_sub(lo.chars().count())));
     if h.under + h.over > 0 {
         let tails = format!(" ‹{} {}›", h.under, h.over);

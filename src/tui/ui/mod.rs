@@ -18,6 +18,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Wrap};
 
 use super::app::{App, Pane};
+use crate::report::number::p_value;
 
 /// Below this size only the notice is drawn.
 pub const MIN_WIDTH: u16 = 60;
@@ -84,16 +85,24 @@ impl Theme {
     }
 }
 
+/// `s` cut to at most `w` characters, the last of a cut one `…`.
+pub fn cut(s: &str, w: usize) -> String {
+    if s.chars().count() <= w {
+        return s.to_string();
+    }
+    if w == 0 {
+        return String::new();
+    }
+    let mut out: String = s.chars().take(w - 1).collect();
+    out.push('…');
+    out
+}
+
 /// `s` cut or padded to `w` characters, left-aligned.
 pub fn pad(s: &str, w: usize) -> String {
     let n = s.chars().count();
     if n > w {
-        if w == 0 {
-            return String::new();
-        }
-        let mut out: String = s.chars().take(w - 1).collect();
-        out.push('…');
-        out
+        cut(s, w)
     } else {
         format!("{s}{}", " ".repeat(w - n))
     }
@@ -109,44 +118,20 @@ pub fn rpad(s: &str, w: usize) -> String {
     }
 }
 
-/// A value with about four significant digits; `—` when not a number.
-pub fn num(x: f64) -> String {
-    if !x.is_finite() {
-        return "—".into();
-    }
-    let a = x.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if a >= 10_000.0 {
-        format!("{x:.3e}")
-    } else if a >= 100.0 {
-        format!("{x:.1}")
-    } else if a >= 10.0 {
-        format!("{x:.2}")
-    } else if a >= 1.0 {
-        format!("{x:.3}")
-    } else if a >= 0.001 {
-        format!("{x:.4}")
-    } else {
-        format!("{x:.2e}")
-    }
-}
+/// Decimals of p values on screen.
+const P_DECIMALS: usize = 3;
 
 /// A p value: `<0.001`, `0.034`, or `—`.
 pub fn pval(p: Option<f64>) -> String {
-    match p {
-        Some(p) if p.is_finite() && p < 0.001 => "<0.001".into(),
-        Some(p) if p.is_finite() => format!("{p:.3}"),
-        _ => "—".into(),
-    }
+    p_value(p, P_DECIMALS)
 }
 
 /// The bordered block of a pane; the title says `stale` when the results
 /// on screen came from other settings than the edited ones.
 pub fn pane_block<'a>(title: String, pane: Pane, app: &App, theme: &Theme) -> Block<'a> {
-    let focused = app.focus == pane;
+    let focused = app.view.focus == pane;
     let mut spans = vec![Span::styled(format!(" {title} "), theme.title())];
-    if pane != Pane::Setup && app.stale() {
+    if pane != Pane::Setup && app.session.stale() {
         spans.push(Span::styled("stale ", theme.stale()));
     }
     Block::default()
@@ -200,7 +185,7 @@ pub fn layout(area: Rect, app: &App) -> Areas {
         let left = Constraint::Length(main.width * 11 / 20);
         let [setup, pareto] = Layout::horizontal([left, Constraint::Min(0)]).areas(top);
         let [configs, lower_right] = Layout::horizontal([left, Constraint::Min(0)]).areas(bottom);
-        let (effects, histogram) = if app.lower_right == Pane::Effects {
+        let (effects, histogram) = if app.view.lower_right == Pane::Effects {
             (Some(lower_right), None)
         } else {
             (None, Some(lower_right))

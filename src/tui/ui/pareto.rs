@@ -8,22 +8,23 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, num, pad, pane_block, rpad};
-use crate::analysis::Pareto;
+use super::{Theme, notice, pad, pane_block, rpad};
+use crate::analysis::{Pareto, ParetoKind};
+use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
+use crate::tui::keymap::{Action, normal_key};
 
 /// `(value label, reference label)` for a Pareto kind.
-pub fn kind_labels(kind: &str) -> (&'static str, &'static str) {
-    if kind == "standardized" {
-        ("|t|", "t crit")
-    } else {
-        ("|effect|", "Lenth ME")
+fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
+    match kind {
+        ParetoKind::Standardized => ("|t|", "t crit"),
+        ParetoKind::Effect => ("|effect|", "Lenth ME"),
     }
 }
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let response = app.response;
-    let analysis = app.analysis();
+    let response = app.view.response;
+    let analysis = app.session.analysis();
     let title = match &analysis {
         Some((a, _)) if !a.is_empty() => {
             let a = &a[app.response_index().min(a.len() - 1)];
@@ -38,30 +39,35 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return;
     }
     let Some((analyses, pending)) = analysis else {
-        return notice(frame, inner, "no results yet: press r to run", theme);
+        let text = format!("no results yet: press {} to run", normal_key(Action::Run));
+        return notice(frame, inner, &text, theme);
     };
     let Some(a) = analyses.get(app.response_index()) else {
         let text = if app
+            .session
             .results
             .as_ref()
             .is_some_and(|r| r.snapshot.study.factors.is_empty())
         {
-            "no factors: nothing to rank (a adds one in Setup)"
+            format!(
+                "no factors: nothing to rank ({} adds one in Setup)",
+                normal_key(Action::AddFactor)
+            )
         } else {
-            "no analysis in this snapshot yet"
+            "no analysis in this snapshot yet".to_string()
         };
-        return notice(frame, inner, text, theme);
+        return notice(frame, inner, &text, theme);
     };
     let mut lines = Vec::new();
-    let (value_label, ref_label) = kind_labels(&a.pareto.kind);
+    let (value_label, ref_label) = kind_labels(a.pareto.kind);
     let significant = a.pareto.bars.iter().filter(|b| b.significant).count();
     let mut head = vec![Span::raw(match a.pareto.reference {
-        Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", num(r)),
+        Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", sig(r)),
         None => format!("{value_label}, no reference line ({significant} *)"),
     })];
     if pending {
         head.push(Span::styled(
-            format!(" (re-analysing on {}…)", app.statistic),
+            format!(" (re-analysing on {}…)", app.session.statistic),
             theme.dim(),
         ));
     }
@@ -143,7 +149,7 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
             };
             spans.push(Span::styled(ch, st));
         }
-        spans.push(Span::raw(rpad(&num(b.value), value_w)));
+        spans.push(Span::raw(rpad(&sig(b.value), value_w)));
         out.push(Line::from(spans));
     }
     if shown < p.bars.len() {

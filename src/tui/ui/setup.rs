@@ -21,10 +21,10 @@ fn dist_short(s: &str, narrow: bool) -> String {
 }
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let title = if app.unsaved() {
-        format!("Setup: {} (edited)", app.study.name)
+    let title = if app.session.unsaved() {
+        format!("Setup: {} (edited)", app.session.study.name)
     } else {
-        format!("Setup: {}", app.study.name)
+        format!("Setup: {}", app.session.study.name)
     };
     let block = pane_block(title, Pane::Setup, app, theme);
     let inner = block.inner(area);
@@ -52,19 +52,19 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let rows = app.setup_rows();
     let h = table.height as usize;
     let max_offset = rows.len().saturating_sub(h);
-    let offset = app.setup_row.saturating_sub(h / 2).min(max_offset);
+    let offset = app.view.setup.row.saturating_sub(h / 2).min(max_offset);
 
     let editing = match &app.mode {
         Mode::Edit { field, buffer, .. } => Some((*field, buffer.as_str())),
         _ => None,
     };
-    let focused = app.focus == Pane::Setup;
+    let focused = app.view.focus == Pane::Setup;
 
     // Factor columns: letter, name, parameter, low, high, distribution.
-    let k = app.study.factors.len();
+    let k = app.session.study.factors.len();
     let name_w = (0..k)
         .map(|i| {
-            fields::text(&app.study, Field::FactorName(i))
+            fields::text(&app.session.study, Field::FactorName(i))
                 .chars()
                 .count()
         })
@@ -73,7 +73,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .clamp(4, 10);
     let param_w = (0..k)
         .map(|i| {
-            fields::text(&app.study, Field::FactorParam(i))
+            fields::text(&app.session.study, Field::FactorParam(i))
                 .chars()
                 .count()
         })
@@ -120,12 +120,12 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 _ => 8,
             };
             let here = focused
-                && i == app.setup_row
-                && j == app.setup_col.min(row.cells.len().saturating_sub(1));
+                && i == app.view.setup.row
+                && j == app.view.setup.col.min(row.cells.len().saturating_sub(1));
             let text = match editing {
                 Some((f, buffer)) if f == *field && here => format!("{buffer}▏"),
                 _ => {
-                    let t = fields::text(&app.study, *field);
+                    let t = fields::text(&app.session.study, *field);
                     if matches!(field, Field::FactorDist(_) | Field::ToleranceDist(_)) {
                         dist_short(&t, narrow)
                     } else {

@@ -3,14 +3,21 @@
 //! results came from), a progress gauge, samples/s, ETA, infeasible count,
 //! the settings the results came from; below, the message, prompt or key hints.
 
+use std::sync::LazyLock;
+
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::{Theme, pad};
-use crate::tui::app::{App, Level, Mode, RunStatus};
+use crate::tui::app::{App, Level, Mode, RunStatus, Session};
 use crate::tui::event::WriteKind;
+use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
+
+/// The key hints of normal mode (the keymap does not change).
+static NORMAL: LazyLock<String> =
+    LazyLock::new(|| format!(" {}", keymap::hints(&keymap::anywhere(), NORMAL_HINTS)));
 
 fn si(x: f64) -> String {
     if x >= 1e6 {
@@ -35,11 +42,11 @@ fn duration(s: f64) -> String {
 }
 
 /// The state word of the status line.
-pub fn state_name(app: &App) -> String {
-    match app.run {
+fn state_name(session: &Session) -> String {
+    match session.run {
         RunStatus::Idle => "idle".into(),
-        RunStatus::Running => match &app.results {
-            Some(r) if app.results_generation == app.generation => {
+        RunStatus::Running => match &session.results {
+            Some(r) if session.results_generation == session.generation => {
                 format!(
                     "running round {} of {}",
                     r.snapshot.round, r.snapshot.rounds
@@ -48,7 +55,7 @@ pub fn state_name(app: &App) -> String {
             _ => "starting".into(),
         },
         RunStatus::Cancelling => "cancelling".into(),
-        RunStatus::Finished => app
+        RunStatus::Finished => session
             .results
             .as_ref()
             .map_or("done".into(), |r| r.snapshot.state.name().to_string()),
@@ -61,17 +68,18 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // (priority, span): the lowest priorities go first when the line is too
     // long; the state, `stale` and the settings the results came from stay.
     let mut top: Vec<(u8, Span)> = Vec::new();
-    let state = state_name(app);
-    let state_style = match app.run {
+    let session = &app.session;
+    let state = state_name(session);
+    let state_style = match session.run {
         RunStatus::Failed => theme.error(),
         RunStatus::Running => theme.ok(),
         _ => theme.title(),
     };
     top.push((9, Span::styled(format!(" {state} "), state_style)));
-    if app.stale() {
+    if session.stale() {
         top.push((9, Span::styled(" stale ", theme.stale())));
     }
-    if let Some(r) = &app.results {
+    if let Some(r) = &session.results {
         let s = &r.snapshot;
         let f = s.fraction_done().clamp(0.0, 1.0);
         let gauge_w = 10;
@@ -86,7 +94,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             )),
         ));
         top.push((2, Span::raw(format!(" {}/s", si(s.samples_per_second())))));
-        if app.run == RunStatus::Running && f > 0.0 && f < 1.0 {
+        if session.run == RunStatus::Running && f > 0.0 && f < 1.0 {
             let eta = s.elapsed.as_secs_f64() * (1.0 - f) / f;
             top.push((3, Span::raw(format!(" ETA {}", duration(eta)))));
         }
@@ -139,7 +147,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             Line::from(vec![
                 Span::styled(format!(" {what}: "), theme.title()),
                 Span::raw(format!("{buffer}▏")),
-                Span::styled("  Enter write · Esc cancel", theme.dim()),
+                Span::styled(
+                    format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS)),
+                    theme.dim(),
+                ),
             ])
         }
         Mode::ConfirmOverwrite | Mode::ConfirmQuit => Line::styled(
@@ -147,16 +158,16 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             theme.stale(),
         ),
         Mode::Edit { .. } => Line::styled(
-            " editing: Enter confirm · Esc cancel · Ctrl-U clear",
+            format!(
+                " editing: {}",
+                keymap::hints(&[Context::Prompt], EDIT_HINTS)
+            ),
             theme.dim(),
         ),
         Mode::Normal => match &app.message {
             Some((Level::Error, m)) => Line::styled(pad(&format!(" {m}"), w), theme.error()),
             Some((Level::Info, m)) => Line::raw(pad(&format!(" {m}"), w)),
-            None => Line::styled(
-                " ? help · q quit · r run · x cancel · Tab pane · Enter edit · [ ] response · s stat · c choose · e export · w write",
-                theme.dim(),
-            ),
+            None => Line::styled(NORMAL.as_str(), theme.dim()),
         },
     };
     frame.render_widget(Paragraph::new(vec![Line::from(top), bottom]), area);

@@ -1,7 +1,11 @@
 //! Fixed data for the explorer's tests: a study with `k` factors, a
 //! snapshot built by hand (deterministic samples pushed into a
-//! `StatsTable`) with a hand-made analysis, and the buffer as text. Not
-//! part of the explorer itself; public so `tests/tui_*.rs` can use it.
+//! `StatsTable`) with a hand-made analysis, key events, and the buffer as
+//! text.
+//!
+//! Included by `tests/tui_*.rs` with `mod support;`; each uses part of it.
+
+#![allow(dead_code)]
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -9,14 +13,16 @@ use std::time::Duration;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::buffer::Buffer;
 
-use crate::analysis::{Analysis, Effect, Interaction, MainEffect, Pareto, ParetoBar, ReducedModel};
-use crate::mc::stats::{BINS, slot};
-use crate::mc::{RunState, Snapshot, StatsTable};
-use crate::study::{Check, Distribution, Factor, Param, Response, Statistic, Study};
+use deltatol::analysis::{
+    Analysis, Effect, Interaction, MainEffect, Pareto, ParetoBar, ParetoKind, ReducedModel,
+};
+use deltatol::mc::stats::{BINS, slot};
+use deltatol::mc::{RunState, Snapshot, StatsTable};
+use deltatol::study::{Check, Distribution, Factor, Param, Response, Statistic, Study};
 
-use super::app::App;
-use super::digest::Digest;
-use super::event::Event;
+use deltatol::tui::app::App;
+use deltatol::tui::digest::Digest;
+use deltatol::tui::event::Event;
 
 /// A valid study with `k` ≤ 10 factors on link lengths, rail radii,
 /// platform radii and the wrist offset, and one check on et std.
@@ -224,7 +230,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                 interactions,
                 anova: Vec::new(),
                 pareto: Pareto {
-                    kind: "effect".into(),
+                    kind: ParetoKind::Effect,
                     reference: Some(me),
                     bars,
                 },
@@ -266,7 +272,7 @@ pub fn app_with_results(study: Study, round: usize, rounds: usize) -> App {
     let mut app = App::new(study.clone(), "fixture", true);
     let _ = app.update(key(KeyCode::Char('r')));
     let snap = snapshot(&study, 200, round, rounds);
-    let _ = app.update(snapshot_event(app.generation, snap));
+    let _ = app.update(snapshot_event(app.session.generation, snap));
     app
 }
 

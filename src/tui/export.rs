@@ -1,0 +1,132 @@
+//! The files the explorer writes: a chosen configuration as a preset
+//! without factors (`e`), and the whole edited study (`w`), with their
+//! comment headers and default file names.
+//!
+//! Pure functions of the session; the runtime does the writing.
+
+use std::path::Path;
+
+use crate::design::treatment_label;
+use crate::preset;
+use crate::study::Response;
+
+use super::session::Session;
+use super::setup_fields;
+
+/// `thesis` → `thesis`; `dir/my-study.toml` → `my-study`.
+pub fn preset_stem(source: &str) -> String {
+    let stem = Path::new(source)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("study");
+    let clean: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if clean.is_empty() {
+        "study".into()
+    } else {
+        clean
+    }
+}
+
+/// A treatment label as a file-name part: `(1)` → `1`.
+pub fn label_for_file(label: &str) -> String {
+    if label == "(1)" {
+        "1".into()
+    } else {
+        label.to_string()
+    }
+}
+
+/// The default path of the export of configuration `label`.
+pub fn export_name(source: &str, label: &str) -> String {
+    format!("{}-{}.toml", preset_stem(source), label_for_file(label))
+}
+
+/// The default path of the edited study.
+pub fn preset_name(source: &str) -> String {
+    format!("{}-edited.toml", preset_stem(source))
+}
+
+/// The export of configuration `config` of the results on screen: the
+/// study the results came from, reduced to that configuration, with a
+/// header naming the source, the levels, the seed and the key results.
+pub fn configuration(session: &Session, config: usize) -> Option<String> {
+    let r = session.results.as_ref()?;
+    let study = &r.snapshot.study;
+    let k = study.factors.len();
+    let label = treatment_label(config, k);
+    let mc = &study.monte_carlo;
+    let mut header = format!(
+        "Configuration {label} of `{}` (study \"{}\"), exported by the deltatol explorer.\n",
+        session.source, study.name
+    );
+    if k > 0 {
+        let levels: Vec<String> = study
+            .factors
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                format!(
+                    "{} = ±{} {} ({})",
+                    f.name,
+                    setup_fields::num(study.factor_half_width(j, config)),
+                    f.param.unit(),
+                    if config >> j & 1 == 1 { "high" } else { "low" }
+                )
+            })
+            .collect();
+        header.push_str(&format!("Factor levels: {}\n", levels.join(", ")));
+    }
+    header.push_str(&format!(
+        "seed {}, {} positions x {} samples x {} replicates, common random numbers {}\n",
+        mc.seed,
+        mc.positions,
+        mc.samples,
+        mc.replicates,
+        if mc.common_random_numbers {
+            "on"
+        } else {
+            "off"
+        }
+    ));
+    let snap = &r.snapshot;
+    let key: Vec<String> = [Response::Et, Response::Roll, Response::Pitch]
+        .into_iter()
+        .filter_map(|resp| {
+            let ri = snap.table.response_index(resp)?;
+            let s = r.digest.summary(config, ri)?;
+            Some(format!(
+                "{resp} std = {:.4} {u}, p95 = {:.4} {u}",
+                s.std,
+                s.p95,
+                u = resp.unit()
+            ))
+        })
+        .collect();
+    header.push_str(&format!(
+        "Results in the explorer ({}, round {} of {}): {}\n",
+        snap.state.name(),
+        snap.round,
+        snap.rounds,
+        key.join("; ")
+    ));
+    header.push_str("Reproduce with: deltatol run <this file>");
+    Some(preset::to_toml(&study.configuration_study(config), &header))
+}
+
+/// The edited study as a preset.
+pub fn edited_study(session: &Session) -> String {
+    let header = format!(
+        "Study \"{}\" edited in the deltatol explorer, from `{}`.",
+        session.study.name, session.source
+    );
+    preset::to_toml(&session.study, &header)
+}

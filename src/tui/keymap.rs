@@ -1,0 +1,556 @@
+//! Every key of the explorer, in one table: [`KEYMAP`] binds keys to
+//! [`Action`]s per [`Context`]. The app dispatches through [`action`]; the
+//! help overlay draws the same rows, the status line's hints name their
+//! keys through [`hints`], and the README's key table is
+//! `markdown_table` (a test checks the README holds exactly that).
+//!
+//! A [`Row`] is one line of the help: a label, what it does, and its
+//! bindings. A new key is a binding in a row, or a new row; a new pane is a
+//! `Context::Pane` whose bindings are looked up before the normal ones; a
+//! new modal view is a new context.
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+use super::view::Pane;
+
+/// What a key asks for; what it does depends on the pane and mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    /// Quit (asks when there are unsaved edits); from an editor, leave it first.
+    Quit,
+    OpenHelp,
+    CloseHelp,
+    NextPane,
+    PrevPane,
+    Up,
+    Down,
+    Left,
+    Right,
+    PageUp,
+    PageDown,
+    First,
+    Last,
+    /// Clear the message.
+    Dismiss,
+    /// Edit the setup cell (or cycle a choice).
+    Edit,
+    AddFactor,
+    DeleteFactor,
+    Run,
+    CancelRun,
+    PrevResponse,
+    NextResponse,
+    /// Select response `n` (0-based) of the results.
+    Response(u8),
+    CycleStatistic,
+    CycleSort,
+    Choose,
+    Export,
+    WritePreset,
+    ToggleInteractions,
+    TogglePooled,
+    /// Line editor: take the text.
+    Submit,
+    /// Line editor: leave without taking it.
+    Cancel,
+    DeleteChar,
+    ClearLine,
+    /// A y/n question: yes, no, or Ctrl-C (no to an overwrite, yes to quitting).
+    Yes,
+    No,
+    Interrupt,
+}
+
+/// Where a key is read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Context {
+    /// No editor, question or overlay open, whatever pane has the focus.
+    Normal,
+    /// Normal with this pane focused: looked up before `Normal`.
+    Pane(Pane),
+    /// A one-line editor (a setup cell, a file path); unbound printable
+    /// keys are typed into it.
+    Prompt,
+    /// A y/n question on the status line.
+    Confirm,
+    /// The help overlay.
+    Help,
+}
+
+/// A key as bound. Shift is part of the character (`G`, `?`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Key {
+    /// A character typed without Ctrl or Alt.
+    Char(char),
+    /// Ctrl and a character.
+    Ctrl(char),
+    /// Any other key, whatever the modifiers.
+    Code(KeyCode),
+}
+
+impl Key {
+    pub fn matches(self, event: &KeyEvent) -> bool {
+        let m = event.modifiers;
+        match self {
+            Key::Char(c) => {
+                event.code == KeyCode::Char(c)
+                    && !m.intersects(KeyModifiers::CONTROL | KeyModifiers::ALT)
+            }
+            Key::Ctrl(c) => event.code == KeyCode::Char(c) && m.contains(KeyModifiers::CONTROL),
+            Key::Code(code) => event.code == code,
+        }
+    }
+
+    /// How hints name the key.
+    pub fn name(self) -> String {
+        match self {
+            Key::Char(c) => c.to_string(),
+            Key::Ctrl(c) => format!("Ctrl-{}", c.to_ascii_uppercase()),
+            Key::Code(code) => match code {
+                // the same on every platform (crossterm says "Return" on macOS)
+                KeyCode::Enter => "Enter".into(),
+                KeyCode::Backspace => "Backspace".into(),
+                KeyCode::BackTab => "Shift-Tab".into(),
+                KeyCode::PageUp => "PgUp".into(),
+                KeyCode::PageDown => "PgDn".into(),
+                code => code.to_string(),
+            },
+        }
+    }
+}
+
+/// A key bound to an action in a context.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub context: Context,
+    pub key: Key,
+    pub action: Action,
+}
+
+/// One line of the help and of the README's key table.
+#[derive(Clone, Copy, Debug)]
+pub struct Row {
+    /// The keys as the help names them.
+    pub keys: &'static str,
+    pub what: &'static str,
+    pub bindings: &'static [Binding],
+}
+
+const fn bind(context: Context, key: Key, action: Action) -> Binding {
+    Binding {
+        context,
+        key,
+        action,
+    }
+}
+
+use Action as A;
+use Context::{Confirm, Help, Normal, Prompt};
+use Key::{Char, Code, Ctrl};
+
+const SETUP: Context = Context::Pane(Pane::Setup);
+const CONFIGS: Context = Context::Pane(Pane::Configs);
+
+/// The keys, in the help's order.
+pub const KEYMAP: &[Row] = &[
+    Row {
+        keys: "q / Ctrl-C",
+        what: "quit (asks y/n when there are unsaved edits)",
+        bindings: &[
+            bind(Normal, Char('q'), A::Quit),
+            bind(Normal, Ctrl('c'), A::Quit),
+            bind(Prompt, Ctrl('c'), A::Quit),
+            bind(Confirm, Char('q'), A::Quit),
+            bind(Confirm, Ctrl('c'), A::Interrupt),
+        ],
+    },
+    Row {
+        keys: "?",
+        what: "this help (Esc or ? closes it)",
+        bindings: &[
+            bind(Normal, Char('?'), A::OpenHelp),
+            bind(Help, Char('?'), A::CloseHelp),
+            bind(Help, Code(KeyCode::Esc), A::CloseHelp),
+            bind(Help, Char('q'), A::CloseHelp),
+            bind(Help, Ctrl('c'), A::CloseHelp),
+        ],
+    },
+    Row {
+        keys: "Tab / Shift-Tab",
+        what: "next / previous pane",
+        bindings: &[
+            bind(Normal, Code(KeyCode::Tab), A::NextPane),
+            bind(Normal, Code(KeyCode::BackTab), A::PrevPane),
+        ],
+    },
+    Row {
+        keys: "arrows / h j k l",
+        what: "move (cells, configurations, scroll)",
+        bindings: &[
+            bind(Normal, Code(KeyCode::Up), A::Up),
+            bind(Normal, Code(KeyCode::Down), A::Down),
+            bind(Normal, Code(KeyCode::Left), A::Left),
+            bind(Normal, Code(KeyCode::Right), A::Right),
+            bind(Normal, Char('h'), A::Left),
+            bind(Normal, Char('j'), A::Down),
+            bind(Normal, Char('k'), A::Up),
+            bind(Normal, Char('l'), A::Right),
+        ],
+    },
+    Row {
+        keys: "PgUp PgDn g G",
+        what: "page / first / last (also Home, End)",
+        bindings: &[
+            bind(Normal, Code(KeyCode::PageUp), A::PageUp),
+            bind(Normal, Code(KeyCode::PageDown), A::PageDown),
+            bind(Normal, Char('g'), A::First),
+            bind(Normal, Char('G'), A::Last),
+            bind(Normal, Code(KeyCode::Home), A::First),
+            bind(Normal, Code(KeyCode::End), A::Last),
+        ],
+    },
+    Row {
+        keys: "Enter",
+        what: "edit the cell (cycles choices) / choose / confirm",
+        bindings: &[
+            bind(SETUP, Code(KeyCode::Enter), A::Edit),
+            bind(CONFIGS, Code(KeyCode::Enter), A::Choose),
+            bind(Prompt, Code(KeyCode::Enter), A::Submit),
+        ],
+    },
+    Row {
+        keys: "Esc",
+        what: "cancel the edit or prompt",
+        bindings: &[
+            bind(Prompt, Code(KeyCode::Esc), A::Cancel),
+            bind(Confirm, Code(KeyCode::Esc), A::No),
+            bind(Normal, Code(KeyCode::Esc), A::Dismiss),
+        ],
+    },
+    Row {
+        keys: "Backspace Ctrl-U",
+        what: "while editing: delete a character / clear the line",
+        bindings: &[
+            bind(Prompt, Code(KeyCode::Backspace), A::DeleteChar),
+            bind(Prompt, Ctrl('u'), A::ClearLine),
+        ],
+    },
+    Row {
+        keys: "y / n",
+        what: "answer the question on the status line",
+        bindings: &[
+            bind(Confirm, Char('y'), A::Yes),
+            bind(Confirm, Char('Y'), A::Yes),
+            bind(Confirm, Char('n'), A::No),
+            bind(Confirm, Char('N'), A::No),
+        ],
+    },
+    Row {
+        keys: "a / d",
+        what: "setup: add a factor (encoder row: make it one) / delete",
+        bindings: &[
+            bind(SETUP, Char('a'), A::AddFactor),
+            bind(SETUP, Char('d'), A::DeleteFactor),
+        ],
+    },
+    Row {
+        keys: "r",
+        what: "run, or restart with the edited settings",
+        bindings: &[bind(Normal, Char('r'), A::Run)],
+    },
+    Row {
+        keys: "x",
+        what: "cancel the run",
+        bindings: &[bind(Normal, Char('x'), A::CancelRun)],
+    },
+    Row {
+        keys: "[ ] or 1-9",
+        what: "previous / next response, or response n",
+        bindings: &[
+            bind(Normal, Char('['), A::PrevResponse),
+            bind(Normal, Char(']'), A::NextResponse),
+            bind(Normal, Char('1'), A::Response(0)),
+            bind(Normal, Char('2'), A::Response(1)),
+            bind(Normal, Char('3'), A::Response(2)),
+            bind(Normal, Char('4'), A::Response(3)),
+            bind(Normal, Char('5'), A::Response(4)),
+            bind(Normal, Char('6'), A::Response(5)),
+            bind(Normal, Char('7'), A::Response(6)),
+            bind(Normal, Char('8'), A::Response(7)),
+            bind(Normal, Char('9'), A::Response(8)),
+        ],
+    },
+    Row {
+        keys: "s",
+        what: "cycle the statistic: std, mean, rms, p95",
+        bindings: &[bind(Normal, Char('s'), A::CycleStatistic)],
+    },
+    Row {
+        keys: "o",
+        what: "cycle the configurations' sort order",
+        bindings: &[bind(Normal, Char('o'), A::CycleSort)],
+    },
+    Row {
+        keys: "c",
+        what: "choose the selected configuration",
+        bindings: &[bind(Normal, Char('c'), A::Choose)],
+    },
+    Row {
+        keys: "e",
+        what: "export the chosen configuration to TOML",
+        bindings: &[bind(Normal, Char('e'), A::Export)],
+    },
+    Row {
+        keys: "w",
+        what: "write the edited study to TOML",
+        bindings: &[bind(Normal, Char('w'), A::WritePreset)],
+    },
+    Row {
+        keys: "i",
+        what: "main effects / two-way interactions",
+        bindings: &[bind(Normal, Char('i'), A::ToggleInteractions)],
+    },
+    Row {
+        keys: "p",
+        what: "histogram: selected configuration / all pooled",
+        bindings: &[bind(Normal, Char('p'), A::TogglePooled)],
+    },
+];
+
+fn bindings() -> impl Iterator<Item = &'static Binding> {
+    KEYMAP.iter().flat_map(|row| row.bindings)
+}
+
+/// The action of `event` in the first of `contexts` that binds it.
+pub fn action(contexts: &[Context], event: &KeyEvent) -> Option<Action> {
+    contexts.iter().find_map(|context| {
+        bindings()
+            .find(|b| b.context == *context && b.key.matches(event))
+            .map(|b| b.action)
+    })
+}
+
+/// The character a key types into an editor (none with Ctrl or Alt).
+pub fn typed(event: &KeyEvent) -> Option<char> {
+    match event.code {
+        KeyCode::Char(c) if Key::Char(c).matches(event) => Some(c),
+        _ => None,
+    }
+}
+
+/// The first key bound to `action` in one of `contexts` (as hints name it).
+pub fn key_name(contexts: &[Context], action: Action) -> String {
+    contexts
+        .iter()
+        .find_map(|context| {
+            bindings()
+                .find(|b| b.context == *context && b.action == action)
+                .map(|b| b.key.name())
+        })
+        .unwrap_or_else(|| "?".into())
+}
+
+/// Normal mode in any pane: `Normal`, then every `Pane`.
+pub fn anywhere() -> Vec<Context> {
+    std::iter::once(Normal)
+        .chain(Pane::ALL.map(Context::Pane))
+        .collect()
+}
+
+/// The key of `action` in normal mode, for messages ("press r to run").
+pub fn normal_key(action: Action) -> String {
+    key_name(&anywhere(), action)
+}
+
+/// A hint line: `key word` per entry (several actions: their keys
+/// joined by a space), separated by ` · `.
+pub fn hints(contexts: &[Context], entries: &[(&[Action], &str)]) -> String {
+    entries
+        .iter()
+        .map(|(actions, word)| {
+            let keys: Vec<String> = actions.iter().map(|a| key_name(contexts, *a)).collect();
+            format!("{} {word}", keys.join(" "))
+        })
+        .collect::<Vec<_>>()
+        .join(" · ")
+}
+
+/// The hints of the status line in normal mode.
+pub const NORMAL_HINTS: &[(&[Action], &str)] = &[
+    (&[A::OpenHelp], "help"),
+    (&[A::Quit], "quit"),
+    (&[A::Run], "run"),
+    (&[A::CancelRun], "cancel"),
+    (&[A::NextPane], "pane"),
+    (&[A::Edit], "edit"),
+    (&[A::PrevResponse, A::NextResponse], "response"),
+    (&[A::CycleStatistic], "stat"),
+    (&[A::Choose], "choose"),
+    (&[A::Export], "export"),
+    (&[A::WritePreset], "write"),
+];
+
+/// The hints while a setup cell is edited.
+pub const EDIT_HINTS: &[(&[Action], &str)] = &[
+    (&[A::Submit], "confirm"),
+    (&[A::Cancel], "cancel"),
+    (&[A::ClearLine], "clear"),
+];
+
+/// The hints of the path prompt.
+pub const PROMPT_HINTS: &[(&[Action], &str)] = &[(&[A::Submit], "write"), (&[A::Cancel], "cancel")];
+
+/// The contexts of normal mode with `pane` focused, in lookup order.
+pub fn normal(pane: Pane) -> [Context; 2] {
+    [Context::Pane(pane), Normal]
+}
+
+/// The README's key table (Markdown): one line per [`Row`], single
+/// characters and ranges such as `1-9` in backticks. Only the README test
+/// needs it; its failure prints the table to paste.
+#[cfg(test)]
+pub fn markdown_table() -> String {
+    let mut out = String::from("| key | action |\n|---|---|\n");
+    for row in KEYMAP {
+        let keys: Vec<String> = row
+            .keys
+            .split(' ')
+            .map(|t| {
+                if is_key_token(t) {
+                    format!("`{t}`")
+                } else {
+                    t.to_string()
+                }
+            })
+            .collect();
+        out.push_str(&format!("| {} | {} |\n", keys.join(" "), row.what));
+    }
+    out
+}
+
+/// A single character other than the separator `/`, or a range `1-9`.
+#[cfg(test)]
+fn is_key_token(t: &str) -> bool {
+    let chars: Vec<char> = t.chars().collect();
+    matches!(chars.as_slice(), [c] if *c != '/') || matches!(chars.as_slice(), [_, '-', _])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALL_CONTEXTS: [Context; 9] = [
+        Normal,
+        Context::Pane(Pane::Setup),
+        Context::Pane(Pane::Pareto),
+        Context::Pane(Pane::Effects),
+        Context::Pane(Pane::Histogram),
+        Context::Pane(Pane::Configs),
+        Prompt,
+        Confirm,
+        Help,
+    ];
+
+    fn event(key: Key) -> KeyEvent {
+        match key {
+            Char(c) => KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE),
+            Ctrl(c) => KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL),
+            Code(code) => KeyEvent::new(code, KeyModifiers::NONE),
+        }
+    }
+
+    #[test]
+    fn no_key_is_bound_twice_in_a_context() {
+        let all: Vec<&Binding> = bindings().collect();
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[i + 1..] {
+                assert!(
+                    !(a.context == b.context && a.key.matches(&event(b.key))),
+                    "{a:?} and {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_binding_is_what_its_context_dispatches() {
+        for b in bindings() {
+            let contexts: Vec<Context> = match b.context {
+                Context::Pane(p) => normal(p).to_vec(),
+                c => vec![c],
+            };
+            assert_eq!(action(&contexts, &event(b.key)), Some(b.action), "{b:?}");
+        }
+        for c in ALL_CONTEXTS {
+            assert_eq!(action(&[c], &event(Char('Z'))), None);
+        }
+    }
+
+    #[test]
+    fn the_keys_a_label_names_are_bound_in_its_row() {
+        for row in KEYMAP {
+            for t in row.keys.split(' ').filter(|t| is_key_token(t)) {
+                let chars: Vec<char> = t.chars().collect();
+                let wanted: Vec<char> = match chars.as_slice() {
+                    [c] => vec![*c],
+                    [a, '-', b] => (*a..=*b).collect(),
+                    _ => unreachable!("is_key_token"),
+                };
+                for c in wanted {
+                    assert!(
+                        row.bindings.iter().any(|b| b.key == Char(c)),
+                        "`{c}` of {:?} is not bound in its row",
+                        row.keys
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn modifiers_distinguish_keys() {
+        let ctrl_q = KeyEvent::new(KeyCode::Char('q'), KeyModifiers::CONTROL);
+        assert_eq!(action(&[Normal], &ctrl_q), None);
+        let shift_g = KeyEvent::new(KeyCode::Char('G'), KeyModifiers::SHIFT);
+        assert_eq!(action(&[Normal], &shift_g), Some(A::Last));
+        let shift_tab = KeyEvent::new(KeyCode::BackTab, KeyModifiers::SHIFT);
+        assert_eq!(action(&[Normal], &shift_tab), Some(A::PrevPane));
+        // a pane's keys come first, and only in that pane
+        let enter = event(Code(KeyCode::Enter));
+        assert_eq!(action(&normal(Pane::Setup), &enter), Some(A::Edit));
+        assert_eq!(action(&normal(Pane::Configs), &enter), Some(A::Choose));
+        assert_eq!(action(&normal(Pane::Pareto), &enter), None);
+        assert_eq!(action(&normal(Pane::Pareto), &event(Char('a'))), None);
+    }
+
+    #[test]
+    fn hints_name_the_bound_keys() {
+        assert_eq!(
+            hints(&anywhere(), NORMAL_HINTS),
+            "? help · q quit · r run · x cancel · Tab pane · Enter edit · [ ] response · \
+             s stat · c choose · e export · w write"
+        );
+        assert_eq!(
+            hints(&[Prompt], EDIT_HINTS),
+            "Enter confirm · Esc cancel · Ctrl-U clear"
+        );
+        assert_eq!(normal_key(A::Export), "e");
+        assert_eq!(normal_key(A::AddFactor), "a");
+    }
+
+    #[test]
+    fn the_readme_key_table_is_the_keymap() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+        let readme = std::fs::read_to_string(path).expect("README.md");
+        let table = markdown_table();
+        assert!(
+            readme.contains(&table),
+            "README.md's key table is not the keymap's; replace it with:\n\n{table}"
+        );
+        assert_eq!(
+            readme.matches("| key | action |").count(),
+            1,
+            "one key table"
+        );
+    }
+}

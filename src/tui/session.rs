@@ -1,0 +1,297 @@
+//! The study being explored and its runs: the edited and the saved study,
+//! the run lifecycle (generation, status), the results on screen and the
+//! re-analysis on another statistic.
+//!
+//! A session changes only through its methods, which push [`Command`]s for
+//! the runtime and report what happened; wording it for the user is the
+//! app's job. Snapshots and analyses of an older generation are ignored.
+
+use std::sync::Arc;
+
+use crate::analysis::Analysis;
+use crate::mc::{RunState, Snapshot};
+use crate::study::{Response, Statistic, Study};
+
+use super::app::Command;
+use super::digest::Digest;
+
+/// Where the engine is, as far as the UI knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    Idle,
+    Running,
+    /// A cancel was asked for; waiting for the last snapshot.
+    Cancelling,
+    Finished,
+    Failed,
+}
+
+/// The results on screen: one snapshot and its digest.
+#[derive(Clone, Debug)]
+pub struct Results {
+    pub snapshot: Arc<Snapshot>,
+    pub digest: Arc<Digest>,
+}
+
+/// A re-analysis of the results on another statistic.
+#[derive(Clone, Debug)]
+pub struct Reanalysis {
+    pub statistic: Statistic,
+    pub round: usize,
+    pub analysis: Vec<Analysis>,
+}
+
+/// What an edit of the study did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StudyChange {
+    Unchanged,
+    Changed,
+    /// Changed while a run was going: the run restarted with it.
+    Restarted,
+}
+
+/// A snapshot of the current run was taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arrival {
+    /// Another number of configurations than the results before.
+    pub new_design: bool,
+    /// The run ended (done or cancelled) with this snapshot.
+    pub finished: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct Session {
+    /// Preset name or path the study came from.
+    pub source: String,
+    /// The edited study.
+    pub study: Study,
+    /// The study as last loaded or written.
+    saved: Study,
+    /// Number of the current (or last) run; 0 before the first.
+    pub generation: u64,
+    pub run: RunStatus,
+    pub run_error: Option<String>,
+    pub results: Option<Results>,
+    /// The run `results` came from.
+    pub results_generation: u64,
+    pub reanalysis: Option<Reanalysis>,
+    analysis_in_flight: bool,
+    analysis_wanted: bool,
+    /// The statistic shown and analysed.
+    pub statistic: Statistic,
+}
+
+impl Session {
+    pub fn new(study: Study, source: impl Into<String>) -> Session {
+        Session {
+            source: source.into(),
+            saved: study.clone(),
+            statistic: study.analysis.statistic,
+            study,
+            generation: 0,
+            run: RunStatus::Idle,
+            run_error: None,
+            results: None,
+            results_generation: 0,
+            reanalysis: None,
+            analysis_in_flight: false,
+            analysis_wanted: false,
+        }
+    }
+
+    /// The edited study differs from the last loaded / written one.
+    pub fn unsaved(&self) -> bool {
+        self.study != self.saved
+    }
+
+    /// `study` was written: it is the saved one now.
+    pub fn mark_saved(&mut self, study: Study) {
+        self.saved = study;
+    }
+
+    /// The results on screen came from other settings than the edited ones.
+    pub fn stale(&self) -> bool {
+        self.results
+            .as_ref()
+            .is_some_and(|r| *r.snapshot.study != self.study)
+    }
+
+    /// Whether a run is going (or being cancelled).
+    pub fn running(&self) -> bool {
+        matches!(self.run, RunStatus::Running | RunStatus::Cancelling)
+    }
+
+    /// Responses of the results (or of the edited study before any run).
+    pub fn responses(&self) -> Vec<Response> {
+        match &self.results {
+            Some(r) => r.snapshot.table.responses.clone(),
+            None => self.study.responses(),
+        }
+    }
+
+    /// The analysis to draw and whether a re-analysis on `self.statistic`
+    /// is still on its way (then what is returned is on another statistic).
+    pub fn analysis(&self) -> Option<(&[Analysis], bool)> {
+        let r = self.results.as_ref()?;
+        let snap = &r.snapshot;
+        if snap.study.analysis.statistic == self.statistic {
+            return Some((&snap.analysis, false));
+        }
+        match &self.reanalysis {
+            Some(re) if re.statistic == self.statistic => {
+                Some((&re.analysis, re.round != snap.round))
+            }
+            _ => Some((&snap.analysis, true)),
+        }
+    }
+
+    /// Starts a run of the edited study (cancelling one that is going);
+    /// its generation, or why the study cannot run.
+    pub fn start_run(&mut self, out: &mut Vec<Command>) -> Result<u64, String> {
+        self.study.validate().map_err(|e| e.to_string())?;
+        if self.running() {
+            out.push(Command::CancelRun);
+        }
+        self.generation += 1;
+        self.run = RunStatus::Running;
+        self.run_error = None;
+        self.reanalysis = None;
+        self.analysis_in_flight = false;
+        self.analysis_wanted = false;
+        out.push(Command::StartRun {
+            generation: self.generation,
+            study: Box::new(self.study.clone()),
+        });
+        Ok(self.generation)
+    }
+
+    /// Asks the run to stop; false when none is running.
+    pub fn cancel_run(&mut self, out: &mut Vec<Command>) -> bool {
+        if self.run != RunStatus::Running {
+            return false;
+        }
+        self.run = RunStatus::Cancelling;
+        out.push(Command::CancelRun);
+        true
+    }
+
+    /// Takes a validated edit: results become stale and a running run restarts.
+    pub fn set_study(&mut self, study: Study, out: &mut Vec<Command>) -> StudyChange {
+        if study == self.study {
+            return StudyChange::Unchanged;
+        }
+        self.study = study;
+        if self.running() && self.start_run(out).is_ok() {
+            StudyChange::Restarted
+        } else {
+            StudyChange::Changed
+        }
+    }
+
+    /// Steps the statistic and asks for its analysis when needed.
+    pub fn cycle_statistic(&mut self, out: &mut Vec<Command>) {
+        self.statistic = self.statistic.next();
+        self.request_analysis(out);
+    }
+
+    /// Takes a snapshot of run `generation`; `None` when it is of an older run.
+    pub fn on_snapshot(
+        &mut self,
+        generation: u64,
+        snapshot: Arc<Snapshot>,
+        digest: Arc<Digest>,
+        out: &mut Vec<Command>,
+    ) -> Option<Arrival> {
+        if generation != self.generation {
+            return None;
+        }
+        let configs = snapshot.table.configs;
+        let new_design = self
+            .results
+            .as_ref()
+            .is_none_or(|r| r.snapshot.table.configs != configs);
+        let finished = snapshot.state != RunState::Running;
+        if finished {
+            self.run = RunStatus::Finished;
+        }
+        self.results = Some(Results { snapshot, digest });
+        self.results_generation = generation;
+        self.request_analysis(out);
+        Some(Arrival {
+            new_design,
+            finished,
+        })
+    }
+
+    /// Run `generation` failed; false when it is an older run.
+    pub fn on_run_failed(&mut self, generation: u64, message: &str) -> bool {
+        if generation != self.generation {
+            return false;
+        }
+        self.run = RunStatus::Failed;
+        self.run_error = Some(message.to_string());
+        true
+    }
+
+    /// Takes a re-analysis; the error when it failed.
+    pub fn on_analysis(
+        &mut self,
+        generation: u64,
+        round: usize,
+        statistic: Statistic,
+        result: Result<Vec<Analysis>, String>,
+        out: &mut Vec<Command>,
+    ) -> Result<(), String> {
+        if generation != self.generation {
+            return Ok(());
+        }
+        self.analysis_in_flight = false;
+        let taken = match result {
+            Ok(analysis) => {
+                if statistic == self.statistic {
+                    self.reanalysis = Some(Reanalysis {
+                        statistic,
+                        round,
+                        analysis,
+                    });
+                }
+                Ok(())
+            }
+            Err(e) => Err(e),
+        };
+        if self.analysis_wanted {
+            self.analysis_wanted = false;
+            self.request_analysis(out);
+        }
+        taken
+    }
+
+    /// Asks for the analysis on `self.statistic` of the current results when
+    /// the snapshot does not carry it; one at a time.
+    fn request_analysis(&mut self, out: &mut Vec<Command>) {
+        let Some(r) = &self.results else { return };
+        let snap = &r.snapshot;
+        if snap.study.analysis.statistic == self.statistic || snap.study.factors.is_empty() {
+            return;
+        }
+        if self
+            .reanalysis
+            .as_ref()
+            .is_some_and(|re| re.statistic == self.statistic && re.round == snap.round)
+        {
+            return;
+        }
+        if self.analysis_in_flight {
+            self.analysis_wanted = true;
+            return;
+        }
+        self.analysis_in_flight = true;
+        out.push(Command::Analyze {
+            generation: self.generation,
+            round: snap.round,
+            study: Arc::clone(&snap.study),
+            table: Arc::clone(&snap.table),
+            statistic: self.statistic,
+        });
+    }
+}

@@ -1,0 +1,280 @@
+//! What each pane shows and where its cursor is: the focus, the selected
+//! response, and one small state per pane (setup cell, configuration order
+//! and cursor, effects scroll, histogram pooling).
+//!
+//! Nothing here knows about runs or files; a pane's state changes only
+//! through its own methods, given the data it needs (setup rows, values).
+//! A new pane is a [`Pane`] variant, a state struct here and a field in
+//! [`View`].
+
+use crate::study::Response;
+
+use super::setup_fields::{Field, Row};
+
+/// The panes, in Tab order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pane {
+    Setup,
+    Pareto,
+    Effects,
+    Histogram,
+    Configs,
+}
+
+impl Pane {
+    pub const ALL: [Pane; 5] = [
+        Pane::Setup,
+        Pane::Pareto,
+        Pane::Effects,
+        Pane::Histogram,
+        Pane::Configs,
+    ];
+
+    /// The next pane in Tab order (`forward`) or the previous one.
+    pub fn step(self, forward: bool) -> Pane {
+        let i = Pane::ALL.iter().position(|p| *p == self).unwrap_or(0);
+        let n = Pane::ALL.len();
+        Pane::ALL[if forward {
+            (i + 1) % n
+        } else {
+            (i + n - 1) % n
+        }]
+    }
+}
+
+/// The view state of all panes.
+#[derive(Clone, Debug)]
+pub struct View {
+    pub focus: Pane,
+    /// Which of Effects / Histogram shares the lower right at small sizes.
+    pub lower_right: Pane,
+    /// The response the Pareto, effects, histogram and configurations show.
+    pub response: Response,
+    pub setup: SetupView,
+    pub configs: ConfigsView,
+    pub effects: EffectsView,
+    pub histogram: HistogramView,
+}
+
+impl Default for View {
+    fn default() -> View {
+        View {
+            focus: Pane::Setup,
+            lower_right: Pane::Histogram,
+            response: Response::Et,
+            setup: SetupView { row: 1, col: 0 },
+            configs: ConfigsView::default(),
+            effects: EffectsView::default(),
+            histogram: HistogramView::default(),
+        }
+    }
+}
+
+impl View {
+    /// Focuses `pane`; Effects and Histogram also take the shared slot.
+    pub fn set_focus(&mut self, pane: Pane) {
+        self.focus = pane;
+        if matches!(pane, Pane::Effects | Pane::Histogram) {
+            self.lower_right = pane;
+        }
+    }
+
+    /// Shows interactions instead of main effects, or back.
+    pub fn toggle_interactions(&mut self) {
+        self.effects.interactions = !self.effects.interactions;
+        self.effects.scroll = 0;
+        if self.focus != Pane::Effects {
+            self.lower_right = Pane::Effects;
+        }
+    }
+}
+
+/// The setup pane: the cell under the cursor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SetupView {
+    /// Row of [`super::setup_fields::rows`] (never a section title).
+    pub row: usize,
+    /// Cell in the row (clamped to the row's cells when read).
+    pub col: usize,
+}
+
+impl SetupView {
+    /// The cell under the cursor.
+    pub fn field(&self, rows: &[Row]) -> Option<Field> {
+        rows.get(self.row)
+            .and_then(|r| r.cells.get(self.col.min(r.cells.len().saturating_sub(1))))
+            .copied()
+    }
+
+    /// Moves `dy` editable rows (section titles are skipped) and `dx` cells.
+    pub fn move_by(&mut self, rows: &[Row], dx: isize, dy: isize) {
+        if dy != 0 {
+            let n = rows.len() as isize;
+            let mut i = self.row as isize;
+            let step = dy.signum();
+            let mut left = dy.abs();
+            while left > 0 {
+                let mut j = i + step;
+                while j >= 0 && j < n && rows[j as usize].section {
+                    j += step;
+                }
+                if j < 0 || j >= n {
+                    break;
+                }
+                i = j;
+                left -= 1;
+            }
+            self.row = i as usize;
+        }
+        if dx != 0 {
+            let n = rows.get(self.row).map_or(1, |r| r.cells.len().max(1));
+            self.col = (self.col.min(n - 1) as isize + dx).clamp(0, n as isize - 1) as usize;
+        }
+    }
+
+    /// Keeps the cursor on an editable row after the rows changed, looking
+    /// `forward` (down) first or up.
+    pub fn clamp(&mut self, rows: &[Row], forward: bool) {
+        if rows.is_empty() {
+            return;
+        }
+        self.row = self.row.min(rows.len() - 1);
+        if rows[self.row].section {
+            let found = if forward {
+                (self.row..rows.len()).find(|i| !rows[*i].section)
+            } else {
+                (0..=self.row).rev().find(|i| !rows[*i].section)
+            };
+            if let Some(i) = found.or_else(|| (0..rows.len()).find(|i| !rows[*i].section)) {
+                self.row = i;
+            }
+        }
+    }
+}
+
+/// Sort order of the configurations pane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SortMode {
+    /// Standard (Yates) order.
+    Yates,
+    Ascending,
+    Descending,
+    /// Failing configurations first, then by value.
+    FailingFirst,
+}
+
+impl SortMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            SortMode::Yates => "yates",
+            SortMode::Ascending => "value ↑",
+            SortMode::Descending => "value ↓",
+            SortMode::FailingFirst => "fail first",
+        }
+    }
+
+    pub fn next(self) -> SortMode {
+        match self {
+            SortMode::Yates => SortMode::Ascending,
+            SortMode::Ascending => SortMode::Descending,
+            SortMode::Descending => SortMode::FailingFirst,
+            SortMode::FailingFirst => SortMode::Yates,
+        }
+    }
+}
+
+/// The configurations pane: display order, cursor and the chosen one. The
+/// histogram pane follows the same cursor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConfigsView {
+    pub sort: SortMode,
+    /// Configuration indices in display order.
+    pub order: Vec<usize>,
+    /// Position of the cursor in `order`.
+    pub cursor: usize,
+    pub chosen: Option<usize>,
+}
+
+impl Default for ConfigsView {
+    fn default() -> ConfigsView {
+        ConfigsView {
+            sort: SortMode::Yates,
+            order: Vec::new(),
+            cursor: 0,
+            chosen: None,
+        }
+    }
+}
+
+impl ConfigsView {
+    /// The configuration under the cursor.
+    pub fn selected(&self) -> Option<usize> {
+        self.order.get(self.cursor).copied()
+    }
+
+    /// Forgets the cursor and the choice (the design changed).
+    pub fn reset(&mut self) {
+        self.chosen = None;
+        self.cursor = 0;
+    }
+
+    pub fn move_by(&mut self, dy: isize) {
+        let n = self.order.len();
+        if n > 0 && dy != 0 {
+            self.cursor = (self.cursor as isize + dy).clamp(0, n as isize - 1) as usize;
+        }
+    }
+
+    /// Sorts the configurations by `value` (per configuration; NaN, nothing
+    /// counted yet, last) and `pass`, keeping the cursor on the same one.
+    pub fn reorder(&mut self, value: &[f64], pass: &[Option<bool>]) {
+        let keep = self.selected();
+        let n = value.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        let ascending = |a: &usize, b: &usize| {
+            let (x, y) = (value[*a], value[*b]);
+            x.is_nan().cmp(&y.is_nan()).then(x.total_cmp(&y))
+        };
+        match self.sort {
+            SortMode::Yates => {}
+            SortMode::Ascending => order.sort_by(ascending),
+            SortMode::Descending => order.sort_by(|a, b| {
+                let (x, y) = (value[*a], value[*b]);
+                x.is_nan().cmp(&y.is_nan()).then(y.total_cmp(&x))
+            }),
+            SortMode::FailingFirst => {
+                let rank = |c: usize| match pass.get(c).copied().flatten() {
+                    Some(false) => 0,
+                    None => 1,
+                    Some(true) => 2,
+                };
+                order.sort_by(|a, b| rank(*a).cmp(&rank(*b)).then(ascending(b, a)));
+            }
+        }
+        self.order = order;
+        self.cursor = keep
+            .and_then(|k| self.order.iter().position(|c| *c == k))
+            .unwrap_or(0)
+            .min(n.saturating_sub(1));
+    }
+}
+
+/// The effects pane: main effects or interactions, and the first line shown.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EffectsView {
+    pub interactions: bool,
+    pub scroll: usize,
+}
+
+impl EffectsView {
+    /// Scrolls `dy` lines within a table of `len` lines.
+    pub fn scroll_by(&mut self, dy: isize, len: usize) {
+        self.scroll = (self.scroll as isize + dy).clamp(0, len.saturating_sub(1) as isize) as usize;
+    }
+}
+
+/// The histogram pane: the selected configuration or all pooled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HistogramView {
+    pub pooled: bool,
+}

@@ -1,0 +1,4 @@
+//! Helpers shared by the integration tests (not a test target: Cargo
+//! builds only the files directly in `tests/`).
+
+pub mod tui;
