@@ -1,0 +1,171 @@
+//! Editing the study: the cell editor, validation of an edit by
+//! `Study::validate`, adding and deleting factors.
+
+use crossterm::event::KeyEvent;
+
+use super::{App, Command, Mode};
+use crate::study::Study;
+use crate::tui::keymap::{self, Action, Context};
+use crate::tui::session::StudyChange;
+use crate::tui::setup_fields::{self as fields, Field};
+use crate::tui::view::SetupView;
+
+/// What a key did to a one-line editor (cell editor and path prompt).
+pub(super) enum Line {
+    Changed,
+    Unchanged,
+    Submit,
+    Cancel,
+    /// Ctrl-C: leave the editor and ask to quit.
+    Interrupt,
+}
+
+pub(super) fn edit_line(key: &KeyEvent, buffer: &mut String) -> Line {
+    match keymap::action(&[Context::Prompt], key) {
+        Some(Action::Cancel) => Line::Cancel,
+        Some(Action::Submit) => Line::Submit,
+        Some(Action::Quit) => Line::Interrupt,
+        Some(Action::DeleteChar) => {
+            buffer.pop();
+            Line::Changed
+        }
+        Some(Action::ClearLine) => {
+            buffer.clear();
+            Line::Changed
+        }
+        Some(_) => Line::Unchanged,
+        None => match keymap::typed(key) {
+            Some(c) => {
+                buffer.push(c);
+                Line::Changed
+            }
+            None => Line::Unchanged,
+        },
+    }
+}
+
+impl App {
+    pub(super) fn start_edit(&mut self, out: &mut Vec<Command>) {
+        let Some(field) = self.setup_field() else {
+            return;
+        };
+        if fields::is_choice(field) {
+            self.commit(field, "", out);
+            return;
+        }
+        self.mode = Mode::Edit {
+            field,
+            buffer: fields::text(&self.session.study, field),
+            error: None,
+        };
+    }
+
+    /// Applies `text` to `field` of a copy, validates it with
+    /// `Study::validate` and keeps it only when valid. Returns the reason
+    /// when refused.
+    pub(super) fn commit(
+        &mut self,
+        field: Field,
+        text: &str,
+        out: &mut Vec<Command>,
+    ) -> Option<String> {
+        let mut candidate = self.session.study.clone();
+        let refused = match fields::apply(&mut candidate, field, text) {
+            Err(e) => Some(e),
+            Ok(()) => candidate.validate().err().map(|e| e.to_string()),
+        };
+        if let Some(e) = refused {
+            self.set_error(format!("refused, old value kept: {e}"));
+            return Some(e);
+        }
+        self.set_study(candidate, out);
+        None
+    }
+
+    /// Takes a validated edit: results become stale and a running run restarts.
+    pub(super) fn set_study(&mut self, study: Study, out: &mut Vec<Command>) {
+        match self.session.set_study(study, out) {
+            StudyChange::Unchanged => {}
+            StudyChange::Changed => self.message = None,
+            StudyChange::Restarted => self.set_info("settings changed: run restarted"),
+        }
+    }
+
+    pub(super) fn on_edit_key(
+        &mut self,
+        key: KeyEvent,
+        field: Field,
+        mut buffer: String,
+        out: &mut Vec<Command>,
+    ) {
+        match edit_line(&key, &mut buffer) {
+            Line::Cancel => {
+                self.mode = Mode::Normal;
+                self.message = None;
+            }
+            Line::Interrupt => {
+                self.mode = Mode::Normal;
+                self.ask_quit(out);
+            }
+            Line::Submit => match self.commit(field, &buffer, out) {
+                None => self.mode = Mode::Normal,
+                Some(e) => {
+                    self.mode = Mode::Edit {
+                        field,
+                        buffer,
+                        error: Some(e),
+                    }
+                }
+            },
+            Line::Changed => {
+                self.mode = Mode::Edit {
+                    field,
+                    buffer,
+                    error: None,
+                }
+            }
+            Line::Unchanged => {}
+        }
+    }
+
+    pub(super) fn add_factor(&mut self, out: &mut Vec<Command>) {
+        let field = self.setup_field();
+        let study = &self.session.study;
+        let mut candidate = study.clone();
+        candidate.factors.push(fields::new_factor(study, field));
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot add a factor: {e}"));
+            return;
+        }
+        let n = candidate.factors.len();
+        self.set_study(candidate, out);
+        // Cursor onto the new factor row (row 0 is the section title).
+        self.view.setup = SetupView { row: n, col: 0 };
+    }
+
+    pub(super) fn delete_factor(&mut self, out: &mut Vec<Command>) {
+        let Some(
+            Field::FactorName(i)
+            | Field::FactorParam(i)
+            | Field::FactorLow(i)
+            | Field::FactorHigh(i)
+            | Field::FactorDist(i),
+        ) = self.setup_field()
+        else {
+            self.set_error(format!(
+                "{} deletes a factor row: move onto one first",
+                keymap::normal_key(Action::DeleteFactor)
+            ));
+            return;
+        };
+        let mut candidate = self.session.study.clone();
+        candidate.factors.remove(i);
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot delete the factor: {e}"));
+            return;
+        }
+        self.set_study(candidate, out);
+        let rows = self.setup_rows();
+        self.view.setup.clamp(&rows, false);
+    }
+}

@@ -1,0 +1,151 @@
+//! Writing files: the path prompt of `e` and `w`, the overwrite question
+//! and what the runtime reports back.
+
+use std::path::PathBuf;
+
+use crossterm::event::KeyEvent;
+
+use super::edits::{Line, edit_line};
+use super::{App, Command, Mode, PendingWrite};
+use crate::design::treatment_label;
+use crate::tui::event::{WriteKind, WriteOutcome};
+use crate::tui::export;
+use crate::tui::keymap::{self, Action};
+
+impl App {
+    pub(super) fn start_export(&mut self) {
+        let label = self.session.results.as_ref().and_then(|r| {
+            let chosen = self.view.configs.chosen?;
+            Some(treatment_label(chosen, r.snapshot.study.factors.len()))
+        });
+        let Some(label) = label else {
+            self.set_error(format!(
+                "choose a configuration first ({} in the configurations pane)",
+                keymap::normal_key(Action::Choose)
+            ));
+            return;
+        };
+        self.mode = Mode::Prompt {
+            kind: WriteKind::Export,
+            buffer: export::export_name(&self.session.source, &label),
+        };
+    }
+
+    pub(super) fn on_prompt_key(
+        &mut self,
+        key: KeyEvent,
+        kind: WriteKind,
+        mut buffer: String,
+        out: &mut Vec<Command>,
+    ) {
+        match edit_line(&key, &mut buffer) {
+            Line::Cancel => {
+                self.mode = Mode::Normal;
+                self.set_info("not written");
+            }
+            Line::Interrupt => {
+                self.mode = Mode::Normal;
+                self.ask_quit(out);
+            }
+            Line::Submit => {
+                let path = buffer.trim();
+                if path.is_empty() {
+                    self.set_error("type a file name");
+                    return;
+                }
+                self.mode = Mode::Normal;
+                self.write(kind, PathBuf::from(path), out);
+            }
+            Line::Changed => self.mode = Mode::Prompt { kind, buffer },
+            Line::Unchanged => {}
+        }
+    }
+
+    pub(super) fn write(&mut self, kind: WriteKind, path: PathBuf, out: &mut Vec<Command>) {
+        let (contents, study) = match kind {
+            WriteKind::Export => {
+                let contents = self
+                    .view
+                    .configs
+                    .chosen
+                    .and_then(|c| export::configuration(&self.session, c));
+                match contents {
+                    Some(c) => (c, None),
+                    None => {
+                        self.set_error("nothing to export: choose a configuration first");
+                        return;
+                    }
+                }
+            }
+            WriteKind::Preset => (
+                export::edited_study(&self.session),
+                Some(self.session.study.clone()),
+            ),
+        };
+        if contents.trim().is_empty() {
+            self.set_error("the preset writer returned nothing (preset::to_toml not available)");
+            return;
+        }
+        self.pending_write = Some(PendingWrite {
+            kind,
+            path: path.clone(),
+            contents: contents.clone(),
+            study,
+        });
+        out.push(Command::Write {
+            kind,
+            path,
+            contents,
+            overwrite: false,
+        });
+    }
+
+    pub(super) fn on_written(&mut self, kind: WriteKind, path: PathBuf, outcome: WriteOutcome) {
+        match outcome {
+            WriteOutcome::Written => {
+                if let Some(p) = self.pending_write.take()
+                    && let Some(study) = p.study
+                {
+                    self.session.mark_saved(study);
+                }
+                let partial = self
+                    .session
+                    .results
+                    .as_ref()
+                    .is_some_and(|r| r.snapshot.is_partial());
+                let mut text = match kind {
+                    WriteKind::Export => format!("exported {}", path.display()),
+                    WriteKind::Preset => {
+                        format!("wrote the edited preset to {}", path.display())
+                    }
+                };
+                if kind == WriteKind::Export && partial {
+                    text.push_str(" (from partial results: a full run may differ)");
+                }
+                if kind == WriteKind::Export && self.session.stale() {
+                    text.push_str(" (the settings of the results on screen, not the newer edits)");
+                }
+                self.set_info(text);
+                self.mode = Mode::Normal;
+            }
+            WriteOutcome::Exists => {
+                self.mode = Mode::ConfirmOverwrite;
+                self.message = None;
+            }
+            WriteOutcome::Failed(e) => {
+                self.pending_write = None;
+                self.mode = Mode::Normal;
+                self.set_error(format!("not written: {e}"));
+            }
+        }
+    }
+
+    pub(super) fn refuse_overwrite(&mut self) {
+        let path = self.pending_write.take().map(|p| p.path);
+        self.mode = Mode::Normal;
+        self.set_info(match path {
+            Some(p) => format!("not overwritten: {}", p.display()),
+            None => "not overwritten".into(),
+        });
+    }
+}

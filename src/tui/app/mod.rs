@@ -1,0 +1,306 @@
+//! The explorer's state and its pure `update(event) -> commands`: no I/O,
+//! no threads, no clock.
+//!
+//! An [`App`] is a [`Session`] (the study, its runs and results), a
+//! [`View`] (what each pane shows) and the modal state: the editor or
+//! question that is open, the help overlay and the status message.
+//!
+//! Keys become actions through the keymap; everything that must happen
+//! outside (start or cancel a run, re-analyse on another statistic, write a
+//! file, quit) comes back as a [`Command`] for the runtime. Tests drive
+//! this with key sequences.
+//!
+//! This file dispatches events and keys by mode; what the keys do is in
+//! `panes` (normal mode), `edits` (changing the study) and `files` (the
+//! path prompt and writes).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crossterm::event::KeyEvent;
+
+use crate::mc::{Snapshot, StatsTable};
+use crate::study::{Statistic, Study};
+
+use super::event::{Event, WriteKind};
+use super::keymap::{self, Action, Context};
+use super::setup_fields::{self as fields, Field};
+
+mod edits;
+mod files;
+mod panes;
+
+pub use super::session::{Reanalysis, Results, RunStatus, Session};
+pub use super::view::{ConfigsView, EffectsView, HistogramView, Pane, SetupView, SortMode, View};
+
+/// What the runtime is asked to do.
+#[derive(Clone, Debug)]
+pub enum Command {
+    /// Cancel any previous run and start `study` as run `generation`.
+    StartRun {
+        generation: u64,
+        study: Box<Study>,
+    },
+    CancelRun,
+    /// Re-analyse `table` of run `generation` on `statistic` (off the UI thread).
+    Analyze {
+        generation: u64,
+        round: usize,
+        study: Arc<Study>,
+        table: Arc<StatsTable>,
+        statistic: Statistic,
+    },
+    /// Write `contents` to `path` atomically; refuse an existing file unless `overwrite`.
+    Write {
+        kind: WriteKind,
+        path: PathBuf,
+        contents: String,
+        overwrite: bool,
+    },
+    Quit,
+}
+
+/// Modal input state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mode {
+    Normal,
+    /// Editing a setup cell; `error` is the reason the last Enter was refused.
+    Edit {
+        field: Field,
+        buffer: String,
+        error: Option<String>,
+    },
+    /// The one-line path prompt of `e` / `w`.
+    Prompt {
+        kind: WriteKind,
+        buffer: String,
+    },
+    /// The file exists: overwrite it (y/n)?
+    ConfirmOverwrite,
+    /// Unsaved edits: quit anyway (y/n)?
+    ConfirmQuit,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Level {
+    Info,
+    Error,
+}
+
+#[derive(Clone, Debug)]
+struct PendingWrite {
+    kind: WriteKind,
+    path: PathBuf,
+    contents: String,
+    /// For `w`: the study that becomes "saved" once written.
+    study: Option<Study>,
+}
+
+pub struct App {
+    pub session: Session,
+    pub view: View,
+    pub mode: Mode,
+    /// The help overlay is open (over whatever mode).
+    pub help: bool,
+    pub message: Option<(Level, String)>,
+    pending_write: Option<PendingWrite>,
+    pub no_color: bool,
+    pub quit: bool,
+}
+
+impl App {
+    pub fn new(study: Study, source: impl Into<String>, no_color: bool) -> App {
+        let mut app = App {
+            session: Session::new(study, source),
+            view: View::default(),
+            mode: Mode::Normal,
+            help: false,
+            message: None,
+            pending_write: None,
+            no_color,
+            quit: false,
+        };
+        let rows = app.setup_rows();
+        app.view.setup.clamp(&rows, true);
+        app
+    }
+
+    // ----- derived state -------------------------------------------------
+
+    /// Index of the selected response in the results' table.
+    pub fn response_index(&self) -> usize {
+        self.session
+            .responses()
+            .iter()
+            .position(|r| *r == self.view.response)
+            .unwrap_or(0)
+    }
+
+    /// The configuration's value of the selected statistic and response.
+    pub fn config_value(&self, config: usize) -> f64 {
+        self.session
+            .results
+            .as_ref()
+            .and_then(|r| r.digest.summary(config, self.response_index()))
+            .map_or(f64::NAN, |s| s.get(self.session.statistic))
+    }
+
+    pub fn setup_rows(&self) -> Vec<fields::Row> {
+        fields::rows(&self.session.study)
+    }
+
+    /// The setup cell under the cursor.
+    pub fn setup_field(&self) -> Option<Field> {
+        self.view.setup.field(&self.setup_rows())
+    }
+
+    /// The y/n question of a confirmation mode.
+    pub fn question(&self) -> Option<String> {
+        match self.mode {
+            Mode::ConfirmOverwrite => Some(match &self.pending_write {
+                Some(p) => format!("{} exists: overwrite it? (y/n)", p.path.display()),
+                None => "the file exists: overwrite it? (y/n)".into(),
+            }),
+            Mode::ConfirmQuit => Some(format!(
+                "unsaved edits ({} writes them): quit anyway? (y/n)",
+                keymap::normal_key(Action::WritePreset)
+            )),
+            _ => None,
+        }
+    }
+
+    // ----- update ----------------------------------------------------------
+
+    /// Applies one event; returns what the runtime must do.
+    pub fn update(&mut self, event: Event) -> Vec<Command> {
+        let mut out = Vec::new();
+        match event {
+            Event::Key(key) => self.on_key(key, &mut out),
+            Event::Resize(..) => {}
+            Event::Snapshot {
+                generation,
+                snapshot,
+                digest,
+            } => {
+                if let Some(arrival) = self
+                    .session
+                    .on_snapshot(generation, snapshot, digest, &mut out)
+                {
+                    if arrival.new_design {
+                        self.view.configs.reset();
+                    }
+                    if arrival.finished
+                        && let Some(r) = &self.session.results
+                    {
+                        self.set_info(finished_message(generation, &r.snapshot));
+                    }
+                    self.reorder_configs();
+                }
+            }
+            Event::RunFailed {
+                generation,
+                message,
+            } => {
+                if self.session.on_run_failed(generation, &message) {
+                    self.set_error(format!("run failed: {message}"));
+                }
+            }
+            Event::Analysis {
+                generation,
+                round,
+                statistic,
+                result,
+            } => {
+                if let Err(e) = self
+                    .session
+                    .on_analysis(generation, round, statistic, result, &mut out)
+                {
+                    self.set_error(format!("analysis on {statistic} failed: {e}"));
+                }
+            }
+            Event::Written {
+                kind,
+                path,
+                outcome,
+            } => self.on_written(kind, path, outcome),
+            Event::InputClosed(why) => {
+                self.quit = true;
+                self.set_error(format!("input closed: {why}"));
+                out.push(Command::Quit);
+            }
+        }
+        out
+    }
+
+    fn set_info(&mut self, m: impl Into<String>) {
+        self.message = Some((Level::Info, m.into()));
+    }
+
+    fn set_error(&mut self, m: impl Into<String>) {
+        self.message = Some((Level::Error, m.into()));
+    }
+
+    fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
+        if self.help {
+            if keymap::action(&[Context::Help], &key) == Some(Action::CloseHelp) {
+                self.help = false;
+            }
+            return;
+        }
+        match self.mode.clone() {
+            Mode::Normal => {
+                if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
+                    self.act(action, out);
+                }
+            }
+            Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
+            Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),
+            Mode::ConfirmOverwrite => match keymap::action(&[Context::Confirm], &key) {
+                Some(Action::Yes) => {
+                    if let Some(p) = &self.pending_write {
+                        out.push(Command::Write {
+                            kind: p.kind,
+                            path: p.path.clone(),
+                            contents: p.contents.clone(),
+                            overwrite: true,
+                        });
+                    }
+                    self.mode = Mode::Normal;
+                }
+                Some(Action::No | Action::Interrupt) => self.refuse_overwrite(),
+                _ => {}
+            },
+            Mode::ConfirmQuit => match keymap::action(&[Context::Confirm], &key) {
+                Some(Action::Yes | Action::Quit | Action::Interrupt) => {
+                    self.quit = true;
+                    out.push(Command::Quit);
+                }
+                Some(Action::No) => {
+                    self.mode = Mode::Normal;
+                    self.message = None;
+                }
+                _ => {}
+            },
+        }
+    }
+
+    fn ask_quit(&mut self, out: &mut Vec<Command>) {
+        if self.session.unsaved() {
+            self.mode = Mode::ConfirmQuit;
+            self.message = None;
+        } else {
+            self.quit = true;
+            out.push(Command::Quit);
+        }
+    }
+}
+
+/// "run 3 done: 640000 samples in 1.2 s".
+fn finished_message(generation: u64, snapshot: &Snapshot) -> String {
+    format!(
+        "run {generation} {}: {} samples in {:.1} s",
+        snapshot.state.name(),
+        snapshot.samples_done,
+        snapshot.elapsed.as_secs_f64()
+    )
+}

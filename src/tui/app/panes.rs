@@ -1,0 +1,162 @@
+//! Normal mode: what a key does to the panes, the run and the choice.
+
+use crate::design::treatment_label;
+
+use super::{App, Command, Mode, Pane};
+use crate::tui::event::WriteKind;
+use crate::tui::export;
+use crate::tui::keymap::{self, Action};
+
+impl App {
+    /// Carries out a key of normal mode.
+    pub(super) fn act(&mut self, action: Action, out: &mut Vec<Command>) {
+        match action {
+            Action::Quit => self.ask_quit(out),
+            Action::OpenHelp => self.help = true,
+            Action::NextPane => self.view.set_focus(self.view.focus.step(true)),
+            Action::PrevPane => self.view.set_focus(self.view.focus.step(false)),
+            Action::Up => self.move_cursor(0, -1),
+            Action::Down => self.move_cursor(0, 1),
+            Action::Left => self.move_cursor(-1, 0),
+            Action::Right => self.move_cursor(1, 0),
+            Action::PageUp => self.move_cursor(0, -10),
+            Action::PageDown => self.move_cursor(0, 10),
+            Action::First => self.move_cursor(0, -1_000_000),
+            Action::Last => self.move_cursor(0, 1_000_000),
+            Action::Dismiss => self.message = None,
+            Action::Edit => self.start_edit(out),
+            Action::AddFactor => self.add_factor(out),
+            Action::DeleteFactor => self.delete_factor(out),
+            Action::Run => self.start_run(out),
+            Action::CancelRun => {
+                if self.session.cancel_run(out) {
+                    self.set_info("cancelling the run");
+                } else {
+                    self.set_info("no run to cancel");
+                }
+            }
+            Action::PrevResponse => self.step_response(-1),
+            Action::NextResponse => self.step_response(1),
+            Action::Response(i) => {
+                if let Some(r) = self.session.responses().get(usize::from(i)) {
+                    self.view.response = *r;
+                    self.reorder_configs();
+                }
+            }
+            Action::CycleStatistic => {
+                self.session.cycle_statistic(out);
+                self.reorder_configs();
+            }
+            Action::CycleSort => {
+                self.view.configs.sort = self.view.configs.sort.next();
+                self.reorder_configs();
+            }
+            Action::Choose => self.choose(),
+            Action::Export => self.start_export(),
+            Action::WritePreset => {
+                self.mode = Mode::Prompt {
+                    kind: WriteKind::Preset,
+                    buffer: export::preset_name(&self.session.source),
+                };
+            }
+            Action::ToggleInteractions => self.view.toggle_interactions(),
+            Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,
+            // Keys of the editors, questions and the help overlay.
+            Action::CloseHelp
+            | Action::Submit
+            | Action::Cancel
+            | Action::DeleteChar
+            | Action::ClearLine
+            | Action::Yes
+            | Action::No
+            | Action::Interrupt => {}
+        }
+    }
+
+    /// The configurations in the pane's order for the statistic and response shown.
+    pub(super) fn reorder_configs(&mut self) {
+        let n = self
+            .session
+            .results
+            .as_ref()
+            .map_or(0, |r| r.digest.configs);
+        let value: Vec<f64> = (0..n).map(|c| self.config_value(c)).collect();
+        let pass = self
+            .session
+            .results
+            .as_ref()
+            .map_or(&[][..], |r| &r.digest.pass);
+        self.view.configs.reorder(&value, pass);
+    }
+
+    pub(super) fn step_response(&mut self, d: isize) {
+        let rs = self.session.responses();
+        if rs.is_empty() {
+            return;
+        }
+        let n = rs.len() as isize;
+        let i = (self.response_index() as isize + d).rem_euclid(n) as usize;
+        self.view.response = rs[i];
+        self.reorder_configs();
+    }
+
+    /// Arrows and pages in the focused pane.
+    pub(super) fn move_cursor(&mut self, dx: isize, dy: isize) {
+        match self.view.focus {
+            Pane::Setup => {
+                let rows = self.setup_rows();
+                self.view.setup.move_by(&rows, dx, dy);
+            }
+            Pane::Configs | Pane::Histogram => {
+                self.view.configs.move_by(dy);
+                if self.view.focus == Pane::Histogram && dx != 0 {
+                    self.step_response(dx);
+                }
+            }
+            Pane::Effects => {
+                let interactions = self.view.effects.interactions;
+                let len = self
+                    .session
+                    .analysis()
+                    .and_then(|(a, _)| a.get(self.response_index()))
+                    .map_or(0, |a| {
+                        if interactions {
+                            a.interactions.len()
+                        } else {
+                            a.main_effects.len()
+                        }
+                    });
+                self.view.effects.scroll_by(dy, len);
+            }
+            Pane::Pareto => {
+                if dx != 0 {
+                    self.step_response(dx);
+                }
+            }
+        }
+    }
+
+    pub(super) fn start_run(&mut self, out: &mut Vec<Command>) {
+        match self.session.start_run(out) {
+            Ok(generation) => self.set_info(format!("run {generation} started")),
+            Err(e) => self.set_error(format!("cannot run: {e}")),
+        }
+    }
+
+    pub(super) fn choose(&mut self) {
+        match (self.view.configs.selected(), &self.session.results) {
+            (Some(c), Some(r)) => {
+                self.view.configs.chosen = Some(c);
+                let label = treatment_label(c, r.snapshot.study.factors.len());
+                self.set_info(format!(
+                    "chose configuration {label} ({} exports it)",
+                    keymap::normal_key(Action::Export)
+                ));
+            }
+            _ => self.set_error(format!(
+                "no configurations yet: press {} to run",
+                keymap::normal_key(Action::Run)
+            )),
+        }
+    }
+}
