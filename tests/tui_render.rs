@@ -224,3 +224,20 @@ fn frame_time_with_1024_configurations() {
     println!("one 120x40 frame with 1024 configurations: {per_frame:?}");
     assert!(per_frame.as_secs_f64() < 0.005, "{per_frame:?}");
 }
+
+#[test]
+fn a_cut_column_title_ends_in_an_ellipsis() {
+    let mut app = results_app();
+    app.view.focus = Pane::Effects;
+    app.view.lower_right = Pane::Effects;
+    // A p value below 0.001 widens the p column: the names get 5 columns.
+    let results = app.session.results.as_mut().unwrap();
+    let mut snapshot = (*results.snapshot).clone();
+    for a in &mut snapshot.analysis {
+        a.main_effects[0].p = Some(0.0001);
+    }
+    results.snapshot = std::sync::Arc::new(snapshot);
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("<0.001*"), "{s}");
+    assert!(s.contains("fact… "), "{s}");
+}

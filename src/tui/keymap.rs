@@ -439,17 +439,11 @@ fn is_key_token(t: &str) -> bool {
 mod tests {
     use super::*;
 
-    const ALL_CONTEXTS: [Context; 9] = [
-        Normal,
-        Context::Pane(Pane::Setup),
-        Context::Pane(Pane::Pareto),
-        Context::Pane(Pane::Effects),
-        Context::Pane(Pane::Histogram),
-        Context::Pane(Pane::Configs),
-        Prompt,
-        Confirm,
-        Help,
-    ];
+    fn all_contexts() -> Vec<Context> {
+        let mut all = anywhere();
+        all.extend([Prompt, Confirm, Help]);
+        all
+    }
 
     fn event(key: Key) -> KeyEvent {
         match key {
@@ -481,7 +475,7 @@ mod tests {
             };
             assert_eq!(action(&contexts, &event(b.key)), Some(b.action), "{b:?}");
         }
-        for c in ALL_CONTEXTS {
+        for c in all_contexts() {
             assert_eq!(action(&[c], &event(Char('Z'))), None);
         }
     }

@@ -81,7 +81,7 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
     let effect = if vw >= 6 { "effect" } else { "eff" };
     // The p column ends with the significance mark (or a blank).
     let header = Row::new([
-        Cell::from("factor"),
+        Cell::from(cut("factor", nw)),
         right("low"),
         right("high"),
         right(effect),
