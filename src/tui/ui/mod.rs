@@ -1,15 +1,19 @@
 //! Drawing: the layout of the panes for the terminal size, the colour theme
 //! (16 named ANSI colours only, or none), small text helpers, and the
-//! "terminal too small" notice. One file per pane draws that pane from
-//! `&App`; nothing here changes state or computes statistics.
+//! "terminal too small" notice.
+//!
+//! One file per pane draws that pane from `&App`; nothing here changes
+//! state or computes statistics. The configurations, effects and help are
+//! ratatui `Table`s; the setup form (rows of different shapes, an editor
+//! that may outgrow its column) and the charts are laid out by hand.
 
-pub mod configs;
-pub mod effects;
-pub mod help;
-pub mod histogram;
-pub mod pareto;
-pub mod setup;
-pub mod status;
+mod configs;
+mod effects;
+mod help;
+mod histogram;
+mod pareto;
+mod setup;
+mod status;
 
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
