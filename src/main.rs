@@ -11,7 +11,8 @@ use clap::Parser;
 
 use deltatol::cli::{Cli, Command};
 use deltatol::error::{Error, exit};
-use deltatol::{analysis, bench, fsutil, mc, preset, report, tui};
+use deltatol::study::schema::Unit;
+use deltatol::{analysis, bench, fsutil, mc, preset, report, study, tui};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -84,12 +85,13 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
              for a headless run use `deltatol run thesis` (see `deltatol --help`)",
         ));
     }
-    let study = preset::load(source)?;
+    let (study, origin) = preset::load_source(source)?;
     tui::run(
         study,
         tui::TuiOptions {
             no_color,
             source: source.to_string(),
+            origin: Some(origin),
         },
     )?;
     Ok(exit::OK)
@@ -129,6 +131,9 @@ fn run(
     let mut study = preset::load(source)?;
     if let Some(seed) = seed {
         study.monte_carlo.seed = seed;
+        study
+            .validate()
+            .map_err(|e| Error::input(format!("--seed {seed}: {e}")))?;
     }
     if let Some(path) = json.filter(|p| *p != "-") {
         check_output(Path::new(path))?;
@@ -211,16 +216,12 @@ fn analyze(
     pool_order: u32,
     alpha: f64,
 ) -> Result<u8, Error> {
-    if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(Error::input(format!(
-            "--alpha must be in 0 < alpha < 1 (got {alpha})"
-        )));
-    }
-    if pool_order < 2 {
-        return Err(Error::input(format!(
-            "--pool-order must be ≥ 2 (got {pool_order})"
-        )));
-    }
+    study::ALPHA
+        .check_float(alpha, "alpha", Unit::None)
+        .map_err(|e| Error::input(format!("--alpha {e}")))?;
+    study::POOL_ORDER
+        .check_integer(u64::from(pool_order), "pool_order")
+        .map_err(|e| Error::input(format!("--pool-order {e}")))?;
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     let origin = path.display().to_string();

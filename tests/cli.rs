@@ -239,7 +239,7 @@ fn bad_presets_exit_2_with_file_line_and_key() {
         (
             "negative",
             Box::new(|t: String| t.replacen("low = 0.01", "low = -0.01", 1)),
-            vec!["`factor[1].low`", "≥ 0"],
+            vec!["factor l1: `low`", "≥ 0"],
         ),
         (
             "duplicate",

@@ -266,7 +266,8 @@ fn everything() -> Study {
         positions: u32::MAX,
         samples: 7,
         replicates: 64,
-        seed: u64::MAX,
+        // The largest TOML integer (TOML integers are i64).
+        seed: i64::MAX as u64,
         common_random_numbers: false,
     };
     s.analysis = AnalysisSettings {
@@ -398,7 +399,7 @@ fn unknown_key_top_level_and_nested() {
     let m = input_error(&format!(
         "{MINIMAL}[[factor]]\nname = \"a\"\nparameter = \"wrist_offset\"\nlow = 0.01\nhigh = 0.1\nlevel = 3\n"
     ));
-    assert_at(&m, 20, 1, &["`factor[1].level`", "unknown field `level`"]);
+    assert_at(&m, 20, 1, &["factor a: `level`", "unknown field `level`"]);
 }
 
 #[test]
@@ -442,7 +443,7 @@ fn missing_required_key() {
     let m = input_error(&format!(
         "{MINIMAL}[[factor]]\nname = \"a\"\nparameter = \"wrist_offset\"\nhigh = 0.1\n"
     ));
-    assert_at(&m, 15, 1, &["`factor[1].low`", "missing required key"]);
+    assert_at(&m, 15, 1, &["factor a: `low`", "missing required key"]);
     let m = input_error(&format!(
         "{MINIMAL}[[check]]\nresponse = \"et\"\nstatistic = \"std\"\n"
     ));
@@ -463,7 +464,7 @@ fn unknown_parameter() {
         17,
         13,
         &[
-            "`factor[1].parameter`",
+            "factor a: `parameter`",
             "unknown parameter `link_lenght[1]`",
             "wrist_offset",
         ],
@@ -482,8 +483,8 @@ fn unknown_distribution() {
         20,
         16,
         &[
-            "`factor[1].distribution`",
-            "unknown variant `gauss`",
+            "factor a: `distribution`",
+            "unknown distribution `gauss`",
             "triangular",
         ],
     );
@@ -532,7 +533,7 @@ fn semantic_errors_point_at_their_key() {
     assert_at(&m, 16, 1, &["`tolerances.\"link_length[1]\"`", "≥ 0"]);
     // Negative factor level.
     let m = input_error(&with_factor("wrist_offset", "").replace("low = 0.01", "low = -0.01"));
-    assert_at(&m, 18, 1, &["`factor[1].low`", "≥ 0"]);
+    assert_at(&m, 18, 1, &["factor a: `low`", "≥ 0"]);
 }
 
 #[test]
@@ -564,7 +565,7 @@ fn factor_rules() {
         &m,
         21,
         1,
-        &["`factor[2].name`", "duplicate factor name `a`"],
+        &["factor a: `name`", "duplicate factor name `a`"],
     );
     // 13 factors.
     let mut text = MINIMAL.to_string();
@@ -585,7 +586,7 @@ fn factor_rules() {
         17,
         1,
         &[
-            "`factor[1].parameter`",
+            "factor a: `parameter`",
             "both a factor and a fixed tolerance",
         ],
     );

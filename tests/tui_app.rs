@@ -92,7 +92,7 @@ fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
     feed(&mut app, vec![key(KeyCode::Esc)]);
     edit(&mut app, Field::FactorLow(0), "0.05");
     assert!(
-        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor[1].high")),
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor l1: `high`")),
         "{:?}",
         app.mode
     );

@@ -7,8 +7,8 @@
 use super::{FactorialData, Interaction, MainEffect};
 use crate::design::treatment_label;
 
-/// Largest supported number of factors.
-pub const MAX_FACTORS: usize = 12;
+/// Largest supported number of factors (the study's rule).
+pub use crate::study::MAX_FACTORS;
 
 /// Checks the shape and values of `data`; returns (k, n).
 pub fn validate(data: &FactorialData) -> Result<(usize, usize), String> {

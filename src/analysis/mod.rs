@@ -154,11 +154,9 @@ pub struct ReducedModel {
 pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analysis, String> {
     let (k, n) = effects::validate(data)?;
     let alpha = options.alpha;
-    if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(format!(
-            "alpha = {alpha}: it must lie strictly between 0 and 1"
-        ));
-    }
+    crate::study::ALPHA
+        .check_float(alpha, "alpha", crate::study::schema::Unit::None)
+        .map_err(|e| format!("alpha {e}"))?;
     let configs = 1usize << k;
     let total_n = (n * configs) as f64;
     let dec = effects::decompose(data, k, n);

@@ -1,14 +1,14 @@
-//! Positions in a preset text: byte offsets to 1-based line:column, the
-//! dotted key path at an offset (for toml errors), the span of a dotted key
-//! path (for [`crate::study::InvalidStudy`] keys), and the formatting of a
-//! located error message.
+//! Positions in a preset text: byte offsets to 1-based line:column, the key
+//! path at an offset (for toml errors), the span of a typed [`KeyPath`] (for
+//! [`crate::study::InvalidStudy`]), and the formatting of a located error.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use crate::study::Param;
+use crate::study::{Factor, FactorKey, KeyPath, Param, Segment, Study, StudyKey};
 
 /// 1-based line and column (in characters) of byte `offset` in `text`, and
 /// the text of that line.
@@ -25,17 +25,17 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize, &str) {
     (line, column, content)
 }
 
-/// `<origin>:<line>:<col>: `<key>`: <message>` plus one line of source
-/// context and a caret; without a span, `<origin>: `<key>`: <message>`.
+/// `<origin>:<line>:<col>: <key>: <message>` plus one line of source
+/// context and a caret; without a span, `<origin>: <key>: <message>`.
 pub(crate) fn format_error(
     origin: &str,
     text: &str,
     span: Option<Range<usize>>,
-    key: Option<&str>,
+    key: Option<&KeyPath>,
     message: &str,
 ) -> String {
     let key = match key {
-        Some(k) if !k.is_empty() => format!("`{k}`: "),
+        Some(k) if !k.is_root() => format!("{}: ", k.quoted()),
         _ => String::new(),
     };
     match span {
@@ -64,73 +64,87 @@ fn contains(span: &Range<usize>, offset: usize) -> bool {
     span.start <= offset && offset < span.end.max(span.start + 1)
 }
 
-/// A key as it is written in a dotted path: bare if possible, else quoted;
-/// parameter names (children of `tolerances`) are always quoted, as
-/// [`crate::study::Study::validate`] writes them.
-fn path_key(parent: Option<&str>, key: &str) -> String {
-    if parent != Some("tolerances")
-        && !key.is_empty()
-        && key
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
-        key.to_owned()
-    } else {
-        format!("\"{}\"", key.replace('\\', "\\\\").replace('"', "\\\""))
+/// The top-level key of `[tolerances]` (its children are parameters).
+fn tolerances_key() -> Cow<'static, str> {
+    key_of(StudyKey::Tolerances)
+}
+
+fn key_of(key: StudyKey) -> Cow<'static, str> {
+    match KeyPath::of::<Study>(key).segments().first() {
+        Some(Segment::Key(k)) => k.clone(),
+        _ => Cow::Borrowed(""),
     }
 }
 
-/// The dotted key path (`factor[2].low`, `tolerances."link_length[1]"`) of
-/// the innermost key or value whose span contains `offset`.
-pub(crate) fn path_at(root: &DeTable<'_>, offset: usize) -> Option<String> {
-    fn in_value(key: &str, value: &Spanned<DeValue<'_>>, offset: usize) -> Option<String> {
+/// `path` followed by the document key `key`: a parameter under
+/// `[tolerances]`, else a plain key.
+fn child(path: &KeyPath, key: &str) -> KeyPath {
+    let in_tolerances = matches!(path.segments(), [Segment::Key(k)] if *k == tolerances_key());
+    match Param::parse(key) {
+        Ok(p) if in_tolerances => path.param(p),
+        _ => path.key(key.to_owned()),
+    }
+}
+
+/// An array element's label in messages: a table's `name` (a factor's),
+/// as `Factor::label` gives it.
+fn label(element: &Spanned<DeValue<'_>>) -> Option<String> {
+    let DeValue::Table(t) = element.get_ref() else {
+        return None;
+    };
+    let name_key = KeyPath::of::<Factor>(FactorKey::Name);
+    let [Segment::Key(name_key)] = name_key.segments() else {
+        return None;
+    };
+    t.iter()
+        .find(|(k, _)| k.get_ref() == name_key)
+        .and_then(|(_, v)| match v.get_ref() {
+            DeValue::String(s) if !s.trim().is_empty() => Some(s.to_string()),
+            _ => None,
+        })
+}
+
+/// The key path of the innermost key or value whose span contains `offset`.
+pub(crate) fn path_at(root: &DeTable<'_>, offset: usize) -> Option<KeyPath> {
+    fn in_value(path: &KeyPath, value: &Spanned<DeValue<'_>>, offset: usize) -> Option<KeyPath> {
         match value.get_ref() {
-            DeValue::Table(t) => in_table(Some(key), t, offset).map(|p| format!(".{p}")),
+            DeValue::Table(t) => in_table(path, t, offset),
             DeValue::Array(a) => a.iter().enumerate().find_map(|(i, e)| {
-                let inner = in_value(key, e, offset);
-                if inner.is_some() || contains(&e.span(), offset) {
-                    Some(format!("[{}]{}", i + 1, inner.unwrap_or_default()))
-                } else {
-                    None
-                }
+                let element = path.element(i, label(e).as_deref());
+                in_value(&element, e, offset)
+                    .or_else(|| contains(&e.span(), offset).then_some(element))
             }),
             _ => None,
         }
     }
-    fn in_table(parent: Option<&str>, table: &DeTable<'_>, offset: usize) -> Option<String> {
+    fn in_table(path: &KeyPath, table: &DeTable<'_>, offset: usize) -> Option<KeyPath> {
         // Children first: the innermost match wins.
         for (k, v) in table.iter() {
-            if let Some(rest) = in_value(k.get_ref(), v, offset) {
-                return Some(format!("{}{rest}", path_key(parent, k.get_ref())));
+            if let Some(p) = in_value(&child(path, k.get_ref()), v, offset) {
+                return Some(p);
             }
         }
         table
             .iter()
             .find(|(k, v)| contains(&k.span(), offset) || contains(&v.span(), offset))
-            .map(|(k, _)| path_key(parent, k.get_ref()))
+            .map(|(k, _)| child(path, k.get_ref()))
     }
-    in_table(None, root, offset)
+    in_table(&KeyPath::root(), root, offset)
 }
 
 /// For a syntax error at `offset`: the path of the last key that starts
 /// before it on the same line (`samples = = 1` names `monte_carlo.samples`).
-pub(crate) fn key_on_line(root: &DeTable<'_>, text: &str, offset: usize) -> Option<String> {
-    fn walk(
-        parent: Option<&str>,
-        prefix: &str,
-        table: &DeTable<'_>,
-        out: &mut Vec<(String, usize)>,
-    ) {
+pub(crate) fn key_on_line(root: &DeTable<'_>, text: &str, offset: usize) -> Option<KeyPath> {
+    fn walk(path: &KeyPath, table: &DeTable<'_>, out: &mut Vec<(KeyPath, usize)>) {
         for (k, v) in table.iter() {
-            let path = format!("{prefix}{}", path_key(parent, k.get_ref()));
-            out.push((path.clone(), k.span().start));
+            let p = child(path, k.get_ref());
+            out.push((p.clone(), k.span().start));
             match v.get_ref() {
-                DeValue::Table(t) => walk(Some(k.get_ref()), &format!("{path}."), t, out),
+                DeValue::Table(t) => walk(&p, t, out),
                 DeValue::Array(a) => {
                     for (i, e) in a.iter().enumerate() {
                         if let DeValue::Table(t) = e.get_ref() {
-                            let element = format!("{path}[{}].", i + 1);
-                            walk(Some(k.get_ref()), &element, t, out);
+                            walk(&p.element(i, label(e).as_deref()), t, out);
                         }
                     }
                 }
@@ -139,7 +153,7 @@ pub(crate) fn key_on_line(root: &DeTable<'_>, text: &str, offset: usize) -> Opti
         }
     }
     let mut keys = Vec::new();
-    walk(None, "", root, &mut keys);
+    walk(&KeyPath::root(), root, &mut keys);
     let line_start = text
         .get(..offset)
         .and_then(|t| t.rfind('\n'))
@@ -150,108 +164,54 @@ pub(crate) fn key_on_line(root: &DeTable<'_>, text: &str, offset: usize) -> Opti
         .map(|(path, _)| path)
 }
 
-/// One segment of a dotted key path: a key and an optional 1-based index.
-struct Segment {
-    name: String,
-    index: Option<usize>,
+/// The entry of `table` that a key segment names. Inside `[tolerances]`
+/// parameter names are compared as parameters, so `" link_length[1]"` is
+/// found as `link_length[1]`.
+fn entry<'t, 'i>(
+    table: &'t DeTable<'i>,
+    segment: &Segment,
+) -> Option<(&'t Spanned<Cow<'i, str>>, &'t Spanned<DeValue<'i>>)> {
+    table.iter().find(|(k, _)| match segment {
+        Segment::Key(key) => k.get_ref() == key,
+        Segment::Param(p) => Param::parse(k.get_ref()).is_ok_and(|q| q == *p),
+        Segment::Element { .. } => false,
+    })
 }
 
-fn segments(path: &str) -> Option<Vec<Segment>> {
-    let mut raw = Vec::new();
-    let mut current = String::new();
-    let mut quoted = false;
-    for c in path.chars() {
-        match c {
-            '"' => {
-                quoted = !quoted;
-                current.push(c);
-            }
-            '.' if !quoted => raw.push(std::mem::take(&mut current)),
-            _ => current.push(c),
-        }
-    }
-    raw.push(current);
-    raw.into_iter()
-        .map(|s| {
-            if let Some(rest) = s.strip_prefix('"') {
-                let close = rest.rfind('"')?;
-                let name = rest[..close].replace("\\\"", "\"").replace("\\\\", "\\");
-                let index = parse_index(&rest[close + 1..])?;
-                Some(Segment { name, index })
-            } else {
-                match s.find('[') {
-                    Some(open) => Some(Segment {
-                        name: s[..open].to_owned(),
-                        index: parse_index(&s[open..])?,
-                    }),
-                    None => Some(Segment {
-                        name: s,
-                        index: None,
-                    }),
-                }
-            }
-        })
-        .collect()
-}
-
-/// `""` → no index, `"[3]"` → 3; anything else is not a path we know.
-fn parse_index(text: &str) -> Option<Option<usize>> {
-    if text.is_empty() {
-        return Some(None);
-    }
-    let digits = text.strip_prefix('[')?.strip_suffix(']')?;
-    digits.parse().ok().filter(|i| *i >= 1).map(Some)
-}
-
-/// Whether the document key `written` is the path key `wanted`. Inside
-/// `[tolerances]` parameter names are compared as parameters, so
-/// `" link_length[1]"` is found as `link_length[1]`.
-fn same_key(parent: Option<&str>, written: &str, wanted: &str) -> bool {
-    if written == wanted {
-        return true;
-    }
-    parent == Some("tolerances")
-        && matches!((Param::parse(written), Param::parse(wanted)), (Ok(a), Ok(b)) if a == b)
-}
-
-/// Span of the key named by a dotted path such as `monte_carlo.positions`,
-/// `factor[2].low`, `geometry.link_length[2]` or `tolerances."link_length[1]"`:
-/// the key itself, or the array element for an indexed key when the value is
-/// an array (a per-chain number written once points at its key). `None` when
-/// the key is not in the document (it took its default).
-pub(crate) fn locate(root: &DeTable<'_>, path: &str) -> Option<Range<usize>> {
-    let segments = segments(path)?;
-    let mut table = root;
-    let mut parent: Option<&str> = None;
+/// Span of the key `path` names: the key itself, or the array element for
+/// an element segment when the value is an array (a per-chain number
+/// written once points at its key). `None` when the key is not in the
+/// document (it took its default).
+pub(crate) fn locate(root: &DeTable<'_>, path: &KeyPath) -> Option<Range<usize>> {
+    let segments = path.segments();
+    let mut value: Option<&Spanned<DeValue<'_>>> = None;
     let mut found = None;
-    for (n, seg) in segments.iter().enumerate() {
+    for (n, segment) in segments.iter().enumerate() {
         let last = n + 1 == segments.len();
-        let (key, value) = table
-            .iter()
-            .find(|(k, _)| same_key(parent, k.get_ref(), &seg.name))?;
-        let mut span = key.span();
-        let mut value = value;
-        if let Some(i) = seg.index
-            && let DeValue::Array(a) = value.get_ref()
-        {
-            let Some(element) = a.get(i - 1) else {
-                return Some(span);
-            };
-            value = element;
-            if last || !matches!(element.get_ref(), DeValue::Table(_)) {
-                span = element.span();
+        match segment {
+            Segment::Element { index, .. } => {
+                let Some(DeValue::Array(a)) = value.map(Spanned::get_ref) else {
+                    // A per-chain number written once: its key.
+                    return found;
+                };
+                let Some(element) = a.get(*index) else {
+                    return found;
+                };
+                if last || !matches!(element.get_ref(), DeValue::Table(_)) {
+                    found = Some(element.span());
+                }
+                value = Some(element);
             }
-        }
-        found = Some(span);
-        if last {
-            break;
-        }
-        match value.get_ref() {
-            DeValue::Table(t) => {
-                table = t;
-                parent = Some(&seg.name);
+            _ => {
+                let table = match value.map(Spanned::get_ref) {
+                    None => root,
+                    Some(DeValue::Table(t)) => t,
+                    Some(_) => return None,
+                };
+                let (key, v) = entry(table, segment)?;
+                found = Some(key.span());
+                value = Some(v);
             }
-            _ => return None,
         }
     }
     found
@@ -260,6 +220,7 @@ pub(crate) fn locate(root: &DeTable<'_>, path: &str) -> Option<Range<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::{GeometryKey, Study};
 
     #[test]
     fn line_col_is_one_based_in_characters() {
@@ -274,39 +235,44 @@ mod tests {
 
     #[test]
     fn paths_locate_keys_and_back() {
-        let text = "x = 1\n[geometry]\nlink_length = [1, 2, 3]\n\
+        let text = "name = 1\n[geometry]\nlink_length = [1, 2, 3]\n\
                     [tolerances]\n\"link_length[1]\" = 0.1\n\
                     [[factor]]\nname = \"a\"\n[[factor]]\nname = \"b\"\nlow = 2\n";
         let root = DeTable::parse(text).unwrap();
         let root = root.get_ref();
-        let at = |path: &str| {
+        let at = |path: &KeyPath| {
             let span = locate(root, path).unwrap_or_else(|| panic!("{path}"));
             line_col(text, span.start)
         };
-        assert_eq!(at("x").0, 1);
+        let link = KeyPath::of::<Study>(StudyKey::Geometry(GeometryKey::LinkLength));
+        let factor = |i: usize, label: &str, key| {
+            KeyPath::of::<Study>(StudyKey::Factors)
+                .element(i, Some(label))
+                .then::<Factor>(key)
+        };
+        let tolerance =
+            KeyPath::of::<Study>(StudyKey::Tolerances).param(Param::LinkLength(Some(0)));
+        assert_eq!(at(&KeyPath::of::<Study>(StudyKey::Name)).0, 1);
         assert_eq!(
-            at("geometry.link_length[2]"),
+            at(&link.element(1, None)),
             (3, 19, "link_length = [1, 2, 3]")
         );
-        assert_eq!(at("geometry.link_length").1, 1);
-        assert_eq!(at("tolerances.\"link_length[1]\"").0, 5);
-        assert_eq!(at("factor[2].low").0, 10);
-        assert_eq!(at("factor[2].name").0, 9);
-        assert_eq!(at("factor[1].name").0, 7);
-        assert!(locate(root, "geometry.rail_angle").is_none());
-        assert!(locate(root, "factor[1].low").is_none());
+        assert_eq!(at(&link).1, 1);
+        assert_eq!(at(&tolerance).0, 5);
+        assert_eq!(at(&factor(1, "b", FactorKey::Low)).0, 10);
+        assert_eq!(at(&factor(1, "b", FactorKey::Name)).0, 9);
+        assert_eq!(at(&factor(0, "a", FactorKey::Name)).0, 7);
+        let angle = KeyPath::of::<Study>(StudyKey::Geometry(GeometryKey::RailAngle));
+        assert!(locate(root, &angle).is_none());
+        assert!(locate(root, &factor(0, "a", FactorKey::Low)).is_none());
 
-        let low = locate(root, "factor[2].low").unwrap().start;
-        assert_eq!(path_at(root, low).as_deref(), Some("factor[2].low"));
-        let el = locate(root, "geometry.link_length[2]").unwrap().start;
-        assert_eq!(
-            path_at(root, el).as_deref(),
-            Some("geometry.link_length[2]")
-        );
-        let t = locate(root, "tolerances.\"link_length[1]\"").unwrap().start;
-        assert_eq!(
-            path_at(root, t).as_deref(),
-            Some("tolerances.\"link_length[1]\"")
-        );
+        let low = locate(root, &factor(1, "b", FactorKey::Low)).unwrap().start;
+        assert_eq!(path_at(root, low), Some(factor(1, "b", FactorKey::Low)));
+        assert_eq!(path_at(root, low).unwrap().quoted(), "factor b: `low`");
+        let el = locate(root, &link.element(1, None)).unwrap().start;
+        assert_eq!(path_at(root, el), Some(link.element(1, None)));
+        let t = locate(root, &tolerance).unwrap().start;
+        assert_eq!(path_at(root, t), Some(tolerance.clone()));
+        assert_eq!(tolerance.quoted(), "`tolerances.\"link_length[1]\"`");
     }
 }

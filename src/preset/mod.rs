@@ -1,29 +1,31 @@
-//! Preset files: the TOML schema, parsing with line:column errors, the
-//! embedded presets, and writing a study back to TOML.
+//! Preset files: parsing with line:column errors, the embedded presets, and
+//! writing a study back to TOML. The schema itself is the study's
+//! definitions (`crate::study::schema`).
 //!
 //! [`parse`] runs in three steps, each with its own error position: the TOML
-//! syntax (toml's span), the schema (serde errors, span and dotted key
-//! path), and the semantic rules of [`Study::validate`] (its key path mapped
-//! back to the key in the text).
+//! syntax (toml's span), the schema (serde errors, span and key path), and
+//! the rules of [`Study::validate`] (its typed key path found in the text).
 
 mod embedded;
 mod locate;
-mod schema;
 mod write;
 
 use std::path::Path;
 
 use serde::Deserialize;
-use toml::de::DeTable;
+use toml::de::{DeTable, DeValue};
+use toml_edit::DocumentMut;
 
 use crate::error::Error;
-use crate::study::{InvalidStudy, Study};
+use crate::study::schema::MAX_TOML_INTEGER;
+use crate::study::{Check, InvalidStudy, KeyPath, Response, Study, StudyKey};
 
-/// Loads an embedded preset by name, or a preset file by path.
+/// Reads a preset: an embedded preset by name, or a preset file by path.
+/// Returns the text and its origin for messages (`path` or `<name>`).
 ///
 /// The argument is a path if it names an existing file, contains a `/` or
 /// ends in `.toml`; otherwise it is the name of an embedded preset.
-pub fn load(name_or_path: &str) -> Result<Study, Error> {
+fn read(name_or_path: &str) -> Result<(String, String), Error> {
     let is_path = Path::new(name_or_path).is_file()
         || name_or_path.contains('/')
         || name_or_path.ends_with(".toml");
@@ -31,10 +33,10 @@ pub fn load(name_or_path: &str) -> Result<Study, Error> {
         let text = std::fs::read_to_string(name_or_path).map_err(|e| {
             Error::input(format!("{name_or_path}: cannot read the preset file: {e}"))
         })?;
-        return parse(&text, name_or_path);
+        return Ok((text, name_or_path.to_owned()));
     }
     match embedded().iter().find(|(name, _)| *name == name_or_path) {
-        Some((name, text)) => parse(text, &format!("<{name}>")),
+        Some((name, text)) => Ok(((*text).to_owned(), format!("<{name}>"))),
         None => {
             let names: Vec<&str> = embedded().iter().map(|(n, _)| *n).collect();
             Err(Error::input(format!(
@@ -42,6 +44,49 @@ pub fn load(name_or_path: &str) -> Result<Study, Error> {
                 names.join(", ")
             )))
         }
+    }
+}
+
+/// Loads an embedded preset by name, or a preset file by path (see `read`).
+pub fn load(name_or_path: &str) -> Result<Study, Error> {
+    let (text, origin) = read(name_or_path)?;
+    parse(&text, &origin)
+}
+
+/// Like [`load`], and keeps the document, to write an edited study back
+/// with the file's comments and key order ([`Source::to_toml`]).
+pub fn load_source(name_or_path: &str) -> Result<(Study, Source), Error> {
+    let (text, origin) = read(name_or_path)?;
+    let study = parse(&text, &origin)?;
+    let document = text.parse::<DocumentMut>().ok();
+    Ok((study, Source { document }))
+}
+
+/// The document a study was read from.
+#[derive(Clone, Debug, Default)]
+pub struct Source {
+    /// `None` when the text does not make an editable document (then
+    /// writing starts a fresh one).
+    document: Option<DocumentMut>,
+}
+
+impl Source {
+    /// The study as preset TOML preceded by `header` as `#` comment lines,
+    /// written into this document: its comments, key order and number forms
+    /// stay for everything that did not change; new keys are appended.
+    pub fn to_toml(&self, study: &Study, header: &str) -> String {
+        match &self.document {
+            Some(doc) => write::edit(doc, study, header),
+            None => to_toml(study, header),
+        }
+    }
+}
+
+/// [`Source::to_toml`] when there is a source, else [`to_toml`].
+pub fn to_toml_from(source: Option<&Source>, study: &Study, header: &str) -> String {
+    match source {
+        Some(s) => s.to_toml(study, header),
+        None => to_toml(study, header),
     }
 }
 
@@ -69,13 +114,11 @@ pub fn parse(text: &str, origin: &str) -> Result<Study, Error> {
                 origin,
                 text,
                 e.span(),
-                key.as_deref(),
+                key.as_ref(),
                 &format!("TOML syntax error: {message}"),
             )));
         }
     };
-    let file = schema::PresetFile::deserialize(toml::de::Deserializer::from(root.clone()))
-        .map_err(|e| Error::input(schema_error(origin, text, &root, &e)))?;
     let located = |e: InvalidStudy| {
         let span = locate::locate(root.get_ref(), &e.key);
         Error::input(locate::format_error(
@@ -86,13 +129,56 @@ pub fn parse(text: &str, origin: &str) -> Result<Study, Error> {
             &e.message,
         ))
     };
-    let study = file.into_study().map_err(located)?;
+    check_limit_keys(root.get_ref()).map_err(located)?;
+    let study = Study::deserialize(toml::de::Deserializer::from(root.clone()))
+        .map_err(|e| Error::input(schema_error(origin, text, &root, &e)))?;
     study.validate().map_err(located)?;
     Ok(study)
 }
 
+/// [`Check::limit_rule`] on the document, before reading it, so that a
+/// wrong limit key is reported at that key (reading refuses it too, but
+/// can only point at the whole `[[check]]`).
+fn check_limit_keys(root: &DeTable<'_>) -> Result<(), InvalidStudy> {
+    let checks = KeyPath::of::<Study>(StudyKey::Checks);
+    let Some(crate::study::Segment::Key(key)) = checks.segments().first() else {
+        return Ok(());
+    };
+    let Some(DeValue::Array(list)) = root
+        .iter()
+        .find(|(k, _)| k.get_ref() == key)
+        .map(|(_, v)| v.get_ref())
+    else {
+        return Ok(());
+    };
+    for (i, element) in list.iter().enumerate() {
+        let DeValue::Table(t) = element.get_ref() else {
+            continue;
+        };
+        let has = |k: &str| t.iter().any(|(key, _)| key.get_ref() == k);
+        let response = t
+            .iter()
+            .find(|(k, _)| k.get_ref() == Check::response_def().key)
+            .and_then(|(_, v)| match v.get_ref() {
+                DeValue::String(s) => Response::parse(s),
+                _ => None,
+            });
+        // An unknown response is the schema's error, with the list.
+        let Some(response) = response else { continue };
+        if let Err(e) = Check::limit_rule(response, has) {
+            let at = checks.element(i, None);
+            let at = match e.wrong_key {
+                Some(k) => at.key(k),
+                None => at,
+            };
+            return Err(InvalidStudy::new(at, e.message));
+        }
+    }
+    Ok(())
+}
+
 /// A serde error of the schema (unknown key, wrong type, missing key) with
-/// its position and dotted key path.
+/// its position and key path.
 fn schema_error(
     origin: &str,
     text: &str,
@@ -111,10 +197,7 @@ fn schema_error(
         .strip_prefix("missing field `")
         .and_then(|m| m.strip_suffix('`'))
     {
-        let key = match &path {
-            Some(p) => format!("{p}.{field}"),
-            None => field.to_owned(),
-        };
+        let key = path.unwrap_or_default().key(field.to_owned());
         let span = if at_root { Some(0..0) } else { span };
         return locate::format_error(origin, text, span, Some(&key), "missing required key");
     }
@@ -122,10 +205,10 @@ fn schema_error(
         .replace("expected u32", "expected an integer in 0..=4294967295")
         .replace(
             "expected u64",
-            "expected an integer in 0..=18446744073709551615",
+            &format!("expected an integer in 0..={MAX_TOML_INTEGER}"),
         )
         .replace("expected f64", "expected a number");
-    locate::format_error(origin, text, span, path.as_deref(), &message)
+    locate::format_error(origin, text, span, path.as_ref(), &message)
 }
 
 /// Names and TOML texts of the embedded presets.
@@ -133,7 +216,13 @@ pub fn embedded() -> &'static [(&'static str, &'static str)] {
     embedded::PRESETS
 }
 
-/// The study as preset TOML, preceded by `header` as `#` comment lines.
+/// The study as a new preset document, preceded by `header` as `#`
+/// comment lines.
 pub fn to_toml(study: &Study, header: &str) -> String {
     write::to_toml(study, header)
+}
+
+/// The README's table of preset keys, generated from the definitions.
+pub fn key_table() -> String {
+    crate::study::schema::key_table::<Study>()
 }

@@ -170,6 +170,8 @@ struct PendingWrite {
 pub struct App {
     /// Preset name or path the study came from.
     pub source: String,
+    /// The document the study was read from, written into by `w` and `e`.
+    pub origin: Option<preset::Source>,
     /// The edited study.
     pub study: Study,
     /// The study as last loaded or written with `w`.
@@ -295,6 +297,7 @@ impl App {
     pub fn new(study: Study, source: impl Into<String>, no_color: bool) -> App {
         App {
             source: source.into(),
+            origin: None,
             saved: study.clone(),
             study,
             no_color,
@@ -1126,7 +1129,11 @@ impl App {
             key.join("; ")
         ));
         header.push_str("Reproduce with: deltatol run <this file>");
-        Some(preset::to_toml(&study.configuration_study(config), &header))
+        Some(preset::to_toml_from(
+            self.origin.as_ref(),
+            &study.configuration_study(config),
+            &header,
+        ))
     }
 
     fn write(&mut self, kind: WriteKind, path: PathBuf, out: &mut Vec<Command>) {
@@ -1144,7 +1151,7 @@ impl App {
                     self.study.name, self.source
                 );
                 (
-                    preset::to_toml(&self.study, &header),
+                    preset::to_toml_from(self.origin.as_ref(), &self.study, &header),
                     Some(self.study.clone()),
                 )
             }

@@ -39,6 +39,9 @@ pub struct TuiOptions {
     pub no_color: bool,
     /// Preset name or path, for headers and default file names.
     pub source: String,
+    /// The document the study was read from: `w` and `e` write into it,
+    /// keeping its comments and key order.
+    pub origin: Option<crate::preset::Source>,
 }
 
 /// Whether colours are off: `options.no_color` or a non-empty `NO_COLOR`.
@@ -49,6 +52,7 @@ pub fn colors_off(no_color: bool) -> bool {
 /// Runs the explorer on the terminal until the user quits.
 pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
     let mut app = App::new(study, options.source, colors_off(options.no_color));
+    app.origin = options.origin;
     let guard = terminal::TerminalGuard::enter()
         .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
     let mut term = Terminal::new(CrosstermBackend::new(std::io::stdout()))

@@ -1,9 +1,17 @@
 //! The editable fields of the setup pane: which rows exist for a study,
 //! how each cell reads as text, and how an edit is parsed into a new study.
-//! Validation is `Study::validate`'s, never rules of our own; this module
-//! only parses text into numbers, names, parameters and distributions.
+//!
+//! The sections, their order, row labels and cells come from the study's
+//! definitions (`crate::study::schema`: a table's `Def::section` title and
+//! rank, a setting's `Def::tui` label); only the two lists, factors and
+//! fixed tolerances, are laid out here. Parsing a cell is the setting
+//! type's (`Value::set_cell`); validation is `Study::validate`'s, never
+//! rules of our own.
 
-use crate::study::{Distribution, Factor, Param, Study};
+use crate::study::schema::{Cell, Def, Table, Value, number_text};
+use crate::study::{
+    Distribution, EncodersKey, Factor, FactorKey, MonteCarloKey, Param, Study, StudyKey,
+};
 
 /// One editable cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -13,24 +21,25 @@ pub enum Field {
     FactorLow(usize),
     FactorHigh(usize),
     FactorDist(usize),
-    EncoderSlider,
-    EncoderWrist,
     ToleranceWidth(usize),
     ToleranceDist(usize),
-    Positions,
-    Samples,
-    Replicates,
-    Seed,
-    CommonRandomNumbers,
-    LinkLength(usize),
-    RailRadius(usize),
-    PlatformRadius(usize),
-    RailAngle(usize),
-    WristOffset,
-    WorkspaceRadius,
-    ZMin,
-    ZMax,
-    WristTilt,
+    /// Cell `.1` of a setting of the study's tables (per-chain values have
+    /// three cells, 0..3; others one).
+    Setting(StudyKey, u8),
+}
+
+/// The settings the explorer and its tests name directly.
+#[allow(non_upper_case_globals)]
+impl Field {
+    pub const EncoderSlider: Field = Field::Setting(StudyKey::Encoders(EncodersKey::Slider), 0);
+    pub const EncoderWrist: Field = Field::Setting(StudyKey::Encoders(EncodersKey::Wrist), 0);
+    pub const Positions: Field = Field::Setting(StudyKey::MonteCarlo(MonteCarloKey::Positions), 0);
+    pub const Samples: Field = Field::Setting(StudyKey::MonteCarlo(MonteCarloKey::Samples), 0);
+    pub const Replicates: Field =
+        Field::Setting(StudyKey::MonteCarlo(MonteCarloKey::Replicates), 0);
+    pub const Seed: Field = Field::Setting(StudyKey::MonteCarlo(MonteCarloKey::Seed), 0);
+    pub const CommonRandomNumbers: Field =
+        Field::Setting(StudyKey::MonteCarlo(MonteCarloKey::CommonRandomNumbers), 0);
 }
 
 /// A row of the setup pane: a section title (no cells) or a label with cells.
@@ -57,13 +66,67 @@ fn row(label: impl Into<String>, cells: Vec<Field>) -> Row {
     }
 }
 
+/// The sections of the study shown in the explorer, by rank: each
+/// top-level definition with a title, and the settings under it.
+fn sections() -> Vec<(&'static Def, Vec<StudyKey>)> {
+    let mut out: Vec<(&'static Def, Vec<StudyKey>)> = Vec::new();
+    for leaf in Study::leaves() {
+        let mut defs = Vec::new();
+        Study::defs_to(leaf, &mut defs);
+        let Some(top) = defs.first().copied() else {
+            continue;
+        };
+        match out.iter_mut().find(|(d, _)| std::ptr::eq(*d, top)) {
+            Some((_, leaves)) => leaves.push(leaf),
+            None => out.push((top, vec![leaf])),
+        }
+    }
+    out.retain(|(d, _)| d.tui.is_some());
+    out.sort_by_key(|(d, _)| d.rank);
+    out
+}
+
+/// The label of a setting in the explorer (`None`: not shown).
+fn label_of(key: StudyKey) -> Option<&'static str> {
+    let mut defs = Vec::new();
+    Study::defs_to(key, &mut defs);
+    defs.last().and_then(|d| d.tui)
+}
+
 /// The rows of the setup pane for `study`, top to bottom.
 pub fn rows(study: &Study) -> Vec<Row> {
-    let mut out = vec![section(format!(
-        "Factors: {} → {} configurations (a add, d delete)",
+    let mut out = Vec::new();
+    for (def, leaves) in sections() {
+        let title = def.tui.unwrap_or(def.key);
+        match leaves.as_slice() {
+            [StudyKey::Factors] => factor_rows(study, title, &mut out),
+            [StudyKey::Tolerances] => tolerance_rows(study, title, &mut out),
+            _ => {
+                if matches!(leaves.first(), Some(StudyKey::Encoders(_))) {
+                    out.push(section(format!("{title} ({})", encoder_note(study))));
+                } else {
+                    out.push(section(title));
+                }
+                for key in leaves {
+                    let Some(label) = label_of(key) else { continue };
+                    let n = study.cell(key).map_or(1, |c| c.texts().len().max(1));
+                    let cells = (0..n.min(usize::from(u8::MAX)))
+                        .map(|c| Field::Setting(key, c as u8))
+                        .collect();
+                    out.push(row(label, cells));
+                }
+            }
+        }
+    }
+    out
+}
+
+fn factor_rows(study: &Study, title: &str, out: &mut Vec<Row>) {
+    out.push(section(format!(
+        "{title}: {} → {} configurations (a add, d delete)",
         study.factors.len(),
         study.configurations()
-    ))];
+    )));
     for i in 0..study.factors.len() {
         out.push(row(
             format!("{}", char::from(b'a' + (i as u8 % 26))),
@@ -76,8 +139,25 @@ pub fn rows(study: &Study) -> Vec<Row> {
             ],
         ));
     }
+}
+
+fn tolerance_rows(study: &Study, title: &str, out: &mut Vec<Row>) {
+    if study.tolerances.is_empty() {
+        return;
+    }
+    out.push(section(title));
+    for (i, t) in study.tolerances.iter().enumerate() {
+        out.push(row(
+            t.param.to_string(),
+            vec![Field::ToleranceWidth(i), Field::ToleranceDist(i)],
+        ));
+    }
+}
+
+/// Which factors vary the encoders, or how to make one.
+fn encoder_note(study: &Study) -> String {
     let varied = |p: Param| study.factors.iter().find(|f| f.param.conflicts_with(p));
-    let note = match (
+    match (
         varied(Param::SliderEncoder(None)),
         varied(Param::WristEncoder(None)),
     ) {
@@ -88,114 +168,75 @@ pub fn rows(study: &Study) -> Vec<Row> {
             .map(|f| format!("{} varies {}", f.name, f.param))
             .collect::<Vec<_>>()
             .join(", "),
-    };
-    out.push(section(format!("Encoders ± ({note})")));
-    out.push(row("slider mm", vec![Field::EncoderSlider]));
-    out.push(row("wrist deg", vec![Field::EncoderWrist]));
-    if !study.tolerances.is_empty() {
-        out.push(section("Fixed tolerances ±"));
-        for (i, t) in study.tolerances.iter().enumerate() {
-            out.push(row(
-                t.param.to_string(),
-                vec![Field::ToleranceWidth(i), Field::ToleranceDist(i)],
-            ));
-        }
     }
-    out.push(section("Monte Carlo"));
-    out.push(row("positions", vec![Field::Positions]));
-    out.push(row("samples", vec![Field::Samples]));
-    out.push(row("replicates", vec![Field::Replicates]));
-    out.push(row("seed", vec![Field::Seed]));
-    out.push(row("common rn", vec![Field::CommonRandomNumbers]));
-    out.push(section("Nominal geometry (mm, deg)"));
-    out.push(row("link_length", (0..3).map(Field::LinkLength).collect()));
-    out.push(row("rail_radius", (0..3).map(Field::RailRadius).collect()));
-    out.push(row(
-        "platform_rad",
-        (0..3).map(Field::PlatformRadius).collect(),
-    ));
-    out.push(row("rail_angle", (0..3).map(Field::RailAngle).collect()));
-    out.push(row("wrist_offset", vec![Field::WristOffset]));
-    out.push(section("Working volume (mm, deg)"));
-    out.push(row("radius", vec![Field::WorkspaceRadius]));
-    out.push(row("z_min", vec![Field::ZMin]));
-    out.push(row("z_max", vec![Field::ZMax]));
-    out.push(row("wrist_tilt", vec![Field::WristTilt]));
-    out
+}
+
+/// The factor setting a factor cell edits.
+fn factor_key(field: Field) -> Option<(usize, FactorKey)> {
+    match field {
+        Field::FactorName(i) => Some((i, FactorKey::Name)),
+        Field::FactorParam(i) => Some((i, FactorKey::Param)),
+        Field::FactorLow(i) => Some((i, FactorKey::Low)),
+        Field::FactorHigh(i) => Some((i, FactorKey::High)),
+        Field::FactorDist(i) => Some((i, FactorKey::Distribution)),
+        _ => None,
+    }
 }
 
 /// Whether Enter cycles the value instead of opening a text editor.
 pub fn is_choice(field: Field) -> bool {
-    matches!(
-        field,
-        Field::FactorDist(_) | Field::ToleranceDist(_) | Field::CommonRandomNumbers
-    )
+    match field {
+        Field::ToleranceDist(_) => true,
+        Field::ToleranceWidth(_) => false,
+        Field::Setting(key, _) => Study::default()
+            .cell_mut(key)
+            .is_some_and(|c| c.is_choice()),
+        _ => factor_key(field)
+            .is_some_and(|(_, k)| Factor::default().cell(k).is_some_and(|c| c.is_choice())),
+    }
 }
 
 /// Numbers as the preset files write them: shortest round-trip form.
 pub fn num(x: f64) -> String {
-    format!("{x}")
+    number_text(x)
+}
+
+fn first(texts: Vec<String>) -> String {
+    texts.into_iter().next().unwrap_or_default()
 }
 
 /// The text of a cell.
 pub fn text(study: &Study, field: Field) -> String {
-    let g = &study.geometry;
-    let w = &study.workspace;
-    let mc = &study.monte_carlo;
-    let factor = |i: usize| study.factors.get(i);
-    let tol = |i: usize| study.tolerances.get(i);
     match field {
-        Field::FactorName(i) => factor(i).map(|f| f.name.clone()).unwrap_or_default(),
-        Field::FactorParam(i) => factor(i).map(|f| f.param.to_string()).unwrap_or_default(),
-        Field::FactorLow(i) => factor(i).map(|f| num(f.low)).unwrap_or_default(),
-        Field::FactorHigh(i) => factor(i).map(|f| num(f.high)).unwrap_or_default(),
-        Field::FactorDist(i) => factor(i)
-            .map(|f| f.distribution.name().to_string())
+        Field::ToleranceWidth(i) => study
+            .tolerances
+            .get(i)
+            .map(|t| first(t.half_width.cells()))
             .unwrap_or_default(),
-        Field::EncoderSlider => num(study.encoders.slider_mm),
-        Field::EncoderWrist => num(study.encoders.wrist_deg),
-        Field::ToleranceWidth(i) => tol(i).map(|t| num(t.half_width)).unwrap_or_default(),
-        Field::ToleranceDist(i) => tol(i)
-            .map(|t| t.distribution.name().to_string())
+        Field::ToleranceDist(i) => study
+            .tolerances
+            .get(i)
+            .map(|t| first(t.distribution.cells()))
             .unwrap_or_default(),
-        Field::Positions => mc.positions.to_string(),
-        Field::Samples => mc.samples.to_string(),
-        Field::Replicates => mc.replicates.to_string(),
-        Field::Seed => mc.seed.to_string(),
-        Field::CommonRandomNumbers => if mc.common_random_numbers {
-            "yes"
-        } else {
-            "no"
-        }
-        .to_string(),
-        Field::LinkLength(i) => num(g.link_length_mm[i.min(2)]),
-        Field::RailRadius(i) => num(g.rail_radius_mm[i.min(2)]),
-        Field::PlatformRadius(i) => num(g.platform_radius_mm[i.min(2)]),
-        Field::RailAngle(i) => num(g.rail_angle_deg[i.min(2)]),
-        Field::WristOffset => num(g.wrist_offset_mm),
-        Field::WorkspaceRadius => num(w.radius_mm),
-        Field::ZMin => num(w.z_min_mm),
-        Field::ZMax => num(w.z_max_mm),
-        Field::WristTilt => num(w.wrist_tilt_deg),
+        Field::Setting(key, cell) => study
+            .cell(key)
+            .and_then(|c| c.texts().into_iter().nth(usize::from(cell)))
+            .unwrap_or_default(),
+        _ => factor_key(field)
+            .and_then(|(i, k)| study.factors.get(i)?.cell(k))
+            .map(|c| first(c.texts()))
+            .unwrap_or_default(),
     }
 }
 
-fn parse_f64(text: &str) -> Result<f64, String> {
-    let t = text.trim();
-    t.parse::<f64>()
-        .map_err(|_| format!("`{t}` is not a number"))
-}
-
-fn parse_u32(text: &str) -> Result<u32, String> {
-    let t = text.trim();
-    t.parse::<u32>()
-        .map_err(|_| format!("`{t}` is not a whole number in 0..={}", u32::MAX))
-}
-
-fn next_distribution(d: Distribution) -> Distribution {
-    let all = Distribution::ALL;
-    let i = all.iter().position(|x| *x == d).unwrap_or(0);
-    all[(i + 1) % all.len()]
+/// Types `text` into `cell` of `value`, or cycles it if it is a choice.
+fn edit(value: &mut dyn Cell, cell: usize, text: &str) -> Result<(), String> {
+    if value.is_choice() {
+        value.cycle();
+        Ok(())
+    } else {
+        value.set_text(cell, text)
+    }
 }
 
 /// Writes `text` into `field` of `study`. Only parsing errors come back
@@ -203,58 +244,28 @@ fn next_distribution(d: Distribution) -> Distribution {
 pub fn apply(study: &mut Study, field: Field, text: &str) -> Result<(), String> {
     let missing = || "that row no longer exists".to_string();
     match field {
-        Field::FactorName(i) => {
-            study.factors.get_mut(i).ok_or_else(missing)?.name = text.trim().to_string();
-        }
-        Field::FactorParam(i) => {
-            let p = Param::parse(text)?;
-            study.factors.get_mut(i).ok_or_else(missing)?.param = p;
-        }
-        Field::FactorLow(i) => {
-            let x = parse_f64(text)?;
-            study.factors.get_mut(i).ok_or_else(missing)?.low = x;
-        }
-        Field::FactorHigh(i) => {
-            let x = parse_f64(text)?;
-            study.factors.get_mut(i).ok_or_else(missing)?.high = x;
-        }
-        Field::FactorDist(i) => {
-            let f = study.factors.get_mut(i).ok_or_else(missing)?;
-            f.distribution = next_distribution(f.distribution);
+        Field::ToleranceWidth(i) => {
+            let t = study.tolerances.get_mut(i).ok_or_else(missing)?;
+            edit(&mut t.half_width, 0, text)
         }
         Field::ToleranceDist(i) => {
             let t = study.tolerances.get_mut(i).ok_or_else(missing)?;
-            t.distribution = next_distribution(t.distribution);
+            edit(&mut t.distribution, 0, text)
         }
-        Field::ToleranceWidth(i) => {
-            let x = parse_f64(text)?;
-            study.tolerances.get_mut(i).ok_or_else(missing)?.half_width = x;
+        Field::Setting(key, cell) => {
+            let value = study.cell_mut(key).ok_or_else(missing)?;
+            edit(value, usize::from(cell), text)
         }
-        Field::EncoderSlider => study.encoders.slider_mm = parse_f64(text)?,
-        Field::EncoderWrist => study.encoders.wrist_deg = parse_f64(text)?,
-        Field::Positions => study.monte_carlo.positions = parse_u32(text)?,
-        Field::Samples => study.monte_carlo.samples = parse_u32(text)?,
-        Field::Replicates => study.monte_carlo.replicates = parse_u32(text)?,
-        Field::Seed => {
-            let t = text.trim();
-            study.monte_carlo.seed = t
-                .parse::<u64>()
-                .map_err(|_| format!("`{t}` is not a whole number in 0..={}", u64::MAX))?;
+        _ => {
+            let (i, key) = factor_key(field).ok_or_else(missing)?;
+            let value = study
+                .factors
+                .get_mut(i)
+                .and_then(|f| f.cell_mut(key))
+                .ok_or_else(missing)?;
+            edit(value, 0, text)
         }
-        Field::CommonRandomNumbers => {
-            study.monte_carlo.common_random_numbers = !study.monte_carlo.common_random_numbers;
-        }
-        Field::LinkLength(i) => study.geometry.link_length_mm[i.min(2)] = parse_f64(text)?,
-        Field::RailRadius(i) => study.geometry.rail_radius_mm[i.min(2)] = parse_f64(text)?,
-        Field::PlatformRadius(i) => study.geometry.platform_radius_mm[i.min(2)] = parse_f64(text)?,
-        Field::RailAngle(i) => study.geometry.rail_angle_deg[i.min(2)] = parse_f64(text)?,
-        Field::WristOffset => study.geometry.wrist_offset_mm = parse_f64(text)?,
-        Field::WorkspaceRadius => study.workspace.radius_mm = parse_f64(text)?,
-        Field::ZMin => study.workspace.z_min_mm = parse_f64(text)?,
-        Field::ZMax => study.workspace.z_max_mm = parse_f64(text)?,
-        Field::WristTilt => study.workspace.wrist_tilt_deg = parse_f64(text)?,
     }
-    Ok(())
 }
 
 fn unique_name(study: &Study, base: &str) -> String {

@@ -1,0 +1,288 @@
+//! The validated study: the one input of the engine, the analysis and the reports.
+//!
+//! A [`Study`] is what a preset file means once it has been parsed and
+//! checked. Every setting of the file is defined once, below, with
+//! `schema::settings_table!`: its field, default, key, rule and explorer
+//! label; reading, writing, the explorer's setup rows and the README's key
+//! table come from those lines (see [`schema`]). `crate::preset` owns the
+//! text (spans, file errors); `validate` holds the rules between settings,
+//! one function per section, so the explorer validates an edit with the very
+//! same rules as `deltatol run`. Inputs are millimetres and degrees; outputs
+//! (responses, check limits) are micrometres and arcseconds.
+
+mod choice;
+mod lists;
+mod param;
+pub mod schema;
+#[cfg(test)]
+mod tests;
+mod validate;
+
+pub use choice::{Distribution, Response, Statistic};
+pub use lists::{Check, LimitMismatch, Spread, SpreadKey, Tolerance};
+pub use param::{Param, parameter_names};
+pub use schema::{InvalidStudy, KeyPath, Segment};
+
+use schema::{Def, Rule, Unit, settings_table};
+
+/// Number of kinematic chains (rails, sliders, links) of the linear delta.
+pub const CHAINS: usize = 3;
+/// Number of actuated joints of the agile-eye wrist (θ1, θ2).
+pub const WRIST_JOINTS: usize = 2;
+/// Largest number of factors of a full 2^k design (the analysis and the
+/// engine's tables are sized by it).
+pub const MAX_FACTORS: usize = 12;
+/// The significance level of the analysis: `0 < alpha < 1` (for
+/// `[analysis] alpha`, `deltatol analyze --alpha` and the analysis itself).
+pub const ALPHA: Rule = Rule::Range {
+    min: schema::Bound::Exclusive(0.0),
+    max: schema::Bound::Exclusive(1.0),
+};
+/// Unreplicated designs pool interactions of this order and up; main
+/// effects are never pooled (for `[analysis] pool_order` and `--pool-order`).
+pub const POOL_ORDER: Rule = Rule::at_least(2.0);
+/// Largest replicates × configurations: each keeps 9 × 258 histogram counts
+/// in the table (u64) and in every worker thread's two round buffers (u32,
+/// or u64 in runs whose rounds could reach 2³² trials per configuration):
+/// about 150 MB per u64 copy here.
+pub const MAX_HISTOGRAM_SETS: u64 = 8192;
+/// Largest number of samples of one run.
+pub const MAX_SAMPLES: u64 = 1_000_000_000_000_000;
+/// Largest number of replicates.
+pub const MAX_REPLICATES: u32 = 1000;
+
+settings_table! {
+    /// A study: what a preset file means once it is read and checked.
+    pub struct Study / StudyKey {
+        /// Name of the study, in reports and the explorer.
+        Name => name: String = String::new(),
+            Def::required("name").rule(Rule::NotBlank);
+        /// One line, shown by `deltatol presets`.
+        Description => description: String = String::new(),
+            Def::optional("description");
+        /// Nominal geometry, mm and degrees.
+        Geometry(GeometryKey) => geometry: Geometry = Geometry::default(),
+            Def::required("geometry").section("Nominal geometry (mm, deg)", 4);
+        /// The working volume.
+        Workspace(WorkspaceKey) => workspace: Workspace = Workspace::default(),
+            Def::required("workspace").section("Working volume (mm, deg)", 5);
+        /// How much to simulate.
+        MonteCarlo(MonteCarloKey) => monte_carlo: MonteCarlo = MonteCarlo::default(),
+            Def::required("monte_carlo").section("Monte Carlo", 3);
+        /// The factorial analysis.
+        Analysis(AnalysisKey) => analysis: AnalysisSettings = AnalysisSettings::default(),
+            Def::optional("analysis");
+        /// Fixed accuracy (half-width, uniform) of the encoders no factor or tolerance names.
+        Encoders(EncodersKey) => encoders: Encoders = Encoders::default(),
+            Def::optional("encoders").section("Encoders ±", 1);
+        /// Fixed tolerances of parameters that are not factors; a parameter in none is exact.
+        Tolerances => tolerances: Vec<Tolerance> = Vec::new(),
+            Def::optional("tolerances").section("Fixed tolerances ±", 2);
+        /// The factors, 0..=12; their order sets the letters a, b, c, …
+        Factors => factors: Vec<Factor> = Vec::new(),
+            Def::optional("factor").section("Factors", 0);
+        /// Pass/fail requirements every configuration must meet.
+        Checks => checks: Vec<Check> = Vec::new(),
+            Def::optional("check");
+    }
+}
+
+settings_table! {
+    /// Nominal geometry of the robot, mm and degrees.
+    pub struct Geometry / GeometryKey {
+        /// l_i, the diagonal rods (one number for all chains, or one per chain).
+        LinkLength => link_length_mm: [f64; CHAINS] = [215.0; CHAINS],
+            Def::required("link_length").unit(Unit::Mm).rule(Rule::POSITIVE).tui("link_length");
+        /// s_i, rail radius: the slider joints' distance from the centre.
+        RailRadius => rail_radius_mm: [f64; CHAINS] = [125.5; CHAINS],
+            Def::required("rail_radius").unit(Unit::Mm).rule(Rule::POSITIVE).tui("rail_radius");
+        /// Rp_i, the platform joints' distance from the tool centre.
+        PlatformRadius => platform_radius_mm: [f64; CHAINS] = [19.9; CHAINS],
+            Def::required("platform_radius").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("platform_rad");
+        /// φ_i, the rails' angles about the vertical axis.
+        RailAngle => rail_angle_deg: [f64; CHAINS] = [0.0, 120.0, 240.0],
+            Def::optional("rail_angle").unit(Unit::Deg).tui("rail_angle");
+        /// h, platform to agile-eye centre.
+        WristOffset => wrist_offset_mm: f64 = 50.0,
+            Def::required("wrist_offset").unit(Unit::Mm).rule(Rule::POSITIVE).tui("wrist_offset");
+    }
+}
+
+settings_table! {
+    /// The working volume: a vertical cylinder, plus the wrist tilt range.
+    pub struct Workspace / WorkspaceKey {
+        /// Radius of the working cylinder.
+        Radius => radius_mm: f64 = 80.0,
+            Def::required("radius").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("radius");
+        /// Bottom of the cylinder, measured up from the rail base; 0 < z_min < z_max.
+        ZMin => z_min_mm: f64 = 200.0,
+            Def::required("z_min").unit(Unit::Mm).tui("z_min");
+        /// Top of the cylinder.
+        ZMax => z_max_mm: f64 = 400.0,
+            Def::required("z_max").unit(Unit::Mm).tui("z_max");
+        /// Wrist targets are uniform in ±wrist_tilt.
+        WristTilt => wrist_tilt_deg: f64 = 30.0,
+            Def::required("wrist_tilt").unit(Unit::Deg).tui("wrist_tilt")
+                .rule(Rule::Range { min: schema::Bound::Inclusive(0.0), max: schema::Bound::Exclusive(80.0) });
+    }
+}
+
+settings_table! {
+    /// How much to simulate, and with which random numbers.
+    pub struct MonteCarlo / MonteCarloKey {
+        /// Random target positions per configuration and replicate.
+        Positions => positions: u32 = 100,
+            Def::required("positions").rule(Rule::at_least(1.0)).tui("positions");
+        /// Trials (robots drawn from the tolerance distributions) per position.
+        Samples => samples: u32 = 1000,
+            Def::required("samples").rule(Rule::at_least(1.0)).tui("samples");
+        /// Independent repetitions of the whole design.
+        Replicates => replicates: u32 = 1,
+            Def::optional("replicates").rule(Rule::between(1.0, MAX_REPLICATES as f64)).tui("replicates");
+        /// Seed of every random stream.
+        Seed => seed: u64 = 1,
+            Def::optional("seed").tui("seed");
+        /// The same random draws in every configuration (sharper effects).
+        CommonRandomNumbers => common_random_numbers: bool = true,
+            Def::optional("common_random_numbers").tui("common rn");
+    }
+}
+
+settings_table! {
+    /// How the factorial analysis is run.
+    pub struct AnalysisSettings / AnalysisKey {
+        /// The per-configuration statistic analysed.
+        Statistic => statistic: Statistic = Statistic::Std,
+            Def::optional("statistic");
+        /// Unreplicated designs: interactions of this order and up form the error term.
+        PoolOrder => pool_order: u32 = 3,
+            Def::optional("pool_order").rule(POOL_ORDER);
+        /// Significance level.
+        Alpha => alpha: f64 = 0.05,
+            Def::optional("alpha").rule(ALPHA);
+    }
+}
+
+settings_table! {
+    /// Fixed encoder accuracy (half-width of ±u, uniform) for encoders that
+    /// no factor and no `[tolerances]` entry names.
+    pub struct Encoders / EncodersKey {
+        /// Every slider (linear) encoder.
+        Slider => slider_mm: f64 = 0.0,
+            Def::optional("slider").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("slider mm");
+        /// Both agile-eye (rotary) encoders.
+        Wrist => wrist_deg: f64 = 0.0,
+            Def::optional("wrist").unit(Unit::Deg).rule(Rule::NON_NEGATIVE).tui("wrist deg");
+    }
+}
+
+settings_table! {
+    /// A two-level factor: the half-width of a parameter's tolerance at the
+    /// low and high level.
+    pub struct Factor / FactorKey, label = name {
+        /// Unique; no spaces, `*`, `,` or quotes.
+        Name => name: String = String::new(),
+            Def::required("name").rule(Rule::NotBlank);
+        /// The toleranced parameter (see Parameters).
+        Param => param: Param = Param::WristOffset,
+            Def::required("parameter");
+        /// Half-width at the low level (mm, or deg for angles).
+        Low => low: f64 = 0.0,
+            Def::required("low").rule(Rule::NON_NEGATIVE);
+        /// Half-width at the high level, ≠ low.
+        High => high: f64 = 0.0,
+            Def::required("high").rule(Rule::NON_NEGATIVE);
+        /// Distribution over ±half-width (normal: the half-width is 3σ).
+        Distribution => distribution: Distribution = Distribution::Uniform,
+            Def::optional("distribution");
+    }
+}
+
+impl Study {
+    /// The 2^k configurations.
+    pub fn configurations(&self) -> usize {
+        1usize << self.factors.len()
+    }
+
+    /// Whether the study simulates the wrist: the fixed wrist encoder
+    /// accuracy is non-zero, or a factor or tolerance names a wrist encoder
+    /// (even at 0, so a configuration exported with a wrist factor at a zero
+    /// level keeps the wrist responses and checks of its source study).
+    pub fn has_wrist_errors(&self) -> bool {
+        self.encoders.wrist_deg > 0.0
+            || self
+                .tolerances
+                .iter()
+                .any(|t| matches!(t.param, Param::WristEncoder(_)))
+            || self
+                .factors
+                .iter()
+                .any(|f| matches!(f.param, Param::WristEncoder(_)))
+    }
+
+    /// The responses this study reports, in output order.
+    pub fn responses(&self) -> Vec<Response> {
+        let mut out = vec![
+            Response::Ex,
+            Response::Ey,
+            Response::Ez,
+            Response::Et,
+            Response::Roll,
+            Response::Pitch,
+            Response::Shift,
+        ];
+        if self.has_wrist_errors() {
+            out.push(Response::WristRoll);
+            out.push(Response::WristPitch);
+        }
+        out
+    }
+
+    /// Total samples of a complete run: configurations × replicates × positions × samples.
+    pub fn total_samples(&self) -> u64 {
+        (self.configurations() as u64)
+            .saturating_mul(u64::from(self.monte_carlo.replicates))
+            .saturating_mul(u64::from(self.monte_carlo.positions))
+            .saturating_mul(u64::from(self.monte_carlo.samples))
+    }
+
+    /// Largest horizontal distance from a slider's sphere centre to the
+    /// tool-centre point over the working cylinder, per chain, mm.
+    pub fn worst_reach_mm(&self) -> [f64; CHAINS] {
+        let g = &self.geometry;
+        std::array::from_fn(|i| {
+            (g.rail_radius_mm[i] - g.platform_radius_mm[i]).abs() + self.workspace.radius_mm
+        })
+    }
+
+    /// Checks every rule: each setting's own, then the rules between
+    /// settings, section by section. The first violation is returned,
+    /// naming the key and the allowed range.
+    pub fn validate(&self) -> Result<(), InvalidStudy> {
+        validate::validate(self)
+    }
+
+    /// Half-width of factor `j` in configuration `config` (Yates order).
+    pub fn factor_half_width(&self, j: usize, config: usize) -> f64 {
+        let f = &self.factors[j];
+        if config >> j & 1 == 1 { f.high } else { f.low }
+    }
+
+    /// The chosen configuration as a study without factors: every factor
+    /// becomes a fixed tolerance at its level in `config`, everything else is
+    /// kept. Random streams are keyed by parameter, not by list position, so
+    /// running this study with the same seed reproduces the statistics of
+    /// `config` in the factorial run exactly.
+    pub fn configuration_study(&self, config: usize) -> Study {
+        let mut out = self.clone();
+        out.factors.clear();
+        for (j, f) in self.factors.iter().enumerate() {
+            out.tolerances.push(Tolerance {
+                param: f.param,
+                half_width: self.factor_half_width(j, config),
+                distribution: f.distribution,
+            });
+        }
+        out
+    }
+}

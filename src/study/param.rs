@@ -1,0 +1,298 @@
+//! Toleranced parameters: `link_length[2]`, `wrist_offset`, … Their base
+//! names are one table (`Base`); parsing, printing and the list in messages
+//! come from it.
+
+use std::fmt;
+
+use serde::de::{self, Deserialize, Deserializer};
+use strum::{IntoStaticStr, VariantArray};
+use toml_edit::Item;
+
+use super::schema::{Def, InvalidStudy, KeyPath, Value, write_scalar};
+
+/// A toleranced quantity of the robot. Chain and joint indices are 0-based
+/// here and 1-based in preset files (`link_length[1]` is chain index 0).
+///
+/// For the geometric parameters, the form without an index (`link_length`)
+/// is one common-mode error: the same draw on all three chains (rods cut on
+/// one jig). For the encoders, the form without an index is an encoder
+/// *class*: every joint gets the same half-width, but each joint draws its
+/// own independent reading error, as real encoders do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Param {
+    LinkLength(Option<u8>),
+    RailRadius(Option<u8>),
+    PlatformRadius(Option<u8>),
+    RailAngle(u8),
+    WristOffset,
+    SliderEncoder(Option<u8>),
+    WristEncoder(Option<u8>),
+}
+
+/// The base names, in the order messages list them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, IntoStaticStr, VariantArray)]
+#[strum(serialize_all = "snake_case")]
+enum Base {
+    LinkLength,
+    RailRadius,
+    PlatformRadius,
+    RailAngle,
+    WristOffset,
+    SliderEncoder,
+    WristEncoder,
+}
+
+/// Which indices a base name takes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Indices {
+    /// `name[i]` (i = 1..3) or `name`.
+    Chain,
+    /// `name[i]` only.
+    ChainOnly,
+    /// `name[j]` (j = 1..2) or `name`.
+    Joint,
+    /// `name` only.
+    None,
+}
+
+impl Base {
+    fn indices(self) -> Indices {
+        match self {
+            Base::RailAngle => Indices::ChainOnly,
+            Base::WristOffset => Indices::None,
+            Base::WristEncoder => Indices::Joint,
+            _ => Indices::Chain,
+        }
+    }
+    fn name(self) -> &'static str {
+        self.into()
+    }
+}
+
+/// Every parameter form, for messages and the README:
+/// `link_length[i], link_length, …, wrist_encoder (i = 1..3, j = 1..2)`.
+pub fn parameter_names() -> String {
+    let forms: Vec<String> = Base::VARIANTS
+        .iter()
+        .flat_map(|b| {
+            let n = b.name();
+            match b.indices() {
+                Indices::Chain => vec![format!("{n}[i]"), n.to_owned()],
+                Indices::ChainOnly => vec![format!("{n}[i]")],
+                Indices::Joint => vec![format!("{n}[j]"), n.to_owned()],
+                Indices::None => vec![n.to_owned()],
+            }
+        })
+        .collect();
+    format!("{} (i = 1..3, j = 1..2)", forms.join(", "))
+}
+
+impl Param {
+    /// Parses `link_length[2]`, `wrist_offset`, ... (1-based indices).
+    pub fn parse(text: &str) -> Result<Param, String> {
+        let text = text.trim();
+        let (name, index) = match text.find('[') {
+            Some(open) => {
+                let close = text
+                    .strip_suffix(']')
+                    .ok_or_else(|| format!("`{text}`: missing `]`"))?;
+                let digits = &close[open + 1..];
+                let index: u8 = digits
+                    .parse()
+                    .map_err(|_| format!("`{text}`: index `{digits}` is not a number"))?;
+                (&text[..open], Some(index))
+            }
+            None => (text, None),
+        };
+        let unknown = || {
+            format!(
+                "unknown parameter `{text}`; expected one of {}",
+                parameter_names()
+            )
+        };
+        let base = Base::VARIANTS
+            .iter()
+            .copied()
+            .find(|b| b.name() == name)
+            .ok_or_else(unknown)?;
+        let chain = || -> Result<Option<u8>, String> {
+            match index {
+                None => Ok(None),
+                Some(i @ 1..=3) => Ok(Some(i - 1)),
+                Some(i) => Err(format!("`{text}`: chain index {i} is out of range 1..3")),
+            }
+        };
+        let joint = match (base.indices(), index) {
+            (Indices::Joint, Some(j @ 1..=2)) => Some(j - 1),
+            (Indices::Joint, Some(j)) => {
+                return Err(format!(
+                    "`{text}`: wrist joint index {j} is out of range 1..2"
+                ));
+            }
+            (Indices::None, Some(_)) => return Err(unknown()),
+            _ => None,
+        };
+        Ok(match base {
+            Base::LinkLength => Param::LinkLength(chain()?),
+            Base::RailRadius => Param::RailRadius(chain()?),
+            Base::PlatformRadius => Param::PlatformRadius(chain()?),
+            Base::RailAngle => match chain()? {
+                Some(i) => Param::RailAngle(i),
+                None => {
+                    return Err(format!(
+                        "`{text}`: rail_angle needs a rail index, e.g. rail_angle[2] \
+                         (a common rotation of all rails moves nothing)"
+                    ));
+                }
+            },
+            Base::WristOffset => Param::WristOffset,
+            Base::SliderEncoder => Param::SliderEncoder(chain()?),
+            Base::WristEncoder => Param::WristEncoder(joint),
+        })
+    }
+
+    fn base(self) -> (Base, Option<u8>) {
+        match self {
+            Param::LinkLength(i) => (Base::LinkLength, i),
+            Param::RailRadius(i) => (Base::RailRadius, i),
+            Param::PlatformRadius(i) => (Base::PlatformRadius, i),
+            Param::RailAngle(i) => (Base::RailAngle, Some(i)),
+            Param::WristOffset => (Base::WristOffset, None),
+            Param::SliderEncoder(i) => (Base::SliderEncoder, i),
+            Param::WristEncoder(i) => (Base::WristEncoder, i),
+        }
+    }
+
+    /// Unit of the half-width of this parameter's tolerance in preset files.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Param::RailAngle(_) | Param::WristEncoder(_) => "deg",
+            _ => "mm",
+        }
+    }
+
+    pub fn is_encoder(self) -> bool {
+        matches!(self, Param::SliderEncoder(_) | Param::WristEncoder(_))
+    }
+
+    /// Whether two parameters name an overlapping quantity in a way that is
+    /// not allowed (the same encoder twice, or the same name twice).
+    /// `link_length` and `link_length[1]` may coexist: a common-mode error
+    /// plus an individual one, and they add.
+    pub fn conflicts_with(self, other: Param) -> bool {
+        if self == other {
+            return true;
+        }
+        match (self, other) {
+            (Param::SliderEncoder(a), Param::SliderEncoder(b))
+            | (Param::WristEncoder(a), Param::WristEncoder(b)) => a.is_none() || b.is_none(),
+            _ => false,
+        }
+    }
+}
+
+impl fmt::Display for Param {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (base, index) = self.base();
+        match index {
+            Some(i) => write!(f, "{}[{}]", base.name(), i + 1),
+            None => f.write_str(base.name()),
+        }
+    }
+}
+
+impl Value for Param {
+    fn kind() -> String {
+        "parameter name".to_owned()
+    }
+    fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = <String as Deserialize>::deserialize(d)?;
+        Param::parse(&text).map_err(de::Error::custom)
+    }
+    fn write(&self, _def: &Def, item: &mut Item) {
+        write_scalar(self, item, toml_edit::Value::from(self.to_string()));
+    }
+    fn check(&self, _def: &Def, _at: &KeyPath) -> Result<(), InvalidStudy> {
+        Ok(())
+    }
+    fn cells(&self) -> Vec<String> {
+        vec![self.to_string()]
+    }
+    fn set_cell(&mut self, _cell: usize, text: &str) -> Result<(), String> {
+        *self = Param::parse(text)?;
+        Ok(())
+    }
+}
+
+impl<'de> Deserialize<'de> for Param {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        <Param as Value>::deserialize(d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_round_trip_through_text() {
+        for text in [
+            "link_length[1]",
+            "link_length",
+            "rail_radius[3]",
+            "rail_radius",
+            "platform_radius[2]",
+            "platform_radius",
+            "rail_angle[2]",
+            "wrist_offset",
+            "slider_encoder[1]",
+            "slider_encoder",
+            "wrist_encoder[2]",
+            "wrist_encoder",
+        ] {
+            let p = Param::parse(text).unwrap();
+            assert_eq!(p.to_string(), text);
+        }
+        assert_eq!(
+            Param::parse("link_length[1]").unwrap(),
+            Param::LinkLength(Some(0))
+        );
+    }
+
+    #[test]
+    fn bad_params_are_refused_with_the_list() {
+        let e = Param::parse("link_lenght[1]").unwrap_err();
+        assert!(e.contains("unknown parameter `link_lenght[1]`"), "{e}");
+        assert!(e.contains("wrist_offset"), "{e}");
+        assert!(
+            Param::parse("link_length[4]")
+                .unwrap_err()
+                .contains("out of range 1..3")
+        );
+        assert!(
+            Param::parse("wrist_encoder[3]")
+                .unwrap_err()
+                .contains("1..2")
+        );
+        assert!(Param::parse("rail_angle").is_err());
+        assert!(Param::parse("link_length[x]").is_err());
+        assert!(Param::parse("wrist_offset[1]").is_err());
+    }
+
+    #[test]
+    fn the_list_names_every_form() {
+        assert_eq!(
+            parameter_names(),
+            "link_length[i], link_length, rail_radius[i], rail_radius, \
+             platform_radius[i], platform_radius, rail_angle[i], wrist_offset, slider_encoder[i], \
+             slider_encoder, wrist_encoder[j], wrist_encoder (i = 1..3, j = 1..2)"
+        );
+    }
+
+    #[test]
+    fn encoder_class_conflicts_with_single_encoder() {
+        assert!(Param::SliderEncoder(None).conflicts_with(Param::SliderEncoder(Some(1))));
+        assert!(!Param::LinkLength(None).conflicts_with(Param::LinkLength(Some(1))));
+        assert!(!Param::SliderEncoder(Some(0)).conflicts_with(Param::SliderEncoder(Some(1))));
+    }
+}

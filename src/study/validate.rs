@@ -1,0 +1,295 @@
+//! The rules between settings, one validator per section. Each setting's
+//! own rule (`≥ 0`, `in 1..=1000`, …) is in its definition and checked
+//! first, for the whole study; then these run in file order. Errors name
+//! the key through the typed keys, and a factor by its name.
+
+use super::schema::{Def, InvalidStudy, KeyPath, Value};
+use super::{
+    CHAINS, Check, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS, MAX_SAMPLES,
+    MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
+};
+
+/// Half-widths above this fraction of the dimension they perturb are refused:
+/// they are not manufacturing tolerances any more and break the model.
+const MAX_RELATIVE_TOLERANCE: f64 = 0.05;
+/// Largest half-width of an angle (rail angle, wrist encoder), deg.
+const MAX_ANGLE_DEG: f64 = 5.0;
+
+/// A validator of the rules between the settings of one section.
+type Validator = fn(&Study) -> Result<(), InvalidStudy>;
+
+/// The section validators, in file order.
+const SECTIONS: &[Validator] = &[
+    geometry,
+    workspace,
+    monte_carlo,
+    tolerances,
+    factors,
+    checks,
+];
+
+pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
+    study.check(&Def::required(""), &KeyPath::root())?;
+    SECTIONS.iter().try_for_each(|section| section(study))
+}
+
+fn at(key: StudyKey) -> KeyPath {
+    KeyPath::of::<Study>(key)
+}
+
+fn invalid(key: StudyKey, message: impl Into<String>) -> InvalidStudy {
+    InvalidStudy::new(at(key), message)
+}
+
+/// The rails must not be collinear: the three sphere centres would be on a
+/// line and the forward kinematics degenerate.
+fn geometry(study: &Study) -> Result<(), InvalidStudy> {
+    let g = &study.geometry;
+    let xy: Vec<(f64, f64)> = (0..CHAINS)
+        .map(|i| {
+            let a = g.rail_angle_deg[i].to_radians();
+            let r = g.rail_radius_mm[i] - g.platform_radius_mm[i];
+            (r * a.cos(), r * a.sin())
+        })
+        .collect();
+    let area =
+        (xy[1].0 - xy[0].0) * (xy[2].1 - xy[0].1) - (xy[2].0 - xy[0].0) * (xy[1].1 - xy[0].1);
+    let scale = g.rail_radius_mm.iter().fold(0.0f64, |m, r| m.max(*r));
+    if area.abs() < 1e-3 * scale * scale {
+        return Err(invalid(
+            StudyKey::Geometry(GeometryKey::RailAngle),
+            "the three rails (minus the platform offsets) are collinear; the platform position is undetermined",
+        ));
+    }
+    Ok(())
+}
+
+fn workspace(study: &Study) -> Result<(), InvalidStudy> {
+    let (g, w) = (&study.geometry, &study.workspace);
+    let z_min = StudyKey::Workspace(WorkspaceKey::ZMin);
+    if w.z_min_mm <= 0.0 {
+        return Err(invalid(
+            z_min,
+            format!(
+                "must be > 0 mm (got {:?} mm): heights are measured up from the rail base, \
+                 and the tilt angles atan(e / p'_z) need the platform above it",
+                w.z_min_mm
+            ),
+        ));
+    }
+    if w.z_min_mm >= w.z_max_mm {
+        return Err(invalid(
+            z_min,
+            format!(
+                "must be below workspace.z_max (got z_min = {:?} mm, z_max = {:?} mm)",
+                w.z_min_mm, w.z_max_mm
+            ),
+        ));
+    }
+    for (i, &reach) in study.worst_reach_mm().iter().enumerate() {
+        // Keep the links at least ~10° above horizontal everywhere: near
+        // 0° the forward kinematics is singular and errors explode.
+        let max_reach = g.link_length_mm[i] * 10f64.to_radians().cos();
+        if reach >= max_reach {
+            return Err(invalid(
+                StudyKey::Workspace(WorkspaceKey::Radius),
+                format!(
+                    "the nominal robot cannot reach the working volume: chain {} needs a horizontal \
+                     reach of {:.2} mm (|rail_radius − platform_radius| + radius) but link_length = {} mm \
+                     allows at most {:.2} mm (link 10° above horizontal); use radius < {:.2} mm",
+                    i + 1,
+                    reach,
+                    g.link_length_mm[i],
+                    max_reach,
+                    (max_reach - (g.rail_radius_mm[i] - g.platform_radius_mm[i]).abs()).max(0.0)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn monte_carlo(study: &Study) -> Result<(), InvalidStudy> {
+    let mc = &study.monte_carlo;
+    let slots = u64::from(mc.replicates) << study.factors.len().min(MAX_FACTORS);
+    if slots > MAX_HISTOGRAM_SETS {
+        return Err(invalid(
+            StudyKey::MonteCarlo(MonteCarloKey::Replicates),
+            format!(
+                "replicates × configurations = {slots} is more than {MAX_HISTOGRAM_SETS}: every one keeps \
+                 a histogram per response (and two per worker thread), so use fewer replicates or factors"
+            ),
+        ));
+    }
+    if u128::from(mc.positions) * u128::from(mc.samples) * u128::from(slots)
+        > u128::from(MAX_SAMPLES)
+    {
+        return Err(invalid(
+            StudyKey::MonteCarlo(MonteCarloKey::Samples),
+            format!(
+                "configurations × replicates × positions × samples is more than {MAX_SAMPLES:e}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn tolerances(study: &Study) -> Result<(), InvalidStudy> {
+    for (i, t) in study.tolerances.iter().enumerate() {
+        let key = at(StudyKey::Tolerances).param(t.param);
+        check_magnitude(study, &key, t.param, t.half_width)?;
+        if let Some(other) = study.tolerances[..i]
+            .iter()
+            .find(|o| o.param.conflicts_with(t.param))
+        {
+            return Err(InvalidStudy::new(
+                key,
+                format!("`{}` and `{}` name the same quantity", other.param, t.param),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The path of `key` of factor `i`, named by the factor's name.
+fn factor_key(study: &Study, i: usize, key: FactorKey) -> KeyPath {
+    let label = study.factors.get(i).and_then(Factor::label);
+    at(StudyKey::Factors).element(i, label).then::<Factor>(key)
+}
+
+fn factors(study: &Study) -> Result<(), InvalidStudy> {
+    let factors = &study.factors;
+    if factors.len() > MAX_FACTORS {
+        return Err(invalid(
+            StudyKey::Factors,
+            format!(
+                "at most {MAX_FACTORS} factors (2^{MAX_FACTORS} configurations), got {}",
+                factors.len()
+            ),
+        ));
+    }
+    for (i, f) in factors.iter().enumerate() {
+        let key = |k| factor_key(study, i, k);
+        let name = f.name.trim();
+        if name.contains(['*', ',', ' ', '"']) || name != f.name {
+            return Err(InvalidStudy::new(
+                key(FactorKey::Name),
+                format!("`{}` may not contain spaces, `*`, `,` or quotes", f.name),
+            ));
+        }
+        if name == "replicate" || name == "block" {
+            return Err(InvalidStudy::new(
+                key(FactorKey::Name),
+                format!("`{name}` is reserved"),
+            ));
+        }
+        if let Some(j) = factors[..i].iter().position(|o| o.name == f.name) {
+            return Err(InvalidStudy::new(
+                key(FactorKey::Name),
+                format!(
+                    "duplicate factor name `{}` (factors {} and {} have it)",
+                    f.name,
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+        check_magnitude(study, &key(FactorKey::Low), f.param, f.low)?;
+        check_magnitude(study, &key(FactorKey::High), f.param, f.high)?;
+        if f.low == f.high {
+            return Err(InvalidStudy::new(
+                key(FactorKey::High),
+                format!(
+                    "low and high are both {}; a factor needs two different levels",
+                    f.low
+                ),
+            ));
+        }
+        if let Some(other) = factors[..i]
+            .iter()
+            .find(|o| o.param.conflicts_with(f.param))
+        {
+            return Err(InvalidStudy::new(
+                key(FactorKey::Param),
+                format!("`{}` is already varied by factor `{}`", f.param, other.name),
+            ));
+        }
+        if let Some(t) = study
+            .tolerances
+            .iter()
+            .find(|t| t.param.conflicts_with(f.param))
+        {
+            return Err(InvalidStudy::new(
+                key(FactorKey::Param),
+                format!(
+                    "`{}` is both a factor and a fixed tolerance (`tolerances.\"{}\"`); remove one",
+                    f.param, t.param
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn checks(study: &Study) -> Result<(), InvalidStudy> {
+    let simulated = study.responses();
+    for (i, c) in study.checks.iter().enumerate() {
+        if !simulated.contains(&c.response) {
+            return Err(InvalidStudy::new(
+                at(StudyKey::Checks)
+                    .element(i, None)
+                    .key(Check::response_def().key),
+                format!(
+                    "`{}` is not simulated by this study (no wrist encoder error is set)",
+                    c.response
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A half-width of `param` must be a tolerance: at most 5 % of the
+/// dimension it perturbs, or 5° for angles.
+fn check_magnitude(
+    study: &Study,
+    key: &KeyPath,
+    param: Param,
+    half_width: f64,
+) -> Result<(), InvalidStudy> {
+    let g = &study.geometry;
+    let min_of = |v: &[f64; CHAINS], i: Option<u8>| match i {
+        Some(i) => v[usize::from(i)],
+        None => v.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
+    };
+    let (reference, what) = match param {
+        Param::LinkLength(i) => (min_of(&g.link_length_mm, i), "the link length"),
+        Param::RailRadius(i) => (min_of(&g.rail_radius_mm, i), "the rail radius"),
+        // the platform radius itself, unless it is 0 (joints at the centre)
+        Param::PlatformRadius(i) if min_of(&g.platform_radius_mm, i) > 0.0 => {
+            (min_of(&g.platform_radius_mm, i), "the platform radius")
+        }
+        Param::PlatformRadius(i) => (min_of(&g.rail_radius_mm, i), "the rail radius"),
+        Param::WristOffset => (g.wrist_offset_mm, "the wrist offset"),
+        Param::SliderEncoder(_) => (min_of(&g.link_length_mm, None), "the link length"),
+        Param::RailAngle(_) | Param::WristEncoder(_) => {
+            if half_width > MAX_ANGLE_DEG {
+                return Err(InvalidStudy::new(
+                    key.clone(),
+                    format!("must be in 0..={MAX_ANGLE_DEG} deg (got {half_width:?})"),
+                ));
+            }
+            return Ok(());
+        }
+    };
+    let max = MAX_RELATIVE_TOLERANCE * reference;
+    if half_width > max {
+        return Err(InvalidStudy::new(
+            key.clone(),
+            format!(
+                "{half_width:?} mm is more than 5 % of {what} ({reference:?} mm); allowed 0..={max:?} mm"
+            ),
+        ));
+    }
+    Ok(())
+}
