@@ -2,7 +2,7 @@
 //! through `to_toml`, and every class of bad input with its position and key.
 
 use deltatol::error::Error;
-use deltatol::preset::{embedded, load, parse, to_toml};
+use deltatol::preset::{Source, embedded, key_table, load, load_source, parse, to_toml};
 use deltatol::study::*;
 
 const MINIMAL: &str = r#"name = "m"
@@ -660,4 +660,117 @@ fn load_names_and_paths() {
     let e = parse("name = 1", "<thesis>").unwrap_err();
     assert!(e.to_string().starts_with("<thesis>:1:8: "), "{e}");
     assert_eq!(e.exit_code(), 2);
+}
+
+fn readme() -> (String, std::path::PathBuf) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
+    (std::fs::read_to_string(&path).unwrap(), path)
+}
+
+const KEYS_BEGIN: &str = "<!-- preset-keys:begin -->\n";
+const KEYS_END: &str = "<!-- preset-keys:end -->";
+
+/// The README's key table is `preset::key_table()`, generated from the
+/// definitions. `DELTATOL_BLESS=1` writes the current table into it.
+#[test]
+fn readme_key_table_is_generated_from_the_definitions() {
+    let (text, path) = readme();
+    let begin = text.find(KEYS_BEGIN).expect("README has the begin marker") + KEYS_BEGIN.len();
+    let end = text.find(KEYS_END).expect("README has the end marker");
+    let table = key_table();
+    if std::env::var_os("DELTATOL_BLESS").is_some() {
+        std::fs::write(&path, format!("{}{table}{}", &text[..begin], &text[end..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &text[begin..end],
+        table,
+        "README.md's key table is out of date: run `DELTATOL_BLESS=1 cargo test --test presets readme`"
+    );
+}
+
+/// The example of the Preset format section is a valid preset, and the
+/// section lists every parameter form.
+#[test]
+fn readme_preset_example_parses() {
+    let (text, _) = readme();
+    let section = &text[text.find("## Preset format").unwrap()..];
+    let start = section.find("```toml\n").unwrap() + "```toml\n".len();
+    let example = &section[start..start + section[start..].find("```").unwrap()];
+    let s = parse(example, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.name, "thesis");
+    let forms = parameter_names();
+    let forms = forms.split(" (").next().unwrap();
+    let parameters = &section[section.find("**Parameters**").unwrap()..];
+    for form in forms.split(", ") {
+        assert!(parameters.contains(&format!("`{form}`")), "{form} missing");
+    }
+}
+
+#[test]
+fn seeds_beyond_the_toml_integer_range_are_refused() {
+    let m = input_error(&replace(
+        "samples = 1000",
+        "samples = 1000\nseed = 18446744073709551615",
+    ));
+    assert_at(&m, 15, 1, &["`monte_carlo.seed`", "9223372036854775807"]);
+    let mut s = everything();
+    s.monte_carlo.seed = u64::MAX;
+    assert!(s.validate().is_err());
+}
+
+/// What the explorer's `w` and `e` write for a study read from a file:
+/// the file's comments and order where nothing changed, and exactly the
+/// edited study when read back.
+#[test]
+fn writing_into_the_source_keeps_its_comments_and_reads_back_exactly() {
+    for (name, text) in embedded() {
+        let (s, source) = load_source(name).unwrap();
+        // Unchanged: the text itself, after the header.
+        assert_eq!(source.to_toml(&s, "h"), format!("# h\n\n{text}"), "{name}");
+        // Each exported configuration reads back as that configuration.
+        for config in [0, s.configurations() - 1] {
+            let c = s.configuration_study(config);
+            let written = source.to_toml(&c, "exported");
+            let back = parse(&written, "x").unwrap_or_else(|e| panic!("{e}\n{written}"));
+            assert_eq!(format!("{back:?}"), format!("{c:?}"), "{name}\n{written}");
+        }
+    }
+    let (s, source) = load_source("encoders").unwrap();
+    let mut e = s.clone();
+    e.factors.remove(1);
+    e.monte_carlo.seed = 7;
+    e.tolerances[0].half_width = 0.003;
+    e.checks[0].response = Response::Roll;
+    e.geometry.link_length_mm[2] = 214.5;
+    let written = source.to_toml(&e, "edited");
+    let back = parse(&written, "x").unwrap_or_else(|e| panic!("{e}\n{written}"));
+    assert_eq!(format!("{back:?}"), format!("{e:?}"), "\n{written}");
+    for kept in [
+        "# Spec of a calibrated precision machine",
+        "[tolerances]          # calibration residuals, uniform\n\"link_length\" = 0.003\n",
+        "slider = 0.0          # every slider encoder is a factor",
+        "link_length = [215.0, 215.0, 214.5]   # diagonal rods",
+        "max_arcsec = 50.0",
+    ] {
+        assert!(written.contains(kept), "{kept:?} not in\n{written}");
+    }
+    assert!(
+        !written.contains("max_um") && !written.contains("q2"),
+        "{written}"
+    );
+    // A minimal file stays minimal: defaults are not written out.
+    let m = parse(MINIMAL, "m").unwrap();
+    let source = Source::default();
+    assert!(
+        source.to_toml(&m, "").contains("[analysis]"),
+        "no document: all keys"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    let (mut m, source) = load_source(path.to_str().unwrap()).unwrap();
+    m.monte_carlo.samples = 50;
+    let written = source.to_toml(&m, "");
+    assert_eq!(written, MINIMAL.replace("samples = 1000", "samples = 50"));
 }

@@ -75,7 +75,7 @@ settings_table! {
         /// Fixed accuracy (half-width, uniform) of the encoders no factor or tolerance names.
         Encoders(EncodersKey) => encoders: Encoders = Encoders::default(),
             Def::optional("encoders").section("Encoders ±", 1);
-        /// Fixed tolerances of parameters that are not factors; a parameter in none is exact.
+        /// Fixed tolerances of parameters that are not factors; a parameter in neither is exact.
         Tolerances => tolerances: Vec<Tolerance> = Vec::new(),
             Def::optional("tolerances").section("Fixed tolerances ±", 2);
         /// The factors, 0..=12; their order sets the letters a, b, c, …

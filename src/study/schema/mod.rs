@@ -36,6 +36,8 @@
 mod doc;
 mod key;
 pub(crate) mod macros;
+#[cfg(test)]
+mod tests;
 pub(crate) mod values;
 
 use std::fmt;
