@@ -535,3 +535,15 @@ fn bench_scaling_compares_three_sizes_against_the_largest() {
         assert!(l.trim_end().ends_with("(+0.0 %)"), "{l}");
     }
 }
+
+#[test]
+fn a_seed_beyond_the_toml_integer_range_is_refused() {
+    deltatol()
+        .args(["run", "thesis", "--seed", "18446744073709551615"])
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("`monte_carlo.seed`")
+                .and(predicate::str::contains("9223372036854775807")),
+        );
+}

@@ -88,11 +88,13 @@ fn nested_optional_tables_write_inline_and_read_back() {
 
 #[test]
 fn nested_rules_name_the_nested_key() {
-    let mut s = Section::default();
-    s.until = Some(Until {
-        response: Response::Ex,
-        tolerance_um: 0.0,
-    });
+    let s = Section {
+        until: Some(Until {
+            response: Response::Ex,
+            tolerance_um: 0.0,
+        }),
+        ..Section::default()
+    };
     let e = s
         .check(&Def::required(""), &KeyPath::root().key("monte_carlo"))
         .unwrap_err();
