@@ -21,17 +21,28 @@
 //! the macro. Rules that involve more than one key live in
 //! `crate::study::validate`, one function per section.
 //!
-//! Adding a numeric setting is one line, e.g. in `[monte_carlo]`:
+//! Adding a numeric setting is one line (its rule included), e.g. in
+//! `[monte_carlo]`:
 //!
 //! ```text
-//! /// Stop after this many samples per configuration (0: no limit).
-//! MaxSamples => max_samples: u64 = 0, Def::optional("max_samples").tui("max samples");
+//! /// Stop after this many samples per configuration (none: no limit).
+//! MaxSamples => max_samples: Option<u64> = None, Def::optional("max_samples").tui("max samples");
 //! ```
+//!
+//! Then the README's key table is regenerated (`DELTATOL_BLESS=1 cargo test
+//! --test presets`), and struct literals that list every field of the table
+//! (not `..Default::default()`) name the new one; with `.tui`, the explorer
+//! shows a new row.
 //!
 //! A nested table is a `settings_table!` of its own plus one line in its
 //! parent, `Until(UntilKey) => until: Option<Until> = None, Def::optional("until").inline();`
 //! (`Option` makes the table optional; without it, missing keys take their
-//! defaults or, if `required`, are refused).
+//! defaults or, if `required`, are refused). A new section is such a line in
+//! `Study`, with `.section(title, rank)` to show it in the explorer, and its
+//! validator (if it has rules between keys) in `validate::SECTIONS`. A new
+//! closed set of names is a strum enum with a [`Choice`] impl (see
+//! `study/choice.rs`); a new kind of value (a list of strings, a pattern
+//! given by name or as points) is one [`Value`] impl.
 
 mod doc;
 mod key;
