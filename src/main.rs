@@ -10,7 +10,8 @@ use clap::Parser;
 
 use deltatol::cli::{Cli, Command};
 use deltatol::error::{self, Error, exit};
-use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, tui};
+use deltatol::study::schema::Unit;
+use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, study, tui};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -83,12 +84,13 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
              for a headless run use `deltatol run thesis` (see `deltatol --help`)",
         ));
     }
-    let study = preset::load(source)?;
+    let (study, origin) = preset::load_source(source)?;
     tui::run(
         study,
         tui::TuiOptions {
             no_color,
             source: source.to_string(),
+            origin: Some(origin),
         },
     )?;
     Ok(exit::OK)
@@ -147,6 +149,9 @@ fn run(
     let mut study = preset::load(source)?;
     if let Some(seed) = seed {
         study.monte_carlo.seed = seed;
+        study
+            .validate()
+            .map_err(|e| Error::input(format!("--seed {seed}: {e}")))?;
     }
     let json_file = json.filter(|p| *p != "-").map(Path::new);
     let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
@@ -240,16 +245,12 @@ fn analyze(
     pool_order: u32,
     alpha: f64,
 ) -> Result<u8, Error> {
-    if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(Error::input(format!(
-            "--alpha must be in 0 < alpha < 1 (got {alpha})"
-        )));
-    }
-    if pool_order < 2 {
-        return Err(Error::input(format!(
-            "--pool-order must be ≥ 2 (got {pool_order})"
-        )));
-    }
+    study::ALPHA
+        .check_float(alpha, "alpha", Unit::None)
+        .map_err(|e| Error::input(format!("--alpha {e}")))?;
+    study::POOL_ORDER
+        .check_integer(u64::from(pool_order), "pool_order")
+        .map_err(|e| Error::input(format!("--pool-order {e}")))?;
     let outputs = resolve_outputs(
         Some(path),
         &[("--json", json.filter(|p| *p != "-").map(Path::new))],

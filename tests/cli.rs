@@ -239,7 +239,7 @@ fn bad_presets_exit_2_with_file_line_and_key() {
         (
             "negative",
             Box::new(|t: String| t.replacen("low = 0.01", "low = -0.01", 1)),
-            vec!["`factor[1].low`", "≥ 0"],
+            vec!["factor l1: `low`", "≥ 0"],
         ),
         (
             "duplicate",
@@ -534,4 +534,16 @@ fn bench_scaling_compares_three_sizes_against_the_largest() {
         assert!(l.contains("960000: "), "{l}");
         assert!(l.trim_end().ends_with("(+0.0 %)"), "{l}");
     }
+}
+
+#[test]
+fn a_seed_beyond_the_toml_integer_range_is_refused() {
+    deltatol()
+        .args(["run", "thesis", "--seed", "18446744073709551615"])
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("`monte_carlo.seed`")
+                .and(predicate::str::contains("9223372036854775807")),
+        );
 }

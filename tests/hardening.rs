@@ -282,3 +282,63 @@ fn a_signal_stops_the_run_and_writes_a_cancelled_report() {
         assert!(left.is_empty(), "{left:?}");
     }
 }
+
+#[test]
+fn a_preset_that_is_not_a_regular_file_is_named_for_what_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let adir = dir.path().join("adir");
+    std::fs::create_dir(&adir).unwrap();
+    let out = deltatol()
+        .args(["run", adir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr_of(&out).contains("is a directory, not a preset file"),
+        "{}",
+        stderr_of(&out)
+    );
+    #[cfg(unix)]
+    {
+        let start = Instant::now();
+        let out = deltatol().args(["run", "/dev/zero"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            stderr_of(&out).contains("not a regular file"),
+            "{}",
+            stderr_of(&out)
+        );
+        assert!(start.elapsed() < Duration::from_secs(5));
+        // a FIFO without a writer is refused, not waited on
+        let fifo = dir.path().join("p.toml");
+        assert!(
+            Process::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .unwrap()
+                .success()
+        );
+        let out = deltatol()
+            .args(["run", fifo.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            stderr_of(&out).contains("not a regular file"),
+            "{}",
+            stderr_of(&out)
+        );
+    }
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, b"name = \"x\xff\"\n").unwrap();
+    let out = deltatol()
+        .args(["run", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr_of(&out).contains("bad.toml:1:10: invalid UTF-8"),
+        "{}",
+        stderr_of(&out)
+    );
+}

@@ -2,7 +2,7 @@
 //! through `to_toml`, and every class of bad input with its position and key.
 
 use deltatol::error::Error;
-use deltatol::preset::{embedded, load, parse, to_toml};
+use deltatol::preset::{Source, embedded, key_table, load, load_source, parse, to_toml};
 use deltatol::study::*;
 
 const MINIMAL: &str = r#"name = "m"
@@ -266,7 +266,8 @@ fn everything() -> Study {
         positions: u32::MAX,
         samples: 7,
         replicates: 64,
-        seed: u64::MAX,
+        // The largest TOML integer (TOML integers are i64).
+        seed: i64::MAX as u64,
         common_random_numbers: false,
     };
     s.analysis = AnalysisSettings {
@@ -398,7 +399,7 @@ fn unknown_key_top_level_and_nested() {
     let m = input_error(&format!(
         "{MINIMAL}[[factor]]\nname = \"a\"\nparameter = \"wrist_offset\"\nlow = 0.01\nhigh = 0.1\nlevel = 3\n"
     ));
-    assert_at(&m, 20, 1, &["`factor[1].level`", "unknown field `level`"]);
+    assert_at(&m, 20, 1, &["factor a: `level`", "unknown field `level`"]);
 }
 
 #[test]
@@ -442,7 +443,7 @@ fn missing_required_key() {
     let m = input_error(&format!(
         "{MINIMAL}[[factor]]\nname = \"a\"\nparameter = \"wrist_offset\"\nhigh = 0.1\n"
     ));
-    assert_at(&m, 15, 1, &["`factor[1].low`", "missing required key"]);
+    assert_at(&m, 15, 1, &["factor a: `low`", "missing required key"]);
     let m = input_error(&format!(
         "{MINIMAL}[[check]]\nresponse = \"et\"\nstatistic = \"std\"\n"
     ));
@@ -463,7 +464,7 @@ fn unknown_parameter() {
         17,
         13,
         &[
-            "`factor[1].parameter`",
+            "factor a: `parameter`",
             "unknown parameter `link_lenght[1]`",
             "wrist_offset",
         ],
@@ -482,8 +483,8 @@ fn unknown_distribution() {
         20,
         16,
         &[
-            "`factor[1].distribution`",
-            "unknown variant `gauss`",
+            "factor a: `distribution`",
+            "unknown distribution `gauss`",
             "triangular",
         ],
     );
@@ -532,7 +533,7 @@ fn semantic_errors_point_at_their_key() {
     assert_at(&m, 16, 1, &["`tolerances.\"link_length[1]\"`", "≥ 0"]);
     // Negative factor level.
     let m = input_error(&with_factor("wrist_offset", "").replace("low = 0.01", "low = -0.01"));
-    assert_at(&m, 18, 1, &["`factor[1].low`", "≥ 0"]);
+    assert_at(&m, 18, 1, &["factor a: `low`", "≥ 0"]);
 }
 
 #[test]
@@ -564,7 +565,7 @@ fn factor_rules() {
         &m,
         21,
         1,
-        &["`factor[2].name`", "duplicate factor name `a`"],
+        &["factor a: `name`", "duplicate factor name `a`"],
     );
     // 13 factors.
     let mut text = MINIMAL.to_string();
@@ -585,7 +586,7 @@ fn factor_rules() {
         17,
         1,
         &[
-            "`factor[1].parameter`",
+            "factor a: `parameter`",
             "both a factor and a fixed tolerance",
         ],
     );
@@ -659,4 +660,117 @@ fn load_names_and_paths() {
     let e = parse("name = 1", "<thesis>").unwrap_err();
     assert!(e.to_string().starts_with("<thesis>:1:8: "), "{e}");
     assert_eq!(e.exit_code(), 2);
+}
+
+fn readme() -> (String, std::path::PathBuf) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
+    (std::fs::read_to_string(&path).unwrap(), path)
+}
+
+const KEYS_BEGIN: &str = "<!-- preset-keys:begin -->\n";
+const KEYS_END: &str = "<!-- preset-keys:end -->";
+
+/// The README's key table is `preset::key_table()`, generated from the
+/// definitions. `DELTATOL_BLESS=1` writes the current table into it.
+#[test]
+fn readme_key_table_is_generated_from_the_definitions() {
+    let (text, path) = readme();
+    let begin = text.find(KEYS_BEGIN).expect("README has the begin marker") + KEYS_BEGIN.len();
+    let end = text.find(KEYS_END).expect("README has the end marker");
+    let table = key_table();
+    if std::env::var_os("DELTATOL_BLESS").is_some() {
+        std::fs::write(&path, format!("{}{table}{}", &text[..begin], &text[end..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &text[begin..end],
+        table,
+        "README.md's key table is out of date: run `DELTATOL_BLESS=1 cargo test --test presets readme`"
+    );
+}
+
+/// The example of the Preset format section is a valid preset, and the
+/// section lists every parameter form.
+#[test]
+fn readme_preset_example_parses() {
+    let (text, _) = readme();
+    let section = &text[text.find("## Preset format").unwrap()..];
+    let start = section.find("```toml\n").unwrap() + "```toml\n".len();
+    let example = &section[start..start + section[start..].find("```").unwrap()];
+    let s = parse(example, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.name, "thesis");
+    let forms = parameter_names();
+    let forms = forms.split(" (").next().unwrap();
+    let parameters = &section[section.find("**Parameters**").unwrap()..];
+    for form in forms.split(", ") {
+        assert!(parameters.contains(&format!("`{form}`")), "{form} missing");
+    }
+}
+
+#[test]
+fn seeds_beyond_the_toml_integer_range_are_refused() {
+    let m = input_error(&replace(
+        "samples = 1000",
+        "samples = 1000\nseed = 18446744073709551615",
+    ));
+    assert_at(&m, 15, 1, &["`monte_carlo.seed`", "9223372036854775807"]);
+    let mut s = everything();
+    s.monte_carlo.seed = u64::MAX;
+    assert!(s.validate().is_err());
+}
+
+/// What the explorer's `w` and `e` write for a study read from a file:
+/// the file's comments and order where nothing changed, and exactly the
+/// edited study when read back.
+#[test]
+fn writing_into_the_source_keeps_its_comments_and_reads_back_exactly() {
+    for (name, text) in embedded() {
+        let (s, source) = load_source(name).unwrap();
+        // Unchanged: the text itself, after the header.
+        assert_eq!(source.to_toml(&s, "h"), format!("# h\n\n{text}"), "{name}");
+        // Each exported configuration reads back as that configuration.
+        for config in [0, s.configurations() - 1] {
+            let c = s.configuration_study(config);
+            let written = source.to_toml(&c, "exported");
+            let back = parse(&written, "x").unwrap_or_else(|e| panic!("{e}\n{written}"));
+            assert_eq!(format!("{back:?}"), format!("{c:?}"), "{name}\n{written}");
+        }
+    }
+    let (s, source) = load_source("encoders").unwrap();
+    let mut e = s.clone();
+    e.factors.remove(1);
+    e.monte_carlo.seed = 7;
+    e.tolerances[0].half_width = 0.003;
+    e.checks[0].response = Response::Roll;
+    e.geometry.link_length_mm[2] = 214.5;
+    let written = source.to_toml(&e, "edited");
+    let back = parse(&written, "x").unwrap_or_else(|e| panic!("{e}\n{written}"));
+    assert_eq!(format!("{back:?}"), format!("{e:?}"), "\n{written}");
+    for kept in [
+        "# Spec of a calibrated precision machine",
+        "[tolerances]          # calibration residuals, uniform\n\"link_length\" = 0.003\n",
+        "slider = 0.0          # every slider encoder is a factor",
+        "link_length = [215.0, 215.0, 214.5]   # diagonal rods",
+        "max_arcsec = 50.0",
+    ] {
+        assert!(written.contains(kept), "{kept:?} not in\n{written}");
+    }
+    assert!(
+        !written.contains("max_um") && !written.contains("q2"),
+        "{written}"
+    );
+    // A minimal file stays minimal: defaults are not written out.
+    let m = parse(MINIMAL, "m").unwrap();
+    let source = Source::default();
+    assert!(
+        source.to_toml(&m, "").contains("[analysis]"),
+        "no document: all keys"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    let (mut m, source) = load_source(path.to_str().unwrap()).unwrap();
+    m.monte_carlo.samples = 50;
+    let written = source.to_toml(&m, "");
+    assert_eq!(written, MINIMAL.replace("samples = 1000", "samples = 50"));
 }

@@ -119,7 +119,11 @@ pub fn configuration(session: &Session, config: usize) -> Option<String> {
         key.join("; ")
     ));
     header.push_str("Reproduce with: deltatol run <this file>");
-    Some(preset::to_toml(&study.configuration_study(config), &header))
+    Some(preset::to_toml_from(
+        session.origin.as_ref(),
+        &study.configuration_study(config),
+        &header,
+    ))
 }
 
 /// The edited study as a preset.
@@ -128,5 +132,5 @@ pub fn edited_study(session: &Session) -> String {
         "Study \"{}\" edited in the deltatol explorer, from `{}`.",
         session.study.name, session.source
     );
-    preset::to_toml(&session.study, &header)
+    preset::to_toml_from(session.origin.as_ref(), &session.study, &header)
 }

@@ -63,6 +63,9 @@ pub struct Arrival {
 pub struct Session {
     /// Preset name or path the study came from.
     pub source: String,
+    /// The document the study was read from: `w` and `e` write into it,
+    /// keeping its comments and key order.
+    pub origin: Option<crate::preset::Source>,
     /// The edited study.
     pub study: Study,
     /// The study as last loaded or written.
@@ -85,6 +88,7 @@ impl Session {
     pub fn new(study: Study, source: impl Into<String>) -> Session {
         Session {
             source: source.into(),
+            origin: None,
             saved: study.clone(),
             statistic: study.analysis.statistic,
             study,
