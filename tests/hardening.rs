@@ -342,3 +342,136 @@ fn a_preset_that_is_not_a_regular_file_is_named_for_what_it_is() {
         stderr_of(&out)
     );
 }
+
+/// The thesis preset with `edit` applied, run: its exit code and stderr.
+fn run_edited(edit: impl Fn(String) -> String) -> (Option<i32>, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let text = deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == "thesis")
+        .map(|(_, t)| t.to_string())
+        .unwrap()
+        .replace("positions = 100", "positions = 4")
+        .replace("samples = 1000", "samples = 50");
+    let edited = edit(text.clone());
+    assert_ne!(edited, text, "the edit changed nothing");
+    let path = dir.path().join("edited.toml");
+    std::fs::write(&path, edited).unwrap();
+    let out = deltatol()
+        .args(["run", path.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
+    (out.status.code(), stderr_of(&out))
+}
+
+/// `edit` must be refused with exit 2, a line:column and every `needle`.
+fn refused(edit: impl Fn(String) -> String, needles: &[&str]) {
+    let (code, err) = run_edited(edit);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("edited.toml:"), "no location: {err}");
+    for n in needles {
+        assert!(err.contains(n), "missing `{n}` in: {err}");
+    }
+}
+
+#[test]
+fn dimensions_are_bounded_to_a_physical_range() {
+    refused(
+        |t| t.replace("link_length = 215.0", "link_length = 1e20"),
+        &["geometry.link_length", "10000"],
+    );
+    refused(
+        |t| t.replace("link_length = 215.0", "link_length = 1e308"),
+        &["geometry.link_length"],
+    );
+    refused(
+        |t| t.replace("z_max = 400.0", "z_max = 1e17"),
+        &["`workspace.z_max`", "10000"],
+    );
+    refused(
+        |t| t.replace("z_max = 400.0", "z_max = 1e20"),
+        &["`workspace.z_max`"],
+    );
+}
+
+#[test]
+fn encoder_accuracies_follow_the_half_width_rule() {
+    refused(
+        |t| t.replace("slider = 0.0", "slider = 20.0"),
+        &["`encoders.slider`", "5 % of the link length", "10.75"],
+    );
+    refused(
+        |t| t.replace("slider = 0.0", "slider = 1e16"),
+        &["`encoders.slider`"],
+    );
+    refused(
+        |t| t.replace("wrist = 0.0", "wrist = 6.0"),
+        &["`encoders.wrist`", "0..=5 deg"],
+    );
+}
+
+#[test]
+fn tolerances_below_the_resolution_are_refused() {
+    refused(
+        |t| t.replacen("low = 0.01", "low = 1e-9", 1),
+        &["factor l1: `low`", "below the resolution", "1e-6 mm"],
+    );
+}
+
+#[test]
+fn a_common_and_an_individual_tolerance_together_keep_within_5_percent() {
+    // l1 high 10 mm alone is within 5 % of 215 mm; with a common 2 mm it is not
+    refused(
+        |t| {
+            t.replacen("high = 0.1", "high = 10.0", 1)
+                .replace("[tolerances]", "[tolerances]\n\"link_length\" = 2.0")
+        },
+        &["factor l1: `high`", "common-mode", "link_length"],
+    );
+}
+
+#[test]
+fn a_sane_alpha_is_required() {
+    refused(
+        |t| t.replace("alpha = 0.05", "alpha = 1e-300"),
+        &["`analysis.alpha`", "0.0001"],
+    );
+    let out = deltatol()
+        .args(["analyze", "x.csv", "--alpha", "1e-300"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr_of(&out).contains("--alpha"), "{}", stderr_of(&out));
+}
+
+#[test]
+fn names_that_would_make_the_output_ambiguous_are_refused() {
+    for bad in ["Error", "total", "Model", "Linear", "Blocks", "replicate"] {
+        refused(
+            |t| t.replacen("name = \"l1\"", &format!("name = \"{bad}\""), 1),
+            &["is reserved"],
+        );
+    }
+    for bad in ["l\\t1", "l\\n1", "l\\u00001", "l'1", "a*b", "1x", "a b"] {
+        refused(
+            |t| t.replacen("name = \"l1\"", &format!("name = \"{bad}\""), 1),
+            &["a name is a letter"],
+        );
+    }
+    refused(
+        |t| t.replace("name = \"thesis\"", "name = \"the\\tsis\""),
+        &["`name`", "control character"],
+    );
+}
+
+#[test]
+fn a_key_that_took_its_default_is_located_at_its_table() {
+    // collinear rails from the platform radius, with rail_angle left out
+    let (code, err) = run_edited(|t| {
+        t.replace("rail_angle = [0.0, 120.0, 240.0]\n", "")
+            .replace("rail_radius = 125.5", "rail_radius = [125.5, 19.9, 19.9]")
+    });
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("geometry.rail_angle"), "{err}");
+    assert!(err.contains("edited.toml:9:2"), "{err}");
+}

@@ -249,7 +249,7 @@ fn embedded_presets_round_trip() {
 /// tolerances, checks in µm and arcsec, and floats that are easy to lose.
 fn everything() -> Study {
     let mut s = Study {
-        name: "every \"thing\" \\ µ\ttab".into(),
+        name: "every \"thing\" \\ µ ünïcode".into(),
         description: "line one\nline two # not a comment".into(),
         ..Study::default()
     };
@@ -257,10 +257,10 @@ fn everything() -> Study {
     s.geometry.rail_radius_mm = [125.5, 125.5, 125.50000000000001];
     s.geometry.platform_radius_mm = [19.9, 20.000000000000004, 0.1 + 19.8];
     s.geometry.rail_angle_deg = [-0.0, 120.00000000000001, 240.0];
-    s.geometry.wrist_offset_mm = 1e16;
+    s.geometry.wrist_offset_mm = 9999.125;
     s.workspace.radius_mm = 0.1;
     s.workspace.z_min_mm = 1e-7;
-    s.workspace.z_max_mm = 123456789.123;
+    s.workspace.z_max_mm = 9876.543;
     s.workspace.wrist_tilt_deg = 79.99999999999999;
     s.monte_carlo = MonteCarlo {
         positions: u32::MAX,
@@ -276,7 +276,7 @@ fn everything() -> Study {
         alpha: 0.1,
     };
     s.encoders = Encoders {
-        slider_mm: 5e-324,
+        slider_mm: 1.5e-6,
         wrist_deg: 1.0 / 3600.0,
     };
     let dists = Distribution::ALL;
@@ -293,7 +293,7 @@ fn everything() -> Study {
         .enumerate()
         .map(|(i, p)| Tolerance {
             param: *p,
-            half_width: [0.1, 1e-300, 0.3, 0.015, 2.5e-5, 0.0][i],
+            half_width: [0.1, 1.25e-6, 0.3, 0.015, 2.5e-5, 0.0][i],
             distribution: dists[i % 3],
         })
         .collect();
@@ -312,7 +312,7 @@ fn everything() -> Study {
         .map(|(i, p)| Factor {
             name: format!("f{i}_x-y"),
             param: *p,
-            low: [0.0, 5.0 / 3600.0, 1e-300, 0.1, 0.02, 0.015, 0.01][i],
+            low: [0.0, 5.0 / 3600.0, 1.75e-7, 0.1, 0.02, 0.015, 0.01][i],
             high: [0.015, 10.0 / 3600.0, 5.0, 0.2, 0.2, 0.15, 0.1][i],
             distribution: dists[(i + 1) % 3],
         })
@@ -510,7 +510,7 @@ fn unknown_response_and_wrong_limit_key() {
 fn semantic_errors_point_at_their_key() {
     // Negative value.
     let m = input_error(&replace("radius = 80.0", "radius = -5"));
-    assert_at(&m, 8, 1, &["`workspace.radius`", "≥ 0"]);
+    assert_at(&m, 8, 1, &["`workspace.radius`", "0..=10000"]);
     // Zero positions.
     let m = input_error(&replace("positions = 100", "positions = 0"));
     assert_at(&m, 13, 1, &["`monte_carlo.positions`", "≥ 1"]);
@@ -525,7 +525,7 @@ fn semantic_errors_point_at_their_key() {
         "link_length = 215",
         "link_length = [215, -1, 215]",
     ));
-    assert_at(&m, 3, 21, &["`geometry.link_length[2]`", "> 0"]);
+    assert_at(&m, 3, 21, &["`geometry.link_length[2]`", "0 < link_length"]);
     // Negative tolerance, in a quoted key.
     let m = input_error(&format!(
         "{MINIMAL}[tolerances]\n\"link_length[1]\" = -0.01\n"
@@ -537,14 +537,15 @@ fn semantic_errors_point_at_their_key() {
 }
 
 #[test]
-fn semantic_error_on_a_defaulted_key_has_no_line() {
-    // Rails on the platform circle: the (defaulted) rail angles are the key.
+fn semantic_error_on_a_defaulted_key_points_at_its_table() {
+    // Rails on the platform circle: the (defaulted) rail angles are the key,
+    // located at their table's header.
     let m = input_error(&replace("rail_radius = 125.5", "rail_radius = 19.9"));
     assert!(
-        m.starts_with("bad.toml: `geometry.rail_angle`: ") && m.contains("collinear"),
+        m.starts_with("bad.toml:2:2: `geometry.rail_angle`: ") && m.contains("collinear"),
         "{m}"
     );
-    assert_eq!(m.lines().count(), 1, "{m}");
+    assert!(m.contains(" 2 | [geometry]"), "{m}");
     // Written out, it is found.
     let m = input_error(&replace(
         "rail_radius = 125.5",

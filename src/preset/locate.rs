@@ -180,8 +180,9 @@ fn entry<'t, 'i>(
 
 /// Span of the key `path` names: the key itself, or the array element for
 /// an element segment when the value is an array (a per-chain number
-/// written once points at its key). `None` when the key is not in the
-/// document (it took its default).
+/// written once points at its key). A key that is not in the document (it
+/// took its default) is located at its nearest ancestor that is, e.g. its
+/// table's header; `None` when not even the first segment is there.
 pub(crate) fn locate(root: &DeTable<'_>, path: &KeyPath) -> Option<Range<usize>> {
     let segments = path.segments();
     let mut value: Option<&Spanned<DeValue<'_>>> = None;
@@ -208,7 +209,9 @@ pub(crate) fn locate(root: &DeTable<'_>, path: &KeyPath) -> Option<Range<usize>>
                     Some(DeValue::Table(t)) => t,
                     Some(_) => return None,
                 };
-                let (key, v) = entry(table, segment)?;
+                let Some((key, v)) = entry(table, segment) else {
+                    return found;
+                };
                 found = Some(key.span());
                 value = Some(v);
             }
@@ -262,9 +265,11 @@ mod tests {
         assert_eq!(at(&factor(1, "b", FactorKey::Low)).0, 10);
         assert_eq!(at(&factor(1, "b", FactorKey::Name)).0, 9);
         assert_eq!(at(&factor(0, "a", FactorKey::Name)).0, 7);
+        // a key that took its default: its table
         let angle = KeyPath::of::<Study>(StudyKey::Geometry(GeometryKey::RailAngle));
-        assert!(locate(root, &angle).is_none());
-        assert!(locate(root, &factor(0, "a", FactorKey::Low)).is_none());
+        assert_eq!(at(&angle).0, 2);
+        assert_eq!(at(&factor(0, "a", FactorKey::Low)).0, 6);
+        assert!(locate(root, &KeyPath::of::<Study>(StudyKey::Description)).is_none());
 
         let low = locate(root, &factor(1, "b", FactorKey::Low)).unwrap().start;
         assert_eq!(path_at(root, low), Some(factor(1, "b", FactorKey::Low)));

@@ -32,12 +32,22 @@ pub const WRIST_JOINTS: usize = 2;
 /// Largest number of factors of a full 2^k design (the analysis and the
 /// engine's tables are sized by it).
 pub const MAX_FACTORS: usize = 12;
-/// The significance level of the analysis: `0 < alpha < 1` (for
+/// The significance level of the analysis: `0.0001 ≤ alpha ≤ 0.5` (for
 /// `[analysis] alpha`, `deltatol analyze --alpha` and the analysis itself).
-pub const ALPHA: Rule = Rule::Range {
+/// Below 10⁻⁴ the reference quantiles lose their meaning (and in the
+/// extreme overflow); above 0.5 nothing is "significant" in any sense.
+pub const ALPHA: Rule = Rule::between(1e-4, 0.5);
+/// Largest dimension of the robot or its working volume, mm: 10 m. Beyond
+/// it the error (µm) of a part that size is below the floating-point
+/// resolution of its coordinates.
+pub const MAX_DIMENSION_MM: f64 = 10_000.0;
+/// A length: `0 < x ≤ 10 m`.
+const LENGTH: Rule = Rule::Range {
     min: schema::Bound::Exclusive(0.0),
-    max: schema::Bound::Exclusive(1.0),
+    max: schema::Bound::Inclusive(MAX_DIMENSION_MM),
 };
+/// A length that may be zero: `0 ≤ x ≤ 10 m`.
+const LENGTH_OR_ZERO: Rule = Rule::between(0.0, MAX_DIMENSION_MM);
 /// Unreplicated designs pool interactions of this order and up; main
 /// effects are never pooled (for `[analysis] pool_order` and `--pool-order`).
 pub const POOL_ORDER: Rule = Rule::at_least(2.0);
@@ -92,19 +102,19 @@ settings_table! {
     pub struct Geometry / GeometryKey {
         /// l_i, the diagonal rods (one number for all chains, or one per chain).
         LinkLength => link_length_mm: [f64; CHAINS] = [215.0; CHAINS],
-            Def::required("link_length").unit(Unit::Mm).rule(Rule::POSITIVE).tui("link_length");
+            Def::required("link_length").unit(Unit::Mm).rule(LENGTH).tui("link_length");
         /// s_i, rail radius: the slider joints' distance from the centre.
         RailRadius => rail_radius_mm: [f64; CHAINS] = [125.5; CHAINS],
-            Def::required("rail_radius").unit(Unit::Mm).rule(Rule::POSITIVE).tui("rail_radius");
+            Def::required("rail_radius").unit(Unit::Mm).rule(LENGTH).tui("rail_radius");
         /// Rp_i, the platform joints' distance from the tool centre.
         PlatformRadius => platform_radius_mm: [f64; CHAINS] = [19.9; CHAINS],
-            Def::required("platform_radius").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("platform_rad");
+            Def::required("platform_radius").unit(Unit::Mm).rule(LENGTH_OR_ZERO).tui("platform_rad");
         /// φ_i, the rails' angles about the vertical axis.
         RailAngle => rail_angle_deg: [f64; CHAINS] = [0.0, 120.0, 240.0],
-            Def::optional("rail_angle").unit(Unit::Deg).tui("rail_angle");
+            Def::optional("rail_angle").unit(Unit::Deg).rule(Rule::between(-360.0, 360.0)).tui("rail_angle");
         /// h, platform to agile-eye centre.
         WristOffset => wrist_offset_mm: f64 = 50.0,
-            Def::required("wrist_offset").unit(Unit::Mm).rule(Rule::POSITIVE).tui("wrist_offset");
+            Def::required("wrist_offset").unit(Unit::Mm).rule(LENGTH).tui("wrist_offset");
     }
 }
 
@@ -113,13 +123,13 @@ settings_table! {
     pub struct Workspace / WorkspaceKey {
         /// Radius of the working cylinder.
         Radius => radius_mm: f64 = 80.0,
-            Def::required("radius").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("radius");
+            Def::required("radius").unit(Unit::Mm).rule(LENGTH_OR_ZERO).tui("radius");
         /// Bottom of the cylinder, measured up from the rail base; 0 < z_min < z_max.
         ZMin => z_min_mm: f64 = 200.0,
-            Def::required("z_min").unit(Unit::Mm).tui("z_min");
+            Def::required("z_min").unit(Unit::Mm).rule(Rule::at_most(MAX_DIMENSION_MM)).tui("z_min");
         /// Top of the cylinder.
         ZMax => z_max_mm: f64 = 400.0,
-            Def::required("z_max").unit(Unit::Mm).tui("z_max");
+            Def::required("z_max").unit(Unit::Mm).rule(Rule::at_most(MAX_DIMENSION_MM)).tui("z_max");
         /// Wrist targets are uniform in ±wrist_tilt.
         WristTilt => wrist_tilt_deg: f64 = 30.0,
             Def::required("wrist_tilt").unit(Unit::Deg).tui("wrist_tilt")
@@ -180,7 +190,8 @@ settings_table! {
     /// A two-level factor: the half-width of a parameter's tolerance at the
     /// low and high level.
     pub struct Factor / FactorKey, label = name {
-        /// Unique; no spaces, `*`, `,` or quotes.
+        /// Unique; a letter, then letters, digits, `_`, `-` or `.` (at most 32),
+        /// and not an ANOVA row's name (Model, Linear, Blocks, Error, Total).
         Name => name: String = String::new(),
             Def::required("name").rule(Rule::NotBlank);
         /// The toleranced parameter (see Parameters).

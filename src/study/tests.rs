@@ -136,7 +136,7 @@ fn per_key_rules_word_their_range() {
     s.analysis.alpha = 1.0;
     assert_eq!(
         s.validate().unwrap_err().to_string(),
-        "`analysis.alpha`: must be a finite number in 0 < alpha < 1 (got 1.0)"
+        "`analysis.alpha`: must be a finite number in 0.0001..=0.5 (got 1.0)"
     );
     let mut s = base();
     s.monte_carlo.seed = u64::MAX;

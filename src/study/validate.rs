@@ -5,8 +5,8 @@
 
 use super::schema::{Def, InvalidStudy, KeyPath, Value};
 use super::{
-    CHAINS, Check, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS, MAX_SAMPLES,
-    MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
+    CHAINS, Check, EncodersKey, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS,
+    MAX_SAMPLES, MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
 };
 
 /// Half-widths above this fraction of the dimension they perturb are refused:
@@ -14,19 +14,62 @@ use super::{
 const MAX_RELATIVE_TOLERANCE: f64 = 0.05;
 /// Largest half-width of an angle (rail angle, wrist encoder), deg.
 const MAX_ANGLE_DEG: f64 = 5.0;
+/// Smallest non-zero half-width of a length, mm (1 nm): the errors are
+/// differences of coordinates up to 10 m, resolved to about 10⁻¹² mm, so a
+/// smaller tolerance would drown in rounding.
+const MIN_HALF_WIDTH_MM: f64 = 1e-6;
+/// Smallest non-zero half-width of an angle, deg (0.4 milliarcseconds).
+const MIN_HALF_WIDTH_DEG: f64 = 1e-7;
+/// Longest factor name.
+const MAX_NAME_CHARS: usize = 32;
+/// Names the ANOVA table gives its group rows (compared without case), and
+/// the column names `deltatol analyze` reads as replicates or blocks.
+pub const RESERVED_NAMES: [&str; 7] = [
+    "Model",
+    "Linear",
+    "Blocks",
+    "Error",
+    "Total",
+    "replicate",
+    "block",
+];
 
 /// A validator of the rules between the settings of one section.
 type Validator = fn(&Study) -> Result<(), InvalidStudy>;
 
 /// The section validators, in file order.
 const SECTIONS: &[Validator] = &[
+    names,
     geometry,
     workspace,
     monte_carlo,
+    encoders,
     tolerances,
     factors,
+    combined,
     checks,
 ];
+
+/// The study's name and description are shown on terminals and written to
+/// reports: no control characters (the description may have line breaks
+/// and tabs).
+fn names(study: &Study) -> Result<(), InvalidStudy> {
+    for (key, text, allowed) in [
+        (StudyKey::Name, &study.name, &[][..]),
+        (StudyKey::Description, &study.description, &['\n', '\t'][..]),
+    ] {
+        if let Some(c) = text
+            .chars()
+            .find(|c| c.is_control() && !allowed.contains(c))
+        {
+            return Err(invalid(
+                key,
+                format!("contains the control character {c:?}; use plain text"),
+            ));
+        }
+    }
+    Ok(())
+}
 
 pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
     study.check(&Def::required(""), &KeyPath::root())?;
@@ -134,6 +177,23 @@ fn monte_carlo(study: &Study) -> Result<(), InvalidStudy> {
     Ok(())
 }
 
+/// The fixed encoder accuracies follow the rule of every other half-width.
+fn encoders(study: &Study) -> Result<(), InvalidStudy> {
+    let e = &study.encoders;
+    check_magnitude(
+        study,
+        &at(StudyKey::Encoders(EncodersKey::Slider)),
+        Param::SliderEncoder(None),
+        e.slider_mm,
+    )?;
+    check_magnitude(
+        study,
+        &at(StudyKey::Encoders(EncodersKey::Wrist)),
+        Param::WristEncoder(None),
+        e.wrist_deg,
+    )
+}
+
 fn tolerances(study: &Study) -> Result<(), InvalidStudy> {
     for (i, t) in study.tolerances.iter().enumerate() {
         let key = at(StudyKey::Tolerances).param(t.param);
@@ -170,19 +230,7 @@ fn factors(study: &Study) -> Result<(), InvalidStudy> {
     }
     for (i, f) in factors.iter().enumerate() {
         let key = |k| factor_key(study, i, k);
-        let name = f.name.trim();
-        if name.contains(['*', ',', ' ', '"']) || name != f.name {
-            return Err(InvalidStudy::new(
-                key(FactorKey::Name),
-                format!("`{}` may not contain spaces, `*`, `,` or quotes", f.name),
-            ));
-        }
-        if name == "replicate" || name == "block" {
-            return Err(InvalidStudy::new(
-                key(FactorKey::Name),
-                format!("`{name}` is reserved"),
-            ));
-        }
+        check_name(&f.name).map_err(|m| InvalidStudy::new(key(FactorKey::Name), m))?;
         if let Some(j) = factors[..i].iter().position(|o| o.name == f.name) {
             return Err(InvalidStudy::new(
                 key(FactorKey::Name),
@@ -231,6 +279,52 @@ fn factors(study: &Study) -> Result<(), InvalidStudy> {
     Ok(())
 }
 
+/// A common-mode error (`link_length`) and a chain's own (`link_length[1]`)
+/// add: together they must keep within the same 5 % as each alone.
+fn combined(study: &Study) -> Result<(), InvalidStudy> {
+    // the largest half-width of each parameter, and the key it comes from
+    let mut largest: Vec<(Param, f64, KeyPath)> = study
+        .tolerances
+        .iter()
+        .map(|t| {
+            (
+                t.param,
+                t.half_width,
+                at(StudyKey::Tolerances).param(t.param),
+            )
+        })
+        .collect();
+    for (i, f) in study.factors.iter().enumerate() {
+        let (value, key) = if f.high >= f.low {
+            (f.high, FactorKey::High)
+        } else {
+            (f.low, FactorKey::Low)
+        };
+        largest.push((f.param, value, factor_key(study, i, key)));
+    }
+    for (param, individual, key) in &largest {
+        let common = match *param {
+            Param::LinkLength(Some(_)) => Param::LinkLength(None),
+            Param::RailRadius(Some(_)) => Param::RailRadius(None),
+            Param::PlatformRadius(Some(_)) => Param::PlatformRadius(None),
+            _ => continue,
+        };
+        if let Some((_, shared, shared_key)) = largest.iter().find(|(p, ..)| *p == common) {
+            check_magnitude(study, key, *param, individual + shared).map_err(|e| {
+                InvalidStudy::new(
+                    key.clone(),
+                    format!(
+                        "together with the common-mode {} ({shared:?}), which adds to it: {}",
+                        shared_key.quoted(),
+                        e.message
+                    ),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
 fn checks(study: &Study) -> Result<(), InvalidStudy> {
     let simulated = study.responses();
     for (i, c) in study.checks.iter().enumerate() {
@@ -245,6 +339,35 @@ fn checks(study: &Study) -> Result<(), InvalidStudy> {
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// A factor name (also a column name of `deltatol analyze`): a letter,
+/// then letters, digits, `_`, `-` or `.`, at most 32 characters, and none
+/// of [`RESERVED_NAMES`] or `N-Way Interactions`, so that every term and
+/// ANOVA row is unambiguous.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let shown: String = name
+        .chars()
+        .take(MAX_NAME_CHARS + 1)
+        .collect::<String>()
+        .escape_debug()
+        .to_string();
+    let mut chars = name.chars();
+    let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic());
+    let rest_ok = chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if !first_ok || !rest_ok || name.chars().count() > MAX_NAME_CHARS {
+        return Err(format!(
+            "`{shown}`: a name is a letter, then letters, digits, `_`, `-` or `.`, \
+             at most {MAX_NAME_CHARS} characters"
+        ));
+    }
+    if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
+        return Err(format!(
+            "`{name}` is reserved (ANOVA rows and analyze columns use the names {})",
+            RESERVED_NAMES.join(", ")
+        ));
     }
     Ok(())
 }
@@ -279,9 +402,27 @@ fn check_magnitude(
                     format!("must be in 0..={MAX_ANGLE_DEG} deg (got {half_width:?})"),
                 ));
             }
+            if half_width > 0.0 && half_width < MIN_HALF_WIDTH_DEG {
+                return Err(InvalidStudy::new(
+                    key.clone(),
+                    format!(
+                        "{half_width:?} deg is below the resolution of the computation; \
+                         use 0 (exact) or at least {MIN_HALF_WIDTH_DEG:e} deg"
+                    ),
+                ));
+            }
             return Ok(());
         }
     };
+    if half_width > 0.0 && half_width < MIN_HALF_WIDTH_MM {
+        return Err(InvalidStudy::new(
+            key.clone(),
+            format!(
+                "{half_width:?} mm is below the resolution of the computation; \
+                 use 0 (exact) or at least {MIN_HALF_WIDTH_MM:e} mm"
+            ),
+        ));
+    }
     let max = MAX_RELATIVE_TOLERANCE * reference;
     if half_width > max {
         return Err(InvalidStudy::new(

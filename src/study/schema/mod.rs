@@ -123,6 +123,14 @@ impl Rule {
         }
     }
 
+    /// `x ≤ max`.
+    pub const fn at_most(max: f64) -> Rule {
+        Rule::Range {
+            min: Bound::Unbounded,
+            max: Bound::Inclusive(max),
+        }
+    }
+
     /// `min ≤ x ≤ max`.
     pub const fn between(min: f64, max: f64) -> Rule {
         Rule::Range {
