@@ -224,11 +224,13 @@ fn analyze(
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     let origin = path.display().to_string();
-    let datasets = analysis::parse_csv(&text, &origin, factors)?;
+    let experiment = analysis::parse_experiment(&text, &origin, factors)?;
+    let design = &experiment.design;
+    let datasets = &experiment.responses;
     let options = analysis::AnalysisOptions { pool_order, alpha };
     let mut analyses = Vec::new();
-    for (name, data) in &datasets {
-        let mut a = analysis::analyze(data, &options)
+    for (name, data) in datasets {
+        let mut a = analysis::analyze_fraction(data, design, &options)
             .map_err(|e| Error::input(format!("{origin}: column \"{name}\": {e}")))?;
         a.statistic = name.clone();
         analyses.push(a);
@@ -238,7 +240,7 @@ fn analyze(
             .first()
             .map(|(_, d)| d.factors.iter().collect())
             .unwrap_or_default();
-        let value = serde_json::json!({
+        let mut value = serde_json::json!({
             "source": origin,
             "factors": factors,
             "responses": datasets.iter().map(|(n, _)| n).collect::<Vec<_>>(),
@@ -246,6 +248,9 @@ fn analyze(
             "blocked": datasets.first().is_some_and(|(_, d)| d.blocked),
             "analysis": report::json::analysis_map(datasets.iter().map(|(n, _)| n.clone()), &analyses),
         });
+        if !design.is_full() {
+            value["design"] = serde_json::to_value(design.summary()).unwrap_or_default();
+        }
         let text = report::json::to_string(&value);
         if path_or_dash == "-" {
             return print_stdout(&text).map(|_| exit::OK);
@@ -254,10 +259,17 @@ fn analyze(
         fsutil::write_atomic(Path::new(path_or_dash), text.as_bytes(), true)?;
     }
     let mut out = String::new();
+    if !design.is_full() {
+        out.push_str(&format!("\n{}\n{}", design.headline(), design.describe()));
+    }
     for ((name, data), a) in datasets.iter().zip(&analyses) {
+        let what = if design.is_full() {
+            format!("2^{} design", data.factors.len())
+        } else {
+            format!("{} fraction", design.fraction_name())
+        };
         out.push_str(&format!(
-            "\n{name}: 2^{} design, {} replicate(s){}\n",
-            data.factors.len(),
+            "\n{name}: {what}, {} replicate(s){}\n",
             data.y.first().map_or(0, Vec::len),
             if data.blocked { " as blocks" } else { "" }
         ));

@@ -20,7 +20,8 @@ pub struct ErrorTerm {
     pub pure: bool,
 }
 
-/// Order (number of factors) of term `mask`.
+/// Order (number of factors) of term `mask` of a full design (of a
+/// fraction: `Layout::order`, the order of the term's name).
 pub fn order(mask: usize) -> u32 {
     mask.count_ones()
 }
@@ -28,7 +29,7 @@ pub fn order(mask: usize) -> u32 {
 /// Chooses the error term. Returns it and, per mask, whether the term is
 /// pooled into it (only for n = 1: terms of order ≥ `pool_order`).
 pub fn error_term(dec: &Decomposition, blocked: bool, pool_order: u32) -> (ErrorTerm, Vec<bool>) {
-    let configs = 1usize << dec.k;
+    let configs = dec.layout.runs();
     let n = dec.n;
     let mut pooled = vec![false; configs];
     let (label, df, ss, pure) = if n > 1 {
@@ -44,7 +45,7 @@ pub fn error_term(dec: &Decomposition, blocked: bool, pool_order: u32) -> (Error
         let mut df = 0;
         let mut ss = 0.0;
         for (mask, p) in pooled.iter_mut().enumerate().skip(1) {
-            if order(mask) >= pool_order {
+            if dec.layout.order(mask) >= pool_order {
                 *p = true;
                 df += 1;
                 ss += dec.ss[mask];
@@ -142,14 +143,14 @@ pub fn table(
     pooled: &[bool],
     err: &ErrorTerm,
 ) -> Vec<AnovaRow> {
-    let configs = 1usize << dec.k;
+    let configs = dec.layout.runs();
     let blocked = blocked && dec.n > 1;
     let block_df = if blocked { dec.n as u32 - 1 } else { 0 };
 
     let mut by_order: Vec<Vec<usize>> = vec![Vec::new(); dec.k + 1];
     for mask in 1..configs {
         if !pooled[mask] {
-            by_order[order(mask) as usize].push(mask);
+            by_order[dec.layout.order(mask) as usize].push(mask);
         }
     }
     let model_terms: usize = by_order.iter().map(Vec::len).sum();

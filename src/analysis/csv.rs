@@ -1,8 +1,11 @@
-//! Reading a 2^k factorial experiment from CSV text (`deltatol analyze
+//! Reading a factorial experiment from CSV text (`deltatol analyze
 //! <CSV>`): a small RFC 4180 reader (quotes, `""` escapes, CRLF), factor
 //! detection (−1/+1 or low/high columns, or the columns named by
-//! `--factors`), `replicate`/`block` columns, and the mapping of the rows,
-//! in any order, to Yates order. One [`FactorialData`] per response column.
+//! `--factors`), `replicate`/`block` columns, the design the rows form —
+//! the full 2^k design or a regular 2^(k−p) fraction, whose defining
+//! relation is read off the rows ([`detect_fraction`]) — and the mapping
+//! of the rows, in any order, to the design's run order (Yates order for a
+//! full design). One [`FactorialData`] per response column.
 //!
 //! Every error is [`Error::Input`] and names the origin, and where it
 //! applies the line and the column.
@@ -10,8 +13,9 @@
 use std::collections::HashMap;
 
 use super::FactorialData;
-use super::effects::MAX_FACTORS;
-use crate::design::treatment_label;
+use crate::design::{
+    FractionalDesign, MAX_DESIGN_FACTORS, NotRegular, Term, detect_fraction, treatment_label,
+};
 use crate::error::Error;
 
 /// One CSV record and the (1-based) line it starts on.
@@ -239,16 +243,44 @@ fn describe(config: usize, factors: &[Factor]) -> String {
     )
 }
 
-/// Parses a factorial experiment; see the module doc. `factors` (from
+/// A parsed experiment: the design the rows form and, per response column
+/// (in column order), its observations in the design's run order.
+#[derive(Clone, Debug)]
+pub struct CsvExperiment {
+    pub design: FractionalDesign,
+    pub responses: Vec<(String, FactorialData)>,
+}
+
+/// Parses a full 2^k experiment; see the module doc. `factors` (from
 /// `--factors`) names the factor columns, in the order that gives their bit
 /// in the configuration index; without it, factors are the −1/+1 and
 /// low/high columns in column order. Returns (column name, data) per
-/// response column, in column order.
+/// response column, in column order. Rows that form a fraction are
+/// refused here; [`parse_experiment`] takes them.
 pub fn parse_csv(
     text: &str,
     origin: &str,
     factors: Option<&[String]>,
 ) -> Result<Vec<(String, FactorialData)>, Error> {
+    let experiment = parse_experiment(text, origin, factors)?;
+    if !experiment.design.is_full() {
+        return Err(Error::input(format!(
+            "{origin}: the rows form a {} ({}), not a full design",
+            experiment.design.headline(),
+            experiment.design.defining_relation_text()
+        )));
+    }
+    Ok(experiment.responses)
+}
+
+/// Parses a full or regular fractional experiment; see [`parse_csv`] for
+/// the columns. A fraction's base factors are its first independent factor
+/// columns.
+pub fn parse_experiment(
+    text: &str,
+    origin: &str,
+    factors: Option<&[String]>,
+) -> Result<CsvExperiment, Error> {
     let mut all = records(text, origin)?;
     if all.is_empty() {
         return Err(Error::input(format!(
@@ -344,11 +376,14 @@ pub fn parse_csv(
         )));
     }
     let k = factor_cols.len();
-    if k > MAX_FACTORS {
+    let column_list = || {
         let names: Vec<&str> = factor_cols.iter().map(|(_, f)| f.name.as_str()).collect();
+        format!("{k} factor columns ({})", names.join(", "))
+    };
+    if k > MAX_DESIGN_FACTORS {
         return Err(Error::input(format!(
-            "{origin}: {k} factor columns ({}); at most {MAX_FACTORS} are supported",
-            names.join(", ")
+            "{origin}: {}; at most {MAX_DESIGN_FACTORS} are supported",
+            column_list()
         )));
     }
 
@@ -379,20 +414,22 @@ pub fn parse_csv(
         }
     }
 
+    let columns = column_list();
     let factor_list: Vec<Factor> = factor_cols.into_iter().map(|(_, f)| f).collect();
-    let config_of: Vec<usize> = (0..rows.len())
+    let config_of: Vec<Term> = (0..rows.len())
         .map(|i| {
             factor_list
                 .iter()
                 .enumerate()
-                .map(|(j, f)| usize::from(f.high_in_row[i]) << j)
-                .sum()
+                .filter(|(_, f)| f.high_in_row[i])
+                .fold(Term::IDENTITY, |t, (j, _)| t * Term::factor(j))
         })
         .collect();
-    let configs = 1usize << k;
+    let names: Vec<String> = factor_list.iter().map(|f| f.name.clone()).collect();
 
-    // slots[c][r] = row index.
-    let slots: Vec<Vec<usize>> = match group_col {
+    // Replicate or block labels: none empty, no configuration twice in one
+    // group (checked before the design, as the rows name the problem).
+    let groups = match group_col {
         Some(gc) => {
             let what = &header[gc];
             let mut labels: Vec<&str> = Vec::new();
@@ -418,20 +455,42 @@ pub fn parse_csv(
             }
             let index: HashMap<&str, usize> =
                 labels.iter().enumerate().map(|(i, l)| (*l, i)).collect();
-            let mut grid: Vec<Vec<Option<usize>>> = vec![vec![None; labels.len()]; configs];
+            let group_of_row: Vec<usize> = label_of_row
+                .iter()
+                .map(|l| index.get(l).copied().unwrap_or_default())
+                .collect();
+            let mut first_row: HashMap<(Term, usize), usize> = HashMap::new();
             for (i, row) in rows.iter().enumerate() {
-                let r = index.get(label_of_row[i]).copied().unwrap_or_default();
-                let slot = &mut grid[config_of[i]][r];
-                if let Some(first) = *slot {
+                let key = (config_of[i], group_of_row[i]);
+                if let Some(&first) = first_row.get(&key) {
                     return Err(Error::input(format!(
                         "{origin}:{}: {} appears twice in {what} {:?} (also on line {})",
                         row.line,
-                        describe(config_of[i], &factor_list),
-                        labels[r],
+                        describe(config_of[i].mask() as usize, &factor_list),
+                        labels[group_of_row[i]],
                         rows[first].line
                     )));
                 }
-                *slot = Some(i);
+                first_row.insert(key, i);
+            }
+            Some((what, labels, group_of_row))
+        }
+        None => None,
+    };
+
+    let detected = detect_fraction(names.clone(), &config_of)
+        .map_err(|e| not_regular(e, origin, &columns, &factor_list))?;
+    let design = detected.design;
+    let run_of = detected.run_of;
+    let configs = design.runs();
+    let describe_run = |r: usize| describe(design.configuration(r).mask() as usize, &factor_list);
+
+    // slots[run][r] = row index.
+    let slots: Vec<Vec<usize>> = match groups {
+        Some((what, labels, group_of_row)) => {
+            let mut grid: Vec<Vec<Option<usize>>> = vec![vec![None; labels.len()]; configs];
+            for (i, &g) in group_of_row.iter().enumerate() {
+                grid[run_of[i]][g] = Some(i);
             }
             let mut slots = Vec::with_capacity(configs);
             for (c, row) in grid.into_iter().enumerate() {
@@ -442,7 +501,7 @@ pub fn parse_csv(
                         None => {
                             return Err(Error::input(format!(
                                 "{origin}: {} is missing from {what} {:?}",
-                                describe(c, &factor_list),
+                                describe_run(c),
                                 labels[r]
                             )));
                         }
@@ -454,31 +513,25 @@ pub fn parse_csv(
         }
         None => {
             let mut slots: Vec<Vec<usize>> = vec![Vec::new(); configs];
-            for (i, &c) in config_of.iter().enumerate() {
+            for (i, &c) in run_of.iter().enumerate() {
                 slots[c].push(i);
             }
-            if let Some(c) = slots.iter().position(Vec::is_empty) {
-                return Err(Error::input(format!(
-                    "{origin}: {} is missing",
-                    describe(c, &factor_list)
-                )));
-            }
+            // Every run is present (the design was found from the rows).
             let n = slots[0].len();
             if let Some(c) = slots.iter().position(|s| s.len() != n) {
                 return Err(Error::input(format!(
                     "{origin}: {} appears {} times but {} {n} times; every configuration needs the same number of replicates",
-                    describe(c, &factor_list),
+                    describe_run(c),
                     slots[c].len(),
-                    describe(0, &factor_list)
+                    describe_run(0)
                 )));
             }
             slots
         }
     };
 
-    let names: Vec<String> = factor_list.iter().map(|f| f.name.clone()).collect();
     let blocked = block_col.is_some();
-    Ok(response_cols
+    let responses = response_cols
         .iter()
         .zip(&values)
         .map(|(&col, v)| {
@@ -495,7 +548,53 @@ pub fn parse_csv(
                 },
             )
         })
-        .collect())
+        .collect();
+    Ok(CsvExperiment { design, responses })
+}
+
+/// The message for rows that are not a usable regular design.
+fn not_regular(e: NotRegular, origin: &str, columns: &str, factors: &[Factor]) -> Error {
+    let name = |j: usize| factors.get(j).map_or("?", |f| f.name.as_str());
+    let k = factors.len();
+    Error::input(match e {
+        NotRegular::MissingFromFull { missing } => {
+            format!(
+                "{origin}: {} is missing",
+                describe(missing.mask() as usize, factors)
+            )
+        }
+        NotRegular::MissingFromFraction {
+            runs,
+            present,
+            missing,
+        } => format!(
+            "{origin}: the {columns} are neither the full 2^{k} design nor a regular fraction of it: \
+             their {present} distinct runs lie in a regular fraction of {runs} runs, from which {} is missing",
+            describe(missing.mask() as usize, factors)
+        ),
+        NotRegular::Constant { factor } => {
+            let f = &factors[factor.min(k.saturating_sub(1))];
+            let level = if f.high_in_row.first().copied().unwrap_or(false) {
+                &f.high
+            } else {
+                &f.low
+            };
+            format!(
+                "{origin}: the {columns} are not a usable design: factor {:?} is {level} in every row",
+                name(factor)
+            )
+        }
+        NotRegular::Identical { a, b, opposite } => format!(
+            "{origin}: the {columns} are not a usable design: factors {:?} and {:?} are {} in every row, so their effects cannot be told apart",
+            name(a),
+            name(b),
+            if opposite { "opposite" } else { "equal" }
+        ),
+        NotRegular::Design(e) => format!("{origin}: the {columns}: {e}"),
+        NotRegular::TooManyFactors { .. } | NotRegular::Empty => {
+            format!("{origin}: the {columns} are not a usable design")
+        }
+    })
 }
 
 #[cfg(test)]

@@ -1,16 +1,18 @@
-//! Input validation and the orthogonal decomposition of a 2^k design: the
-//! fast Walsh–Hadamard transform of the configuration totals (contrasts of
-//! all 2^k − 1 terms), effects, coefficients and sums of squares, the total,
+//! Input validation and the orthogonal decomposition of a 2^k design or a
+//! regular 2^(k−p) fraction: the fast Walsh–Hadamard transform of the
+//! run totals over the base design (one contrast per column, i.e. per term
+//! of the [`Layout`]), effects, coefficients and sums of squares, the total,
 //! block and pure-error sums of squares, and the main-effect and two-way
 //! interaction mean tables.
 
+use super::layout::Layout;
 use super::{FactorialData, Interaction, MainEffect};
-use crate::design::treatment_label;
+use crate::design::{FractionalDesign, treatment_label};
 
 /// Largest supported number of factors.
 pub const MAX_FACTORS: usize = 12;
 
-/// Checks the shape and values of `data`; returns (k, n).
+/// Checks the shape and values of `data` as a full 2^k design; returns (k, n).
 pub fn validate(data: &FactorialData) -> Result<(usize, usize), String> {
     let k = data.factors.len();
     if k > MAX_FACTORS {
@@ -25,32 +27,63 @@ pub fn validate(data: &FactorialData) -> Result<(usize, usize), String> {
             data.y.len()
         ));
     }
-    let n = data.y[0].len();
+    let n = check_observations(data, |c| treatment_label(c, k))?;
+    Ok((k, n))
+}
+
+/// Checks the shape and values of `data` as the runs of `design` (in its
+/// run order); returns n.
+pub fn validate_design(data: &FactorialData, design: &FractionalDesign) -> Result<usize, String> {
+    if data.factors != design.factors() {
+        return Err(format!(
+            "the data's factors ({}) are not the design's ({})",
+            data.factors.join(", "),
+            design.factors().join(", ")
+        ));
+    }
+    if data.y.len() != design.runs() {
+        return Err(format!(
+            "{} runs of observations: the {} design has {}",
+            data.y.len(),
+            design.fraction_name(),
+            design.runs()
+        ));
+    }
+    check_observations(data, |r| design.label(r))
+}
+
+/// Every configuration has the same number n ≥ 1 of finite observations;
+/// returns n.
+fn check_observations(
+    data: &FactorialData,
+    label: impl Fn(usize) -> String,
+) -> Result<usize, String> {
+    let n = data.y.first().map_or(0, Vec::len);
     if n == 0 {
         return Err(format!(
             "configuration {} has no observations: at least one replicate is needed",
-            treatment_label(0, k)
+            label(0)
         ));
     }
     for (c, row) in data.y.iter().enumerate() {
         if row.len() != n {
             return Err(format!(
                 "configuration {} has {} replicates, configuration {} has {n}: every configuration needs the same number",
-                treatment_label(c, k),
+                label(c),
                 row.len(),
-                treatment_label(0, k)
+                label(0)
             ));
         }
         if let Some(r) = row.iter().position(|v| !v.is_finite()) {
             return Err(format!(
                 "configuration {}, replicate {}: the observation is {}, not a finite number",
-                treatment_label(c, k),
+                label(c),
                 r + 1,
                 row[r]
             ));
         }
     }
-    Ok((k, n))
+    Ok(n)
 }
 
 /// In-place transform from configuration values `v[c]` to contrasts
@@ -92,13 +125,15 @@ pub fn synthesize_in_place(v: &mut [f64]) {
 }
 
 /// Everything the rest of the analysis derives from: all indexed by term
-/// mask (index 0, the grand total, is unused for effects and SS).
+/// index of the layout (for a full design the term mask; index 0, the
+/// grand total, is unused for effects and SS).
 #[derive(Clone, Debug)]
-pub struct Decomposition {
+pub struct Decomposition<'a> {
+    pub layout: &'a Layout,
     pub k: usize,
     pub n: usize,
     pub grand_mean: f64,
-    /// Mean of each configuration over its replicates.
+    /// Mean of each configuration (run) over its replicates.
     pub config_means: Vec<f64>,
     pub contrasts: Vec<f64>,
     pub effects: Vec<f64>,
@@ -112,9 +147,10 @@ pub struct Decomposition {
     pub ss_pure_error: f64,
 }
 
-/// Decomposes validated data (`k`, `n` from [`validate`]).
-pub fn decompose(data: &FactorialData, k: usize, n: usize) -> Decomposition {
-    let configs = 1usize << k;
+/// Decomposes validated data (`n` from [`validate`] or [`validate_design`]).
+pub fn decompose<'a>(data: &FactorialData, layout: &'a Layout, n: usize) -> Decomposition<'a> {
+    let k = layout.k;
+    let configs = layout.runs();
     let total_n = (n * configs) as f64;
     let mut totals: Vec<f64> = data.y.iter().map(|row| row.iter().sum()).collect();
     let grand_mean = totals.iter().sum::<f64>() / total_n;
@@ -163,8 +199,18 @@ pub fn decompose(data: &FactorialData, k: usize, n: usize) -> Decomposition {
     };
 
     contrasts_in_place(&mut totals);
-    let contrasts = totals;
-    let half = if k == 0 {
+    let contrasts = if layout.fraction {
+        // Per term: its column's contrast, with the sign of its name.
+        (0..configs)
+            .map(|t| {
+                let c = totals[layout.column[t]];
+                if layout.negative[t] { -c } else { c }
+            })
+            .collect()
+    } else {
+        totals
+    };
+    let half = if configs == 1 {
         1.0
     } else {
         (n * (configs / 2)) as f64
@@ -176,6 +222,7 @@ pub fn decompose(data: &FactorialData, k: usize, n: usize) -> Decomposition {
     let coefs = effects.iter().map(|e| e / 2.0).collect();
 
     Decomposition {
+        layout,
         k,
         n,
         grand_mean,
@@ -199,7 +246,7 @@ pub fn main_effects(dec: &Decomposition, names: &[String]) -> Vec<MainEffect> {
         .map(|j| {
             let (mut low, mut high) = (0.0, 0.0);
             for (c, m) in dec.config_means.iter().enumerate() {
-                if c >> j & 1 == 1 {
+                if dec.layout.high(c, j) {
                     high += m;
                 } else {
                     low += m;
@@ -218,6 +265,8 @@ pub fn main_effects(dec: &Decomposition, names: &[String]) -> Vec<MainEffect> {
 }
 
 /// Every pair of factors a < b (a outer): means at the four level pairs.
+/// In a fraction of resolution ≥ 3 every pair of levels has a quarter of
+/// the runs.
 pub fn interactions(dec: &Decomposition, names: &[String]) -> Vec<Interaction> {
     let quarter = (dec.config_means.len() / 4).max(1) as f64;
     let mut out = Vec::new();
@@ -225,7 +274,7 @@ pub fn interactions(dec: &Decomposition, names: &[String]) -> Vec<Interaction> {
         for b in a + 1..dec.k {
             let mut sums = [[0.0; 2]; 2];
             for (c, m) in dec.config_means.iter().enumerate() {
-                sums[c >> a & 1][c >> b & 1] += m;
+                sums[usize::from(dec.layout.high(c, a))][usize::from(dec.layout.high(c, b))] += m;
             }
             let means = sums.map(|row| row.map(|s| s / quarter));
             out.push(Interaction {
@@ -275,7 +324,8 @@ pub(crate) mod tests {
     fn fwht_matches_naive_sign_table() {
         let (k, n) = (5, 3);
         let data = random_data(k, n, 7, false);
-        let dec = decompose(&data, k, n);
+        let layout = Layout::full(k);
+        let dec = decompose(&data, &layout, n);
         for mask in 1..1usize << k {
             let mut contrast = 0.0;
             for (c, row) in data.y.iter().enumerate() {
@@ -321,7 +371,8 @@ pub(crate) mod tests {
     fn sums_of_squares_add_up_to_total() {
         for (k, n, blocked) in [(3, 3, false), (4, 2, true), (2, 5, true), (0, 4, false)] {
             let data = random_data(k, n, 11 + k as u64, blocked);
-            let dec = decompose(&data, k, n);
+            let layout = Layout::full(k);
+            let dec = decompose(&data, &layout, n);
             let sum: f64 = dec.ss.iter().sum::<f64>() + dec.ss_blocks + dec.ss_pure_error;
             assert!(
                 (sum - dec.ss_total).abs() < 1e-9 * dec.ss_total.max(1.0),
@@ -335,7 +386,8 @@ pub(crate) mod tests {
     fn main_effects_and_interaction_means_agree_with_effects() {
         let (k, n) = (4, 2);
         let data = random_data(k, n, 5, false);
-        let dec = decompose(&data, k, n);
+        let layout = Layout::full(k);
+        let dec = decompose(&data, &layout, n);
         let names = names(k);
         for (j, me) in main_effects(&dec, &names).iter().enumerate() {
             assert!((me.effect - dec.effects[1 << j]).abs() < 1e-12);

@@ -1,23 +1,36 @@
-//! Factorial analysis of a 2^k design: effects, sums of squares, error term,
-//! t and p values, Lenth's PSE/ME, grouped ANOVA, main-effect and two-way
-//! interaction tables, and the reduced model with fitted values and
-//! residuals. Pure functions of the observations: the engine, `analyze` on
-//! a CSV and the TUI all call [`analyze`]. Nothing here knows about robots.
+//! Factorial analysis of a 2^k design or a regular 2^(k−p) fraction:
+//! effects, sums of squares, error term, t and p values, Lenth's PSE/ME,
+//! grouped ANOVA, main-effect and two-way interaction tables, and the
+//! reduced model with fitted values and residuals. Pure functions of the
+//! observations: the engine, `analyze` on a CSV and the TUI all call
+//! [`analyze`] (full designs) or [`analyze_fraction`]. Nothing here knows
+//! about robots.
 //!
 //! Conventions: configurations are in standard (Yates) order, configuration
 //! index `c` has factor `j` at its high level iff bit `j` of `c` is set; a
 //! term is a non-empty bit mask of factors, and terms are listed in Yates
 //! order too (A, B, AB, C, AC, BC, ABC, ...), i.e. by increasing mask.
+//!
+//! A fraction's configurations are its runs in the design's order
+//! ([`FractionalDesign`]: Yates order of the base factors, then the mirror
+//! half of a foldover). Its effects are the 2^(k−p) − 1 contrasts of the
+//! base design, each named by its lowest-order alias and carrying the
+//! others up to order 3; they are listed in Yates order of those names, and
+//! orders (pooling, ANOVA groups, hierarchy) are those of the names.
 
 use serde::Serialize;
 
 pub mod anova;
 pub mod csv;
 pub mod effects;
+pub mod layout;
 pub mod lenth;
 pub mod model;
 
-pub use csv::parse_csv;
+pub use csv::{CsvExperiment, parse_csv, parse_experiment};
+
+use crate::design::{DesignSummary, FractionalDesign};
+use layout::Layout;
 
 /// Observations of a 2^k design.
 #[derive(Clone, Debug)]
@@ -51,13 +64,17 @@ pub struct Analysis {
     pub lenth_pse: Option<f64>,
     pub lenth_me: Option<f64>,
     pub grand_mean: f64,
-    /// All 2^k − 1 terms in Yates order.
+    /// All 2^k − 1 terms in Yates order (a fraction: one per contrast,
+    /// 2^(k−p) − 1, in Yates order of their names).
     pub effects: Vec<Effect>,
     pub main_effects: Vec<MainEffect>,
     pub interactions: Vec<Interaction>,
     pub anova: Vec<AnovaRow>,
     pub pareto: Pareto,
     pub model: ReducedModel,
+    /// The fraction analysed; absent for a full design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<DesignSummary>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -77,6 +94,10 @@ pub struct Effect {
     pub percent: f64,
     /// The term is part of the pooled error term (unreplicated designs).
     pub pooled: bool,
+    /// A fraction: the other terms of order ≤ 3 this estimate includes,
+    /// `-B*C*D` where one enters with a minus sign. Absent when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub aliases: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -153,15 +174,44 @@ pub struct ReducedModel {
 ///   a positive MSE (otherwise every |t| would be infinite or missing).
 pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analysis, String> {
     let (k, n) = effects::validate(data)?;
+    analyze_layout(data, &Layout::full(k), n, options)
+}
+
+/// [`analyze`] for the runs of a regular design: `data.y[r]` holds the
+/// observations of run `r` of `design` (see [`FractionalDesign`] for the
+/// order) and `data.factors` are its factor names. Effects are named by
+/// their lowest-order alias and list the others ([`Effect::aliases`]);
+/// `design` is filled in unless the design is a full factorial, whose
+/// analysis is that of [`analyze`].
+pub fn analyze_fraction(
+    data: &FactorialData,
+    design: &FractionalDesign,
+    options: &AnalysisOptions,
+) -> Result<Analysis, String> {
+    let n = effects::validate_design(data, design)?;
+    if design.is_full() && !design.folded() {
+        return analyze(data, options);
+    }
+    let mut a = analyze_layout(data, &Layout::of_design(design), n, options)?;
+    a.design = Some(design.summary());
+    Ok(a)
+}
+
+fn analyze_layout(
+    data: &FactorialData,
+    layout: &Layout,
+    n: usize,
+    options: &AnalysisOptions,
+) -> Result<Analysis, String> {
     let alpha = options.alpha;
     if !(alpha > 0.0 && alpha < 1.0) {
         return Err(format!(
             "alpha = {alpha}: it must lie strictly between 0 and 1"
         ));
     }
-    let configs = 1usize << k;
+    let configs = layout.runs();
     let total_n = (n * configs) as f64;
-    let dec = effects::decompose(data, k, n);
+    let dec = effects::decompose(data, layout, n);
     let (err, pooled) = anova::error_term(&dec, data.blocked, options.pool_order);
     // SE Coef = sqrt(MSE / N); a t needs it positive.
     let se = err.mse.map(|mse| (mse / total_n).sqrt());
@@ -181,8 +231,8 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
         term_p[mask] = p;
         let ss = dec.ss[mask];
         effect_rows.push(Effect {
-            term: crate::design::term_name(mask, &data.factors),
-            order: anova::order(mask),
+            term: crate::design::term_name(layout.name[mask].mask() as usize, &data.factors),
+            order: layout.order(mask),
             effect: dec.effects[mask],
             coef,
             se,
@@ -195,13 +245,14 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
                 0.0
             },
             pooled: pooled[mask],
+            aliases: layout.aliases[mask].clone(),
         });
     }
 
     let lenth = lenth::lenth(&dec.effects[1..], alpha);
     let mut main_effects = effects::main_effects(&dec, &data.factors);
     for (j, me) in main_effects.iter_mut().enumerate() {
-        me.p = term_p[1 << j];
+        me.p = term_p[layout.factor_term[j]];
     }
     let interactions = effects::interactions(&dec, &data.factors);
     let anova = anova::table(&dec, &effect_rows, data.blocked, &pooled, &err);
@@ -222,6 +273,7 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
         anova,
         pareto,
         model,
+        design: None,
     })
 }
 

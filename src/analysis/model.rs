@@ -79,7 +79,8 @@ pub fn reduced_model(
     pareto_significant: &[bool],
     alpha: f64,
 ) -> ReducedModel {
-    let configs = 1usize << dec.k;
+    let layout = dec.layout;
+    let configs = layout.runs();
     let mut in_model = vec![false; configs];
     let any_p = effects.iter().any(|e| e.p.is_some());
     for (i, e) in effects.iter().enumerate() {
@@ -89,25 +90,29 @@ pub fn reduced_model(
             None => !any_p && !e.pooled && pareto_significant[mask],
         };
     }
-    // Downward closure: visiting masks from the largest, each selected term
-    // selects its sub-terms with one factor fewer, which are visited later.
-    for mask in (1..configs).rev() {
-        if in_model[mask] {
-            for j in 0..dec.k {
-                let sub = mask & !(1 << j);
-                if sub != mask && sub != 0 {
+    // Downward closure: visiting terms from the highest order down, each
+    // selected term selects its sub-terms with one factor fewer (for a
+    // fraction, the terms estimating them), which have a lower order and
+    // are visited later.
+    for order in (2..=layout.k as u32).rev() {
+        for t in 1..configs {
+            if in_model[t] && layout.order(t) == order {
+                for sub in layout.sub_terms(t) {
                     in_model[sub] = true;
                 }
             }
         }
     }
+    // Per base-design column: the coefficient of the term it estimates,
+    // with the sign of the term's name.
     let mut v = vec![0.0; configs];
     v[0] = dec.grand_mean;
     let mut terms = Vec::new();
-    for mask in 1..configs {
-        if in_model[mask] {
-            v[mask] = dec.coefs[mask];
-            terms.push(effects[mask - 1].term.clone());
+    for t in 1..configs {
+        if in_model[t] {
+            let coef = dec.coefs[t];
+            v[layout.column[t]] = if layout.negative[t] { -coef } else { coef };
+            terms.push(effects[t - 1].term.clone());
         }
     }
     synthesize_in_place(&mut v);

@@ -218,6 +218,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                         ss: e * e,
                         percent: 0.0,
                         pooled: false,
+                        aliases: Vec::new(),
                     })
                     .collect(),
                 main_effects,
@@ -233,6 +234,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                     fitted: Vec::new(),
                     residuals: Vec::new(),
                 },
+                design: None,
             }
         })
         .collect()

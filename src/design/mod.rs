@@ -1,6 +1,39 @@
-//! The full 2^k design in standard (Yates) order: configuration index `c`
-//! has factor `j` at its high level iff bit `j` of `c` is set. Treatment
-//! labels follow the thesis (4.1): `(1)`, `a`, `b`, `ab`, `c`, ...
+//! Two-level designs.
+//!
+//! - The full 2^k design in standard (Yates) order: configuration index `c`
+//!   has factor `j` at its high level iff bit `j` of `c` is set. Treatment
+//!   labels follow the thesis (4.1): `(1)`, `a`, `b`, `ab`, `c`, ...
+//!   (the functions of this module).
+//! - Regular fractions 2^(k−p), from generators in factor names or from the
+//!   built-in minimum-aberration [`catalogue`], optionally folded over:
+//!   [`FractionalDesign`], with its defining relation, resolution,
+//!   word-length pattern and alias structure ([`Estimable`]).
+//! - Recognising a regular fraction in a set of runs (CSV data):
+//!   [`detect_fraction`].
+
+mod alias;
+pub mod catalogue;
+mod detect;
+mod error;
+mod fraction;
+mod summary;
+mod term;
+#[cfg(test)]
+mod verify;
+
+pub use alias::{ALIAS_ORDER, Estimable};
+pub use detect::{Detected, NotRegular, detect_fraction};
+pub use error::DesignError;
+pub use fraction::{FractionalDesign, Generator, parse_generator};
+pub use summary::{DesignSummary, roman};
+pub use term::{MAX_DESIGN_FACTORS, SignedTerm, Term, terms_of_order};
+
+/// Most generators a design may have (its defining relation has 2^p − 1 words).
+pub const MAX_GENERATORS: usize = 20;
+
+/// A design has at most 2^MAX_RUN_BITS runs (as many as the largest full
+/// design the analysis takes, 2^12).
+pub const MAX_RUN_BITS: usize = 12;
 
 /// Treatment label of configuration `config` of a design with `k` factors.
 pub fn treatment_label(config: usize, k: usize) -> String {
