@@ -199,12 +199,12 @@ pub fn decompose<'a>(data: &FactorialData, layout: &'a Layout, n: usize) -> Deco
     };
 
     contrasts_in_place(&mut totals);
-    let contrasts = if layout.fraction {
+    let contrasts = if layout.is_fraction() {
         // Per term: its column's contrast, with the sign of its name.
         (0..configs)
             .map(|t| {
-                let c = totals[layout.column[t]];
-                if layout.negative[t] { -c } else { c }
+                let c = totals[layout.column(t)];
+                if layout.negative(t) { -c } else { c }
             })
             .collect()
     } else {
@@ -240,13 +240,25 @@ pub fn decompose<'a>(data: &FactorialData, layout: &'a Layout, n: usize) -> Deco
 /// Per factor: the means at its low and high level and their difference.
 /// `p` is filled in by the caller.
 pub fn main_effects(dec: &Decomposition, names: &[String]) -> Vec<MainEffect> {
+    match dec.layout.configurations() {
+        None => main_effect_table(dec, names, |c| c),
+        Some(configs) => main_effect_table(dec, names, |c| configs[c]),
+    }
+}
+
+/// `config(c)`: the factors at their high level in run `c`.
+fn main_effect_table(
+    dec: &Decomposition,
+    names: &[String],
+    config: impl Fn(usize) -> usize,
+) -> Vec<MainEffect> {
     let configs = dec.config_means.len();
     let half = (configs / 2).max(1) as f64;
     (0..dec.k)
         .map(|j| {
             let (mut low, mut high) = (0.0, 0.0);
             for (c, m) in dec.config_means.iter().enumerate() {
-                if dec.layout.high(c, j) {
+                if config(c) >> j & 1 == 1 {
                     high += m;
                 } else {
                     low += m;
@@ -268,13 +280,25 @@ pub fn main_effects(dec: &Decomposition, names: &[String]) -> Vec<MainEffect> {
 /// In a fraction of resolution ≥ 3 every pair of levels has a quarter of
 /// the runs.
 pub fn interactions(dec: &Decomposition, names: &[String]) -> Vec<Interaction> {
+    match dec.layout.configurations() {
+        None => interaction_tables(dec, names, |c| c),
+        Some(configs) => interaction_tables(dec, names, |c| configs[c]),
+    }
+}
+
+fn interaction_tables(
+    dec: &Decomposition,
+    names: &[String],
+    config: impl Fn(usize) -> usize,
+) -> Vec<Interaction> {
     let quarter = (dec.config_means.len() / 4).max(1) as f64;
     let mut out = Vec::new();
     for a in 0..dec.k {
         for b in a + 1..dec.k {
             let mut sums = [[0.0; 2]; 2];
             for (c, m) in dec.config_means.iter().enumerate() {
-                sums[usize::from(dec.layout.high(c, a))][usize::from(dec.layout.high(c, b))] += m;
+                let x = config(c);
+                sums[x >> a & 1][x >> b & 1] += m;
             }
             let means = sums.map(|row| row.map(|s| s / quarter));
             out.push(Interaction {

@@ -6,132 +6,158 @@
 use crate::design::{FractionalDesign, Term, treatment_label};
 
 /// The term table of an analysis. Term index `t` runs over 1..runs (0 is
-/// the grand mean); every per-term vector has `runs` entries.
+/// the grand mean). A full design keeps no tables (every lookup is the
+/// identity), so its analysis allocates nothing extra.
 #[derive(Clone, Debug)]
 pub struct Layout {
     pub k: usize,
     /// log2 of the number of runs (configurations).
     pub run_bits: usize,
-    /// `false` only for a full design, where every table is the identity.
-    pub fraction: bool,
+    /// `None` for a full design.
+    fraction: Option<Tables>,
+}
+
+/// The tables of a fraction, all indexed by term index (runs entries)
+/// unless noted.
+#[derive(Clone, Debug)]
+struct Tables {
     /// Term `t`'s base-design column, and whether the term's ±1 column is
     /// the negative of it.
-    pub column: Vec<usize>,
-    pub negative: Vec<bool>,
+    column: Vec<usize>,
+    negative: Vec<bool>,
     /// The factors of term `t`'s name (its lowest-order alias).
-    pub name: Vec<Term>,
-    /// Its aliases up to order 3 (signed names, `-B*C*D`); empty for a
-    /// full design.
-    pub aliases: Vec<Vec<String>>,
-    /// Factor `j`: its column, sign, and the index of its main-effect term.
-    pub factor_column: Vec<usize>,
-    pub factor_negated: Vec<bool>,
-    pub factor_term: Vec<usize>,
+    name: Vec<Term>,
+    /// Its aliases up to order 3 (signed names, `-B*C*D`).
+    aliases: Vec<Vec<String>>,
+    /// Per factor: its column and the index of its main-effect term.
+    factor_column: Vec<usize>,
+    factor_term: Vec<usize>,
     /// The term index of each base-design column (0 for column 0).
-    pub term_of_column: Vec<usize>,
-    /// Per run: the set of factors at their high level (for labels).
-    run_config: Vec<Term>,
+    term_of_column: Vec<usize>,
+    /// Per run: the factors at their high level (bit `j` = factor `j`).
+    run_config: Vec<usize>,
 }
 
 impl Layout {
     /// The full 2^k design (k ≤ 12, checked by the caller).
     pub fn full(k: usize) -> Layout {
-        let runs = 1usize << k;
         Layout {
             k,
             run_bits: k,
-            fraction: false,
-            column: (0..runs).collect(),
-            negative: vec![false; runs],
-            name: (0..runs).map(|m| Term::from_mask(m as u32)).collect(),
-            aliases: vec![Vec::new(); runs],
-            factor_column: (0..k).map(|j| 1 << j).collect(),
-            factor_negated: vec![false; k],
-            factor_term: (0..k).map(|j| 1 << j).collect(),
-            term_of_column: (0..runs).collect(),
-            run_config: Vec::new(),
+            fraction: None,
         }
     }
 
-    /// The terms of a regular design (also a full one: its estimable
-    /// columns are then exactly the masks, with no aliases).
+    /// The terms of a regular design (for a full one, the same terms as
+    /// [`Layout::full`] in another representation).
     pub fn of_design(design: &FractionalDesign) -> Layout {
         let k = design.k();
         let runs = design.runs();
         let names = design.factors();
-        let mut layout = Layout {
-            k,
-            run_bits: design.run_bits(),
-            fraction: true,
+        let mut t = Tables {
             column: vec![0; runs],
             negative: vec![false; runs],
             name: vec![Term::IDENTITY; runs],
             aliases: vec![Vec::new(); runs],
-            factor_column: Vec::with_capacity(k),
-            factor_negated: Vec::with_capacity(k),
+            factor_column: (0..k).map(|j| design.factor_column(j).0 as usize).collect(),
             factor_term: vec![0; k],
             term_of_column: vec![0; runs],
-            run_config: (0..runs).map(|r| design.configuration(r)).collect(),
+            run_config: (0..runs)
+                .map(|r| design.configuration(r).mask() as usize)
+                .collect(),
         };
         for (i, e) in design.estimable().iter().enumerate() {
-            let t = i + 1;
-            layout.column[t] = e.column as usize;
-            layout.negative[t] = e.negative;
-            layout.term_of_column[e.column as usize] = t;
-            layout.name[t] = e.name;
-            layout.aliases[t] = e.aliases.iter().map(|a| a.name(names)).collect();
+            let index = i + 1;
+            t.column[index] = e.column as usize;
+            t.negative[index] = e.negative;
+            t.term_of_column[e.column as usize] = index;
+            t.name[index] = e.name;
+            t.aliases[index] = e.aliases.iter().map(|a| a.name(names)).collect();
             if e.name.order() == 1 {
-                layout.factor_term[e.name.factors().next().unwrap_or(0)] = t;
+                t.factor_term[e.name.factors().next().unwrap_or(0)] = index;
             }
         }
-        for j in 0..k {
-            let (c, neg) = design.factor_column(j);
-            layout.factor_column.push(c as usize);
-            layout.factor_negated.push(neg);
+        Layout {
+            k,
+            run_bits: design.run_bits(),
+            fraction: Some(t),
         }
-        layout
     }
 
     pub fn runs(&self) -> usize {
         1 << self.run_bits
     }
 
+    /// Not a full design: the tables are not the identity.
+    pub fn is_fraction(&self) -> bool {
+        self.fraction.is_some()
+    }
+
+    /// Term `t`'s base-design column.
+    pub fn column(&self, t: usize) -> usize {
+        self.fraction.as_ref().map_or(t, |f| f.column[t])
+    }
+
+    /// Term `t`'s ±1 column is the negative of its base-design column.
+    pub fn negative(&self, t: usize) -> bool {
+        self.fraction.as_ref().is_some_and(|f| f.negative[t])
+    }
+
+    /// The factors of term `t`'s name.
+    pub fn name(&self, t: usize) -> Term {
+        self.fraction
+            .as_ref()
+            .map_or(Term::from_mask(t as u32), |f| f.name[t])
+    }
+
     /// Order of term `t`'s name.
     pub fn order(&self, t: usize) -> u32 {
-        self.name[t].order()
+        self.name(t).order()
+    }
+
+    /// Term `t`'s other aliases up to order 3 (none in a full design).
+    pub fn aliases(&self, t: usize) -> &[String] {
+        self.fraction.as_ref().map_or(&[], |f| &f.aliases[t])
+    }
+
+    /// The term index of factor `j`'s main effect.
+    pub fn factor_term(&self, j: usize) -> usize {
+        self.fraction.as_ref().map_or(1 << j, |f| f.factor_term[j])
     }
 
     /// Treatment label of run `run`.
     pub fn label(&self, run: usize) -> String {
-        let config = self.run_config.get(run).map_or(run, |t| t.mask() as usize);
+        let config = self.fraction.as_ref().map_or(run, |f| f.run_config[run]);
         treatment_label(config, self.k)
     }
 
-    /// Whether factor `j` is at its high level in run `run`.
-    pub fn high(&self, run: usize, j: usize) -> bool {
-        let lows = self.factor_column[j] & !run;
-        lows.count_ones().is_multiple_of(2) != self.factor_negated[j]
+    /// The factors at their high level in each run, as masks (bit `j` =
+    /// factor `j`); `None` for a full design, where they are the run
+    /// indices themselves.
+    pub fn configurations(&self) -> Option<&[usize]> {
+        self.fraction.as_ref().map(|f| f.run_config.as_slice())
     }
 
     /// The terms of `t`'s name with one factor removed (the hierarchy of
     /// the reduced model), as term indices; a removed factor that leaves
     /// the identity gives nothing.
     pub fn sub_terms(&self, t: usize) -> Vec<usize> {
-        let name = self.name[t];
-        if !self.fraction {
-            return name
+        let name = self.name(t);
+        match &self.fraction {
+            None => name
                 .factors()
                 .map(|j| t & !(1 << j))
                 .filter(|&s| s != 0)
-                .collect();
+                .collect(),
+            Some(f) => name
+                .factors()
+                .filter_map(|j| {
+                    let sub = name * Term::factor(j);
+                    let column = sub.factors().fold(0, |c, i| c ^ f.factor_column[i]);
+                    (column != 0).then(|| f.term_of_column[column])
+                })
+                .collect(),
         }
-        name.factors()
-            .filter_map(|j| {
-                let sub = name * Term::factor(j);
-                let column = sub.factors().fold(0, |c, f| c ^ self.factor_column[f]);
-                (column != 0).then(|| self.term_of_column[column])
-            })
-            .collect()
     }
 }
 
@@ -148,20 +174,20 @@ mod tests {
         };
         let a = Layout::of_design(&d);
         let b = Layout::full(3);
-        assert_eq!(a.column, b.column);
-        assert_eq!(a.negative, b.negative);
-        assert_eq!(a.name, b.name);
-        assert_eq!(a.factor_term, b.factor_term);
-        assert_eq!(a.factor_column, b.factor_column);
+        assert!(a.is_fraction() && !b.is_fraction());
+        for j in 0..3 {
+            assert_eq!(a.factor_term(j), b.factor_term(j));
+        }
         for t in 1..8 {
+            assert_eq!(a.column(t), b.column(t));
+            assert_eq!(a.negative(t), b.negative(t));
+            assert_eq!(a.name(t), b.name(t));
+            assert!(a.aliases(t).is_empty());
             assert_eq!(a.sub_terms(t), b.sub_terms(t), "term {t}");
             assert_eq!(a.label(t), b.label(t));
         }
-        for r in 0..8 {
-            for j in 0..3 {
-                assert_eq!(a.high(r, j), r >> j & 1 == 1);
-            }
-        }
+        assert_eq!(a.configurations(), Some(&[0, 1, 2, 3, 4, 5, 6, 7][..]));
+        assert_eq!(b.configurations(), None);
     }
 
     #[test]
@@ -172,12 +198,13 @@ mod tests {
             Err(e) => panic!("{e}"),
         };
         let l = Layout::of_design(&d);
-        let shown: Vec<String> = (1..8).map(|t| l.name[t].name(d.factors())).collect();
+        let shown: Vec<String> = (1..8).map(|t| l.name(t).name(d.factors())).collect();
         assert_eq!(shown, ["A", "B", "A*B", "C", "A*C", "D", "A*D"]);
-        assert_eq!(l.aliases[6], ["-A*B*C"]);
-        assert_eq!(l.factor_term, [1, 2, 4, 6]);
+        assert_eq!(l.aliases(6), ["-A*B*C"]);
+        let mains: Vec<usize> = (0..4).map(|j| l.factor_term(j)).collect();
+        assert_eq!(mains, [1, 2, 4, 6]);
         // D's column is A*B*C, negated.
-        assert_eq!((l.column[6], l.negative[6]), (7, true));
+        assert_eq!((l.column(6), l.negative(6)), (7, true));
         // A*D = -B*C: sub-terms D (A removed) and A.
         assert_eq!(l.sub_terms(7), [6, 1]);
         assert_eq!(l.label(0), "d");

@@ -231,7 +231,7 @@ fn analyze_layout(
         term_p[mask] = p;
         let ss = dec.ss[mask];
         effect_rows.push(Effect {
-            term: crate::design::term_name(layout.name[mask].mask() as usize, &data.factors),
+            term: crate::design::term_name(layout.name(mask).mask() as usize, &data.factors),
             order: layout.order(mask),
             effect: dec.effects[mask],
             coef,
@@ -245,14 +245,14 @@ fn analyze_layout(
                 0.0
             },
             pooled: pooled[mask],
-            aliases: layout.aliases[mask].clone(),
+            aliases: layout.aliases(mask).to_vec(),
         });
     }
 
     let lenth = lenth::lenth(&dec.effects[1..], alpha);
     let mut main_effects = effects::main_effects(&dec, &data.factors);
     for (j, me) in main_effects.iter_mut().enumerate() {
-        me.p = term_p[layout.factor_term[j]];
+        me.p = term_p[layout.factor_term(j)];
     }
     let interactions = effects::interactions(&dec, &data.factors);
     let anova = anova::table(&dec, &effect_rows, data.blocked, &pooled, &err);

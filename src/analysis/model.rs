@@ -94,11 +94,25 @@ pub fn reduced_model(
     // selected term selects its sub-terms with one factor fewer (for a
     // fraction, the terms estimating them), which have a lower order and
     // are visited later.
-    for order in (2..=layout.k as u32).rev() {
-        for t in 1..configs {
-            if in_model[t] && layout.order(t) == order {
-                for sub in layout.sub_terms(t) {
-                    in_model[sub] = true;
+    if layout.is_fraction() {
+        for order in (2..=layout.k as u32).rev() {
+            for t in 1..configs {
+                if in_model[t] && layout.order(t) == order {
+                    for sub in layout.sub_terms(t) {
+                        in_model[sub] = true;
+                    }
+                }
+            }
+        }
+    } else {
+        // Full design: sub-terms have smaller masks.
+        for mask in (1..configs).rev() {
+            if in_model[mask] {
+                for j in 0..dec.k {
+                    let sub = mask & !(1 << j);
+                    if sub != mask && sub != 0 {
+                        in_model[sub] = true;
+                    }
                 }
             }
         }
@@ -111,7 +125,7 @@ pub fn reduced_model(
     for t in 1..configs {
         if in_model[t] {
             let coef = dec.coefs[t];
-            v[layout.column[t]] = if layout.negative[t] { -coef } else { coef };
+            v[layout.column(t)] = if layout.negative(t) { -coef } else { coef };
             terms.push(effects[t - 1].term.clone());
         }
     }
