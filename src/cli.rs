@@ -43,7 +43,8 @@ pub enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// Factorial analysis of external data (e.g. measurements of a prototype).
+    /// Factorial analysis of external data (e.g. measurements of a prototype):
+    /// a full 2^k design or a regular 2^(k−p) fraction, found from the rows.
     Analyze {
         /// CSV with a header row: factor columns (−1/+1 or low/high), optional
         /// `replicate` or `block` column, every other column a response.

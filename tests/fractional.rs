@@ -360,6 +360,43 @@ fn catalogue_designs_analyse_with_every_column_named() {
     }
 }
 
+#[test]
+fn fifteen_factors_in_sixteen_runs_from_a_csv() {
+    // More than the 12 factors of a full design: the saturated 2^(15-11).
+    let n: Vec<String> = (1..=15).map(|i| format!("f{i}")).collect();
+    let d = catalogue::by_runs(n.clone(), 16).unwrap();
+    let mut csv = format!("{},y\n", n.join(","));
+    for r in 0..16 {
+        let lv: Vec<String> = d.levels(r).iter().map(|v| v.to_string()).collect();
+        let y = 5.0 + 2.0 * f64::from(d.level(r, 14)) + 0.25 * r as f64;
+        csv.push_str(&format!("{},{y}\n", lv.join(",")));
+    }
+    let exp = parse_experiment(&csv, "wide.csv", None).unwrap();
+    assert_eq!(exp.design.runs(), 16);
+    assert_eq!(exp.design.resolution(), Some(3));
+    assert_eq!(exp.design.word_length_pattern()[..2], [35, 105]);
+    let a = analyze_fraction(&exp.responses[0].1, &exp.design, &options(3)).unwrap();
+    assert_eq!(a.effects.len(), 15);
+    assert!(a.effects.iter().all(|e| e.order == 1));
+    // Each main effect carries its 7 two-factor aliases.
+    assert!(a.effects.iter().all(|e| {
+        e.aliases
+            .iter()
+            .filter(|x| x.matches('*').count() == 1)
+            .count()
+            == 7
+    }));
+    assert!((effect(&a, "f15").effect - (4.0 + 0.25 * effect_of_run_index(&d, 14))).abs() < 1e-9);
+}
+
+/// The effect of y = r (the run index) on factor j's column.
+fn effect_of_run_index(d: &FractionalDesign, j: usize) -> f64 {
+    (0..d.runs())
+        .map(|r| r as f64 * f64::from(d.level(r, j)))
+        .sum::<f64>()
+        / (d.runs() / 2) as f64
+}
+
 fn deltatol() -> Command {
     Command::new(env!("CARGO_BIN_EXE_deltatol"))
 }

@@ -156,14 +156,24 @@ pub fn detect_fraction(names: Vec<String>, runs: &[Term]) -> Result<Detected, No
     }
     let design =
         FractionalDesign::from_generators(names, generators, false).map_err(NotRegular::Design)?;
-    let run_of = runs
+    // Base variable i of the design is pivot factor i (the design's base
+    // factors are the non-generated ones in factor order: the pivots).
+    let run_of: Vec<usize> = runs
         .iter()
-        .map(|&t| design.run_of(t))
-        .collect::<Option<Vec<usize>>>()
-        .ok_or(NotRegular::Design(DesignError::Syntax {
-            generator: design.defining_relation_text(),
-            reason: "the detected design does not contain every run (internal error)",
-        }))?;
+        .map(|t| {
+            pivot
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| t.contains(**p))
+                .map(|(i, _)| 1usize << i)
+                .sum()
+        })
+        .collect();
+    debug_assert!(
+        runs.iter()
+            .zip(&run_of)
+            .all(|(t, &r)| design.configuration(r) == *t)
+    );
     Ok(Detected { design, run_of })
 }
 

@@ -14,6 +14,11 @@ pub enum DesignError {
     #[error("{factors} factors: a design has at most {MAX_DESIGN_FACTORS}")]
     TooManyFactors { factors: usize },
 
+    #[error(
+        "generator of factor index {factor}: a factor index is out of range (the design has {factors} factors)"
+    )]
+    FactorIndex { factor: usize, factors: usize },
+
     #[error("generator {generator:?}: {reason}")]
     Syntax {
         generator: String,

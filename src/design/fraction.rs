@@ -193,10 +193,10 @@ impl FractionalDesign {
             .iter()
             .find(|g| g.factor >= k || !in_range(g.product))
         {
-            return Err(syntax(
-                &format!("factor {} = mask {:#b}", g.factor, g.product.mask()),
-                "a factor index is out of range",
-            ));
+            return Err(DesignError::FactorIndex {
+                factor: g.factor,
+                factors: k,
+            });
         }
         let texts = generators.iter().map(|g| g.text(&names)).collect();
         Self::build(names, generators, texts, fold)
@@ -661,6 +661,18 @@ mod tests {
             FractionalDesign::full(letters(13)).unwrap_err(),
             DesignError::TooManyRuns { .. }
         ));
+        let bad = Generator {
+            factor: 7,
+            product: Term::from_mask(0b11),
+            negative: false,
+        };
+        assert_eq!(
+            FractionalDesign::from_generators(letters(5), vec![bad], false).unwrap_err(),
+            DesignError::FactorIndex {
+                factor: 7,
+                factors: 5
+            }
+        );
         let e: crate::error::Error = err(5, &["E = A"], false).into();
         assert_eq!(e.exit_code(), crate::error::exit::INVALID_INPUT);
     }
