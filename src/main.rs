@@ -257,19 +257,21 @@ fn analyze(
     )?;
     let text = fsutil::read_text(path, fsutil::CSV_CAP_BYTES, "CSV file")?;
     let origin = path.display().to_string();
-    let datasets = analysis::parse_csv(&text, &origin, factors)?;
+    let experiment = analysis::parse_experiment(&text, &origin, factors)?;
+    let design = &experiment.design;
+    let datasets = &experiment.responses;
     let options = analysis::AnalysisOptions { pool_order, alpha };
     let mut analyses = Vec::new();
-    for (name, data) in &datasets {
-        let mut a = analysis::analyze(data, &options)
+    for (name, data) in datasets {
+        let mut a = analysis::analyze_fraction(data, design, &options)
             .map_err(|e| Error::input(format!("{origin}: column \"{name}\": {e}")))?;
         a.statistic = name.clone();
         analyses.push(a);
     }
     if json.is_some() {
-        let text = report::json::to_string(&report::json::AnalyzeReport::new(
-            &origin, &datasets, &analyses,
-        ));
+        let mut report = report::json::AnalyzeReport::new(&origin, datasets, &analyses);
+        report.design = (!design.is_full()).then(|| design.summary());
+        let text = report::json::to_string(&report);
         if json == Some("-") {
             return print_stdout(&text).map(|_| exit::OK);
         }
@@ -278,10 +280,17 @@ fn analyze(
         fsutil::write_outputs(&files)?;
     }
     let mut out = String::new();
+    if !design.is_full() {
+        out.push_str(&format!("\n{}\n{}", design.headline(), design.describe()));
+    }
     for ((name, data), a) in datasets.iter().zip(&analyses) {
+        let what = if design.is_full() {
+            format!("2^{} design", data.factors.len())
+        } else {
+            format!("{} fraction", design.fraction_name())
+        };
         out.push_str(&format!(
-            "\n{name}: 2^{} design, {} replicate(s){}\n",
-            data.factors.len(),
+            "\n{name}: {what}, {} replicate(s){}\n",
             data.y.first().map_or(0, Vec::len),
             if data.blocked { " as blocks" } else { "" }
         ));

@@ -9,7 +9,7 @@ use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
 use crate::analysis::{Analysis, FactorialData};
-use crate::design::{levels, treatment_label};
+use crate::design::{DesignSummary, levels, treatment_label};
 use crate::mc::{Snapshot, Summary};
 use crate::report::evaluate_checks;
 
@@ -115,6 +115,9 @@ pub struct AnalyzeReport<'a> {
     pub responses: Vec<&'a str>,
     pub replicates: usize,
     pub blocked: bool,
+    /// The regular fraction the rows form (absent for a full design).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<DesignSummary>,
     pub analysis: ByResponse<&'a Analysis>,
 }
 
@@ -225,6 +228,7 @@ impl<'a> AnalyzeReport<'a> {
             responses: datasets.iter().map(|(n, _)| n.as_str()).collect(),
             replicates: first.map_or(0, |d| d.y.first().map_or(0, Vec::len)),
             blocked: first.is_some_and(|d| d.blocked),
+            design: None,
             analysis: ByResponse(
                 datasets
                     .iter()

@@ -224,6 +224,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                         ss: e * e,
                         percent: 0.0,
                         pooled: false,
+                        aliases: Vec::new(),
                     })
                     .collect(),
                 main_effects,
@@ -239,6 +240,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                     fitted: Vec::new(),
                     residuals: Vec::new(),
                 },
+                design: None,
             }
         })
         .collect()
