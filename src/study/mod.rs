@@ -22,6 +22,7 @@ pub use choice::{Distribution, Response, Statistic};
 pub use lists::{Check, LimitMismatch, Spread, SpreadKey, Tolerance};
 pub use param::{Param, parameter_names};
 pub use schema::{InvalidStudy, KeyPath, Segment};
+pub use validate::{RESERVED_NAMES, check_name};
 
 use schema::{Def, Rule, Unit, settings_table};
 

@@ -12,133 +12,47 @@
 
 use std::collections::HashMap;
 
+mod cells;
+
+use cells::{Record, number, plus_minus, records, word};
+
 use super::FactorialData;
 use crate::design::{
     FractionalDesign, MAX_DESIGN_FACTORS, NotRegular, Term, detect_fraction, treatment_label,
 };
 use crate::error::Error;
 
-/// One CSV record and the (1-based) line it starts on.
-struct Record {
-    line: usize,
-    fields: Vec<String>,
-}
+/// Largest |value| of a response: the sums of squares must not overflow.
+const MAX_VALUE: f64 = 1e150;
 
-/// Splits `text` into records. Unquoted fields are trimmed; blank lines are
-/// skipped.
-fn records(text: &str, origin: &str) -> Result<Vec<Record>, Error> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut out = Vec::new();
-    let mut fields: Vec<String> = Vec::new();
-    let mut field = String::new();
-    let mut quoted = false; // the current field started with a quote
-    let mut in_quotes = false; // inside the quotes
-    let mut line = 1;
-    let mut record_line = 1;
-    let mut chars = text.chars().peekable();
-
-    fn finish(field: &mut String, quoted: &mut bool, fields: &mut Vec<String>) {
-        let f = std::mem::take(field);
-        fields.push(if *quoted { f } else { f.trim().to_string() });
-        *quoted = false;
-    }
-
-    while let Some(ch) = chars.next() {
-        if in_quotes {
-            match ch {
-                '"' if chars.peek() == Some(&'"') => {
-                    chars.next();
-                    field.push('"');
-                }
-                '"' => in_quotes = false,
-                '\n' => {
-                    line += 1;
-                    field.push('\n');
-                }
-                _ => field.push(ch),
-            }
-            continue;
-        }
-        match ch {
-            '"' if field.trim().is_empty() && !quoted => {
-                field.clear();
-                quoted = true;
-                in_quotes = true;
-            }
-            ',' => finish(&mut field, &mut quoted, &mut fields),
-            '\r' => {}
-            '\n' => {
-                finish(&mut field, &mut quoted, &mut fields);
-                let blank = fields.len() == 1 && fields[0].is_empty();
-                let done = std::mem::take(&mut fields);
-                if !blank {
-                    out.push(Record {
-                        line: record_line,
-                        fields: done,
-                    });
-                }
-                line += 1;
-                record_line = line;
-            }
-            _ if quoted => {
-                if !ch.is_whitespace() {
-                    return Err(Error::input(format!(
-                        "{origin}:{line}: unexpected {ch:?} after a closing quote"
-                    )));
-                }
-            }
-            _ => field.push(ch),
-        }
-    }
-    if in_quotes {
+/// A column read as a response whose cells are nearly all levels is a
+/// factor with a mistyped level: refused, naming the first cell that is not
+/// a level, rather than silently analysed as a design with one factor less.
+fn refuse_mistyped_level(
+    rows: &[Record],
+    col: usize,
+    name: &str,
+    origin: &str,
+) -> Result<(), Error> {
+    let is_level = |r: &Record| {
+        let cell = r.fields[col].as_str();
+        plus_minus(cell).or_else(|| word(cell)).is_some()
+    };
+    let levels = rows.iter().filter(|r| is_level(r)).count();
+    // at least three quarters levels, and at least two of them
+    if levels >= 2
+        && 4 * levels >= 3 * rows.len()
+        && let Some(bad) = rows.iter().find(|r| !is_level(r))
+    {
         return Err(Error::input(format!(
-            "{origin}:{record_line}: a quoted field is not closed"
+            "{origin}:{}: column {name:?}: {:?} is not a level, but {levels} of the column's {} cells are \
+             -1/+1: fix the level, or name the factors with --factors",
+            bad.line,
+            bad.fields[col],
+            rows.len()
         )));
     }
-    if !field.is_empty() || quoted || !fields.is_empty() {
-        finish(&mut field, &mut quoted, &mut fields);
-        let blank = fields.len() == 1 && fields[0].is_empty();
-        if !blank {
-            out.push(Record {
-                line: record_line,
-                fields,
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// `Some(false)` for −1, `Some(true)` for +1 (written `-1`, `−1`, `1`, `+1`, `1.0`, ...).
-fn plus_minus(s: &str) -> Option<bool> {
-    let v = number(s)?;
-    if v == 1.0 {
-        Some(true)
-    } else if v == -1.0 {
-        Some(false)
-    } else {
-        None
-    }
-}
-
-/// `Some(false)` for low, `Some(true)` for high (any case).
-fn word(s: &str) -> Option<bool> {
-    if s.eq_ignore_ascii_case("low") {
-        Some(false)
-    } else if s.eq_ignore_ascii_case("high") {
-        Some(true)
-    } else {
-        None
-    }
-}
-
-/// A number as written in a cell (also with a leading U+2212 minus).
-fn number(s: &str) -> Option<f64> {
-    let s = s.trim();
-    let v = match s.strip_prefix('−') {
-        Some(rest) => -rest.parse::<f64>().ok()?,
-        None => s.parse::<f64>().ok()?,
-    };
-    Some(v)
+    Ok(())
 }
 
 /// A factor column: its name, display labels and the level of every row.
@@ -290,6 +204,9 @@ pub fn parse_experiment(
     let header_record = all.remove(0);
     let header = header_record.fields;
     let hl = header_record.line;
+    // one pass with a map (a quadratic scan took 26 s on 200k columns); the
+    // replicate and block columns are one name in any case
+    let mut seen: HashMap<String, usize> = HashMap::with_capacity(header.len());
     for (i, name) in header.iter().enumerate() {
         if name.is_empty() {
             return Err(Error::input(format!(
@@ -297,9 +214,17 @@ pub fn parse_experiment(
                 i + 1
             )));
         }
-        if let Some(j) = header[..i].iter().position(|h| h == name) {
+        let key = if ["replicate", "block"]
+            .iter()
+            .any(|w| w.eq_ignore_ascii_case(name))
+        {
+            name.to_ascii_lowercase()
+        } else {
+            name.clone()
+        };
+        if let Some(j) = seen.insert(key.clone(), i) {
             return Err(Error::input(format!(
-                "{origin}:{hl}: column {name:?} appears twice (columns {} and {})",
+                "{origin}:{hl}: column {key:?} appears twice (columns {} and {})",
                 j + 1,
                 i + 1
             )));
@@ -370,6 +295,10 @@ pub fn parse_experiment(
             }
         }
     }
+    for (col, f) in &factor_cols {
+        crate::study::check_name(&f.name)
+            .map_err(|m| Error::input(format!("{origin}:{hl}: column {}: {m}", col + 1)))?;
+    }
     if factor_cols.is_empty() {
         return Err(Error::input(format!(
             "{origin}: no factor column (a factor column holds only -1/+1 or low/high; name others with --factors)"
@@ -391,6 +320,11 @@ pub fn parse_experiment(
     let response_cols: Vec<usize> = (0..header.len())
         .filter(|c| Some(*c) != group_col && !factor_cols.iter().any(|(fc, _)| fc == c))
         .collect();
+    if factors.is_none() {
+        for &col in &response_cols {
+            refuse_mistyped_level(&rows, col, &header[col], origin)?;
+        }
+    }
     if response_cols.is_empty() {
         return Err(Error::input(format!("{origin}: no response column")));
     }
@@ -407,6 +341,13 @@ pub fn parse_experiment(
             if !x.is_finite() {
                 return Err(Error::input(format!(
                     "{origin}:{}: column {:?}: {cell:?} is not a finite number",
+                    row.line, header[col]
+                )));
+            }
+            if x.abs() >= MAX_VALUE {
+                return Err(Error::input(format!(
+                    "{origin}:{}: column {:?}: {cell} is too large: |value| must be below \
+                     {MAX_VALUE:e}, or its square overflows (rescale the column)",
                     row.line, header[col]
                 )));
             }
@@ -598,206 +539,4 @@ fn not_regular(e: NotRegular, origin: &str, columns: &str, factors: &[Factor]) -
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn input_message(result: Result<Vec<(String, FactorialData)>, Error>) -> String {
-        match result {
-            Err(Error::Input(m)) => m,
-            other => panic!("expected an input error, got {other:?}"),
-        }
-    }
-
-    fn parse(text: &str) -> Vec<(String, FactorialData)> {
-        match parse_csv(text, "data.csv", None) {
-            Ok(v) => v,
-            Err(e) => panic!("{e}"),
-        }
-    }
-
-    fn err(text: &str) -> String {
-        input_message(parse_csv(text, "data.csv", None))
-    }
-
-    fn owned(list: &[&str]) -> Vec<String> {
-        list.iter().map(|s| s.to_string()).collect()
-    }
-
-    #[test]
-    fn rows_map_to_yates_order_with_row_order_replicates() {
-        let parsed =
-            parse("A,B,y\n1,1,4\n-1,-1,1\n+1,-1,2\n-1,1,3\n-1,-1,11\n1,-1,12\n-1,1,13\n1,1,14\n");
-        assert_eq!(parsed.len(), 1);
-        let (name, d) = &parsed[0];
-        assert_eq!(name, "y");
-        assert_eq!(d.factors, owned(&["A", "B"]));
-        assert_eq!(
-            d.y,
-            vec![
-                vec![1.0, 11.0],
-                vec![2.0, 12.0],
-                vec![3.0, 13.0],
-                vec![4.0, 14.0]
-            ]
-        );
-        assert!(!d.blocked);
-    }
-
-    #[test]
-    fn low_high_words_quotes_crlf_and_blank_lines() {
-        let text = "\u{feff}\"speed\",Load,\"out, mm\",z\r\nLOW,low,1.5,7\r\n\r\nhigh,Low,2.5,8\r\nlow,HIGH,3.5,9\r\n\"high\",high,4.5,10";
-        let parsed = parse(text);
-        let names: Vec<&str> = parsed.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["out, mm", "z"]);
-        let d = &parsed[0].1;
-        assert_eq!(d.factors, owned(&["speed", "Load"]));
-        assert_eq!(d.y, vec![vec![1.5], vec![2.5], vec![3.5], vec![4.5]]);
-        assert_eq!(
-            parsed[1].1.y,
-            vec![vec![7.0], vec![8.0], vec![9.0], vec![10.0]]
-        );
-    }
-
-    #[test]
-    fn named_factors_with_numbers_and_order() {
-        // T has levels 20/80 (20 is low); the ±1 column "s" is a response
-        // because --factors names the factors.
-        let text = "T,P,s,y\n80,-1,1,2\n20,-1,-1,1\n20,1,1,3\n80,1,-1,4\n";
-        let factors = owned(&["P", "T"]);
-        let parsed = match parse_csv(text, "data.csv", Some(&factors)) {
-            Ok(v) => v,
-            Err(e) => panic!("{e}"),
-        };
-        let names: Vec<&str> = parsed.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["s", "y"]);
-        let d = &parsed[1].1;
-        assert_eq!(d.factors, owned(&["P", "T"]));
-        // (1): P low, T low → 1; a: P high, T low → 3; b: P low, T high → 2.
-        assert_eq!(d.y, vec![vec![1.0], vec![3.0], vec![2.0], vec![4.0]]);
-
-        let m = input_message(parse_csv(
-            "T,y\n1,1\n2,2\n3,3\n",
-            "data.csv",
-            Some(&owned(&["T"])),
-        ));
-        assert_eq!(
-            m,
-            "data.csv: factor column \"T\" has 3 distinct values (\"1\", \"2\", \"3\"); a factor needs exactly two"
-        );
-        let m = input_message(parse_csv(
-            "T,y\n1,1\nx,2\n",
-            "data.csv",
-            Some(&owned(&["T"])),
-        ));
-        assert!(
-            m.starts_with("data.csv:3: column \"T\": \"x\" is not a level"),
-            "{m}"
-        );
-        let m = input_message(parse_csv(
-            "T,y\n1,1\n2,2\n",
-            "data.csv",
-            Some(&owned(&["Q"])),
-        ));
-        assert!(
-            m.starts_with("data.csv: --factors names \"Q\", which is not a column"),
-            "{m}"
-        );
-        let m = input_message(parse_csv(text, "data.csv", Some(&owned(&["P", "P"]))));
-        assert!(m.contains("names \"P\" twice"), "{m}");
-        // A missing configuration with numeric levels shows the numbers.
-        let m = input_message(parse_csv(
-            "T,P,y\n20,1,1\n80,1,2\n20,2,3\n",
-            "data.csv",
-            Some(&owned(&["T", "P"])),
-        ));
-        assert_eq!(m, "data.csv: configuration \"ab\" (T=80, P=2) is missing");
-    }
-
-    #[test]
-    fn replicate_and_block_columns() {
-        let text = "block,A,y\n2,1,4\n1,-1,1\n2,-1,3\n1,1,2\n";
-        let d = &parse(text)[0].1;
-        assert!(d.blocked);
-        assert_eq!(d.y, vec![vec![1.0, 3.0], vec![2.0, 4.0]]);
-        let text = "A,Replicate,y\n1,b,4\n-1,b,3\n-1,a,1\n1,a,2\n";
-        let d = &parse(text)[0].1;
-        assert!(!d.blocked);
-        // Non-numeric labels keep their first-appearance order.
-        assert_eq!(d.y, vec![vec![3.0, 1.0], vec![4.0, 2.0]]);
-        // Numeric labels are sorted: 10 after 9.
-        let text = "A,replicate,y\n1,10,4\n-1,10,3\n-1,9,1\n1,9,2\n";
-        assert_eq!(parse(text)[0].1.y, vec![vec![1.0, 3.0], vec![2.0, 4.0]]);
-
-        assert_eq!(
-            err("A,replicate,y\n1,1,4\n-1,1,3\n-1,2,1\n"),
-            "data.csv: configuration \"a\" (A=+1) is missing from replicate \"2\""
-        );
-        assert_eq!(
-            err("A,block,y\n1,1,4\n-1,1,3\n1,1,1\n"),
-            "data.csv:4: configuration \"a\" (A=+1) appears twice in block \"1\" (also on line 2)"
-        );
-        assert_eq!(
-            err("A,block,y\n1,,4\n"),
-            "data.csv:2: column \"block\" is empty"
-        );
-        assert!(
-            err("A,block,replicate,y\n1,1,1,4\n").contains("both a \"replicate\" and a \"block\"")
-        );
-    }
-
-    #[test]
-    fn every_error_names_origin_line_and_column() {
-        assert_eq!(
-            err("A,y\n1,2\n-1,abc\n"),
-            "data.csv:3: column \"y\": \"abc\" is not a number"
-        );
-        assert_eq!(
-            err("A,y\n1,2\n-1,NaN\n"),
-            "data.csv:3: column \"y\": \"NaN\" is not a finite number"
-        );
-        assert_eq!(
-            err("A,B,y\n1,1,1\n-1,1,2\n1,-1,3\n"),
-            "data.csv: configuration \"(1)\" (A=-1, B=-1) is missing"
-        );
-        assert_eq!(
-            err("A,y\n1,1\n-1,2\n1,3\n"),
-            "data.csv: configuration \"a\" (A=+1) appears 2 times but configuration \"(1)\" (A=-1) 1 times; every configuration needs the same number of replicates"
-        );
-        assert_eq!(
-            err("A,B\n1,1\n-1,-1\n1,-1\n-1,1\n"),
-            "data.csv: no response column"
-        );
-        assert!(err("x,y\n1.5,2\n2.5,3\n").starts_with("data.csv: no factor column"));
-        assert_eq!(
-            err("A,y\n1,2,3\n"),
-            "data.csv:2: 3 fields, but the header has 2"
-        );
-        assert_eq!(err(""), "data.csv: empty file: a header row is needed");
-        assert_eq!(err("A,y\n"), "data.csv: no data rows after the header");
-        assert_eq!(err("A,,y\n1,2,3\n"), "data.csv:1: column 2 has no name");
-        assert_eq!(
-            err("y,A,y\n1,1,1\n"),
-            "data.csv:1: column \"y\" appears twice (columns 1 and 3)"
-        );
-        assert_eq!(
-            err("A,y\n1,\"2\n"),
-            "data.csv:2: a quoted field is not closed"
-        );
-        assert_eq!(
-            err("A,y\n1,\"2\"x\n"),
-            "data.csv:2: unexpected 'x' after a closing quote"
-        );
-        let wide: Vec<String> = (0..13).map(|j| format!("f{j}")).collect();
-        let text = format!("{},y\n{},2.5\n", wide.join(","), vec!["1"; 13].join(","));
-        assert!(err(&text).contains("13 factor columns"), "{}", err(&text));
-    }
-
-    #[test]
-    fn quoted_fields_span_lines_and_keep_line_numbers() {
-        let text = "A,\"y\ny\"\n1,1\n-1,\"x\"\n";
-        assert_eq!(
-            err(text),
-            "data.csv:4: column \"y\\ny\": \"x\" is not a number"
-        );
-    }
-}
+mod tests;
