@@ -1,0 +1,255 @@
+//! Property tests over mutated presets and generated CSVs (issue 16): the
+//! parser, the validator, the CSV reader and the analysis never panic; an
+//! input error names its file and a line or a key; an analysis of finite
+//! data has no NaN where it reports a number.
+//!
+//! The budget is proptest's: 256 cases per property by default, set with
+//! `PROPTEST_CASES` (CI runs the default; `PROPTEST_CASES=20000 cargo test
+//! --release --test fuzz` for a long run).
+
+use proptest::prelude::*;
+
+use deltatol::analysis::{self, AnalysisOptions};
+use deltatol::error::Error;
+use deltatol::preset;
+
+/// Values that have broken parsers and validators before.
+const NASTY: &[&str] = &[
+    "-1",
+    "0",
+    "-0.0",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "5e-324",
+    "1e20",
+    "1e17",
+    "nan",
+    "inf",
+    "-inf",
+    "18446744073709551615",
+    "9223372036854775808",
+    "-9223372036854775809",
+    "\"\"",
+    "\"x\"",
+    "[]",
+    "[1, 2]",
+    "[1, 2, 3, 4]",
+    "{}",
+    "true",
+    "0.5",
+    "10.75",
+    "20",
+    "65535",
+    "4294967295",
+    "\"Error\"",
+    "\"a*b\"",
+    "\"l\\t1\"",
+];
+
+/// A mutation of a preset's text.
+#[derive(Clone, Debug)]
+enum Mutation {
+    /// The n-th number of the text becomes a nasty value.
+    Number(usize, usize),
+    /// Line n is removed.
+    DeleteLine(usize),
+    /// Line n is written twice.
+    DuplicateLine(usize),
+    /// The text is cut at byte n (on a character boundary at or before it).
+    Truncate(usize),
+    /// Bytes are inserted at n.
+    Insert(usize, String),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        4 => (any::<usize>(), 0..NASTY.len()).prop_map(|(n, v)| Mutation::Number(n, v)),
+        1 => any::<usize>().prop_map(Mutation::DeleteLine),
+        1 => any::<usize>().prop_map(Mutation::DuplicateLine),
+        1 => any::<usize>().prop_map(Mutation::Truncate),
+        1 => (any::<usize>(), "[\\[\\]{}=\",.#\\n a-z0-9\\\\]{1,6}")
+            .prop_map(|(n, s)| Mutation::Insert(n, s)),
+    ]
+}
+
+fn apply(text: &str, m: &Mutation) -> String {
+    let boundary = |n: usize| {
+        let mut n = n % (text.len() + 1);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
+        n
+    };
+    match m {
+        Mutation::Number(n, v) => {
+            let spans: Vec<(usize, usize)> = number_spans(text);
+            if spans.is_empty() {
+                return text.to_string();
+            }
+            let (a, b) = spans[n % spans.len()];
+            format!("{}{}{}", &text[..a], NASTY[*v], &text[b..])
+        }
+        Mutation::DeleteLine(n) | Mutation::DuplicateLine(n) => {
+            let lines: Vec<&str> = text.lines().collect();
+            let i = n % lines.len().max(1);
+            let mut out = Vec::new();
+            for (j, l) in lines.iter().enumerate() {
+                if j != i || matches!(m, Mutation::DuplicateLine(_)) {
+                    out.push(*l);
+                }
+                if j == i && matches!(m, Mutation::DuplicateLine(_)) {
+                    out.push(*l);
+                }
+            }
+            out.join("\n")
+        }
+        Mutation::Truncate(n) => text[..boundary(*n)].to_string(),
+        Mutation::Insert(n, s) => {
+            let at = boundary(*n);
+            format!("{}{s}{}", &text[..at], &text[at..])
+        }
+    }
+}
+
+/// Byte spans of the numbers written in `text` (outside comments).
+fn number_spans(text: &str) -> Vec<(usize, usize)> {
+    let bytes = text.as_bytes();
+    let mut spans = Vec::new();
+    let mut i = 0;
+    let mut in_comment = false;
+    while i < bytes.len() {
+        let c = bytes[i];
+        if c == b'#' {
+            in_comment = true;
+        } else if c == b'\n' {
+            in_comment = false;
+        }
+        let starts = !in_comment
+            && (c.is_ascii_digit() || c == b'-')
+            && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric() && bytes[i - 1] != b'_');
+        if starts {
+            let start = i;
+            while i < bytes.len()
+                && (bytes[i].is_ascii_digit() || matches!(bytes[i], b'.' | b'-' | b'e' | b'+'))
+            {
+                i += 1;
+            }
+            if i > start + usize::from(c == b'-') {
+                spans.push((start, i));
+            }
+            continue;
+        }
+        i += 1;
+    }
+    spans
+}
+
+/// An input error names the file and, after it, a line (`file:L:C:` or
+/// `file:L:`) or a key (in backticks).
+fn assert_located(message: &str, origin: &str) {
+    let rest = message
+        .strip_prefix(origin)
+        .unwrap_or_else(|| panic!("message does not start with {origin}: {message}"));
+    let first = rest.lines().next().unwrap_or("");
+    let has_line = first.starts_with(':') && first[1..].starts_with(|c: char| c.is_ascii_digit());
+    let has_key = first.contains('`');
+    assert!(has_line || has_key, "neither a line nor a key: {message}");
+}
+
+proptest! {
+    #[test]
+    fn mutated_presets_are_read_or_refused_with_a_location(
+        which in 0..preset::embedded().len(),
+        mutations in prop::collection::vec(mutation(), 1..4),
+    ) {
+        let mut text = preset::embedded()[which].1.to_string();
+        for m in &mutations {
+            text = apply(&text, m);
+        }
+        match preset::parse(&text, "fuzz.toml") {
+            Ok(study) => {
+                // what is accepted is valid, and validates the same again
+                prop_assert!(study.validate().is_ok());
+            }
+            Err(Error::Input(message)) => assert_located(&message, "fuzz.toml"),
+            Err(e) => prop_assert!(false, "not an input error: {e:?}"),
+        }
+    }
+}
+
+/// A generated CSV: factor columns (levels or near-levels), responses
+/// (finite, extreme or junk cells), maybe a replicate column.
+fn csv_text() -> impl Strategy<Value = String> {
+    let name = prop_oneof![
+        8 => "[A-Za-z][a-z0-9_]{0,3}",
+        1 => Just("replicate".to_string()),
+        1 => Just("Block".to_string()),
+        1 => Just("a*b".to_string()),
+        1 => Just("Error".to_string()),
+        1 => Just("".to_string()),
+    ];
+    let level = prop_oneof![
+        6 => prop_oneof![Just("-1"), Just("1"), Just("+1"), Just("low"), Just("HIGH")],
+        1 => prop_oneof![Just("0.5"), Just("2"), Just(""), Just("x")],
+    ];
+    let value = prop_oneof![
+        8 => (-1e3f64..1e3).prop_map(|v| format!("{v}")),
+        1 => prop_oneof![
+            Just("1e200".to_string()),
+            Just("1e308".to_string()),
+            Just("nan".to_string()),
+            Just("".to_string()),
+            Just("\"7\"".to_string()),
+        ],
+    ];
+    (1usize..5, 1usize..3, 2usize..20).prop_flat_map(move |(k, r, rows)| {
+        let names = prop::collection::vec(name.clone(), k + r);
+        let cells = prop::collection::vec(
+            (
+                prop::collection::vec(level.clone(), k),
+                prop::collection::vec(value.clone(), r),
+            ),
+            rows,
+        );
+        (names, cells).prop_map(move |(names, cells)| {
+            let mut out = names.join(",");
+            out.push('\n');
+            for (levels, values) in cells {
+                let mut row: Vec<&str> = levels.to_vec();
+                row.extend(values.iter().map(String::as_str));
+                out.push_str(&row.join(","));
+                out.push('\n');
+            }
+            out
+        })
+    })
+}
+
+proptest! {
+    #[test]
+    fn generated_csvs_are_analysed_or_refused_with_the_file_named(text in csv_text()) {
+        match analysis::parse_experiment(&text, "fuzz.csv", None) {
+            Ok(experiment) => {
+                let options = AnalysisOptions { pool_order: 3, alpha: 0.05 };
+                for (name, data) in &experiment.responses {
+                    prop_assert!(data.y.iter().flatten().all(|v| v.is_finite()));
+                    match analysis::analyze_fraction(data, &experiment.design, &options) {
+                        Ok(a) => {
+                            prop_assert!(a.grand_mean.is_finite(), "{name}: {a:?}");
+                            for e in &a.effects {
+                                prop_assert!(e.effect.is_finite() && e.ss.is_finite(), "{name}: {e:?}");
+                            }
+                        }
+                        // an analysis may refuse (e.g. too few runs), never panic
+                        Err(message) => prop_assert!(!message.is_empty()),
+                    }
+                }
+            }
+            Err(Error::Input(message)) => {
+                prop_assert!(message.starts_with("fuzz.csv"), "{message}");
+            }
+            Err(e) => prop_assert!(false, "not an input error: {e:?}"),
+        }
+    }
+}
