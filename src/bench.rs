@@ -248,7 +248,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let mut times = Vec::new();
     for _ in 0..20 {
         let start = Instant::now();
-        analyze(&data, &options).map_err(Error::internal)?;
+        analyze(&data, &options).map_err(|e| Error::internal(e.to_string()))?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
     line(format_args!(

@@ -242,7 +242,7 @@ proptest! {
                             }
                         }
                         // an analysis may refuse (e.g. too few runs), never panic
-                        Err(message) => prop_assert!(!message.is_empty()),
+                        Err(e) => prop_assert!(!e.to_string().is_empty()),
                     }
                 }
             }

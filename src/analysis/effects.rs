@@ -5,6 +5,7 @@
 //! block and pure-error sums of squares, and the main-effect and two-way
 //! interaction mean tables.
 
+use super::AnalysisError;
 use super::layout::Layout;
 use super::{FactorialData, Interaction, MainEffect};
 use crate::design::{FractionalDesign, treatment_label};
@@ -13,19 +14,18 @@ use crate::design::{FractionalDesign, treatment_label};
 pub use crate::study::MAX_FACTORS;
 
 /// Checks the shape and values of `data` as a full 2^k design; returns (k, n).
-pub fn validate(data: &FactorialData) -> Result<(usize, usize), String> {
+pub fn validate(data: &FactorialData) -> Result<(usize, usize), AnalysisError> {
     let k = data.factors.len();
     if k > MAX_FACTORS {
-        return Err(format!(
-            "{k} factors: at most {MAX_FACTORS} are supported (2^{MAX_FACTORS} configurations)"
-        ));
+        return Err(AnalysisError::TooManyFactors { k });
     }
     let configs = 1usize << k;
     if data.y.len() != configs {
-        return Err(format!(
-            "{} configurations of observations for {k} factors: a 2^{k} design needs {configs}",
-            data.y.len()
-        ));
+        return Err(AnalysisError::WrongRunCount {
+            got: data.y.len(),
+            design: format!("2^{k}"),
+            runs: configs,
+        });
     }
     let n = check_observations(data, |c| treatment_label(c, k))?;
     Ok((k, n))
@@ -33,21 +33,22 @@ pub fn validate(data: &FactorialData) -> Result<(usize, usize), String> {
 
 /// Checks the shape and values of `data` as the runs of `design` (in its
 /// run order); returns n.
-pub fn validate_design(data: &FactorialData, design: &FractionalDesign) -> Result<usize, String> {
+pub fn validate_design(
+    data: &FactorialData,
+    design: &FractionalDesign,
+) -> Result<usize, AnalysisError> {
     if data.factors != design.factors() {
-        return Err(format!(
-            "the data's factors ({}) are not the design's ({})",
-            data.factors.join(", "),
-            design.factors().join(", ")
-        ));
+        return Err(AnalysisError::FactorsMismatch {
+            data: data.factors.join(", "),
+            design: design.factors().join(", "),
+        });
     }
     if data.y.len() != design.runs() {
-        return Err(format!(
-            "{} runs of observations: the {} design has {}",
-            data.y.len(),
-            design.fraction_name(),
-            design.runs()
-        ));
+        return Err(AnalysisError::WrongRunCount {
+            got: data.y.len(),
+            design: design.fraction_name(),
+            runs: design.runs(),
+        });
     }
     check_observations(data, |r| design.label(r))
 }
@@ -57,30 +58,26 @@ pub fn validate_design(data: &FactorialData, design: &FractionalDesign) -> Resul
 fn check_observations(
     data: &FactorialData,
     label: impl Fn(usize) -> String,
-) -> Result<usize, String> {
+) -> Result<usize, AnalysisError> {
     let n = data.y.first().map_or(0, Vec::len);
     if n == 0 {
-        return Err(format!(
-            "configuration {} has no observations: at least one replicate is needed",
-            label(0)
-        ));
+        return Err(AnalysisError::NoObservations { config: label(0) });
     }
     for (c, row) in data.y.iter().enumerate() {
         if row.len() != n {
-            return Err(format!(
-                "configuration {} has {} replicates, configuration {} has {n}: every configuration needs the same number",
-                label(c),
-                row.len(),
-                label(0)
-            ));
+            return Err(AnalysisError::UnequalReplicates {
+                config: label(c),
+                replicates: row.len(),
+                first: label(0),
+                first_replicates: n,
+            });
         }
         if let Some(r) = row.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "configuration {}, replicate {}: the observation is {}, not a finite number",
-                label(c),
-                r + 1,
-                row[r]
-            ));
+            return Err(AnalysisError::NotFinite {
+                config: label(c),
+                replicate: r + 1,
+                value: row[r],
+            });
         }
     }
     Ok(n)
@@ -431,12 +428,13 @@ pub(crate) mod tests {
     fn validation_names_the_problem() {
         let mut d = random_data(2, 2, 1, false);
         d.y.pop();
-        assert!(validate(&d).unwrap_err().contains("needs 4"));
+        assert!(validate(&d).unwrap_err().to_string().contains("needs 4"));
         let mut d = random_data(2, 2, 1, false);
         d.y[3].push(1.0);
         assert!(
             validate(&d)
                 .unwrap_err()
+                .to_string()
                 .contains("configuration ab has 3 replicates")
         );
         let mut d = random_data(2, 2, 1, false);
@@ -444,16 +442,22 @@ pub(crate) mod tests {
         assert!(
             validate(&d)
                 .unwrap_err()
+                .to_string()
                 .contains("configuration a, replicate 2")
         );
         let mut d = random_data(1, 1, 1, false);
         d.y = vec![vec![], vec![]];
-        assert!(validate(&d).unwrap_err().contains("no observations"));
+        assert!(
+            validate(&d)
+                .unwrap_err()
+                .to_string()
+                .contains("no observations")
+        );
         let d = FactorialData {
             factors: names(13),
             y: vec![],
             blocked: false,
         };
-        assert!(validate(&d).unwrap_err().contains("at most 12"));
+        assert!(validate(&d).unwrap_err().to_string().contains("at most 12"));
     }
 }

@@ -167,6 +167,44 @@ pub struct ReducedModel {
     pub residuals: Vec<Vec<f64>>,
 }
 
+/// Why observations cannot be analysed: the data's shape or values (the
+/// message names the configuration and replicate).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    #[error("{k} factors: at most {max} are supported (2^{max} configurations) in a full design", max = crate::study::MAX_FACTORS)]
+    TooManyFactors { k: usize },
+    #[error("{got} configurations of observations: a {design} design needs {runs}")]
+    WrongRunCount {
+        got: usize,
+        design: String,
+        runs: usize,
+    },
+    #[error("the data's factors ({data}) are not the design's ({design})")]
+    FactorsMismatch { data: String, design: String },
+    #[error("configuration {config} has no observations: at least one replicate is needed")]
+    NoObservations { config: String },
+    #[error(
+        "configuration {config} has {replicates} replicates, configuration {first} has \
+         {first_replicates}: every configuration needs the same number"
+    )]
+    UnequalReplicates {
+        config: String,
+        replicates: usize,
+        first: String,
+        first_replicates: usize,
+    },
+    #[error(
+        "configuration {config}, replicate {replicate}: the observation is {value}, not a finite number"
+    )]
+    NotFinite {
+        config: String,
+        replicate: usize,
+        value: f64,
+    },
+    #[error("alpha {0}")]
+    Alpha(String),
+}
+
 /// Runs the whole analysis. Errors only on malformed input (ragged `y`,
 /// wrong length, k > 12, non-finite values), with a message naming it.
 ///
@@ -180,7 +218,7 @@ pub struct ReducedModel {
 /// - Lenth's PSE/ME are `None` for k ≤ 1 and when PSE = 0 (see [`lenth`]);
 /// - the Pareto chart is standardized only when pure error has df > 0 and
 ///   a positive MSE (otherwise every |t| would be infinite or missing).
-pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analysis, String> {
+pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analysis, AnalysisError> {
     let (k, n) = effects::validate(data)?;
     analyze_layout(data, &Layout::full(k), n, options)
 }
@@ -195,7 +233,7 @@ pub fn analyze_fraction(
     data: &FactorialData,
     design: &FractionalDesign,
     options: &AnalysisOptions,
-) -> Result<Analysis, String> {
+) -> Result<Analysis, AnalysisError> {
     let n = effects::validate_design(data, design)?;
     if design.is_full() && !design.folded() {
         return analyze(data, options);
@@ -210,11 +248,11 @@ fn analyze_layout(
     layout: &Layout,
     n: usize,
     options: &AnalysisOptions,
-) -> Result<Analysis, String> {
+) -> Result<Analysis, AnalysisError> {
     let alpha = options.alpha;
     crate::study::ALPHA
         .check_float(alpha, "alpha", crate::study::schema::Unit::None)
-        .map_err(|e| format!("alpha {e}"))?;
+        .map_err(AnalysisError::Alpha)?;
     let configs = layout.runs();
     let total_n = (n * configs) as f64;
     let dec = effects::decompose(data, layout, n);
@@ -524,12 +562,18 @@ mod tests {
     fn malformed_input_is_an_error() {
         let mut d = random_data(3, 2, 1, false);
         d.y.truncate(7);
-        assert!(analyze(&d, &opts(3)).unwrap_err().contains("needs 8"));
+        assert!(
+            analyze(&d, &opts(3))
+                .unwrap_err()
+                .to_string()
+                .contains("needs 8")
+        );
         let mut d = random_data(3, 2, 1, false);
         d.y[5].pop();
         assert!(
             analyze(&d, &opts(3))
                 .unwrap_err()
+                .to_string()
                 .contains("ac has 1 replicates")
         );
         let mut d = random_data(3, 2, 1, false);
@@ -537,6 +581,7 @@ mod tests {
         assert!(
             analyze(&d, &opts(3))
                 .unwrap_err()
+                .to_string()
                 .contains("not a finite number")
         );
         let d = FactorialData {
@@ -544,13 +589,18 @@ mod tests {
             y: vec![vec![0.0]; 1 << 13],
             blocked: false,
         };
-        assert!(analyze(&d, &opts(3)).unwrap_err().contains("at most 12"));
+        assert!(
+            analyze(&d, &opts(3))
+                .unwrap_err()
+                .to_string()
+                .contains("at most 12")
+        );
         let d = random_data(2, 2, 1, false);
         let bad = AnalysisOptions {
             pool_order: 3,
             alpha: 1.5,
         };
-        assert!(analyze(&d, &bad).unwrap_err().contains("alpha"));
+        assert!(analyze(&d, &bad).unwrap_err().to_string().contains("alpha"));
     }
 
     #[test]
