@@ -66,7 +66,7 @@ fn minimal_preset_takes_the_defaults() {
 #[test]
 fn embedded_presets_parse_and_validate() {
     let names: Vec<&str> = embedded().iter().map(|(n, _)| *n).collect();
-    assert_eq!(names, ["thesis", "encoders", "wrist", "full"]);
+    assert_eq!(names, ["thesis", "encoders", "wrist", "full", "chains"]);
     let nominal = Geometry::default();
     for (name, text) in embedded() {
         assert!(text.starts_with("# "), "{name} has no comment header");
@@ -629,7 +629,7 @@ fn load_names_and_paths() {
     match load("thesys") {
         Err(Error::Input(m)) => assert_eq!(
             m,
-            "unknown preset \"thesys\"; embedded presets: thesis, encoders, wrist, full \
+            "unknown preset \"thesys\"; embedded presets: thesis, encoders, wrist, full, chains \
              (or give a path to a .toml file)"
         ),
         other => panic!("{other:?}"),

@@ -8,6 +8,9 @@ use super::{MAX_GENERATORS, MAX_RUN_BITS};
 
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 pub enum DesignError {
+    #[error("give one of `generators`, `runs` and `resolution`, not several")]
+    Conflicting,
+
     #[error("factor name {name:?} appears twice")]
     DuplicateName { name: String },
 

@@ -44,7 +44,7 @@ use std::time::{Duration, Instant};
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::analysis::{Analysis, AnalysisOptions, FactorialData, analyze};
+use crate::analysis::{Analysis, AnalysisOptions, FactorialData};
 use crate::mc::kernel::{self, CHUNK, Count, Nominal, Scratch};
 use crate::mc::plan::Plan;
 use crate::mc::sampling::{self, TARGET};
@@ -1336,7 +1336,10 @@ fn analyze_response(
         pool_order: study.analysis.pool_order,
         alpha: study.analysis.alpha,
     };
-    let mut a = analyze(&data, &options)
+    let design = study
+        .design()
+        .map_err(|e| format!("analysis of {}: {e}", table.responses[ri]))?;
+    let mut a = crate::analysis::analyze_fraction(&data, &design, &options)
         .map_err(|e| format!("analysis of {}: {e}", table.responses[ri]))?;
     a.statistic = statistic.name().to_string();
     Ok(Some(a))

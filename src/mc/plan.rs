@@ -135,9 +135,11 @@ impl Plan {
                 vec![t.half_width; configs],
             );
         }
+        let run_levels = study.run_levels();
         for (j, f) in study.factors.iter().enumerate() {
-            let scale = (0..configs)
-                .map(|c| study.factor_half_width(j, c))
+            let scale = run_levels
+                .iter()
+                .map(|mask| f.half_width(mask >> j & 1 == 1))
                 .collect();
             add(&mut sources, f.param, f.distribution, scale);
         }

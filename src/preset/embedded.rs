@@ -20,4 +20,5 @@ pub(crate) const PRESETS: &[(&str, &str)] = &[
     preset!("encoders"),
     preset!("wrist"),
     preset!("full"),
+    preset!("chains"),
 ];

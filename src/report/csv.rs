@@ -3,7 +3,6 @@
 //! (µm or arcsec, as the column names say). A non-finite value is an empty
 //! field.
 
-use crate::design::{level, treatment_label};
 use crate::mc::Snapshot;
 
 /// The statistics columns of each response, in order.
@@ -12,7 +11,8 @@ const STATISTICS: [&str; 6] = ["mean", "std", "rms", "p95", "min", "max"];
 pub fn configs_csv(snapshot: &Snapshot) -> String {
     let study = &snapshot.study;
     let table = &snapshot.table;
-    let k = study.factors.len();
+    let labels = study.labels();
+    let levels = study.all_levels();
     let mut header = vec!["label".to_string()];
     header.extend(study.factors.iter().map(|f| f.name.clone()));
     for r in &table.responses {
@@ -26,8 +26,8 @@ pub fn configs_csv(snapshot: &Snapshot) -> String {
     header.push("infeasible".into());
     let mut rows = vec![header];
     for c in 0..table.configs {
-        let mut row = vec![treatment_label(c, k)];
-        row.extend((0..k).map(|j| level(c, j).to_string()));
+        let mut row = vec![labels[c].clone()];
+        row.extend(levels[c].iter().map(i8::to_string));
         for ri in 0..table.responses.len() {
             let s = table.summary(c, ri);
             row.extend([s.mean, s.std, s.rms, s.p95, s.min, s.max].iter().map(|v| {

@@ -9,7 +9,7 @@ use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
 use crate::analysis::{Analysis, FactorialData};
-use crate::design::{DesignSummary, levels, treatment_label};
+use crate::design::DesignSummary;
 use crate::mc::{Snapshot, Summary};
 use crate::report::evaluate_checks;
 
@@ -24,6 +24,9 @@ pub struct RunReport<'a> {
     pub state: &'static str,
     pub partial: bool,
     pub factors: Vec<FactorReport<'a>>,
+    /// The regular fraction run (absent for a full design).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<DesignSummary>,
     pub responses: Vec<&'static str>,
     pub units: ByResponse<&'static str>,
     pub monte_carlo: MonteCarloReport,
@@ -139,7 +142,8 @@ impl<'a> RunReport<'a> {
     pub fn new(snapshot: &'a Snapshot, source: &'a str) -> Self {
         let study = &snapshot.study;
         let table = &snapshot.table;
-        let k = study.factors.len();
+        let labels = study.labels();
+        let levels = study.all_levels();
         let names = || table.responses.iter().map(|r| r.name().to_string());
         let factors = study
             .factors
@@ -155,8 +159,8 @@ impl<'a> RunReport<'a> {
             .collect();
         let configs = (0..table.configs)
             .map(|c| ConfigReport {
-                label: treatment_label(c, k),
-                levels: levels(c, k),
+                label: labels[c].clone(),
+                levels: levels[c].clone(),
                 infeasible: table.infeasible_config(c),
                 stats: ByResponse(
                     names()
@@ -187,6 +191,11 @@ impl<'a> RunReport<'a> {
             state: snapshot.state.name(),
             partial: snapshot.is_partial(),
             factors,
+            design: study
+                .design()
+                .ok()
+                .filter(|d| !d.is_full())
+                .map(|d| d.summary()),
             responses: table.responses.iter().map(|r| r.name()).collect(),
             units: ByResponse(
                 table

@@ -7,7 +7,6 @@ pub mod json;
 pub mod number;
 pub mod text;
 
-use crate::design::treatment_label;
 use crate::mc::Snapshot;
 use crate::study::{Check, Response, Statistic};
 
@@ -33,7 +32,7 @@ pub fn check_value(snapshot: &Snapshot, check: &Check, config: usize) -> Option<
 
 /// Every check of the study: passes when no configuration exceeds the limit.
 pub fn evaluate_checks(snapshot: &Snapshot) -> Vec<CheckResult> {
-    let k = snapshot.study.factors.len();
+    let labels = snapshot.study.labels();
     snapshot
         .study
         .checks
@@ -57,7 +56,7 @@ pub fn evaluate_checks(snapshot: &Snapshot) -> Vec<CheckResult> {
                 statistic: check.statistic,
                 limit: check.limit,
                 value: worst.0,
-                config: treatment_label(worst.1, k),
+                config: labels[worst.1].clone(),
                 pass: missing.is_none() && worst.0 <= check.limit,
             }
         })

@@ -6,7 +6,6 @@ use std::fmt::Write;
 
 use crate::analysis::Analysis;
 use crate::analysis::ParetoKind;
-use crate::design::treatment_label;
 use crate::mc::Snapshot;
 use crate::report::number::p_value;
 use crate::report::{CheckResult, evaluate_checks};
@@ -200,6 +199,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
     if !study.description.is_empty() {
         let _ = writeln!(out, "{}", study.description);
     }
+    let design = study.design().ok().filter(|d| !d.is_full());
     let names: Vec<&str> = study.factors.iter().map(|f| f.name.as_str()).collect();
     let _ = writeln!(
         out,
@@ -216,6 +216,14 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
             "off"
         },
     );
+    if let Some(d) = &design {
+        // the generators and the defining relation; the aliases of every
+        // estimate are in the JSON (`aliases`) and `deltatol analyze`
+        let _ = writeln!(out, "design: {}", d.headline());
+        for line in d.describe().lines().take(2) {
+            let _ = writeln!(out, "{line}");
+        }
+    }
     let _ = writeln!(
         out,
         "samples {} ({}), infeasible {}, {:.3} s, {:.1} M samples/s on {} threads, seed {}",
@@ -242,7 +250,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
             }
         );
         for c in 0..table.configs {
-            let _ = writeln!(out, "  configuration {}", treatment_label(c, k));
+            let _ = writeln!(out, "  configuration {}", study.label(c));
             for (ri, r) in table.responses.iter().enumerate() {
                 let s = table.summary(c, ri);
                 let _ = writeln!(

@@ -11,6 +11,7 @@
 //! (responses, check limits) are micrometres and arcseconds.
 
 mod choice;
+pub mod design;
 mod lists;
 mod param;
 pub mod schema;
@@ -95,6 +96,9 @@ settings_table! {
         /// Pass/fail requirements every configuration must meet.
         Checks => checks: Vec<Check> = Vec::new(),
             Def::optional("check");
+        /// A regular fraction of the 2^k design (absent: the full design).
+        Design(design::DesignKey) => design: Option<design::DesignSettings> = None,
+            Def::optional("design");
     }
 }
 
@@ -213,7 +217,75 @@ settings_table! {
 impl Study {
     /// The 2^k configurations.
     pub fn configurations(&self) -> usize {
-        1usize << self.factors.len()
+        self.design()
+            .map_or(1usize << self.factors.len().min(MAX_FACTORS), |d| d.runs())
+    }
+
+    /// The factors' names, in order.
+    pub fn factor_names(&self) -> Vec<String> {
+        self.factors.iter().map(|f| f.name.clone()).collect()
+    }
+
+    /// The design: the full 2^k, or the fraction of `[design]`. Run r of
+    /// it is configuration r of the study (for the full design, Yates
+    /// order). Errors name the `[design]` key at fault.
+    pub fn design(&self) -> Result<crate::design::FractionalDesign, InvalidStudy> {
+        let names = self.factor_names();
+        let at = |key: design::DesignKey, e: crate::design::DesignError| {
+            InvalidStudy::new(KeyPath::of::<Study>(StudyKey::Design(key)), e.to_string())
+        };
+        match &self.design {
+            None => crate::design::FractionalDesign::full(names).map_err(|e| {
+                InvalidStudy::new(KeyPath::of::<Study>(StudyKey::Factors), e.to_string())
+            }),
+            Some(settings) => settings.build(names).map_err(|(key, e)| at(key, e)),
+        }
+    }
+
+    /// Whether factor `j` is at its high level in each configuration, as
+    /// bit j of one word per configuration (one design built, not one per
+    /// lookup).
+    pub fn run_levels(&self) -> Vec<u64> {
+        match self.design() {
+            Ok(d) => (0..d.runs())
+                .map(|r| u64::from(d.configuration(r).mask()))
+                .collect(),
+            Err(_) => (0..self.configurations() as u64).collect(),
+        }
+    }
+
+    /// The labels of all configurations: `(1)`, `a`, `ab`, … (the letters
+    /// of each one's high factors).
+    pub fn labels(&self) -> Vec<String> {
+        let k = self.factors.len();
+        self.run_levels()
+            .into_iter()
+            .map(|mask| crate::design::treatment_label(mask as usize, k))
+            .collect()
+    }
+
+    /// The label of configuration `config` (see [`Study::labels`]).
+    pub fn label(&self, config: usize) -> String {
+        let k = self.factors.len();
+        let mask = self
+            .run_levels()
+            .get(config)
+            .copied()
+            .unwrap_or(config as u64);
+        crate::design::treatment_label(mask as usize, k)
+    }
+
+    /// The coded levels (−1/+1) of every configuration, in factor order.
+    pub fn all_levels(&self) -> Vec<Vec<i8>> {
+        let k = self.factors.len();
+        self.run_levels()
+            .into_iter()
+            .map(|mask| {
+                (0..k)
+                    .map(|j| if mask >> j & 1 == 1 { 1 } else { -1 })
+                    .collect()
+            })
+            .collect()
     }
 
     /// Whether the study simulates the wrist: the fixed wrist encoder
@@ -276,8 +348,12 @@ impl Study {
 
     /// Half-width of factor `j` in configuration `config` (Yates order).
     pub fn factor_half_width(&self, j: usize, config: usize) -> f64 {
-        let f = &self.factors[j];
-        if config >> j & 1 == 1 { f.high } else { f.low }
+        let mask = self
+            .run_levels()
+            .get(config)
+            .copied()
+            .unwrap_or(config as u64);
+        self.factors[j].half_width(mask >> j & 1 == 1)
     }
 
     /// The chosen configuration as a study without factors: every factor
@@ -288,6 +364,7 @@ impl Study {
     pub fn configuration_study(&self, config: usize) -> Study {
         let mut out = self.clone();
         out.factors.clear();
+        out.design = None;
         for (j, f) in self.factors.iter().enumerate() {
             out.tolerances.push(Tolerance {
                 param: f.param,
@@ -296,5 +373,12 @@ impl Study {
             });
         }
         out
+    }
+}
+
+impl Factor {
+    /// The half-width at the high level (`true`) or the low one.
+    pub fn half_width(&self, high: bool) -> f64 {
+        if high { self.high } else { self.low }
     }
 }

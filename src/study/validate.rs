@@ -46,9 +46,13 @@ const SECTIONS: &[Validator] = &[
     encoders,
     tolerances,
     factors,
+    design,
     combined,
     checks,
 ];
+
+/// Most factors of a fractional design: one letter each in the labels.
+const MAX_DESIGN_FACTORS: usize = 26;
 
 /// The study's name and description are shown on terminals and written to
 /// reports: no control characters (the description may have line breaks
@@ -154,7 +158,7 @@ fn workspace(study: &Study) -> Result<(), InvalidStudy> {
 
 fn monte_carlo(study: &Study) -> Result<(), InvalidStudy> {
     let mc = &study.monte_carlo;
-    let slots = u64::from(mc.replicates) << study.factors.len().min(MAX_FACTORS);
+    let slots = u64::from(mc.replicates) * study.configurations() as u64;
     if slots > MAX_HISTOGRAM_SETS {
         return Err(invalid(
             StudyKey::MonteCarlo(MonteCarloKey::Replicates),
@@ -219,11 +223,21 @@ fn factor_key(study: &Study, i: usize, key: FactorKey) -> KeyPath {
 
 fn factors(study: &Study) -> Result<(), InvalidStudy> {
     let factors = &study.factors;
-    if factors.len() > MAX_FACTORS {
+    if study.design.is_none() && factors.len() > MAX_FACTORS {
         return Err(invalid(
             StudyKey::Factors,
             format!(
-                "at most {MAX_FACTORS} factors (2^{MAX_FACTORS} configurations), got {}",
+                "at most {MAX_FACTORS} factors in a full design (2^{MAX_FACTORS} configurations), got {}; \
+                 a fraction ([design]) takes up to {MAX_DESIGN_FACTORS}",
+                factors.len()
+            ),
+        ));
+    }
+    if factors.len() > MAX_DESIGN_FACTORS {
+        return Err(invalid(
+            StudyKey::Factors,
+            format!(
+                "at most {MAX_DESIGN_FACTORS} factors, got {}",
                 factors.len()
             ),
         ));
@@ -321,6 +335,23 @@ fn combined(study: &Study) -> Result<(), InvalidStudy> {
                 )
             })?;
         }
+    }
+    Ok(())
+}
+
+/// The design must be buildable: its generators name known factors, its
+/// runs are in the catalogue, and it has at most 2^12 configurations.
+fn design(study: &Study) -> Result<(), InvalidStudy> {
+    let design = study.design()?;
+    if design.runs() > 1 << MAX_FACTORS {
+        return Err(invalid(
+            StudyKey::Design(super::design::DesignKey::Runs),
+            format!(
+                "{} runs: at most {} configurations",
+                design.runs(),
+                1 << MAX_FACTORS
+            ),
+        ));
     }
     Ok(())
 }
