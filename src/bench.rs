@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use crate::analysis::{AnalysisOptions, FactorialData, analyze};
 use crate::error::Error;
-use crate::mc::{self, RunOptions};
+use crate::mc::{Engine, EngineError};
 use crate::preset;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -34,18 +34,32 @@ pub fn peak_rss_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
-/// Time to the first published snapshot of `study` with all threads.
-fn first_snapshot(study: &crate::study::Study) -> Result<Duration, Error> {
+fn engine_error(e: EngineError) -> Error {
+    Error::internal(e.to_string())
+}
+
+/// One engine per thread count measured, kept for every run (as the
+/// explorer keeps its engine).
+fn engines(threads: &[usize]) -> Result<Vec<Engine>, Error> {
+    threads
+        .iter()
+        .map(|&t| Engine::new(Some(t)).map_err(engine_error))
+        .collect()
+}
+
+/// Time to the first published snapshot of `study` on `engine`.
+fn first_snapshot(engine: &Engine, study: &crate::study::Study) -> Result<Duration, Error> {
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
     let mut first = None;
-    mc::run(study, &RunOptions::default(), &cancel, &mut |_| {
-        if first.is_none() {
-            first = Some(start.elapsed());
-            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
-        }
-    })
-    .map_err(Error::internal)?;
+    engine
+        .run(study, &cancel, &mut |_| {
+            if first.is_none() {
+                first = Some(start.elapsed());
+                cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .map_err(engine_error)?;
     first.ok_or_else(|| Error::internal("no snapshot was published"))
 }
 
@@ -110,21 +124,13 @@ fn threads_label(threads: usize) -> String {
     }
 }
 
-/// Seconds of one complete run of `study` on `threads` threads.
-fn time_run(study: &crate::study::Study, threads: usize) -> Result<f64, Stop> {
+/// Seconds of one complete run of `study` on `engine`.
+fn time_run(engine: &Engine, study: &crate::study::Study) -> Result<f64, Stop> {
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
-    let snap = mc::run(
-        study,
-        &RunOptions {
-            threads: Some(threads),
-            reuse_buffers: true,
-            ..Default::default()
-        },
-        &cancel,
-        &mut |_| {},
-    )
-    .map_err(Error::internal)?;
+    let snap = engine
+        .run(study, &cancel, &mut |_| {})
+        .map_err(engine_error)?;
     let secs = start.elapsed().as_secs_f64();
     if snap.samples_done != study.total_samples() {
         return Err(Error::internal("benchmark run ended early").into());
@@ -143,6 +149,7 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
         .map(|&n| scaled(&base, n))
         .collect();
     let threads = thread_counts();
+    let engines = engines(&threads)?;
     let sizes: Vec<String> = studies
         .iter()
         .map(|s| s.total_samples().to_string())
@@ -160,8 +167,8 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
         for (j, study) in studies.iter().enumerate() {
             let runs = (largest / study.total_samples().max(1)).clamp(1, 10);
             for _ in 0..runs {
-                for (k, &t) in threads.iter().enumerate() {
-                    let secs = time_run(study, t)?;
+                for (k, engine) in engines.iter().enumerate() {
+                    let secs = time_run(engine, study)?;
                     ns[k][j].push(secs * 1e9 / study.total_samples() as f64);
                 }
             }
@@ -192,6 +199,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let trials = study.monte_carlo.samples;
     let total = study.total_samples();
     let thread_counts = thread_counts();
+    let engines = engines(&thread_counts)?;
     let cores = thread_counts.last().copied().unwrap_or(1);
     line(format_args!(
         "deltatol bench: thesis preset, {configs} configurations × {positions} positions × {trials} samples = {total} samples per run; \
@@ -201,8 +209,8 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     // machine: on a shared host, speed drifts over minutes.
     let mut secs: Vec<Vec<f64>> = vec![Vec::new(); thread_counts.len()];
     for _ in 0..repeat {
-        for (k, &threads) in thread_counts.iter().enumerate() {
-            secs[k].push(time_run(&study, threads)?);
+        for k in 0..engines.len() {
+            secs[k].push(time_run(&engines[k], &study)?);
         }
     }
     let mut rates = Vec::new();
@@ -225,8 +233,9 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
             rates[1] / rates[0]
         ))?;
     }
+    let all = engines.last().ok_or_else(|| Error::internal("no engine"))?;
     let firsts: Vec<f64> = (0..repeat.max(5))
-        .map(|_| first_snapshot(&base).map(|d| d.as_secs_f64() * 1e3))
+        .map(|_| first_snapshot(all, &base).map(|d| d.as_secs_f64() * 1e3))
         .collect::<Result<_, _>>()?;
     line(format_args!(
         "  first complete snapshot of `thesis` (100 × 1000): {:.2} ms (median)",

@@ -149,16 +149,17 @@ fn run(
         bar
     });
     let cancel = AtomicBool::new(false);
-    let options = mc::RunOptions {
-        threads,
-        ..Default::default()
-    };
-    let snapshot = mc::run(&study, &options, &cancel, &mut |s| {
-        if let Some(bar) = &progress {
-            bar.set_position(s.samples_done);
-        }
-    })
-    .map_err(Error::internal)?;
+    // The engine, its threads and buffers go with the run: nothing is kept
+    // while the reports are made.
+    let snapshot = mc::Engine::new(threads)
+        .and_then(|engine| {
+            engine.run(&study, &cancel, &mut |s| {
+                if let Some(bar) = &progress {
+                    bar.set_position(s.samples_done);
+                }
+            })
+        })
+        .map_err(|e| Error::internal(e.to_string()))?;
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }

@@ -1,9 +1,12 @@
 //! The Monte Carlo engine against the scalar reference, across thread
 //! counts, under cancellation, and for an exported configuration.
 
+mod support;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use deltatol::mc::{self, RunOptions, RunState, Snapshot, StatsTable, reference};
+use deltatol::mc::{self, CountWidth, Engine, RunState, Snapshot, StatsTable};
+use support::reference;
 use deltatol::study::{Check, Distribution, Factor, Param, Response, Statistic, Study, Tolerance};
 
 fn factor(name: &str, param: Param, low: f64, high: f64, distribution: Distribution) -> Factor {
@@ -99,18 +102,13 @@ fn studies() -> Vec<Study> {
     vec![a, b, c, d]
 }
 
+fn engine(threads: usize) -> Engine {
+    Engine::new(Some(threads)).unwrap()
+}
+
 fn run(study: &Study, threads: usize) -> Snapshot {
     let cancel = AtomicBool::new(false);
-    mc::run(
-        study,
-        &RunOptions {
-            threads: Some(threads),
-            ..Default::default()
-        },
-        &cancel,
-        &mut |_| {},
-    )
-    .unwrap()
+    engine(threads).run(study, &cancel, &mut |_| {}).unwrap()
 }
 
 fn close(a: f64, b: f64, scale: f64) -> bool {
@@ -233,17 +231,11 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     // enough work for six rounds (each round ≥ 64k trials per configuration)
     study.monte_carlo.positions = 3000;
     study.monte_carlo.samples = 100;
-    assert_eq!(mc::engine::schedule(3000, 100, 1).len(), 6);
+    assert_eq!(mc::schedule(3000, 100, 1).len(), 6);
     let mut seen: Vec<(u64, RunState)> = Vec::new();
     let cancel = AtomicBool::new(false);
-    let last = mc::run(
-        &study,
-        &RunOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-        &cancel,
-        &mut |s| {
+    let last = engine(2)
+        .run(&study, &cancel, &mut |s| {
             seen.push((s.samples_done, s.state));
             // every snapshot covers every configuration, and its histograms
             // hold exactly the samples of its moments: none of a round the
@@ -262,9 +254,8 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
             if seen.len() == 3 {
                 cancel.store(true, Ordering::Relaxed);
             }
-        },
-    )
-    .unwrap();
+        })
+        .unwrap();
     assert_eq!(last.state, RunState::Cancelled);
     assert!(last.is_partial());
     assert!(last.samples_done < last.samples_total);
@@ -305,16 +296,9 @@ fn infeasible_samples_are_counted_never_averaged() {
     study.monte_carlo.samples = 300;
     assert!(study.validate().is_err());
     let cancel = AtomicBool::new(false);
-    let snap = mc::engine::run_unchecked(
-        &study,
-        &RunOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-        &cancel,
-        &mut |_| {},
-    )
-    .unwrap();
+    let snap = engine(2)
+        .run_unchecked(&study, &cancel, &mut |_| {})
+        .unwrap();
     let t = &snap.table;
     assert!(t.infeasible_total() > 0, "expected unreachable samples");
     assert!(t.samples_config(0) > 0);
@@ -360,15 +344,7 @@ fn a_panicking_subscriber_does_not_hang_the_worker_threads() {
     std::thread::spawn(move || {
         let outcome = std::panic::catch_unwind(|| {
             let cancel = AtomicBool::new(false);
-            mc::run(
-                &study,
-                &RunOptions {
-                    threads: Some(2),
-                    ..Default::default()
-                },
-                &cancel,
-                &mut |_| panic!("subscriber failed"),
-            )
+            engine(2).run(&study, &cancel, &mut |_| panic!("subscriber failed"))
         });
         let _ = tx.send(outcome.is_err());
     });
@@ -385,18 +361,15 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
     for study in studies() {
         let table = |width| {
             let cancel = AtomicBool::new(false);
-            let options = RunOptions {
-                threads: Some(2),
-                count_width: Some(width),
-                ..Default::default()
-            };
-            mc::run(&study, &options, &cancel, &mut |_| {})
+            engine(2)
+                .with_count_width(width)
+                .run(&study, &cancel, &mut |_| {})
                 .unwrap()
                 .table
         };
         assert_eq!(
-            table(mc::engine::CountWidth::Narrow),
-            table(mc::engine::CountWidth::Wide),
+            table(CountWidth::Narrow),
+            table(CountWidth::Wide),
             "{}",
             study.name
         );
@@ -405,27 +378,29 @@ fn narrow_and_wide_histogram_buffers_count_alike() {
 
 #[test]
 fn a_cancelled_run_leaves_nothing_behind_for_the_next() {
-    // With `reuse_buffers`, a run hands its worker buffers on to the next run
-    // of the same shape, marked stale: a cancelled run's still hold counts,
-    // which the next run must zero before it counts, and never drain.
+    // An engine hands a run's worker buffers on to its next run of the same
+    // shape, marked stale: a cancelled run's still hold counts, which the
+    // next run must zero before it counts, and never drain.
     let mut study = studies()[0].clone();
     study.monte_carlo.positions = 3000;
     study.monte_carlo.samples = 100;
-    let options = RunOptions {
-        threads: Some(2),
-        reuse_buffers: true,
-        ..Default::default()
-    };
+    let kept = engine(2);
     let once = |cancel_after_first: bool| {
         let cancel = AtomicBool::new(false);
-        mc::run(&study, &options, &cancel, &mut |_| {
-            if cancel_after_first {
-                // the helper is on the next rounds' blocks by now
-                std::thread::sleep(std::time::Duration::from_millis(20));
-                cancel.store(true, Ordering::Relaxed);
-            }
+        let mut first = true;
+        std::thread::scope(|scope| {
+            kept.run(&study, &cancel, &mut |_| {
+                if cancel_after_first && std::mem::take(&mut first) {
+                    // cancelled in the middle of the next round, when its
+                    // blocks have counted into the buffers
+                    scope.spawn(|| {
+                        std::thread::sleep(std::time::Duration::from_millis(4));
+                        cancel.store(true, Ordering::Relaxed);
+                    });
+                }
+            })
+            .unwrap()
         })
-        .unwrap()
     };
     let full = run(&study, 2);
     assert_eq!(full.state, RunState::Done);

@@ -1,6 +1,6 @@
 //! The explorer with the real runtime and engine: edit → run → snapshots
 //! arrive on the channel → choose → export → the exported file, run headless
-//! with `mc::engine::run`, reproduces the statistics the explorer showed for
+//! with `mc::Engine::run`, reproduces the statistics the explorer showed for
 //! that configuration. Also the main loop on a `TestBackend`.
 
 use std::sync::atomic::AtomicBool;
@@ -8,7 +8,7 @@ use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
 
 use crossterm::event::KeyCode;
-use deltatol::mc::engine::{self, RunOptions};
+use deltatol::mc::Engine;
 use deltatol::tui::app::{App, Mode, Pane, RunStatus};
 use deltatol::tui::event::Event;
 use deltatol::tui::runtime::Runtime;
@@ -53,13 +53,7 @@ fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&A
 #[test]
 fn edit_run_export_and_the_export_reproduces_the_statistics() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(
-        tx,
-        RunOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-    );
+    let mut rt = Runtime::with_threads(tx, Some(2));
     let mut app = App::new(small_study(), "fixture", true);
 
     // Edit the seed (valid), then run.
@@ -107,7 +101,10 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
     assert!(loaded.factors.is_empty());
     assert_eq!(loaded.monte_carlo.seed, 42);
     let cancel = AtomicBool::new(false);
-    let last = engine::run(&loaded, &RunOptions::default(), &cancel, &mut |_| {}).unwrap();
+    let last = Engine::new(None)
+        .unwrap()
+        .run(&loaded, &cancel, &mut |_| {})
+        .unwrap();
     for (r, resp) in res.snapshot.table.responses.iter().enumerate() {
         let shown = res.digest.summary(chosen, r).unwrap();
         let again = last
@@ -130,13 +127,7 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
 #[test]
 fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(
-        tx,
-        RunOptions {
-            threads: Some(1),
-            ..Default::default()
-        },
-    );
+    let mut rt = Runtime::with_threads(tx, Some(1));
     let mut s = small_study();
     // many rounds (a study of up to 2^14 trials per configuration is one)
     s.monte_carlo.positions = 2000;
@@ -169,13 +160,7 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
 #[test]
 fn main_loop_draws_runs_and_quits_on_a_test_backend() {
     let (tx, rx) = mpsc::channel();
-    let mut rt = Runtime::with_options(
-        tx.clone(),
-        RunOptions {
-            threads: Some(1),
-            ..Default::default()
-        },
-    );
+    let mut rt = Runtime::with_threads(tx.clone(), Some(1));
     let mut app = App::new(small_study(), "fixture", true);
     let mut term = Terminal::new(TestBackend::new(100, 32)).unwrap();
     // r, then q once the run is done: sent from another thread.

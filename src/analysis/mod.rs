@@ -16,6 +16,7 @@ pub mod csv;
 pub mod effects;
 pub mod lenth;
 pub mod model;
+pub mod table;
 
 pub use csv::parse_csv;
 

@@ -1,13 +1,17 @@
 //! The batched Monte Carlo kernel: evaluates a chunk of trials of one
 //! target position for one configuration, structure-of-arrays, no
-//! allocation. The formulas are those of `crate::kinematics`, inlined and
-//! arranged so the compiler can vectorize the trial loop; `mc::reference`
-//! evaluates them plainly and the tests hold the two to 1e-12.
+//! allocation.
+//!
+//! The formulas are those of `crate::kinematics`, inlined and arranged so
+//! the compiler can vectorize the trial loop. The scalar reference of the
+//! tests (`tests/support/reference.rs`) evaluates them plainly, and the
+//! tests hold the two to 1e-12.
 
 use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::Target;
-use crate::mc::stats::{BINS, Moments, chunk_pass};
+use crate::mc::simd::Isa;
+use crate::mc::stats::{BINS, Moments};
 
 /// A histogram counter: u32 where a round cannot reach 2³² trials per
 /// configuration (the engine decides), else u64.
@@ -196,39 +200,10 @@ fn one_minus_nz_exact(u: f64) -> f64 {
 /// Evaluates trials `0..n` of the chunk whose unit draws are in
 /// `scratch.draws`, for configuration `config`. Responses land in
 /// `scratch.out`, feasibility in `scratch.ok`; returns the infeasible count.
-pub fn evaluate(
-    plan: &Plan,
-    config: usize,
-    nominal: &Nominal,
-    scratch: &mut Scratch,
-    n: usize,
-) -> usize {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { evaluate_avx2(plan, config, nominal, scratch, n) };
-        }
-    }
-    evaluate_inline(plan, config, nominal, scratch, n)
-}
-
-/// The same code compiled for AVX2 (no FMA: every operation rounds as in
-/// the baseline build, so both paths give the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn evaluate_avx2(
-    plan: &Plan,
-    config: usize,
-    nominal: &Nominal,
-    scratch: &mut Scratch,
-    n: usize,
-) -> usize {
-    evaluate_inline(plan, config, nominal, scratch, n)
-}
-
+/// Inlined into the caller's [`crate::mc::simd::Kernel`], so it is compiled
+/// for the instruction set the kernel runs on.
 #[inline(always)]
-fn evaluate_inline(
+pub(crate) fn evaluate(
     plan: &Plan,
     config: usize,
     nominal: &Nominal,
@@ -426,15 +401,18 @@ fn trials<const ANGLES: bool>(
 
 /// Adds the chunk's feasible values of every response to `moments[r]` and
 /// to the `[under, BINS, over]` histograms `counts[r]` (a worker's counts
-/// of one round, u32 or u64: see [`Count`]). The arithmetic is in
-/// [`chunk_pass`], which picks its SIMD path itself; what is left here is a
-/// copy and integer increments.
+/// of one round, u32 or u64: see [`Count`]). The arithmetic is in the
+/// instruction set's chunk pass ([`Isa::chunk_pass`]); what is left here is
+/// a copy and integer increments.
 ///
 /// The increments go response by response within each trial, not trial by
 /// trial within each response: neighbouring trials of one response often
 /// fall in the same bin, and back-to-back increments of one counter wait on
 /// each other's store. Integer counts do not depend on the order.
-pub fn accumulate_all<C: Count>(
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the chunk's pieces, all needed
+pub(crate) fn accumulate_all<C: Count, I: Isa>(
+    isa: I,
     scratch: &mut Scratch,
     rows: &[usize],
     n: usize,
@@ -462,7 +440,7 @@ pub fn accumulate_all<C: Count>(
         let (lo, hi) = ranges[ri];
         let inv = BINS as f64 / (hi - lo);
         let idx = &mut scratch.slots[ri * CHUNK..ri * CHUNK + len];
-        moments[ri].merge(&chunk_pass(values, lo, inv, idx));
+        moments[ri].merge(&isa.chunk_pass(values, lo, inv, idx));
     }
     let width = BINS + 2;
     let counts = &mut counts[..rows.len() * width];
@@ -490,7 +468,7 @@ fn scatter<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]
         for (ri, row) in rows.iter().enumerate() {
             let k = ri * width + row[t] as usize;
             debug_assert!(row[t] >= 0 && (row[t] as usize) < width);
-            // SAFETY: `chunk_pass` (both paths: `slot`, and the AVX2 clamp
+            // SAFETY: the chunk pass (both paths: `slot`, and the AVX2 clamp
             // before `cvttpd`) gives 0..=BINS + 1 for every value, NaN and ±∞
             // included, so k < R·width ≤ counts.len(), asserted above.
             unsafe { counts.get_unchecked_mut(k).bump() };

@@ -1,25 +1,39 @@
 //! The Monte Carlo engine and what it publishes.
 //!
-//! `plan` compiles a [`Study`] into sources of random error and per-configuration
-//! scales; `sampling` owns the keyed random streams; `kernel` evaluates a batch of
-//! trials for every configuration; `engine` runs rounds on rayon and publishes
-//! [`Snapshot`]s; `stats` holds the streaming moments and histograms;
-//! `reference` is the plain scalar implementation the kernel is tested against.
+//! `plan` compiles a [`Study`] into sources of random error and
+//! per-configuration scales; `sampling` owns the keyed random streams.
+//! `schedule` cuts a run into rounds and blocks, `pilot` fixes the histogram
+//! ranges, `block` evaluates a block of trials with `kernel` (compiled per
+//! instruction set by `simd`) and accumulates it with `stats`.
+//!
+//! [`Engine`] runs the rounds on its rayon pool and publishes a [`Snapshot`]
+//! after each; `table` holds the statistics and their flat [`Layout`].
 
+pub(crate) mod block;
+pub(crate) mod counts;
 pub mod engine;
-pub mod kernel;
+pub(crate) mod kernel;
+pub(crate) mod pilot;
 pub mod plan;
-pub mod reference;
 pub mod sampling;
+pub(crate) mod schedule;
+pub(crate) mod simd;
 pub mod stats;
+pub mod table;
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use crate::analysis::Analysis;
-use crate::study::{Response, Statistic, Study};
-pub use engine::{RunHandle, RunOptions, run, spawn};
+use crate::study::{Statistic, Study};
+#[doc(hidden)]
+pub use counts::CountWidth;
+pub use engine::{Engine, EngineError, RunHandle, spawn};
+pub use kernel::CHUNK;
+pub use pilot::pilot_ranges;
+pub use schedule::schedule;
 pub use stats::{BINS, Histogram, Moments};
+pub use table::{Layout, StatsTable};
 
 /// Where a run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -90,143 +104,6 @@ impl Summary {
             Statistic::Rms => self.rms,
             Statistic::P95 => self.p95,
         }
-    }
-}
-
-/// All streaming statistics of a run, indexed by (replicate, configuration,
-/// response). Response slots follow `responses`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StatsTable {
-    pub configs: usize,
-    pub replicates: usize,
-    pub responses: Vec<Response>,
-    /// `[rep][config][response]`
-    pub moments: Vec<Moments>,
-    /// Histogram range per `[config][response]` (shared by all replicates).
-    pub ranges: Vec<(f64, f64)>,
-    /// `[rep][config][response][BINS + 2]`: under, bins, over.
-    pub counts: Vec<u64>,
-    /// Infeasible (no real forward-kinematics solution) samples per `[rep][config]`.
-    pub infeasible: Vec<u64>,
-}
-
-impl StatsTable {
-    pub fn new(
-        configs: usize,
-        replicates: usize,
-        responses: Vec<Response>,
-        ranges: Vec<(f64, f64)>,
-    ) -> Self {
-        let r = responses.len();
-        StatsTable {
-            configs,
-            replicates,
-            moments: vec![Moments::default(); replicates * configs * r],
-            counts: vec![0; replicates * configs * r * (BINS + 2)],
-            infeasible: vec![0; replicates * configs],
-            ranges,
-            responses,
-        }
-    }
-
-    #[inline]
-    pub fn slot(&self, rep: usize, config: usize, response: usize) -> usize {
-        (rep * self.configs + config) * self.responses.len() + response
-    }
-
-    pub fn response_index(&self, response: Response) -> Option<usize> {
-        self.responses.iter().position(|r| *r == response)
-    }
-
-    /// Histogram of one replicate.
-    pub fn histogram_rep(&self, rep: usize, config: usize, response: usize) -> Histogram {
-        let s = self.slot(rep, config, response);
-        let c = &self.counts[s * (BINS + 2)..(s + 1) * (BINS + 2)];
-        let m = &self.moments[s];
-        let (lo, hi) = self.ranges[config * self.responses.len() + response];
-        Histogram {
-            lo,
-            hi,
-            bins: c[1..=BINS].to_vec(),
-            under: c[0],
-            over: c[BINS + 1],
-            min: m.min,
-            max: m.max,
-        }
-    }
-
-    /// Histogram of a configuration, all replicates added.
-    pub fn histogram(&self, config: usize, response: usize) -> Histogram {
-        let mut h = self.histogram_rep(0, config, response);
-        for rep in 1..self.replicates {
-            h.add(&self.histogram_rep(rep, config, response));
-        }
-        h
-    }
-
-    /// Moments of a configuration, replicates merged in order.
-    pub fn moments_pooled(&self, config: usize, response: usize) -> Moments {
-        let mut m = Moments::default();
-        for rep in 0..self.replicates {
-            m.merge(&self.moments[self.slot(rep, config, response)]);
-        }
-        m
-    }
-
-    /// Summary of a configuration over all replicates.
-    pub fn summary(&self, config: usize, response: usize) -> Summary {
-        Summary::of(
-            &self.moments_pooled(config, response),
-            &self.histogram(config, response),
-        )
-    }
-
-    /// Value of `statistic` for one replicate of a configuration (only the
-    /// percentile needs the histogram).
-    pub fn value_rep(
-        &self,
-        rep: usize,
-        config: usize,
-        response: usize,
-        statistic: Statistic,
-    ) -> f64 {
-        let m = &self.moments[self.slot(rep, config, response)];
-        if m.n == 0 {
-            return f64::NAN;
-        }
-        match statistic {
-            Statistic::Std => m.std(),
-            Statistic::Mean => m.mean,
-            Statistic::Rms => m.rms(),
-            Statistic::P95 => self.histogram_rep(rep, config, response).abs_quantile(0.95),
-        }
-    }
-
-    /// Value of `statistic` per configuration and replicate: the observations
-    /// of the factorial analysis, `y[config][rep]`.
-    pub fn observations(&self, response: usize, statistic: Statistic) -> Vec<Vec<f64>> {
-        (0..self.configs)
-            .map(|c| {
-                (0..self.replicates)
-                    .map(|r| self.value_rep(r, c, response, statistic))
-                    .collect()
-            })
-            .collect()
-    }
-
-    pub fn infeasible_total(&self) -> u64 {
-        self.infeasible.iter().sum()
-    }
-
-    pub fn infeasible_config(&self, config: usize) -> u64 {
-        (0..self.replicates)
-            .map(|r| self.infeasible[r * self.configs + config])
-            .sum()
-    }
-
-    /// Samples counted so far in one configuration (feasible ones).
-    pub fn samples_config(&self, config: usize) -> u64 {
-        self.moments_pooled(config, 0).n
     }
 }
 

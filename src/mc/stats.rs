@@ -284,25 +284,6 @@ impl<'a> Cdf<'a> {
     }
 }
 
-/// Moments of a chunk and the histogram slot of every value, in one pass.
-///
-/// Shifted sums over four interleaved lanes (value i goes to lane i mod 4):
-/// d = x − x₀ with x₀ the first value, S = Σd, Q = Σd², then
-/// mean = x₀ + S/n and m2 = Q − S²/n. The shift keeps the cancellation in
-/// m2 to about the ratio (mean − x₀)²/variance, i.e. a bit or two. The lanes
-/// are summed in a fixed order, so the AVX2 path (one lane per vector
-/// element) and the portable path give the same bits.
-pub fn chunk_pass(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { chunk_pass_avx2(xs, lo, inv_width, slots) };
-        }
-    }
-    chunk_pass_portable(xs, lo, inv_width, slots)
-}
-
 /// Lane sums → moments (shared by both paths).
 #[inline(always)]
 fn finish_lanes(
@@ -344,6 +325,17 @@ fn lane_step(
     mx[k] = if x > mx[k] { x } else { mx[k] };
 }
 
+/// Moments of a chunk and the histogram slot of every value, in one pass
+/// (the portable path; [`crate::mc::simd::Isa::chunk_pass`] picks this or
+/// [`chunk_pass_avx2`]).
+///
+/// Shifted sums over four interleaved lanes (value i goes to lane i mod 4):
+/// d = x − x₀ with x₀ the first value, S = Σd, Q = Σd², then
+/// mean = x₀ + S/n and m2 = Q − S²/n. The shift keeps the cancellation in
+/// m2 to about the ratio (mean − x₀)²/variance, i.e. a bit or two. The lanes
+/// are summed in a fixed order, so the AVX2 path (one lane per vector
+/// element) and the portable path give the same bits.
+#[inline(always)]
 pub fn chunk_pass_portable(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
     let Some(&x0) = xs.first() else {
         return Moments::default();
@@ -357,9 +349,11 @@ pub fn chunk_pass_portable(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32
     finish_lanes(xs.len(), x0, s, q, mn, mx)
 }
 
+/// [`chunk_pass_portable`] in AVX2 intrinsics, the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn chunk_pass_avx2(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+#[inline]
+pub(crate) fn chunk_pass_avx2(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
     use std::arch::x86_64::*;
     let Some(&x0) = xs.first() else {
         return Moments::default();
@@ -426,7 +420,17 @@ pub fn slot(x: f64, lo: f64, inv_width: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mc::simd::Isa;
     use rand::{RngExt, SeedableRng};
+
+    /// The chunk pass of the best instruction set of this CPU.
+    fn chunk_pass(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx2) = crate::mc::simd::Avx2::detect() {
+            return avx2.chunk_pass(xs, lo, inv_width, slots);
+        }
+        crate::mc::simd::Portable.chunk_pass(xs, lo, inv_width, slots)
+    }
 
     fn data(n: usize, seed: u64) -> Vec<f64> {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);

@@ -9,7 +9,8 @@ use std::sync::mpsc::{self, Sender};
 
 use crate::fsutil::write_atomic;
 use crate::mc::Snapshot;
-use crate::mc::engine::{self, RunHandle, RunOptions};
+use crate::analysis::table::analyze_table;
+use crate::mc::{Engine, EngineError, RunHandle};
 
 use super::app::Command;
 use super::digest::Digest;
@@ -18,7 +19,11 @@ use super::event::{Event, WriteOutcome};
 pub struct Runtime {
     tx: Sender<Event>,
     run: Option<RunHandle>,
-    options: RunOptions,
+    /// Worker threads of the engine (`None`: one per core).
+    threads: Option<usize>,
+    /// Started with the first run and kept: its threads and buffers serve
+    /// every run after it.
+    engine: Option<Arc<Engine>>,
 }
 
 /// Writes a file for `e` / `w`: refuses an existing file unless `overwrite`.
@@ -34,20 +39,16 @@ pub fn write_file(path: &Path, contents: &str, overwrite: bool) -> WriteOutcome 
 
 impl Runtime {
     pub fn new(tx: Sender<Event>) -> Runtime {
-        // a run at every edit: each hands its buffers on to the next
-        let options = RunOptions {
-            reuse_buffers: true,
-            ..Default::default()
-        };
-        Runtime::with_options(tx, options)
+        Runtime::with_threads(tx, None)
     }
 
-    /// With explicit engine options (tests limit the threads).
-    pub fn with_options(tx: Sender<Event>, options: RunOptions) -> Runtime {
+    /// With `threads` worker threads (tests limit them).
+    pub fn with_threads(tx: Sender<Event>, threads: Option<usize>) -> Runtime {
         Runtime {
             tx,
             run: None,
-            options,
+            threads,
+            engine: None,
         }
     }
 
@@ -55,7 +56,15 @@ impl Runtime {
         match command {
             Command::StartRun { generation, study } => {
                 self.cancel();
-                self.run = Some(self.spawn_run(generation, *study));
+                match self.spawn_run(generation, *study) {
+                    Ok(handle) => self.run = Some(handle),
+                    Err(e) => {
+                        let _ = self.tx.send(Event::RunFailed {
+                            generation,
+                            message: e.to_string(),
+                        });
+                    }
+                }
             }
             Command::CancelRun => {
                 if let Some(h) = &self.run {
@@ -73,7 +82,8 @@ impl Runtime {
                 let spawned = std::thread::Builder::new()
                     .name("tui-analysis".into())
                     .spawn(move || {
-                        let result = engine::analyze_table(&study, &table, statistic);
+                        let result = analyze_table(&study, &table, statistic)
+                            .map_err(|e| e.to_string());
                         let _ = tx.send(Event::Analysis {
                             generation,
                             round,
@@ -116,7 +126,15 @@ impl Runtime {
         }
     }
 
-    fn spawn_run(&self, generation: u64, study: crate::study::Study) -> RunHandle {
+    fn spawn_run(
+        &mut self,
+        generation: u64,
+        study: crate::study::Study,
+    ) -> Result<RunHandle, EngineError> {
+        let engine = match &self.engine {
+            Some(engine) => Arc::clone(engine),
+            None => Arc::clone(self.engine.insert(Arc::new(Engine::new(self.threads)?))),
+        };
         // Snapshots go to a digest worker that keeps only the newest one
         // when it falls behind, so a slow digest never delays the engine.
         let (snap_tx, snap_rx) = mpsc::channel::<Snapshot>();
@@ -140,16 +158,16 @@ impl Runtime {
                 }
             });
         let err_tx = self.tx.clone();
-        engine::spawn(
+        crate::mc::spawn(
+            engine,
             study,
-            self.options.clone(),
             move |s| {
                 let _ = snap_tx.send(s);
             },
-            move |message| {
+            move |e| {
                 let _ = err_tx.send(Event::RunFailed {
                     generation,
-                    message,
+                    message: e.to_string(),
                 });
             },
         )

@@ -1,16 +1,13 @@
 //! The plain scalar reference: the same model evaluated one sample at a
-//! time with the functions of `crate::kinematics` and Welford's update, no
-//! batching, no chunked moments. Kept for the tests that hold the kernel
-//! and the engine to it; not used by the tool itself.
+//! time with the functions of `deltatol::kinematics` and Welford's update,
+//! no batching, no chunked moments. The tests hold the engine to it.
 
-use crate::kinematics::{ARCSEC_PER_RAD, delta, tilt, wrist};
-use crate::mc::StatsTable;
-use crate::mc::engine::pilot_ranges;
-use crate::mc::kernel::CHUNK;
-use crate::mc::plan::{Plan, quantity};
-use crate::mc::sampling::{self, TARGET};
-use crate::mc::stats::{BINS, slot};
-use crate::study::Study;
+use deltatol::kinematics::{ARCSEC_PER_RAD, delta, tilt, wrist};
+use deltatol::mc::plan::{Plan, quantity};
+use deltatol::mc::sampling::{self, TARGET};
+use deltatol::mc::stats::{BINS, slot};
+use deltatol::mc::{CHUNK, Layout, StatsTable, pilot_ranges};
+use deltatol::study::Study;
 
 /// Runs the whole study sample by sample (slow; for tests).
 #[allow(clippy::needless_range_loop)] // indices mirror the formulas
@@ -18,6 +15,11 @@ pub fn run(study: &Study) -> StatsTable {
     let plan = Plan::new(study);
     let ranges = pilot_ranges(&plan);
     let r = plan.responses.len();
+    let layout = Layout {
+        replicates: plan.replicates as usize,
+        configs: plan.configs,
+        responses: r,
+    };
     let mut table = StatsTable::new(
         plan.configs,
         plan.replicates as usize,
@@ -78,7 +80,7 @@ pub fn run(study: &Study) -> StatsTable {
                         delta::forward(&robot, q_real)
                     });
                     let Some(actual) = actual else {
-                        table.infeasible[rep as usize * plan.configs + config] += 1;
+                        table.infeasible[layout.cell(rep as usize, config)] += 1;
                         continue;
                     };
                     let e = tilt::platform_errors(
@@ -104,10 +106,11 @@ pub fn run(study: &Study) -> StatsTable {
                     ];
                     for ri in 0..r {
                         let x = values[plan.responses[ri].index()];
-                        let s = table.slot(rep as usize, config, ri);
+                        let s = layout.slot(rep as usize, config, ri);
                         table.moments[s].push(x);
-                        let (lo, hi) = table.ranges[config * r + ri];
-                        table.counts[s * (BINS + 2) + slot(x, lo, BINS as f64 / (hi - lo))] += 1;
+                        let (lo, hi) = table.ranges[layout.range(config, ri)];
+                        let bin = slot(x, lo, BINS as f64 / (hi - lo));
+                        table.counts[layout.counts(s).start + bin] += 1;
                     }
                 }
             }

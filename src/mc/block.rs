@@ -1,0 +1,174 @@
+//! One block of trials: every (chunk, configuration) of a range of work
+//! units of one replicate, evaluated and accumulated in a fixed order.
+//!
+//! A block's moments are folded chunk by chunk in that order, and its
+//! histogram counts go to its thread's buffer. Nothing here depends on the
+//! thread that runs it.
+
+use std::ops::Range;
+
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::mc::kernel::{self, CHUNK, Count, Nominal, Scratch};
+use crate::mc::plan::Plan;
+use crate::mc::sampling::{self, TARGET};
+use crate::mc::schedule::{Block, chunks_per_position};
+use crate::mc::simd::{Isa, Kernel};
+use crate::mc::stats::Moments;
+use crate::mc::table::Layout;
+
+/// Visits every (chunk, configuration) of the work `units` (see
+/// [`Block`]) of replicate `rep`, trials `0..trials` per position,
+/// `configs` of the plan's, in a fixed order, handing the evaluated chunk to
+/// `sink(config, scratch, n, infeasible)`.
+#[inline(always)]
+pub(crate) fn visit(
+    plan: &Plan,
+    rep: u32,
+    units: Range<u64>,
+    trials: u32,
+    configs: Range<usize>,
+    scratch: &mut Scratch,
+    mut sink: impl FnMut(usize, &mut Scratch, usize, usize),
+) {
+    let target_of = |rng: &mut Xoshiro256PlusPlus| {
+        sampling::target(
+            rng,
+            plan.radius_mm,
+            plan.z_min_mm,
+            plan.z_max_mm,
+            plan.wrist_tilt_rad,
+        )
+    };
+    let crn = plan.common_random_numbers;
+    // Without common random numbers every configuration has its own target and
+    // streams; with them, one set serves all. Allocated per block, not per sample.
+    let own = if crn { 0..1 } else { configs.clone() };
+    let config_key = |k: usize| (!crn).then(|| plan.config_keys[k]);
+    let mut nominals: Vec<Option<Nominal>> = vec![None; own.len()];
+    let chunks = chunks_per_position(trials);
+    let mut unit = units.start;
+    while unit < units.end {
+        let pos = (unit / chunks) as u32;
+        let first = unit % chunks;
+        let last = (units.end - u64::from(pos) * chunks).min(chunks);
+        for (k, nominal) in own.clone().zip(nominals.iter_mut()) {
+            let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, config_key(k));
+            *nominal = Nominal::new(plan, target_of(&mut rng));
+        }
+        for chunk in first..last {
+            let start = chunk as u32 * CHUNK as u32;
+            let n = (trials - start).min(CHUNK as u32) as usize;
+            for config in configs.clone() {
+                let k = if crn { 0 } else { config };
+                if config == configs.start || !crn {
+                    let key = config_key(k);
+                    for (s, source) in plan.sources.iter().enumerate() {
+                        let mut rng = sampling::chunk_stream(
+                            plan.seed,
+                            rep,
+                            pos,
+                            chunk as u32,
+                            source.key,
+                            key,
+                        );
+                        sampling::fill_unit(
+                            source.distribution,
+                            &mut rng,
+                            &mut scratch.draws[s * CHUNK..s * CHUNK + n],
+                        );
+                    }
+                }
+                let infeasible = match &nominals[k - own.start] {
+                    Some(nominal) => kernel::evaluate(plan, config, nominal, scratch, n),
+                    None => {
+                        scratch.ok[..n].fill(false);
+                        n
+                    }
+                };
+                sink(config, scratch, n, infeasible);
+            }
+        }
+        unit = u64::from(pos) * chunks + last;
+    }
+}
+
+/// What a block yields besides its histogram counts.
+#[derive(Debug, PartialEq)]
+pub(crate) struct BlockResult {
+    pub rep: usize,
+    /// `[config][response]`, folded chunk by chunk.
+    pub moments: Vec<Moments>,
+    /// Infeasible trials per configuration.
+    pub infeasible: Vec<u64>,
+    /// Trials evaluated, feasible or not, all configurations.
+    pub samples: u64,
+}
+
+/// A block of trials, counting into `counts`, a thread's buffer laid out
+/// like the table's counts.
+pub(crate) struct RunBlock<'a, C> {
+    pub plan: &'a Plan,
+    pub block: &'a Block,
+    pub ranges: &'a [(f64, f64)],
+    pub counts: &'a mut [C],
+    pub scratch: &'a mut Scratch,
+}
+
+impl<C: Count> Kernel for RunBlock<'_, C> {
+    type Output = BlockResult;
+
+    #[inline(always)]
+    fn run<I: Isa>(self, isa: I) -> BlockResult {
+        let RunBlock {
+            plan,
+            block,
+            ranges,
+            counts,
+            scratch,
+        } = self;
+        let layout = Layout {
+            replicates: plan.replicates as usize,
+            configs: plan.configs,
+            responses: plan.responses.len(),
+        };
+        // this block's moments: one replicate's
+        let own = Layout {
+            replicates: 1,
+            ..layout
+        };
+        let rep = block.rep as usize;
+        let mut moments = vec![Moments::default(); own.slots()];
+        let mut infeasible = vec![0u64; plan.configs];
+        let mut samples = 0u64;
+        let rows: Vec<usize> = plan.responses.iter().map(|x| x.index()).collect();
+        visit(
+            plan,
+            block.rep,
+            block.units.clone(),
+            plan.samples,
+            0..plan.configs,
+            scratch,
+            |config, s, n, bad| {
+                infeasible[config] += bad as u64;
+                samples += n as u64;
+                kernel::accumulate_all(
+                    isa,
+                    s,
+                    &rows,
+                    n,
+                    bad,
+                    &mut moments[own.slots_of(0, config)],
+                    &mut counts[layout.counts_of(rep, config)],
+                    &ranges[layout.ranges_of(config)],
+                );
+            },
+        );
+        BlockResult {
+            rep,
+            moments,
+            infeasible,
+            samples,
+        }
+    }
+}
