@@ -22,7 +22,8 @@ use crate::mc::table::Layout;
 /// `configs` of the plan's, in a fixed order, handing the evaluated chunk to
 /// `sink(config, scratch, n, infeasible)`.
 #[inline(always)]
-pub(crate) fn visit(
+pub(crate) fn visit<I: Isa>(
+    isa: I,
     plan: &Plan,
     rep: u32,
     units: Range<u64>,
@@ -80,7 +81,7 @@ pub(crate) fn visit(
                     }
                 }
                 let infeasible = match &nominals[k - own.start] {
-                    Some(nominal) => kernel::evaluate(plan, config, nominal, scratch, n),
+                    Some(nominal) => isa.evaluate(plan, config, nominal, scratch, n),
                     None => {
                         scratch.ok[..n].fill(false);
                         n
@@ -143,6 +144,7 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
         let mut samples = 0u64;
         let rows: Vec<usize> = plan.responses.iter().map(|x| x.index()).collect();
         visit(
+            isa,
             plan,
             block.rep,
             block.units.clone(),

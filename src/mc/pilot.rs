@@ -124,7 +124,7 @@ impl Kernel for PilotPiece<'_> {
     type Output = Extremes;
 
     #[inline(always)]
-    fn run<I: Isa>(self, _isa: I) -> Extremes {
+    fn run<I: Isa>(self, isa: I) -> Extremes {
         let PilotPiece {
             plan,
             pos,
@@ -137,6 +137,7 @@ impl Kernel for PilotPiece<'_> {
         let chunks = chunks_per_position(trials);
         let mut penalty = [0.0; CHUNK];
         visit(
+            isa,
             plan,
             0,
             u64::from(pos) * chunks..u64::from(pos + 1) * chunks,

@@ -1,15 +1,19 @@
 //! The one SIMD dispatch of the Monte Carlo code.
 //!
-//! A [`Kernel`] (a block of trials, a piece of the pilot) is compiled twice:
-//! for the build's baseline and for AVX2, picked at run time once per call
-//! by [`dispatch`]. Everything it runs is `#[inline(always)]`, so the whole
-//! trial loop is compiled for the instruction set it runs on. There is no
-//! FMA, so both compilations round alike and give the same bits.
+//! [`dispatch`] looks at the CPU once per [`Kernel`] (a block of trials, a
+//! piece of the pilot) and runs it with an [`Isa`] value: the baseline's or
+//! AVX2's. The kernel's own loops are compiled for that instruction set,
+//! and through the value it calls the trial evaluation and the chunk
+//! statistics compiled for it too. There is no FMA, so every path rounds
+//! alike and gives the same bits.
 //!
-//! The instruction set is also a value, an [`Isa`], for the few places that
-//! are written in intrinsics: a value of [`Avx2`] exists only where the CPU
-//! has AVX2, which is what makes them safe to call.
+//! The trial evaluation stays a function of its own per instruction set:
+//! inlined into the block's loop it took 18 % more instructions (callgrind,
+//! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
+//! which is what makes its paths safe to call.
 
+use crate::mc::kernel::{self, Nominal, Scratch};
+use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
 
 /// Work compiled for each instruction set.
@@ -24,6 +28,16 @@ pub(crate) trait Isa: Copy {
     /// Moments of `xs` and the histogram slot of each (see
     /// [`crate::mc::stats::chunk_pass_portable`]: the same bits on every path).
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments;
+
+    /// [`kernel::evaluate`] compiled for this instruction set.
+    fn evaluate(
+        self,
+        plan: &Plan,
+        config: usize,
+        nominal: &Nominal,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize;
 }
 
 /// The build's baseline instruction set.
@@ -35,6 +49,42 @@ impl Isa for Portable {
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
         chunk_pass_portable(xs, lo, inv_width, slots)
     }
+
+    #[inline(always)]
+    fn evaluate(
+        self,
+        plan: &Plan,
+        config: usize,
+        nominal: &Nominal,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize {
+        evaluate_portable(plan, config, nominal, scratch, n)
+    }
+}
+
+#[inline(never)]
+fn evaluate_portable(
+    plan: &Plan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    kernel::evaluate(plan, config, nominal, scratch, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn evaluate_avx2(
+    plan: &Plan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    kernel::evaluate(plan, config, nominal, scratch, n)
 }
 
 /// Proof that the CPU has AVX2: made only by [`Avx2::detect`].
@@ -55,6 +105,19 @@ impl Isa for Avx2 {
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
         unsafe { crate::mc::stats::chunk_pass_avx2(xs, lo, inv_width, slots) }
+    }
+
+    #[inline(always)]
+    fn evaluate(
+        self,
+        plan: &Plan,
+        config: usize,
+        nominal: &Nominal,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize {
+        // SAFETY: an `Avx2` exists only if the CPU has AVX2.
+        unsafe { evaluate_avx2(plan, config, nominal, scratch, n) }
     }
 }
 
