@@ -1,12 +1,12 @@
 //! The Monte Carlo engine against the scalar reference, across thread
 //! counts, under cancellation, and for an exported configuration.
 
-mod support;
+#[path = "support/reference.rs"]
+mod reference;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use deltatol::mc::{self, CountWidth, Engine, RunState, Snapshot, StatsTable};
-use support::reference;
 use deltatol::study::{Check, Distribution, Factor, Param, Response, Statistic, Study, Tolerance};
 
 fn factor(name: &str, param: Param, low: f64, high: f64, distribution: Distribution) -> Factor {

@@ -174,3 +174,59 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mc::simd::Portable;
+    use crate::study::{Distribution, Param, Study, Tolerance};
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let mut study = Study::default();
+        study.tolerances = vec![
+            Tolerance {
+                param: Param::LinkLength(None),
+                half_width: 0.05,
+                distribution: Distribution::Normal,
+            },
+            Tolerance {
+                param: Param::RailAngle(1),
+                half_width: 0.01,
+                distribution: Distribution::Uniform,
+            },
+        ];
+        study.encoders.slider_mm = 0.005;
+        study.encoders.wrist_deg = 5.0 / 3600.0;
+        study.monte_carlo.samples = 300; // a partial last chunk
+        let plan = Plan::new(&study);
+        let layout = Layout {
+            replicates: plan.replicates as usize,
+            configs: plan.configs,
+            responses: plan.responses.len(),
+        };
+        let ranges = crate::mc::pilot_ranges(&plan);
+        let block = Block { rep: 0, units: 1..5 };
+        // the instruction set `dispatch` picks, or the baseline
+        let run = |dispatched: bool| {
+            let mut counts = vec![0u32; layout.counts_len()];
+            let mut scratch = Scratch::new(&plan);
+            let kernel = RunBlock {
+                plan: &plan,
+                block: &block,
+                ranges: &ranges,
+                counts: &mut counts,
+                scratch: &mut scratch,
+            };
+            let result = if dispatched {
+                crate::mc::simd::dispatch(kernel)
+            } else {
+                kernel.run(Portable)
+            };
+            (result, counts)
+        };
+        let portable = run(false);
+        assert!(portable.0.samples > 0 && portable.1.iter().any(|&c| c > 0));
+        assert_eq!(run(true), portable);
+    }
+}
