@@ -33,9 +33,7 @@ pub fn analyze_table(
     if study.factors.is_empty() {
         return Ok(Vec::new());
     }
-    collect(
-        (0..table.responses.len()).map(|ri| analyze_response(study, table, ri, statistic)),
-    )
+    collect((0..table.responses.len()).map(|ri| analyze_response(study, table, ri, statistic)))
 }
 
 /// [`analyze_table`] with the responses shared by the threads of the

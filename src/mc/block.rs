@@ -17,16 +17,15 @@ use crate::mc::simd::{Isa, Kernel};
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 
-/// Visits every (chunk, configuration) of the work `units` (see
-/// [`Block`]) of replicate `rep`, trials `0..trials` per position,
+/// Visits every (chunk, configuration) of `block`, trials `0..trials` per
+/// position,
 /// `configs` of the plan's, in a fixed order, handing the evaluated chunk to
 /// `sink(config, scratch, n, infeasible)`.
 #[inline(always)]
 pub(crate) fn visit<I: Isa>(
     isa: I,
     plan: &Plan,
-    rep: u32,
-    units: Range<u64>,
+    block: &Block,
     trials: u32,
     configs: Range<usize>,
     scratch: &mut Scratch,
@@ -47,6 +46,7 @@ pub(crate) fn visit<I: Isa>(
     let own = if crn { 0..1 } else { configs.clone() };
     let config_key = |k: usize| (!crn).then(|| plan.config_keys[k]);
     let mut nominals: Vec<Option<Nominal>> = vec![None; own.len()];
+    let (rep, units) = (block.rep, &block.units);
     let chunks = chunks_per_position(trials);
     let mut unit = units.start;
     while unit < units.end {
@@ -146,8 +146,7 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
         visit(
             isa,
             plan,
-            block.rep,
-            block.units.clone(),
+            block,
             plan.samples,
             0..plan.configs,
             scratch,
@@ -183,19 +182,21 @@ mod tests {
 
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        let mut study = Study::default();
-        study.tolerances = vec![
-            Tolerance {
-                param: Param::LinkLength(None),
-                half_width: 0.05,
-                distribution: Distribution::Normal,
-            },
-            Tolerance {
-                param: Param::RailAngle(1),
-                half_width: 0.01,
-                distribution: Distribution::Uniform,
-            },
-        ];
+        let mut study = Study {
+            tolerances: vec![
+                Tolerance {
+                    param: Param::LinkLength(None),
+                    half_width: 0.05,
+                    distribution: Distribution::Normal,
+                },
+                Tolerance {
+                    param: Param::RailAngle(1),
+                    half_width: 0.01,
+                    distribution: Distribution::Uniform,
+                },
+            ],
+            ..Study::default()
+        };
         study.encoders.slider_mm = 0.005;
         study.encoders.wrist_deg = 5.0 / 3600.0;
         study.monte_carlo.samples = 300; // a partial last chunk
@@ -206,7 +207,10 @@ mod tests {
             responses: plan.responses.len(),
         };
         let ranges = crate::mc::pilot_ranges(&plan);
-        let block = Block { rep: 0, units: 1..5 };
+        let block = Block {
+            rep: 0,
+            units: 1..5,
+        };
         // the instruction set `dispatch` picks, or the baseline
         let run = |dispatched: bool| {
             let mut counts = vec![0u32; layout.counts_len()];

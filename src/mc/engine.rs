@@ -248,7 +248,10 @@ impl Run<'_> {
         for res in results {
             for config in 0..layout.configs {
                 let slots = layout.slots_of(res.rep, config);
-                for (p, m) in pending[slots].iter_mut().zip(&res.moments[own.slots_of(0, config)]) {
+                for (p, m) in pending[slots]
+                    .iter_mut()
+                    .zip(&res.moments[own.slots_of(0, config)])
+                {
                     p.merge(m);
                 }
                 table.infeasible[layout.cell(res.rep, config)] += res.infeasible[config];

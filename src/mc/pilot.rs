@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::mc::block::visit;
 use crate::mc::kernel::{CHUNK, Scratch};
 use crate::mc::plan::Plan;
-use crate::mc::schedule::chunks_per_position;
+use crate::mc::schedule::{Block, chunks_per_position};
 use crate::mc::simd::{self, Isa, Kernel};
 
 /// Positions of the pilot (replicate 0).
@@ -85,14 +85,9 @@ pub(crate) fn pilot_ranges_parallel(
         .with_max_len(1)
         .map_init(
             || Scratch::new(plan),
-            |scratch, i| {
-                (!cancel.load(Ordering::Relaxed)).then(|| piece(plan, i, slices, scratch))
-            },
+            |scratch, i| (!cancel.load(Ordering::Relaxed)).then(|| piece(plan, i, slices, scratch)),
         )
-        .reduce(
-            || Some(Extremes::none(len)),
-            |a, b| Some(a?.absorb(&b?)),
-        )?;
+        .reduce(|| Some(Extremes::none(len)), |a, b| Some(a?.absorb(&b?)))?;
     Some(widen(&all))
 }
 
@@ -139,8 +134,10 @@ impl Kernel for PilotPiece<'_> {
         visit(
             isa,
             plan,
-            0,
-            u64::from(pos) * chunks..u64::from(pos + 1) * chunks,
+            &Block {
+                rep: 0,
+                units: u64::from(pos) * chunks..u64::from(pos + 1) * chunks,
+            },
             trials,
             configs,
             scratch,

@@ -65,7 +65,11 @@ pub(crate) struct Block {
 
 /// The blocks of every round, in fold order: replicate by replicate, each
 /// cut into up to 16 near-equal blocks (64 in the last round).
-pub(crate) fn round_blocks(rounds: &[Range<u32>], samples: u32, replicates: u32) -> Vec<Vec<Block>> {
+pub(crate) fn round_blocks(
+    rounds: &[Range<u32>],
+    samples: u32,
+    replicates: u32,
+) -> Vec<Vec<Block>> {
     let chunks = chunks_per_position(samples);
     rounds
         .iter()

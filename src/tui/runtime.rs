@@ -7,9 +7,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::mpsc::{self, Sender};
 
+use crate::analysis::table::analyze_table;
 use crate::fsutil::write_atomic;
 use crate::mc::Snapshot;
-use crate::analysis::table::analyze_table;
 use crate::mc::{Engine, EngineError, RunHandle};
 
 use super::app::Command;
@@ -82,8 +82,8 @@ impl Runtime {
                 let spawned = std::thread::Builder::new()
                     .name("tui-analysis".into())
                     .spawn(move || {
-                        let result = analyze_table(&study, &table, statistic)
-                            .map_err(|e| e.to_string());
+                        let result =
+                            analyze_table(&study, &table, statistic).map_err(|e| e.to_string());
                         let _ = tx.send(Event::Analysis {
                             generation,
                             round,
