@@ -2,12 +2,12 @@
 //!
 //! The pilot fixes the histogram ranges. Then each round is an indexed
 //! parallel map over its blocks (see [`crate::mc::schedule`]), collected
-//! in block order; the calling pool thread folds the blocks' moments in
-//! that order, adds the threads' histogram counts, analyses the table and
-//! publishes a [`Snapshot`]. The next round starts after the publish, so
-//! no buffer is shared between rounds. The cut and the fold order depend
-//! on the study alone, so the result is the same bits for any number of
-//! threads.
+//! in block order (in batches, to bound the memory held); the blocks'
+//! moments are folded in that order, the threads' histogram counts added,
+//! the table analysed and a [`Snapshot`] published. The next round starts
+//! after the publish, so no buffer is shared between rounds. The cut and
+//! the fold order depend on the study alone, so the result is the same
+//! bits for any number of threads.
 //!
 //! An [`Engine`] owns the pool and the spare histogram buffers: the
 //! explorer and `bench`, which run again and again, keep one and reuse the
@@ -148,6 +148,7 @@ impl Engine {
             rounds: rounds.len(),
             positions_done: rounds.iter().map(|r| r.end).collect(),
             layout,
+            batch: batch_len(layout, self.threads),
             start,
             threads: self.threads,
             table: Arc::new(table),
@@ -191,6 +192,8 @@ struct Run<'a> {
     /// Positions per replicate done after each round.
     positions_done: Vec<u32>,
     layout: Layout,
+    /// Blocks run at once (see [`BATCH_BYTES`]).
+    batch: usize,
     start: Instant,
     threads: usize,
     /// Shared with the snapshots; copied on write only while a subscriber
@@ -215,10 +218,16 @@ impl Run<'_> {
         };
         Arc::make_mut(&mut self.table).ranges.clone_from(&ranges);
         for (round, blocks) in blocks.iter().enumerate() {
-            let Some(results) = run_round(self.plan, blocks, &ranges, buffers, cancel) else {
-                return Ok(self.finish(RunState::Cancelled, publish));
-            };
-            self.merge(round, &results, buffers)?;
+            let mut pending = Pending::new(self.layout);
+            for batch in blocks.chunks(self.batch) {
+                let Some(results) = run_batch(self.plan, batch, &ranges, buffers, cancel) else {
+                    return Ok(self.finish(RunState::Cancelled, publish));
+                };
+                for res in &results {
+                    pending.fold(res);
+                }
+            }
+            self.merge(round, pending, buffers)?;
             if let Some(s) = &self.last {
                 publish(s);
             }
@@ -226,41 +235,26 @@ impl Run<'_> {
         Ok(self.finish(RunState::Done, publish))
     }
 
-    /// Merges round `round` into the table: its blocks' moments folded in
-    /// block order, then added to the table's; the threads' counts added.
-    /// Then the analysis and the snapshot.
+    /// Merges round `round`, folded into `pending`, into the table: the
+    /// moments merged into the table's, the threads' counts added. Then the
+    /// analysis and the snapshot.
     fn merge(
         &mut self,
         round: usize,
-        results: &[BlockResult],
+        pending: Pending,
         buffers: &Buffers,
     ) -> Result<(), EngineError> {
-        let layout = self.layout;
-        let own = Layout {
-            replicates: 1,
-            ..layout
-        };
         // The last snapshot is published already: dropping it here leaves the
         // table unshared unless a subscriber kept a copy.
         self.last = None;
         let table = Arc::make_mut(&mut self.table);
-        let mut pending = vec![Moments::default(); layout.slots()];
-        for res in results {
-            for config in 0..layout.configs {
-                let slots = layout.slots_of(res.rep, config);
-                for (p, m) in pending[slots]
-                    .iter_mut()
-                    .zip(&res.moments[own.slots_of(0, config)])
-                {
-                    p.merge(m);
-                }
-                table.infeasible[layout.cell(res.rep, config)] += res.infeasible[config];
-            }
-            self.samples_done += res.samples;
-        }
-        for (m, p) in table.moments.iter_mut().zip(&pending) {
+        for (m, p) in table.moments.iter_mut().zip(&pending.moments) {
             m.merge(p);
         }
+        for (a, p) in table.infeasible.iter_mut().zip(&pending.infeasible) {
+            *a += p;
+        }
+        self.samples_done += pending.samples;
         buffers.drain(&mut table.counts);
         let state = if round + 1 == self.rounds {
             RunState::Done
@@ -318,10 +312,63 @@ impl Run<'_> {
     }
 }
 
-/// Runs the blocks of one round on the current pool, each counting into
-/// its thread's buffer; their results in block order. `None` if `cancel`
-/// was set before some block started (the blocks in progress finish).
-fn run_round(
+/// A round's blocks folded so far, in block order.
+struct Pending {
+    layout: Layout,
+    moments: Vec<Moments>,
+    infeasible: Vec<u64>,
+    samples: u64,
+}
+
+impl Pending {
+    fn new(layout: Layout) -> Pending {
+        Pending {
+            layout,
+            moments: vec![Moments::default(); layout.slots()],
+            infeasible: vec![0; layout.replicates * layout.configs],
+            samples: 0,
+        }
+    }
+
+    /// Folds the next block in: a Chan merge per slot, so the order is part
+    /// of the bits.
+    fn fold(&mut self, res: &BlockResult) {
+        let layout = self.layout;
+        let own = Layout {
+            replicates: 1,
+            ..layout
+        };
+        for config in 0..layout.configs {
+            let slots = layout.slots_of(res.rep, config);
+            for (p, m) in self.moments[slots]
+                .iter_mut()
+                .zip(&res.moments[own.slots_of(0, config)])
+            {
+                p.merge(m);
+            }
+            self.infeasible[layout.cell(res.rep, config)] += res.infeasible[config];
+        }
+        self.samples += res.samples;
+    }
+}
+
+/// Block results held at once, at most (a round's blocks are run in batches
+/// of about this many bytes of results, so a round of many blocks of a big
+/// design does not hold them all).
+const BATCH_BYTES: usize = 1 << 20;
+
+/// Blocks per batch for `layout` on `threads` threads: at least four per
+/// thread.
+fn batch_len(layout: Layout, threads: usize) -> usize {
+    let bytes = layout.configs
+        * (layout.responses * std::mem::size_of::<Moments>() + std::mem::size_of::<u64>());
+    (BATCH_BYTES / bytes.max(1)).max(4 * threads)
+}
+
+/// Runs `blocks` on the current pool, each counting into its thread's
+/// buffer; their results in block order. `None` if `cancel` was set before
+/// some block started (the blocks in progress finish).
+fn run_batch(
     plan: &Plan,
     blocks: &[Block],
     ranges: &[(f64, f64)],

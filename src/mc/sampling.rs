@@ -6,14 +6,15 @@
 //! (seed, replicate, position, TARGET) for the target position. Keying by
 //! chunk lets any chunk be drawn on its own, so work can be cut finer than
 //! a position and a run can later be extended by more trials without
-//! changing the ones it has. Without common random numbers the key also
-//! holds the configuration's own key ([`crate::mc::plan::Plan::config_keys`]:
-//! a hash of its sources and half-widths, not of its index), so a
-//! configuration draws the same numbers in a factorial run and exported on
-//! its own. Source keys are derived
-//! from the parameter name, so a source draws the same numbers whatever
-//! else the study contains: the exported single configuration sees exactly
-//! the draws it saw in the factorial run.
+//! changing the ones it has.
+//!
+//! Without common random numbers the key also holds the configuration's own
+//! key ([`crate::mc::plan::Plan::config_keys`]: a hash of its sources and
+//! half-widths, not of its index), so a configuration draws the same numbers
+//! in a factorial run and exported on its own. Source keys are derived from
+//! the parameter name, so a source draws the same numbers whatever else the
+//! study contains: the exported single configuration sees exactly the draws
+//! it saw in the factorial run.
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution as _, StandardNormal};

@@ -336,7 +336,12 @@ fn lane_step(
 /// are summed in a fixed order, so the AVX2 path (one lane per vector
 /// element) and the portable path give the same bits.
 #[inline(always)]
-pub(crate) fn chunk_pass_portable(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
+pub(crate) fn chunk_pass_portable(
+    xs: &[f64],
+    lo: f64,
+    inv_width: f64,
+    slots: &mut [i32],
+) -> Moments {
     let Some(&x0) = xs.first() else {
         return Moments::default();
     };
