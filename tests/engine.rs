@@ -413,3 +413,31 @@ fn a_cancelled_run_leaves_nothing_behind_for_the_next() {
         }
     }
 }
+
+#[test]
+fn a_panic_in_a_spawned_run_is_reported_and_the_engine_runs_on() {
+    let mut study = studies()[0].clone();
+    study.monte_carlo.positions = 3000;
+    study.monte_carlo.samples = 100;
+    let shared = std::sync::Arc::new(engine(2));
+    let (tx, rx) = std::sync::mpsc::channel();
+    let handle = mc::spawn(
+        std::sync::Arc::clone(&shared),
+        study.clone(),
+        |_| panic!("subscriber failed"),
+        move |e| {
+            let _ = tx.send(e.to_string());
+        },
+    )
+    .unwrap();
+    let message = rx
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("the run hung after its subscriber panicked");
+    assert!(message.contains("subscriber failed"), "{message}");
+    handle.join();
+    // the pool survives: the next run on it completes
+    let cancel = AtomicBool::new(false);
+    let again = shared.run(&study, &cancel, &mut |_| {}).unwrap();
+    assert_eq!(again.state, RunState::Done);
+    assert_eq!(*again.table, *run(&study, 2).table);
+}
