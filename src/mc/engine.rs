@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use crate::analysis::table::{TableAnalysisError, analyze_table_parallel};
 use crate::mc::block::{BlockResult, RunBlock};
-use crate::mc::counts::{Buffers, CountWidth, lock};
+use crate::mc::counts::{Buffers, CountWidth, PerThread, lock};
 use crate::mc::kernel::{Count, Scratch};
 use crate::mc::pilot::{default_ranges, pilot_ranges_parallel};
 use crate::mc::plan::Plan;
@@ -399,7 +399,7 @@ fn run_block<C: Count>(
     plan: &Plan,
     block: &Block,
     ranges: &[(f64, f64)],
-    buffers: &[Mutex<crate::mc::counts::Counts<C>>],
+    buffers: &PerThread<C>,
     scratch: &mut Scratch,
 ) -> BlockResult {
     // one buffer per pool thread: never contended
