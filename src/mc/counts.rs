@@ -1,9 +1,9 @@
 //! The workers' histogram buffers.
 //!
 //! Histogram counts are integers, so they need no ordered fold: every pool
-//! thread counts into its own buffer (locked once per block, never per
-//! sample), and after a round the buffers are added to the table, in any
-//! order.
+//! thread counts into its own buffer of the round's set (locked once per
+//! block, never per sample), and after a round that set is added to the
+//! table, in any order.
 //!
 //! A drained buffer is marked stale, not zeroed: its own thread zeroes it
 //! before it counts again, in its own cache (reading and zeroing another

@@ -2,12 +2,15 @@
 //!
 //! The pilot fixes the histogram ranges. Then each round is an indexed
 //! parallel map over its blocks (see [`crate::mc::schedule`]), collected
-//! in block order (in batches, to bound the memory held); the blocks'
-//! moments are folded in that order, the threads' histogram counts added,
-//! the table analysed and a [`Snapshot`] published. The next round starts
-//! after the publish, so no buffer is shared between rounds. The cut and
-//! the fold order depend on the study alone, so the result is the same
-//! bits for any number of threads.
+//! in block order (in batches, to bound the memory held) and folded in that
+//! order. The cut and the fold order depend on the study alone, so the
+//! result is the same bits for any number of threads.
+//!
+//! A folded round k is merged into the table (its threads' histogram
+//! counts added), analysed and published while round k + 1 runs, beside it
+//! in a `rayon::join`; round k + 2 starts after the join. The two rounds in
+//! flight count into two sets of buffers, so round k's are drained while
+//! round k + 1 counts into the others, and reused only by round k + 2.
 //!
 //! An [`Engine`] owns the pool and the spare histogram buffers: the
 //! explorer and `bench`, which run again and again, keep one and reuse the
@@ -55,16 +58,16 @@ pub enum EngineError {
     Panicked(String),
 }
 
-/// Buffers bigger than this, all threads together, are not kept for the
-/// next run (2^12 configurations with nine responses take 38 MB per thread
-/// in u32).
-const SPARE_BYTES: usize = 16 << 20;
+/// Buffers bigger than this, both sets of all threads together, are not
+/// kept for the next run (2^12 configurations with nine responses take
+/// 38 MB per thread and set in u32).
+const SPARE_BYTES: usize = 32 << 20;
 
 /// A pool of worker threads and the histogram buffers of its last run.
 pub struct Engine {
     pool: rayon::ThreadPool,
     threads: usize,
-    spare: Mutex<Option<Buffers>>,
+    spare: Mutex<Option<[Buffers; 2]>>,
     count_width: Option<CountWidth>,
 }
 
@@ -165,19 +168,19 @@ impl Engine {
 
     /// Zeroed (or stale) buffers for this run: the spare ones if they have
     /// its shape.
-    fn buffers(&self, width: CountWidth, len: usize) -> Buffers {
+    fn buffers(&self, width: CountWidth, len: usize) -> [Buffers; 2] {
         let mut spare = lock(&self.spare);
         match spare.take() {
-            Some(b) if b.shape() == (width, self.threads, len) => b,
-            _ => Buffers::new(width, self.threads, len),
+            Some(b) if b[0].shape() == (width, self.threads, len) => b,
+            _ => [(); 2].map(|()| Buffers::new(width, self.threads, len)),
         }
     }
 
     /// Keeps a run's buffers for the next run, stale (a cancelled run leaves
     /// counts in them), unless they are big: then the memory goes back.
-    fn keep(&self, buffers: Buffers) {
-        if buffers.bytes() <= SPARE_BYTES {
-            buffers.mark_stale();
+    fn keep(&self, buffers: [Buffers; 2]) {
+        if 2 * buffers[0].bytes() <= SPARE_BYTES {
+            buffers.iter().for_each(Buffers::mark_stale);
             *lock(&self.spare) = Some(buffers);
         }
     }
@@ -209,7 +212,7 @@ impl Run<'_> {
     fn go(
         mut self,
         blocks: &[Vec<Block>],
-        buffers: &Buffers,
+        buffers: &[Buffers; 2],
         cancel: &AtomicBool,
         publish: &mut (dyn FnMut(&Snapshot) + Send),
     ) -> Result<Snapshot, EngineError> {
@@ -217,22 +220,44 @@ impl Run<'_> {
             return Ok(self.finish(RunState::Cancelled, publish));
         };
         Arc::make_mut(&mut self.table).ranges.clone_from(&ranges);
+        // Round k is merged and published beside round k + 1, which counts
+        // into the other buffers; round k + 2 starts after the join.
+        let (plan, layout, batch) = (self.plan, self.layout, self.batch);
+        let mut folded: Option<(usize, Pending)> = None;
         for (round, blocks) in blocks.iter().enumerate() {
-            let mut pending = Pending::new(self.layout);
-            for batch in blocks.chunks(self.batch) {
-                let Some(results) = run_batch(self.plan, batch, &ranges, buffers, cancel) else {
-                    return Ok(self.finish(RunState::Cancelled, publish));
-                };
-                for res in &results {
-                    pending.fold(res);
-                }
-            }
-            self.merge(round, pending, buffers)?;
-            if let Some(s) = &self.last {
-                publish(s);
+            let counting = &buffers[round % 2];
+            let (merged, pending) = rayon::join(
+                || match folded.take() {
+                    Some((k, p)) => self.merge_and_publish(k, p, &buffers[k % 2], publish),
+                    None => Ok(()),
+                },
+                || run_round(plan, layout, batch, blocks, &ranges, counting, cancel),
+            );
+            merged?;
+            match pending {
+                Some(p) => folded = Some((round, p)),
+                None => return Ok(self.finish(RunState::Cancelled, publish)),
             }
         }
+        if let Some((k, p)) = folded {
+            self.merge_and_publish(k, p, &buffers[k % 2], publish)?;
+        }
         Ok(self.finish(RunState::Done, publish))
+    }
+
+    /// [`Run::merge`], then the publish.
+    fn merge_and_publish(
+        &mut self,
+        round: usize,
+        pending: Pending,
+        buffers: &Buffers,
+        publish: &mut (dyn FnMut(&Snapshot) + Send),
+    ) -> Result<(), EngineError> {
+        self.merge(round, pending, buffers)?;
+        if let Some(s) = &self.last {
+            publish(s);
+        }
+        Ok(())
     }
 
     /// Merges round `round`, folded into `pending`, into the table: the
@@ -363,6 +388,26 @@ fn batch_len(layout: Layout, threads: usize) -> usize {
     let bytes = layout.configs
         * (layout.responses * std::mem::size_of::<Moments>() + std::mem::size_of::<u64>());
     (BATCH_BYTES / bytes.max(1)).max(4 * threads)
+}
+
+/// Runs the blocks of a round in batches, folded in block order; `None` if
+/// cancelled.
+fn run_round(
+    plan: &Plan,
+    layout: Layout,
+    batch: usize,
+    blocks: &[Block],
+    ranges: &[(f64, f64)],
+    buffers: &Buffers,
+    cancel: &AtomicBool,
+) -> Option<Pending> {
+    let mut pending = Pending::new(layout);
+    for batch in blocks.chunks(batch) {
+        for res in &run_batch(plan, batch, ranges, buffers, cancel)? {
+            pending.fold(res);
+        }
+    }
+    Some(pending)
 }
 
 /// Runs `blocks` on the current pool, each counting into its thread's
