@@ -168,16 +168,17 @@ fn run(
         bar.set_message(study.name.clone());
         bar
     });
-    let options = mc::RunOptions {
-        threads,
-        ..Default::default()
-    };
-    let snapshot = mc::run(&study, &options, signals.flag(), &mut |s| {
-        if let Some(bar) = &progress {
-            bar.set_position(s.samples_done);
-        }
-    })
-    .map_err(Error::internal)?;
+    // The engine, its threads and buffers go with the run: nothing is kept
+    // while the reports are made.
+    let snapshot = mc::Engine::new(threads)
+        .and_then(|engine| {
+            engine.run(&study, signals.flag(), &mut |s| {
+                if let Some(bar) = &progress {
+                    bar.set_position(s.samples_done);
+                }
+            })
+        })
+        .map_err(|e| Error::internal(e.to_string()))?;
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
