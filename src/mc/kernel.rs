@@ -396,7 +396,36 @@ fn trials<const ANGLES: bool>(
             wp[t] = (b - beta) * ARCSEC_PER_RAD;
         }
     }
-    infeasible
+    infeasible + refuse_non_finite(scratch, n, if plan.wrist { 9 } else { 7 })
+}
+
+/// Marks infeasible (counted, never averaged) every trial counted as
+/// feasible whose response values are not all finite, as a geometry far
+/// outside the model's range can produce; returns how many. One sum over
+/// the chunk finds whether there is any: the responses are bounded (µm and
+/// arcsec), so a finite sum means every value is finite.
+fn refuse_non_finite(scratch: &mut Scratch, n: usize, rows: usize) -> usize {
+    let out = &scratch.out;
+    let ok = &scratch.ok[..n];
+    let mut sum = 0.0;
+    for r in 0..rows {
+        let values = &out[r * CHUNK..r * CHUNK + n];
+        for (v, good) in values.iter().zip(ok) {
+            sum += if *good { *v } else { 0.0 };
+        }
+    }
+    if sum.is_finite() {
+        return 0;
+    }
+    let mut refused = 0;
+    for t in 0..n {
+        let finite = (0..rows).all(|r| scratch.out[r * CHUNK + t].is_finite());
+        if scratch.ok[t] && !finite {
+            scratch.ok[t] = false;
+            refused += 1;
+        }
+    }
+    refused
 }
 
 /// Adds the chunk's feasible values of every response to `moments[r]` and
@@ -500,5 +529,33 @@ mod tests {
         assert!((one_minus_nz_exact(u) - (1.0 - pz / n)).abs() < 1e-15);
         // far outside, the series would be wrong: the kernel must not use it
         assert!((atan_series(0.3) - 0.3f64.atan()).abs() > 1e-7);
+    }
+
+    #[test]
+    fn a_non_finite_response_makes_its_trial_infeasible() {
+        let study = crate::preset::load("thesis").unwrap();
+        let plan = Plan::new(&study);
+        let mut scratch = Scratch::new(&plan);
+        let n = 10;
+        for r in 0..7 {
+            scratch.out[r * CHUNK..r * CHUNK + n].fill(1.5);
+        }
+        scratch.ok[..n].fill(true);
+        // all finite: nothing to refuse
+        assert_eq!(refuse_non_finite(&mut scratch, n, 7), 0);
+        // a NaN in trial 3 (shift) and an infinity in trial 5 (ex), and a NaN
+        // in trial 7, already infeasible
+        scratch.out[6 * CHUNK + 3] = f64::NAN;
+        scratch.out[5] = f64::INFINITY;
+        scratch.out[2 * CHUNK + 7] = f64::NAN;
+        scratch.ok[7] = false;
+        assert_eq!(refuse_non_finite(&mut scratch, n, 7), 2);
+        let ok: Vec<bool> = scratch.ok[..n].to_vec();
+        assert_eq!(
+            ok,
+            [
+                true, true, true, false, true, false, true, false, true, true
+            ]
+        );
     }
 }

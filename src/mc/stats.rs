@@ -7,6 +7,13 @@
 /// still bounded by the exact `min`/`max`.
 pub const BINS: usize = 256;
 
+/// `x` clamped at 0 from below, rounding noise aside; unlike `f64::max`, a
+/// NaN stays NaN, so a statistic never turns an invalid value into 0.
+#[inline(always)]
+fn non_negative(x: f64) -> f64 {
+    if x < 0.0 { 0.0 } else { x }
+}
+
 /// Count, mean, second central moment, min and max of a stream.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Moments {
@@ -69,7 +76,7 @@ impl Moments {
         if self.n < 2 {
             0.0
         } else {
-            (self.m2 / (self.n - 1) as f64).max(0.0).sqrt()
+            non_negative(self.m2 / (self.n - 1) as f64).sqrt()
         }
     }
 
@@ -78,9 +85,7 @@ impl Moments {
         if self.n == 0 {
             0.0
         } else {
-            (self.mean * self.mean + self.m2 / self.n as f64)
-                .max(0.0)
-                .sqrt()
+            non_negative(self.mean * self.mean + self.m2 / self.n as f64).sqrt()
         }
     }
 }
@@ -302,7 +307,7 @@ fn finish_lanes(
     Moments {
         n: n as u64,
         mean: x0 + sum / nf,
-        m2: (sq - sum * sum / nf).max(0.0),
+        m2: non_negative(sq - sum * sum / nf),
         min: min(min(mn[0], mn[1]), min(mn[2], mn[3])),
         max: max(max(mx[0], mx[1]), max(mx[2], mx[3])),
     }
@@ -427,6 +432,28 @@ mod tests {
     use super::*;
     use crate::mc::simd::Isa;
     use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn a_statistic_never_turns_nan_into_zero() {
+        let m = Moments {
+            n: 16,
+            mean: f64::NAN,
+            m2: f64::NAN,
+            min: 277.0,
+            max: 428.0,
+        };
+        assert!(m.std().is_nan() && m.rms().is_nan());
+        // rounding noise below zero is still clamped
+        let m = Moments {
+            n: 4,
+            mean: 1.0,
+            m2: -1e-18,
+            min: 1.0,
+            max: 1.0,
+        };
+        assert_eq!(m.std(), 0.0);
+        assert!(non_negative(f64::NAN).is_nan());
+    }
 
     /// The chunk pass of the best instruction set of this CPU.
     fn chunk_pass(xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments {
