@@ -98,7 +98,7 @@ settings_table! {
             Def::optional("check");
         /// A regular fraction of the 2^k design (absent: the full design).
         Design(design::DesignKey) => design: Option<design::DesignSettings> = None,
-            Def::optional("design");
+            Def::optional("design").section("Design: a fraction (empty: full 2^k)", 6);
     }
 }
 

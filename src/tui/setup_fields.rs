@@ -104,6 +104,8 @@ pub fn rows(study: &Study) -> Vec<Row> {
             _ => {
                 if matches!(leaves.first(), Some(StudyKey::Encoders(_))) {
                     out.push(section(format!("{title} ({})", encoder_note(study))));
+                } else if matches!(leaves.first(), Some(StudyKey::Design(_))) {
+                    out.push(section(design_title(study)));
                 } else {
                     out.push(section(title));
                 }
@@ -119,6 +121,21 @@ pub fn rows(study: &Study) -> Vec<Row> {
         }
     }
     out
+}
+
+/// The design section's title: what the study runs now.
+fn design_title(study: &Study) -> String {
+    match study.design() {
+        Ok(d) if d.is_full() => format!(
+            "Design: full {} (set runs, resolution or generators for a fraction)",
+            d.fraction_name()
+        ),
+        Ok(d) => {
+            let gens: Vec<String> = d.generators().iter().map(|g| g.text(d.factors())).collect();
+            format!("Design: {}; {}", d.headline(), gens.join(", "))
+        }
+        Err(e) => format!("Design: {}", e.message),
+    }
 }
 
 fn factor_rows(study: &Study, title: &str, out: &mut Vec<Row>) {

@@ -320,7 +320,7 @@ impl<C: Choice> Value for C {
 }
 
 /// An optional value: `None` is a missing key.
-impl<T: Value> Value for Option<T> {
+impl<T: Value + Default> Value for Option<T> {
     fn kind() -> String {
         T::kind()
     }
@@ -347,11 +347,16 @@ impl<T: Value> Value for Option<T> {
     fn cells(&self) -> Vec<String> {
         self.as_ref().map(Value::cells).unwrap_or_default()
     }
+    /// An empty text unsets the value; a text typed into an unset one sets it.
     fn set_cell(&mut self, cell: usize, text: &str) -> Result<(), String> {
-        match self {
-            Some(v) => v.set_cell(cell, text),
-            None => Err("this setting is not set".to_owned()),
+        if text.trim().is_empty() && T::cells(&T::default()).len() <= 1 {
+            *self = None;
+            return Ok(());
         }
+        let mut value = self.clone().unwrap_or_default();
+        value.set_cell(cell, text)?;
+        *self = Some(value);
+        Ok(())
     }
     fn is_choice() -> bool {
         T::is_choice()
