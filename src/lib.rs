@@ -1,11 +1,24 @@
 //! `deltatol`: tolerance analysis of a linear delta robot carrying an
-//! agile-eye spherical wrist, by a 2^k factorial design over tolerance
-//! levels, a Monte Carlo simulation of the positioning error per
-//! configuration, and factorial effects and ANOVA on the results.
+//! agile-eye spherical wrist, by a factorial design over tolerance levels
+//! (the full 2^k or a regular fraction), a Monte Carlo simulation of the
+//! positioning error per configuration, and factorial effects and ANOVA on
+//! the results.
 //!
-//! Data flows one way: preset TOML → [`study::Study`] → [`mc::plan`] →
-//! [`mc::engine`] rounds → [`mc::Snapshot`] → [`analysis`] → [`report`] or
-//! the [`tui`]. The headless `run` and the TUI call the same functions.
+//! Data flows one way. [`preset`] reads TOML into a [`study::Study`], whose
+//! settings are each defined once ([`study::schema`]) and checked by the
+//! same rules for a file and for an edit in the explorer. The study's
+//! [`design`] gives the configurations; [`mc::plan`] compiles the study into
+//! random sources and per-configuration scales. An [`mc::Engine`] runs the
+//! pilot that fixes the histogram ranges, then rounds of blocks on its
+//! rayon pool, folds them in block order (so the bits do not depend on the
+//! thread count) and publishes an [`mc::Snapshot`] after each round, with
+//! the factorial [`analysis`] of the chosen statistic attached. [`report`]
+//! turns a snapshot into text, JSON and CSV; the [`tui`] draws the same
+//! snapshots live. `deltatol run` and the explorer call the same functions.
+//!
+//! [`calibration`] holds the firmware's delta calibration (probing, the
+//! least-squares fit, the rigid-motion removal), tested on its own; the
+//! Monte Carlo does not use it yet.
 
 pub mod analysis;
 pub mod bench;
