@@ -10,7 +10,9 @@ use deltatol::tui::app::{App, Pane};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
-use support::tui::{app_with_results, buffer_text, chars, key, study};
+use support::tui::{
+    app_with_results, app_with_snapshot, buffer_text, chars, key, snapshot, study, with_infeasible,
+};
 
 fn terminal(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
@@ -240,4 +242,83 @@ fn a_cut_column_title_ends_in_an_ellipsis() {
     let s = screen(&app, 80, 24);
     assert!(s.contains("<0.001*"), "{s}");
     assert!(s.contains("fact… "), "{s}");
+}
+
+/// Configuration `ab` (3) with 11 of 211 trials infeasible (5.2 %), `a`
+/// (1) with 1 of 201 (0.50 %).
+fn infeasible_app() -> App {
+    let s = study(4);
+    let snap = with_infeasible(snapshot(&s, 200, 2, 4), &[(3, 11), (1, 1)]);
+    let mut app = app_with_snapshot(s, snap);
+    app.view.focus = Pane::Configs;
+    app
+}
+
+#[test]
+fn infeasible_trials_are_shown_and_withhold_significance() {
+    let mut app = infeasible_app();
+    let s = screen(&app, 100, 32);
+    // the table has a column for them, the worst in the error style
+    assert!(s.contains("infeas"), "{s}");
+    assert!(s.contains("5.2%"), "{s}");
+    assert!(s.contains("0.50%"), "{s}");
+    // above 1 %: no bar is significant, and the Pareto says why
+    assert!(s.contains("no significance drawn: configuration ab"), "{s}");
+    assert!(s.contains("(0 *)"), "{s}");
+    assert!(!s.contains("l1* "), "no significance mark: {s}");
+    // the histogram of configuration ab says so
+    app.update(key(KeyCode::Down));
+    app.update(key(KeyCode::Down));
+    app.update(key(KeyCode::Down));
+    let s = screen(&app, 100, 32);
+    assert!(s.contains("Histogram: et ab"), "{s}");
+    assert!(s.contains("11 infeasible trials (5.2 %) left out"), "{s}");
+    insta::assert_snapshot!("infeasible_100x32", s);
+    // pooled: all of them
+    app.update(key(KeyCode::Char('p')));
+    let s = screen(&app, 100, 32);
+    assert!(s.contains("12 infeasible trials"), "{s}");
+    // and the effects table has no significance mark either
+    app.view.focus = Pane::Effects;
+    app.view.lower_right = Pane::Effects;
+    let s = screen(&app, 100, 32);
+    assert!(s.contains("0.500 "), "{s}");
+    assert!(!s.contains("0.031*"), "{s}");
+}
+
+#[test]
+fn below_one_percent_significance_is_drawn_and_the_report_warns() {
+    let s = study(4);
+    let snap = with_infeasible(snapshot(&s, 200, 4, 4), &[(1, 1)]);
+    let report = deltatol::report::text::run_report(&snap, "fixture");
+    assert!(
+        report.contains(
+            "WARNING: infeasible trials (left out of the statistics) in 1 of 16 configurations: a 0.50 %"
+        ),
+        "{report}"
+    );
+    assert!(!report.contains("no significance drawn"), "{report}");
+    assert!(report.contains("; * significant"), "{report}");
+    let app = app_with_snapshot(s.clone(), snap);
+    let text = screen(&app, 100, 32);
+    assert!(!text.contains("no significance drawn"), "{text}");
+
+    let snap = with_infeasible(snapshot(&s, 200, 4, 4), &[(3, 11), (1, 1)]);
+    let report = deltatol::report::text::run_report(&snap, "fixture");
+    assert!(
+        report.contains("configurations: ab 5.2 %, a 0.50 %"),
+        "{report}"
+    );
+    assert!(
+        report.contains(
+            "WARNING: no significance drawn: configuration ab has 5.2 % infeasible trials (above 1.0 %)"
+        ),
+        "{report}"
+    );
+    let pareto = report
+        .lines()
+        .skip_while(|l| !l.contains("Pareto of"))
+        .take(8)
+        .collect::<Vec<_>>();
+    assert!(pareto.iter().all(|l| !l.ends_with('*')), "{pareto:?}");
 }

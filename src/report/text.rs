@@ -7,7 +7,7 @@ use std::fmt::Write;
 use crate::analysis::Analysis;
 use crate::analysis::ParetoKind;
 use crate::design::treatment_label;
-use crate::mc::Snapshot;
+use crate::mc::{Snapshot, StatsTable};
 use crate::report::number::p_value;
 use crate::report::{CheckResult, evaluate_checks};
 
@@ -18,6 +18,102 @@ const PARETO_BARS: usize = 15;
 const BAR_WIDTH: usize = 36;
 /// Decimals of p values.
 const P_DECIMALS: usize = 4;
+/// Configurations named in the infeasible warning (the worst ones).
+const INFEASIBLE_LISTED: usize = 8;
+
+/// Above this fraction of infeasible trials in any configuration no effect
+/// is called significant: the statistics of that configuration leave out
+/// the trials that failed, so its effects are biased by an unknown amount.
+pub const INFEASIBLE_LIMIT: f64 = 0.01;
+
+/// The infeasible trials of one configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Infeasible {
+    pub config: usize,
+    pub infeasible: u64,
+    /// Trials evaluated, feasible and infeasible.
+    pub trials: u64,
+}
+
+impl Infeasible {
+    /// Infeasible trials of configuration `config` so far.
+    pub fn of(table: &StatsTable, config: usize) -> Infeasible {
+        let infeasible = table.infeasible_config(config);
+        let trials = if table.responses.is_empty() {
+            infeasible
+        } else {
+            table.samples_config(config) + infeasible
+        };
+        Infeasible {
+            config,
+            infeasible,
+            trials,
+        }
+    }
+
+    /// The infeasible fraction of the trials (0 before any).
+    pub fn fraction(&self) -> f64 {
+        if self.trials == 0 {
+            0.0
+        } else {
+            self.infeasible as f64 / self.trials as f64
+        }
+    }
+
+    /// Too many for significance (above [`INFEASIBLE_LIMIT`]).
+    pub fn too_many(&self) -> bool {
+        self.fraction() > INFEASIBLE_LIMIT
+    }
+
+    /// `1.2 %`, `<0.01 %`.
+    pub fn percent(&self) -> String {
+        percent(self.fraction())
+    }
+}
+
+/// A fraction as a percentage with about two significant digits; never
+/// `0 %` for a fraction above zero.
+pub fn percent(fraction: f64) -> String {
+    let p = 100.0 * fraction;
+    if p == 0.0 {
+        "0 %".into()
+    } else if p < 0.01 {
+        "<0.01 %".into()
+    } else if p < 1.0 {
+        format!("{p:.2} %")
+    } else if p < 10.0 {
+        format!("{p:.1} %")
+    } else {
+        format!("{p:.0} %")
+    }
+}
+
+/// The configurations with any infeasible trial, in Yates order.
+pub fn infeasible_configs(table: &StatsTable) -> Vec<Infeasible> {
+    (0..table.configs)
+        .map(|c| Infeasible::of(table, c))
+        .filter(|i| i.infeasible > 0)
+        .collect()
+}
+
+/// The configuration with the largest infeasible fraction when it is above
+/// [`INFEASIBLE_LIMIT`]: then no effect is called significant.
+pub fn significance_withheld(table: &StatsTable) -> Option<Infeasible> {
+    infeasible_configs(table)
+        .into_iter()
+        .filter(Infeasible::too_many)
+        .max_by(|a, b| a.fraction().total_cmp(&b.fraction()))
+}
+
+/// Why no effect is called significant, naming the worst configuration.
+pub fn withheld_reason(worst: &Infeasible, k: usize) -> String {
+    format!(
+        "no significance drawn: configuration {} has {} infeasible trials (above {})",
+        treatment_label(worst.config, k),
+        worst.percent(),
+        percent(INFEASIBLE_LIMIT)
+    )
+}
 
 fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), sig)
@@ -25,6 +121,12 @@ fn opt(x: Option<f64>) -> String {
 
 /// The Pareto chart as text lines.
 pub fn pareto(a: &Analysis, out: &mut String) {
+    pareto_withheld(a, None, out);
+}
+
+/// The Pareto chart as text lines; `withheld` says why no bar is marked
+/// significant.
+pub fn pareto_withheld(a: &Analysis, withheld: Option<&str>, out: &mut String) {
     let p = &a.pareto;
     if p.bars.is_empty() {
         return;
@@ -38,7 +140,14 @@ pub fn pareto(a: &Analysis, out: &mut String) {
         (_, Some(r)) => format!("reference Lenth ME = {}", sig(r)),
         _ => "no reference line".into(),
     };
-    let _ = writeln!(out, "  Pareto of {what}, {reference}; * significant");
+    match withheld {
+        Some(why) => {
+            let _ = writeln!(out, "  Pareto of {what}, {reference}; {why}");
+        }
+        None => {
+            let _ = writeln!(out, "  Pareto of {what}, {reference}; * significant");
+        }
+    }
     let top = p
         .bars
         .iter()
@@ -74,11 +183,17 @@ pub fn pareto(a: &Analysis, out: &mut String) {
                 }
             })
             .collect();
-        let mark = if b.significant { "*" } else { " " };
+        let mark = if b.significant && withheld.is_none() {
+            "*"
+        } else {
+            " "
+        };
         let _ = writeln!(out, "  {:<name_w$} {bar} {}{mark}", b.term, sig(b.value));
     }
     let rest = p.bars.len().saturating_sub(PARETO_BARS);
-    if rest > 0 {
+    if rest > 0 && withheld.is_some() {
+        let _ = writeln!(out, "  … {rest} smaller terms");
+    } else if rest > 0 {
         let sig_rest = p
             .bars
             .iter()
@@ -231,6 +346,30 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
         snapshot.threads,
         mc.seed,
     );
+    let mut infeasible = infeasible_configs(table);
+    if !infeasible.is_empty() {
+        // the worst first, at most a line's worth
+        infeasible.sort_by(|a, b| b.fraction().total_cmp(&a.fraction()));
+        let mut list: Vec<String> = infeasible
+            .iter()
+            .take(INFEASIBLE_LISTED)
+            .map(|i| format!("{} {}", treatment_label(i.config, k), i.percent()))
+            .collect();
+        if infeasible.len() > INFEASIBLE_LISTED {
+            list.push(format!("{} more", infeasible.len() - INFEASIBLE_LISTED));
+        }
+        let _ = writeln!(
+            out,
+            "WARNING: infeasible trials (left out of the statistics) in {} of {} configurations: {}",
+            infeasible.len(),
+            table.configs,
+            list.join(", ")
+        );
+    }
+    let withheld = significance_withheld(table).map(|w| withheld_reason(&w, k));
+    if let Some(why) = &withheld {
+        let _ = writeln!(out, "WARNING: {why}");
+    }
     if snapshot.analysis.is_empty() {
         let _ = writeln!(
             out,
@@ -268,7 +407,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
             r.unit(),
             a.statistic
         );
-        pareto(a, &mut out);
+        pareto_withheld(a, withheld.as_deref(), &mut out);
         analysis_tables(a, r.unit(), &mut out);
     }
     checks_section(&evaluate_checks(snapshot), &mut out);

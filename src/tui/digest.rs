@@ -5,6 +5,7 @@
 //! statistics (quantiles of 2^k histograms are too slow for a frame).
 
 use crate::mc::{Histogram, Moments, Snapshot, Summary};
+use crate::report::text::{Infeasible, significance_withheld};
 
 /// Bins of the pooled (all configurations) histogram.
 pub const POOLED_BINS: usize = 256;
@@ -20,6 +21,11 @@ pub struct Digest {
     pub pass: Vec<Option<bool>>,
     /// Per response: all configurations pooled.
     pub pooled: Vec<(Summary, Histogram)>,
+    /// Per configuration: the infeasible trials, left out of its statistics.
+    pub infeasible: Vec<Infeasible>,
+    /// The worst configuration when it has too many infeasible trials for
+    /// significance: then no effect is marked significant.
+    pub withheld: Option<Infeasible>,
 }
 
 impl Digest {
@@ -75,6 +81,24 @@ impl Digest {
             summaries,
             pass,
             pooled,
+            infeasible: (0..table.configs)
+                .map(|c| Infeasible::of(table, c))
+                .collect(),
+            withheld: significance_withheld(table),
+        }
+    }
+
+    /// Whether any configuration has an infeasible trial.
+    pub fn any_infeasible(&self) -> bool {
+        self.infeasible.iter().any(|i| i.infeasible > 0)
+    }
+
+    /// All configurations together.
+    pub fn infeasible_total(&self) -> Infeasible {
+        Infeasible {
+            config: 0,
+            infeasible: self.infeasible.iter().map(|i| i.infeasible).sum(),
+            trials: self.infeasible.iter().map(|i| i.trials).sum(),
         }
     }
 

@@ -290,3 +290,22 @@ pub fn buffer_text(buffer: &Buffer) -> String {
     }
     out
 }
+
+/// `snapshot` with `count` infeasible trials added to configuration
+/// `config` (replicate 0), for each pair.
+pub fn with_infeasible(mut snapshot: Snapshot, counts: &[(usize, u64)]) -> Snapshot {
+    let mut table = (*snapshot.table).clone();
+    for &(config, count) in counts {
+        table.infeasible[config] += count;
+    }
+    snapshot.table = Arc::new(table);
+    snapshot
+}
+
+/// An app on `study` with results of run 1 on screen, built from `snap`.
+pub fn app_with_snapshot(study: Study, snap: Snapshot) -> App {
+    let mut app = App::new(study, "fixture", true);
+    let _ = app.update(key(KeyCode::Char('r')));
+    let _ = app.update(snapshot_event(app.session.generation, snap));
+    app
+}

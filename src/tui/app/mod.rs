@@ -20,6 +20,7 @@ use std::sync::Arc;
 use crossterm::event::KeyEvent;
 
 use crate::mc::{Snapshot, StatsTable};
+use crate::report::text::withheld_reason;
 use crate::study::{Statistic, Study};
 
 use super::event::{Event, WriteKind};
@@ -143,6 +144,14 @@ impl App {
             .as_ref()
             .and_then(|r| r.digest.summary(config, self.response_index()))
             .map_or(f64::NAN, |s| s.get(self.session.statistic))
+    }
+
+    /// Why no effect of the results is called significant: a configuration
+    /// has too many infeasible trials.
+    pub fn significance_withheld(&self) -> Option<String> {
+        let r = self.session.results.as_ref()?;
+        let worst = r.digest.withheld.as_ref()?;
+        Some(withheld_reason(worst, r.snapshot.study.factors.len()))
     }
 
     pub fn setup_rows(&self) -> Vec<fields::Row> {

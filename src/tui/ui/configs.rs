@@ -37,7 +37,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let k = res.snapshot.study.factors.len();
     let response = app.view.response;
     let value_title = format!("{}({response}) {}", app.session.statistic, response.unit());
-    let widths = [
+    // the infeasible column only when a configuration has any
+    let infeasible = res.digest.any_infeasible();
+    let mut widths = vec![
         // the chosen mark
         Constraint::Length(1),
         Constraint::Length(k.clamp(5, 12) as u16),
@@ -45,14 +47,18 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         Constraint::Length(value_title.chars().count().max(10) as u16),
         Constraint::Length(5),
     ];
-    let header = Row::new([
+    let mut titles = vec![
         Cell::from(""),
         Cell::from("label"),
         Cell::from("levels"),
         Cell::from(Line::from(value_title).right_aligned()),
         Cell::from("check"),
-    ])
-    .style(theme.header());
+    ];
+    if infeasible {
+        widths.push(Constraint::Length(6));
+        titles.push(Cell::from(Line::from("infeas").right_aligned()));
+    }
+    let header = Row::new(titles).style(theme.header());
     let rows = (inner.height as usize).saturating_sub(1);
     // whole pages: the first row of the cursor's page
     let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
@@ -74,13 +80,28 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 None if has_checks => ("…", theme.dim()),
                 None => ("—", theme.dim()),
             };
-            let row = Row::new([
+            let mut cells = vec![
                 Cell::from(if chosen { "✓" } else { "" }),
                 Cell::from(treatment_label(c, k)),
                 Cell::from(levels),
                 Cell::from(Line::from(sig(app.config_value(c))).right_aligned()),
                 Cell::from(check).style(check_style),
-            ]);
+            ];
+            if infeasible {
+                cells.push(match res.digest.infeasible.get(c) {
+                    Some(i) if i.infeasible > 0 => {
+                        let style = if i.too_many() {
+                            theme.error()
+                        } else {
+                            theme.stale()
+                        };
+                        let text = i.percent().replace(' ', "");
+                        Cell::from(Line::from(text).right_aligned()).style(style)
+                    }
+                    _ => Cell::from(""),
+                });
+            }
+            let row = Row::new(cells);
             // the cursor's highlight alone on the cursor's row
             if chosen && pos != view.cursor {
                 row.style(theme.title())

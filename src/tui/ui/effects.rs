@@ -95,10 +95,11 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         .map_or(app.session.study.analysis.alpha, |r| {
             r.snapshot.study.analysis.alpha
         });
+    let withheld = app.significance_withheld();
     let rows: Vec<Row> = m
         .iter()
         .map(|m| {
-            let significant = m.p.is_some_and(|p| p < alpha);
+            let significant = withheld.is_none() && m.p.is_some_and(|p| p < alpha);
             let mark = if significant { "*" } else { " " };
             let row = Row::new([
                 Cell::from(cut(&m.factor, nw)),

@@ -70,6 +70,28 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         Line::raw(pad(&fit(with_unit, stats), w)),
         Line::raw(pad(&fit(with_n, interval), w)),
     ];
+    let infeasible = if app.view.histogram.pooled {
+        Some(res.digest.infeasible_total())
+    } else {
+        app.view
+            .configs
+            .selected()
+            .and_then(|c| res.digest.infeasible.get(c).copied())
+    };
+    if let Some(i) = infeasible.filter(|i| i.infeasible > 0) {
+        let style = if i.too_many() {
+            theme.error()
+        } else {
+            theme.stale()
+        };
+        let long = format!(
+            "{} infeasible trials ({}) left out",
+            i.infeasible,
+            i.percent()
+        );
+        let short = format!("infeasible {}", i.percent());
+        lines.push(Line::styled(pad(&fit(long, short), w), style));
+    }
     let chart_h = (inner.height as usize).saturating_sub(lines.len() + 1);
     if s.n == 0 || chart_h == 0 {
         lines.truncate(inner.height as usize);

@@ -102,6 +102,44 @@ pub fn cut(s: &str, w: usize) -> String {
     out
 }
 
+/// `text` word-wrapped to lines of at most `width` characters (a word
+/// longer than a line is broken); at least one line. Space is sized by
+/// the number of lines this returns, and they are drawn as they are, so
+/// nothing is lost between measuring and drawing.
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    let mut len = 0;
+    for word in text.split_whitespace() {
+        let mut word: Vec<char> = word.chars().collect();
+        loop {
+            let gap = usize::from(len > 0);
+            if len + gap + word.len() <= width {
+                if gap == 1 {
+                    line.push(' ');
+                }
+                line.extend(word.iter());
+                len += gap + word.len();
+                break;
+            }
+            if len > 0 {
+                lines.push(std::mem::take(&mut line));
+                len = 0;
+                continue;
+            }
+            // a word longer than the line: its first `width` characters
+            let rest = word.split_off(width);
+            lines.push(word.iter().collect());
+            word = rest;
+        }
+    }
+    if len > 0 || lines.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 /// `s` cut or padded to `w` characters, left-aligned.
 pub fn pad(s: &str, w: usize) -> String {
     let n = s.chars().count();
@@ -236,5 +274,28 @@ pub fn draw(frame: &mut Frame, app: &App) {
     status::render(frame, a.status, app, &theme);
     if app.help {
         help::render(frame, area, &theme);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_keeps_every_word_and_fits_the_width() {
+        let text = "factor[1].low = -1: a half-width must be ≥ 0 (mm for lengths)";
+        for width in 1..70 {
+            let lines = wrap(text, width);
+            assert!(
+                lines.iter().all(|l| l.chars().count() <= width),
+                "{lines:?}"
+            );
+            let joined: String = lines.concat();
+            let plain: String = text.split_whitespace().collect();
+            assert_eq!(joined.replace(' ', ""), plain, "width {width}");
+        }
+        assert_eq!(wrap("", 10), vec![String::new()]);
+        assert_eq!(wrap("ab cd", 2), vec!["ab", "cd"]);
+        assert_eq!(wrap("abcde", 2), vec!["ab", "cd", "e"]);
     }
 }

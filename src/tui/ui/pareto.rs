@@ -8,8 +8,8 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, pad, pane_block, rpad};
-use crate::analysis::{Pareto, ParetoKind};
+use super::{Theme, notice, pad, pane_block, rpad, wrap};
+use crate::analysis::{Pareto, ParetoBar, ParetoKind};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
@@ -60,7 +60,12 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let mut lines = Vec::new();
     let (value_label, ref_label) = kind_labels(a.pareto.kind);
-    let significant = a.pareto.bars.iter().filter(|b| b.significant).count();
+    let withheld = app.significance_withheld();
+    let significant = if withheld.is_some() {
+        0
+    } else {
+        a.pareto.bars.iter().filter(|b| b.significant).count()
+    };
     let mut head = vec![Span::raw(match a.pareto.reference {
         Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", sig(r)),
         None => format!("{value_label}, no reference line ({significant} *)"),
@@ -72,17 +77,33 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         ));
     }
     lines.push(Line::from(head));
-    lines.push(Line::styled(
-        pad(&format!("error: {}", a.error_term), inner.width as usize),
-        theme.dim(),
-    ));
+    let w = inner.width as usize;
+    match &withheld {
+        Some(why) => lines.extend(
+            wrap(why, w)
+                .into_iter()
+                .map(|l| Line::styled(pad(&l, w), theme.error())),
+        ),
+        None => lines.push(Line::styled(
+            pad(&format!("error: {}", a.error_term), w),
+            theme.dim(),
+        )),
+    }
     let rows = (inner.height as usize).saturating_sub(lines.len());
-    lines.extend(bar_lines(&a.pareto, inner.width as usize, rows, theme));
+    lines.extend(bar_lines(&a.pareto, withheld.is_none(), w, rows, theme));
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// The bar lines, at most `rows` of them (the last says how many more).
-pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Line<'static>> {
+/// The bar lines, at most `rows` of them (the last says how many more);
+/// bars are marked significant only when `significance` is drawn.
+pub fn bar_lines(
+    p: &Pareto,
+    significance: bool,
+    width: usize,
+    rows: usize,
+    theme: &Theme,
+) -> Vec<Line<'static>> {
+    let significant = |b: &ParetoBar| significance && b.significant;
     let mut out = Vec::new();
     if rows == 0 {
         return out;
@@ -100,7 +121,7 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
         .bars
         .iter()
         .take(shown)
-        .map(|b| b.term.chars().count() + usize::from(b.significant))
+        .map(|b| b.term.chars().count() + usize::from(significant(b)))
         .max()
         .unwrap_or(1)
         .clamp(2, 14)
@@ -126,15 +147,15 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
     for b in p.bars.iter().take(shown) {
         let len = scale(b.value);
         let mut spans = Vec::new();
-        let mark = if b.significant { "*" } else { " " };
+        let mark = if significant(b) { "*" } else { " " };
         let term = pad(&format!("{}{mark}", b.term), term_w);
-        let style = if b.significant {
+        let style = if significant(b) {
             theme.significant()
         } else {
             ratatui::style::Style::default()
         };
         spans.push(Span::styled(term, style));
-        let bar_style = if b.significant {
+        let bar_style = if significant(b) {
             theme.significant()
         } else {
             theme.bar()
