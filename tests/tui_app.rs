@@ -435,3 +435,72 @@ fn a_stale_export_writes_the_settings_the_results_came_from() {
     let (_, m) = app.message.clone().unwrap();
     assert!(m.contains("not the newer edits"), "{m}");
 }
+
+#[test]
+fn a_long_run_is_started_only_when_confirmed() {
+    let mut s = study(3);
+    s.monte_carlo.positions = u32::MAX;
+    let mut app = App::new(s, "fixture", true);
+    let cmds = feed(&mut app, chars("r"));
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert_eq!(app.mode, Mode::ConfirmRun { restart: false });
+    let q = app.question().unwrap();
+    // 8 × 4294967295 × 20 samples at the assumed 100 M/s: about 2 h
+    assert!(q.contains("this run takes about 115 min"), "{q}");
+    assert!(
+        q.contains("(687.2 G samples at 100.0 M samples/s, an assumed speed)"),
+        "{q}"
+    );
+    assert!(q.ends_with("start it? (y/n)"), "{q}");
+    let cmds = feed(&mut app, chars("n"));
+    assert!(cmds.is_empty());
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(app.message.clone().unwrap().1.contains("not started"));
+    assert_eq!(app.session.run, RunStatus::Idle);
+    let cmds = feed(&mut app, chars("ry"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { generation: 1, .. }]),
+        "{cmds:?}"
+    );
+    // a short run starts at once
+    let mut app = App::new(study(3), "fixture", true);
+    let cmds = feed(&mut app, chars("r"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { .. }]),
+        "{cmds:?}"
+    );
+}
+
+#[test]
+fn an_edit_that_makes_the_running_run_long_asks_before_restarting() {
+    // the fixture's snapshots measure 3200 samples/s
+    let mut app = app_with_results(study(3), 1, 4);
+    assert_eq!(app.session.run, RunStatus::Running);
+    let cmds = edit(&mut app, Field::Positions, "100000");
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert_eq!(app.mode, Mode::ConfirmRun { restart: true });
+    assert_eq!(
+        app.session.study.monte_carlo.positions, 100000,
+        "the edit is taken"
+    );
+    let q = app.question().unwrap();
+    // 8 × 100000 × 20 samples at 3200/s
+    assert!(
+        q.contains("settings changed: a run of them takes about 83 min"),
+        "{q}"
+    );
+    assert!(q.ends_with("restart with them? (y/n)"), "{q}");
+    assert!(q.contains("as fast as the last run"), "{q}");
+    feed(&mut app, chars("n"));
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(app.session.stale());
+    assert_eq!(app.session.run, RunStatus::Running, "the old run goes on");
+    assert!(app.message.clone().unwrap().1.contains("not restarted"));
+    // r asks again; y restarts
+    let cmds = feed(&mut app, chars("ry"));
+    assert!(matches!(cmds.first(), Some(Command::CancelRun)), "{cmds:?}");
+    assert!(
+        matches!(cmds.get(1), Some(Command::StartRun { generation: 2, .. })),
+        "{cmds:?}"
+    );
+}

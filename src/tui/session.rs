@@ -48,6 +48,39 @@ pub enum StudyChange {
     Changed,
     /// Changed while a run was going: the run restarted with it.
     Restarted,
+    /// Changed while a run was going, but a run of the new settings is
+    /// expected to take long: it waits to be confirmed (the old run goes on).
+    RestartNeedsConfirmation,
+}
+
+/// Samples per second assumed before a run of this session was measured:
+/// two threads on the `thesis` preset (the README's performance table).
+pub const ASSUMED_SAMPLES_PER_SECOND: f64 = 1e8;
+
+/// A run expected to take longer than this is started only when confirmed.
+pub const CONFIRM_SECONDS: f64 = 180.0;
+
+/// A snapshot measures the engine's speed once it has run this long.
+const MEASURED_AFTER_SECONDS: f64 = 0.05;
+
+/// How long a run of the edited study is expected to take.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    pub samples: u64,
+    pub samples_per_second: f64,
+    /// The speed was measured on a run of this session (else assumed).
+    pub measured: bool,
+}
+
+impl Estimate {
+    pub fn seconds(&self) -> f64 {
+        self.samples as f64 / self.samples_per_second
+    }
+
+    /// Too long to start without asking.
+    pub fn is_long(&self) -> bool {
+        self.seconds() > CONFIRM_SECONDS
+    }
 }
 
 /// A snapshot of the current run was taken.
@@ -79,6 +112,8 @@ pub struct Session {
     analysis_wanted: bool,
     /// The statistic shown and analysed.
     pub statistic: Statistic,
+    /// Samples per second of the last run that ran long enough to tell.
+    measured_rate: Option<f64>,
 }
 
 impl Session {
@@ -96,6 +131,17 @@ impl Session {
             reanalysis: None,
             analysis_in_flight: false,
             analysis_wanted: false,
+            measured_rate: None,
+        }
+    }
+
+    /// How long a run of the edited study is expected to take, at the speed
+    /// of the last run (or an assumed one before any).
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            samples: self.study.total_samples(),
+            samples_per_second: self.measured_rate.unwrap_or(ASSUMED_SAMPLES_PER_SECOND),
+            measured: self.measured_rate.is_some(),
         }
     }
 
@@ -181,6 +227,9 @@ impl Session {
             return StudyChange::Unchanged;
         }
         self.study = study;
+        if self.running() && self.estimate().is_long() {
+            return StudyChange::RestartNeedsConfirmation;
+        }
         if self.running() && self.start_run(out).is_ok() {
             StudyChange::Restarted
         } else {
@@ -211,6 +260,9 @@ impl Session {
             .as_ref()
             .is_none_or(|r| r.snapshot.table.configs != configs);
         let finished = snapshot.state != RunState::Running;
+        if snapshot.elapsed.as_secs_f64() >= MEASURED_AFTER_SECONDS && snapshot.samples_done > 0 {
+            self.measured_rate = Some(snapshot.samples_per_second());
+        }
         if finished {
             self.run = RunStatus::Finished;
         }

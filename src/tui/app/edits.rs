@@ -88,6 +88,10 @@ impl App {
             StudyChange::Unchanged => {}
             StudyChange::Changed => self.message = None,
             StudyChange::Restarted => self.set_info("settings changed: run restarted"),
+            StudyChange::RestartNeedsConfirmation => {
+                self.mode = Mode::ConfirmRun { restart: true };
+                self.message = None;
+            }
         }
     }
 
@@ -108,7 +112,12 @@ impl App {
                 self.ask_quit(out);
             }
             Line::Submit => match self.commit(field, &buffer, out) {
-                None => self.mode = Mode::Normal,
+                // taken (and maybe a question about restarting is open)
+                None => {
+                    if matches!(self.mode, Mode::Edit { .. }) {
+                        self.mode = Mode::Normal;
+                    }
+                }
                 Some(e) => {
                     self.mode = Mode::Edit {
                         field,

@@ -20,6 +20,7 @@ use std::sync::Arc;
 use crossterm::event::KeyEvent;
 
 use crate::mc::{Snapshot, StatsTable};
+use crate::report::number::sig;
 use crate::report::text::withheld_reason;
 use crate::study::{Statistic, Study};
 
@@ -80,6 +81,11 @@ pub enum Mode {
     ConfirmOverwrite,
     /// Unsaved edits: quit anyway (y/n)?
     ConfirmQuit,
+    /// The run is expected to take long: start it (y/n)? `restart`: an
+    /// edit during a run asks to restart it with the new settings.
+    ConfirmRun {
+        restart: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -174,6 +180,30 @@ impl App {
                 "unsaved edits ({} writes them): quit anyway? (y/n)",
                 keymap::normal_key(Action::WritePreset)
             )),
+            Mode::ConfirmRun { restart } => {
+                let e = self.session.estimate();
+                let what = if restart {
+                    "settings changed: a run of them"
+                } else {
+                    "this run"
+                };
+                Some(format!(
+                    "{what} takes about {} ({} samples at {} samples/s, {}): {}? (y/n)",
+                    about(e.seconds()),
+                    amount(e.samples as f64),
+                    amount(e.samples_per_second),
+                    if e.measured {
+                        "as fast as the last run"
+                    } else {
+                        "an assumed speed"
+                    },
+                    if restart {
+                        "restart with them"
+                    } else {
+                        "start it"
+                    }
+                ))
+            }
             _ => None,
         }
     }
@@ -279,6 +309,25 @@ impl App {
                 Some(Action::No | Action::Interrupt) => self.refuse_overwrite(),
                 _ => {}
             },
+            Mode::ConfirmRun { restart } => {
+                match keymap::action(&[Context::Confirm], &key) {
+                    Some(Action::Yes) => {
+                        self.mode = Mode::Normal;
+                        self.start_run_now(out);
+                    }
+                    Some(Action::No | Action::Interrupt) => {
+                        self.mode = Mode::Normal;
+                        let run = keymap::normal_key(Action::Run);
+                        self.set_info(if restart {
+                        format!("not restarted: the run goes on with the old settings ({run} restarts)")
+                    } else {
+                        format!("not started ({run} asks again)")
+                    });
+                    }
+                    Some(Action::Quit) => self.ask_quit(out),
+                    _ => {}
+                }
+            }
             Mode::ConfirmQuit => match keymap::action(&[Context::Confirm], &key) {
                 Some(Action::Yes | Action::Quit | Action::Interrupt) => {
                     self.quit = true;
@@ -301,6 +350,38 @@ impl App {
             self.quit = true;
             out.push(Command::Quit);
         }
+    }
+}
+
+/// A duration as people plan with it: `40 s`, `12 min`, `8777 h`, `31 years`.
+pub fn about(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "forever".into();
+    }
+    let hours = seconds / 3600.0;
+    if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if hours < 2.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if hours < 24.0 * 365.0 * 2.0 {
+        format!("{hours:.0} h")
+    } else {
+        format!("{:.0} years", hours / (24.0 * 365.25))
+    }
+}
+
+/// A large count in short: `950`, `21.1 k`, `100 M`, `2.7e14`.
+pub fn amount(x: f64) -> String {
+    if x >= 1e12 {
+        format!("{x:.1e}")
+    } else if x >= 1e9 {
+        format!("{} G", sig(x / 1e9))
+    } else if x >= 1e6 {
+        format!("{} M", sig(x / 1e6))
+    } else if x >= 1e3 {
+        format!("{} k", sig(x / 1e3))
+    } else {
+        format!("{x:.0}")
     }
 }
 

@@ -136,7 +136,21 @@ impl App {
         }
     }
 
+    /// `r`: starts a run, asking first when it is expected to take long.
     pub(super) fn start_run(&mut self, out: &mut Vec<Command>) {
+        if let Err(e) = self.session.study.validate() {
+            self.set_error(format!("cannot run: {e}"));
+            return;
+        }
+        if self.session.estimate().is_long() {
+            self.mode = Mode::ConfirmRun { restart: false };
+            self.message = None;
+            return;
+        }
+        self.start_run_now(out);
+    }
+
+    pub(super) fn start_run_now(&mut self, out: &mut Vec<Command>) {
         match self.session.start_run(out) {
             Ok(generation) => self.set_info(format!("run {generation} started")),
             Err(e) => self.set_error(format!("cannot run: {e}")),

@@ -153,7 +153,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 ),
             ])
         }
-        Mode::ConfirmOverwrite | Mode::ConfirmQuit => Line::styled(
+        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => Line::styled(
             pad(&format!(" {}", app.question().unwrap_or_default()), w),
             theme.stale(),
         ),
