@@ -322,3 +322,91 @@ fn below_one_percent_significance_is_drawn_and_the_report_warns() {
         .collect::<Vec<_>>();
     assert!(pareto.iter().all(|l| !l.ends_with('*')), "{pareto:?}");
 }
+
+/// Opens the editor on `field`, types `text` and presses Enter.
+fn refuse(app: &mut App, field: deltatol::tui::setup_fields::Field, text: &str) {
+    let rows = app.setup_rows();
+    let (row, col) = rows
+        .iter()
+        .enumerate()
+        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
+        .unwrap();
+    app.view.focus = Pane::Setup;
+    app.view.setup.row = row;
+    app.view.setup.col = col;
+    app.update(key(KeyCode::Enter));
+    app.update(support::tui::ctrl('u'));
+    for e in chars(text) {
+        app.update(e);
+    }
+    app.update(key(KeyCode::Enter));
+}
+
+/// The words of `text` in order in the screen `s` (which may wrap them).
+fn shows_whole(s: &str, text: &str) -> bool {
+    let words: Vec<&str> = s.split_whitespace().collect();
+    let wanted: Vec<&str> = text.split_whitespace().collect();
+    words.windows(wanted.len()).any(|w| w == wanted.as_slice())
+}
+
+/// The words of the setup pane (the upper left one), then of the lines
+/// below the panes, with the borders taken out.
+fn screen_words(s: &str) -> String {
+    let lines: Vec<&str> = s.lines().collect();
+    let setup_w = lines[0].chars().position(|c| c == '┐').unwrap() + 1;
+    let last_pane = lines.iter().rposition(|l| l.starts_with('└')).unwrap();
+    let mut out = String::new();
+    for l in &lines[..=last_pane] {
+        out.extend(l.chars().take(setup_w));
+        out.push('\n');
+    }
+    for l in &lines[last_pane + 1..] {
+        out.push_str(l);
+        out.push('\n');
+    }
+    out.replace(['│', '┌', '┐', '└', '┘', '─'], " ")
+}
+
+#[test]
+fn refusal_reasons_are_shown_whole() {
+    use deltatol::tui::app::Mode;
+    use deltatol::tui::setup_fields::Field;
+    for (field, text) in [
+        (Field::FactorLow(0), "-1"),
+        (Field::Seed, "abc"),
+        (Field::FactorParam(0), "nonsense"),
+    ] {
+        for (w, h) in [(60, 16), (80, 24), (120, 40)] {
+            let mut app = App::new(study(3), "fixture", true);
+            refuse(&mut app, field, text);
+            let Mode::Edit { error: Some(e), .. } = app.mode.clone() else {
+                panic!("{field:?} {text}: refused expected, got {:?}", app.mode);
+            };
+            let s = screen(&app, w, h);
+            assert!(
+                shows_whole(&screen_words(&s), &e),
+                "{field:?} `{text}` at {w}x{h}: {e:?} not whole in\n{s}"
+            );
+            if (w, h) == (80, 24) {
+                insta::assert_snapshot!(
+                    format!("refused_{}_80x24", text.trim_start_matches('-')),
+                    s
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn questions_and_messages_on_the_status_lines_wrap_whole() {
+    let mut s = study(3);
+    s.monte_carlo.positions = u32::MAX;
+    let mut app = App::new(s, "fixture", true);
+    app.update(key(KeyCode::Char('r')));
+    let q = app.question().unwrap();
+    for (w, h) in [(60, 16), (80, 24)] {
+        let s = screen(&app, w, h);
+        assert!(shows_whole(&screen_words(&s), &q), "{q:?} at {w}x{h}:\n{s}");
+    }
+    insta::assert_snapshot!("long_run_question_60x16", screen(&app, 60, 16));
+}

@@ -84,6 +84,10 @@ impl Theme {
     pub fn dim(&self) -> Style {
         self.fg(Color::DarkGray)
     }
+    /// The key hints.
+    pub fn hint(&self) -> Style {
+        self.fg(Color::DarkGray)
+    }
     pub fn header(&self) -> Style {
         Style::default().add_modifier(Modifier::UNDERLINED)
     }
@@ -200,8 +204,10 @@ pub struct Areas {
     pub status: Rect,
 }
 
-pub fn layout(area: Rect, app: &App) -> Areas {
-    let [main, status] = Layout::vertical([Constraint::Min(0), Constraint::Length(2)]).areas(area);
+/// The panes' areas with `status_height` lines of status at the bottom.
+pub fn layout(area: Rect, app: &App, status_height: u16) -> Areas {
+    let [main, status] =
+        Layout::vertical([Constraint::Min(0), Constraint::Length(status_height)]).areas(area);
     if area.width >= 120 && area.height >= 36 {
         let [left, right] =
             Layout::horizontal([Constraint::Percentage(48), Constraint::Min(0)]).areas(main);
@@ -261,7 +267,16 @@ pub fn draw(frame: &mut Frame, app: &App) {
         frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
         return;
     }
-    let a = layout(area, app);
+    // The status lines grow with the message they show (up to half the
+    // screen); while editing they repeat a refusal reason the setup pane
+    // cannot show whole.
+    let max = usize::from(area.height / 2).max(1);
+    let mut bottom = status::bottom_lines(app, area.width, &theme, false, max);
+    let mut a = layout(area, app, 1 + bottom.len() as u16);
+    if !setup::error_fits(app, a.setup) {
+        bottom = status::bottom_lines(app, area.width, &theme, true, max);
+        a = layout(area, app, 1 + bottom.len() as u16);
+    }
     setup::render(frame, a.setup, app, &theme);
     pareto::render(frame, a.pareto, app, &theme);
     if let Some(r) = a.effects {
@@ -271,7 +286,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         histogram::render(frame, r, app, &theme);
     }
     configs::render(frame, a.configs, app, &theme);
-    status::render(frame, a.status, app, &theme);
+    status::render(frame, a.status, app, &theme, bottom);
     if app.help {
         help::render(frame, area, &theme);
     }

@@ -6,9 +6,9 @@
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Paragraph, Wrap};
+use ratatui::widgets::{Block, Borders, Paragraph};
 
-use super::{Theme, pad, pane_block};
+use super::{Theme, cut, pad, pane_block, wrap};
 use crate::tui::app::{App, Mode, Pane};
 use crate::tui::setup_fields::{self as fields, Field};
 
@@ -34,18 +34,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let width = inner.width as usize;
 
-    // The refusal reason takes the bottom lines while editing.
-    let error = match &app.mode {
-        Mode::Edit { error: Some(e), .. } => Some(e.clone()),
-        _ => None,
-    };
-    let error_lines = match &error {
-        Some(e) => ((e.chars().count() / width.max(1)) + 1).min(4) as u16,
-        None => 0,
-    }
-    .min(inner.height.saturating_sub(2));
+    // The refusal reason takes the bottom lines while editing, as many as
+    // it wraps to (one line is left for the cell being edited).
+    let error = error_lines(app, width, inner.height);
     let table = Rect {
-        height: inner.height - error_lines,
+        height: inner.height - error.len() as u16,
         ..inner
     };
 
@@ -153,15 +146,49 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     lines.truncate(h);
     frame.render_widget(Paragraph::new(lines), table);
 
-    if let Some(e) = error {
+    if !error.is_empty() {
         let r = Rect {
             y: inner.y + table.height,
-            height: error_lines,
+            height: error.len() as u16,
             ..inner
         };
-        frame.render_widget(
-            Paragraph::new(Line::styled(format!("✗ {e}"), theme.error())).wrap(Wrap { trim: true }),
-            r,
-        );
+        let lines: Vec<Line> = error
+            .into_iter()
+            .map(|l| Line::styled(l, theme.error()))
+            .collect();
+        frame.render_widget(Paragraph::new(lines), r);
+    }
+}
+
+/// The refusal reason of the open editor wrapped to `width`, at most
+/// `height - 1` lines; the last ends in `…` when it had to be cut.
+fn error_lines(app: &App, width: usize, height: u16) -> Vec<String> {
+    let Mode::Edit { error: Some(e), .. } = &app.mode else {
+        return Vec::new();
+    };
+    let mut lines = wrap(&format!("✗ {e}"), width);
+    let room = usize::from(height.saturating_sub(1));
+    if lines.len() > room {
+        lines.truncate(room);
+        if let Some(last) = lines.last_mut() {
+            *last = cut(&format!("{last} …"), width);
+            if !last.ends_with('…') {
+                last.pop();
+                last.push('…');
+            }
+        }
+    }
+    lines
+}
+
+/// Whether the setup pane of `area` shows the open editor's refusal reason
+/// whole (else the status lines show it too).
+pub fn error_fits(app: &App, area: Rect) -> bool {
+    let inner = Block::default().borders(Borders::ALL).inner(area);
+    match &app.mode {
+        Mode::Edit { error: Some(e), .. } => {
+            wrap(&format!("✗ {e}"), usize::from(inner.width)).len() < usize::from(inner.height)
+        }
+        _ => true,
     }
 }

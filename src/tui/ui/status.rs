@@ -7,10 +7,11 @@ use std::sync::LazyLock;
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
+use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, pad};
+use super::{Theme, cut, pad, wrap};
 use crate::tui::app::{App, Level, Mode, RunStatus, Session};
 use crate::tui::event::WriteKind;
 use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
@@ -63,7 +64,8 @@ fn state_name(session: &Session) -> String {
     }
 }
 
-pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+/// Draws the run line and, below it, `bottom` (from [`bottom_lines`]).
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme, bottom: Vec<Line<'static>>) {
     let w = area.width as usize;
     // (priority, span): the lowest priorities go first when the line is too
     // long; the state, `stale` and the settings the results came from stay.
@@ -102,7 +104,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         let inf_style = if inf > 0 {
             theme.error()
         } else {
-            ratatui::style::Style::default()
+            Style::default()
         };
         top.push((4, Span::styled(format!(" infeasible {inf}"), inf_style)));
         let mc = &s.study.monte_carlo;
@@ -138,37 +140,94 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         top.remove(i);
     }
     let top: Vec<Span> = top.into_iter().map(|(_, s)| s).collect();
-    let bottom = match &app.mode {
+    let mut lines = vec![Line::from(top)];
+    lines.extend(bottom);
+    frame.render_widget(Paragraph::new(lines), area);
+}
+
+/// The lines under the run line, `width` wide: the message or question
+/// word-wrapped whole, the path prompt, or the key hints. `edit_error`: the
+/// refusal reason of the open editor too (when the setup pane cannot show
+/// it whole). At most `max` lines; a cut last line ends in `…`.
+pub fn bottom_lines(
+    app: &App,
+    width: u16,
+    theme: &Theme,
+    edit_error: bool,
+    max: usize,
+) -> Vec<Line<'static>> {
+    let w = usize::from(width);
+    // the wrapped text in `style`, each line padded to the width
+    let wrapped = |text: &str, style: Style| -> Vec<Line<'static>> {
+        wrap(text, w.saturating_sub(1))
+            .into_iter()
+            .map(|l| Line::styled(pad(&format!(" {l}"), w), style))
+            .collect()
+    };
+    let mut lines = match &app.mode {
         Mode::Prompt { kind, buffer } => {
             let what = match kind {
                 WriteKind::Export => "export to",
                 WriteKind::Preset => "write preset to",
             };
-            Line::from(vec![
-                Span::styled(format!(" {what}: "), theme.title()),
-                Span::raw(format!("{buffer}▏")),
-                Span::styled(
-                    format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS)),
-                    theme.dim(),
-                ),
-            ])
+            let label = format!(" {what}: ");
+            let hints = format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS));
+            // the end of a long path, so the cursor stays in sight
+            let room = w
+                .saturating_sub(label.chars().count() + hints.chars().count() + 1)
+                .max(8);
+            let n = buffer.chars().count();
+            let shown: String = if n > room {
+                let tail: String = buffer.chars().skip(n - room + 1).collect();
+                format!("…{tail}")
+            } else {
+                buffer.clone()
+            };
+            vec![Line::from(vec![
+                Span::styled(label, theme.title()),
+                Span::raw(format!("{shown}▏")),
+                Span::styled(hints, theme.dim()),
+            ])]
         }
-        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => Line::styled(
-            pad(&format!(" {}", app.question().unwrap_or_default()), w),
-            theme.stale(),
-        ),
-        Mode::Edit { .. } => Line::styled(
-            format!(
-                " editing: {}",
-                keymap::hints(&[Context::Prompt], EDIT_HINTS)
-            ),
-            theme.dim(),
-        ),
+        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => {
+            wrapped(&app.question().unwrap_or_default(), theme.stale())
+        }
+        Mode::Edit { error, .. } => {
+            let mut lines = match error {
+                Some(e) if edit_error => wrapped(&format!("✗ {e}"), theme.error()),
+                _ => Vec::new(),
+            };
+            lines.push(Line::styled(
+                cut(
+                    &format!(
+                        " editing: {}",
+                        keymap::hints(&[Context::Prompt], EDIT_HINTS)
+                    ),
+                    w,
+                ),
+                theme.hint(),
+            ));
+            lines
+        }
         Mode::Normal => match &app.message {
-            Some((Level::Error, m)) => Line::styled(pad(&format!(" {m}"), w), theme.error()),
-            Some((Level::Info, m)) => Line::raw(pad(&format!(" {m}"), w)),
-            None => Line::styled(NORMAL.as_str(), theme.dim()),
+            Some((Level::Error, m)) => wrapped(m, theme.error()),
+            Some((Level::Info, m)) => wrapped(m, Style::default()),
+            None => vec![Line::styled(cut(NORMAL.as_str(), w), theme.hint())],
         },
     };
-    frame.render_widget(Paragraph::new(vec![Line::from(top), bottom]), area);
+    if lines.len() > max.max(1) {
+        let keep_last = matches!(app.mode, Mode::Edit { .. });
+        let last = keep_last.then(|| lines.pop()).flatten();
+        lines.truncate(max.max(1) - usize::from(last.is_some()));
+        if let Some(l) = lines.last_mut() {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let style = l.style;
+            *l = Line::styled(
+                format!("{}…", cut(text.trim_end(), w.saturating_sub(1))),
+                style,
+            );
+        }
+        lines.extend(last);
+    }
+    lines
 }
