@@ -410,3 +410,67 @@ fn questions_and_messages_on_the_status_lines_wrap_whole() {
     }
     insta::assert_snapshot!("long_run_question_60x16", screen(&app, 60, 16));
 }
+
+#[test]
+fn the_pareto_pane_scrolls_to_every_term() {
+    let mut app = app_with_results(study(10), 2, 4);
+    app.view.focus = Pane::Pareto;
+    let bars: Vec<String> = app.session.analysis().unwrap().0[0]
+        .pareto
+        .bars
+        .iter()
+        .map(|b| b.term.clone())
+        .collect();
+    assert_eq!(bars.len(), 55);
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("1–6 of 55, 49 smaller, ↑↓ scroll"), "{s}");
+    let pane = |s: &str| -> Vec<String> {
+        s.lines()
+            .filter_map(|l| l.split('│').nth(3).map(str::to_string))
+            .collect()
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    for _ in 0..60 {
+        for l in pane(&screen(&app, 80, 24)) {
+            if let Some(t) = l.split_whitespace().next() {
+                seen.insert(t.trim_end_matches('*').to_string());
+            }
+        }
+        app.update(key(KeyCode::Char('j')));
+    }
+    for b in &bars {
+        assert!(seen.contains(b), "{b} never shown: {seen:?}");
+    }
+    // at the end, the last term is on the last bar line and k scrolls back at once
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("50–55 of 55, ↑↓ scroll"), "{s}");
+    app.update(key(KeyCode::Char('k')));
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("49–54 of 55"), "{s}");
+    app.update(key(KeyCode::Char('g')));
+    assert!(screen(&app, 80, 24).contains("1–6 of 55"));
+}
+
+#[test]
+fn the_help_overlay_scrolls_at_60x16() {
+    let mut app = results_app();
+    app.update(key(KeyCode::Char('?')));
+    let s = screen(&app, 60, 16);
+    assert!(s.contains("lines 1–14 of"), "{s}");
+    assert!(!s.contains("write the edited study"), "{s}");
+    app.update(key(KeyCode::Char('G')));
+    let s = screen(&app, 60, 16);
+    for what in [
+        "export the chosen",
+        "write the edited study",
+        "main effects / two-way",
+        "histogram: selected",
+    ] {
+        assert!(s.contains(what), "{what}:\n{s}");
+    }
+    insta::assert_snapshot!("help_end_60x16", s);
+    app.update(key(KeyCode::Char('k')));
+    assert!(!screen(&app, 60, 16).contains("all pooled"));
+    app.update(key(KeyCode::Esc));
+    assert!(!app.help);
+}

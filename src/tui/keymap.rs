@@ -185,7 +185,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "arrows / h j k l",
-        what: "move (cells, configurations, scroll)",
+        what: "move (cells, configurations, scroll lists and this help)",
         bindings: &[
             bind(Normal, Code(KeyCode::Up), A::Up),
             bind(Normal, Code(KeyCode::Down), A::Down),
@@ -195,6 +195,10 @@ pub const KEYMAP: &[Row] = &[
             bind(Normal, Char('j'), A::Down),
             bind(Normal, Char('k'), A::Up),
             bind(Normal, Char('l'), A::Right),
+            bind(Help, Code(KeyCode::Up), A::Up),
+            bind(Help, Code(KeyCode::Down), A::Down),
+            bind(Help, Char('j'), A::Down),
+            bind(Help, Char('k'), A::Up),
         ],
     },
     Row {
@@ -207,6 +211,12 @@ pub const KEYMAP: &[Row] = &[
             bind(Normal, Char('G'), A::Last),
             bind(Normal, Code(KeyCode::Home), A::First),
             bind(Normal, Code(KeyCode::End), A::Last),
+            bind(Help, Code(KeyCode::PageUp), A::PageUp),
+            bind(Help, Code(KeyCode::PageDown), A::PageDown),
+            bind(Help, Char('g'), A::First),
+            bind(Help, Char('G'), A::Last),
+            bind(Help, Code(KeyCode::Home), A::First),
+            bind(Help, Code(KeyCode::End), A::Last),
         ],
     },
     Row {

@@ -1,11 +1,13 @@
 //! What each pane shows and where its cursor is: the focus, the selected
 //! response, and one small state per pane (setup cell, configuration order
-//! and cursor, effects scroll, histogram pooling).
+//! and cursor, effects, Pareto and help scroll, histogram pooling).
 //!
 //! Nothing here knows about runs or files; a pane's state changes only
 //! through its own methods, given the data it needs (setup rows, values).
 //! A new pane is a [`Pane`] variant, a state struct here and a field in
 //! [`View`].
+
+use std::cell::Cell;
 
 use crate::study::Response;
 
@@ -54,6 +56,10 @@ pub struct View {
     pub configs: ConfigsView,
     pub effects: EffectsView,
     pub histogram: HistogramView,
+    /// The Pareto pane's first bar shown.
+    pub pareto: Scroll,
+    /// The help overlay's first row shown.
+    pub help: Scroll,
 }
 
 impl Default for View {
@@ -66,6 +72,8 @@ impl Default for View {
             configs: ConfigsView::default(),
             effects: EffectsView::default(),
             histogram: HistogramView::default(),
+            pareto: Scroll::default(),
+            help: Scroll::default(),
         }
     }
 }
@@ -82,7 +90,7 @@ impl View {
     /// Shows interactions instead of main effects, or back.
     pub fn toggle_interactions(&mut self) {
         self.effects.interactions = !self.effects.interactions;
-        self.effects.scroll = 0;
+        self.effects.scroll = Scroll::default();
         if self.focus != Pane::Effects {
             self.lower_right = Pane::Effects;
         }
@@ -259,18 +267,41 @@ impl ConfigsView {
     }
 }
 
-/// The effects pane: main effects or interactions, and the first line shown.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct EffectsView {
-    pub interactions: bool,
-    pub scroll: usize,
+/// The first line a scrolling list shows. The drawing records how long
+/// the list was and how many lines fit, so scrolling stops where the last
+/// line is in sight instead of scrolling on through lines already shown.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Scroll {
+    offset: usize,
+    len: Cell<usize>,
+    page: Cell<usize>,
 }
 
-impl EffectsView {
-    /// Scrolls `dy` lines within a table of `len` lines.
-    pub fn scroll_by(&mut self, dy: isize, len: usize) {
-        self.scroll = (self.scroll as isize + dy).clamp(0, len.saturating_sub(1) as isize) as usize;
+impl Scroll {
+    /// Scrolls `dy` lines within the list as last drawn.
+    pub fn by(&mut self, dy: isize) {
+        let max = self.len.get().saturating_sub(self.page.get().max(1));
+        self.offset = (self.offset.min(max) as isize + dy).clamp(0, max as isize) as usize;
     }
+
+    /// The first of `len` lines to draw when `page` of them fit; remembers
+    /// both for the next scroll.
+    pub fn first(&self, len: usize, page: usize) -> usize {
+        self.len.set(len);
+        self.page.set(page);
+        self.offset.min(len.saturating_sub(page))
+    }
+
+    pub fn reset(&mut self) {
+        self.offset = 0;
+    }
+}
+
+/// The effects pane: main effects or interactions, and the first line shown.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct EffectsView {
+    pub interactions: bool,
+    pub scroll: Scroll,
 }
 
 /// The histogram pane: the selected configuration or all pooled.

@@ -281,8 +281,16 @@ impl App {
 
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
         if self.help {
-            if keymap::action(&[Context::Help], &key) == Some(Action::CloseHelp) {
-                self.help = false;
+            let help = &mut self.view.help;
+            match keymap::action(&[Context::Help], &key) {
+                Some(Action::CloseHelp) => self.help = false,
+                Some(Action::Up) => help.by(-1),
+                Some(Action::Down) => help.by(1),
+                Some(Action::PageUp) => help.by(-10),
+                Some(Action::PageDown) => help.by(10),
+                Some(Action::First) => help.by(-1_000_000),
+                Some(Action::Last) => help.by(1_000_000),
+                _ => {}
             }
             return;
         }

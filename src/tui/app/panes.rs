@@ -12,7 +12,10 @@ impl App {
     pub(super) fn act(&mut self, action: Action, out: &mut Vec<Command>) {
         match action {
             Action::Quit => self.ask_quit(out),
-            Action::OpenHelp => self.help = true,
+            Action::OpenHelp => {
+                self.help = true;
+                self.view.help.reset();
+            }
             Action::NextPane => self.view.set_focus(self.view.focus.step(true)),
             Action::PrevPane => self.view.set_focus(self.view.focus.step(false)),
             Action::Up => self.move_cursor(0, -1),
@@ -113,25 +116,12 @@ impl App {
                     self.step_response(dx);
                 }
             }
-            Pane::Effects => {
-                let interactions = self.view.effects.interactions;
-                let len = self
-                    .session
-                    .analysis()
-                    .and_then(|(a, _)| a.get(self.response_index()))
-                    .map_or(0, |a| {
-                        if interactions {
-                            a.interactions.len()
-                        } else {
-                            a.main_effects.len()
-                        }
-                    });
-                self.view.effects.scroll_by(dy, len);
-            }
+            Pane::Effects => self.view.effects.scroll.by(dy),
             Pane::Pareto => {
                 if dx != 0 {
                     self.step_response(dx);
                 }
+                self.view.pareto.by(dy);
             }
         }
     }

@@ -58,7 +58,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         main_effects(a, w, app, theme)
     };
     let rows = (inner.height as usize).saturating_sub(1);
-    let scroll = app.view.effects.scroll.min(len.saturating_sub(rows));
+    let scroll = app.view.effects.scroll.first(len, rows);
     let mut state = TableState::default().with_offset(scroll);
     frame.render_stateful_widget(table, inner, &mut state);
 }

@@ -288,7 +288,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
     configs::render(frame, a.configs, app, &theme);
     status::render(frame, a.status, app, &theme, bottom);
     if app.help {
-        help::render(frame, area, &theme);
+        help::render(frame, area, app, &theme);
     }
 }
 

@@ -8,11 +8,12 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, pad, pane_block, rpad, wrap};
+use super::{Theme, cut, notice, pad, pane_block, rpad, wrap};
 use crate::analysis::{Pareto, ParetoBar, ParetoKind};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
+use crate::tui::view::Scroll;
 
 /// `(value label, reference label)` for a Pareto kind.
 fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
@@ -90,15 +91,24 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         )),
     }
     let rows = (inner.height as usize).saturating_sub(lines.len());
-    lines.extend(bar_lines(&a.pareto, withheld.is_none(), w, rows, theme));
+    lines.extend(bar_lines(
+        &a.pareto,
+        withheld.is_none(),
+        &app.view.pareto,
+        w,
+        rows,
+        theme,
+    ));
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// The bar lines, at most `rows` of them (the last says how many more);
-/// bars are marked significant only when `significance` is drawn.
+/// The bar lines, at most `rows` of them from `scroll`'s first (when they
+/// do not all fit, the last line says which are shown); bars are marked
+/// significant only when `significance` is drawn.
 pub fn bar_lines(
     p: &Pareto,
     significance: bool,
+    scroll: &Scroll,
     width: usize,
     rows: usize,
     theme: &Theme,
@@ -112,15 +122,12 @@ pub fn bar_lines(
         out.push(Line::styled("no terms", theme.dim()));
         return out;
     }
-    let shown = if p.bars.len() > rows {
-        rows - 1
-    } else {
-        p.bars.len()
-    };
-    let term_w = p
-        .bars
+    let len = p.bars.len();
+    let page = if len > rows { rows - 1 } else { len };
+    let first = scroll.first(len, page);
+    let shown = &p.bars[first..(first + page).min(len)];
+    let term_w = shown
         .iter()
-        .take(shown)
         .map(|b| b.term.chars().count() + usize::from(significant(b)))
         .max()
         .unwrap_or(1)
@@ -144,7 +151,7 @@ pub fn bar_lines(
     };
     // Reference marker column (the last column when it equals the maximum).
     let ref_col = p.reference.map(|r| scale(r).min(bar_w - 1));
-    for b in p.bars.iter().take(shown) {
+    for b in shown {
         let len = scale(b.value);
         let mut spans = Vec::new();
         let mark = if significant(b) { "*" } else { " " };
@@ -173,11 +180,21 @@ pub fn bar_lines(
         spans.push(Span::raw(rpad(&sig(b.value), value_w)));
         out.push(Line::from(spans));
     }
-    if shown < p.bars.len() {
-        out.push(Line::styled(
-            format!("… {} smaller terms", p.bars.len() - shown),
-            theme.dim(),
-        ));
+    if page < len {
+        let below = len - first - shown.len();
+        let significant_below = p.bars[first + shown.len()..]
+            .iter()
+            .filter(|b| significant(b))
+            .count();
+        let mut text = format!("{}–{} of {len}", first + 1, first + shown.len());
+        if below > 0 {
+            text.push_str(&format!(", {below} smaller"));
+            if significant_below > 0 {
+                text.push_str(&format!(" ({significant_below} significant)"));
+            }
+        }
+        text.push_str(", ↑↓ scroll");
+        out.push(Line::styled(cut(&text, width), theme.dim()));
     }
     out
 }
