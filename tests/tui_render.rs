@@ -474,3 +474,96 @@ fn the_help_overlay_scrolls_at_60x16() {
     app.update(key(KeyCode::Esc));
     assert!(!app.help);
 }
+
+#[test]
+#[ignore]
+fn peek() {
+    let mut app = results_app();
+    let w: u16 = std::env::var("W").unwrap().parse().unwrap();
+    let h: u16 = std::env::var("H").unwrap().parse().unwrap();
+    for k in std::env::var("KEYS").unwrap_or_default().chars() {
+        app.update(key(KeyCode::Char(k)));
+    }
+    println!("{}", screen(&app, w, h));
+}
+
+/// The words of the pane whose top border holds `title`.
+fn pane_words(s: &str, title: &str) -> Vec<String> {
+    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let text: Vec<String> = s.lines().map(str::to_string).collect();
+    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
+        return Vec::new();
+    };
+    let byte = line.find(title).unwrap();
+    let col = line[..byte].chars().count();
+    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
+    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
+    let mut words = Vec::new();
+    for l in &lines[top + 1..] {
+        if l.get(left) == Some(&'└') {
+            break;
+        }
+        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
+        words.extend(inner.split_whitespace().map(str::to_string));
+    }
+    words
+}
+
+#[test]
+fn numbers_are_never_cut_at_60_to_66_columns() {
+    let mut s = study(4);
+    s.factors[3].low = 0.015;
+    s.factors[3].high = 0.15;
+    let mut app = app_with_results(s, 2, 4);
+    for w in 60..=66 {
+        let text = screen(&app, w, 20);
+        let setup = pane_words(&text, "Setup:");
+        for n in ["0.01", "0.05", "0.015", "0.15"] {
+            assert!(setup.iter().any(|t| t == n), "{n} at {w}:\n{text}");
+        }
+        let pareto = pane_words(&text, "Pareto:").join(" ");
+        assert!(pareto.contains("Lenth ME 1.058"), "at {w}:\n{text}");
+        for l in text.lines() {
+            assert!(!l.contains("0.│") && !l.contains("0.1│"), "at {w}: {l}");
+        }
+    }
+    app.update(key(KeyCode::Char('i')));
+    app.update(key(KeyCode::Char('i')));
+    let main = screen(&app, 60, 16);
+    insta::assert_snapshot!("main_effects_60x16", main);
+    app.update(key(KeyCode::Char('i')));
+    let inter = screen(&app, 60, 16);
+    assert!(
+        pane_words(&inter, "Interactions:").contains(&"a×b".to_string()),
+        "{inter}"
+    );
+    insta::assert_snapshot!("interactions_60x16", inter);
+}
+
+#[test]
+fn the_encoders_note_names_every_factor_that_varies_one() {
+    use deltatol::study::{Distribution, Factor, Param};
+    let mut s = study(0);
+    s.factors = (0..3u8)
+        .map(|i| Factor {
+            name: format!("q{}", i + 1),
+            param: Param::SliderEncoder(Some(i)),
+            low: 0.01,
+            high: 0.02,
+            distribution: Distribution::Uniform,
+        })
+        .collect();
+    let mut app = App::new(s, "fixture", true);
+    // the cursor on the encoders' rows
+    let rows = app.setup_rows();
+    app.view.setup.row = rows.iter().position(|r| r.label == "slider mm").unwrap();
+    let text = screen(&app, 80, 24);
+    let words = pane_words(&text, "Setup:").join(" ");
+    for q in [
+        "q1 varies slider_encoder[1]",
+        "q2 varies slider_encoder[2]",
+        "q3 varies slider_encoder[3]",
+    ] {
+        assert!(words.contains(q), "{q}:\n{text}");
+    }
+}

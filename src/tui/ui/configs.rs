@@ -1,19 +1,20 @@
 //! The configurations pane: the 2^k configurations (treatment label, coded
 //! levels, the selected statistic of the selected response, pass/fail
-//! against the study's checks) in the chosen sort order, the cursor and the
-//! chosen configuration.
+//! against the study's checks, and the infeasible trials when there are
+//! any) in the chosen sort order, the cursor and the chosen configuration.
 //!
 //! The table pages by whole screens and holds only the visible rows, so a
-//! frame costs the same for 2^3 and 2^12 configurations.
+//! frame costs the same for 2^3 and 2^12 configurations. Too narrow, the
+//! levels column goes first (the label says the same) and the value is
+//! rounded to fit, never cut.
 
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Cell, Row, Table, TableState};
 
-use super::{Theme, notice, pane_block};
+use super::{Theme, cut, notice, num_fit, pane_block};
 use crate::design::treatment_label;
-use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
 
@@ -21,7 +22,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let view = &app.view.configs;
     let n = view.order.len();
     let title = format!("Configurations: {n}, sort {}", view.sort.name());
-    let block = pane_block(title, Pane::Configs, app, theme);
+    let block = pane_block(title, Pane::Configs, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
@@ -39,21 +40,27 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let value_title = format!("{}({response}) {}", app.session.statistic, response.unit());
     // the infeasible column only when a configuration has any
     let infeasible = res.digest.any_infeasible();
-    let mut widths = vec![
-        // the chosen mark
-        Constraint::Length(1),
-        Constraint::Length(k.clamp(5, 12) as u16),
-        Constraint::Length(k.clamp(6, 12) as u16),
-        Constraint::Length(value_title.chars().count().max(10) as u16),
-        Constraint::Length(5),
-    ];
-    let mut titles = vec![
-        Cell::from(""),
-        Cell::from("label"),
-        Cell::from("levels"),
-        Cell::from(Line::from(value_title).right_aligned()),
+    let label_w = k.clamp(5, 12);
+    let levels_w = k.clamp(6, 12);
+    let mut value_w = value_title.chars().count().max(10);
+    let width = usize::from(inner.width);
+    let fixed = 1 + label_w + 5 + if infeasible { 6 } else { 0 };
+    let gaps = if infeasible { 4 } else { 3 };
+    let levels = fixed + levels_w + value_w + gaps + 1 <= width;
+    if !levels {
+        value_w = width.saturating_sub(fixed + gaps).clamp(6, value_w);
+    }
+    let mut widths = vec![Constraint::Length(1), Constraint::Length(label_w as u16)];
+    let mut titles = vec![Cell::from(""), Cell::from("label")];
+    if levels {
+        widths.push(Constraint::Length(levels_w as u16));
+        titles.push(Cell::from("levels"));
+    }
+    widths.extend([Constraint::Length(value_w as u16), Constraint::Length(5)]);
+    titles.extend([
+        Cell::from(Line::from(cut(&value_title, value_w)).right_aligned()),
         Cell::from("check"),
-    ];
+    ]);
     if infeasible {
         widths.push(Constraint::Length(6));
         titles.push(Cell::from(Line::from("infeas").right_aligned()));
@@ -71,9 +78,6 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .take(rows)
         .map(|(pos, &c)| {
             let chosen = view.chosen == Some(c);
-            let levels: String = (0..k)
-                .map(|j| if c >> j & 1 == 1 { '+' } else { '-' })
-                .collect();
             let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
                 Some(true) => ("pass", theme.ok()),
                 Some(false) => ("FAIL", theme.error()),
@@ -83,10 +87,17 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             let mut cells = vec![
                 Cell::from(if chosen { "✓" } else { "" }),
                 Cell::from(treatment_label(c, k)),
-                Cell::from(levels),
-                Cell::from(Line::from(sig(app.config_value(c))).right_aligned()),
-                Cell::from(check).style(check_style),
             ];
+            if levels {
+                let levels: String = (0..k)
+                    .map(|j| if c >> j & 1 == 1 { '+' } else { '-' })
+                    .collect();
+                cells.push(Cell::from(levels));
+            }
+            cells.extend([
+                Cell::from(Line::from(num_fit(app.config_value(c), value_w)).right_aligned()),
+                Cell::from(check).style(check_style),
+            ]);
             if infeasible {
                 cells.push(match res.digest.infeasible.get(c) {
                     Some(i) if i.infeasible > 0 => {

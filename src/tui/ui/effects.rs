@@ -10,8 +10,8 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Cell, Row, Table, TableState};
 
-use super::{Theme, cut, notice, pane_block, pval};
-use crate::analysis::Analysis;
+use super::{Theme, cut, notice, num_fit, pane_block, pval};
+use crate::analysis::{Analysis, Interaction, MainEffect};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
@@ -41,7 +41,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     } else {
         format!("Main effects: {response} {statistic}, {unit} ({toggle})")
     };
-    let block = pane_block(title, Pane::Effects, app, theme);
+    let block = pane_block(title, Pane::Effects, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
@@ -53,7 +53,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let w = inner.width as usize;
     let (table, len) = if app.view.effects.interactions {
-        interactions(a, w, theme)
+        interactions(a, w, app, theme)
     } else {
         main_effects(a, w, app, theme)
     };
@@ -63,31 +63,37 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     frame.render_stateful_widget(table, inner, &mut state);
 }
 
-/// The main-effects table and its number of rows.
+/// The main-effects table and its number of rows. The names get what the
+/// numbers leave (at least 3 columns); when even that does not fit, the
+/// low and high means go, then the numbers are rounded to fit.
 fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<'a>, usize) {
     let m = &a.main_effects;
-    let vw = widest(
-        m.iter()
-            .flat_map(|m| [m.low_mean, m.high_mean, m.effect].map(sig)),
-    )
-    .unwrap_or(4)
-    .max(4);
-    let pw = widest(m.iter().map(|m| pval(m.p))).unwrap_or(1).max(1);
+    let widest_of = |f: &dyn Fn(&MainEffect) -> f64| widest(m.iter().map(|m| sig(f(m))));
+    let mut vw = widest_of(&|m| m.low_mean)
+        .max(widest_of(&|m| m.high_mean))
+        .max(widest_of(&|m| m.effect))
+        .unwrap_or(4)
+        .max(4);
+    // the p column ends with the significance mark (or a blank)
+    let pw = widest(m.iter().map(|m| pval(m.p))).unwrap_or(1).max(1) + 1;
     let names = widest(m.iter().map(|m| m.factor.clone()))
         .unwrap_or(6)
         .max(6);
-    // name, three numbers, p and the `*` of a significant effect.
-    let nw = names.min(w.saturating_sub(3 * (vw + 1) + pw + 2)).max(4);
+    let means = 3 + 3 * (vw + 1) + pw + 1 <= w;
+    let numbers = if means { 3 } else { 1 };
+    if 3 + numbers * (vw + 1) + pw + 1 > w {
+        vw = w.saturating_sub(3 + pw + 2).max(1);
+    }
+    let nw = names
+        .min(w.saturating_sub(numbers * (vw + 1) + pw + 1))
+        .max(3);
     let effect = if vw >= 6 { "effect" } else { "eff" };
-    // The p column ends with the significance mark (or a blank).
-    let header = Row::new([
-        Cell::from(cut("factor", nw)),
-        right("low"),
-        right("high"),
-        right(effect),
-        right("p "),
-    ])
-    .style(theme.header());
+    let mut titles = vec![Cell::from(cut("factor", nw))];
+    if means {
+        titles.extend([right("low"), right("high")]);
+    }
+    titles.extend([right(effect), right("p ")]);
+    let header = Row::new(titles).style(theme.header());
     let alpha = app
         .session
         .results
@@ -101,13 +107,18 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         .map(|m| {
             let significant = withheld.is_none() && m.p.is_some_and(|p| p < alpha);
             let mark = if significant { "*" } else { " " };
-            let row = Row::new([
-                Cell::from(cut(&m.factor, nw)),
-                right(sig(m.low_mean)),
-                right(sig(m.high_mean)),
-                right(sig(m.effect)),
+            let mut cells = vec![Cell::from(cut(&m.factor, nw))];
+            if means {
+                cells.extend([
+                    right(num_fit(m.low_mean, vw)),
+                    right(num_fit(m.high_mean, vw)),
+                ]);
+            }
+            cells.extend([
+                right(num_fit(m.effect, vw)),
                 right(format!("{}{mark}", pval(m.p))),
             ]);
+            let row = Row::new(cells);
             if significant {
                 row.style(theme.significant())
             } else {
@@ -116,37 +127,59 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         })
         .collect();
     let len = rows.len();
-    let widths = [
-        Constraint::Length(nw as u16),
-        Constraint::Length(vw as u16),
-        Constraint::Length(vw as u16),
-        Constraint::Length(vw as u16),
-        Constraint::Length(pw as u16 + 1),
-    ];
+    let mut widths = vec![Constraint::Length(nw as u16)];
+    widths.extend(std::iter::repeat_n(Constraint::Length(vw as u16), numbers));
+    widths.push(Constraint::Length(pw as u16));
     (Table::new(rows, widths).header(header), len)
 }
 
-/// The two-way interaction table and its number of rows.
-fn interactions<'a>(a: &Analysis, w: usize, theme: &Theme) -> (Table<'a>, usize) {
+/// The two-way interaction table and its number of rows: per pair, the
+/// means with the first and the second factor at low (-) or high (+). The
+/// pair is named by its factors, or by their letters when the names do not
+/// fit; the numbers are rounded to fit.
+fn interactions<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<'a>, usize) {
     let it = &a.interactions;
-    let vw = widest(
+    let mut vw = widest(
         it.iter()
             .flat_map(|i| [i.means[0][0], i.means[0][1], i.means[1][0], i.means[1][1]].map(sig)),
     )
     .unwrap_or(4)
     .max(4);
-    let names = it
-        .iter()
-        .map(|i| i.a.chars().count() + i.b.chars().count() + 1)
-        .max()
-        .unwrap_or(3);
-    let nw = names.min(w.saturating_sub(4 * (vw + 1))).max(3);
+    let pair = |i: &Interaction| format!("{}×{}", i.a, i.b);
+    let names = widest(it.iter().map(pair)).unwrap_or(4).max(4);
+    // letters: `a×b` for factors 1 and 2
+    let letters = names + 4 * (vw + 1) > w;
+    let names = if letters { 3 } else { names };
+    if names + 4 * (vw + 1) > w {
+        vw = (w.saturating_sub(names) / 4).saturating_sub(1).max(1);
+    }
+    // at least the letters, and the title when there is room
+    let nw = names.max(4).min(w.saturating_sub(4 * (vw + 1))).max(3);
+    let factor_names: Vec<&str> = app
+        .session
+        .results
+        .as_ref()
+        .map(|r| {
+            r.snapshot
+                .study
+                .factors
+                .iter()
+                .map(|f| f.name.as_str())
+                .collect()
+        })
+        .unwrap_or_default();
+    let letter = |name: &str| {
+        factor_names.iter().position(|n| *n == name).map_or_else(
+            || name.to_string(),
+            |j| char::from(b'a' + (j as u8 % 26)).to_string(),
+        )
+    };
     let header = Row::new([
-        Cell::from("a×b"),
-        right("a-b-"),
-        right("a-b+"),
-        right("a+b-"),
-        right("a+b+"),
+        Cell::from(cut("pair", nw)),
+        right("--"),
+        right("-+"),
+        right("+-"),
+        right("++"),
     ])
     .style(theme.header());
     let rows: Vec<Row> = if it.is_empty() {
@@ -154,12 +187,17 @@ fn interactions<'a>(a: &Analysis, w: usize, theme: &Theme) -> (Table<'a>, usize)
     } else {
         it.iter()
             .map(|i| {
+                let name = if letters {
+                    format!("{}×{}", letter(&i.a), letter(&i.b))
+                } else {
+                    pair(i)
+                };
                 Row::new([
-                    Cell::from(cut(&format!("{}×{}", i.a, i.b), nw)),
-                    right(sig(i.means[0][0])),
-                    right(sig(i.means[0][1])),
-                    right(sig(i.means[1][0])),
-                    right(sig(i.means[1][1])),
+                    Cell::from(cut(&name, nw)),
+                    right(num_fit(i.means[0][0], vw)),
+                    right(num_fit(i.means[0][1], vw)),
+                    right(num_fit(i.means[1][0], vw)),
+                    right(num_fit(i.means[1][1], vw)),
                 ])
             })
             .collect()

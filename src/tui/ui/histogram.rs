@@ -31,7 +31,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         app.view.response,
         normal_key(Action::TogglePooled)
     );
-    let block = pane_block(title, Pane::Histogram, app, theme);
+    let block = pane_block(title, Pane::Histogram, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {

@@ -22,7 +22,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Wrap};
 
 use super::app::{App, Pane};
-use crate::report::number::p_value;
+use crate::report::number::{p_value, sig};
 
 /// Below this size only the notice is drawn.
 pub const MIN_WIDTH: u16 = 60;
@@ -144,6 +144,27 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
+/// `x` in at most `w` characters: [`sig`]'s four digits, or rounded to
+/// fewer when that is wider. A number is rounded, never cut.
+pub fn num_fit(x: f64, w: usize) -> String {
+    let s = sig(x);
+    if s.chars().count() <= w || !x.is_finite() {
+        return s;
+    }
+    let fits = |t: &String| t.chars().count() <= w;
+    if !s.contains('e') {
+        let decimals = s.split('.').nth(1).map_or(0, str::len);
+        if let Some(t) = (0..decimals).rev().map(|d| format!("{x:.d$}")).find(fits) {
+            return t;
+        }
+    }
+    (0..3)
+        .rev()
+        .map(|d| format!("{x:.d$e}"))
+        .find(fits)
+        .unwrap_or_else(|| format!("{x:.0e}"))
+}
+
 /// `s` cut or padded to `w` characters, left-aligned.
 pub fn pad(s: &str, w: usize) -> String {
     let n = s.chars().count();
@@ -172,12 +193,50 @@ pub fn pval(p: Option<f64>) -> String {
     p_value(p, P_DECIMALS)
 }
 
-/// The bordered block of a pane; the title says `stale` when the results
-/// on screen came from other settings than the edited ones.
-pub fn pane_block<'a>(title: String, pane: Pane, app: &App, theme: &Theme) -> Block<'a> {
+/// `spans` cut to `width` characters, the last of a cut line `…`.
+pub fn fit_spans(spans: Vec<Span<'static>>, width: usize) -> Vec<Span<'static>> {
+    let total: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+    if total <= width {
+        return spans;
+    }
+    let mut out = Vec::new();
+    let mut left = width.saturating_sub(1);
+    for s in spans {
+        let n = s.content.chars().count();
+        if n <= left {
+            left -= n;
+            out.push(s);
+            continue;
+        }
+        let head: String = s.content.chars().take(left).collect();
+        out.push(Span::styled(head, s.style));
+        break;
+    }
+    if width > 0 {
+        out.push(Span::raw("…"));
+    }
+    out
+}
+
+/// The bordered block of a pane `width` wide; the title says `stale` when
+/// the results on screen came from other settings than the edited ones,
+/// and is cut to fit with a `…`.
+pub fn pane_block<'a>(
+    title: String,
+    pane: Pane,
+    app: &App,
+    theme: &Theme,
+    width: u16,
+) -> Block<'a> {
     let focused = app.view.focus == pane;
-    let mut spans = vec![Span::styled(format!(" {title} "), theme.title())];
-    if pane != Pane::Setup && app.session.stale() {
+    let stale = pane != Pane::Setup && app.session.stale();
+    // corners, the spaces around the title and `stale `
+    let room = usize::from(width).saturating_sub(4 + if stale { 6 } else { 0 });
+    let mut spans = vec![Span::styled(
+        format!(" {} ", cut(&title, room)),
+        theme.title(),
+    )];
+    if stale {
         spans.push(Span::styled("stale ", theme.stale()));
     }
     Block::default()
@@ -295,6 +354,19 @@ pub fn draw(frame: &mut Frame, app: &App) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_are_rounded_to_fit_never_cut() {
+        assert_eq!(num_fit(0.15, 6), "0.1500");
+        assert_eq!(num_fit(0.15, 4), "0.15");
+        assert_eq!(num_fit(0.15, 3), "0.1");
+        assert_eq!(num_fit(5.201, 4), "5.20");
+        assert_eq!(num_fit(1234.5, 4), "1234");
+        assert_eq!(num_fit(1234.5, 3), "1e3");
+        assert_eq!(num_fit(1.5e-5, 6), "1.5e-5");
+        assert_eq!(num_fit(-0.7053, 5), "-0.71");
+        assert_eq!(num_fit(f64::NAN, 1), "—");
+    }
 
     #[test]
     fn wrap_keeps_every_word_and_fits_the_width() {

@@ -8,7 +8,7 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, cut, notice, pad, pane_block, rpad, wrap};
+use super::{Theme, cut, notice, num_fit, pad, pane_block, rpad, wrap};
 use crate::analysis::{Pareto, ParetoBar, ParetoKind};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
@@ -33,7 +33,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         }
         _ => format!("Pareto: {response}"),
     };
-    let block = pane_block(title, Pane::Pareto, app, theme);
+    let block = pane_block(title, Pane::Pareto, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
@@ -67,18 +67,16 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     } else {
         a.pareto.bars.iter().filter(|b| b.significant).count()
     };
-    let mut head = vec![Span::raw(match a.pareto.reference {
+    let w = inner.width as usize;
+    let mut head = match a.pareto.reference {
         Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", sig(r)),
         None => format!("{value_label}, no reference line ({significant} *)"),
-    })];
+    };
     if pending {
-        head.push(Span::styled(
-            format!(" (re-analysing on {}…)", app.session.statistic),
-            theme.dim(),
-        ));
+        head.push_str(&format!(" (re-analysing on {}…)", app.session.statistic));
     }
-    lines.push(Line::from(head));
-    let w = inner.width as usize;
+    // the header wraps: its numbers are never cut
+    lines.extend(wrap(&head, w).into_iter().map(Line::raw));
     match &withheld {
         Some(why) => lines.extend(
             wrap(why, w)
@@ -177,7 +175,7 @@ pub fn bar_lines(
             };
             spans.push(Span::styled(ch, st));
         }
-        spans.push(Span::raw(rpad(&sig(b.value), value_w)));
+        spans.push(Span::raw(rpad(&num_fit(b.value, value_w - 1), value_w)));
         out.push(Line::from(spans));
     }
     if page < len {

@@ -2,21 +2,108 @@
 //! tolerances, Monte Carlo settings, nominal geometry and working volume,
 //! with the cell under the cursor highlighted, the inline editor, and the
 //! reason an edit was refused.
+//!
+//! Everything is fitted to the pane's width: section titles and notes
+//! wrap, columns narrow (a parameter keeps its `[i]`), and a line that
+//! still does not fit ends in `…`; a number is never cut.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
+use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 
-use super::{Theme, cut, pad, pane_block, wrap};
+use super::{Theme, cut, fit_spans, pad, pane_block, wrap};
+use crate::study::{Param, Study};
 use crate::tui::app::{App, Mode, Pane};
-use crate::tui::setup_fields::{self as fields, Field};
+use crate::tui::setup_fields::{self as fields, Field, Row};
 
-fn dist_short(s: &str, narrow: bool) -> String {
-    if narrow {
-        s.chars().take(4).collect()
+/// The factor columns' widths for a pane `width` wide.
+struct Columns {
+    name: usize,
+    param: usize,
+    /// low and high
+    num: usize,
+    dist: usize,
+    /// Distribution names shortened to 4 letters.
+    short_dist: bool,
+}
+
+impl Columns {
+    fn fit(study: &Study, width: usize) -> Columns {
+        let k = study.factors.len();
+        let widest = |f: &dyn Fn(usize) -> Field, min: usize| {
+            (0..k)
+                .map(|i| fields::text(study, f(i)).chars().count())
+                .max()
+                .unwrap_or(min)
+                .max(min)
+        };
+        let mut c = Columns {
+            name: widest(&Field::FactorName, 4).min(10),
+            param: widest(&Field::FactorParam, 9).min(18),
+            // numbers are never cut: as wide as the widest, and the title
+            num: widest(&Field::FactorLow, 4)
+                .max(widest(&Field::FactorHigh, 4))
+                .max(4),
+            dist: 10,
+            short_dist: false,
+        };
+        let total = |c: &Columns| 2 + c.name + 1 + c.param + 1 + 2 * (c.num + 1) + c.dist;
+        // Wide: up to three spaces more per number; narrow: short
+        // distributions, then a shorter parameter, then a shorter name.
+        for _ in 0..3 {
+            if total(&c) + 2 <= width {
+                c.num += 1;
+            }
+        }
+        if total(&c) > width {
+            c.dist = 4;
+            c.short_dist = true;
+        }
+        while total(&c) > width && c.param > 7 {
+            c.param -= 1;
+        }
+        while total(&c) > width && c.name > 3 {
+            c.name -= 1;
+        }
+        c
+    }
+}
+
+/// `text` cut to `w` characters keeping an index suffix: `link_length[1]`
+/// → `link_l…[1]`.
+fn cut_keeping_index(text: &str, w: usize) -> String {
+    if text.chars().count() <= w {
+        return text.to_string();
+    }
+    match text.rfind('[') {
+        Some(i) if text.ends_with(']') && w > text[i..].chars().count() + 1 => {
+            let suffix = &text[i..];
+            format!("{}{suffix}", cut(&text[..i], w - suffix.chars().count()))
+        }
+        _ => cut(text, w),
+    }
+}
+
+/// The encoders' section title, naming every factor that varies an encoder.
+fn encoders_title(study: &Study) -> String {
+    let varying: Vec<String> = study
+        .factors
+        .iter()
+        .filter(|f| {
+            f.param.conflicts_with(Param::SliderEncoder(None))
+                || f.param.conflicts_with(Param::WristEncoder(None))
+        })
+        .map(|f| format!("{} varies {}", f.name, f.param))
+        .collect();
+    if varying.is_empty() {
+        "Encoders ± (a: make one a factor)".into()
     } else {
-        s.to_string()
+        format!(
+            "Encoders ± ({}; the values below hold elsewhere)",
+            varying.join(", ")
+        )
     }
 }
 
@@ -26,7 +113,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     } else {
         format!("Setup: {}", app.session.study.name)
     };
-    let block = pane_block(title, Pane::Setup, app, theme);
+    let block = pane_block(title, Pane::Setup, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 || inner.width == 0 {
@@ -42,109 +129,24 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         ..inner
     };
 
+    // Every line of the pane with its row; the cursor's row is centred.
     let rows = app.setup_rows();
+    let lines = all_lines(app, &rows, width, theme);
     let h = table.height as usize;
-    let max_offset = rows.len().saturating_sub(h);
-    let offset = app.view.setup.row.saturating_sub(h / 2).min(max_offset);
-
-    let editing = match &app.mode {
-        Mode::Edit { field, buffer, .. } => Some((*field, buffer.as_str())),
-        _ => None,
-    };
-    let focused = app.view.focus == Pane::Setup;
-
-    // Factor columns: letter, name, parameter, low, high, distribution.
-    let k = app.session.study.factors.len();
-    let name_w = (0..k)
-        .map(|i| {
-            fields::text(&app.session.study, Field::FactorName(i))
-                .chars()
-                .count()
-        })
-        .max()
-        .unwrap_or(4)
-        .clamp(4, 10);
-    let param_w = (0..k)
-        .map(|i| {
-            fields::text(&app.session.study, Field::FactorParam(i))
-                .chars()
-                .count()
-        })
-        .max()
-        .unwrap_or(9)
-        .clamp(9, 18);
-    // Wide: full distribution names; narrow: 4 letters and tighter numbers.
-    let narrow = 2 + name_w + 1 + param_w + 1 + 2 * 8 + 10 > width;
-    let num_w = if narrow { 6 } else { 7 };
-
-    let mut lines = Vec::with_capacity(h);
-    for (i, row) in rows.iter().enumerate().skip(offset).take(h) {
-        if row.section {
-            lines.push(Line::styled(pad(&row.label, width), theme.header()));
-            if row.label.starts_with("Factors") && k > 0 && lines.len() < h {
-                // Column titles under the factors' section title.
-                let t = format!(
-                    "  {} {} {} {} dist",
-                    pad("name", name_w),
-                    pad("parameter", param_w),
-                    pad("low", num_w),
-                    pad("high", num_w)
-                );
-                lines.push(Line::styled(pad(&t, width), theme.dim()));
-            }
-            continue;
-        }
-        let mut spans: Vec<Span> = Vec::new();
-        let is_factor = matches!(row.cells.first(), Some(Field::FactorName(_)));
-        let label_w = if is_factor { 2 } else { 13 };
-        spans.push(Span::raw(pad(&row.label, label_w)));
-        for (j, field) in row.cells.iter().enumerate() {
-            let w = match field {
-                Field::FactorName(_) => name_w,
-                Field::FactorParam(_) => param_w,
-                Field::FactorLow(_) | Field::FactorHigh(_) => num_w,
-                Field::FactorDist(_) | Field::ToleranceDist(_) => {
-                    if narrow {
-                        4
-                    } else {
-                        10
-                    }
-                }
-                _ => 8,
-            };
-            let here = focused
-                && i == app.view.setup.row
-                && j == app.view.setup.col.min(row.cells.len().saturating_sub(1));
-            let text = match editing {
-                Some((f, buffer)) if f == *field && here => format!("{buffer}▏"),
-                _ => {
-                    let t = fields::text(&app.session.study, *field);
-                    if matches!(field, Field::FactorDist(_) | Field::ToleranceDist(_)) {
-                        dist_short(&t, narrow)
-                    } else {
-                        t
-                    }
-                }
-            };
-            let cell = if editing.is_some_and(|(f, _)| f == *field) && here {
-                // The editor may grow past the column.
-                let room = width.saturating_sub(spans.iter().map(|s| s.width()).sum());
-                pad(&text, w.max(text.chars().count()).min(room))
-            } else {
-                pad(&text, w)
-            };
-            let style = if here {
-                theme.selected()
-            } else {
-                ratatui::style::Style::default()
-            };
-            spans.push(Span::styled(cell, style));
-            spans.push(Span::raw(" "));
-        }
-        lines.push(Line::from(spans));
-    }
-    lines.truncate(h);
-    frame.render_widget(Paragraph::new(lines), table);
+    let cursor = lines
+        .iter()
+        .position(|(r, _)| *r == app.view.setup.row)
+        .unwrap_or(0);
+    let offset = cursor
+        .saturating_sub(h / 2)
+        .min(lines.len().saturating_sub(h));
+    let shown: Vec<Line> = lines
+        .into_iter()
+        .skip(offset)
+        .take(h)
+        .map(|(_, l)| l)
+        .collect();
+    frame.render_widget(Paragraph::new(shown), table);
 
     if !error.is_empty() {
         let r = Rect {
@@ -158,6 +160,108 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             .collect();
         frame.render_widget(Paragraph::new(lines), r);
     }
+}
+
+/// The lines of every row, `width` wide, each with the index of its row.
+fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize, Line<'static>)> {
+    let study = &app.session.study;
+    let cols = Columns::fit(study, width);
+    let k = study.factors.len();
+    let editing = match &app.mode {
+        Mode::Edit { field, buffer, .. } => Some((*field, buffer.as_str())),
+        _ => None,
+    };
+    let focused = app.view.focus == Pane::Setup;
+    let mut out = Vec::with_capacity(rows.len() + 8);
+    for (i, row) in rows.iter().enumerate() {
+        if row.section {
+            let title = if row.label.starts_with("Encoders") {
+                encoders_title(study)
+            } else {
+                row.label.clone()
+            };
+            for l in wrap(&title, width) {
+                out.push((i, Line::styled(pad(&l, width), theme.header())));
+            }
+            if row.label.starts_with("Factors") && k > 0 {
+                // Column titles under the factors' section title.
+                let t = format!(
+                    "  {} {} {} {} dist",
+                    pad("name", cols.name),
+                    pad("parameter", cols.param),
+                    pad("low", cols.num),
+                    pad("high", cols.num)
+                );
+                out.push((i, Line::styled(cut(&t, width), theme.dim())));
+            }
+            continue;
+        }
+        let mut spans: Vec<Span<'static>> = Vec::new();
+        let is_factor = matches!(row.cells.first(), Some(Field::FactorName(_)));
+        // other rows: the label narrows before a value is cut
+        let cell_w = |field: &Field, tight: bool| {
+            let n = fields::text(study, *field).chars().count();
+            if tight { n.max(1) } else { n.max(7) }
+        };
+        let label_w = if is_factor {
+            2
+        } else {
+            let loose: usize = row.cells.iter().map(|f| cell_w(f, false) + 1).sum();
+            let tight: usize = row.cells.iter().map(|f| cell_w(f, true) + 1).sum();
+            if 13 + loose <= width {
+                13
+            } else {
+                width.saturating_sub(tight).clamp(6, 13)
+            }
+        };
+        let tight = !is_factor && label_w < 13;
+        // the label ends in the space before the first cell
+        spans.push(Span::raw(pad(&cut(&row.label, label_w - 1), label_w)));
+        for (j, field) in row.cells.iter().enumerate() {
+            let w = match field {
+                Field::FactorName(_) => cols.name,
+                Field::FactorParam(_) => cols.param,
+                Field::FactorLow(_) | Field::FactorHigh(_) => cols.num,
+                Field::FactorDist(_) => cols.dist,
+                Field::ToleranceDist(_) if tight || cols.short_dist => 4,
+                Field::ToleranceDist(_) => 10,
+                f => cell_w(f, tight),
+            };
+            let here = focused
+                && i == app.view.setup.row
+                && j == app.view.setup.col.min(row.cells.len().saturating_sub(1));
+            let edited = here && editing.is_some_and(|(f, _)| f == *field);
+            let cell = match editing {
+                Some((_, buffer)) if edited => {
+                    // The editor may grow past the column.
+                    let text = format!("{buffer}▏");
+                    let room = width.saturating_sub(spans.iter().map(|s| s.width()).sum());
+                    pad(&text, w.max(text.chars().count()).min(room))
+                }
+                _ => {
+                    let t = fields::text(study, *field);
+                    match field {
+                        Field::FactorDist(_) | Field::ToleranceDist(_) if w < 10 => {
+                            pad(&t.chars().take(w).collect::<String>(), w)
+                        }
+                        Field::FactorParam(_) => pad(&cut_keeping_index(&t, w), w),
+                        _ => pad(&t, w),
+                    }
+                }
+            };
+            let style = if here {
+                theme.selected()
+            } else {
+                Style::default()
+            };
+            if j > 0 {
+                spans.push(Span::raw(" "));
+            }
+            spans.push(Span::styled(cell, style));
+        }
+        out.push((i, Line::from(fit_spans(spans, width))));
+    }
+    out
 }
 
 /// The refusal reason of the open editor wrapped to `width`, at most
