@@ -46,7 +46,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let width = usize::from(inner.width);
     let fixed = 1 + label_w + 5 + if infeasible { 6 } else { 0 };
     let gaps = if infeasible { 4 } else { 3 };
-    let levels = fixed + levels_w + value_w + gaps + 1 <= width;
+    let levels = fixed + levels_w + value_w + gaps < width;
     if !levels {
         value_w = width.saturating_sub(fixed + gaps).clamp(6, value_w);
     }

@@ -79,7 +79,7 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
     let names = widest(m.iter().map(|m| m.factor.clone()))
         .unwrap_or(6)
         .max(6);
-    let means = 3 + 3 * (vw + 1) + pw + 1 <= w;
+    let means = 3 + 3 * (vw + 1) + pw < w;
     let numbers = if means { 3 } else { 1 };
     if 3 + numbers * (vw + 1) + pw + 1 > w {
         vw = w.saturating_sub(3 + pw + 2).max(1);
