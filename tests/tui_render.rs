@@ -567,3 +567,30 @@ fn the_encoders_note_names_every_factor_that_varies_one() {
         assert!(words.contains(q), "{q}:\n{text}");
     }
 }
+
+#[test]
+fn the_run_line_keeps_the_eta() {
+    let mut s = study(4);
+    s.name = "thesis".into();
+    s.monte_carlo.positions = 100;
+    s.monte_carlo.samples = 1000;
+    let snap = with_infeasible(snapshot(&s, 200, 2, 4), &[(3, 1)]);
+    let app = app_with_snapshot(s, snap);
+    let run_line = |w: u16, h: u16| -> String {
+        let text = screen(&app, w, h);
+        text.lines().rev().nth(1).unwrap().to_string()
+    };
+    let line = run_line(80, 24);
+    for part in ["run", "50%", "ETA 0:01", "/s", "infeasible 1", "thesis"] {
+        assert!(line.contains(part), "{part} in {line:?}");
+    }
+    assert_eq!(
+        line,
+        " running round 2 of 4  50% ETA 0:01 6.4k/s infeasible 1 · thesis seed 1 100x1000"
+    );
+    assert!(run_line(120, 40).contains("[#####.....]  50% ETA 0:01"));
+    assert!(run_line(120, 40).contains("thesis seed 1 100x1000"));
+    let narrow = run_line(60, 16);
+    assert!(narrow.contains("ETA 0:01"), "{narrow:?}");
+    assert!(narrow.chars().count() <= 60, "{narrow:?}");
+}

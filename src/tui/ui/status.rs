@@ -42,63 +42,112 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// The state word of the status line.
-fn state_name(session: &Session) -> String {
+/// The state words of the status line, long and short.
+fn state_name(session: &Session) -> (String, String) {
+    let same = |s: &str| (s.to_string(), s.to_string());
     match session.run {
-        RunStatus::Idle => "idle".into(),
+        RunStatus::Idle => same("idle"),
         RunStatus::Running => match &session.results {
             Some(r) if session.results_generation == session.generation => {
-                format!(
-                    "running round {} of {}",
-                    r.snapshot.round, r.snapshot.rounds
+                let (round, rounds) = (r.snapshot.round, r.snapshot.rounds);
+                (
+                    format!("running round {round} of {rounds}"),
+                    format!("run {round}/{rounds}"),
                 )
             }
-            _ => "starting".into(),
+            _ => same("starting"),
         },
-        RunStatus::Cancelling => "cancelling".into(),
-        RunStatus::Finished => session
-            .results
-            .as_ref()
-            .map_or("done".into(), |r| r.snapshot.state.name().to_string()),
-        RunStatus::Failed => "failed".into(),
+        RunStatus::Cancelling => same("cancelling"),
+        RunStatus::Finished => same(
+            session
+                .results
+                .as_ref()
+                .map_or("done", |r| r.snapshot.state.name()),
+        ),
+        RunStatus::Failed => same("failed"),
     }
 }
+
+/// A part of the run line: its forms from the longest to the shortest.
+struct Part {
+    forms: Vec<Span<'static>>,
+    /// The form shown; `forms.len()`: dropped.
+    form: usize,
+}
+
+impl Part {
+    fn new(forms: Vec<Span<'static>>) -> Part {
+        Part { forms, form: 0 }
+    }
+    fn width(&self) -> usize {
+        self.forms.get(self.form).map_or(0, Span::width)
+    }
+}
+
+/// What gives way, in order, when the run line is too long: `(part,
+/// form)` shows `part` in `form` (its number of forms: dropped). The
+/// state, `stale` and the ETA are never dropped.
+const STEPS: [(usize, usize); 9] = [
+    (GAUGE, 1),
+    (SETTINGS, 1),
+    (STATE, 1),
+    (INFEASIBLE, 1),
+    (RATE, 1),
+    (SETTINGS, 2),
+    (GAUGE, 2),
+    (ETA, 1),
+    (INFEASIBLE, 2),
+];
+const STATE: usize = 0;
+const STALE: usize = 1;
+const GAUGE: usize = 2;
+const ETA: usize = 3;
+const RATE: usize = 4;
+const INFEASIBLE: usize = 5;
+const SETTINGS: usize = 6;
 
 /// Draws the run line and, below it, `bottom` (from [`bottom_lines`]).
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme, bottom: Vec<Line<'static>>) {
     let w = area.width as usize;
-    // (priority, span): the lowest priorities go first when the line is too
-    // long; the state, `stale` and the settings the results came from stay.
-    let mut top: Vec<(u8, Span)> = Vec::new();
     let session = &app.session;
-    let state = state_name(session);
     let state_style = match session.run {
         RunStatus::Failed => theme.error(),
         RunStatus::Running => theme.ok(),
         _ => theme.title(),
     };
-    top.push((9, Span::styled(format!(" {state} "), state_style)));
+    let (state, short_state) = state_name(session);
+    let mut parts: Vec<Part> = (0..=SETTINGS).map(|_| Part::new(Vec::new())).collect();
+    parts[STATE] = Part::new(vec![
+        Span::styled(format!(" {state} "), state_style),
+        Span::styled(format!(" {short_state} "), state_style),
+    ]);
     if session.stale() {
-        top.push((9, Span::styled(" stale ", theme.stale())));
+        parts[STALE] = Part::new(vec![Span::styled(" stale ", theme.stale())]);
     }
     if let Some(r) = &session.results {
         let s = &r.snapshot;
         let f = s.fraction_done().clamp(0.0, 1.0);
         let gauge_w = 10;
         let filled = (f * gauge_w as f64).round() as usize;
-        top.push((
-            5,
+        parts[GAUGE] = Part::new(vec![
             Span::raw(format!(
                 " [{}{}] {:>3.0}%",
                 "#".repeat(filled),
                 ".".repeat(gauge_w - filled),
                 f * 100.0
             )),
-        ));
-        top.push((2, Span::raw(format!(" {}/s", si(s.samples_per_second())))));
+            Span::raw(format!(" {:.0}%", f * 100.0)),
+        ]);
+        parts[RATE] = Part::new(vec![Span::raw(format!(
+            " {}/s",
+            si(s.samples_per_second())
+        ))]);
         if session.run == RunStatus::Running && f > 0.0 && f < 1.0 {
-            let eta = s.elapsed.as_secs_f64() * (1.0 - f) / f;
-            top.push((3, Span::raw(format!(" ETA {}", duration(eta)))));
+            let eta = duration(s.elapsed.as_secs_f64() * (1.0 - f) / f);
+            parts[ETA] = Part::new(vec![
+                Span::styled(format!(" ETA {eta}"), theme.title()),
+                Span::styled(format!(" {eta}"), theme.title()),
+            ]);
         }
         let inf = s.table.infeasible_total();
         let inf_style = if inf > 0 {
@@ -106,40 +155,38 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme, bottom: V
         } else {
             Style::default()
         };
-        top.push((4, Span::styled(format!(" infeasible {inf}"), inf_style)));
+        parts[INFEASIBLE] = Part::new(vec![
+            Span::styled(format!(" infeasible {inf}"), inf_style),
+            Span::styled(format!(" inf {inf}"), inf_style),
+        ]);
         let mc = &s.study.monte_carlo;
-        top.push((
-            8,
+        let reps = if mc.replicates > 1 {
+            format!("x{}", mc.replicates)
+        } else {
+            String::new()
+        };
+        parts[SETTINGS] = Part::new(vec![
             Span::styled(
                 format!(
-                    " · {} seed {} {}x{}{}",
-                    s.study.name,
-                    mc.seed,
-                    mc.positions,
-                    mc.samples,
-                    if mc.replicates > 1 {
-                        format!("x{}", mc.replicates)
-                    } else {
-                        String::new()
-                    }
+                    " · {} seed {} {}x{}{reps}",
+                    s.study.name, mc.seed, mc.positions, mc.samples
                 ),
                 theme.dim(),
             ),
-        ));
+            Span::styled(format!(" · {} s{}", s.study.name, mc.seed), theme.dim()),
+        ]);
     }
-    while top.iter().map(|(_, s)| s.width()).sum::<usize>() > w {
-        let Some(i) = top
-            .iter()
-            .enumerate()
-            .filter(|(_, (p, _))| *p < 9)
-            .min_by_key(|(_, (p, _))| *p)
-            .map(|(i, _)| i)
-        else {
+    for (part, form) in STEPS {
+        if parts.iter().map(Part::width).sum::<usize>() <= w {
             break;
-        };
-        top.remove(i);
+        }
+        let p = &mut parts[part];
+        p.form = p.form.max(form.min(p.forms.len()));
     }
-    let top: Vec<Span> = top.into_iter().map(|(_, s)| s).collect();
+    let top: Vec<Span> = parts
+        .into_iter()
+        .filter_map(|mut p| (p.form < p.forms.len()).then(|| p.forms.swap_remove(p.form)))
+        .collect();
     let mut lines = vec![Line::from(top)];
     lines.extend(bottom);
     frame.render_widget(Paragraph::new(lines), area);
