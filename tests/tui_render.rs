@@ -52,8 +52,18 @@ fn results_80x24_histogram() {
     let app = results_app();
     let s = screen(&app, 80, 24);
     assert!(s.contains("Pareto: et std"), "{s}");
-    assert!(s.contains("|effect| vs Lenth ME"), "{s}");
-    assert!(s.contains("l1*"), "significant bar marked: {s}");
+    assert!(s.contains("Pareto: et std, |effect|"), "{s}");
+    assert!(s.contains("│ = Lenth ME 1.058 (reference)"), "legend: {s}");
+    assert!(s.contains("● = significant (1 of 10)"), "legend: {s}");
+    assert!(s.contains("● l1 "), "significant bar marked: {s}");
+    assert!(
+        !s.contains("l1*"),
+        "`*` only joins the factors of an interaction: {s}"
+    );
+    assert!(
+        s.contains("a=l1 b=l2 c=l3 d=r1"),
+        "the labels' letters: {s}"
+    );
     assert!(s.contains('│') || s.contains('┃'), "reference marker: {s}");
     assert!(s.contains("Histogram: et b"), "{s}");
     assert!(s.contains("running round 2 of 4"), "{s}");
@@ -70,12 +80,18 @@ fn results_80x24_effects_and_interactions() {
     let s = screen(&app, 80, 24);
     assert!(s.contains("Main effects: et std, um"), "{s}");
     assert!(s.contains("factor"), "{s}");
-    assert!(s.contains("0.031*"), "the p column fits at 80 columns: {s}");
+    assert!(s.contains("0.031●"), "the p column fits at 80 columns: {s}");
     insta::assert_snapshot!("results_80x24_effects", s);
     app.update(key(KeyCode::Char('i')));
     let s = screen(&app, 80, 24);
     assert!(s.contains("Interactions: et"), "{s}");
     assert!(s.contains("l1×l2"), "{s}");
+    // the level pairs in the levels' own marks, not letters that clash with the factors'
+    assert!(
+        s.contains("pair") && s.contains("-+") && s.contains("++"),
+        "{s}"
+    );
+    assert!(!s.contains("a-b-") && !s.contains("a×b "), "{s}");
     insta::assert_snapshot!("results_80x24_interactions", s);
 }
 
@@ -240,7 +256,7 @@ fn a_cut_column_title_ends_in_an_ellipsis() {
     }
     results.snapshot = std::sync::Arc::new(snapshot);
     let s = screen(&app, 80, 24);
-    assert!(s.contains("<0.001*"), "{s}");
+    assert!(s.contains("<0.001●"), "{s}");
     assert!(s.contains("fact… "), "{s}");
 }
 
@@ -264,8 +280,8 @@ fn infeasible_trials_are_shown_and_withhold_significance() {
     assert!(s.contains("0.50%"), "{s}");
     // above 1 %: no bar is significant, and the Pareto says why
     assert!(s.contains("no significance drawn: configuration ab"), "{s}");
-    assert!(s.contains("(0 *)"), "{s}");
-    assert!(!s.contains("l1* "), "no significance mark: {s}");
+    assert!(s.contains("● = significant (0 of 10)"), "{s}");
+    assert!(!s.contains("● l1"), "no significance mark: {s}");
     // the histogram of configuration ab says so
     app.update(key(KeyCode::Down));
     app.update(key(KeyCode::Down));
@@ -283,7 +299,7 @@ fn infeasible_trials_are_shown_and_withhold_significance() {
     app.view.lower_right = Pane::Effects;
     let s = screen(&app, 100, 32);
     assert!(s.contains("0.500 "), "{s}");
-    assert!(!s.contains("0.031*"), "{s}");
+    assert!(!s.contains("0.031●"), "{s}");
 }
 
 #[test]
@@ -432,8 +448,9 @@ fn the_pareto_pane_scrolls_to_every_term() {
     let mut seen = std::collections::BTreeSet::new();
     for _ in 0..60 {
         for l in pane(&screen(&app, 80, 24)) {
-            if let Some(t) = l.split_whitespace().next() {
-                seen.insert(t.trim_end_matches('*').to_string());
+            // the significance mark comes before the term
+            if let Some(t) = l.split_whitespace().find(|t| *t != "●") {
+                seen.insert(t.to_string());
             }
         }
         app.update(key(KeyCode::Char('j')));

@@ -11,10 +11,11 @@
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
-use ratatui::widgets::{Cell, Row, Table, TableState};
+use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 
-use super::{Theme, cut, notice, num_fit, pane_block};
+use super::{Theme, cut, notice, num_fit, pane_block, wrap};
 use crate::design::treatment_label;
+use crate::study::Study;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
 
@@ -36,6 +37,38 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return notice(frame, inner, &text, theme);
     };
     let k = res.snapshot.study.factors.len();
+    // The letters of the labels: `a=l1 b=l2 …` above the table, at most two
+    // lines (then the last ends in `…`), none when only a few rows fit.
+    let legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
+    let legend_h = legend
+        .len()
+        .min(usize::from(inner.height.saturating_sub(3)) / 2)
+        .min(2);
+    let mut legend: Vec<String> = legend.into_iter().take(legend_h + 1).collect();
+    if legend.len() > legend_h {
+        legend.pop();
+        if let Some(last) = legend.last_mut() {
+            *last = cut(&format!("{last} …"), usize::from(inner.width));
+        }
+    }
+    if !legend.is_empty() {
+        let lines: Vec<Line> = legend
+            .iter()
+            .map(|l| Line::styled(l.clone(), theme.dim()))
+            .collect();
+        frame.render_widget(
+            Paragraph::new(lines),
+            Rect {
+                height: legend.len() as u16,
+                ..inner
+            },
+        );
+    }
+    let inner = Rect {
+        y: inner.y + legend.len() as u16,
+        height: inner.height - legend.len() as u16,
+        ..inner
+    };
     let response = app.view.response;
     let value_title = format!("{}({response}) {}", app.session.statistic, response.unit());
     // the infeasible column only when a configuration has any
@@ -125,4 +158,19 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .row_highlight_style(theme.selected());
     let mut state = TableState::default().with_selected(view.cursor.checked_sub(offset));
     frame.render_stateful_widget(table, inner, &mut state);
+}
+
+/// `a=l1 b=l2 …`: which factor each letter of a label stands for, wrapped
+/// to `width`.
+fn letter_legend(study: &Study, width: usize) -> Vec<String> {
+    if study.factors.is_empty() {
+        return Vec::new();
+    }
+    let pairs: Vec<String> = study
+        .factors
+        .iter()
+        .enumerate()
+        .map(|(j, f)| format!("{}={}", char::from(b'a' + (j as u8 % 26)), f.name))
+        .collect();
+    wrap(&pairs.join(" "), width)
 }

@@ -10,6 +10,7 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Cell, Row, Table, TableState};
 
+use super::pareto::SIGNIFICANT;
 use super::{Theme, cut, notice, num_fit, pane_block, pval};
 use crate::analysis::{Analysis, Interaction, MainEffect};
 use crate::report::number::sig;
@@ -106,7 +107,7 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         .iter()
         .map(|m| {
             let significant = withheld.is_none() && m.p.is_some_and(|p| p < alpha);
-            let mark = if significant { "*" } else { " " };
+            let mark = if significant { SIGNIFICANT } else { " " };
             let mut cells = vec![Cell::from(cut(&m.factor, nw))];
             if means {
                 cells.extend([

@@ -1,7 +1,8 @@
 //! The Pareto pane: `analysis.pareto` of the selected response drawn as
 //! horizontal bars exactly as the analysis orders them (largest first), the
 //! reference (t critical value or Lenth's ME) as a marker column, and
-//! significant bars marked with colour and a `*`.
+//! significant bars marked with colour and a `●` before the term (a `*`
+//! joins the factors of an interaction). The header is the legend.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
@@ -15,6 +16,9 @@ use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
 use crate::tui::view::Scroll;
 
+/// The mark of a significant term.
+pub const SIGNIFICANT: &str = "●";
+
 /// `(value label, reference label)` for a Pareto kind.
 fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
     match kind {
@@ -23,13 +27,30 @@ fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
     }
 }
 
+/// The legend, one line each: what the reference line is, and the mark
+/// (what the bars are is in the title).
+fn legend(a: &crate::analysis::Analysis, significant: usize) -> [String; 2] {
+    let (_, ref_label) = kind_labels(a.pareto.kind);
+    [
+        match a.pareto.reference {
+            Some(r) => format!("│ = {ref_label} {} (reference)", sig(r)),
+            None => "no reference line".to_string(),
+        },
+        format!(
+            "{SIGNIFICANT} = significant ({significant} of {})",
+            a.pareto.bars.len()
+        ),
+    ]
+}
+
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let response = app.view.response;
     let analysis = app.session.analysis();
     let title = match &analysis {
         Some((a, _)) if !a.is_empty() => {
             let a = &a[app.response_index().min(a.len() - 1)];
-            format!("Pareto: {response} {}", a.statistic)
+            let (value_label, _) = kind_labels(a.pareto.kind);
+            format!("Pareto: {response} {}, {value_label}", a.statistic)
         }
         _ => format!("Pareto: {response}"),
     };
@@ -60,7 +81,6 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return notice(frame, inner, &text, theme);
     };
     let mut lines = Vec::new();
-    let (value_label, ref_label) = kind_labels(a.pareto.kind);
     let withheld = app.significance_withheld();
     let significant = if withheld.is_some() {
         0
@@ -68,25 +88,32 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         a.pareto.bars.iter().filter(|b| b.significant).count()
     };
     let w = inner.width as usize;
-    let mut head = match a.pareto.reference {
-        Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", sig(r)),
-        None => format!("{value_label}, no reference line ({significant} *)"),
-    };
-    if pending {
-        head.push_str(&format!(" (re-analysing on {}…)", app.session.statistic));
+    let [reference, mark] = legend(a, significant);
+    // the legend wraps (its numbers are never cut), a space in from the border
+    for text in [reference, mark] {
+        let wrapped = wrap(&text, w.saturating_sub(1));
+        lines.extend(wrapped.into_iter().map(|l| Line::raw(format!(" {l}"))));
     }
-    // the header wraps: its numbers are never cut
-    lines.extend(wrap(&head, w).into_iter().map(Line::raw));
+    if pending {
+        let text = format!("(re-analysing on {}…)", app.session.statistic);
+        lines.extend(
+            wrap(&text, w)
+                .into_iter()
+                .map(|l| Line::styled(l, theme.dim())),
+        );
+    }
     match &withheld {
         Some(why) => lines.extend(
             wrap(why, w)
                 .into_iter()
                 .map(|l| Line::styled(pad(&l, w), theme.error())),
         ),
-        None => lines.push(Line::styled(
+        // the error term when there is room for it and eight bars
+        None if usize::from(inner.height) >= lines.len() + 9 => lines.push(Line::styled(
             pad(&format!("error: {}", a.error_term), w),
             theme.dim(),
         )),
+        None => {}
     }
     let rows = (inner.height as usize).saturating_sub(lines.len());
     lines.extend(bar_lines(
@@ -126,11 +153,11 @@ pub fn bar_lines(
     let shown = &p.bars[first..(first + page).min(len)];
     let term_w = shown
         .iter()
-        .map(|b| b.term.chars().count() + usize::from(significant(b)))
+        .map(|b| b.term.chars().count())
         .max()
         .unwrap_or(1)
         .clamp(2, 14)
-        + 1;
+        + 3;
     let value_w = 8;
     let bar_w = width.saturating_sub(term_w + value_w + 1).max(1);
     let max = p
@@ -152,8 +179,8 @@ pub fn bar_lines(
     for b in shown {
         let len = scale(b.value);
         let mut spans = Vec::new();
-        let mark = if significant(b) { "*" } else { " " };
-        let term = pad(&format!("{}{mark}", b.term), term_w);
+        let mark = if significant(b) { SIGNIFICANT } else { " " };
+        let term = pad(&format!("{mark} {}", b.term), term_w);
         let style = if significant(b) {
             theme.significant()
         } else {
