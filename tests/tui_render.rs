@@ -611,3 +611,88 @@ fn the_run_line_keeps_the_eta() {
     assert!(narrow.contains("ETA 0:01"), "{narrow:?}");
     assert!(narrow.chars().count() <= 60, "{narrow:?}");
 }
+
+/// The rows of the pane whose top border holds `title`, inside its borders.
+fn pane_rows(s: &str, title: &str) -> Vec<String> {
+    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let text: Vec<&str> = s.lines().collect();
+    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
+        return Vec::new();
+    };
+    let col = line[..line.find(title).unwrap()].chars().count();
+    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
+    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
+    lines[top + 1..]
+        .iter()
+        .take_while(|l| l.get(left) != Some(&'└'))
+        .map(|l| {
+            let mut row: String = l[left + 1..right.min(l.len())].iter().collect();
+            row.extend(std::iter::repeat_n(
+                ' ',
+                (right - left - 1).saturating_sub(row.chars().count()),
+            ));
+            row
+        })
+        .collect()
+}
+
+#[test]
+fn the_histogram_axis_is_the_datas_with_units_and_marks() {
+    let mut s = study(4);
+    s.checks[0] = deltatol::study::Check {
+        response: deltatol::study::Response::Et,
+        statistic: deltatol::study::Statistic::P95,
+        limit: 40.0,
+    };
+    let snap = snapshot(&s, 20000, 2, 4);
+    let mut app = app_with_snapshot(s, snap);
+    app.view.focus = Pane::Histogram;
+    for (w, h) in [(80, 24), (120, 40), (250, 60)] {
+        let text = screen(&app, w, h);
+        let rows = pane_rows(&text, "Histogram:");
+        let last = rows.iter().rposition(|r| !r.trim().is_empty()).unwrap();
+        let (marks, labels) = (&rows[last - 1], &rows[last]);
+        // a magnitude: from 0, with the unit at both ends
+        assert!(labels.starts_with("0 um"), "{labels:?}\n{text}");
+        assert!(labels.trim_end().ends_with(" um"), "{labels:?}");
+        assert!(!labels.contains('-'), "{labels:?}");
+        for m in ['m', 'p', 'L'] {
+            assert!(marks.contains(m), "{m} in {marks:?}\n{text}");
+        }
+        assert!(text.contains("check(L) p95 ≤ 40.00 um: "), "{text}");
+        // no comb: no blank column between two drawn ones in the bottom row
+        let bottom = rows[last - 2].trim_end();
+        let first = bottom.find(|c: char| c != ' ').unwrap();
+        assert!(
+            !bottom[first..].contains(' '),
+            "a gap at {w} columns: {bottom:?}\n{text}"
+        );
+    }
+    insta::assert_snapshot!("histogram_marks_120x40", screen(&app, 120, 40));
+    // a signed response: ±p95, and pooled draws without a comb too
+    app.update(key(KeyCode::Char(']')));
+    app.update(key(KeyCode::Char('p')));
+    for w in [120, 250] {
+        let text = screen(&app, w, 40);
+        let rows = pane_rows(&text, "Histogram:");
+        let last = rows.iter().rposition(|r| !r.trim().is_empty()).unwrap();
+        assert!(rows[last].starts_with('-'), "{:?}", rows[last]);
+        assert!(
+            rows[last].trim_end().ends_with("arcsec"),
+            "{:?}",
+            rows[last]
+        );
+        assert_eq!(
+            rows[last - 1].matches('p').count(),
+            2,
+            "{:?}",
+            rows[last - 1]
+        );
+        let bottom = rows[last - 2].trim_end();
+        let first = bottom.find(|c: char| c != ' ').unwrap();
+        assert!(
+            !bottom[first..].contains(' '),
+            "a gap at {w}: {bottom:?}\n{text}"
+        );
+    }
+}

@@ -21,6 +21,9 @@ pub struct Digest {
     pub pass: Vec<Option<bool>>,
     /// Per response: all configurations pooled.
     pub pooled: Vec<(Summary, Histogram)>,
+    /// Per response: all configurations pooled for drawing, each
+    /// configuration's counts spread over the pooled bins they overlap.
+    pub pooled_density: Vec<Density>,
     /// Per configuration: the infeasible trials, left out of its statistics.
     pub infeasible: Vec<Infeasible>,
     /// The worst configuration when it has too many infeasible trials for
@@ -63,11 +66,17 @@ impl Digest {
                 Some(all)
             })
             .collect();
+        let mut pooled_density = Vec::with_capacity(nr);
         let pooled = (0..nr)
             .map(|r| {
                 let parts: Vec<Histogram> =
                     (0..table.configs).map(|c| table.histogram(c, r)).collect();
                 let hist = Histogram::pooled(&parts, POOLED_BINS);
+                let mut density = Density::new(hist.min, hist.max, POOLED_BINS);
+                for part in &parts {
+                    density.add(part);
+                }
+                pooled_density.push(density);
                 let mut m = Moments::default();
                 for c in 0..table.configs {
                     m.merge(&table.moments_pooled(c, r));
@@ -81,6 +90,7 @@ impl Digest {
             summaries,
             pass,
             pooled,
+            pooled_density,
             infeasible: (0..table.configs)
                 .map(|c| Infeasible::of(table, c))
                 .collect(),
@@ -107,5 +117,132 @@ impl Digest {
             return None;
         }
         self.summaries.get(config * self.responses + response)
+    }
+}
+
+/// Counts over equal bins of [lo, hi], fractional once re-binned: a
+/// histogram drawn at any width. Counts are spread over the bins a source
+/// interval overlaps, in proportion to the overlap, so re-binning onto
+/// finer or coarser bins keeps the shape (no comb of empty bins) and the
+/// total.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Density {
+    pub lo: f64,
+    pub hi: f64,
+    pub counts: Vec<f64>,
+}
+
+impl Density {
+    /// Empty, `bins` bins over [lo, hi] (a point when `hi <= lo`).
+    pub fn new(lo: f64, hi: f64, bins: usize) -> Density {
+        Density {
+            lo,
+            hi,
+            counts: vec![0.0; bins.max(1)],
+        }
+    }
+
+    /// `h` re-binned onto `bins` bins over [lo, hi].
+    pub fn of(h: &Histogram, lo: f64, hi: f64, bins: usize) -> Density {
+        let mut d = Density::new(lo, hi, bins);
+        d.add(h);
+        d
+    }
+
+    /// Adds the counts of `h`: each bin over its interval, the tails over
+    /// [min, lo) and [hi, max].
+    pub fn add(&mut self, h: &Histogram) {
+        let bw = h.bin_width();
+        for (i, &c) in h.bins.iter().enumerate() {
+            self.spread(h.lo + i as f64 * bw, h.lo + (i + 1) as f64 * bw, c as f64);
+        }
+        self.spread(h.min, h.lo, h.under as f64);
+        self.spread(h.hi, h.max, h.over as f64);
+    }
+
+    /// These counts re-binned onto `bins` bins over [lo, hi].
+    pub fn rebin(&self, lo: f64, hi: f64, bins: usize) -> Density {
+        let mut d = Density::new(lo, hi, bins);
+        let bw = (self.hi - self.lo) / self.counts.len() as f64;
+        for (i, &c) in self.counts.iter().enumerate() {
+            d.spread(self.lo + i as f64 * bw, self.lo + (i + 1) as f64 * bw, c);
+        }
+        d
+    }
+
+    /// `count` spread evenly over [a, b] (all at `a` when b ≤ a); what lies
+    /// outside [lo, hi] goes to the end bins.
+    fn spread(&mut self, a: f64, b: f64, count: f64) {
+        if count == 0.0 || !(a.is_finite() && b.is_finite()) {
+            return;
+        }
+        let n = self.counts.len();
+        let last = n - 1;
+        if self.hi <= self.lo {
+            self.counts[0] += count;
+            return;
+        }
+        let scale = n as f64 / (self.hi - self.lo);
+        let ca = ((a - self.lo) * scale).clamp(0.0, n as f64);
+        let cb = ((b - self.lo) * scale).clamp(0.0, n as f64);
+        if cb - ca < 1e-12 {
+            self.counts[(ca.floor() as usize).min(last)] += count;
+            return;
+        }
+        let mut j = ca.floor();
+        while j < cb {
+            let overlap = cb.min(j + 1.0) - ca.max(j);
+            if overlap > 0.0 {
+                self.counts[(j as usize).min(last)] += count * overlap / (cb - ca);
+            }
+            j += 1.0;
+        }
+    }
+
+    pub fn total(&self) -> f64 {
+        self.counts.iter().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat(bins: usize, lo: f64, hi: f64) -> Histogram {
+        Histogram {
+            lo,
+            hi,
+            bins: vec![100; bins],
+            under: 0,
+            over: 0,
+            min: lo,
+            max: hi,
+        }
+    }
+
+    #[test]
+    fn counts_are_kept_when_rebinned() {
+        let mut h = flat(256, -2.0, 3.0);
+        h.under = 7;
+        h.min = -2.5;
+        for width in [1, 10, 60, 250, 300] {
+            let d = Density::of(&h, -2.5, 3.0, width);
+            assert!((d.total() - h.total() as f64).abs() < 1e-6, "{width}");
+            let again = d.rebin(-2.5, 3.0, 77);
+            assert!((again.total() - h.total() as f64).abs() < 1e-6, "{width}");
+        }
+    }
+
+    #[test]
+    fn a_flat_histogram_stays_flat_on_finer_and_coarser_bins() {
+        let h = flat(180, 0.0, 1.0);
+        for width in [43, 180, 233, 250, 1000] {
+            let d = Density::of(&h, 0.0, 1.0, width);
+            let (lo, hi) = d
+                .counts
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(*c), b.max(*c)));
+            assert!(hi - lo < 1e-9 * hi, "{width}: {lo}..{hi}");
+        }
     }
 }

@@ -1,21 +1,52 @@
 //! The histogram pane: a text histogram of the selected response for the
 //! selected configuration, or all configurations pooled (`p`), with mean,
-//! std, p95 and the 95 % coverage interval in µm or arcsec. The summaries
-//! come from the snapshot's digest; drawing only re-bins counts to columns.
+//! std, p95, the 95 % coverage interval and the study's checks on that
+//! response, in µm or arcsec.
+//!
+//! The axis runs over the data (from 0 for a magnitude such as `et`), not
+//! over the engine's bins, and its end labels carry the unit; the row
+//! under the chart marks the mean `m`, the p95 `p` (±p95 for a signed
+//! response: it is the 95th percentile of |x|) and a check's limit `L`.
+//! Counts are spread over the columns in proportion to how much of each
+//! bin a column covers, so any width draws the same shape (no comb).
+//! The summaries come from the snapshot's digest.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, pad, pane_block, rpad};
+use super::{Theme, notice, pad, pane_block, rpad, wrap};
 use crate::design::treatment_label;
 use crate::mc::{Histogram, Summary};
 use crate::report::number::sig;
+use crate::study::{Check, Response, Statistic};
 use crate::tui::app::{App, Pane};
+use crate::tui::digest::Density;
 use crate::tui::keymap::{Action, normal_key};
 
 const EIGHTHS: [&str; 9] = [" ", "▁", "▂", "▃", "▄", "▅", "▆", "▇", "█"];
+
+/// A limit beyond the data within this fraction of the data's range
+/// widens the axis to show it.
+const LIMIT_REACH: f64 = 0.25;
+
+/// Responses that are magnitudes (never negative): their axis starts at 0.
+fn is_magnitude(r: Response) -> bool {
+    matches!(r, Response::Et | Response::Shift)
+}
+
+/// Where a check's limit lies on the response's axis: a limit on the mean
+/// is a value, one on p95 is ±(a value) for a signed response; std and
+/// rms are spreads, not positions.
+fn limit_positions(check: &Check, magnitude: bool) -> Vec<f64> {
+    match check.statistic {
+        Statistic::Mean => vec![check.limit],
+        Statistic::P95 if magnitude => vec![check.limit],
+        Statistic::P95 => vec![-check.limit, check.limit],
+        Statistic::Std | Statistic::Rms => Vec::new(),
+    }
+}
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let r = app.response_index();
@@ -41,10 +72,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         let text = format!("no samples yet: press {} to run", normal_key(Action::Run));
         return notice(frame, inner, &text, theme);
     };
+    let selected = app.view.configs.selected();
     let data: Option<(Summary, Histogram)> = if app.view.histogram.pooled {
         res.digest.pooled.get(r).cloned()
     } else {
-        app.view.configs.selected().and_then(|c| {
+        selected.and_then(|c| {
             let s = *res.digest.summary(c, r)?;
             (r < res.snapshot.table.responses.len())
                 .then(|| (s, res.snapshot.table.histogram(c, r)))
@@ -53,30 +85,39 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let Some((s, h)) = data else {
         return notice(frame, inner, "no data for this selection", theme);
     };
-    let unit = app.view.response.unit();
+    let response = app.view.response;
+    let magnitude = is_magnitude(response);
+    let unit = response.unit();
     let w = inner.width as usize;
-    let stats = format!("mean {} std {} p95 {}", sig(s.mean), sig(s.std), sig(s.p95));
-    let with_unit = format!("{stats} {unit}");
-    let interval = format!("95%: [{}, {}] {unit}", sig(s.ci95.0), sig(s.ci95.1));
-    let with_n = format!("{interval}  n={}", s.n);
-    let fit = |long: String, short: String| {
-        if long.chars().count() <= w {
-            long
-        } else {
-            short
-        }
+    let mut lines: Vec<Line> = Vec::new();
+    let text = |t: String, style: ratatui::style::Style, lines: &mut Vec<Line>| {
+        lines.extend(
+            wrap(&t, w)
+                .into_iter()
+                .map(|l| Line::styled(pad(&l, w), style)),
+        );
     };
-    let mut lines = vec![
-        Line::raw(pad(&fit(with_unit, stats), w)),
-        Line::raw(pad(&fit(with_n, interval), w)),
-    ];
+    let plain = ratatui::style::Style::default();
+    text(
+        format!("mean(m) {} · p95(p) {} {unit}", sig(s.mean), sig(s.p95)),
+        plain,
+        &mut lines,
+    );
+    text(
+        format!(
+            "std {} · 95% in [{}, {}] · n={}",
+            sig(s.std),
+            sig(s.ci95.0),
+            sig(s.ci95.1),
+            s.n
+        ),
+        plain,
+        &mut lines,
+    );
     let infeasible = if app.view.histogram.pooled {
         Some(res.digest.infeasible_total())
     } else {
-        app.view
-            .configs
-            .selected()
-            .and_then(|c| res.digest.infeasible.get(c).copied())
+        selected.and_then(|c| res.digest.infeasible.get(c).copied())
     };
     if let Some(i) = infeasible.filter(|i| i.infeasible > 0) {
         let style = if i.too_many() {
@@ -84,71 +125,153 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         } else {
             theme.stale()
         };
-        let long = format!(
-            "{} infeasible trials ({}) left out",
-            i.infeasible,
-            i.percent()
+        text(
+            format!(
+                "{} infeasible trials ({}) left out",
+                i.infeasible,
+                i.percent()
+            ),
+            style,
+            &mut lines,
         );
-        let short = format!("infeasible {}", i.percent());
-        lines.push(Line::styled(pad(&fit(long, short), w), style));
     }
-    let chart_h = (inner.height as usize).saturating_sub(lines.len() + 1);
-    if s.n == 0 || chart_h == 0 {
+    // The checks on this response, with the value of this configuration.
+    let checks: Vec<&Check> = res
+        .snapshot
+        .study
+        .checks
+        .iter()
+        .filter(|c| c.response == response)
+        .collect();
+    for check in &checks {
+        let mut t = format!(
+            "check{} {} ≤ {} {unit}",
+            if limit_positions(check, magnitude).is_empty() {
+                ""
+            } else {
+                "(L)"
+            },
+            check.statistic,
+            sig(check.limit)
+        );
+        let mut style = plain;
+        if !app.view.histogram.pooled {
+            let v = s.get(check.statistic);
+            let pass = v <= check.limit;
+            t.push_str(&format!(
+                ": {} {}",
+                sig(v),
+                if pass { "pass" } else { "FAIL" }
+            ));
+            style = if pass { theme.ok() } else { theme.error() };
+        }
+        text(t, style, &mut lines);
+    }
+    // the chart between the lines above and the two axis rows
+    let chart_h = (inner.height as usize).saturating_sub(lines.len() + 2);
+    if s.n == 0 || chart_h == 0 || !(h.min.is_finite() && h.max.is_finite()) {
         lines.truncate(inner.height as usize);
         frame.render_widget(Paragraph::new(lines), inner);
         return;
     }
-    // Only the occupied bins: the engine's ranges are wider than the data.
-    let first = h.bins.iter().position(|c| *c > 0).unwrap_or(0);
-    let last = h
-        .bins
+    // The axis: the data's range (from 0 for a magnitude), widened to a
+    // limit just beyond it.
+    let mut lo = if magnitude { h.min.min(0.0) } else { h.min };
+    let mut hi = h.max;
+    let limits: Vec<f64> = checks
         .iter()
-        .rposition(|c| *c > 0)
-        .unwrap_or(h.bins.len().saturating_sub(1));
-    let bw = h.bin_width();
-    let window: &[u64] = if h.bins.is_empty() {
-        &[]
-    } else {
-        &h.bins[first..=last.max(first)]
-    };
-    lines.extend(chart(window, w, chart_h, theme));
-    let lo = sig(h.lo + first as f64 * bw);
-    let hi = sig(h.lo + (last + 1) as f64 * bw);
-    let mut axis = format!("{lo}{}", rpad(&hi, w.saturating_sub(lo.chars().count())));
-    if h.under + h.over > 0 {
-        let tails = format!(" ‹{} {}›", h.under, h.over);
-        if axis.chars().count() + tails.chars().count() <= w {
-            axis = format!(
-                "{lo}{}{}",
-                rpad(
-                    &hi,
-                    w.saturating_sub(lo.chars().count() + tails.chars().count())
-                ),
-                tails
-            );
+        .flat_map(|c| limit_positions(c, magnitude))
+        .collect();
+    let reach = LIMIT_REACH * (hi - lo);
+    for &x in &limits {
+        if x > hi && x <= hi + reach {
+            hi = x;
+        }
+        if x < lo && x >= lo - reach {
+            lo = x;
         }
     }
-    lines.push(Line::styled(axis, theme.dim()));
+    if hi <= lo {
+        // one value: a narrow range around it
+        let d = if lo == 0.0 { 1e-9 } else { lo.abs() * 1e-6 };
+        lo -= d;
+        hi += d;
+    }
+    let cols = match res.digest.pooled_density.get(r) {
+        Some(d) if app.view.histogram.pooled => d.rebin(lo, hi, w),
+        _ => Density::of(&h, lo, hi, w),
+    };
+    lines.extend(chart(&cols.counts, chart_h, theme));
+    // The axis row: the end labels, then the marks over them.
+    let mut marks: Vec<(f64, char)> = vec![(s.mean, 'm'), (s.p95, 'p')];
+    if !magnitude {
+        marks.push((-s.p95, 'p'));
+    }
+    marks.extend(limits.iter().map(|x| (*x, 'L')));
+    lines.extend(axis_lines(lo, hi, unit, &marks, w, theme));
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// Column heights of `bins` re-binned onto `width` columns,
-/// drawn `height` lines tall with eighth blocks.
-fn chart(bins: &[u64], width: usize, height: usize, theme: &Theme) -> Vec<Line<'static>> {
-    let n = bins.len();
-    if width == 0 || n == 0 {
+/// The column of `x` on an axis from `lo` to `hi` `w` columns wide, if on it.
+fn column(x: f64, lo: f64, hi: f64, w: usize) -> Option<usize> {
+    if !(x.is_finite() && x >= lo && x <= hi) || w == 0 {
+        return None;
+    }
+    Some(
+        (((x - lo) / (hi - lo)) * w as f64)
+            .floor()
+            .clamp(0.0, (w - 1) as f64) as usize,
+    )
+}
+
+/// Two rows under the chart: `marks` (value, letter) at their columns (a
+/// mark off the axis is an arrow at that end), then `lo unit … hi unit`.
+fn axis_lines(
+    lo: f64,
+    hi: f64,
+    unit: &str,
+    marks: &[(f64, char)],
+    w: usize,
+    theme: &Theme,
+) -> [Line<'static>; 2] {
+    let mut row: Vec<char> = vec![' '; w];
+    let (mut left_off, mut right_off) = (String::new(), String::new());
+    for &(x, mark) in marks {
+        match column(x, lo, hi, w) {
+            Some(c) => row[c] = mark,
+            None if x.is_finite() && x > hi => right_off.push_str(&format!(" {mark}→")),
+            None if x.is_finite() => left_off.push_str(&format!("←{mark} ")),
+            None => {}
+        }
+    }
+    // off-axis marks at the ends of the row
+    for (i, c) in left_off.chars().take(w).enumerate() {
+        row[i] = c;
+    }
+    let n = right_off.chars().count().min(w);
+    for (i, c) in right_off.chars().take(n).enumerate() {
+        row[w - n + i] = c;
+    }
+    let left = format!("{} {unit}", sig(lo));
+    let right = format!("{} {unit}", sig(hi));
+    let labels = if left.chars().count() + right.chars().count() < w {
+        format!("{left}{}", rpad(&right, w - left.chars().count()))
+    } else {
+        let (l, r) = (sig(lo), sig(hi));
+        format!("{l}{}", rpad(&r, w.saturating_sub(l.chars().count())))
+    };
+    [
+        Line::styled(row.into_iter().collect::<String>(), theme.reference()),
+        Line::styled(labels, theme.dim()),
+    ]
+}
+
+/// The columns drawn `height` lines tall with eighth blocks, scaled to the
+/// tallest.
+fn chart(cols: &[f64], height: usize, theme: &Theme) -> Vec<Line<'static>> {
+    if cols.is_empty() {
         return Vec::new();
     }
-    // Mean count per bin of each column (a density): columns that cover 3
-    // and 4 bins alternately would otherwise draw a comb.
-    let cols: Vec<f64> = (0..width)
-        .map(|j| {
-            // Fewer bins than columns: each bin spans several columns.
-            let a = (j * n / width).min(n - 1);
-            let b = ((j + 1) * n / width).max(a + 1).min(n);
-            bins[a..b].iter().sum::<u64>() as f64 / (b - a) as f64
-        })
-        .collect();
     let max = cols
         .iter()
         .copied()
@@ -181,11 +304,31 @@ mod tests {
             .collect()
     }
 
+    fn flat(bins: usize, lo: f64, hi: f64) -> Histogram {
+        Histogram {
+            lo,
+            hi,
+            bins: vec![100; bins],
+            under: 0,
+            over: 0,
+            min: lo,
+            max: hi,
+        }
+    }
+
     #[test]
-    fn a_flat_histogram_draws_flat_columns_whatever_the_bin_to_column_ratio() {
+    fn a_flat_histogram_draws_flat_columns_at_any_width() {
         let theme = Theme { color: false };
-        for (bins, width) in [(144, 43), (256, 70), (20, 43), (43, 43)] {
-            let lines = chart(&vec![100; bins], width, 4, &theme);
+        for (bins, width) in [
+            (144, 43),
+            (256, 70),
+            (20, 43),
+            (43, 43),
+            (256, 250),
+            (180, 233),
+        ] {
+            let h = flat(bins, 0.0, 1.0);
+            let lines = chart(&Density::of(&h, 0.0, 1.0, width).counts, 4, &theme);
             for row in text(&lines) {
                 assert_eq!(row.chars().count(), width);
                 assert!(
@@ -195,9 +338,37 @@ mod tests {
             }
         }
         // and a single peak stays a single peak
-        let mut bins = vec![0; 100];
-        bins[50] = 10;
-        let top = &text(&chart(&bins, 25, 2, &theme))[0];
+        let mut h = flat(100, 0.0, 1.0);
+        h.bins = vec![0; 100];
+        h.bins[50] = 10;
+        let top = &text(&chart(&Density::of(&h, 0.0, 1.0, 25).counts, 2, &theme))[0];
         assert_eq!(top.chars().filter(|c| *c != ' ').count(), 1, "{top:?}");
+    }
+
+    #[test]
+    fn the_axis_rows_mark_and_label() {
+        let theme = Theme { color: false };
+        let [marks, labels] = axis_lines(
+            0.0,
+            100.0,
+            "um",
+            &[(50.0, 'm'), (80.0, 'p'), (300.0, 'L'), (-3.0, 'p')],
+            40,
+            &theme,
+        );
+        let t = |l: &Line| -> String { l.spans.iter().map(|s| s.content.as_ref()).collect() };
+        let (marks, labels) = (t(&marks), t(&labels));
+        assert_eq!(marks.chars().nth(20), Some('m'), "{marks:?}");
+        assert_eq!(marks.chars().nth(32), Some('p'), "{marks:?}");
+        assert!(
+            marks.ends_with(" L→") && marks.starts_with("←p "),
+            "{marks:?}"
+        );
+        assert_eq!(marks.chars().count(), 40);
+        assert!(
+            labels.starts_with("0 um") && labels.ends_with("100.0 um"),
+            "{labels:?}"
+        );
+        assert_eq!(labels.chars().count(), 40);
     }
 }

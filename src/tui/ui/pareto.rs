@@ -215,10 +215,15 @@ pub fn bar_lines(
         if below > 0 {
             text.push_str(&format!(", {below} smaller"));
             if significant_below > 0 {
-                text.push_str(&format!(" ({significant_below} significant)"));
+                text.push_str(&format!(" ({significant_below} {SIGNIFICANT})"));
             }
         }
-        text.push_str(", ↑↓ scroll");
+        // the keys when they fit
+        if text.chars().count() + 11 <= width {
+            text.push_str(", ↑↓ scroll");
+        } else if text.chars().count() + 4 <= width {
+            text.push_str(", ↑↓");
+        }
         out.push(Line::styled(cut(&text, width), theme.dim()));
     }
     out
