@@ -504,3 +504,121 @@ fn an_edit_that_makes_the_running_run_long_asks_before_restarting() {
         "{cmds:?}"
     );
 }
+
+#[test]
+fn checks_are_edited_in_their_view_through_validate() {
+    use deltatol::study::{Response, Statistic};
+    use deltatol::tui::app::{EditField, Overlay};
+    use deltatol::tui::settings::Setting;
+    let mut app = app_with_results(study(3), 4, 4);
+    feed(&mut app, chars("C"));
+    assert_eq!(app.view.overlay, Some(Overlay::Checks));
+    assert_eq!(app.check_cell(), Some(Setting::CheckResponse(0)));
+    // Enter cycles the response through those the study simulates
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    let next = app.session.study.checks[0].response;
+    assert_ne!(next, Response::Et);
+    assert!(app.session.study.responses().contains(&next));
+    assert!(app.session.stale());
+    // the statistic
+    feed(&mut app, vec![key(KeyCode::Right), key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.checks[0].statistic, Statistic::Mean);
+    // the limit: a negative one is refused by Study::validate, the old kept
+    let before = app.session.study.clone();
+    feed(
+        &mut app,
+        vec![key(KeyCode::Right), key(KeyCode::Enter), ctrl('u')],
+    );
+    feed(&mut app, chars("-1"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    match &app.mode {
+        Mode::Edit {
+            field: EditField::Setting(Setting::CheckLimit(0)),
+            error: Some(e),
+            ..
+        } => assert!(e.contains("check[1].max_arcsec"), "roll is an angle: {e}"),
+        m => panic!("refused expected, got {m:?}"),
+    }
+    assert_eq!(app.session.study, before);
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("12.5"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.mode, Mode::Normal);
+    assert_eq!(app.session.study.checks[0].limit, 12.5);
+    assert_eq!(
+        app.view.overlay,
+        Some(Overlay::Checks),
+        "the view stays open"
+    );
+    // a adds a check (on a response none covers yet), d deletes the one under the cursor
+    feed(&mut app, chars("a"));
+    assert_eq!(app.session.study.checks.len(), 2);
+    assert_eq!(app.check_cell(), Some(Setting::CheckLimit(1)));
+    assert_eq!(app.session.study.checks[1].statistic, Statistic::P95);
+    feed(&mut app, chars("kd"));
+    assert_eq!(app.session.study.checks.len(), 1);
+    assert_eq!(
+        app.session.study.checks[0].limit, 100.0,
+        "the second one is left"
+    );
+    feed(&mut app, chars("d"));
+    assert!(app.session.study.checks.is_empty());
+    feed(&mut app, chars("d"));
+    assert!(
+        app.message
+            .clone()
+            .unwrap()
+            .1
+            .contains("no check to delete")
+    );
+    // normal keys still work in the view; Esc closes it
+    let cmds = feed(&mut app, chars("r"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { .. }]),
+        "{cmds:?}"
+    );
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    assert_eq!(app.view.overlay, None);
+}
+
+#[test]
+fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
+    use deltatol::tui::app::{EditField, Overlay};
+    use deltatol::tui::settings::Setting;
+    let mut app = app_with_results(study(3), 4, 4);
+    feed(&mut app, chars("A"));
+    assert_eq!(app.view.overlay, Some(Overlay::Analysis));
+    // alpha: out of (0, 1) is refused by Study::validate
+    feed(&mut app, vec![key(KeyCode::Enter), ctrl('u')]);
+    feed(&mut app, chars("1.5"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    match &app.mode {
+        Mode::Edit {
+            field: EditField::Setting(Setting::Alpha),
+            error: Some(e),
+            ..
+        } => assert!(e.contains("analysis.alpha"), "{e}"),
+        m => panic!("refused expected, got {m:?}"),
+    }
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("0.01"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.analysis.alpha, 0.01);
+    assert!(app.session.stale());
+    // pool_order: below 2 is refused, 2 is taken
+    feed(
+        &mut app,
+        vec![key(KeyCode::Right), key(KeyCode::Enter), ctrl('u')],
+    );
+    feed(&mut app, chars("1"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert!(
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("analysis.pool_order"))
+    );
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("2"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.analysis.pool_order, 2);
+    feed(&mut app, chars("A"));
+    assert_eq!(app.view.overlay, None);
+}

@@ -482,12 +482,14 @@ fn the_help_overlay_scrolls_at_60x16() {
         "write the edited study",
         "main effects / two-way",
         "histogram: selected",
+        "checks: see and edit",
+        "analysis: ANOVA",
     ] {
         assert!(s.contains(what), "{what}:\n{s}");
     }
     insta::assert_snapshot!("help_end_60x16", s);
     app.update(key(KeyCode::Char('k')));
-    assert!(!screen(&app, 60, 16).contains("all pooled"));
+    assert!(!screen(&app, 60, 16).contains("pool_order"));
     app.update(key(KeyCode::Esc));
     assert!(!app.help);
 }
@@ -659,7 +661,7 @@ fn the_histogram_axis_is_the_datas_with_units_and_marks() {
         for m in ['m', 'p', 'L'] {
             assert!(marks.contains(m), "{m} in {marks:?}\n{text}");
         }
-        assert!(text.contains("check(L) p95 ≤ 40.00 um: "), "{text}");
+        assert!(text.contains("check 1 (L) p95 ≤ 40.00 um: "), "{text}");
         // no comb: no blank column between two drawn ones in the bottom row
         let bottom = rows[last - 2].trim_end();
         let first = bottom.find(|c: char| c != ' ').unwrap();
@@ -695,4 +697,67 @@ fn the_histogram_axis_is_the_datas_with_units_and_marks() {
             "a gap at {w}: {bottom:?}\n{text}"
         );
     }
+}
+
+#[test]
+fn the_check_column_names_the_failed_checks_and_the_view_shows_them() {
+    let mut s = study(4);
+    s.checks.push(deltatol::study::Check {
+        response: deltatol::study::Response::Et,
+        statistic: deltatol::study::Statistic::P95,
+        limit: 30.0,
+    });
+    let mut app = app_with_results(s, 4, 4);
+    let text = screen(&app, 80, 24);
+    let configs = pane_words(&text, "Configurations:").join(" ");
+    // (1) passes both; ab fails std ≤ 7 (1) and p95 ≤ 30 (2)
+    assert!(configs.contains("(1) ---- 4.584 pass"), "{text}");
+    assert!(configs.contains("ab ++-- 7.758 FAIL 1,2"), "{text}");
+    assert!(
+        configs.contains("checks: 1 et std ≤ 7.000 um, 2 et p95 ≤ 30.00 um"),
+        "{text}"
+    );
+    app.update(key(KeyCode::Char('C')));
+    let text = screen(&app, 100, 32);
+    assert!(
+        text.contains("Checks: every configuration must meet each"),
+        "{text}"
+    );
+    assert!(text.contains("1  et           std       7 um"), "{text}");
+    assert!(text.contains("2  et           p95       30 um"), "{text}");
+    assert!(text.contains("of 16"), "{text}");
+    insta::assert_snapshot!("checks_view_100x32", text);
+    let _ = screen(&app, 60, 16);
+}
+
+#[test]
+fn the_analysis_view_shows_anova_lenth_contributions_and_the_model() {
+    let s = study(4);
+    let mut snap = snapshot(&s, 2000, 4, 4);
+    snap.analysis =
+        deltatol::mc::engine::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
+            .unwrap();
+    let mut app = app_with_snapshot(s, snap);
+    app.update(key(KeyCode::Char('A')));
+    let text = screen(&app, 100, 32);
+    for part in [
+        "Analysis: et std, um",
+        "analysis.alpha 0.05",
+        "analysis.pool_order 3",
+        "error term: pooled interactions of order ≥ 3",
+        "Lenth PSE",
+        "reduced model: ",
+        "ANOVA",
+        "Model",
+        "Total",
+        "effects, by % contribution",
+    ] {
+        assert!(text.contains(part), "{part}:\n{text}");
+    }
+    insta::assert_snapshot!("analysis_view_100x32", text);
+    // scrolls to the last effect
+    app.update(key(KeyCode::Char('G')));
+    let end = screen(&app, 100, 32);
+    assert!(!end.contains("ANOVA"), "{end}");
+    let _ = screen(&app, 60, 16);
 }

@@ -19,6 +19,11 @@ pub struct Digest {
     /// Per configuration: `None` when the study has no checks (or a checked
     /// response is not in the table), else whether every check passes.
     pub pass: Vec<Option<bool>>,
+    /// The number of the study's checks.
+    pub checks: usize,
+    /// `[config * checks + check]`: whether that check passes (`None`
+    /// without data).
+    pub check_pass: Vec<Option<bool>>,
     /// Per response: all configurations pooled.
     pub pooled: Vec<(Summary, Histogram)>,
     /// Per response: all configurations pooled for drawing, each
@@ -48,22 +53,25 @@ impl Digest {
             .iter()
             .map(|ch| (table.response_index(ch.response), ch.statistic, ch.limit))
             .collect();
+        // per configuration and check: None without data
+        let check_pass: Vec<Option<bool>> = (0..table.configs)
+            .flat_map(|c| {
+                let summaries = &summaries;
+                checks.iter().map(move |(r, statistic, limit)| {
+                    let s = summaries[c * nr + (*r)?];
+                    // NaN (no feasible sample) fails.
+                    (s.n > 0).then(|| s.get(*statistic) <= *limit)
+                })
+            })
+            .collect();
+        let nc = checks.len();
         let pass = (0..table.configs)
             .map(|c| {
-                if checks.is_empty() {
+                let results = &check_pass[c * nc..(c + 1) * nc];
+                if results.is_empty() || results.iter().any(Option::is_none) {
                     return None;
                 }
-                let mut all = true;
-                for (r, statistic, limit) in &checks {
-                    let r = (*r)?;
-                    let s = summaries[c * nr + r];
-                    if s.n == 0 {
-                        return None;
-                    }
-                    // NaN (no feasible sample) fails.
-                    all &= s.get(*statistic) <= *limit;
-                }
-                Some(all)
+                Some(results.iter().all(|p| *p == Some(true)))
             })
             .collect();
         let mut pooled_density = Vec::with_capacity(nr);
@@ -89,6 +97,8 @@ impl Digest {
             responses: nr,
             summaries,
             pass,
+            checks: nc,
+            check_pass,
             pooled,
             pooled_density,
             infeasible: (0..table.configs)
@@ -96,6 +106,19 @@ impl Digest {
                 .collect(),
             withheld: significance_withheld(table),
         }
+    }
+
+    /// The checks configuration `config` fails (0-based).
+    pub fn failed_checks(&self, config: usize) -> Vec<usize> {
+        self.check_pass
+            .get(config * self.checks..(config + 1) * self.checks)
+            .map_or_else(Vec::new, |r| {
+                r.iter()
+                    .enumerate()
+                    .filter(|(_, p)| **p == Some(false))
+                    .map(|(i, _)| i)
+                    .collect()
+            })
     }
 
     /// Whether any configuration has an infeasible trial.

@@ -49,6 +49,14 @@ pub enum Action {
     WritePreset,
     ToggleInteractions,
     TogglePooled,
+    /// Open the checks view.
+    OpenChecks,
+    /// Open the analysis view.
+    OpenAnalysis,
+    /// Close the checks or analysis view.
+    CloseView,
+    AddCheck,
+    DeleteCheck,
     /// Line editor: take the text.
     Submit,
     /// Line editor: leave without taking it.
@@ -75,6 +83,10 @@ pub enum Context {
     Confirm,
     /// The help overlay.
     Help,
+    /// The checks view (its keys first, then `Normal`'s).
+    Checks,
+    /// The analysis view (its keys first, then `Normal`'s).
+    Analysis,
 }
 
 /// A key as bound. Shift is part of the character (`G`, `?`).
@@ -145,7 +157,7 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Confirm, Help, Normal, Prompt};
+use Context::{Analysis, Checks, Confirm, Help, Normal, Prompt};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -226,15 +238,19 @@ pub const KEYMAP: &[Row] = &[
             bind(SETUP, Code(KeyCode::Enter), A::Edit),
             bind(CONFIGS, Code(KeyCode::Enter), A::Choose),
             bind(Prompt, Code(KeyCode::Enter), A::Submit),
+            bind(Checks, Code(KeyCode::Enter), A::Edit),
+            bind(Analysis, Code(KeyCode::Enter), A::Edit),
         ],
     },
     Row {
         keys: "Esc",
-        what: "cancel the edit or prompt",
+        what: "cancel the edit or prompt; close a view",
         bindings: &[
             bind(Prompt, Code(KeyCode::Esc), A::Cancel),
             bind(Confirm, Code(KeyCode::Esc), A::No),
             bind(Normal, Code(KeyCode::Esc), A::Dismiss),
+            bind(Checks, Code(KeyCode::Esc), A::CloseView),
+            bind(Analysis, Code(KeyCode::Esc), A::CloseView),
         ],
     },
     Row {
@@ -257,10 +273,12 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "a / d",
-        what: "setup: add a factor (encoder row: make it one) / delete",
+        what: "setup: add a factor (encoder row: make it one) / delete; checks: add / delete a check",
         bindings: &[
             bind(SETUP, Char('a'), A::AddFactor),
             bind(SETUP, Char('d'), A::DeleteFactor),
+            bind(Checks, Char('a'), A::AddCheck),
+            bind(Checks, Char('d'), A::DeleteCheck),
         ],
     },
     Row {
@@ -324,6 +342,24 @@ pub const KEYMAP: &[Row] = &[
         keys: "p",
         what: "histogram: selected configuration / all pooled",
         bindings: &[bind(Normal, Char('p'), A::TogglePooled)],
+    },
+    Row {
+        keys: "C",
+        what: "checks: see and edit them (response, statistic, limit)",
+        bindings: &[
+            bind(Normal, Char('C'), A::OpenChecks),
+            bind(Checks, Char('C'), A::CloseView),
+            bind(Checks, Char('q'), A::CloseView),
+        ],
+    },
+    Row {
+        keys: "A",
+        what: "analysis: ANOVA, % contribution, Lenth, reduced model; edit alpha, pool_order",
+        bindings: &[
+            bind(Normal, Char('A'), A::OpenAnalysis),
+            bind(Analysis, Char('A'), A::CloseView),
+            bind(Analysis, Char('q'), A::CloseView),
+        ],
     },
 ];
 
@@ -451,7 +487,7 @@ mod tests {
 
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
-        all.extend([Prompt, Confirm, Help]);
+        all.extend([Prompt, Confirm, Help, Checks, Analysis]);
         all
     }
 

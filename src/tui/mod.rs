@@ -21,6 +21,7 @@ mod export;
 mod keymap;
 pub mod runtime;
 mod session;
+pub mod settings;
 pub mod setup_fields;
 mod terminal;
 mod ui;

@@ -60,6 +60,39 @@ pub struct View {
     pub pareto: Scroll,
     /// The help overlay's first row shown.
     pub help: Scroll,
+    /// The checks or analysis view, when one is open over the panes.
+    pub overlay: Option<Overlay>,
+    pub checks: ChecksView,
+    pub analysis: AnalysisView,
+}
+
+/// A view opened over the panes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overlay {
+    Checks,
+    Analysis,
+}
+
+/// The checks view: the cell under the cursor (row = check, col = cell).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ChecksView {
+    pub row: usize,
+    pub col: usize,
+}
+
+impl ChecksView {
+    /// Moves within `n` checks of 3 cells each.
+    pub fn move_by(&mut self, dx: isize, dy: isize, n: usize) {
+        self.row = (self.row as isize + dy).clamp(0, n.saturating_sub(1) as isize) as usize;
+        self.col = (self.col as isize + dx).clamp(0, 2) as usize;
+    }
+}
+
+/// The analysis view: the setting under the cursor and the tables' scroll.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct AnalysisView {
+    pub setting: usize,
+    pub scroll: Scroll,
 }
 
 impl Default for View {
@@ -74,6 +107,9 @@ impl Default for View {
             histogram: HistogramView::default(),
             pareto: Scroll::default(),
             help: Scroll::default(),
+            overlay: None,
+            checks: ChecksView::default(),
+            analysis: AnalysisView::default(),
         }
     }
 }

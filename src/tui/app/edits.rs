@@ -3,10 +3,11 @@
 
 use crossterm::event::KeyEvent;
 
-use super::{App, Command, Mode};
+use super::{App, Command, EditField, Mode};
 use crate::study::Study;
 use crate::tui::keymap::{self, Action, Context};
 use crate::tui::session::StudyChange;
+use crate::tui::settings;
 use crate::tui::setup_fields::{self as fields, Field};
 use crate::tui::view::SetupView;
 
@@ -49,13 +50,23 @@ impl App {
         let Some(field) = self.setup_field() else {
             return;
         };
-        if fields::is_choice(field) {
+        self.start_editing(EditField::Setup(field), out);
+    }
+
+    /// Opens the cell editor on `field` (a choice is cycled at once).
+    pub(super) fn start_editing(&mut self, field: EditField, out: &mut Vec<Command>) {
+        let study = &self.session.study;
+        let (choice, text) = match field {
+            EditField::Setup(f) => (fields::is_choice(f), fields::text(study, f)),
+            EditField::Setting(s) => (settings::is_choice(s), settings::text(study, s)),
+        };
+        if choice {
             self.commit(field, "", out);
             return;
         }
         self.mode = Mode::Edit {
             field,
-            buffer: fields::text(&self.session.study, field),
+            buffer: text,
             error: None,
         };
     }
@@ -65,12 +76,16 @@ impl App {
     /// when refused.
     pub(super) fn commit(
         &mut self,
-        field: Field,
+        field: EditField,
         text: &str,
         out: &mut Vec<Command>,
     ) -> Option<String> {
         let mut candidate = self.session.study.clone();
-        let refused = match fields::apply(&mut candidate, field, text) {
+        let applied = match field {
+            EditField::Setup(f) => fields::apply(&mut candidate, f, text),
+            EditField::Setting(s) => settings::apply(&mut candidate, s, text),
+        };
+        let refused = match applied {
             Err(e) => Some(e),
             Ok(()) => candidate.validate().err().map(|e| e.to_string()),
         };
@@ -98,7 +113,7 @@ impl App {
     pub(super) fn on_edit_key(
         &mut self,
         key: KeyEvent,
-        field: Field,
+        field: EditField,
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {

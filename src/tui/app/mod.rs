@@ -26,14 +26,18 @@ use crate::study::{Statistic, Study};
 
 use super::event::{Event, WriteKind};
 use super::keymap::{self, Action, Context};
+use super::settings::Setting;
 use super::setup_fields::{self as fields, Field};
 
 mod edits;
 mod files;
 mod panes;
+mod views;
 
 pub use super::session::{Reanalysis, Results, RunStatus, Session};
-pub use super::view::{ConfigsView, EffectsView, HistogramView, Pane, SetupView, SortMode, View};
+pub use super::view::{
+    ConfigsView, EffectsView, HistogramView, Overlay, Pane, SetupView, SortMode, View,
+};
 
 /// What the runtime is asked to do.
 #[derive(Clone, Debug)]
@@ -62,13 +66,22 @@ pub enum Command {
     Quit,
 }
 
+/// What the one-line cell editor edits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EditField {
+    /// A setup cell.
+    Setup(Field),
+    /// A cell of the checks or analysis view.
+    Setting(Setting),
+}
+
 /// Modal input state.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mode {
     Normal,
-    /// Editing a setup cell; `error` is the reason the last Enter was refused.
+    /// Editing a cell; `error` is the reason the last Enter was refused.
     Edit {
-        field: Field,
+        field: EditField,
         buffer: String,
         error: Option<String>,
     },
@@ -295,11 +308,14 @@ impl App {
             return;
         }
         match self.mode.clone() {
-            Mode::Normal => {
-                if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
-                    self.act(action, out);
+            Mode::Normal => match self.view.overlay {
+                Some(overlay) => self.on_view_key(overlay, key, out),
+                None => {
+                    if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
+                        self.act(action, out);
+                    }
                 }
-            }
+            },
             Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
             Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),
             Mode::ConfirmOverwrite => match keymap::action(&[Context::Confirm], &key) {

@@ -2,7 +2,7 @@
 
 use crate::design::treatment_label;
 
-use super::{App, Command, Mode, Pane};
+use super::{App, Command, Mode, Overlay, Pane};
 use crate::tui::event::WriteKind;
 use crate::tui::export;
 use crate::tui::keymap::{self, Action};
@@ -62,6 +62,8 @@ impl App {
                     buffer: export::preset_name(&self.session.source),
                 };
             }
+            Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
+            Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::ToggleInteractions => self.view.toggle_interactions(),
             Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,
             // Keys of the editors, questions and the help overlay.
@@ -72,7 +74,10 @@ impl App {
             | Action::ClearLine
             | Action::Yes
             | Action::No
-            | Action::Interrupt => {}
+            | Action::Interrupt
+            | Action::CloseView
+            | Action::AddCheck
+            | Action::DeleteCheck => {}
         }
     }
 

@@ -37,13 +37,15 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return notice(frame, inner, &text, theme);
     };
     let k = res.snapshot.study.factors.len();
-    // The letters of the labels: `a=l1 b=l2 …` above the table, at most two
-    // lines (then the last ends in `…`), none when only a few rows fit.
-    let legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
+    // The letters of the labels (`a=l1 b=l2 …`) and the checks' numbers
+    // above the table, at most three lines and half the pane (the last
+    // ends in `…` when cut), none when only a few rows fit.
+    let mut legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
+    legend.extend(check_legend(&res.snapshot.study, usize::from(inner.width)));
     let legend_h = legend
         .len()
         .min(usize::from(inner.height.saturating_sub(3)) / 2)
-        .min(2);
+        .min(3);
     let mut legend: Vec<String> = legend.into_iter().take(legend_h + 1).collect();
     if legend.len() > legend_h {
         legend.pop();
@@ -77,7 +79,14 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let levels_w = k.clamp(6, 12);
     let mut value_w = value_title.chars().count().max(10);
     let width = usize::from(inner.width);
-    let fixed = 1 + label_w + 5 + if infeasible { 6 } else { 0 };
+    // `FAIL 1,2`: the numbers of the failed checks
+    let n_checks = res.snapshot.study.checks.len();
+    let check_w = if n_checks == 0 {
+        5
+    } else {
+        (4 + 2 * n_checks).clamp(6, 10)
+    };
+    let fixed = 1 + label_w + check_w + if infeasible { 6 } else { 0 };
     let gaps = if infeasible { 4 } else { 3 };
     let levels = fixed + levels_w + value_w + gaps < width;
     if !levels {
@@ -89,7 +98,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         widths.push(Constraint::Length(levels_w as u16));
         titles.push(Cell::from("levels"));
     }
-    widths.extend([Constraint::Length(value_w as u16), Constraint::Length(5)]);
+    widths.extend([
+        Constraint::Length(value_w as u16),
+        Constraint::Length(check_w as u16),
+    ]);
     titles.extend([
         Cell::from(Line::from(cut(&value_title, value_w)).right_aligned()),
         Cell::from("check"),
@@ -112,10 +124,21 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .map(|(pos, &c)| {
             let chosen = view.chosen == Some(c);
             let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
-                Some(true) => ("pass", theme.ok()),
-                Some(false) => ("FAIL", theme.error()),
-                None if has_checks => ("…", theme.dim()),
-                None => ("—", theme.dim()),
+                Some(true) => ("pass".to_string(), theme.ok()),
+                Some(false) => {
+                    let failed: Vec<String> = res
+                        .digest
+                        .failed_checks(c)
+                        .iter()
+                        .map(|i| (i + 1).to_string())
+                        .collect();
+                    (
+                        cut(&format!("FAIL {}", failed.join(",")), check_w),
+                        theme.error(),
+                    )
+                }
+                None if has_checks => ("…".to_string(), theme.dim()),
+                None => ("—".to_string(), theme.dim()),
             };
             let mut cells = vec![
                 Cell::from(if chosen { "✓" } else { "" }),
@@ -173,4 +196,35 @@ fn letter_legend(study: &Study, width: usize) -> Vec<String> {
         .map(|(j, f)| format!("{}={}", char::from(b'a' + (j as u8 % 26)), f.name))
         .collect();
     wrap(&pairs.join(" "), width)
+}
+
+/// `checks: 1 et p95 ≤ 300 um, 2 …` (C opens them), wrapped to `width`.
+fn check_legend(study: &Study, width: usize) -> Vec<String> {
+    if study.checks.is_empty() {
+        return Vec::new();
+    }
+    let checks: Vec<String> = study
+        .checks
+        .iter()
+        .enumerate()
+        .map(|(i, c)| check_name(i, c))
+        .collect();
+    let text = format!(
+        "checks: {} ({} shows them)",
+        checks.join(", "),
+        normal_key(Action::OpenChecks)
+    );
+    wrap(&text, width)
+}
+
+/// `1 et p95 ≤ 300 um`: check `i` (0-based) as the panes number it.
+pub fn check_name(i: usize, c: &crate::study::Check) -> String {
+    format!(
+        "{} {} {} ≤ {} {}",
+        i + 1,
+        c.response,
+        c.statistic,
+        crate::report::number::sig(c.limit),
+        c.response.unit()
+    )
 }

@@ -136,20 +136,22 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         );
     }
     // The checks on this response, with the value of this configuration.
-    let checks: Vec<&Check> = res
+    let checks: Vec<(usize, &Check)> = res
         .snapshot
         .study
         .checks
         .iter()
-        .filter(|c| c.response == response)
+        .enumerate()
+        .filter(|(_, c)| c.response == response)
         .collect();
-    for check in &checks {
+    for (i, check) in &checks {
         let mut t = format!(
-            "check{} {} ≤ {} {unit}",
+            "check {}{} {} ≤ {} {unit}",
+            i + 1,
             if limit_positions(check, magnitude).is_empty() {
                 ""
             } else {
-                "(L)"
+                " (L)"
             },
             check.statistic,
             sig(check.limit)
@@ -180,7 +182,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let mut hi = h.max;
     let limits: Vec<f64> = checks
         .iter()
-        .flat_map(|c| limit_positions(c, magnitude))
+        .flat_map(|(_, c)| limit_positions(c, magnitude))
         .collect();
     let reach = LIMIT_REACH * (hi - lo);
     for &x in &limits {

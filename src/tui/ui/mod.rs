@@ -7,6 +7,8 @@
 //! ratatui `Table`s; the setup form (rows of different shapes, an editor
 //! that may outgrow its column) and the charts are laid out by hand.
 
+mod analysis;
+mod checks;
 mod configs;
 mod effects;
 mod help;
@@ -21,7 +23,7 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Wrap};
 
-use super::app::{App, Pane};
+use super::app::{App, Overlay, Pane};
 use crate::report::number::{p_value, sig};
 
 /// Below this size only the notice is drawn.
@@ -345,6 +347,15 @@ pub fn draw(frame: &mut Frame, app: &App) {
         histogram::render(frame, r, app, &theme);
     }
     configs::render(frame, a.configs, app, &theme);
+    let panes = Rect {
+        height: area.height - a.status.height,
+        ..area
+    };
+    match app.view.overlay {
+        Some(Overlay::Checks) => checks::render(frame, panes, app, &theme),
+        Some(Overlay::Analysis) => analysis::render(frame, panes, app, &theme),
+        None => {}
+    }
     status::render(frame, a.status, app, &theme, bottom);
     if app.help {
         help::render(frame, area, app, &theme);

@@ -15,7 +15,7 @@ use ratatui::widgets::{Block, Borders, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, pane_block, wrap};
 use crate::study::{Param, Study};
-use crate::tui::app::{App, Mode, Pane};
+use crate::tui::app::{App, EditField, Mode, Pane};
 use crate::tui::setup_fields::{self as fields, Field, Row};
 
 /// The factor columns' widths for a pane `width` wide.
@@ -168,7 +168,11 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
     let cols = Columns::fit(study, width);
     let k = study.factors.len();
     let editing = match &app.mode {
-        Mode::Edit { field, buffer, .. } => Some((*field, buffer.as_str())),
+        Mode::Edit {
+            field: EditField::Setup(field),
+            buffer,
+            ..
+        } => Some((*field, buffer.as_str())),
         _ => None,
     };
     let focused = app.view.focus == Pane::Setup;
@@ -267,7 +271,12 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
 /// The refusal reason of the open editor wrapped to `width`, at most
 /// `height - 1` lines; the last ends in `…` when it had to be cut.
 fn error_lines(app: &App, width: usize, height: u16) -> Vec<String> {
-    let Mode::Edit { error: Some(e), .. } = &app.mode else {
+    let Mode::Edit {
+        field: EditField::Setup(_),
+        error: Some(e),
+        ..
+    } = &app.mode
+    else {
         return Vec::new();
     };
     let mut lines = wrap(&format!("✗ {e}"), width);
@@ -290,9 +299,11 @@ fn error_lines(app: &App, width: usize, height: u16) -> Vec<String> {
 pub fn error_fits(app: &App, area: Rect) -> bool {
     let inner = Block::default().borders(Borders::ALL).inner(area);
     match &app.mode {
-        Mode::Edit { error: Some(e), .. } => {
-            wrap(&format!("✗ {e}"), usize::from(inner.width)).len() < usize::from(inner.height)
-        }
+        Mode::Edit {
+            field: EditField::Setup(_),
+            error: Some(e),
+            ..
+        } => wrap(&format!("✗ {e}"), usize::from(inner.width)).len() < usize::from(inner.height),
         _ => true,
     }
 }

@@ -1,0 +1,109 @@
+//! The checks and analysis views: their keys (their own first, then normal
+//! mode's, so `r`, `s`, `[ ]`, `?` and quitting work in them too), adding
+//! and deleting checks, and opening the cell editor on their settings.
+
+use crossterm::event::KeyEvent;
+
+use super::{App, Command, EditField, Overlay};
+use crate::tui::keymap::{self, Action, Context};
+use crate::tui::settings::{self, ANALYSIS, Setting};
+
+impl App {
+    pub(super) fn on_view_key(&mut self, overlay: Overlay, key: KeyEvent, out: &mut Vec<Command>) {
+        let context = match overlay {
+            Overlay::Checks => Context::Checks,
+            Overlay::Analysis => Context::Analysis,
+        };
+        let Some(action) = keymap::action(&[context, Context::Normal], &key) else {
+            return;
+        };
+        let step = |a: Action| -> Option<(isize, isize)> {
+            Some(match a {
+                Action::Up => (0, -1),
+                Action::Down => (0, 1),
+                Action::Left => (-1, 0),
+                Action::Right => (1, 0),
+                Action::PageUp => (0, -10),
+                Action::PageDown => (0, 10),
+                Action::First => (0, -1_000_000),
+                Action::Last => (0, 1_000_000),
+                _ => return None,
+            })
+        };
+        match (overlay, action) {
+            (_, Action::CloseView) => self.view.overlay = None,
+            // Tab leaves the view for the panes
+            (_, Action::NextPane | Action::PrevPane) => {
+                self.view.overlay = None;
+                self.act(action, out);
+            }
+            (Overlay::Checks, a) if step(a).is_some() => {
+                let (dx, dy) = step(a).unwrap_or_default();
+                let n = self.session.study.checks.len();
+                self.view.checks.move_by(dx, dy, n);
+            }
+            (Overlay::Checks, Action::Edit) => match self.check_cell() {
+                Some(cell) => self.start_editing(EditField::Setting(cell), out),
+                None => self.set_error(format!(
+                    "no checks: {} adds one",
+                    keymap::key_name(&[Context::Checks], Action::AddCheck)
+                )),
+            },
+            (Overlay::Checks, Action::AddCheck) => self.add_check(out),
+            (Overlay::Checks, Action::DeleteCheck) => self.delete_check(out),
+            (Overlay::Analysis, Action::Left | Action::Right) => {
+                let d = if action == Action::Left { -1 } else { 1 };
+                let n = ANALYSIS.len() as isize;
+                self.view.analysis.setting =
+                    (self.view.analysis.setting as isize + d).clamp(0, n - 1) as usize;
+            }
+            (Overlay::Analysis, a) if step(a).is_some() => {
+                let (_, dy) = step(a).unwrap_or_default();
+                self.view.analysis.scroll.by(dy);
+            }
+            (Overlay::Analysis, Action::Edit) => {
+                let setting = ANALYSIS[self.view.analysis.setting.min(ANALYSIS.len() - 1)];
+                self.start_editing(EditField::Setting(setting), out);
+            }
+            (_, action) => self.act(action, out),
+        }
+    }
+
+    /// The checks view's cell under the cursor.
+    pub fn check_cell(&self) -> Option<Setting> {
+        let v = self.view.checks;
+        (v.row < self.session.study.checks.len())
+            .then(|| settings::check_cells(v.row)[v.col.min(2)])
+    }
+
+    fn add_check(&mut self, out: &mut Vec<Command>) {
+        let mut candidate = self.session.study.clone();
+        candidate.checks.push(settings::new_check(&candidate, None));
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot add a check: {e}"));
+            return;
+        }
+        let n = candidate.checks.len();
+        self.set_study(candidate, out);
+        // the cursor onto the new check's limit
+        self.view.checks.row = n - 1;
+        self.view.checks.col = 2;
+    }
+
+    fn delete_check(&mut self, out: &mut Vec<Command>) {
+        let i = self.view.checks.row;
+        if i >= self.session.study.checks.len() {
+            self.set_error("no check to delete");
+            return;
+        }
+        let mut candidate = self.session.study.clone();
+        candidate.checks.remove(i);
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot delete the check: {e}"));
+            return;
+        }
+        let n = candidate.checks.len();
+        self.set_study(candidate, out);
+        self.view.checks.move_by(0, 0, n);
+    }
+}
