@@ -622,3 +622,52 @@ fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
     feed(&mut app, chars("A"));
     assert_eq!(app.view.overlay, None);
 }
+
+#[test]
+fn a_fixed_tolerance_becomes_a_factor_or_is_deleted() {
+    use deltatol::study::{Distribution, Param, Tolerance};
+    let mut s = study(1);
+    s.tolerances = vec![
+        Tolerance {
+            param: Param::LinkLength(None),
+            half_width: 0.002,
+            distribution: Distribution::Normal,
+        },
+        Tolerance {
+            param: Param::RailRadius(None),
+            half_width: 0.002,
+            distribution: Distribution::Uniform,
+        },
+    ];
+    s.validate().unwrap();
+    let mut app = App::new(s, "fixture", true);
+    // a on a tolerance row: that tolerance becomes a factor, nothing else is added
+    goto(&mut app, Field::ToleranceWidth(0));
+    feed(&mut app, chars("a"));
+    let study = &app.session.study;
+    assert_eq!(study.tolerances.len(), 1);
+    assert_eq!(study.tolerances[0].param, Param::RailRadius(None));
+    assert_eq!(study.factors.len(), 2);
+    let f = &study.factors[1];
+    assert_eq!((f.name.as_str(), f.param), ("l", Param::LinkLength(None)));
+    assert_eq!(
+        (f.low, f.high, f.distribution),
+        (0.002, 0.004, Distribution::Normal)
+    );
+    assert_eq!(app.setup_field(), Some(Field::FactorName(1)));
+    // d on a tolerance row deletes it
+    goto(&mut app, Field::ToleranceDist(0));
+    feed(&mut app, chars("d"));
+    assert!(app.session.study.tolerances.is_empty());
+    assert_eq!(app.session.study.factors.len(), 2, "no factor deleted");
+    assert!(app.setup_field().is_some());
+    goto(&mut app, Field::Seed);
+    feed(&mut app, chars("d"));
+    assert!(
+        app.message
+            .clone()
+            .unwrap()
+            .1
+            .contains("or a tolerance row")
+    );
+}

@@ -273,7 +273,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "a / d",
-        what: "setup: add a factor (encoder row: make it one) / delete; checks: add / delete a check",
+        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row; checks: add / delete a check",
         bindings: &[
             bind(SETUP, Char('a'), A::AddFactor),
             bind(SETUP, Char('d'), A::DeleteFactor),

@@ -4,7 +4,7 @@
 use crossterm::event::KeyEvent;
 
 use super::{App, Command, EditField, Mode};
-use crate::study::Study;
+use crate::study::{Factor, Param, Study};
 use crate::tui::keymap::{self, Action, Context};
 use crate::tui::session::StudyChange;
 use crate::tui::settings;
@@ -154,6 +154,9 @@ impl App {
 
     pub(super) fn add_factor(&mut self, out: &mut Vec<Command>) {
         let field = self.setup_field();
+        if let Some(Field::ToleranceWidth(i) | Field::ToleranceDist(i)) = field {
+            return self.tolerance_to_factor(i, out);
+        }
         let study = &self.session.study;
         let mut candidate = study.clone();
         candidate.factors.push(fields::new_factor(study, field));
@@ -167,7 +170,56 @@ impl App {
         self.view.setup = SetupView { row: n, col: 0 };
     }
 
+    /// `a` on a fixed tolerance: it becomes a factor on the same parameter
+    /// and distribution, low = its half-width, high = twice it.
+    fn tolerance_to_factor(&mut self, i: usize, out: &mut Vec<Command>) {
+        let mut candidate = self.session.study.clone();
+        if i >= candidate.tolerances.len() {
+            return;
+        }
+        let t = candidate.tolerances.remove(i);
+        let (low, high) = if t.half_width > 0.0 {
+            (t.half_width, 2.0 * t.half_width)
+        } else {
+            (0.0, 0.01)
+        };
+        let name = unique_name(&candidate, &short_name(t.param));
+        candidate.factors.push(Factor {
+            name,
+            param: t.param,
+            low,
+            high,
+            distribution: t.distribution,
+        });
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot make the tolerance a factor: {e}"));
+            return;
+        }
+        let n = candidate.factors.len();
+        self.set_study(candidate, out);
+        self.view.setup = SetupView { row: n, col: 0 };
+    }
+
+    /// `d` on a fixed tolerance: the parameter becomes exact.
+    fn delete_tolerance(&mut self, i: usize, out: &mut Vec<Command>) {
+        let mut candidate = self.session.study.clone();
+        if i >= candidate.tolerances.len() {
+            return;
+        }
+        candidate.tolerances.remove(i);
+        if let Err(e) = candidate.validate() {
+            self.set_error(format!("cannot delete the tolerance: {e}"));
+            return;
+        }
+        self.set_study(candidate, out);
+        let rows = self.setup_rows();
+        self.view.setup.clamp(&rows, false);
+    }
+
     pub(super) fn delete_factor(&mut self, out: &mut Vec<Command>) {
+        if let Some(Field::ToleranceWidth(i) | Field::ToleranceDist(i)) = self.setup_field() {
+            return self.delete_tolerance(i, out);
+        }
         let Some(
             Field::FactorName(i)
             | Field::FactorParam(i)
@@ -177,7 +229,7 @@ impl App {
         ) = self.setup_field()
         else {
             self.set_error(format!(
-                "{} deletes a factor row: move onto one first",
+                "{} deletes a factor row or a tolerance row: move onto one first",
                 keymap::normal_key(Action::DeleteFactor)
             ));
             return;
@@ -192,4 +244,31 @@ impl App {
         let rows = self.setup_rows();
         self.view.setup.clamp(&rows, false);
     }
+}
+
+/// A factor's name for `param`, as the presets name them: `l1`, `r2`,
+/// `Rp`, `ra3`, `h`, `q1`, `w2`.
+fn short_name(param: Param) -> String {
+    let index = |i: Option<u8>| i.map_or(String::new(), |i| (i + 1).to_string());
+    match param {
+        Param::LinkLength(i) => format!("l{}", index(i)),
+        Param::RailRadius(i) => format!("s{}", index(i)),
+        Param::PlatformRadius(i) => format!("Rp{}", index(i)),
+        Param::RailAngle(i) => format!("ra{}", i + 1),
+        Param::WristOffset => "h".into(),
+        Param::SliderEncoder(i) => format!("q{}", index(i)),
+        Param::WristEncoder(i) => format!("w{}", index(i)),
+    }
+}
+
+/// `base`, or `base2`, `base3`, … when a factor has that name.
+fn unique_name(study: &Study, base: &str) -> String {
+    let taken = |n: &str| study.factors.iter().any(|f| f.name == n);
+    if !taken(base) {
+        return base.to_string();
+    }
+    (2..)
+        .map(|n| format!("{base}_{n}"))
+        .find(|n| !taken(n))
+        .unwrap_or_else(|| base.to_string())
 }
