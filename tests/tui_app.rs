@@ -671,3 +671,64 @@ fn a_fixed_tolerance_becomes_a_factor_or_is_deleted() {
             .contains("or a tolerance row")
     );
 }
+
+#[test]
+fn the_path_prompt_expands_home_refuses_directories_and_keeps_the_typed_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = App::new(study(2), "fixture", true);
+    app.home = Some(dir.path().to_path_buf());
+    let write = |app: &mut App, typed: &str| {
+        let mut ev = chars("w");
+        ev.push(ctrl('u'));
+        ev.extend(chars(typed));
+        ev.push(key(KeyCode::Enter));
+        let cmds = feed(app, ev);
+        perform_writes(app, cmds)
+    };
+    // ~ is the home directory
+    write(&mut app, "~/edited.toml");
+    assert!(dir.path().join("edited.toml").is_file());
+    let (_, m) = app.message.clone().unwrap();
+    assert!(
+        m.contains(&dir.path().join("edited.toml").display().to_string()),
+        "{m}"
+    );
+    assert_eq!(app.mode, Mode::Normal);
+    // a directory is refused at once, not offered for overwriting; the typed path stays
+    write(&mut app, "~");
+    assert_eq!(
+        app.mode,
+        Mode::Prompt {
+            kind: WriteKind::Preset,
+            buffer: "~".into()
+        }
+    );
+    let (_, m) = app.message.clone().unwrap();
+    assert!(m.contains("is a directory"), "{m}");
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    // a failed write names the file asked for, never the temporary one
+    let typed = format!("{}/no/such/dir/x.toml", dir.path().display());
+    write(&mut app, &typed);
+    let (_, m) = app.message.clone().unwrap();
+    assert!(
+        m.starts_with("not written: ") && m.contains("x.toml"),
+        "{m}"
+    );
+    assert!(!m.contains(".deltatol-"), "{m}");
+    assert_eq!(
+        app.mode,
+        Mode::Prompt {
+            kind: WriteKind::Preset,
+            buffer: typed.clone()
+        }
+    );
+    // corrected in place, it is written
+    let fixed = dir.path().join("fixed.toml");
+    let mut ev = vec![ctrl('u')];
+    ev.extend(chars(fixed.to_str().unwrap()));
+    ev.push(key(KeyCode::Enter));
+    let cmds = feed(&mut app, ev);
+    perform_writes(&mut app, cmds);
+    assert!(fixed.is_file());
+    assert_eq!(app.mode, Mode::Normal);
+}

@@ -60,6 +60,9 @@ pub fn colors_off(no_color: bool) -> bool {
 /// Runs the explorer on the terminal until the user quits.
 pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
     let mut app = App::new(study, options.source, colors_off(options.no_color));
+    app.home = std::env::var_os("HOME")
+        .filter(|h| !h.is_empty())
+        .map(std::path::PathBuf::from);
     let guard = terminal::TerminalGuard::enter()
         .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
     let mut term = Terminal::new(CrosstermBackend::new(std::io::stdout()))

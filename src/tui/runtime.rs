@@ -21,14 +21,79 @@ pub struct Runtime {
     options: RunOptions,
 }
 
-/// Writes a file for `e` / `w`: refuses an existing file unless `overwrite`.
+/// Writes a file for `e` / `w`: refuses a directory, and an existing file
+/// unless `overwrite`.
 pub fn write_file(path: &Path, contents: &str, overwrite: bool) -> WriteOutcome {
+    if path.is_dir() {
+        return WriteOutcome::Failed(format!(
+            "{} is a directory: type a file name",
+            path.display()
+        ));
+    }
     if !overwrite && path.exists() {
         return WriteOutcome::Exists;
     }
     match write_atomic(path, contents.as_bytes(), overwrite) {
         Ok(()) => WriteOutcome::Written,
-        Err(e) => WriteOutcome::Failed(e.to_string()),
+        Err(e) => WriteOutcome::Failed(without_temporary_name(&e.to_string())),
+    }
+}
+
+/// `message` without the name of the temporary file the write went
+/// through (the user never asked for that file).
+fn without_temporary_name(message: &str) -> String {
+    let mut out = message.to_string();
+    while let Some(i) = out.find(" at path \"") {
+        let rest = &out[i + " at path \"".len()..];
+        let end = rest
+            .find('"')
+            .map_or(out.len(), |j| i + " at path \"".len() + j + 1);
+        out.replace_range(i..end, "");
+    }
+    if out.contains(".deltatol-") {
+        out = out
+            .split(' ')
+            .map(|w| {
+                if w.contains(".deltatol-") {
+                    "a temporary file"
+                } else {
+                    w
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" ");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_temporary_file_is_never_named() {
+        assert_eq!(
+            without_temporary_name(
+                "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2) at path \"/x/.deltatol-j4KO3o\""
+            ),
+            "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2)"
+        );
+        assert_eq!(
+            without_temporary_name("cannot rename /x/.deltatol-ab12 to /x/a"),
+            "cannot rename a temporary file to /x/a"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no/such/dir/a.toml");
+        match write_file(&missing, "x", false) {
+            WriteOutcome::Failed(e) => {
+                assert!(!e.contains(".deltatol-") && e.contains("a.toml"), "{e}")
+            }
+            o => panic!("{o:?}"),
+        }
+        match write_file(dir.path(), "x", true) {
+            WriteOutcome::Failed(e) => assert!(e.contains("is a directory"), "{e}"),
+            o => panic!("{o:?}"),
+        }
     }
 }
 

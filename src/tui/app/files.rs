@@ -48,20 +48,47 @@ impl App {
                 self.ask_quit(out);
             }
             Line::Submit => {
-                let path = buffer.trim();
-                if path.is_empty() {
+                let typed = buffer.trim();
+                if typed.is_empty() {
                     self.set_error("type a file name");
                     return;
                 }
+                let path = match self.expand_home(typed) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        self.set_error(e);
+                        return;
+                    }
+                };
                 self.mode = Mode::Normal;
-                self.write(kind, PathBuf::from(path), out);
+                self.write(kind, typed.to_string(), path, out);
             }
             Line::Changed => self.mode = Mode::Prompt { kind, buffer },
             Line::Unchanged => {}
         }
     }
 
-    pub(super) fn write(&mut self, kind: WriteKind, path: PathBuf, out: &mut Vec<Command>) {
+    /// `~` and `~/…` as the home directory.
+    fn expand_home(&self, typed: &str) -> Result<PathBuf, String> {
+        let rest = match typed.strip_prefix('~') {
+            None => return Ok(PathBuf::from(typed)),
+            Some(rest) if rest.is_empty() || rest.starts_with('/') => rest.trim_start_matches('/'),
+            // `~user/…` is not expanded: a file name may start with `~`
+            Some(_) => return Ok(PathBuf::from(typed)),
+        };
+        match &self.home {
+            Some(home) => Ok(home.join(rest)),
+            None => Err("`~` cannot be expanded: HOME is not set; type the whole path".into()),
+        }
+    }
+
+    pub(super) fn write(
+        &mut self,
+        kind: WriteKind,
+        typed: String,
+        path: PathBuf,
+        out: &mut Vec<Command>,
+    ) {
         let (contents, study) = match kind {
             WriteKind::Export => {
                 let contents = self
@@ -88,6 +115,7 @@ impl App {
         }
         self.pending_write = Some(PendingWrite {
             kind,
+            typed,
             path: path.clone(),
             contents: contents.clone(),
             study,
@@ -133,8 +161,15 @@ impl App {
                 self.message = None;
             }
             WriteOutcome::Failed(e) => {
-                self.pending_write = None;
-                self.mode = Mode::Normal;
+                // back to the prompt with the path as typed, to correct it
+                let typed = self
+                    .pending_write
+                    .take()
+                    .map_or_else(|| path.display().to_string(), |p| p.typed);
+                self.mode = Mode::Prompt {
+                    kind,
+                    buffer: typed,
+                };
                 self.set_error(format!("not written: {e}"));
             }
         }

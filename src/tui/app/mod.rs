@@ -110,6 +110,8 @@ pub enum Level {
 #[derive(Clone, Debug)]
 struct PendingWrite {
     kind: WriteKind,
+    /// The path as typed, for the prompt when the write fails.
+    typed: String,
     path: PathBuf,
     contents: String,
     /// For `w`: the study that becomes "saved" once written.
@@ -125,6 +127,8 @@ pub struct App {
     pub message: Option<(Level, String)>,
     pending_write: Option<PendingWrite>,
     pub no_color: bool,
+    /// The home directory a typed `~` stands for.
+    pub home: Option<PathBuf>,
     pub quit: bool,
 }
 
@@ -138,6 +142,7 @@ impl App {
             message: None,
             pending_write: None,
             no_color,
+            home: None,
             quit: false,
         };
         let rows = app.setup_rows();

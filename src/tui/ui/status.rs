@@ -230,11 +230,17 @@ pub fn bottom_lines(
             } else {
                 buffer.clone()
             };
-            vec![Line::from(vec![
+            // why the last path was refused, above the prompt
+            let mut lines = match &app.message {
+                Some((Level::Error, m)) => wrapped(m, theme.error()),
+                _ => Vec::new(),
+            };
+            lines.push(Line::from(vec![
                 Span::styled(label, theme.title()),
                 Span::raw(format!("{shown}▏")),
-                Span::styled(hints, theme.dim()),
-            ])]
+                Span::styled(hints, theme.hint()),
+            ]));
+            lines
         }
         Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => {
             wrapped(&app.question().unwrap_or_default(), theme.stale())
@@ -263,7 +269,7 @@ pub fn bottom_lines(
         },
     };
     if lines.len() > max.max(1) {
-        let keep_last = matches!(app.mode, Mode::Edit { .. });
+        let keep_last = matches!(app.mode, Mode::Edit { .. } | Mode::Prompt { .. });
         let last = keep_last.then(|| lines.pop()).flatten();
         lines.truncate(max.max(1) - usize::from(last.is_some()));
         if let Some(l) = lines.last_mut() {
