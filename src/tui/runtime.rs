@@ -66,37 +66,6 @@ fn without_temporary_name(message: &str) -> String {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_temporary_file_is_never_named() {
-        assert_eq!(
-            without_temporary_name(
-                "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2) at path \"/x/.deltatol-j4KO3o\""
-            ),
-            "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2)"
-        );
-        assert_eq!(
-            without_temporary_name("cannot rename /x/.deltatol-ab12 to /x/a"),
-            "cannot rename a temporary file to /x/a"
-        );
-        let dir = tempfile::tempdir().unwrap();
-        let missing = dir.path().join("no/such/dir/a.toml");
-        match write_file(&missing, "x", false) {
-            WriteOutcome::Failed(e) => {
-                assert!(!e.contains(".deltatol-") && e.contains("a.toml"), "{e}")
-            }
-            o => panic!("{o:?}"),
-        }
-        match write_file(dir.path(), "x", true) {
-            WriteOutcome::Failed(e) => assert!(e.contains("is a directory"), "{e}"),
-            o => panic!("{o:?}"),
-        }
-    }
-}
-
 impl Runtime {
     pub fn new(tx: Sender<Event>) -> Runtime {
         // a run at every edit: each hands its buffers on to the next
@@ -224,5 +193,36 @@ impl Runtime {
 impl Drop for Runtime {
     fn drop(&mut self) {
         self.cancel();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_temporary_file_is_never_named() {
+        assert_eq!(
+            without_temporary_name(
+                "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2) at path \"/x/.deltatol-j4KO3o\""
+            ),
+            "/x/a.toml: cannot create a file in /x: No such file or directory (os error 2)"
+        );
+        assert_eq!(
+            without_temporary_name("cannot rename /x/.deltatol-ab12 to /x/a"),
+            "cannot rename a temporary file to /x/a"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no/such/dir/a.toml");
+        match write_file(&missing, "x", false) {
+            WriteOutcome::Failed(e) => {
+                assert!(!e.contains(".deltatol-") && e.contains("a.toml"), "{e}")
+            }
+            o => panic!("{o:?}"),
+        }
+        match write_file(dir.path(), "x", true) {
+            WriteOutcome::Failed(e) => assert!(e.contains("is a directory"), "{e}"),
+            o => panic!("{o:?}"),
+        }
     }
 }
