@@ -84,14 +84,14 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
         ));
     }
     let study = preset::load(source)?;
+    // 0, or 128 + the signal that ended it
     tui::run(
         study,
         tui::TuiOptions {
             no_color,
             source: source.to_string(),
         },
-    )?;
-    Ok(exit::OK)
+    )
 }
 
 fn print_stdout(text: &str) -> Result<(), Error> {

@@ -732,3 +732,58 @@ fn the_path_prompt_expands_home_refuses_directories_and_keeps_the_typed_path() {
     assert!(fixed.is_file());
     assert_eq!(app.mode, Mode::Normal);
 }
+
+#[test]
+fn ctrl_l_repaints_ctrl_z_suspends_in_every_mode_and_signals_quit_with_128_plus_n() {
+    let mut app = app_with_results(study(2), 4, 4);
+    let modes: Vec<Vec<Event>> = vec![
+        vec![],                                           // normal
+        vec![key(KeyCode::Char('?'))],                    // help
+        vec![key(KeyCode::Esc), key(KeyCode::Char('w'))], // path prompt
+    ];
+    for setup in modes {
+        feed(&mut app, setup);
+        assert!(matches!(
+            feed(&mut app, vec![ctrl('l')]).as_slice(),
+            [Command::Redraw]
+        ));
+        assert!(matches!(
+            feed(&mut app, vec![ctrl('z')]).as_slice(),
+            [Command::Suspend]
+        ));
+    }
+    goto(&mut app, Field::Seed);
+    feed(&mut app, vec![key(KeyCode::Esc), key(KeyCode::Enter)]);
+    assert!(matches!(app.mode, Mode::Edit { .. }));
+    assert!(matches!(
+        feed(&mut app, vec![ctrl('l')]).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(
+        matches!(app.mode, Mode::Edit { .. }),
+        "the editor stays open"
+    );
+    // a resize and SIGCONT repaint, SIGTSTP suspends
+    assert!(matches!(
+        app.update(Event::Resize(80, 24)).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(matches!(
+        app.update(Event::Continued).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(matches!(
+        app.update(Event::Suspend).as_slice(),
+        [Command::Suspend]
+    ));
+    // SIGTERM: quit at once, even with unsaved edits, with 128 + 15
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    edit(&mut app, Field::Seed, "4");
+    assert!(app.session.unsaved());
+    assert!(matches!(
+        app.update(Event::Signal(15)).as_slice(),
+        [Command::Quit]
+    ));
+    assert!(app.quit);
+    assert_eq!(app.exit_code, Some(143));
+}

@@ -45,6 +45,16 @@ struct Session {
 
 /// Starts `deltatol args...` in a 100×32 pty in `cwd`.
 fn start(args: &[&str], cwd: &std::path::Path, no_color: bool) -> Session {
+    start_with(args, cwd, no_color, &[("TERM", "xterm-256color")])
+}
+
+/// As [`start`], with these environment variables set.
+fn start_with(
+    args: &[&str],
+    cwd: &std::path::Path,
+    no_color: bool,
+    env: &[(&str, &str)],
+) -> Session {
     let pty = native_pty_system()
         .openpty(PtySize {
             rows: 32,
@@ -56,7 +66,9 @@ fn start(args: &[&str], cwd: &std::path::Path, no_color: bool) -> Session {
     let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_deltatol"));
     cmd.args(args);
     cmd.cwd(cwd);
-    cmd.env("TERM", "xterm-256color");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
     if no_color {
         cmd.env("NO_COLOR", "1");
     } else {
@@ -97,6 +109,28 @@ fn start(args: &[&str], cwd: &std::path::Path, no_color: bool) -> Session {
 }
 
 impl Session {
+    /// Sends signal `name` (`TERM`, `CONT`, …) to the explorer.
+    fn signal(&self, name: &str) {
+        let pid = self.child.process_id().expect("pid");
+        let ok = std::process::Command::new("kill")
+            .arg(format!("-{name}"))
+            .arg(pid.to_string())
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill -{name} {pid}");
+    }
+
+    /// The raw output so far, from byte `from`.
+    fn raw_since(&self, from: usize) -> String {
+        let raw = self.screen.raw.lock().unwrap();
+        String::from_utf8_lossy(&raw[from.min(raw.len())..]).into_owned()
+    }
+
+    fn raw_len(&self) -> usize {
+        self.screen.raw.lock().unwrap().len()
+    }
+
     fn send(&mut self, s: &str) {
         self.writer.write_all(s.as_bytes()).unwrap();
         self.writer.flush().unwrap();
@@ -234,4 +268,97 @@ fn run_export_and_quit_in_a_pty() {
     assert!(study.factors.is_empty());
     let thesis = deltatol::preset::load("thesis").unwrap();
     assert_eq!(study, thesis.configuration_study(1));
+}
+
+/// Asserts the terminal was given back: alternate screen left, cursor shown.
+fn assert_restored(screen: &Screen) {
+    let parser = screen.parser.lock().unwrap();
+    assert!(!parser.screen().alternate_screen(), "alternate screen left");
+    assert!(!parser.screen().hide_cursor(), "cursor shown again");
+}
+
+#[test]
+fn sigterm_sighup_and_sigint_restore_the_terminal_and_exit_128_plus_n() {
+    for (signal, code) in [("TERM", 143), ("HUP", 129), ("INT", 130)] {
+        let dir = tempfile::tempdir().unwrap();
+        let s = start(&["tui", "thesis"], dir.path(), false);
+        s.screen
+            .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+        assert!(s.screen.parser.lock().unwrap().screen().alternate_screen());
+        s.signal(signal);
+        let (status, screen) = s.finish();
+        assert_eq!(status.exit_code(), code, "SIG{signal}: {status:?}");
+        assert_restored(&screen);
+        let raw = screen.raw.lock().unwrap();
+        let raw = String::from_utf8_lossy(&raw);
+        let left = raw.rfind("\x1b[?1049l").expect("left the alternate screen");
+        // the screen is cleared before it is left (no fragments in tmux)
+        assert!(
+            raw[..left].ends_with("\x1b[2J"),
+            "{:?}",
+            &raw[left.saturating_sub(40)..]
+        );
+    }
+}
+
+#[test]
+fn ctrl_z_suspends_and_sigcont_resumes_and_ctrl_l_repaints() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = start(&["tui", "thesis"], dir.path(), false);
+    s.screen
+        .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+    // Ctrl-L: a full repaint (the screen is cleared and drawn again)
+    let from = s.raw_len();
+    s.send("\x0c");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !s.raw_since(from).contains("\x1b[2J") || !s.raw_since(from).contains("Setup: thesis") {
+        assert!(
+            Instant::now() < deadline,
+            "no repaint after Ctrl-L: {:?}",
+            s.raw_since(from)
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Ctrl-Z: the terminal is given back and the process stops
+    s.send("\x1a");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while s.screen.parser.lock().unwrap().screen().alternate_screen() {
+        assert!(
+            Instant::now() < deadline,
+            "alternate screen not left on Ctrl-Z"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!s.screen.parser.lock().unwrap().screen().hide_cursor());
+    let pid = s.child.process_id().unwrap();
+    let state = || {
+        std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .ok()
+            .and_then(|st| st.rsplit(')').next().map(|r| r.trim().chars().next()))
+            .flatten()
+    };
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while state() != Some('T') {
+        assert!(Instant::now() < deadline, "not stopped: {:?}", state());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // continued (as fg does): the screen is taken and repainted
+    s.signal("CONT");
+    s.screen
+        .wait_for("the explorer again", |t| t.contains("Setup: thesis"), 10);
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !s.screen.parser.lock().unwrap().screen().alternate_screen() {
+        assert!(
+            Instant::now() < deadline,
+            "alternate screen not entered again"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // and works: r runs
+    s.send("r");
+    s.screen.wait_for("a run", |t| t.contains("run 1 done"), 60);
+    s.send("q");
+    let (status, screen) = s.finish();
+    assert!(status.success(), "{status:?}");
+    assert_restored(&screen);
 }

@@ -64,6 +64,13 @@ pub enum Event {
     },
     /// The input thread stopped (terminal closed or a read error).
     InputClosed(String),
+    /// SIGINT, SIGTERM or SIGHUP (the number): restore the terminal and
+    /// exit with 128 + it.
+    Signal(i32),
+    /// SIGTSTP from outside (`kill -TSTP`): suspend as Ctrl-Z does.
+    Suspend,
+    /// SIGCONT: the terminal may have been used meanwhile; repaint it.
+    Continued,
 }
 
 /// Starts the input thread: blocks in `crossterm::event::read` and forwards
@@ -91,3 +98,40 @@ pub fn spawn_input(tx: Sender<Event>) -> std::io::Result<()> {
         })
         .map(|_| ())
 }
+
+/// Starts the signal thread: SIGINT, SIGTERM and SIGHUP become
+/// [`Event::Signal`], SIGTSTP [`Event::Suspend`], SIGCONT
+/// [`Event::Continued`]. Should the main loop not end within
+/// [`SIGNAL_GRACE`] after a terminating signal, the thread restores the
+/// terminal and exits itself. Closing the returned handle ends the thread.
+#[cfg(unix)]
+pub fn spawn_signals(tx: Sender<Event>) -> std::io::Result<signal_hook::iterator::Handle> {
+    use signal_hook::consts::{SIGCONT, SIGHUP, SIGINT, SIGTERM, SIGTSTP};
+    let mut signals =
+        signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP, SIGTSTP, SIGCONT])?;
+    let handle = signals.handle();
+    std::thread::Builder::new()
+        .name("tui-signals".into())
+        .spawn(move || {
+            for signal in signals.forever() {
+                let event = match signal {
+                    SIGTSTP => Event::Suspend,
+                    SIGCONT => Event::Continued,
+                    n => Event::Signal(n),
+                };
+                let terminating = matches!(event, Event::Signal(_));
+                if tx.send(event).is_err() {
+                    return;
+                }
+                if terminating {
+                    std::thread::sleep(SIGNAL_GRACE);
+                    super::terminal::restore();
+                    std::process::exit(128 + signal);
+                }
+            }
+        })?;
+    Ok(handle)
+}
+
+/// How long the main loop has to end after a terminating signal.
+pub const SIGNAL_GRACE: std::time::Duration = std::time::Duration::from_secs(2);

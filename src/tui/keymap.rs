@@ -57,6 +57,10 @@ pub enum Action {
     CloseView,
     AddCheck,
     DeleteCheck,
+    /// Repaint the whole screen.
+    Redraw,
+    /// Suspend to the shell (job control); `fg` resumes.
+    Suspend,
     /// Line editor: take the text.
     Submit,
     /// Line editor: leave without taking it.
@@ -83,6 +87,8 @@ pub enum Context {
     Confirm,
     /// The help overlay.
     Help,
+    /// Every mode, looked up first.
+    Anywhere,
     /// The checks view (its keys first, then `Normal`'s).
     Checks,
     /// The analysis view (its keys first, then `Normal`'s).
@@ -157,7 +163,7 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Analysis, Checks, Confirm, Help, Normal, Prompt};
+use Context::{Analysis, Anywhere, Checks, Confirm, Help, Normal, Prompt};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -344,6 +350,14 @@ pub const KEYMAP: &[Row] = &[
         bindings: &[bind(Normal, Char('p'), A::TogglePooled)],
     },
     Row {
+        keys: "Ctrl-L Ctrl-Z",
+        what: "redraw the whole screen / suspend to the shell (fg resumes)",
+        bindings: &[
+            bind(Anywhere, Ctrl('l'), A::Redraw),
+            bind(Anywhere, Ctrl('z'), A::Suspend),
+        ],
+    },
+    Row {
         keys: "C",
         what: "checks: see and edit them (response, statistic, limit)",
         bindings: &[
@@ -487,7 +501,7 @@ mod tests {
 
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
-        all.extend([Prompt, Confirm, Help, Checks, Analysis]);
+        all.extend([Prompt, Confirm, Help, Anywhere, Checks, Analysis]);
         all
     }
 

@@ -57,8 +57,10 @@ pub fn colors_off(no_color: bool) -> bool {
     no_color || std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
 }
 
-/// Runs the explorer on the terminal until the user quits.
-pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
+/// Runs the explorer on the terminal until the user quits; the exit code:
+/// 0, or 128 + the number of the signal (SIGINT, SIGTERM, SIGHUP) that
+/// ended it, after the terminal was restored.
+pub fn run(study: Study, options: TuiOptions) -> Result<u8, Error> {
     let mut app = App::new(study, options.source, colors_off(options.no_color));
     app.home = std::env::var_os("HOME")
         .filter(|h| !h.is_empty())
@@ -70,11 +72,28 @@ pub fn run(study: Study, options: TuiOptions) -> Result<(), Error> {
     let (tx, rx) = mpsc::channel();
     event::spawn_input(tx.clone())
         .map_err(|e| Error::internal(format!("cannot start the input thread: {e}")))?;
+    #[cfg(unix)]
+    let signals = event::spawn_signals(tx.clone())
+        .map_err(|e| Error::internal(format!("cannot install the signal handlers: {e}")))?;
     let mut rt = runtime::Runtime::new(tx);
-    let result = run_loop(&mut term, &mut app, &rx, |c| rt.execute(c));
+    let mut suspend_failed = None;
+    let result = run_loop(&mut term, &mut app, &rx, |c| match c {
+        Command::Suspend => {
+            if let Err(e) = terminal::suspend() {
+                suspend_failed = Some(e.to_string());
+            }
+        }
+        c => rt.execute(c),
+    });
     drop(rt);
     drop(guard);
-    result
+    #[cfg(unix)]
+    signals.close();
+    result?;
+    if let Some(e) = suspend_failed {
+        return Err(Error::internal(format!("cannot suspend: {e}")));
+    }
+    Ok(app.exit_code.unwrap_or(0))
 }
 
 /// The main loop: draw, block on the channel, apply everything pending,
@@ -100,13 +119,16 @@ pub fn run_loop<B: Backend>(
         let Ok(first) = rx.recv() else {
             return Ok(());
         };
-        // A resize needs no handling: ratatui resizes on the next draw.
+        // ratatui resizes on the next draw; a resize also repaints all.
         // Keys are drawn at once (people type slower than 20 keys a second);
         // snapshots wait for the frame, so a fast run redraws ≤ MAX_FPS times.
         // Applies one event; tells whether it was a key.
+        // Ctrl-L, a resize, a suspension: the next draw repaints everything.
+        let mut repaint = false;
         let mut handle = |app: &mut App, e: Event| {
             let key = matches!(e, Event::Key(_));
             for c in app.update(e) {
+                repaint |= matches!(c, Command::Redraw | Command::Suspend);
                 execute(c);
             }
             key
@@ -141,6 +163,17 @@ pub fn run_loop<B: Backend>(
                 Some(e) => key_seen |= handle(app, e),
                 None => break,
             }
+        }
+        if repaint {
+            // `resize` to the current size clears the screen and forgets the
+            // last frame (`clear` would ask the terminal where its cursor
+            // is, and the input thread would take the answer)
+            let size = terminal
+                .size()
+                .map_err(|e| Error::internal(format!("cannot read the terminal size: {e}")))?;
+            terminal
+                .resize(ratatui::layout::Rect::new(0, 0, size.width, size.height))
+                .map_err(|e| Error::internal(format!("cannot clear the screen: {e}")))?;
         }
         draw(terminal, app)?;
         last_draw = Instant::now();

@@ -138,6 +138,8 @@ impl Runtime {
                 });
             }
             Command::Quit => self.cancel(),
+            // the terminal's, done by the main loop's caller
+            Command::Redraw | Command::Suspend => {}
         }
     }
 

@@ -64,6 +64,11 @@ pub enum Command {
         overwrite: bool,
     },
     Quit,
+    /// Repaint the whole screen (Ctrl-L, a resize, SIGCONT).
+    Redraw,
+    /// Give the terminal back and stop until continued (Ctrl-Z, SIGTSTP);
+    /// the screen is repainted after.
+    Suspend,
 }
 
 /// What the one-line cell editor edits.
@@ -130,6 +135,8 @@ pub struct App {
     /// The home directory a typed `~` stands for.
     pub home: Option<PathBuf>,
     pub quit: bool,
+    /// The exit code asked for by a signal (128 + its number).
+    pub exit_code: Option<u8>,
 }
 
 impl App {
@@ -144,6 +151,7 @@ impl App {
             no_color,
             home: None,
             quit: false,
+            exit_code: None,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);
@@ -233,7 +241,14 @@ impl App {
         let mut out = Vec::new();
         match event {
             Event::Key(key) => self.on_key(key, &mut out),
-            Event::Resize(..) => {}
+            // a resize can leave fragments of the old frame: repaint all
+            Event::Resize(..) | Event::Continued => out.push(Command::Redraw),
+            Event::Suspend => out.push(Command::Suspend),
+            Event::Signal(n) => {
+                self.quit = true;
+                self.exit_code = Some(u8::try_from(128 + n).unwrap_or(u8::MAX));
+                out.push(Command::Quit);
+            }
             Event::Snapshot {
                 generation,
                 snapshot,
@@ -298,6 +313,11 @@ impl App {
     }
 
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
+        match keymap::action(&[Context::Anywhere], &key) {
+            Some(Action::Redraw) => return out.push(Command::Redraw),
+            Some(Action::Suspend) => return out.push(Command::Suspend),
+            _ => {}
+        }
         if self.help {
             let help = &mut self.view.help;
             match keymap::action(&[Context::Help], &key) {

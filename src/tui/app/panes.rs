@@ -77,7 +77,9 @@ impl App {
             | Action::Interrupt
             | Action::CloseView
             | Action::AddCheck
-            | Action::DeleteCheck => {}
+            | Action::DeleteCheck
+            | Action::Redraw
+            | Action::Suspend => {}
         }
     }
 
