@@ -362,3 +362,37 @@ fn ctrl_z_suspends_and_sigcont_resumes_and_ctrl_l_repaints() {
     assert!(status.success(), "{status:?}");
     assert_restored(&screen);
 }
+
+#[test]
+fn lang_c_and_vt100_get_ascii_and_8_colour_codes() {
+    for env in [
+        [("TERM", "xterm-256color"), ("LANG", "C")],
+        [("TERM", "vt100"), ("LANG", "en_US.UTF-8")],
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = start_with(
+            &["tui", "thesis"],
+            dir.path(),
+            false,
+            &[env[0], env[1], ("LC_ALL", "")],
+        );
+        s.screen
+            .wait_for("the explorer", |t| t.contains("Setup: thesis"), 20);
+        s.send("r");
+        s.screen
+            .wait_for("the run", |t| t.contains("run 1 done"), 60);
+        s.send("q");
+        let (status, screen) = s.finish();
+        assert!(status.success(), "{env:?}: {status:?}");
+        let raw = screen.raw.lock().unwrap();
+        assert!(raw.is_ascii(), "{env:?}: non-ASCII bytes written");
+        let raw = String::from_utf8_lossy(&raw);
+        assert!(!raw.contains("38;5;") && !raw.contains("48;5;"), "{env:?}");
+        assert!(
+            raw.contains("\x1b[36m") || raw.contains("\x1b[36;"),
+            "{env:?}: the hints in classic cyan: {}",
+            raw.chars().take(3000).collect::<String>().escape_debug()
+        );
+        assert!(raw.contains("+-"), "{env:?}: ASCII boxes");
+    }
+}

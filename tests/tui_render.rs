@@ -208,6 +208,26 @@ fn only_named_colours_and_none_without_colour() {
             .all(|c| !matches!(c, Color::Rgb(..) | Color::Indexed(_))),
         "only the 16 named colours"
     );
+    // and of those the basic eight: an 8-colour terminal shows them, and
+    // grey (colour 8) is unreadable on dark themes
+    for c in &used {
+        assert!(
+            matches!(
+                c,
+                Color::Reset
+                    | Color::Black
+                    | Color::Red
+                    | Color::Green
+                    | Color::Yellow
+                    | Color::Blue
+                    | Color::Magenta
+                    | Color::Cyan
+                    | Color::Gray
+            ),
+            "{c:?}"
+        );
+    }
+    assert!(used.contains(&Color::Cyan), "the key hints");
     app.no_color = true;
     let t = terminal(&app, 120, 40);
     assert!(
@@ -760,4 +780,24 @@ fn the_analysis_view_shows_anova_lenth_contributions_and_the_model() {
     let end = screen(&app, 100, 32);
     assert!(!end.contains("ANOVA"), "{end}");
     let _ = screen(&app, 60, 16);
+}
+
+#[test]
+fn a_plain_terminal_gets_ascii_only() {
+    let mut app = results_app();
+    app.ascii = true;
+    for (w, h) in [(80, 24), (120, 40), (60, 16)] {
+        let s = screen(&app, w, h);
+        assert!(s.is_ascii(), "{s}");
+        assert!(s.contains("+ Setup: fixture ---"), "{s}");
+        if w >= 80 {
+            assert!(s.contains("! l1"), "the significance mark: {s}");
+        }
+    }
+    insta::assert_snapshot!("ascii_80x24", screen(&app, 80, 24));
+    app.update(key(KeyCode::Char('?')));
+    assert!(screen(&app, 80, 24).is_ascii());
+    app.update(key(KeyCode::Esc));
+    app.update(key(KeyCode::Char('C')));
+    assert!(screen(&app, 80, 24).is_ascii());
 }

@@ -19,6 +19,7 @@ pub mod digest;
 pub mod event;
 mod export;
 mod keymap;
+pub mod plain;
 pub mod runtime;
 mod session;
 pub mod settings;
@@ -65,9 +66,13 @@ pub fn run(study: Study, options: TuiOptions) -> Result<u8, Error> {
     app.home = std::env::var_os("HOME")
         .filter(|h| !h.is_empty())
         .map(std::path::PathBuf::from);
+    // LANG=C, TERM=vt100 …: ASCII symbols and 8-colour codes
+    let plain = plain::from_env();
+    app.ascii = plain;
     let guard = terminal::TerminalGuard::enter()
         .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
-    let mut term = Terminal::new(CrosstermBackend::new(std::io::stdout()))
+    let out = plain::Ansi8::new(std::io::stdout(), plain);
+    let mut term = Terminal::new(CrosstermBackend::new(out))
         .map_err(|e| Error::internal(format!("cannot set up the terminal: {e}")))?;
     let (tx, rx) = mpsc::channel();
     event::spawn_input(tx.clone())

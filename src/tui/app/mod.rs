@@ -132,6 +132,8 @@ pub struct App {
     pub message: Option<(Level, String)>,
     pending_write: Option<PendingWrite>,
     pub no_color: bool,
+    /// A plain terminal: draw ASCII only.
+    pub ascii: bool,
     /// The home directory a typed `~` stands for.
     pub home: Option<PathBuf>,
     pub quit: bool,
@@ -149,6 +151,7 @@ impl App {
             message: None,
             pending_write: None,
             no_color,
+            ascii: false,
             home: None,
             quit: false,
             exit_code: None,

@@ -30,7 +30,8 @@ use crate::report::number::{p_value, sig};
 pub const MIN_WIDTH: u16 = 60;
 pub const MIN_HEIGHT: u16 = 16;
 
-/// Styles; without colour, bold and reverse carry the meaning.
+/// Styles; without colour, bold and reverse carry the meaning. Only the
+/// eight basic colours are used, so an 8-colour terminal shows them all.
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub color: bool,
@@ -83,12 +84,14 @@ impl Theme {
             Style::default().add_modifier(Modifier::REVERSED)
         }
     }
+    /// Secondary text: the terminal's own colour (grey, colour 8, is
+    /// unreadable on common dark themes).
     pub fn dim(&self) -> Style {
-        self.fg(Color::DarkGray)
+        Style::default()
     }
     /// The key hints.
     pub fn hint(&self) -> Style {
-        self.fg(Color::DarkGray)
+        self.fg(Color::Cyan)
     }
     pub fn header(&self) -> Style {
         Style::default().add_modifier(Modifier::UNDERLINED)
@@ -359,6 +362,14 @@ pub fn draw(frame: &mut Frame, app: &App) {
     status::render(frame, a.status, app, &theme, bottom);
     if app.help {
         help::render(frame, area, app, &theme);
+    }
+    if app.ascii {
+        let buffer = frame.buffer_mut();
+        for cell in buffer.content.iter_mut() {
+            if let Some(a) = super::plain::ascii(cell.symbol()) {
+                cell.set_symbol(a);
+            }
+        }
     }
 }
 
