@@ -27,6 +27,15 @@ fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
     }
 }
 
+/// The legend in one line: `│ t crit 2.018 · ● 10`.
+fn short_legend(a: &crate::analysis::Analysis, significant: usize) -> String {
+    let (_, ref_label) = kind_labels(a.pareto.kind);
+    match a.pareto.reference {
+        Some(r) => format!("│ {ref_label} {} · {SIGNIFICANT} {significant}", sig(r)),
+        None => format!("{SIGNIFICANT} {significant}"),
+    }
+}
+
 /// The legend, one line each: what the reference line is, and the mark
 /// (what the bars are is in the title).
 fn legend(a: &crate::analysis::Analysis, significant: usize) -> [String; 2] {
@@ -89,11 +98,15 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let w = inner.width as usize;
     let [reference, mark] = legend(a, significant);
-    // the legend wraps (its numbers are never cut), a space in from the border
-    for text in [reference, mark] {
-        let wrapped = wrap(&text, w.saturating_sub(1));
-        lines.extend(wrapped.into_iter().map(|l| Line::raw(format!(" {l}"))));
+    // the legend wraps (its numbers are never cut), a space in from the
+    // border; when it would leave fewer than three bars, in short
+    let wrapped = |text: &str| wrap(text, w.saturating_sub(1));
+    let mut legend_lines = wrapped(&reference);
+    legend_lines.extend(wrapped(&mark));
+    if usize::from(inner.height) < legend_lines.len() + 4 {
+        legend_lines = wrapped(&short_legend(a, significant));
     }
+    lines.extend(legend_lines.into_iter().map(|l| Line::raw(format!(" {l}"))));
     if pending {
         let text = format!("(re-analysing on {}…)", app.session.statistic);
         lines.extend(
@@ -148,7 +161,12 @@ pub fn bar_lines(
         return out;
     }
     let len = p.bars.len();
-    let page = if len > rows { rows - 1 } else { len };
+    // the last line says which are shown, when there is room for a bar too
+    let page = if len > rows && rows > 1 {
+        rows - 1
+    } else {
+        len.min(rows)
+    };
     let first = scroll.first(len, page);
     let shown = &p.bars[first..(first + page).min(len)];
     let term_w = shown
@@ -205,7 +223,7 @@ pub fn bar_lines(
         spans.push(Span::raw(rpad(&num_fit(b.value, value_w - 1), value_w)));
         out.push(Line::from(spans));
     }
-    if page < len {
+    if page < len && rows > 1 {
         let below = len - first - shown.len();
         let significant_below = p.bars[first + shown.len()..]
             .iter()
