@@ -85,6 +85,7 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
         ));
     }
     let (study, origin) = preset::load_source(source)?;
+    // 0, or 128 + the signal that ended it
     tui::run(
         study,
         tui::TuiOptions {
@@ -92,8 +93,7 @@ fn explore(source: &str, no_color: bool) -> Result<u8, Error> {
             source: source.to_string(),
             origin: Some(origin),
         },
-    )?;
-    Ok(exit::OK)
+    )
 }
 
 fn print_stdout(text: &str) -> Result<(), Error> {

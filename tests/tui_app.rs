@@ -435,3 +435,355 @@ fn a_stale_export_writes_the_settings_the_results_came_from() {
     let (_, m) = app.message.clone().unwrap();
     assert!(m.contains("not the newer edits"), "{m}");
 }
+
+#[test]
+fn a_long_run_is_started_only_when_confirmed() {
+    let mut s = study(3);
+    s.monte_carlo.positions = u32::MAX;
+    let mut app = App::new(s, "fixture", true);
+    let cmds = feed(&mut app, chars("r"));
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert_eq!(app.mode, Mode::ConfirmRun { restart: false });
+    let q = app.question().unwrap();
+    // 8 × 4294967295 × 20 samples at the assumed 100 M/s: about 2 h
+    assert!(q.contains("this run takes about 115 min"), "{q}");
+    assert!(
+        q.contains("(687.2 G samples at 100.0 M samples/s, an assumed speed)"),
+        "{q}"
+    );
+    assert!(q.ends_with("start it? (y/n)"), "{q}");
+    let cmds = feed(&mut app, chars("n"));
+    assert!(cmds.is_empty());
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(app.message.clone().unwrap().1.contains("not started"));
+    assert_eq!(app.session.run, RunStatus::Idle);
+    let cmds = feed(&mut app, chars("ry"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { generation: 1, .. }]),
+        "{cmds:?}"
+    );
+    // a short run starts at once
+    let mut app = App::new(study(3), "fixture", true);
+    let cmds = feed(&mut app, chars("r"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { .. }]),
+        "{cmds:?}"
+    );
+}
+
+#[test]
+fn an_edit_that_makes_the_running_run_long_asks_before_restarting() {
+    // the fixture's snapshots measure 3200 samples/s
+    let mut app = app_with_results(study(3), 1, 4);
+    assert_eq!(app.session.run, RunStatus::Running);
+    let cmds = edit(&mut app, Field::Positions, "100000");
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert_eq!(app.mode, Mode::ConfirmRun { restart: true });
+    assert_eq!(
+        app.session.study.monte_carlo.positions, 100000,
+        "the edit is taken"
+    );
+    let q = app.question().unwrap();
+    // 8 × 100000 × 20 samples at 3200/s
+    assert!(
+        q.contains("settings changed: a run of them takes about 83 min"),
+        "{q}"
+    );
+    assert!(q.ends_with("restart with them? (y/n)"), "{q}");
+    assert!(q.contains("as fast as the last run"), "{q}");
+    feed(&mut app, chars("n"));
+    assert_eq!(app.mode, Mode::Normal);
+    assert!(app.session.stale());
+    assert_eq!(app.session.run, RunStatus::Running, "the old run goes on");
+    assert!(app.message.clone().unwrap().1.contains("not restarted"));
+    // r asks again; y restarts
+    let cmds = feed(&mut app, chars("ry"));
+    assert!(matches!(cmds.first(), Some(Command::CancelRun)), "{cmds:?}");
+    assert!(
+        matches!(cmds.get(1), Some(Command::StartRun { generation: 2, .. })),
+        "{cmds:?}"
+    );
+}
+
+#[test]
+fn checks_are_edited_in_their_view_through_validate() {
+    use deltatol::study::{Response, Statistic};
+    use deltatol::tui::app::{EditField, Overlay};
+    use deltatol::tui::settings::Setting;
+    let mut app = app_with_results(study(3), 4, 4);
+    feed(&mut app, chars("C"));
+    assert_eq!(app.view.overlay, Some(Overlay::Checks));
+    assert_eq!(app.check_cell(), Some(Setting::CheckResponse(0)));
+    // Enter cycles the response through those the study simulates
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    let next = app.session.study.checks[0].response;
+    assert_ne!(next, Response::Et);
+    assert!(app.session.study.responses().contains(&next));
+    assert!(app.session.stale());
+    // the statistic
+    feed(&mut app, vec![key(KeyCode::Right), key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.checks[0].statistic, Statistic::Mean);
+    // the limit: a negative one is refused by Study::validate, the old kept
+    let before = app.session.study.clone();
+    feed(
+        &mut app,
+        vec![key(KeyCode::Right), key(KeyCode::Enter), ctrl('u')],
+    );
+    feed(&mut app, chars("-1"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    match &app.mode {
+        Mode::Edit {
+            field: EditField::Setting(Setting::CheckLimit(0)),
+            error: Some(e),
+            ..
+        } => assert!(e.contains("check[1].max_arcsec"), "roll is an angle: {e}"),
+        m => panic!("refused expected, got {m:?}"),
+    }
+    assert_eq!(app.session.study, before);
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("12.5"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.mode, Mode::Normal);
+    assert_eq!(app.session.study.checks[0].limit, 12.5);
+    assert_eq!(
+        app.view.overlay,
+        Some(Overlay::Checks),
+        "the view stays open"
+    );
+    // a adds a check (on a response none covers yet), d deletes the one under the cursor
+    feed(&mut app, chars("a"));
+    assert_eq!(app.session.study.checks.len(), 2);
+    assert_eq!(app.check_cell(), Some(Setting::CheckLimit(1)));
+    assert_eq!(app.session.study.checks[1].statistic, Statistic::P95);
+    feed(&mut app, chars("kd"));
+    assert_eq!(app.session.study.checks.len(), 1);
+    assert_eq!(
+        app.session.study.checks[0].limit, 100.0,
+        "the second one is left"
+    );
+    feed(&mut app, chars("d"));
+    assert!(app.session.study.checks.is_empty());
+    feed(&mut app, chars("d"));
+    assert!(
+        app.message
+            .clone()
+            .unwrap()
+            .1
+            .contains("no check to delete")
+    );
+    // normal keys still work in the view; Esc closes it
+    let cmds = feed(&mut app, chars("r"));
+    assert!(
+        matches!(cmds.as_slice(), [Command::StartRun { .. }]),
+        "{cmds:?}"
+    );
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    assert_eq!(app.view.overlay, None);
+}
+
+#[test]
+fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
+    use deltatol::tui::app::{EditField, Overlay};
+    use deltatol::tui::settings::Setting;
+    let mut app = app_with_results(study(3), 4, 4);
+    feed(&mut app, chars("A"));
+    assert_eq!(app.view.overlay, Some(Overlay::Analysis));
+    // alpha: out of (0, 1) is refused by Study::validate
+    feed(&mut app, vec![key(KeyCode::Enter), ctrl('u')]);
+    feed(&mut app, chars("1.5"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    match &app.mode {
+        Mode::Edit {
+            field: EditField::Setting(Setting::Alpha),
+            error: Some(e),
+            ..
+        } => assert!(e.contains("analysis.alpha"), "{e}"),
+        m => panic!("refused expected, got {m:?}"),
+    }
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("0.01"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.analysis.alpha, 0.01);
+    assert!(app.session.stale());
+    // pool_order: below 2 is refused, 2 is taken
+    feed(
+        &mut app,
+        vec![key(KeyCode::Right), key(KeyCode::Enter), ctrl('u')],
+    );
+    feed(&mut app, chars("1"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert!(
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("analysis.pool_order"))
+    );
+    feed(&mut app, vec![ctrl('u')]);
+    feed(&mut app, chars("2"));
+    feed(&mut app, vec![key(KeyCode::Enter)]);
+    assert_eq!(app.session.study.analysis.pool_order, 2);
+    feed(&mut app, chars("A"));
+    assert_eq!(app.view.overlay, None);
+}
+
+#[test]
+fn a_fixed_tolerance_becomes_a_factor_or_is_deleted() {
+    use deltatol::study::{Distribution, Param, Tolerance};
+    let mut s = study(1);
+    s.tolerances = vec![
+        Tolerance {
+            param: Param::LinkLength(None),
+            half_width: 0.002,
+            distribution: Distribution::Normal,
+        },
+        Tolerance {
+            param: Param::RailRadius(None),
+            half_width: 0.002,
+            distribution: Distribution::Uniform,
+        },
+    ];
+    s.validate().unwrap();
+    let mut app = App::new(s, "fixture", true);
+    // a on a tolerance row: that tolerance becomes a factor, nothing else is added
+    goto(&mut app, Field::ToleranceWidth(0));
+    feed(&mut app, chars("a"));
+    let study = &app.session.study;
+    assert_eq!(study.tolerances.len(), 1);
+    assert_eq!(study.tolerances[0].param, Param::RailRadius(None));
+    assert_eq!(study.factors.len(), 2);
+    let f = &study.factors[1];
+    assert_eq!((f.name.as_str(), f.param), ("l", Param::LinkLength(None)));
+    assert_eq!(
+        (f.low, f.high, f.distribution),
+        (0.002, 0.004, Distribution::Normal)
+    );
+    assert_eq!(app.setup_field(), Some(Field::FactorName(1)));
+    // d on a tolerance row deletes it
+    goto(&mut app, Field::ToleranceDist(0));
+    feed(&mut app, chars("d"));
+    assert!(app.session.study.tolerances.is_empty());
+    assert_eq!(app.session.study.factors.len(), 2, "no factor deleted");
+    assert!(app.setup_field().is_some());
+    goto(&mut app, Field::Seed);
+    feed(&mut app, chars("d"));
+    assert!(
+        app.message
+            .clone()
+            .unwrap()
+            .1
+            .contains("or a tolerance row")
+    );
+}
+
+#[test]
+fn the_path_prompt_expands_home_refuses_directories_and_keeps_the_typed_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = App::new(study(2), "fixture", true);
+    app.home = Some(dir.path().to_path_buf());
+    let write = |app: &mut App, typed: &str| {
+        let mut ev = chars("w");
+        ev.push(ctrl('u'));
+        ev.extend(chars(typed));
+        ev.push(key(KeyCode::Enter));
+        let cmds = feed(app, ev);
+        perform_writes(app, cmds)
+    };
+    // ~ is the home directory
+    write(&mut app, "~/edited.toml");
+    assert!(dir.path().join("edited.toml").is_file());
+    let (_, m) = app.message.clone().unwrap();
+    assert!(
+        m.contains(&dir.path().join("edited.toml").display().to_string()),
+        "{m}"
+    );
+    assert_eq!(app.mode, Mode::Normal);
+    // a directory is refused at once, not offered for overwriting; the typed path stays
+    write(&mut app, "~");
+    assert_eq!(
+        app.mode,
+        Mode::Prompt {
+            kind: WriteKind::Preset,
+            buffer: "~".into()
+        }
+    );
+    let (_, m) = app.message.clone().unwrap();
+    assert!(m.contains("is a directory"), "{m}");
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    // a failed write names the file asked for, never the temporary one
+    let typed = format!("{}/no/such/dir/x.toml", dir.path().display());
+    write(&mut app, &typed);
+    let (_, m) = app.message.clone().unwrap();
+    assert!(
+        m.starts_with("not written: ") && m.contains("x.toml"),
+        "{m}"
+    );
+    assert!(!m.contains(".deltatol-"), "{m}");
+    assert_eq!(
+        app.mode,
+        Mode::Prompt {
+            kind: WriteKind::Preset,
+            buffer: typed.clone()
+        }
+    );
+    // corrected in place, it is written
+    let fixed = dir.path().join("fixed.toml");
+    let mut ev = vec![ctrl('u')];
+    ev.extend(chars(fixed.to_str().unwrap()));
+    ev.push(key(KeyCode::Enter));
+    let cmds = feed(&mut app, ev);
+    perform_writes(&mut app, cmds);
+    assert!(fixed.is_file());
+    assert_eq!(app.mode, Mode::Normal);
+}
+
+#[test]
+fn ctrl_l_repaints_ctrl_z_suspends_in_every_mode_and_signals_quit_with_128_plus_n() {
+    let mut app = app_with_results(study(2), 4, 4);
+    let modes: Vec<Vec<Event>> = vec![
+        vec![],                                           // normal
+        vec![key(KeyCode::Char('?'))],                    // help
+        vec![key(KeyCode::Esc), key(KeyCode::Char('w'))], // path prompt
+    ];
+    for setup in modes {
+        feed(&mut app, setup);
+        assert!(matches!(
+            feed(&mut app, vec![ctrl('l')]).as_slice(),
+            [Command::Redraw]
+        ));
+        assert!(matches!(
+            feed(&mut app, vec![ctrl('z')]).as_slice(),
+            [Command::Suspend]
+        ));
+    }
+    goto(&mut app, Field::Seed);
+    feed(&mut app, vec![key(KeyCode::Esc), key(KeyCode::Enter)]);
+    assert!(matches!(app.mode, Mode::Edit { .. }));
+    assert!(matches!(
+        feed(&mut app, vec![ctrl('l')]).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(
+        matches!(app.mode, Mode::Edit { .. }),
+        "the editor stays open"
+    );
+    // a resize and SIGCONT repaint, SIGTSTP suspends
+    assert!(matches!(
+        app.update(Event::Resize(80, 24)).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(matches!(
+        app.update(Event::Continued).as_slice(),
+        [Command::Redraw]
+    ));
+    assert!(matches!(
+        app.update(Event::Suspend).as_slice(),
+        [Command::Suspend]
+    ));
+    // SIGTERM: quit at once, even with unsaved edits, with 128 + 15
+    feed(&mut app, vec![key(KeyCode::Esc)]);
+    edit(&mut app, Field::Seed, "4");
+    assert!(app.session.unsaved());
+    assert!(matches!(
+        app.update(Event::Signal(15)).as_slice(),
+        [Command::Quit]
+    ));
+    assert!(app.quit);
+    assert_eq!(app.exit_code, Some(143));
+}

@@ -5,6 +5,7 @@
 //! statistics (quantiles of 2^k histograms are too slow for a frame).
 
 use crate::mc::{Histogram, Moments, Snapshot, Summary};
+use crate::report::text::{Infeasible, significance_withheld};
 
 /// Bins of the pooled (all configurations) histogram.
 pub const POOLED_BINS: usize = 256;
@@ -18,11 +19,38 @@ pub struct Digest {
     /// Per configuration: `None` when the study has no checks (or a checked
     /// response is not in the table), else whether every check passes.
     pub pass: Vec<Option<bool>>,
+    /// The number of the study's checks.
+    pub checks: usize,
+    /// `[config * checks + check]`: whether that check passes (`None`
+    /// without data).
+    pub check_pass: Vec<Option<bool>>,
     /// Per response: all configurations pooled.
     pub pooled: Vec<(Summary, Histogram)>,
+    /// Per response: all configurations pooled for drawing, each
+    /// configuration's counts spread over the pooled bins they overlap.
+    pub pooled_density: Vec<Density>,
+    /// Per configuration: the infeasible trials, left out of its statistics.
+    pub infeasible: Vec<Infeasible>,
+    /// The worst configuration when it has too many infeasible trials for
+    /// significance: then no effect is marked significant.
+    pub withheld: Option<Infeasible>,
+    /// Per configuration: its factors' levels (bit j high) and its label,
+    /// from the study's design (a fraction's runs are not the Yates order).
+    pub run_levels: Vec<u64>,
+    pub labels: Vec<String>,
 }
 
 impl Digest {
+    /// The label of configuration `c` (`?` beyond the table).
+    pub fn label(&self, c: usize) -> &str {
+        self.labels.get(c).map_or("?", String::as_str)
+    }
+
+    /// Whether factor `j` is high in configuration `c`.
+    pub fn high(&self, c: usize, j: usize) -> bool {
+        self.run_levels.get(c).is_some_and(|m| m >> j & 1 == 1)
+    }
+
     /// Digests `snapshot` (on the worker thread, never while drawing).
     pub fn of(snapshot: &Snapshot) -> Digest {
         let table = &snapshot.table;
@@ -39,29 +67,38 @@ impl Digest {
             .iter()
             .map(|ch| (table.response_index(ch.response), ch.statistic, ch.limit))
             .collect();
-        let pass = (0..table.configs)
-            .map(|c| {
-                if checks.is_empty() {
-                    return None;
-                }
-                let mut all = true;
-                for (r, statistic, limit) in &checks {
-                    let r = (*r)?;
-                    let s = summaries[c * nr + r];
-                    if s.n == 0 {
-                        return None;
-                    }
+        // per configuration and check: None without data
+        let check_pass: Vec<Option<bool>> = (0..table.configs)
+            .flat_map(|c| {
+                let summaries = &summaries;
+                checks.iter().map(move |(r, statistic, limit)| {
+                    let s = summaries[c * nr + (*r)?];
                     // NaN (no feasible sample) fails.
-                    all &= s.get(*statistic) <= *limit;
-                }
-                Some(all)
+                    (s.n > 0).then(|| s.get(*statistic) <= *limit)
+                })
             })
             .collect();
+        let nc = checks.len();
+        let pass = (0..table.configs)
+            .map(|c| {
+                let results = &check_pass[c * nc..(c + 1) * nc];
+                if results.is_empty() || results.iter().any(Option::is_none) {
+                    return None;
+                }
+                Some(results.iter().all(|p| *p == Some(true)))
+            })
+            .collect();
+        let mut pooled_density = Vec::with_capacity(nr);
         let pooled = (0..nr)
             .map(|r| {
                 let parts: Vec<Histogram> =
                     (0..table.configs).map(|c| table.histogram(c, r)).collect();
                 let hist = Histogram::pooled(&parts, POOLED_BINS);
+                let mut density = Density::new(hist.min, hist.max, POOLED_BINS);
+                for part in &parts {
+                    density.add(part);
+                }
+                pooled_density.push(density);
                 let mut m = Moments::default();
                 for c in 0..table.configs {
                     m.merge(&table.moments_pooled(c, r));
@@ -74,7 +111,43 @@ impl Digest {
             responses: nr,
             summaries,
             pass,
+            checks: nc,
+            check_pass,
             pooled,
+            pooled_density,
+            infeasible: (0..table.configs)
+                .map(|c| Infeasible::of(table, c))
+                .collect(),
+            withheld: significance_withheld(table),
+            run_levels: snapshot.study.run_levels(),
+            labels: snapshot.study.labels(),
+        }
+    }
+
+    /// The checks configuration `config` fails (0-based).
+    pub fn failed_checks(&self, config: usize) -> Vec<usize> {
+        self.check_pass
+            .get(config * self.checks..(config + 1) * self.checks)
+            .map_or_else(Vec::new, |r| {
+                r.iter()
+                    .enumerate()
+                    .filter(|(_, p)| **p == Some(false))
+                    .map(|(i, _)| i)
+                    .collect()
+            })
+    }
+
+    /// Whether any configuration has an infeasible trial.
+    pub fn any_infeasible(&self) -> bool {
+        self.infeasible.iter().any(|i| i.infeasible > 0)
+    }
+
+    /// All configurations together.
+    pub fn infeasible_total(&self) -> Infeasible {
+        Infeasible {
+            config: 0,
+            infeasible: self.infeasible.iter().map(|i| i.infeasible).sum(),
+            trials: self.infeasible.iter().map(|i| i.trials).sum(),
         }
     }
 
@@ -83,5 +156,132 @@ impl Digest {
             return None;
         }
         self.summaries.get(config * self.responses + response)
+    }
+}
+
+/// Counts over equal bins of [lo, hi], fractional once re-binned: a
+/// histogram drawn at any width. Counts are spread over the bins a source
+/// interval overlaps, in proportion to the overlap, so re-binning onto
+/// finer or coarser bins keeps the shape (no comb of empty bins) and the
+/// total.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Density {
+    pub lo: f64,
+    pub hi: f64,
+    pub counts: Vec<f64>,
+}
+
+impl Density {
+    /// Empty, `bins` bins over [lo, hi] (a point when `hi <= lo`).
+    pub fn new(lo: f64, hi: f64, bins: usize) -> Density {
+        Density {
+            lo,
+            hi,
+            counts: vec![0.0; bins.max(1)],
+        }
+    }
+
+    /// `h` re-binned onto `bins` bins over [lo, hi].
+    pub fn of(h: &Histogram, lo: f64, hi: f64, bins: usize) -> Density {
+        let mut d = Density::new(lo, hi, bins);
+        d.add(h);
+        d
+    }
+
+    /// Adds the counts of `h`: each bin over its interval, the tails over
+    /// [min, lo) and [hi, max].
+    pub fn add(&mut self, h: &Histogram) {
+        let bw = h.bin_width();
+        for (i, &c) in h.bins.iter().enumerate() {
+            self.spread(h.lo + i as f64 * bw, h.lo + (i + 1) as f64 * bw, c as f64);
+        }
+        self.spread(h.min, h.lo, h.under as f64);
+        self.spread(h.hi, h.max, h.over as f64);
+    }
+
+    /// These counts re-binned onto `bins` bins over [lo, hi].
+    pub fn rebin(&self, lo: f64, hi: f64, bins: usize) -> Density {
+        let mut d = Density::new(lo, hi, bins);
+        let bw = (self.hi - self.lo) / self.counts.len() as f64;
+        for (i, &c) in self.counts.iter().enumerate() {
+            d.spread(self.lo + i as f64 * bw, self.lo + (i + 1) as f64 * bw, c);
+        }
+        d
+    }
+
+    /// `count` spread evenly over [a, b] (all at `a` when b ≤ a); what lies
+    /// outside [lo, hi] goes to the end bins.
+    fn spread(&mut self, a: f64, b: f64, count: f64) {
+        if count == 0.0 || !(a.is_finite() && b.is_finite()) {
+            return;
+        }
+        let n = self.counts.len();
+        let last = n - 1;
+        if self.hi <= self.lo {
+            self.counts[0] += count;
+            return;
+        }
+        let scale = n as f64 / (self.hi - self.lo);
+        let ca = ((a - self.lo) * scale).clamp(0.0, n as f64);
+        let cb = ((b - self.lo) * scale).clamp(0.0, n as f64);
+        if cb - ca < 1e-12 {
+            self.counts[(ca.floor() as usize).min(last)] += count;
+            return;
+        }
+        let mut j = ca.floor();
+        while j < cb {
+            let overlap = cb.min(j + 1.0) - ca.max(j);
+            if overlap > 0.0 {
+                self.counts[(j as usize).min(last)] += count * overlap / (cb - ca);
+            }
+            j += 1.0;
+        }
+    }
+
+    pub fn total(&self) -> f64 {
+        self.counts.iter().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat(bins: usize, lo: f64, hi: f64) -> Histogram {
+        Histogram {
+            lo,
+            hi,
+            bins: vec![100; bins],
+            under: 0,
+            over: 0,
+            min: lo,
+            max: hi,
+        }
+    }
+
+    #[test]
+    fn counts_are_kept_when_rebinned() {
+        let mut h = flat(256, -2.0, 3.0);
+        h.under = 7;
+        h.min = -2.5;
+        for width in [1, 10, 60, 250, 300] {
+            let d = Density::of(&h, -2.5, 3.0, width);
+            assert!((d.total() - h.total() as f64).abs() < 1e-6, "{width}");
+            let again = d.rebin(-2.5, 3.0, 77);
+            assert!((again.total() - h.total() as f64).abs() < 1e-6, "{width}");
+        }
+    }
+
+    #[test]
+    fn a_flat_histogram_stays_flat_on_finer_and_coarser_bins() {
+        let h = flat(180, 0.0, 1.0);
+        for width in [43, 180, 233, 250, 1000] {
+            let d = Density::of(&h, 0.0, 1.0, width);
+            let (lo, hi) = d
+                .counts
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(*c), b.max(*c)));
+            assert!(hi - lo < 1e-9 * hi, "{width}: {lo}..{hi}");
+        }
     }
 }

@@ -6,7 +6,6 @@
 
 use std::path::Path;
 
-use crate::design::treatment_label;
 use crate::preset;
 use crate::study::Response;
 
@@ -62,7 +61,7 @@ pub fn configuration(session: &Session, config: usize) -> Option<String> {
     let r = session.results.as_ref()?;
     let study = &r.snapshot.study;
     let k = study.factors.len();
-    let label = treatment_label(config, k);
+    let label = r.digest.label(config).to_string();
     let mc = &study.monte_carlo;
     let mut header = format!(
         "Configuration {label} of `{}` (study \"{}\"), exported by the deltatol explorer.\n",
@@ -79,7 +78,11 @@ pub fn configuration(session: &Session, config: usize) -> Option<String> {
                     f.name,
                     setup_fields::num(study.factor_half_width(j, config)),
                     f.param.unit(),
-                    if config >> j & 1 == 1 { "high" } else { "low" }
+                    if r.digest.high(config, j) {
+                        "high"
+                    } else {
+                        "low"
+                    }
                 )
             })
             .collect();

@@ -49,6 +49,18 @@ pub enum Action {
     WritePreset,
     ToggleInteractions,
     TogglePooled,
+    /// Open the checks view.
+    OpenChecks,
+    /// Open the analysis view.
+    OpenAnalysis,
+    /// Close the checks or analysis view.
+    CloseView,
+    AddCheck,
+    DeleteCheck,
+    /// Repaint the whole screen.
+    Redraw,
+    /// Suspend to the shell (job control); `fg` resumes.
+    Suspend,
     /// Line editor: take the text.
     Submit,
     /// Line editor: leave without taking it.
@@ -75,6 +87,12 @@ pub enum Context {
     Confirm,
     /// The help overlay.
     Help,
+    /// Every mode, looked up first.
+    Anywhere,
+    /// The checks view (its keys first, then `Normal`'s).
+    Checks,
+    /// The analysis view (its keys first, then `Normal`'s).
+    Analysis,
 }
 
 /// A key as bound. Shift is part of the character (`G`, `?`).
@@ -145,7 +163,7 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Confirm, Help, Normal, Prompt};
+use Context::{Analysis, Anywhere, Checks, Confirm, Help, Normal, Prompt};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -185,7 +203,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "arrows / h j k l",
-        what: "move (cells, configurations, scroll)",
+        what: "move (cells, configurations, scroll lists and this help)",
         bindings: &[
             bind(Normal, Code(KeyCode::Up), A::Up),
             bind(Normal, Code(KeyCode::Down), A::Down),
@@ -195,6 +213,10 @@ pub const KEYMAP: &[Row] = &[
             bind(Normal, Char('j'), A::Down),
             bind(Normal, Char('k'), A::Up),
             bind(Normal, Char('l'), A::Right),
+            bind(Help, Code(KeyCode::Up), A::Up),
+            bind(Help, Code(KeyCode::Down), A::Down),
+            bind(Help, Char('j'), A::Down),
+            bind(Help, Char('k'), A::Up),
         ],
     },
     Row {
@@ -207,6 +229,12 @@ pub const KEYMAP: &[Row] = &[
             bind(Normal, Char('G'), A::Last),
             bind(Normal, Code(KeyCode::Home), A::First),
             bind(Normal, Code(KeyCode::End), A::Last),
+            bind(Help, Code(KeyCode::PageUp), A::PageUp),
+            bind(Help, Code(KeyCode::PageDown), A::PageDown),
+            bind(Help, Char('g'), A::First),
+            bind(Help, Char('G'), A::Last),
+            bind(Help, Code(KeyCode::Home), A::First),
+            bind(Help, Code(KeyCode::End), A::Last),
         ],
     },
     Row {
@@ -216,15 +244,19 @@ pub const KEYMAP: &[Row] = &[
             bind(SETUP, Code(KeyCode::Enter), A::Edit),
             bind(CONFIGS, Code(KeyCode::Enter), A::Choose),
             bind(Prompt, Code(KeyCode::Enter), A::Submit),
+            bind(Checks, Code(KeyCode::Enter), A::Edit),
+            bind(Analysis, Code(KeyCode::Enter), A::Edit),
         ],
     },
     Row {
         keys: "Esc",
-        what: "cancel the edit or prompt",
+        what: "cancel the edit or prompt; close a view",
         bindings: &[
             bind(Prompt, Code(KeyCode::Esc), A::Cancel),
             bind(Confirm, Code(KeyCode::Esc), A::No),
             bind(Normal, Code(KeyCode::Esc), A::Dismiss),
+            bind(Checks, Code(KeyCode::Esc), A::CloseView),
+            bind(Analysis, Code(KeyCode::Esc), A::CloseView),
         ],
     },
     Row {
@@ -247,10 +279,12 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "a / d",
-        what: "setup: add a factor (encoder row: make it one) / delete",
+        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row; checks: add / delete a check",
         bindings: &[
             bind(SETUP, Char('a'), A::AddFactor),
             bind(SETUP, Char('d'), A::DeleteFactor),
+            bind(Checks, Char('a'), A::AddCheck),
+            bind(Checks, Char('d'), A::DeleteCheck),
         ],
     },
     Row {
@@ -314,6 +348,32 @@ pub const KEYMAP: &[Row] = &[
         keys: "p",
         what: "histogram: selected configuration / all pooled",
         bindings: &[bind(Normal, Char('p'), A::TogglePooled)],
+    },
+    Row {
+        keys: "Ctrl-L Ctrl-Z",
+        what: "redraw the whole screen / suspend to the shell (fg resumes)",
+        bindings: &[
+            bind(Anywhere, Ctrl('l'), A::Redraw),
+            bind(Anywhere, Ctrl('z'), A::Suspend),
+        ],
+    },
+    Row {
+        keys: "C",
+        what: "checks: see and edit them (response, statistic, limit)",
+        bindings: &[
+            bind(Normal, Char('C'), A::OpenChecks),
+            bind(Checks, Char('C'), A::CloseView),
+            bind(Checks, Char('q'), A::CloseView),
+        ],
+    },
+    Row {
+        keys: "A",
+        what: "analysis: ANOVA, % contribution, Lenth, reduced model; edit alpha, pool_order",
+        bindings: &[
+            bind(Normal, Char('A'), A::OpenAnalysis),
+            bind(Analysis, Char('A'), A::CloseView),
+            bind(Analysis, Char('q'), A::CloseView),
+        ],
     },
 ];
 
@@ -441,7 +501,7 @@ mod tests {
 
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
-        all.extend([Prompt, Confirm, Help]);
+        all.extend([Prompt, Confirm, Help, Anywhere, Checks, Analysis]);
         all
     }
 

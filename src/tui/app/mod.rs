@@ -20,18 +20,24 @@ use std::sync::Arc;
 use crossterm::event::KeyEvent;
 
 use crate::mc::{Snapshot, StatsTable};
+use crate::report::number::sig;
+use crate::report::text::withheld_reason;
 use crate::study::{Statistic, Study};
 
 use super::event::{Event, WriteKind};
 use super::keymap::{self, Action, Context};
+use super::settings::Setting;
 use super::setup_fields::{self as fields, Field};
 
 mod edits;
 mod files;
 mod panes;
+mod views;
 
 pub use super::session::{Reanalysis, Results, RunStatus, Session};
-pub use super::view::{ConfigsView, EffectsView, HistogramView, Pane, SetupView, SortMode, View};
+pub use super::view::{
+    ConfigsView, EffectsView, HistogramView, Overlay, Pane, SetupView, SortMode, View,
+};
 
 /// What the runtime is asked to do.
 #[derive(Clone, Debug)]
@@ -58,15 +64,29 @@ pub enum Command {
         overwrite: bool,
     },
     Quit,
+    /// Repaint the whole screen (Ctrl-L, a resize, SIGCONT).
+    Redraw,
+    /// Give the terminal back and stop until continued (Ctrl-Z, SIGTSTP);
+    /// the screen is repainted after.
+    Suspend,
+}
+
+/// What the one-line cell editor edits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EditField {
+    /// A setup cell.
+    Setup(Field),
+    /// A cell of the checks or analysis view.
+    Setting(Setting),
 }
 
 /// Modal input state.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mode {
     Normal,
-    /// Editing a setup cell; `error` is the reason the last Enter was refused.
+    /// Editing a cell; `error` is the reason the last Enter was refused.
     Edit {
-        field: Field,
+        field: EditField,
         buffer: String,
         error: Option<String>,
     },
@@ -79,6 +99,11 @@ pub enum Mode {
     ConfirmOverwrite,
     /// Unsaved edits: quit anyway (y/n)?
     ConfirmQuit,
+    /// The run is expected to take long: start it (y/n)? `restart`: an
+    /// edit during a run asks to restart it with the new settings.
+    ConfirmRun {
+        restart: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -90,6 +115,8 @@ pub enum Level {
 #[derive(Clone, Debug)]
 struct PendingWrite {
     kind: WriteKind,
+    /// The path as typed, for the prompt when the write fails.
+    typed: String,
     path: PathBuf,
     contents: String,
     /// For `w`: the study that becomes "saved" once written.
@@ -105,7 +132,13 @@ pub struct App {
     pub message: Option<(Level, String)>,
     pending_write: Option<PendingWrite>,
     pub no_color: bool,
+    /// A plain terminal: draw ASCII only.
+    pub ascii: bool,
+    /// The home directory a typed `~` stands for.
+    pub home: Option<PathBuf>,
     pub quit: bool,
+    /// The exit code asked for by a signal (128 + its number).
+    pub exit_code: Option<u8>,
 }
 
 impl App {
@@ -118,7 +151,10 @@ impl App {
             message: None,
             pending_write: None,
             no_color,
+            ascii: false,
+            home: None,
             quit: false,
+            exit_code: None,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);
@@ -145,6 +181,14 @@ impl App {
             .map_or(f64::NAN, |s| s.get(self.session.statistic))
     }
 
+    /// Why no effect of the results is called significant: a configuration
+    /// has too many infeasible trials.
+    pub fn significance_withheld(&self) -> Option<String> {
+        let r = self.session.results.as_ref()?;
+        let worst = r.digest.withheld.as_ref()?;
+        Some(withheld_reason(worst, r.digest.label(worst.config)))
+    }
+
     pub fn setup_rows(&self) -> Vec<fields::Row> {
         fields::rows(&self.session.study)
     }
@@ -165,6 +209,30 @@ impl App {
                 "unsaved edits ({} writes them): quit anyway? (y/n)",
                 keymap::normal_key(Action::WritePreset)
             )),
+            Mode::ConfirmRun { restart } => {
+                let e = self.session.estimate();
+                let what = if restart {
+                    "settings changed: a run of them"
+                } else {
+                    "this run"
+                };
+                Some(format!(
+                    "{what} takes about {} ({} samples at {} samples/s, {}): {}? (y/n)",
+                    about(e.seconds()),
+                    amount(e.samples as f64),
+                    amount(e.samples_per_second),
+                    if e.measured {
+                        "as fast as the last run"
+                    } else {
+                        "an assumed speed"
+                    },
+                    if restart {
+                        "restart with them"
+                    } else {
+                        "start it"
+                    }
+                ))
+            }
             _ => None,
         }
     }
@@ -176,7 +244,14 @@ impl App {
         let mut out = Vec::new();
         match event {
             Event::Key(key) => self.on_key(key, &mut out),
-            Event::Resize(..) => {}
+            // a resize can leave fragments of the old frame: repaint all
+            Event::Resize(..) | Event::Continued => out.push(Command::Redraw),
+            Event::Suspend => out.push(Command::Suspend),
+            Event::Signal(n) => {
+                self.quit = true;
+                self.exit_code = Some(u8::try_from(128 + n).unwrap_or(u8::MAX));
+                out.push(Command::Quit);
+            }
             Event::Snapshot {
                 generation,
                 snapshot,
@@ -241,18 +316,34 @@ impl App {
     }
 
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
+        match keymap::action(&[Context::Anywhere], &key) {
+            Some(Action::Redraw) => return out.push(Command::Redraw),
+            Some(Action::Suspend) => return out.push(Command::Suspend),
+            _ => {}
+        }
         if self.help {
-            if keymap::action(&[Context::Help], &key) == Some(Action::CloseHelp) {
-                self.help = false;
+            let help = &mut self.view.help;
+            match keymap::action(&[Context::Help], &key) {
+                Some(Action::CloseHelp) => self.help = false,
+                Some(Action::Up) => help.by(-1),
+                Some(Action::Down) => help.by(1),
+                Some(Action::PageUp) => help.by(-10),
+                Some(Action::PageDown) => help.by(10),
+                Some(Action::First) => help.by(-1_000_000),
+                Some(Action::Last) => help.by(1_000_000),
+                _ => {}
             }
             return;
         }
         match self.mode.clone() {
-            Mode::Normal => {
-                if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
-                    self.act(action, out);
+            Mode::Normal => match self.view.overlay {
+                Some(overlay) => self.on_view_key(overlay, key, out),
+                None => {
+                    if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
+                        self.act(action, out);
+                    }
                 }
-            }
+            },
             Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
             Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),
             Mode::ConfirmOverwrite => match keymap::action(&[Context::Confirm], &key) {
@@ -270,6 +361,25 @@ impl App {
                 Some(Action::No | Action::Interrupt) => self.refuse_overwrite(),
                 _ => {}
             },
+            Mode::ConfirmRun { restart } => {
+                match keymap::action(&[Context::Confirm], &key) {
+                    Some(Action::Yes) => {
+                        self.mode = Mode::Normal;
+                        self.start_run_now(out);
+                    }
+                    Some(Action::No | Action::Interrupt) => {
+                        self.mode = Mode::Normal;
+                        let run = keymap::normal_key(Action::Run);
+                        self.set_info(if restart {
+                        format!("not restarted: the run goes on with the old settings ({run} restarts)")
+                    } else {
+                        format!("not started ({run} asks again)")
+                    });
+                    }
+                    Some(Action::Quit) => self.ask_quit(out),
+                    _ => {}
+                }
+            }
             Mode::ConfirmQuit => match keymap::action(&[Context::Confirm], &key) {
                 Some(Action::Yes | Action::Quit | Action::Interrupt) => {
                     self.quit = true;
@@ -292,6 +402,38 @@ impl App {
             self.quit = true;
             out.push(Command::Quit);
         }
+    }
+}
+
+/// A duration as people plan with it: `40 s`, `12 min`, `8777 h`, `31 years`.
+pub fn about(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "forever".into();
+    }
+    let hours = seconds / 3600.0;
+    if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if hours < 2.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if hours < 24.0 * 365.0 * 2.0 {
+        format!("{hours:.0} h")
+    } else {
+        format!("{:.0} years", hours / (24.0 * 365.25))
+    }
+}
+
+/// A large count in short: `950`, `21.1 k`, `100 M`, `2.7e14`.
+pub fn amount(x: f64) -> String {
+    if x >= 1e12 {
+        format!("{x:.1e}")
+    } else if x >= 1e9 {
+        format!("{} G", sig(x / 1e9))
+    } else if x >= 1e6 {
+        format!("{} M", sig(x / 1e6))
+    } else if x >= 1e3 {
+        format!("{} k", sig(x / 1e3))
+    } else {
+        format!("{x:.0}")
     }
 }
 

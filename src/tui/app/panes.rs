@@ -1,8 +1,6 @@
 //! Normal mode: what a key does to the panes, the run and the choice.
 
-use crate::design::treatment_label;
-
-use super::{App, Command, Mode, Pane};
+use super::{App, Command, Mode, Overlay, Pane};
 use crate::tui::event::WriteKind;
 use crate::tui::export;
 use crate::tui::keymap::{self, Action};
@@ -12,7 +10,10 @@ impl App {
     pub(super) fn act(&mut self, action: Action, out: &mut Vec<Command>) {
         match action {
             Action::Quit => self.ask_quit(out),
-            Action::OpenHelp => self.help = true,
+            Action::OpenHelp => {
+                self.help = true;
+                self.view.help.reset();
+            }
             Action::NextPane => self.view.set_focus(self.view.focus.step(true)),
             Action::PrevPane => self.view.set_focus(self.view.focus.step(false)),
             Action::Up => self.move_cursor(0, -1),
@@ -59,6 +60,8 @@ impl App {
                     buffer: export::preset_name(&self.session.source),
                 };
             }
+            Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
+            Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::ToggleInteractions => self.view.toggle_interactions(),
             Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,
             // Keys of the editors, questions and the help overlay.
@@ -69,7 +72,12 @@ impl App {
             | Action::ClearLine
             | Action::Yes
             | Action::No
-            | Action::Interrupt => {}
+            | Action::Interrupt
+            | Action::CloseView
+            | Action::AddCheck
+            | Action::DeleteCheck
+            | Action::Redraw
+            | Action::Suspend => {}
         }
     }
 
@@ -113,30 +121,31 @@ impl App {
                     self.step_response(dx);
                 }
             }
-            Pane::Effects => {
-                let interactions = self.view.effects.interactions;
-                let len = self
-                    .session
-                    .analysis()
-                    .and_then(|(a, _)| a.get(self.response_index()))
-                    .map_or(0, |a| {
-                        if interactions {
-                            a.interactions.len()
-                        } else {
-                            a.main_effects.len()
-                        }
-                    });
-                self.view.effects.scroll_by(dy, len);
-            }
+            Pane::Effects => self.view.effects.scroll.by(dy),
             Pane::Pareto => {
                 if dx != 0 {
                     self.step_response(dx);
                 }
+                self.view.pareto.by(dy);
             }
         }
     }
 
+    /// `r`: starts a run, asking first when it is expected to take long.
     pub(super) fn start_run(&mut self, out: &mut Vec<Command>) {
+        if let Err(e) = self.session.study.validate() {
+            self.set_error(format!("cannot run: {e}"));
+            return;
+        }
+        if self.session.estimate().is_long() {
+            self.mode = Mode::ConfirmRun { restart: false };
+            self.message = None;
+            return;
+        }
+        self.start_run_now(out);
+    }
+
+    pub(super) fn start_run_now(&mut self, out: &mut Vec<Command>) {
         match self.session.start_run(out) {
             Ok(generation) => self.set_info(format!("run {generation} started")),
             Err(e) => self.set_error(format!("cannot run: {e}")),
@@ -147,7 +156,7 @@ impl App {
         match (self.view.configs.selected(), &self.session.results) {
             (Some(c), Some(r)) => {
                 self.view.configs.chosen = Some(c);
-                let label = treatment_label(c, r.snapshot.study.factors.len());
+                let label = r.digest.label(c).to_string();
                 self.set_info(format!(
                     "chose configuration {label} ({} exports it)",
                     keymap::normal_key(Action::Export)

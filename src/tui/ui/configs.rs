@@ -1,19 +1,20 @@
 //! The configurations pane: the 2^k configurations (treatment label, coded
 //! levels, the selected statistic of the selected response, pass/fail
-//! against the study's checks) in the chosen sort order, the cursor and the
-//! chosen configuration.
+//! against the study's checks, and the infeasible trials when there are
+//! any) in the chosen sort order, the cursor and the chosen configuration.
 //!
 //! The table pages by whole screens and holds only the visible rows, so a
-//! frame costs the same for 2^3 and 2^12 configurations.
+//! frame costs the same for 2^3 and 2^12 configurations. Too narrow, the
+//! levels column goes first (the label says the same) and the value is
+//! rounded to fit, never cut.
 
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
-use ratatui::widgets::{Cell, Row, Table, TableState};
+use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 
-use super::{Theme, notice, pane_block};
-use crate::design::treatment_label;
-use crate::report::number::sig;
+use super::{Theme, cut, notice, num_fit, pane_block, wrap};
+use crate::study::Study;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
 
@@ -21,7 +22,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let view = &app.view.configs;
     let n = view.order.len();
     let title = format!("Configurations: {n}, sort {}", view.sort.name());
-    let block = pane_block(title, Pane::Configs, app, theme);
+    let block = pane_block(title, Pane::Configs, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
@@ -35,24 +36,80 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return notice(frame, inner, &text, theme);
     };
     let k = res.snapshot.study.factors.len();
+    // The letters of the labels (`a=l1 b=l2 …`) and the checks' numbers
+    // above the table, at most three lines and half the pane (the last
+    // ends in `…` when cut), none when only a few rows fit.
+    let mut legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
+    legend.extend(check_legend(&res.snapshot.study, usize::from(inner.width)));
+    let legend_h = legend
+        .len()
+        .min(usize::from(inner.height.saturating_sub(3)) / 2)
+        .min(3);
+    let mut legend: Vec<String> = legend.into_iter().take(legend_h + 1).collect();
+    if legend.len() > legend_h {
+        legend.pop();
+        if let Some(last) = legend.last_mut() {
+            *last = cut(&format!("{last} …"), usize::from(inner.width));
+        }
+    }
+    if !legend.is_empty() {
+        let lines: Vec<Line> = legend
+            .iter()
+            .map(|l| Line::styled(l.clone(), theme.dim()))
+            .collect();
+        frame.render_widget(
+            Paragraph::new(lines),
+            Rect {
+                height: legend.len() as u16,
+                ..inner
+            },
+        );
+    }
+    let inner = Rect {
+        y: inner.y + legend.len() as u16,
+        height: inner.height - legend.len() as u16,
+        ..inner
+    };
     let response = app.view.response;
     let value_title = format!("{}({response}) {}", app.session.statistic, response.unit());
-    let widths = [
-        // the chosen mark
-        Constraint::Length(1),
-        Constraint::Length(k.clamp(5, 12) as u16),
-        Constraint::Length(k.clamp(6, 12) as u16),
-        Constraint::Length(value_title.chars().count().max(10) as u16),
-        Constraint::Length(5),
-    ];
-    let header = Row::new([
-        Cell::from(""),
-        Cell::from("label"),
-        Cell::from("levels"),
-        Cell::from(Line::from(value_title).right_aligned()),
+    // the infeasible column only when a configuration has any
+    let infeasible = res.digest.any_infeasible();
+    let label_w = k.clamp(5, 12);
+    let levels_w = k.clamp(6, 12);
+    let mut value_w = value_title.chars().count().max(10);
+    let width = usize::from(inner.width);
+    // `FAIL 1,2`: the numbers of the failed checks
+    let n_checks = res.snapshot.study.checks.len();
+    let check_w = if n_checks == 0 {
+        5
+    } else {
+        (4 + 2 * n_checks).clamp(6, 10)
+    };
+    let fixed = 1 + label_w + check_w + if infeasible { 6 } else { 0 };
+    let gaps = if infeasible { 4 } else { 3 };
+    let levels = fixed + levels_w + value_w + gaps < width;
+    if !levels {
+        value_w = width.saturating_sub(fixed + gaps).clamp(6, value_w);
+    }
+    let mut widths = vec![Constraint::Length(1), Constraint::Length(label_w as u16)];
+    let mut titles = vec![Cell::from(""), Cell::from("label")];
+    if levels {
+        widths.push(Constraint::Length(levels_w as u16));
+        titles.push(Cell::from("levels"));
+    }
+    widths.extend([
+        Constraint::Length(value_w as u16),
+        Constraint::Length(check_w as u16),
+    ]);
+    titles.extend([
+        Cell::from(Line::from(cut(&value_title, value_w)).right_aligned()),
         Cell::from("check"),
-    ])
-    .style(theme.header());
+    ]);
+    if infeasible {
+        widths.push(Constraint::Length(6));
+        titles.push(Cell::from(Line::from("infeas").right_aligned()));
+    }
+    let header = Row::new(titles).style(theme.header());
     let rows = (inner.height as usize).saturating_sub(1);
     // whole pages: the first row of the cursor's page
     let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
@@ -65,22 +122,52 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .take(rows)
         .map(|(pos, &c)| {
             let chosen = view.chosen == Some(c);
-            let levels: String = (0..k)
-                .map(|j| if c >> j & 1 == 1 { '+' } else { '-' })
-                .collect();
             let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
-                Some(true) => ("pass", theme.ok()),
-                Some(false) => ("FAIL", theme.error()),
-                None if has_checks => ("…", theme.dim()),
-                None => ("—", theme.dim()),
+                Some(true) => ("pass".to_string(), theme.ok()),
+                Some(false) => {
+                    let failed: Vec<String> = res
+                        .digest
+                        .failed_checks(c)
+                        .iter()
+                        .map(|i| (i + 1).to_string())
+                        .collect();
+                    (
+                        cut(&format!("FAIL {}", failed.join(",")), check_w),
+                        theme.error(),
+                    )
+                }
+                None if has_checks => ("…".to_string(), theme.dim()),
+                None => ("—".to_string(), theme.dim()),
             };
-            let row = Row::new([
+            let mut cells = vec![
                 Cell::from(if chosen { "✓" } else { "" }),
-                Cell::from(treatment_label(c, k)),
-                Cell::from(levels),
-                Cell::from(Line::from(sig(app.config_value(c))).right_aligned()),
+                Cell::from(res.digest.label(c).to_string()),
+            ];
+            if levels {
+                let levels: String = (0..k)
+                    .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
+                    .collect();
+                cells.push(Cell::from(levels));
+            }
+            cells.extend([
+                Cell::from(Line::from(num_fit(app.config_value(c), value_w)).right_aligned()),
                 Cell::from(check).style(check_style),
             ]);
+            if infeasible {
+                cells.push(match res.digest.infeasible.get(c) {
+                    Some(i) if i.infeasible > 0 => {
+                        let style = if i.too_many() {
+                            theme.error()
+                        } else {
+                            theme.stale()
+                        };
+                        let text = i.percent().replace(' ', "");
+                        Cell::from(Line::from(text).right_aligned()).style(style)
+                    }
+                    _ => Cell::from(""),
+                });
+            }
+            let row = Row::new(cells);
             // the cursor's highlight alone on the cursor's row
             if chosen && pos != view.cursor {
                 row.style(theme.title())
@@ -93,4 +180,50 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .row_highlight_style(theme.selected());
     let mut state = TableState::default().with_selected(view.cursor.checked_sub(offset));
     frame.render_stateful_widget(table, inner, &mut state);
+}
+
+/// `a=l1 b=l2 …`: which factor each letter of a label stands for, wrapped
+/// to `width`.
+fn letter_legend(study: &Study, width: usize) -> Vec<String> {
+    if study.factors.is_empty() {
+        return Vec::new();
+    }
+    let pairs: Vec<String> = study
+        .factors
+        .iter()
+        .enumerate()
+        .map(|(j, f)| format!("{}={}", char::from(b'a' + (j as u8 % 26)), f.name))
+        .collect();
+    wrap(&pairs.join(" "), width)
+}
+
+/// `checks: 1 et p95 ≤ 300 um, 2 …` (C opens them), wrapped to `width`.
+fn check_legend(study: &Study, width: usize) -> Vec<String> {
+    if study.checks.is_empty() {
+        return Vec::new();
+    }
+    let checks: Vec<String> = study
+        .checks
+        .iter()
+        .enumerate()
+        .map(|(i, c)| check_name(i, c))
+        .collect();
+    let text = format!(
+        "checks: {} ({} shows them)",
+        checks.join(", "),
+        normal_key(Action::OpenChecks)
+    );
+    wrap(&text, width)
+}
+
+/// `1 et p95 ≤ 300 um`: check `i` (0-based) as the panes number it.
+pub fn check_name(i: usize, c: &crate::study::Check) -> String {
+    format!(
+        "{} {} {} ≤ {} {}",
+        i + 1,
+        c.response,
+        c.statistic,
+        crate::report::number::sig(c.limit),
+        c.response.unit()
+    )
 }

@@ -7,6 +7,8 @@
 //! ratatui `Table`s; the setup form (rows of different shapes, an editor
 //! that may outgrow its column) and the charts are laid out by hand.
 
+mod analysis;
+mod checks;
 mod configs;
 mod effects;
 mod help;
@@ -21,14 +23,15 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Wrap};
 
-use super::app::{App, Pane};
-use crate::report::number::p_value;
+use super::app::{App, Overlay, Pane};
+use crate::report::number::{p_value, sig};
 
 /// Below this size only the notice is drawn.
 pub const MIN_WIDTH: u16 = 60;
 pub const MIN_HEIGHT: u16 = 16;
 
-/// Styles; without colour, bold and reverse carry the meaning.
+/// Styles; without colour, bold and reverse carry the meaning. Only the
+/// eight basic colours are used, so an 8-colour terminal shows them all.
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub color: bool,
@@ -81,8 +84,14 @@ impl Theme {
             Style::default().add_modifier(Modifier::REVERSED)
         }
     }
+    /// Secondary text: the terminal's own colour (grey, colour 8, is
+    /// unreadable on common dark themes).
     pub fn dim(&self) -> Style {
-        self.fg(Color::DarkGray)
+        Style::default()
+    }
+    /// The key hints.
+    pub fn hint(&self) -> Style {
+        self.fg(Color::Cyan)
     }
     pub fn header(&self) -> Style {
         Style::default().add_modifier(Modifier::UNDERLINED)
@@ -100,6 +109,65 @@ pub fn cut(s: &str, w: usize) -> String {
     let mut out: String = s.chars().take(w - 1).collect();
     out.push('…');
     out
+}
+
+/// `text` word-wrapped to lines of at most `width` characters (a word
+/// longer than a line is broken); at least one line. Space is sized by
+/// the number of lines this returns, and they are drawn as they are, so
+/// nothing is lost between measuring and drawing.
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    let mut len = 0;
+    for word in text.split_whitespace() {
+        let mut word: Vec<char> = word.chars().collect();
+        loop {
+            let gap = usize::from(len > 0);
+            if len + gap + word.len() <= width {
+                if gap == 1 {
+                    line.push(' ');
+                }
+                line.extend(word.iter());
+                len += gap + word.len();
+                break;
+            }
+            if len > 0 {
+                lines.push(std::mem::take(&mut line));
+                len = 0;
+                continue;
+            }
+            // a word longer than the line: its first `width` characters
+            let rest = word.split_off(width);
+            lines.push(word.iter().collect());
+            word = rest;
+        }
+    }
+    if len > 0 || lines.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// `x` in at most `w` characters: [`sig`]'s four digits, or rounded to
+/// fewer when that is wider. A number is rounded, never cut.
+pub fn num_fit(x: f64, w: usize) -> String {
+    let s = sig(x);
+    if s.chars().count() <= w || !x.is_finite() {
+        return s;
+    }
+    let fits = |t: &String| t.chars().count() <= w;
+    if !s.contains('e') {
+        let decimals = s.split('.').nth(1).map_or(0, str::len);
+        if let Some(t) = (0..decimals).rev().map(|d| format!("{x:.d$}")).find(fits) {
+            return t;
+        }
+    }
+    (0..3)
+        .rev()
+        .map(|d| format!("{x:.d$e}"))
+        .find(fits)
+        .unwrap_or_else(|| format!("{x:.0e}"))
 }
 
 /// `s` cut or padded to `w` characters, left-aligned.
@@ -130,12 +198,50 @@ pub fn pval(p: Option<f64>) -> String {
     p_value(p, P_DECIMALS)
 }
 
-/// The bordered block of a pane; the title says `stale` when the results
-/// on screen came from other settings than the edited ones.
-pub fn pane_block<'a>(title: String, pane: Pane, app: &App, theme: &Theme) -> Block<'a> {
+/// `spans` cut to `width` characters, the last of a cut line `…`.
+pub fn fit_spans(spans: Vec<Span<'static>>, width: usize) -> Vec<Span<'static>> {
+    let total: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+    if total <= width {
+        return spans;
+    }
+    let mut out = Vec::new();
+    let mut left = width.saturating_sub(1);
+    for s in spans {
+        let n = s.content.chars().count();
+        if n <= left {
+            left -= n;
+            out.push(s);
+            continue;
+        }
+        let head: String = s.content.chars().take(left).collect();
+        out.push(Span::styled(head, s.style));
+        break;
+    }
+    if width > 0 {
+        out.push(Span::raw("…"));
+    }
+    out
+}
+
+/// The bordered block of a pane `width` wide; the title says `stale` when
+/// the results on screen came from other settings than the edited ones,
+/// and is cut to fit with a `…`.
+pub fn pane_block<'a>(
+    title: String,
+    pane: Pane,
+    app: &App,
+    theme: &Theme,
+    width: u16,
+) -> Block<'a> {
     let focused = app.view.focus == pane;
-    let mut spans = vec![Span::styled(format!(" {title} "), theme.title())];
-    if pane != Pane::Setup && app.session.stale() {
+    let stale = pane != Pane::Setup && app.session.stale();
+    // corners, the spaces around the title and `stale `
+    let room = usize::from(width).saturating_sub(4 + if stale { 6 } else { 0 });
+    let mut spans = vec![Span::styled(
+        format!(" {} ", cut(&title, room)),
+        theme.title(),
+    )];
+    if stale {
         spans.push(Span::styled("stale ", theme.stale()));
     }
     Block::default()
@@ -162,8 +268,10 @@ pub struct Areas {
     pub status: Rect,
 }
 
-pub fn layout(area: Rect, app: &App) -> Areas {
-    let [main, status] = Layout::vertical([Constraint::Min(0), Constraint::Length(2)]).areas(area);
+/// The panes' areas with `status_height` lines of status at the bottom.
+pub fn layout(area: Rect, app: &App, status_height: u16) -> Areas {
+    let [main, status] =
+        Layout::vertical([Constraint::Min(0), Constraint::Length(status_height)]).areas(area);
     if area.width >= 120 && area.height >= 36 {
         let [left, right] =
             Layout::horizontal([Constraint::Percentage(48), Constraint::Min(0)]).areas(main);
@@ -223,7 +331,16 @@ pub fn draw(frame: &mut Frame, app: &App) {
         frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
         return;
     }
-    let a = layout(area, app);
+    // The status lines grow with the message they show (up to half the
+    // screen); while editing they repeat a refusal reason the setup pane
+    // cannot show whole.
+    let max = usize::from(area.height / 2).max(1);
+    let mut bottom = status::bottom_lines(app, area.width, &theme, false, max);
+    let mut a = layout(area, app, 1 + bottom.len() as u16);
+    if !setup::error_fits(app, a.setup) {
+        bottom = status::bottom_lines(app, area.width, &theme, true, max);
+        a = layout(area, app, 1 + bottom.len() as u16);
+    }
     setup::render(frame, a.setup, app, &theme);
     pareto::render(frame, a.pareto, app, &theme);
     if let Some(r) = a.effects {
@@ -233,8 +350,61 @@ pub fn draw(frame: &mut Frame, app: &App) {
         histogram::render(frame, r, app, &theme);
     }
     configs::render(frame, a.configs, app, &theme);
-    status::render(frame, a.status, app, &theme);
+    let panes = Rect {
+        height: area.height - a.status.height,
+        ..area
+    };
+    match app.view.overlay {
+        Some(Overlay::Checks) => checks::render(frame, panes, app, &theme),
+        Some(Overlay::Analysis) => analysis::render(frame, panes, app, &theme),
+        None => {}
+    }
+    status::render(frame, a.status, app, &theme, bottom);
     if app.help {
-        help::render(frame, area, &theme);
+        help::render(frame, area, app, &theme);
+    }
+    if app.ascii {
+        let buffer = frame.buffer_mut();
+        for cell in buffer.content.iter_mut() {
+            if let Some(a) = super::plain::ascii(cell.symbol()) {
+                cell.set_symbol(a);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_rounded_to_fit_never_cut() {
+        assert_eq!(num_fit(0.15, 6), "0.1500");
+        assert_eq!(num_fit(0.15, 4), "0.15");
+        assert_eq!(num_fit(0.15, 3), "0.1");
+        assert_eq!(num_fit(5.201, 4), "5.20");
+        assert_eq!(num_fit(1234.5, 4), "1234");
+        assert_eq!(num_fit(1234.5, 3), "1e3");
+        assert_eq!(num_fit(1.5e-5, 6), "1.5e-5");
+        assert_eq!(num_fit(-0.7053, 5), "-0.71");
+        assert_eq!(num_fit(f64::NAN, 1), "—");
+    }
+
+    #[test]
+    fn wrap_keeps_every_word_and_fits_the_width() {
+        let text = "factor[1].low = -1: a half-width must be ≥ 0 (mm for lengths)";
+        for width in 1..70 {
+            let lines = wrap(text, width);
+            assert!(
+                lines.iter().all(|l| l.chars().count() <= width),
+                "{lines:?}"
+            );
+            let joined: String = lines.concat();
+            let plain: String = text.split_whitespace().collect();
+            assert_eq!(joined.replace(' ', ""), plain, "width {width}");
+        }
+        assert_eq!(wrap("", 10), vec![String::new()]);
+        assert_eq!(wrap("ab cd", 2), vec!["ab", "cd"]);
+        assert_eq!(wrap("abcde", 2), vec!["ab", "cd", "e"]);
     }
 }

@@ -1,18 +1,23 @@
 //! The Pareto pane: `analysis.pareto` of the selected response drawn as
 //! horizontal bars exactly as the analysis orders them (largest first), the
 //! reference (t critical value or Lenth's ME) as a marker column, and
-//! significant bars marked with colour and a `*`.
+//! significant bars marked with colour and a `●` before the term (a `*`
+//! joins the factors of an interaction). The header is the legend.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, notice, pad, pane_block, rpad};
-use crate::analysis::{Pareto, ParetoKind};
+use super::{Theme, cut, notice, num_fit, pad, pane_block, rpad, wrap};
+use crate::analysis::{Pareto, ParetoBar, ParetoKind};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
+use crate::tui::view::Scroll;
+
+/// The mark of a significant term.
+pub const SIGNIFICANT: &str = "●";
 
 /// `(value label, reference label)` for a Pareto kind.
 fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
@@ -22,17 +27,43 @@ fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
     }
 }
 
+/// The legend in one line: `│ t crit 2.018 · ● 10`.
+fn short_legend(a: &crate::analysis::Analysis, significant: usize) -> String {
+    let (_, ref_label) = kind_labels(a.pareto.kind);
+    match a.pareto.reference {
+        Some(r) => format!("│ {ref_label} {} · {SIGNIFICANT} {significant}", sig(r)),
+        None => format!("{SIGNIFICANT} {significant}"),
+    }
+}
+
+/// The legend, one line each: what the reference line is, and the mark
+/// (what the bars are is in the title).
+fn legend(a: &crate::analysis::Analysis, significant: usize) -> [String; 2] {
+    let (_, ref_label) = kind_labels(a.pareto.kind);
+    [
+        match a.pareto.reference {
+            Some(r) => format!("│ = {ref_label} {} (reference)", sig(r)),
+            None => "no reference line".to_string(),
+        },
+        format!(
+            "{SIGNIFICANT} = significant ({significant} of {})",
+            a.pareto.bars.len()
+        ),
+    ]
+}
+
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let response = app.view.response;
     let analysis = app.session.analysis();
     let title = match &analysis {
         Some((a, _)) if !a.is_empty() => {
             let a = &a[app.response_index().min(a.len() - 1)];
-            format!("Pareto: {response} {}", a.statistic)
+            let (value_label, _) = kind_labels(a.pareto.kind);
+            format!("Pareto: {response} {}, {value_label}", a.statistic)
         }
         _ => format!("Pareto: {response}"),
     };
-    let block = pane_block(title, Pane::Pareto, app, theme);
+    let block = pane_block(title, Pane::Pareto, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
     if inner.height == 0 {
@@ -59,30 +90,68 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         return notice(frame, inner, &text, theme);
     };
     let mut lines = Vec::new();
-    let (value_label, ref_label) = kind_labels(a.pareto.kind);
-    let significant = a.pareto.bars.iter().filter(|b| b.significant).count();
-    let mut head = vec![Span::raw(match a.pareto.reference {
-        Some(r) => format!("{value_label} vs {ref_label} {} ({significant} *)", sig(r)),
-        None => format!("{value_label}, no reference line ({significant} *)"),
-    })];
-    if pending {
-        head.push(Span::styled(
-            format!(" (re-analysing on {}…)", app.session.statistic),
-            theme.dim(),
-        ));
+    let withheld = app.significance_withheld();
+    let significant = if withheld.is_some() {
+        0
+    } else {
+        a.pareto.bars.iter().filter(|b| b.significant).count()
+    };
+    let w = inner.width as usize;
+    let [reference, mark] = legend(a, significant);
+    // the legend wraps (its numbers are never cut), a space in from the
+    // border; when it would leave fewer than three bars, in short
+    let wrapped = |text: &str| wrap(text, w.saturating_sub(1));
+    let mut legend_lines = wrapped(&reference);
+    legend_lines.extend(wrapped(&mark));
+    if usize::from(inner.height) < legend_lines.len() + 4 {
+        legend_lines = wrapped(&short_legend(a, significant));
     }
-    lines.push(Line::from(head));
-    lines.push(Line::styled(
-        pad(&format!("error: {}", a.error_term), inner.width as usize),
-        theme.dim(),
-    ));
+    lines.extend(legend_lines.into_iter().map(|l| Line::raw(format!(" {l}"))));
+    if pending {
+        let text = format!("(re-analysing on {}…)", app.session.statistic);
+        lines.extend(
+            wrap(&text, w)
+                .into_iter()
+                .map(|l| Line::styled(l, theme.dim())),
+        );
+    }
+    match &withheld {
+        Some(why) => lines.extend(
+            wrap(why, w)
+                .into_iter()
+                .map(|l| Line::styled(pad(&l, w), theme.error())),
+        ),
+        // the error term when there is room for it and eight bars
+        None if usize::from(inner.height) >= lines.len() + 9 => lines.push(Line::styled(
+            pad(&format!("error: {}", a.error_term), w),
+            theme.dim(),
+        )),
+        None => {}
+    }
     let rows = (inner.height as usize).saturating_sub(lines.len());
-    lines.extend(bar_lines(&a.pareto, inner.width as usize, rows, theme));
+    lines.extend(bar_lines(
+        &a.pareto,
+        withheld.is_none(),
+        &app.view.pareto,
+        w,
+        rows,
+        theme,
+    ));
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// The bar lines, at most `rows` of them (the last says how many more).
-pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Line<'static>> {
+/// The bar lines, at most `rows` of them from `scroll`'s first (when they
+/// do not all fit, the last line says which are shown); bars are marked
+/// significant only when `significance` is drawn.
+pub fn bar_lines(
+    p: &Pareto,
+    significance: bool,
+    scroll: &Scroll,
+    width: usize,
+    rows: usize,
+    theme: &Theme,
+) -> Vec<Line<'static>> {
+    let significant = |b: &ParetoBar| significance && b.significant;
     let mut out = Vec::new();
     if rows == 0 {
         return out;
@@ -91,20 +160,22 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
         out.push(Line::styled("no terms", theme.dim()));
         return out;
     }
-    let shown = if p.bars.len() > rows {
+    let len = p.bars.len();
+    // the last line says which are shown, when there is room for a bar too
+    let page = if len > rows && rows > 1 {
         rows - 1
     } else {
-        p.bars.len()
+        len.min(rows)
     };
-    let term_w = p
-        .bars
+    let first = scroll.first(len, page);
+    let shown = &p.bars[first..(first + page).min(len)];
+    let term_w = shown
         .iter()
-        .take(shown)
-        .map(|b| b.term.chars().count() + usize::from(b.significant))
+        .map(|b| b.term.chars().count())
         .max()
         .unwrap_or(1)
         .clamp(2, 14)
-        + 1;
+        + 3;
     let value_w = 8;
     let bar_w = width.saturating_sub(term_w + value_w + 1).max(1);
     let max = p
@@ -123,18 +194,18 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
     };
     // Reference marker column (the last column when it equals the maximum).
     let ref_col = p.reference.map(|r| scale(r).min(bar_w - 1));
-    for b in p.bars.iter().take(shown) {
+    for b in shown {
         let len = scale(b.value);
         let mut spans = Vec::new();
-        let mark = if b.significant { "*" } else { " " };
-        let term = pad(&format!("{}{mark}", b.term), term_w);
-        let style = if b.significant {
+        let mark = if significant(b) { SIGNIFICANT } else { " " };
+        let term = pad(&format!("{mark} {}", b.term), term_w);
+        let style = if significant(b) {
             theme.significant()
         } else {
             ratatui::style::Style::default()
         };
         spans.push(Span::styled(term, style));
-        let bar_style = if b.significant {
+        let bar_style = if significant(b) {
             theme.significant()
         } else {
             theme.bar()
@@ -149,14 +220,29 @@ pub fn bar_lines(p: &Pareto, width: usize, rows: usize, theme: &Theme) -> Vec<Li
             };
             spans.push(Span::styled(ch, st));
         }
-        spans.push(Span::raw(rpad(&sig(b.value), value_w)));
+        spans.push(Span::raw(rpad(&num_fit(b.value, value_w - 1), value_w)));
         out.push(Line::from(spans));
     }
-    if shown < p.bars.len() {
-        out.push(Line::styled(
-            format!("… {} smaller terms", p.bars.len() - shown),
-            theme.dim(),
-        ));
+    if page < len && rows > 1 {
+        let below = len - first - shown.len();
+        let significant_below = p.bars[first + shown.len()..]
+            .iter()
+            .filter(|b| significant(b))
+            .count();
+        let mut text = format!("{}–{} of {len}", first + 1, first + shown.len());
+        if below > 0 {
+            text.push_str(&format!(", {below} smaller"));
+            if significant_below > 0 {
+                text.push_str(&format!(" ({significant_below} {SIGNIFICANT})"));
+            }
+        }
+        // the keys when they fit
+        if text.chars().count() + 11 <= width {
+            text.push_str(", ↑↓ scroll");
+        } else if text.chars().count() + 4 <= width {
+            text.push_str(", ↑↓");
+        }
+        out.push(Line::styled(cut(&text, width), theme.dim()));
     }
     out
 }

@@ -7,10 +7,11 @@ use std::sync::LazyLock;
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
+use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, pad};
+use super::{Theme, cut, pad, wrap};
 use crate::tui::app::{App, Level, Mode, RunStatus, Session};
 use crate::tui::event::WriteKind;
 use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
@@ -41,134 +42,245 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// The state word of the status line.
-fn state_name(session: &Session) -> String {
+/// The state words of the status line, long and short.
+fn state_name(session: &Session) -> (String, String) {
+    let same = |s: &str| (s.to_string(), s.to_string());
     match session.run {
-        RunStatus::Idle => "idle".into(),
+        RunStatus::Idle => same("idle"),
         RunStatus::Running => match &session.results {
             Some(r) if session.results_generation == session.generation => {
-                format!(
-                    "running round {} of {}",
-                    r.snapshot.round, r.snapshot.rounds
+                let (round, rounds) = (r.snapshot.round, r.snapshot.rounds);
+                (
+                    format!("running round {round} of {rounds}"),
+                    format!("run {round}/{rounds}"),
                 )
             }
-            _ => "starting".into(),
+            _ => same("starting"),
         },
-        RunStatus::Cancelling => "cancelling".into(),
-        RunStatus::Finished => session
-            .results
-            .as_ref()
-            .map_or("done".into(), |r| r.snapshot.state.name().to_string()),
-        RunStatus::Failed => "failed".into(),
+        RunStatus::Cancelling => same("cancelling"),
+        RunStatus::Finished => same(
+            session
+                .results
+                .as_ref()
+                .map_or("done", |r| r.snapshot.state.name()),
+        ),
+        RunStatus::Failed => same("failed"),
     }
 }
 
-pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+/// A part of the run line: its forms from the longest to the shortest.
+struct Part {
+    forms: Vec<Span<'static>>,
+    /// The form shown; `forms.len()`: dropped.
+    form: usize,
+}
+
+impl Part {
+    fn new(forms: Vec<Span<'static>>) -> Part {
+        Part { forms, form: 0 }
+    }
+    fn width(&self) -> usize {
+        self.forms.get(self.form).map_or(0, Span::width)
+    }
+}
+
+/// What gives way, in order, when the run line is too long: `(part,
+/// form)` shows `part` in `form` (its number of forms: dropped). The
+/// state, `stale` and the ETA are never dropped.
+const STEPS: [(usize, usize); 9] = [
+    (GAUGE, 1),
+    (SETTINGS, 1),
+    (STATE, 1),
+    (INFEASIBLE, 1),
+    (RATE, 1),
+    (SETTINGS, 2),
+    (GAUGE, 2),
+    (ETA, 1),
+    (INFEASIBLE, 2),
+];
+const STATE: usize = 0;
+const STALE: usize = 1;
+const GAUGE: usize = 2;
+const ETA: usize = 3;
+const RATE: usize = 4;
+const INFEASIBLE: usize = 5;
+const SETTINGS: usize = 6;
+
+/// Draws the run line and, below it, `bottom` (from [`bottom_lines`]).
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme, bottom: Vec<Line<'static>>) {
     let w = area.width as usize;
-    // (priority, span): the lowest priorities go first when the line is too
-    // long; the state, `stale` and the settings the results came from stay.
-    let mut top: Vec<(u8, Span)> = Vec::new();
     let session = &app.session;
-    let state = state_name(session);
     let state_style = match session.run {
         RunStatus::Failed => theme.error(),
         RunStatus::Running => theme.ok(),
         _ => theme.title(),
     };
-    top.push((9, Span::styled(format!(" {state} "), state_style)));
+    let (state, short_state) = state_name(session);
+    let mut parts: Vec<Part> = (0..=SETTINGS).map(|_| Part::new(Vec::new())).collect();
+    parts[STATE] = Part::new(vec![
+        Span::styled(format!(" {state} "), state_style),
+        Span::styled(format!(" {short_state} "), state_style),
+    ]);
     if session.stale() {
-        top.push((9, Span::styled(" stale ", theme.stale())));
+        parts[STALE] = Part::new(vec![Span::styled(" stale ", theme.stale())]);
     }
     if let Some(r) = &session.results {
         let s = &r.snapshot;
         let f = s.fraction_done().clamp(0.0, 1.0);
         let gauge_w = 10;
         let filled = (f * gauge_w as f64).round() as usize;
-        top.push((
-            5,
+        parts[GAUGE] = Part::new(vec![
             Span::raw(format!(
                 " [{}{}] {:>3.0}%",
                 "#".repeat(filled),
                 ".".repeat(gauge_w - filled),
                 f * 100.0
             )),
-        ));
-        top.push((2, Span::raw(format!(" {}/s", si(s.samples_per_second())))));
+            Span::raw(format!(" {:.0}%", f * 100.0)),
+        ]);
+        parts[RATE] = Part::new(vec![Span::raw(format!(
+            " {}/s",
+            si(s.samples_per_second())
+        ))]);
         if session.run == RunStatus::Running && f > 0.0 && f < 1.0 {
-            let eta = s.elapsed.as_secs_f64() * (1.0 - f) / f;
-            top.push((3, Span::raw(format!(" ETA {}", duration(eta)))));
+            let eta = duration(s.elapsed.as_secs_f64() * (1.0 - f) / f);
+            parts[ETA] = Part::new(vec![
+                Span::styled(format!(" ETA {eta}"), theme.title()),
+                Span::styled(format!(" {eta}"), theme.title()),
+            ]);
         }
         let inf = s.table.infeasible_total();
         let inf_style = if inf > 0 {
             theme.error()
         } else {
-            ratatui::style::Style::default()
+            Style::default()
         };
-        top.push((4, Span::styled(format!(" infeasible {inf}"), inf_style)));
+        parts[INFEASIBLE] = Part::new(vec![
+            Span::styled(format!(" infeasible {inf}"), inf_style),
+            Span::styled(format!(" inf {inf}"), inf_style),
+        ]);
         let mc = &s.study.monte_carlo;
-        top.push((
-            8,
+        let reps = if mc.replicates > 1 {
+            format!("x{}", mc.replicates)
+        } else {
+            String::new()
+        };
+        parts[SETTINGS] = Part::new(vec![
             Span::styled(
                 format!(
-                    " · {} seed {} {}x{}{}",
-                    s.study.name,
-                    mc.seed,
-                    mc.positions,
-                    mc.samples,
-                    if mc.replicates > 1 {
-                        format!("x{}", mc.replicates)
-                    } else {
-                        String::new()
-                    }
+                    " · {} seed {} {}x{}{reps}",
+                    s.study.name, mc.seed, mc.positions, mc.samples
                 ),
                 theme.dim(),
             ),
-        ));
+            Span::styled(format!(" · {} s{}", s.study.name, mc.seed), theme.dim()),
+        ]);
     }
-    while top.iter().map(|(_, s)| s.width()).sum::<usize>() > w {
-        let Some(i) = top
-            .iter()
-            .enumerate()
-            .filter(|(_, (p, _))| *p < 9)
-            .min_by_key(|(_, (p, _))| *p)
-            .map(|(i, _)| i)
-        else {
+    for (part, form) in STEPS {
+        if parts.iter().map(Part::width).sum::<usize>() <= w {
             break;
-        };
-        top.remove(i);
+        }
+        let p = &mut parts[part];
+        p.form = p.form.max(form.min(p.forms.len()));
     }
-    let top: Vec<Span> = top.into_iter().map(|(_, s)| s).collect();
-    let bottom = match &app.mode {
+    let top: Vec<Span> = parts
+        .into_iter()
+        .filter_map(|mut p| (p.form < p.forms.len()).then(|| p.forms.swap_remove(p.form)))
+        .collect();
+    let mut lines = vec![Line::from(top)];
+    lines.extend(bottom);
+    frame.render_widget(Paragraph::new(lines), area);
+}
+
+/// The lines under the run line, `width` wide: the message or question
+/// word-wrapped whole, the path prompt, or the key hints. `edit_error`: the
+/// refusal reason of the open editor too (when the setup pane cannot show
+/// it whole). At most `max` lines; a cut last line ends in `…`.
+pub fn bottom_lines(
+    app: &App,
+    width: u16,
+    theme: &Theme,
+    edit_error: bool,
+    max: usize,
+) -> Vec<Line<'static>> {
+    let w = usize::from(width);
+    // the wrapped text in `style`, each line padded to the width
+    let wrapped = |text: &str, style: Style| -> Vec<Line<'static>> {
+        wrap(text, w.saturating_sub(1))
+            .into_iter()
+            .map(|l| Line::styled(pad(&format!(" {l}"), w), style))
+            .collect()
+    };
+    let mut lines = match &app.mode {
         Mode::Prompt { kind, buffer } => {
             let what = match kind {
                 WriteKind::Export => "export to",
                 WriteKind::Preset => "write preset to",
             };
-            Line::from(vec![
-                Span::styled(format!(" {what}: "), theme.title()),
-                Span::raw(format!("{buffer}▏")),
-                Span::styled(
-                    format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS)),
-                    theme.dim(),
-                ),
-            ])
+            let label = format!(" {what}: ");
+            let hints = format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS));
+            // the end of a long path, so the cursor stays in sight
+            let room = w
+                .saturating_sub(label.chars().count() + hints.chars().count() + 1)
+                .max(8);
+            let n = buffer.chars().count();
+            let shown: String = if n > room {
+                let tail: String = buffer.chars().skip(n - room + 1).collect();
+                format!("…{tail}")
+            } else {
+                buffer.clone()
+            };
+            // why the last path was refused, above the prompt
+            let mut lines = match &app.message {
+                Some((Level::Error, m)) => wrapped(m, theme.error()),
+                _ => Vec::new(),
+            };
+            lines.push(Line::from(vec![
+                Span::styled(label, theme.title()),
+                Span::raw(format!("{shown}▏")),
+                Span::styled(hints, theme.hint()),
+            ]));
+            lines
         }
-        Mode::ConfirmOverwrite | Mode::ConfirmQuit => Line::styled(
-            pad(&format!(" {}", app.question().unwrap_or_default()), w),
-            theme.stale(),
-        ),
-        Mode::Edit { .. } => Line::styled(
-            format!(
-                " editing: {}",
-                keymap::hints(&[Context::Prompt], EDIT_HINTS)
-            ),
-            theme.dim(),
-        ),
+        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => {
+            wrapped(&app.question().unwrap_or_default(), theme.stale())
+        }
+        Mode::Edit { error, .. } => {
+            let mut lines = match error {
+                Some(e) if edit_error => wrapped(&format!("✗ {e}"), theme.error()),
+                _ => Vec::new(),
+            };
+            lines.push(Line::styled(
+                cut(
+                    &format!(
+                        " editing: {}",
+                        keymap::hints(&[Context::Prompt], EDIT_HINTS)
+                    ),
+                    w,
+                ),
+                theme.hint(),
+            ));
+            lines
+        }
         Mode::Normal => match &app.message {
-            Some((Level::Error, m)) => Line::styled(pad(&format!(" {m}"), w), theme.error()),
-            Some((Level::Info, m)) => Line::raw(pad(&format!(" {m}"), w)),
-            None => Line::styled(NORMAL.as_str(), theme.dim()),
+            Some((Level::Error, m)) => wrapped(m, theme.error()),
+            Some((Level::Info, m)) => wrapped(m, Style::default()),
+            None => vec![Line::styled(cut(NORMAL.as_str(), w), theme.hint())],
         },
     };
-    frame.render_widget(Paragraph::new(vec![Line::from(top), bottom]), area);
+    if lines.len() > max.max(1) {
+        let keep_last = matches!(app.mode, Mode::Edit { .. } | Mode::Prompt { .. });
+        let last = keep_last.then(|| lines.pop()).flatten();
+        lines.truncate(max.max(1) - usize::from(last.is_some()));
+        if let Some(l) = lines.last_mut() {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let style = l.style;
+            *l = Line::styled(
+                format!("{}…", cut(text.trim_end(), w.saturating_sub(1))),
+                style,
+            );
+        }
+        lines.extend(last);
+    }
+    lines
 }
