@@ -246,10 +246,12 @@ fn body_lines(a: &Analysis, app: &App, w: usize, theme: &Theme) -> Vec<Line<'sta
                 rpad(&sig(e.effect), num),
                 rpad(&e.t.map_or_else(|| "—".into(), |t| num_fit(t, num)), num),
                 rpad(&pval(e.p), 6),
-                if e.pooled {
-                    "pooled".into()
-                } else {
+                pad(if e.pooled { "pooled" } else { "" }, 6),
+                // a fraction's estimate is the sum of its alias set
+                if e.aliases.is_empty() {
                     String::new()
+                } else {
+                    format!("+ {}", e.aliases.join(" + "))
                 },
             ]),
             w,
