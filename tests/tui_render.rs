@@ -514,18 +514,6 @@ fn the_help_overlay_scrolls_at_60x16() {
     assert!(!app.help);
 }
 
-#[test]
-#[ignore]
-fn peek() {
-    let mut app = results_app();
-    let w: u16 = std::env::var("W").unwrap().parse().unwrap();
-    let h: u16 = std::env::var("H").unwrap().parse().unwrap();
-    for k in std::env::var("KEYS").unwrap_or_default().chars() {
-        app.update(key(KeyCode::Char(k)));
-    }
-    println!("{}", screen(&app, w, h));
-}
-
 /// The words of the pane whose top border holds `title`.
 fn pane_words(s: &str, title: &str) -> Vec<String> {
     let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
