@@ -7,6 +7,7 @@
 use rayon::prelude::*;
 
 use crate::analysis::{Analysis, AnalysisOptions, FactorialData, analyze_fraction};
+use crate::design::FractionalDesign;
 use crate::mc::StatsTable;
 use crate::study::{Response, Statistic, Study};
 
@@ -33,7 +34,10 @@ pub fn analyze_table(
     if study.factors.is_empty() {
         return Ok(Vec::new());
     }
-    collect((0..table.responses.len()).map(|ri| analyze_response(study, table, ri, statistic)))
+    let design = design_of(study, table)?;
+    collect(
+        (0..table.responses.len()).map(|ri| analyze_response(study, &design, table, ri, statistic)),
+    )
 }
 
 /// [`analyze_table`] with the responses shared by the threads of the
@@ -46,16 +50,30 @@ pub(crate) fn analyze_table_parallel(
     if study.factors.is_empty() {
         return Ok(Vec::new());
     }
+    let design = design_of(study, table)?;
     let results: Vec<ResponseAnalysis> = (0..table.responses.len())
         .into_par_iter()
         .with_max_len(1)
-        .map(|ri| analyze_response(study, table, ri, statistic))
+        .map(|ri| analyze_response(study, &design, table, ri, statistic))
         .collect();
     collect(results)
 }
 
+/// The study's design, built once per analysis of a table.
+fn design_of(study: &Study, table: &StatsTable) -> Result<FractionalDesign, TableAnalysisError> {
+    study.design().map_err(|e| TableAnalysisError {
+        response: table
+            .responses
+            .first()
+            .copied()
+            .unwrap_or(crate::study::Response::Et),
+        message: e.to_string(),
+    })
+}
+
 fn analyze_response(
     study: &Study,
+    design: &FractionalDesign,
     table: &StatsTable,
     ri: usize,
     statistic: Statistic,
@@ -77,8 +95,7 @@ fn analyze_response(
         response: table.responses[ri],
         message,
     };
-    let design = study.design().map_err(|e| failed(e.to_string()))?;
-    let mut a = analyze_fraction(&data, &design, &options).map_err(|e| failed(e.to_string()))?;
+    let mut a = analyze_fraction(&data, design, &options).map_err(|e| failed(e.to_string()))?;
     a.statistic = statistic.name().to_string();
     Ok(Some(a))
 }

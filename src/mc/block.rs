@@ -151,9 +151,9 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
             0..plan.configs,
             scratch,
             |config, s, n, bad| {
-                infeasible[config] += bad as u64;
                 samples += n as u64;
-                kernel::accumulate_all(
+                // plus the trials whose values turned out not to be finite
+                let refused = kernel::accumulate_all(
                     isa,
                     s,
                     &rows,
@@ -163,6 +163,7 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
                     &mut counts[layout.counts_of(rep, config)],
                     &ranges[layout.ranges_of(config)],
                 );
+                infeasible[config] += (bad + refused) as u64;
             },
         );
         BlockResult {

@@ -396,30 +396,17 @@ fn trials<const ANGLES: bool>(
             wp[t] = (b - beta) * ARCSEC_PER_RAD;
         }
     }
-    infeasible + refuse_non_finite(scratch, n, if plan.wrist { 9 } else { 7 })
+    infeasible
 }
 
 /// Marks infeasible (counted, never averaged) every trial counted as
-/// feasible whose response values are not all finite, as a geometry far
-/// outside the model's range can produce; returns how many. One sum over
-/// the chunk finds whether there is any: the responses are bounded (µm and
-/// arcsec), so a finite sum means every value is finite.
-fn refuse_non_finite(scratch: &mut Scratch, n: usize, rows: usize) -> usize {
-    let out = &scratch.out;
-    let ok = &scratch.ok[..n];
-    let mut sum = 0.0;
-    for r in 0..rows {
-        let values = &out[r * CHUNK..r * CHUNK + n];
-        for (v, good) in values.iter().zip(ok) {
-            sum += if *good { *v } else { 0.0 };
-        }
-    }
-    if sum.is_finite() {
-        return 0;
-    }
+/// feasible whose values of the responses `rows` are not all finite, as a
+/// geometry far outside the model's range can produce; returns how many.
+/// Only called when a chunk's statistics showed such a value.
+fn refuse_non_finite(scratch: &mut Scratch, n: usize, rows: &[usize]) -> usize {
     let mut refused = 0;
     for t in 0..n {
-        let finite = (0..rows).all(|r| scratch.out[r * CHUNK + t].is_finite());
+        let finite = rows.iter().all(|r| scratch.out[r * CHUNK + t].is_finite());
         if scratch.ok[t] && !finite {
             scratch.ok[t] = false;
             refused += 1;
@@ -449,27 +436,51 @@ pub(crate) fn accumulate_all<C: Count, I: Isa>(
     moments: &mut [Moments],
     counts: &mut [C],
     ranges: &[(f64, f64)],
-) {
-    let mut len = n;
-    for (ri, &row) in rows.iter().enumerate() {
-        let values = &scratch.out[row * CHUNK..row * CHUNK + n];
-        let values = if infeasible == 0 {
-            values
-        } else {
-            let mut k = 0;
-            for (v, good) in values.iter().zip(&scratch.ok[..n]) {
-                if *good {
-                    scratch.compact[k] = *v;
-                    k += 1;
+) -> usize {
+    // The chunk's statistics first; a value that is not finite shows in
+    // them (its sum is not), and then the trials that hold one are made
+    // infeasible and the chunk is taken again without them: a check that
+    // costs nothing per trial.
+    let mut chunk = [Moments::default(); ROWS];
+    let mut infeasible = infeasible;
+    let mut refused = 0;
+    let mut len;
+    loop {
+        len = n;
+        let mut finite = true;
+        for (ri, &row) in rows.iter().enumerate() {
+            let values = &scratch.out[row * CHUNK..row * CHUNK + n];
+            let values = if infeasible == 0 {
+                values
+            } else {
+                let mut k = 0;
+                for (v, good) in values.iter().zip(&scratch.ok[..n]) {
+                    if *good {
+                        scratch.compact[k] = *v;
+                        k += 1;
+                    }
                 }
-            }
-            &scratch.compact[..k]
-        };
-        len = values.len();
-        let (lo, hi) = ranges[ri];
-        let inv = BINS as f64 / (hi - lo);
-        let idx = &mut scratch.slots[ri * CHUNK..ri * CHUNK + len];
-        moments[ri].merge(&isa.chunk_pass(values, lo, inv, idx));
+                &scratch.compact[..k]
+            };
+            len = values.len();
+            let (lo, hi) = ranges[ri];
+            let inv = BINS as f64 / (hi - lo);
+            let idx = &mut scratch.slots[ri * CHUNK..ri * CHUNK + len];
+            let m = isa.chunk_pass(values, lo, inv, idx);
+            finite &= m.mean.is_finite() & m.m2.is_finite();
+            chunk[ri] = m;
+        }
+        if finite || refused > 0 {
+            break;
+        }
+        refused = refuse_non_finite(scratch, n, rows);
+        if refused == 0 {
+            break;
+        }
+        infeasible += refused;
+    }
+    for (total, m) in moments.iter_mut().zip(&chunk[..rows.len()]) {
+        total.merge(m);
     }
     let width = BINS + 2;
     let counts = &mut counts[..rows.len() * width];
@@ -485,6 +496,7 @@ pub(crate) fn accumulate_all<C: Count, I: Isa>(
             }
         }
     }
+    refused
 }
 
 /// The increments of [`accumulate_all`] for `R` responses.
@@ -541,15 +553,16 @@ mod tests {
             scratch.out[r * CHUNK..r * CHUNK + n].fill(1.5);
         }
         scratch.ok[..n].fill(true);
+        let rows: Vec<usize> = (0..7).collect();
         // all finite: nothing to refuse
-        assert_eq!(refuse_non_finite(&mut scratch, n, 7), 0);
+        assert_eq!(refuse_non_finite(&mut scratch, n, &rows), 0);
         // a NaN in trial 3 (shift) and an infinity in trial 5 (ex), and a NaN
         // in trial 7, already infeasible
         scratch.out[6 * CHUNK + 3] = f64::NAN;
         scratch.out[5] = f64::INFINITY;
         scratch.out[2 * CHUNK + 7] = f64::NAN;
         scratch.ok[7] = false;
-        assert_eq!(refuse_non_finite(&mut scratch, n, 7), 2);
+        assert_eq!(refuse_non_finite(&mut scratch, n, &rows), 2);
         let ok: Vec<bool> = scratch.ok[..n].to_vec();
         assert_eq!(
             ok,
