@@ -159,31 +159,25 @@ fn an_unwritable_output_directory_is_found_before_the_run() {
     );
 }
 
+/// `deltatol COMMAND PATH` exits 2 at once with `needle` on stderr.
+fn refused_input(command: &str, path: &str, needle: &str) {
+    let start = Instant::now();
+    let out = deltatol().args([command, path]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    assert!(stderr_of(&out).contains(needle), "{}", stderr_of(&out));
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
+}
+
 #[test]
 fn inputs_that_are_not_regular_files_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let out = deltatol()
-        .args(["analyze", dir.path().to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr_of(&out).contains("is a directory"),
-        "{}",
-        stderr_of(&out)
-    );
+    refused_input("analyze", dir.path().to_str().unwrap(), "is a directory");
     #[cfg(unix)]
-    {
-        let start = Instant::now();
-        let out = deltatol().args(["analyze", "/dev/zero"]).output().unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(
-            stderr_of(&out).contains("not a regular file"),
-            "{}",
-            stderr_of(&out)
-        );
-        assert!(start.elapsed() < Duration::from_secs(5));
-    }
+    refused_input("analyze", "/dev/zero", "not a regular file");
 }
 
 #[test]
@@ -288,27 +282,14 @@ fn a_preset_that_is_not_a_regular_file_is_named_for_what_it_is() {
     let dir = tempfile::tempdir().unwrap();
     let adir = dir.path().join("adir");
     std::fs::create_dir(&adir).unwrap();
-    let out = deltatol()
-        .args(["run", adir.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr_of(&out).contains("is a directory, not a preset file"),
-        "{}",
-        stderr_of(&out)
+    refused_input(
+        "run",
+        adir.to_str().unwrap(),
+        "is a directory, not a preset file",
     );
     #[cfg(unix)]
     {
-        let start = Instant::now();
-        let out = deltatol().args(["run", "/dev/zero"]).output().unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(
-            stderr_of(&out).contains("not a regular file"),
-            "{}",
-            stderr_of(&out)
-        );
-        assert!(start.elapsed() < Duration::from_secs(5));
+        refused_input("run", "/dev/zero", "not a regular file");
         // a FIFO without a writer is refused, not waited on
         let fifo = dir.path().join("p.toml");
         assert!(
@@ -318,29 +299,11 @@ fn a_preset_that_is_not_a_regular_file_is_named_for_what_it_is() {
                 .unwrap()
                 .success()
         );
-        let out = deltatol()
-            .args(["run", fifo.to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(
-            stderr_of(&out).contains("not a regular file"),
-            "{}",
-            stderr_of(&out)
-        );
+        refused_input("run", fifo.to_str().unwrap(), "not a regular file");
     }
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, b"name = \"x\xff\"\n").unwrap();
-    let out = deltatol()
-        .args(["run", bad.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr_of(&out).contains("bad.toml:1:10: invalid UTF-8"),
-        "{}",
-        stderr_of(&out)
-    );
+    refused_input("run", bad.to_str().unwrap(), "bad.toml:1:10: invalid UTF-8");
 }
 
 /// The thesis preset with `edit` applied, run: its exit code and stderr.
