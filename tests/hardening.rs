@@ -194,39 +194,34 @@ fn thread_counts_beyond_four_per_core_are_refused() {
     );
 }
 
+/// `deltatol ARGS` refuses its input (exit 2) in a message of at most a
+/// few lines; returns the message.
+fn refused_briefly(args: &[&str]) -> String {
+    let out = deltatol().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        out.stderr.len() < 4_000,
+        "{} bytes on stderr",
+        out.stderr.len()
+    );
+    stderr_of(&out)
+}
+
 #[test]
 fn error_messages_do_not_echo_unbounded_input() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("huge.csv");
     let cell = "7".repeat(1_000_000);
     std::fs::write(&path, format!("A,y\n-1,{cell}x\n1,2\n")).unwrap();
-    let out = deltatol()
-        .args(["analyze", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        out.stderr.len() < 4_000,
-        "{} bytes on stderr",
-        out.stderr.len()
-    );
+    refused_briefly(&["analyze", path.to_str().unwrap()]);
     let preset = dir.path().join("huge.toml");
     std::fs::write(
         &preset,
         format!("name = \"x\"\n{} = 1\n", "k".repeat(1_000_000)),
     )
     .unwrap();
-    let out = deltatol()
-        .args(["run", preset.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        out.stderr.len() < 4_000,
-        "{} bytes on stderr",
-        out.stderr.len()
-    );
-    assert!(stderr_of(&out).contains("huge.toml"), "{}", stderr_of(&out));
+    let err = refused_briefly(&["run", preset.to_str().unwrap()]);
+    assert!(err.contains("huge.toml"), "{err}");
 }
 
 /// Starts a long run writing JSON and CSV into `dir`, signals it with

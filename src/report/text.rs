@@ -314,6 +314,8 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
         let _ = writeln!(out, "{}", study.description);
     }
     let design = study.design().ok().filter(|d| !d.is_full());
+    // every configuration's label, from one build of the design
+    let labels = study.labels();
     let names: Vec<&str> = study.factors.iter().map(|f| f.name.as_str()).collect();
     let _ = writeln!(
         out,
@@ -360,7 +362,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
         let mut list: Vec<String> = infeasible
             .iter()
             .take(INFEASIBLE_LISTED)
-            .map(|i| format!("{} {}", study.label(i.config), i.percent()))
+            .map(|i| format!("{} {}", labels[i.config], i.percent()))
             .collect();
         if infeasible.len() > INFEASIBLE_LISTED {
             list.push(format!("{} more", infeasible.len() - INFEASIBLE_LISTED));
@@ -373,8 +375,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
             list.join(", ")
         );
     }
-    let withheld =
-        significance_withheld(table).map(|w| withheld_reason(&w, &study.label(w.config)));
+    let withheld = significance_withheld(table).map(|w| withheld_reason(&w, &labels[w.config]));
     if let Some(why) = &withheld {
         let _ = writeln!(out, "WARNING: {why}");
     }
@@ -388,8 +389,8 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
                 "no analysis"
             }
         );
-        for c in 0..table.configs {
-            let _ = writeln!(out, "  configuration {}", study.label(c));
+        for (c, label) in labels.iter().enumerate().take(table.configs) {
+            let _ = writeln!(out, "  configuration {label}");
             for (ri, r) in table.responses.iter().enumerate() {
                 let s = table.summary(c, ri);
                 let _ = writeln!(

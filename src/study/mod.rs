@@ -264,17 +264,6 @@ impl Study {
             .collect()
     }
 
-    /// The label of configuration `config` (see [`Study::labels`]).
-    pub fn label(&self, config: usize) -> String {
-        let k = self.factors.len();
-        let mask = self
-            .run_levels()
-            .get(config)
-            .copied()
-            .unwrap_or(config as u64);
-        crate::design::treatment_label(mask as usize, k)
-    }
-
     /// The coded levels (−1/+1) of every configuration, in factor order.
     pub fn all_levels(&self) -> Vec<Vec<i8>> {
         let k = self.factors.len();
@@ -365,10 +354,16 @@ impl Study {
         let mut out = self.clone();
         out.factors.clear();
         out.design = None;
+        // one design built, not one per factor
+        let mask = self
+            .run_levels()
+            .get(config)
+            .copied()
+            .unwrap_or(config as u64);
         for (j, f) in self.factors.iter().enumerate() {
             out.tolerances.push(Tolerance {
                 param: f.param,
-                half_width: self.factor_half_width(j, config),
+                half_width: f.half_width(mask >> j & 1 == 1),
                 distribution: f.distribution,
             });
         }
