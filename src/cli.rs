@@ -180,6 +180,9 @@ pub struct MapArgs {
     /// Layers of equal height (1..=64).
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub layers: u32,
+    /// A calibrated study: map the same robots uncalibrated (default: calibrated).
+    #[arg(long)]
+    pub uncalibrated: bool,
     /// Write the JSON map to PATH, or `-` for standard output (instead of the text).
     #[arg(long, value_name = "PATH|-")]
     pub json: Option<String>,

@@ -3,7 +3,7 @@
 //! robot with one uncertain link is not symmetric under the towers' 120°
 //! rotation (and the map names the worst sector) while the symmetric one is
 //! within Monte Carlo noise, and `deltatol map` end to end: text, JSON, CSV,
-//! refusals.
+//! refusals. The map of a calibrated study is in `map_calibrated.rs`.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -505,27 +505,4 @@ fn bad_arguments_are_refused_with_exit_2_and_the_flag_named() {
     refused(&["map", "wrist", "--json", same, "--csv", same], "--csv");
     refused(&["map", "wrist", "--threads", "65535"], "--threads 65535");
     assert!(!dir.path().join("x").exists());
-}
-
-#[test]
-fn a_calibrated_study_is_refused_not_mapped() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_deltatol"))
-        .args(["map", "calibrated", "--config", "(1)"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{text}");
-    assert!(text.contains("calibrated study"), "{text}");
-    let study = deltatol::preset::load("calibrated").unwrap();
-    let engine = deltatol::mc::Engine::new(Some(1)).unwrap();
-    let e = engine
-        .map(
-            &study,
-            0,
-            deltatol::mc::map::MapSpec::default(),
-            &std::sync::atomic::AtomicBool::new(false),
-            &mut |_| {},
-        )
-        .unwrap_err();
-    assert!(matches!(e, deltatol::mc::map::MapError::Calibrated), "{e}");
 }

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 
 use crossterm::event::KeyCode;
 use deltatol::mc::Engine;
-use deltatol::mc::map::{Cell, MapSpec};
+use deltatol::mc::map::{Cell, MapSpec, Robots};
 use deltatol::study::{Response, Study};
 use deltatol::tui::app::{App, Command, Overlay, Pane};
 use deltatol::tui::event::Event;
@@ -370,4 +370,53 @@ fn the_runtime_makes_the_map_beside_the_run() {
     let pooled = map.moments_of(0..map.grid.cells(), r);
     assert_eq!(pooled.n, table.moments_pooled(config, r).n);
     assert_eq!(pooled.max, table.moments_pooled(config, r).max);
+}
+
+#[test]
+fn a_calibrated_runs_map_shows_whichever_robots_the_panes_show() {
+    let mut s = deltatol::preset::load("calibrated").unwrap();
+    s.monte_carlo.samples = 200;
+    s.monte_carlo.positions = 40;
+    let snap = Engine::new(Some(2))
+        .unwrap()
+        .run(&s, &AtomicBool::new(false), &mut |_| {})
+        .unwrap();
+    let mut app = app_with_snapshot(s, snap);
+    let cmds = press(&mut app, chars("M"));
+    let (_, events) = map_events(&cmds).expect("a map job");
+    press(&mut app, events);
+    let shown = |app: &App| {
+        let (map, sums) = app.map.as_ref().unwrap().map.clone().unwrap();
+        let u = app.session.uncalibrated;
+        let (map, sums) = (map.shown(u).clone(), sums.shown(u).clone());
+        let r = map.response_index(app.view.response).unwrap();
+        let worst = sums.worst(r, app.session.statistic).unwrap();
+        (map.robots, map.grid.cell(worst.0), worst.1)
+    };
+    let calibrated = shown(&app);
+    assert_eq!(calibrated.0, Some(Robots::Calibrated));
+    assert_eq!(
+        app.view.map.cursor, calibrated.1,
+        "the cursor on the worst cell"
+    );
+    let s = screen(&app, 100, 32);
+    assert!(s.contains("configuration (1), calibrated"), "{s}");
+
+    // u: the panes and the map show the same robots uncalibrated, no new map
+    let cmds = press(&mut app, chars("u"));
+    assert!(app.session.uncalibrated);
+    assert!(starts(&cmds).is_empty(), "{cmds:?}");
+    assert_eq!(app.view.overlay, Some(Overlay::Map), "the view stays open");
+    let uncalibrated = shown(&app);
+    assert_eq!(uncalibrated.0, Some(Robots::Uncalibrated));
+    assert_ne!(calibrated.2, uncalibrated.2, "another worst value");
+    assert_eq!(app.view.map.cursor, uncalibrated.1, "the cursor follows");
+    let s2 = screen(&app, 100, 32);
+    assert!(s2.contains("configuration (1), uncalibrated"), "{s2}");
+    assert_ne!(s, s2);
+    press(&mut app, chars("u"));
+    // (the message line says which is shown)
+    let view = |s: &str| s.lines().take(30).collect::<Vec<_>>().join("\n");
+    assert_eq!(view(&screen(&app, 100, 32)), view(&s), "and back");
+    assert!(screen(&app, 100, 32).contains("showing the robots calibrated"));
 }

@@ -10,8 +10,9 @@ use std::path::Path;
 use crate::cli::MapArgs;
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
 use crate::error::{Error, exit};
+use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapError, MapSpec, MapSpecError};
-use crate::mc::{Engine, Snapshot};
+use crate::mc::{Engine, StatsTable};
 use crate::report::map::{Chosen, MapReport, MapSubject};
 use crate::study::{Response, Statistic};
 use crate::{fsutil, report, signals};
@@ -29,11 +30,11 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     };
     spec.validate().map_err(|e| spec_error(&e))?;
     let study = load_study(&args.preset, args.seed)?;
-    if study.calibrated().is_some() {
+    if args.uncalibrated && study.calibrated().is_none() {
         return Err(Error::input(format!(
-            "{}: {}",
-            args.preset,
-            MapError::Calibrated
+            "--uncalibrated: {} is not a calibrated study (its [calibration] has no method), \
+             so its map is of the robots as built already",
+            args.preset
         )));
     }
     let response = args.response.unwrap_or(Response::Et);
@@ -84,7 +85,15 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
                 );
                 return Ok(code);
             }
-            worst_config(&snapshot, response, statistic)
+            let uncalibrated = args
+                .uncalibrated
+                .then(|| uncalibrated_table(&study, &snapshot.table))
+                .flatten();
+            worst_config(
+                uncalibrated.as_ref().unwrap_or(&snapshot.table),
+                response,
+                statistic,
+            )
         }
     };
     let bar = progress_bar(
@@ -100,12 +109,12 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         })
         .map_err(|e| match e {
             MapError::Spec(e) => spec_error(&e),
-            e @ MapError::Calibrated => Error::input(format!("{}: {e}", args.preset)),
             e => Error::internal(e.to_string()),
         })?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    let map = map.shown(args.uncalibrated);
     let sums = map.summaries();
     let subject = MapSubject {
         study: &study,
@@ -118,8 +127,8 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let json_text = args
         .json
         .as_ref()
-        .map(|_| report::json::to_string(&MapReport::new(&map, &sums, &subject)));
-    let csv_text = args.csv.as_ref().map(|_| report::map::csv(&map, &sums));
+        .map(|_| report::json::to_string(&MapReport::new(map, &sums, &subject)));
+    let csv_text = args.csv.as_ref().map(|_| report::map::csv(map, &sums));
     let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
     for (flag, out) in &outputs {
         let text = if *flag == "--json" {
@@ -136,7 +145,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         fsutil::write_stdout(text)?;
     }
     if !args.quiet && args.json.as_deref() != Some("-") {
-        let text = report::map::text(&map, &sums, &subject, !utf8_locale());
+        let text = report::map::text(map, &sums, &subject, !utf8_locale());
         fsutil::write_stdout(&text)?;
     }
     if let Some(code) = signals.exit_code() {
@@ -195,10 +204,9 @@ fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
     })
 }
 
-/// The configuration with the largest |statistic| of `response` in the run
+/// The configuration with the largest |statistic| of `response` in `table`
 /// (the first in design order of equal ones; the first if none has data).
-fn worst_config(snapshot: &Snapshot, response: Response, statistic: Statistic) -> (usize, Chosen) {
-    let table = &snapshot.table;
+fn worst_config(table: &StatsTable, response: Response, statistic: Statistic) -> (usize, Chosen) {
     let mut worst = (0, f64::NAN);
     if let Some(ri) = table.response_index(response) {
         for c in 0..table.configs {

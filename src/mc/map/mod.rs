@@ -21,7 +21,20 @@
 //! configuration's cells, flat in the number of samples. A snapshot is
 //! published after every round, and a cancel flag stops the map between
 //! blocks.
+//!
+//! A calibrated study (`[calibration]` with a method) is simulated robot by
+//! robot (`crate::mc::calibrated`): a block evaluates whole robots, and a
+//! robot's targets are spread over the cylinder. Its map (in `calibrated`)
+//! bins each target into its cell, both the calibrated and the uncalibrated
+//! error of the same robot, with the run's own rule for what is left out
+//! (a fit that did not converge: all its targets; an infeasible or
+//! not-finite target: that target). Its cells pool back to the run's
+//! calibrated and uncalibrated statistics; the published map is the
+//! calibrated one, with the uncalibrated one beside it
+//! ([`WorkspaceMap::uncalibrated`]), so a view shows whichever its panes
+//! show.
 
+mod calibrated;
 mod run;
 
 use std::time::Duration;
@@ -52,6 +65,24 @@ impl Axis {
             Axis::Rings => "rings",
             Axis::Sectors => "sectors",
             Axis::Layers => "layers",
+        }
+    }
+}
+
+/// Which errors of a calibrated study's robots a map holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Robots {
+    /// After the firmware's calibration (what the panes show by default).
+    Calibrated,
+    /// The same robots, commanded with the nominal geometry.
+    Uncalibrated,
+}
+
+impl Robots {
+    pub fn name(self) -> &'static str {
+        match self {
+            Robots::Calibrated => "calibrated",
+            Robots::Uncalibrated => "uncalibrated",
         }
     }
 }
@@ -132,13 +163,6 @@ pub enum MapError {
     Spec(#[from] MapSpecError),
     #[error("configuration {config} does not exist: the study has {configs}")]
     NoSuchConfig { config: usize, configs: usize },
-    /// The map bins the position-major kernel's trials; a calibrated
-    /// study's robots are evaluated robot-major, which it does not bin yet.
-    #[error(
-        "the workspace map of a calibrated study is not made yet (its robots are simulated \
-         robot by robot); map the study with `[calibration] method = \"none\"` to see the uncalibrated error"
-    )]
-    Calibrated,
     #[error(transparent)]
     Engine(#[from] EngineError),
 }
@@ -274,8 +298,15 @@ pub struct WorkspaceMap {
     pub counts: Vec<u64>,
     /// Infeasible trials per cell.
     pub infeasible: Vec<u64>,
-    /// Trials per target position.
+    /// Trials per target position (1 in a calibrated study: every target
+    /// of every robot is a position of its own).
     pub samples_per_position: u32,
+    /// A calibrated study: which of its robots' errors this map holds
+    /// (`None`: the study is not calibrated).
+    pub robots: Option<Robots>,
+    /// A calibrated study's map (of its calibrated errors): the same
+    /// robots' uncalibrated errors, cell by cell.
+    pub uncalibrated: Option<Box<WorkspaceMap>>,
     pub state: RunState,
     /// Rounds done and planned.
     pub round: usize,
@@ -305,7 +336,13 @@ impl WorkspaceMap {
             moments: vec![Moments::default(); cells * r],
             counts: vec![0; cells * r * Layout::HISTOGRAM],
             infeasible: vec![0; cells],
-            samples_per_position: plan.samples,
+            samples_per_position: if plan.calibration.is_some() {
+                1
+            } else {
+                plan.samples
+            },
+            robots: None,
+            uncalibrated: None,
             state: RunState::Running,
             round: 0,
             rounds,
@@ -320,6 +357,15 @@ impl WorkspaceMap {
 
     pub fn response_index(&self, response: Response) -> Option<usize> {
         self.responses.iter().position(|r| *r == response)
+    }
+
+    /// The map the panes' choice shows: the uncalibrated one when
+    /// `uncalibrated` is asked for and this map has it, else this one.
+    pub fn shown(&self, uncalibrated: bool) -> &WorkspaceMap {
+        match (&self.uncalibrated, uncalibrated) {
+            (Some(u), true) => u,
+            _ => self,
+        }
     }
 
     /// Moments of `cells` (flat indices), merged in that order.
@@ -431,6 +477,7 @@ impl WorkspaceMap {
             side: Vec::with_capacity((s.rings * s.layers) as usize * nr),
             overall: Vec::with_capacity(nr),
             positions: (0..self.grid.cells()).map(|c| self.positions(c)).collect(),
+            uncalibrated: self.uncalibrated.as_ref().map(|u| Box::new(u.summaries())),
         };
         for c in 0..self.grid.cells() {
             for r in 0..nr {
@@ -476,9 +523,19 @@ pub struct MapSummaries {
     pub overall: Vec<Summary>,
     /// Target positions per cell.
     pub positions: Vec<u64>,
+    /// A calibrated study's map: the summaries of its uncalibrated map.
+    pub uncalibrated: Option<Box<MapSummaries>>,
 }
 
 impl MapSummaries {
+    /// The summaries of [`WorkspaceMap::shown`].
+    pub fn shown(&self, uncalibrated: bool) -> &MapSummaries {
+        match (&self.uncalibrated, uncalibrated) {
+            (Some(u), true) => u,
+            _ => self,
+        }
+    }
+
     pub fn cell(&self, cell: usize, response: usize) -> &Summary {
         &self.cells[cell * self.responses + response]
     }

@@ -7,12 +7,13 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::{Grid, MapError, MapSpec, WorkspaceMap};
+use super::{Grid, MapError, MapSpec, WorkspaceMap, calibrated};
 use crate::mc::RunState;
 use crate::mc::block::visit;
+use crate::mc::calibrated::robot::SIDE;
 use crate::mc::counts::{CountWidth, lock};
 use crate::mc::engine::Engine;
-use crate::mc::kernel::{self, Count, ROWS, Scratch};
+use crate::mc::kernel::{self, Count, Scratch};
 use crate::mc::pilot::pilot_ranges_parallel;
 use crate::mc::plan::Plan;
 use crate::mc::schedule::{Block, round_blocks, schedule};
@@ -43,37 +44,41 @@ impl Engine {
         }
         let start = Instant::now();
         let plan = Plan::new(study);
-        if plan.calibration.is_some() {
-            return Err(MapError::Calibrated);
-        }
         let grid = Grid::of(study, spec);
         let rounds = schedule(plan.positions, plan.samples, plan.replicates);
         let blocks = round_blocks(&rounds, plan.samples, plan.replicates);
-        let responses = plan.responses.len();
+        // a calibrated study's rows: its responses calibrated, then uncalibrated
+        let rows: Vec<usize> = match plan.calibration.as_deref() {
+            Some(cal) => cal.out_rows.clone(),
+            None => plan.responses.iter().map(|r| r.index()).collect(),
+        };
         let buffers = CellBuffers::new(
             CountWidth::of(&rounds, plan.samples),
             self.threads(),
             grid.cells(),
-            responses * Layout::HISTOGRAM,
+            rows.len() * Layout::HISTOGRAM,
         );
         let mut map = WorkspaceMap::empty(&plan, config, grid, blocks.len(), self.threads());
+        if plan.calibration.is_some() {
+            map = calibrated::wide(map);
+        }
         let job = MapJob {
             plan: &plan,
             config,
             grid: &grid,
-            rows: plan.responses.iter().map(|r| r.index()).collect(),
-            batch: batch_len(grid.cells(), responses, self.threads()),
+            batch: batch_len(grid.cells(), rows.len(), self.threads()),
+            rows,
         };
         self.pool().install(|| {
             let layout = Layout {
                 replicates: plan.replicates as usize,
                 configs: plan.configs,
-                responses,
+                responses: plan.rows(),
             };
             let Some(ranges) = pilot_ranges_parallel(&plan, self.threads(), cancel) else {
                 return Ok(finish(map, start, publish));
             };
-            map.ranges = ranges[layout.ranges_of(config)].to_vec();
+            map.ranges = ranges[layout.ranges_of(config)][..job.rows.len()].to_vec();
             for (k, round) in blocks.iter().enumerate() {
                 let Some(pending) = job.round(round, &map.ranges, &buffers, cancel) else {
                     return Ok(finish(map, start, publish));
@@ -93,10 +98,10 @@ impl Engine {
                     RunState::Running
                 };
                 map.elapsed = start.elapsed();
-                publish(&map);
+                publish(&calibrated::shown(&map));
             }
             map.state = RunState::Done;
-            Ok(map)
+            Ok(calibrated::shown(&map).into_owned())
         })
     }
 }
@@ -109,6 +114,7 @@ fn finish(
 ) -> WorkspaceMap {
     map.state = RunState::Cancelled;
     map.elapsed = start.elapsed();
+    let map = calibrated::shown(&map).into_owned();
     publish(&map);
     map
 }
@@ -124,12 +130,13 @@ fn batch_len(cells: usize, responses: usize, threads: usize) -> usize {
 }
 
 /// What every block of a map run shares.
-struct MapJob<'a> {
-    plan: &'a Plan,
-    config: usize,
-    grid: &'a Grid,
-    /// Kernel rows of the plan's responses.
-    rows: Vec<usize>,
+pub(super) struct MapJob<'a> {
+    pub plan: &'a Plan,
+    pub config: usize,
+    pub grid: &'a Grid,
+    /// Kernel rows of the plan's responses (a calibrated study: rows of its
+    /// robots' outputs, calibrated then uncalibrated).
+    pub rows: Vec<usize>,
     batch: usize,
 }
 
@@ -202,6 +209,9 @@ impl MapJob<'_> {
         // one buffer per pool thread: never contended
         let me = rayon::current_thread_index().unwrap_or(0) % buffers.len().max(1);
         let mut counts = lock(&buffers[me]);
+        if self.plan.calibration.is_some() {
+            return calibrated::block(self, block, ranges, &mut counts, slots);
+        }
         simd::dispatch(MapBlock {
             job: self,
             block,
@@ -213,18 +223,50 @@ impl MapJob<'_> {
     }
 }
 
+/// Most rows a map keeps per cell: a calibrated study's responses on both
+/// sides.
+pub(super) const MAP_ROWS: usize = 2 * SIDE;
+
 /// One cell's share of a block.
-struct Entry {
-    cell: usize,
-    infeasible: u64,
-    moments: [Moments; ROWS],
+pub(super) struct Entry {
+    pub cell: usize,
+    pub infeasible: u64,
+    pub moments: [Moments; MAP_ROWS],
 }
 
 /// What a block yields besides its counts: its cells in the order it
 /// first reached them.
-struct BlockCells {
-    entries: Vec<Entry>,
-    samples: u64,
+pub(super) struct BlockCells {
+    pub entries: Vec<Entry>,
+    pub samples: u64,
+}
+
+impl BlockCells {
+    /// The entry of `cell`, made when the block first reaches it (`slots`
+    /// holds, per cell, its entry's index or `u32::MAX`).
+    #[inline]
+    pub fn entry(&mut self, slots: &mut [u32], cell: usize) -> &mut Entry {
+        let i = match slots[cell] {
+            u32::MAX => {
+                slots[cell] = self.entries.len() as u32;
+                self.entries.push(Entry {
+                    cell,
+                    infeasible: 0,
+                    moments: [Moments::default(); MAP_ROWS],
+                });
+                self.entries.len() - 1
+            }
+            i => i as usize,
+        };
+        &mut self.entries[i]
+    }
+
+    /// Leaves `slots` all `u32::MAX` again.
+    pub fn clear(&self, slots: &mut [u32]) {
+        for e in &self.entries {
+            slots[e.cell] = u32::MAX;
+        }
+    }
 }
 
 /// A block of one configuration's trials, each chunk accumulated into the
@@ -255,8 +297,10 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
             slots,
         } = self;
         let rows = &job.rows[..];
-        let mut entries: Vec<Entry> = Vec::new();
-        let mut samples = 0u64;
+        let mut out = BlockCells {
+            entries: Vec::new(),
+            samples: 0,
+        };
         // the map keeps no per-cell uncertainty: the kernel's batch sums go here
         let mut batches = BatchSums::new(1, rows.len());
         visit(
@@ -267,21 +311,9 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
             job.config..job.config + 1,
             scratch,
             |_, s, n, bad, place| {
-                samples += n as u64;
+                out.samples += n as u64;
                 let cell = job.grid.locate(place.target.p_mm);
-                let i = match slots[cell] {
-                    u32::MAX => {
-                        slots[cell] = entries.len() as u32;
-                        entries.push(Entry {
-                            cell,
-                            infeasible: 0,
-                            moments: [Moments::default(); ROWS],
-                        });
-                        entries.len() - 1
-                    }
-                    i => i as usize,
-                };
-                let e = &mut entries[i];
+                let e = out.entry(slots, cell);
                 let refused = kernel::accumulate_all(
                     isa,
                     s,
@@ -296,10 +328,8 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
                 e.infeasible += (bad + refused) as u64;
             },
         );
-        for e in &entries {
-            slots[e.cell] = u32::MAX;
-        }
-        BlockCells { entries, samples }
+        out.clear(slots);
+        out
     }
 }
 
@@ -326,7 +356,7 @@ impl<C: Count> CellCounts<C> {
 
     /// The counts of `cell`, marked as counted into.
     #[inline]
-    fn of(&mut self, cell: usize) -> &mut [C] {
+    pub(super) fn of(&mut self, cell: usize) -> &mut [C] {
         if !self.seen[cell] {
             self.seen[cell] = true;
             self.touched.push(cell);

@@ -17,6 +17,10 @@ pub struct MapReport<'a> {
     /// `done`, or `cancelled` when the map was stopped.
     pub state: &'static str,
     pub config: ConfigChoice,
+    /// A calibrated study: `calibrated` or `uncalibrated`, the errors of its
+    /// robots the cells hold (absent for a study without calibration).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robots: Option<&'static str>,
     /// The response and statistic the text shows and `worst` is of.
     pub response: &'static str,
     pub statistic: &'static str,
@@ -157,6 +161,7 @@ impl MapReport<'_> {
                     _ => None,
                 },
             },
+            robots: map.robots.map(|r| r.name()),
             response: subject.response.name(),
             statistic: subject.statistic.name(),
             unit: subject.response.unit(),

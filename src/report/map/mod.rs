@@ -16,7 +16,7 @@ pub use views::{Scale, TopMark, side_view, top_view};
 
 use std::fmt::Write;
 
-use crate::mc::map::{Cell, Grid, MapSummaries, WorkspaceMap};
+use crate::mc::map::{Cell, Grid, MapSummaries, Robots, WorkspaceMap};
 use crate::mc::{RunState, Summary};
 use crate::report::number::sig;
 use crate::study::{Response, Statistic, Study};
@@ -174,20 +174,39 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
     };
     let _ = writeln!(out, "Configuration {}: {why}", subject.label);
     let mc = &study.monte_carlo;
+    // a calibrated study's trials are robots, each at its own targets
+    let (sizes, per) = match (study.calibrated(), map.robots) {
+        (Some(c), Some(robots)) => {
+            let other = match robots {
+                Robots::Calibrated => "--uncalibrated maps the same robots uncalibrated",
+                Robots::Uncalibrated => "without --uncalibrated, the map is of them calibrated",
+            };
+            let _ = writeln!(
+                out,
+                "Calibrated study ({}): the robots {} ({other})",
+                c.method,
+                robots.name()
+            );
+            ((mc.samples, mc.positions), ("robots", "targets"))
+        }
+        _ => ((mc.positions, mc.samples), ("positions", "samples")),
+    };
     let empty = sums.positions.iter().filter(|p| **p == 0).count();
     let most = sums.positions.iter().max().copied().unwrap_or(0);
     let _ = writeln!(
         out,
         "{} rings (equal area) × {} sectors (counter-clockwise from +x) × {} layers (z {}–{} mm) = {} cells\n\
-         {} positions × {} samples × {} replicate{}: up to {most} positions per cell, {empty} cells without any{}",
+         {} {} × {} {} × {} replicate{}: up to {most} positions per cell, {empty} cells without any{}",
         spec.rings,
         spec.sectors,
         spec.layers,
         short(grid.z_min_mm),
         short(grid.z_max_mm),
         grid.cells(),
-        mc.positions,
-        mc.samples,
+        sizes.0,
+        per.0,
+        sizes.1,
+        per.1,
         mc.replicates,
         if mc.replicates == 1 { "" } else { "s" },
         if empty > 0 {

@@ -5,7 +5,9 @@
 //! The job runs in the background and publishes a map after every round;
 //! a new job starts whenever the results come from another study or the
 //! cursor is on another configuration. All responses are mapped at once,
-//! so another response or statistic needs no new job.
+//! so another response or statistic needs no new job; so are a calibrated
+//! study's robots calibrated and uncalibrated, so the view shows whichever
+//! the panes show (`u` toggles both) without a new job.
 
 use std::sync::Arc;
 
@@ -134,6 +136,8 @@ impl App {
         let Some((map, sums)) = self.map.as_ref().and_then(|j| j.map.as_ref()) else {
             return;
         };
+        let uncalibrated = self.session.uncalibrated;
+        let (map, sums) = (map.shown(uncalibrated), sums.shown(uncalibrated));
         let Some(r) = map.response_index(self.view.response) else {
             return;
         };

@@ -70,12 +70,20 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         .as_ref()
         .zip(app.map.as_ref())
         .map(|(res, j)| res.digest.label(j.config).to_string());
+    let uncalibrated = app.session.uncalibrated;
+    // a calibrated study: the robots as the panes show them
+    let robots = app
+        .map
+        .as_ref()
+        .and_then(|j| j.map.as_ref())
+        .and_then(|(m, _)| m.shown(uncalibrated).robots)
+        .map_or(String::new(), |r| format!(", {}", r.name()));
     let title = match &label {
         Some(l) => format!(
-            " Map: {response} {statistic}, {}, configuration {l} ",
+            " Map: {response} {statistic}, {}, configuration {l}{robots} ",
             response.unit()
         ),
-        None => format!(" Map: {response} {statistic} "),
+        None => format!(" Map: {response} {statistic}{robots} "),
     };
     let close = key_name(&[Context::Map], Action::CloseView);
     let bottom = format!(" ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {close} close ");
@@ -91,7 +99,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     };
     let job = app.map.as_ref();
     let (map, sums) = match job.and_then(|j| j.map.as_ref()) {
-        Some((m, s)) => (m, s),
+        Some((m, s)) => (m.shown(uncalibrated), s.shown(uncalibrated)),
         None => {
             let what = match (&app.session.results, job) {
                 (None, _) => format!(

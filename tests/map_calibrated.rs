@@ -1,0 +1,308 @@
+//! The workspace map of a calibrated study: every robot's targets binned
+//! into their cells, calibrated and uncalibrated; the cells pool back to the
+//! run's calibrated and uncalibrated statistics of the configuration, the
+//! map does not depend on the thread count, and `deltatol map` shows the
+//! robots calibrated, or uncalibrated with `--uncalibrated`.
+
+use std::sync::atomic::AtomicBool;
+
+use assert_cmd::Command;
+use deltatol::mc::calibrated::view::uncalibrated_table;
+use deltatol::mc::map::{MapSpec, Robots, WorkspaceMap};
+use deltatol::mc::stats::Moments;
+use deltatol::mc::{Engine, StatsTable};
+use deltatol::study::Study;
+use serde_json::Value;
+
+fn deltatol() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_deltatol"))
+}
+
+/// The `calibrated` preset, small: 90 robots of 70 targets.
+fn calibrated(crn: bool, replicates: u32) -> Study {
+    let mut s = deltatol::preset::load("calibrated").unwrap();
+    s.monte_carlo.samples = 90;
+    s.monte_carlo.positions = 70;
+    s.monte_carlo.replicates = replicates;
+    s.monte_carlo.common_random_numbers = crn;
+    s
+}
+
+fn map(study: &Study, config: usize, spec: MapSpec, threads: usize) -> WorkspaceMap {
+    Engine::new(Some(threads))
+        .unwrap()
+        .map(study, config, spec, &AtomicBool::new(false), &mut |m| {
+            assert!(m.uncalibrated.is_some(), "every snapshot has both sides");
+        })
+        .unwrap()
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// Every response of `map` pooled over its cells is `table`'s
+/// configuration `config`: n, min, max and the histogram exactly, the
+/// moments to rounding.
+fn pools_back(map: &WorkspaceMap, table: &StatsTable, config: usize, what: &str) {
+    let cells = map.grid.cells();
+    assert_eq!(map.responses, table.responses, "{what}");
+    for r in 0..map.responses.len() {
+        let mut pooled = Moments::default();
+        for c in 0..cells {
+            pooled.merge(&map.moments[c * map.responses.len() + r]);
+        }
+        let want = table.moments_pooled(config, r);
+        let what = format!("{what}, response {}", map.responses[r]);
+        assert!(pooled.n > 0, "{what}");
+        assert_eq!(pooled.n, want.n, "{what}");
+        assert_eq!((pooled.min, pooled.max), (want.min, want.max), "{what}");
+        assert!(close(pooled.mean, want.mean), "{what}: mean");
+        assert!(close(pooled.std(), want.std()), "{what}: std");
+        let h = map.histogram_of(0..cells, r);
+        let t = table.histogram(config, r);
+        assert_eq!((h.lo, h.hi), (t.lo, t.hi), "{what}: ranges");
+        assert_eq!(
+            (&h.bins, h.under, h.over),
+            (&t.bins, t.under, t.over),
+            "{what}: counts"
+        );
+        let sums = map.summaries();
+        assert_eq!(sums.overall[r].p95, table.summary(config, r).p95, "{what}");
+    }
+    assert_eq!(
+        map.infeasible.iter().sum::<u64>(),
+        table.infeasible_config(config),
+        "{what}: infeasible"
+    );
+}
+
+#[test]
+fn the_cells_pool_back_to_the_runs_calibrated_and_uncalibrated_statistics() {
+    for (crn, replicates) in [(true, 1), (false, 1), (true, 2)] {
+        let study = calibrated(crn, replicates);
+        let snapshot = Engine::new(Some(2))
+            .unwrap()
+            .run(&study, &AtomicBool::new(false), &mut |_| {})
+            .unwrap();
+        let wide = &snapshot.table;
+        let uncal = uncalibrated_table(&study, wide).unwrap();
+        // the calibrated table's first rows are its responses calibrated
+        let mut calibrated_rows = uncal.clone();
+        let narrow = calibrated_rows.layout();
+        let r = uncal.responses.len();
+        for rep in 0..wide.replicates {
+            for c in 0..wide.configs {
+                for ri in 0..r {
+                    let (from, to) = (wide.slot(rep, c, ri), narrow.slot(rep, c, ri));
+                    calibrated_rows.moments[to] = wide.moments[from];
+                    calibrated_rows.counts[narrow.counts(to)]
+                        .copy_from_slice(&wide.counts[wide.layout().counts(from)]);
+                }
+                for ri in 0..r {
+                    calibrated_rows.ranges[narrow.range(c, ri)] =
+                        wide.ranges[wide.layout().range(c, ri)];
+                }
+            }
+        }
+        for config in [0, study.configurations() - 1] {
+            let m = map(&study, config, MapSpec::default(), 2);
+            let what = format!("crn {crn}, {replicates} rep, config {config}");
+            assert_eq!(m.robots, Some(Robots::Calibrated));
+            pools_back(&m, &calibrated_rows, config, &format!("{what}, calibrated"));
+            let u = m.shown(true);
+            assert_eq!(u.robots, Some(Robots::Uncalibrated));
+            pools_back(u, &uncal, config, &format!("{what}, uncalibrated"));
+            // the two sides are different errors of the same targets
+            assert_ne!(m.moments, u.moments, "{what}");
+            assert_eq!(m.shown(false), &m);
+            // every target of every robot is a position of its own, in one cell
+            let targets = u64::from(study.monte_carlo.samples)
+                * u64::from(study.monte_carlo.positions)
+                * u64::from(replicates);
+            let positions: u64 = (0..m.grid.cells()).map(|c| m.positions(c)).sum();
+            assert_eq!(positions, targets, "{what}");
+            assert_eq!((m.samples_done, m.samples_total), (targets, targets));
+            let sums = m.summaries();
+            // (Debug: the map's summaries have no uncertainty, NaN)
+            assert_eq!(
+                format!("{:?}", sums.shown(true).overall),
+                format!("{:?}", u.summaries().overall),
+                "the summaries carry the uncalibrated side too"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_calibrated_map_does_not_depend_on_the_thread_count() {
+    let study = calibrated(true, 1);
+    let spec = MapSpec {
+        rings: 3,
+        sectors: 6,
+        layers: 2,
+    };
+    let strip = |mut m: WorkspaceMap| {
+        m.threads = 0;
+        m.elapsed = Default::default();
+        if let Some(u) = m.uncalibrated.as_mut() {
+            u.threads = 0;
+            u.elapsed = Default::default();
+        }
+        m
+    };
+    let one = strip(map(&study, 1, spec, 1));
+    let two = strip(map(&study, 1, spec, 2));
+    assert!(one == two, "the same bits for 1 and 2 threads");
+}
+
+fn map_json(args: &[&str]) -> Value {
+    let out = deltatol()
+        .args(args)
+        .args(["--json", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn deltatol_map_shows_the_robots_calibrated_or_uncalibrated_as_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let preset = dir.path().join("small.toml");
+    let out = deltatol().args(["presets", "calibrated"]).output().unwrap();
+    let text = String::from_utf8(out.stdout)
+        .unwrap()
+        .replace("samples = 1000", "samples = 80");
+    assert!(text.contains("samples = 80"), "{text}");
+    std::fs::write(&preset, text).unwrap();
+    let preset = preset.to_str().unwrap();
+    let run = {
+        let out = deltatol()
+            .args(["run", preset, "--json", "-"])
+            .output()
+            .unwrap();
+        serde_json::from_slice::<Value>(&out.stdout).unwrap()
+    };
+    let config = &run["configs"][2];
+    let label = config["label"].as_str().unwrap();
+    let cal = map_json(&["map", preset, "--config", label]);
+    let uncal = map_json(&["map", preset, "--config", label, "--uncalibrated"]);
+    assert_eq!(cal["robots"], "calibrated");
+    assert_eq!(uncal["robots"], "uncalibrated");
+    for (map, stats) in [(&cal, &config["stats"]), (&uncal, &config["uncalibrated"])] {
+        for key in ["n", "p95", "min", "max"] {
+            assert_eq!(map["overall"]["et"][key], stats["et"][key], "{key}");
+        }
+        let (a, b) = (
+            map["overall"]["ed"]["std"].as_f64().unwrap(),
+            stats["ed"]["std"].as_f64().unwrap(),
+        );
+        assert!(close(a, b), "{a} {b}");
+    }
+    assert_ne!(cal["overall"], uncal["overall"]);
+
+    // the text says which, and how to see the other
+    let out = deltatol()
+        .args(["map", preset, "--config", label])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("the robots calibrated (--uncalibrated maps the same robots uncalibrated)"),
+        "{text}"
+    );
+    assert!(text.contains("80 robots × 100 targets"), "{text}");
+    // without --config: the worst configuration of the side asked for
+    let worst = map_json(&["map", preset, "--uncalibrated", "--statistic", "p95"]);
+    let uncal_p95 = |c: &Value| c["uncalibrated"]["et"]["p95"].as_f64().unwrap();
+    let configs = run["configs"].as_array().unwrap();
+    // the first in design order of equal ones (f does not move the platform)
+    let want = configs
+        .iter()
+        .reduce(|w, c| if uncal_p95(c) > uncal_p95(w) { c } else { w })
+        .unwrap();
+    assert_eq!(worst["config"]["label"], want["label"]);
+    assert_eq!(worst["config"]["value"].as_f64(), Some(uncal_p95(want)));
+}
+
+#[test]
+fn uncalibrated_is_refused_for_a_study_without_calibration() {
+    let out = deltatol()
+        .args(["map", "thesis", "--uncalibrated"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("--uncalibrated: thesis is not a calibrated study"),
+        "{text}"
+    );
+}
+
+#[test]
+fn robots_whose_fit_does_not_converge_are_infeasible_in_their_targets_cells() {
+    use deltatol::calibration::Method;
+    use deltatol::calibration::probe::Pattern;
+    use deltatol::study::{CalibrationSettings, Distribution, Param, Tolerance};
+    // the errors and the badly conditioned pattern of the calibration
+    // tests' unconverged case: some fits do not converge in 50 steps
+    let tolerance = |param, half_width| Tolerance {
+        param,
+        half_width,
+        distribution: Distribution::Uniform,
+    };
+    let mut s = Study {
+        name: "unconverged".into(),
+        tolerances: vec![
+            tolerance(Param::LinkLength(None), 10.7),
+            tolerance(Param::LinkLength(Some(0)), 0.05),
+            tolerance(Param::RailRadius(None), 6.2),
+            tolerance(Param::Endstop(None), 10.7),
+            tolerance(Param::TowerAngle(0), 5.0),
+            tolerance(Param::TowerAngle(1), 5.0),
+            tolerance(Param::BedTilt(None), 5.0),
+        ],
+        calibration: Some(CalibrationSettings {
+            method: Method::Full9,
+            probe_noise_mm: 0.0,
+            pattern: Pattern::Points(vec![
+                [0.0, 0.0],
+                [80.0, 0.0],
+                [-40.0, 69.0],
+                [-40.0, -69.0],
+                [40.0, 0.0],
+                [-20.0, 34.0],
+                [-20.0, -34.0],
+                [0.0, 80.0],
+                [10.0, 10.0],
+            ]),
+            ..CalibrationSettings::default()
+        }),
+        ..Study::default()
+    };
+    s.monte_carlo.samples = 4000;
+    s.monte_carlo.positions = 10;
+    let snapshot = Engine::new(Some(2))
+        .unwrap()
+        .run(&s, &AtomicBool::new(false), &mut |_| {})
+        .unwrap();
+    let infeasible = snapshot.table.infeasible_config(0);
+    assert!(infeasible > 0, "every fit converged");
+    let m = map(&s, 0, MapSpec::default(), 2);
+    for side in [&m, m.shown(true)] {
+        assert_eq!(side.infeasible.iter().sum::<u64>(), infeasible);
+        assert_eq!(
+            side.moments_of(0..side.grid.cells(), 0).n + infeasible,
+            4000 * 10,
+            "every target is in a cell, used or counted infeasible"
+        );
+    }
+    // they are spread over the cells, as their targets are
+    assert!(m.infeasible.iter().filter(|n| **n > 0).count() > 10);
+}
