@@ -116,7 +116,18 @@ fn the_cells_pool_back_to_the_configurations_statistics() {
                     "{what}"
                 );
                 let sums = m.summaries();
-                assert_eq!(sums.overall[r].p95, table.summary(config, r).p95, "{what}");
+                let run = table.summary(config, r);
+                assert_eq!(sums.overall[r].p95, run.p95, "{what}");
+                // the cells' batch sums pool back to the run's: the same u
+                let u = sums.overall[r].u;
+                for (a, b) in [
+                    (u.mean, run.u.mean),
+                    (u.std, run.u.std),
+                    (u.rms, run.u.rms),
+                    (u.p95, run.u.p95),
+                ] {
+                    assert!(a > 0.0 && close(a, b), "{what}: u {a} vs {b}");
+                }
                 samples = pooled.n;
             }
             assert_eq!(
@@ -418,6 +429,13 @@ fn map_text_draws_both_views_with_a_legend_the_towers_and_the_worst_cell() {
     }
     assert!(text.contains('█') && text.contains('·'), "{text}");
     let lines: Vec<&str> = text.lines().collect();
+    // the pooled statistic with its Monte Carlo uncertainty, and what ± is
+    let all = lines.iter().find(|l| l.starts_with("All cells:")).unwrap();
+    assert!(all.contains(" ± "), "{all}");
+    assert!(
+        text.contains("± u: the Monte Carlo standard uncertainty, by batch means of the positions"),
+        "{text}"
+    );
     assert!(
         lines.iter().any(|l| l.trim_end().ends_with(" 1")),
         "tower 1 at the right: {text}"

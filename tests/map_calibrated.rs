@@ -68,7 +68,19 @@ fn pools_back(map: &WorkspaceMap, table: &StatsTable, config: usize, what: &str)
             "{what}: counts"
         );
         let sums = map.summaries();
-        assert_eq!(sums.overall[r].p95, table.summary(config, r).p95, "{what}");
+        let run = table.summary(config, r);
+        assert_eq!(sums.overall[r].p95, run.p95, "{what}");
+        // the targets' batch sums (by robot) pool back to the run's, value by
+        // value in fixed point where the run adds chunks: u to rounding
+        let u = sums.overall[r].u;
+        for (a, b) in [
+            (u.mean, run.u.mean),
+            (u.std, run.u.std),
+            (u.rms, run.u.rms),
+            (u.p95, run.u.p95),
+        ] {
+            assert!(a > 0.0 && (a - b).abs() <= 1e-6 * b, "{what}: u {a} vs {b}");
+        }
     }
     assert_eq!(
         map.infeasible.iter().sum::<u64>(),
@@ -103,6 +115,14 @@ fn the_cells_pool_back_to_the_runs_calibrated_and_uncalibrated_statistics() {
                     calibrated_rows.ranges[narrow.range(c, ri)] =
                         wide.ranges[wide.layout().range(c, ri)];
                 }
+            }
+        }
+        // and its batch sums (`[batch][config][row]`) the first rows too
+        let b = &mut calibrated_rows.batches;
+        for slot in 0..b.n.len() {
+            for ri in 0..r {
+                b.sum[slot * r + ri] = wide.batches.sum[slot * wide.batches.responses + ri];
+                b.sq[slot * r + ri] = wide.batches.sq[slot * wide.batches.responses + ri];
             }
         }
         for config in [0, study.configurations() - 1] {

@@ -285,6 +285,9 @@ fn map_view_120x40() {
     let s = screen(&app, 120, 40);
     assert!(s.contains("Map: roll std, arcsec"), "{s}");
     assert!(s.contains("worst cell r "), "{s}");
+    // the worst cell's value with its Monte Carlo uncertainty
+    let worst = s.lines().find(|l| l.contains("worst cell r ")).unwrap();
+    assert!(worst.contains(" ± "), "{worst}");
     assert!(s.contains("its column (all z)"), "{s}");
     insta::assert_snapshot!("map_view_120x40", s);
 }

@@ -109,6 +109,26 @@ impl BatchSums {
         }
     }
 
+    /// Adds configuration `config`'s sums (every batch) to `into` (same
+    /// shape) and zeroes them here: exact.
+    pub fn drain_config(&mut self, into: &mut BatchSums, config: usize) {
+        let r = self.responses;
+        for b in 0..BATCHES {
+            let cell = b * self.configs + config;
+            into.n[cell] += std::mem::take(&mut self.n[cell]);
+            let slots = cell * r..(cell + 1) * r;
+            for (a, x) in into.sum[slots.clone()]
+                .iter_mut()
+                .zip(&mut self.sum[slots.clone()])
+            {
+                *a = a.wrapping_add(std::mem::take(x));
+            }
+            for (a, x) in into.sq[slots.clone()].iter_mut().zip(&mut self.sq[slots]) {
+                *a = a.wrapping_add(std::mem::take(x));
+            }
+        }
+    }
+
     pub fn clear(&mut self) {
         self.n.fill(0);
         self.sum.fill(0);
@@ -145,6 +165,21 @@ impl BatchSums {
 }
 
 impl BatchAt<'_> {
+    /// Adds one trial's value `x` of response `r`, whose fixed-point
+    /// factors are `f` ([`FixedPoint::of`] its range); the trial itself is
+    /// counted by [`BatchAt::count`], once for all its responses.
+    #[inline(always)]
+    pub fn add_value(&mut self, r: usize, x: f64, f: FixedPoint) {
+        self.sum[r] = self.sum[r].wrapping_add(fixed(x * f.sum));
+        self.sq[r] = self.sq[r].wrapping_add(fixed(x * x * f.sq));
+    }
+
+    /// Counts `n` trials.
+    #[inline(always)]
+    pub fn count(&mut self, n: u64) {
+        *self.n += n;
+    }
+
     /// Adds a chunk's `len` trials with moments `m` per response;
     /// `scales[r]` from [`scale_of`].
     #[inline(always)]
@@ -164,6 +199,36 @@ impl BatchAt<'_> {
             *s = s.wrapping_add((sum * inv).round() as i128);
             *q = q.wrapping_add((sq * inv / scale_of(*range)).round() as i128);
         }
+    }
+}
+
+/// The fixed-point factors of a (configuration, response) of range
+/// `range`: Σx and Σx² in units of 2⁻⁴⁰ of its scale ([`scale_of`]).
+#[derive(Clone, Copy, Debug)]
+pub struct FixedPoint {
+    sum: f64,
+    sq: f64,
+}
+
+impl FixedPoint {
+    pub fn of(range: (f64, f64)) -> FixedPoint {
+        let scale = scale_of(range);
+        FixedPoint {
+            sum: FIXED / scale,
+            sq: FIXED / scale / scale,
+        }
+    }
+}
+
+/// `v` rounded to the nearest integer, halves away from 0: through i64
+/// (an add and a truncating conversion, no libm call in a baseline build)
+/// when it fits, else as i128 (saturating; NaN to 0 as `as` does).
+#[inline(always)]
+fn fixed(v: f64) -> i128 {
+    if v.abs() < 9.0e18 {
+        i128::from((v + 0.5f64.copysign(v)) as i64)
+    } else {
+        v.round() as i128
     }
 }
 
@@ -324,6 +389,31 @@ mod tests {
         assert_eq!(n, all.len() as f64);
         assert!((s - all.iter().sum::<f64>()).abs() < 1e-9);
         assert!((q - all.iter().map(|x| x * x).sum::<f64>()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn a_value_at_a_time_is_rounded_as_a_chunk_is_and_sums_like_it() {
+        for v in [0.0, 0.4, 0.5, 1.5, -0.5, -2.5, 2.6, -7.49, 1e15 + 0.5, 3e19, -3e19] {
+            assert_eq!(fixed(v), v.round() as i128, "{v}");
+        }
+        // values one at a time give the chunk's sums, to a unit per value
+        let range = (-2.0, 9.0);
+        let xs: Vec<f64> = (0..300).map(|i| (i as f64 * 0.71).cos() * 8.0).collect();
+        let mut one = BatchSums::new(1, 1);
+        let mut chunk = BatchSums::new(1, 1);
+        let f = FixedPoint::of(range);
+        for &x in &xs {
+            let mut at = one.at(3, 0);
+            at.add_value(0, x, f);
+            at.count(1);
+        }
+        let mut m = Moments::default();
+        xs.iter().for_each(|&x| m.push(x));
+        chunk.at(3, 0).add_chunk(xs.len(), &[m], &[range]);
+        assert_eq!(one.n, chunk.n);
+        assert!((one.sum[3] - chunk.sum[3]).abs() <= xs.len() as i128);
+        let sq = (one.sq[3] - chunk.sq[3]).abs() as f64;
+        assert!(sq <= 1e-9 * chunk.sq[3] as f64, "{sq}");
     }
 
     #[test]

@@ -26,6 +26,7 @@ use crate::mc::kernel::Count;
 use crate::mc::schedule::Block;
 use crate::mc::stats::{BINS, Moments, slot};
 use crate::mc::table::Layout;
+use crate::mc::uncertainty::{BatchSums, FixedPoint};
 
 use super::Robots;
 
@@ -38,6 +39,7 @@ pub(super) fn wide(mut map: WorkspaceMap) -> WorkspaceMap {
     map.ranges = vec![(-1.0, 1.0); 2 * r];
     map.moments = vec![Moments::default(); cells * 2 * r];
     map.counts = vec![0; cells * 2 * r * Layout::HISTOGRAM];
+    map.batches = BatchSums::new(cells, 2 * r);
     map.robots = Some(Robots::Calibrated);
     map
 }
@@ -63,7 +65,21 @@ pub(super) fn shown(map: &WorkspaceMap) -> Cow<'_, WorkspaceMap> {
                     ..(wide + rows.end) * Layout::HISTOGRAM],
             );
         }
+        let mut batches = BatchSums::new(cells, r);
+        batches.n.clone_from(&map.batches.n);
+        for (slot, (sum, sq)) in batches
+            .sum
+            .chunks_mut(r)
+            .zip(batches.sq.chunks_mut(r))
+            .enumerate()
+        {
+            // (batch, cell) `slot`: the same slot of the wide sums, 2r rows
+            let wide = slot * 2 * r;
+            sum.copy_from_slice(&map.batches.sum[wide + rows.start..wide + rows.end]);
+            sq.copy_from_slice(&map.batches.sq[wide + rows.start..wide + rows.end]);
+        }
         WorkspaceMap {
+            batches,
             responses: map.responses[rows.clone()].to_vec(),
             ranges: map.ranges[rows].to_vec(),
             moments,
@@ -89,6 +105,7 @@ impl WorkspaceMap {
             moments: Vec::new(),
             counts: Vec::new(),
             infeasible: self.infeasible.clone(),
+            batches: BatchSums::default(),
             samples_per_position: self.samples_per_position,
             robots: self.robots,
             uncalibrated: None,
@@ -125,6 +142,7 @@ pub(super) fn block<C: Count>(
         .iter()
         .map(|&(lo, hi)| BINS as f64 / (hi - lo))
         .collect();
+    let fixed: Vec<FixedPoint> = ranges.iter().map(|&r| FixedPoint::of(r)).collect();
     let mut work = Work::new(plan, cal, plan.samples as usize);
     robot::visit(
         plan,
@@ -134,7 +152,7 @@ pub(super) fn block<C: Count>(
         plan.samples,
         job.config..job.config + 1,
         &mut work,
-        |_, _, work, outcome| {
+        |_, robot, work, outcome| {
             out.samples += u64::from(plan.samples);
             let stride = work.tx.len();
             for t in 0..work.n {
@@ -149,13 +167,15 @@ pub(super) fn block<C: Count>(
                     e.infeasible += 1;
                     continue;
                 }
-                let c = counts.of(cell);
+                let (c, mut batch) = counts.of(cell, robot);
                 for (ri, &row) in rows.iter().enumerate() {
                     let x = work.out[row * stride + t];
                     e.moments[ri].push(x);
                     let k = ri * Layout::HISTOGRAM + slot(x, ranges[ri].0, inv[ri]);
                     c[k].bump();
+                    batch.add_value(ri, x, fixed[ri]);
                 }
+                batch.count(1);
             }
         },
     );

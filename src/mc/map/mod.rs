@@ -43,6 +43,7 @@ use crate::mc::engine::EngineError;
 use crate::mc::plan::Plan;
 use crate::mc::stats::{BINS, Histogram, Moments};
 use crate::mc::table::Layout;
+use crate::mc::uncertainty::{BATCHES, BatchSums, scale_of, uncertainty};
 use crate::mc::{RunState, Summary};
 use crate::study::{InvalidStudy, Response, Statistic, Study};
 
@@ -298,6 +299,10 @@ pub struct WorkspaceMap {
     pub counts: Vec<u64>,
     /// Infeasible trials per cell.
     pub infeasible: Vec<u64>,
+    /// Batch sums for the uncertainties: a cell per "configuration" of
+    /// [`BatchSums`] (positions, or a calibrated study's robots, in 16
+    /// batches as the run keeps them).
+    pub batches: BatchSums,
     /// Trials per target position (1 in a calibrated study: every target
     /// of every robot is a position of its own).
     pub samples_per_position: u32,
@@ -336,6 +341,7 @@ impl WorkspaceMap {
             moments: vec![Moments::default(); cells * r],
             counts: vec![0; cells * r * Layout::HISTOGRAM],
             infeasible: vec![0; cells],
+            batches: BatchSums::new(cells, r),
             samples_per_position: if plan.calibration.is_some() {
                 1
             } else {
@@ -410,16 +416,35 @@ impl WorkspaceMap {
         h
     }
 
-    /// The summary of `cells` together.
+    /// Per batch (n, Σx, Σx²) of `cells` together.
+    pub fn batch_sums_of(
+        &self,
+        cells: impl IntoIterator<Item = usize>,
+        response: usize,
+    ) -> [(f64, f64, f64); BATCHES] {
+        let scale = scale_of(self.ranges[response]);
+        let mut out = [(0.0, 0.0, 0.0); BATCHES];
+        for c in cells {
+            let b = self.batches.batches(c, response, scale);
+            for (o, x) in out.iter_mut().zip(b) {
+                *o = (o.0 + x.0, o.1 + x.1, o.2 + x.2);
+            }
+        }
+        out
+    }
+
+    /// The summary of `cells` together, with its Monte Carlo uncertainties
+    /// (by batch means, as a run's).
     pub fn summary_of(
         &self,
         cells: impl IntoIterator<Item = usize> + Clone,
         response: usize,
     ) -> Summary {
-        Summary::of(
-            &self.moments_of(cells.clone(), response),
-            &self.histogram_of(cells, response),
-        )
+        let m = self.moments_of(cells.clone(), response);
+        let h = self.histogram_of(cells.clone(), response);
+        let mut s = Summary::of(&m, &h);
+        s.u = uncertainty(&self.batch_sums_of(cells, response), &m, &h);
+        s
     }
 
     /// Target positions that fell in `cell` (each gives all its trials to

@@ -20,7 +20,7 @@ use crate::mc::schedule::{Block, round_blocks, schedule};
 use crate::mc::simd::{self, Isa, Kernel};
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
-use crate::mc::uncertainty::BatchSums;
+use crate::mc::uncertainty::{BatchAt, BatchSums};
 use crate::study::Study;
 
 impl Engine {
@@ -56,7 +56,7 @@ impl Engine {
             CountWidth::of(&rounds, plan.samples),
             self.threads(),
             grid.cells(),
-            rows.len() * Layout::HISTOGRAM,
+            rows.len(),
         );
         let mut map = WorkspaceMap::empty(&plan, config, grid, blocks.len(), self.threads());
         if plan.calibration.is_some() {
@@ -89,7 +89,7 @@ impl Engine {
                 for (a, p) in map.infeasible.iter_mut().zip(&pending.infeasible) {
                     *a += p;
                 }
-                buffers.drain(&mut map.counts);
+                buffers.drain(&mut map);
                 map.samples_done += pending.samples;
                 map.round = k + 1;
                 map.state = if k + 1 == blocks.len() {
@@ -301,8 +301,6 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
             entries: Vec::new(),
             samples: 0,
         };
-        // the map keeps no per-cell uncertainty: the kernel's batch sums go here
-        let mut batches = BatchSums::new(1, rows.len());
         visit(
             isa,
             job.plan,
@@ -314,6 +312,7 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
                 out.samples += n as u64;
                 let cell = job.grid.locate(place.target.p_mm);
                 let e = out.entry(slots, cell);
+                let (counts, batch) = counts.of(cell, place.position);
                 let refused = kernel::accumulate_all(
                     isa,
                     s,
@@ -321,8 +320,8 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
                     n,
                     bad,
                     &mut e.moments[..rows.len()],
-                    counts.of(cell),
-                    batches.at(place.position, 0),
+                    counts,
+                    batch,
                     ranges,
                 );
                 e.infeasible += (bad + refused) as u64;
@@ -340,32 +339,41 @@ pub(crate) struct CellCounts<C> {
     counts: Vec<C>,
     /// Counts per cell.
     width: usize,
+    /// Batch sums, a cell per "configuration" of [`BatchSums`].
+    batches: BatchSums,
     touched: Vec<usize>,
     seen: Vec<bool>,
 }
 
 impl<C: Count> CellCounts<C> {
-    fn new(cells: usize, width: usize) -> Self {
+    fn new(cells: usize, rows: usize) -> Self {
+        let width = rows * Layout::HISTOGRAM;
         CellCounts {
             counts: vec![C::default(); cells * width],
             width,
+            batches: BatchSums::new(cells, rows),
             touched: Vec::new(),
             seen: vec![false; cells],
         }
     }
 
-    /// The counts of `cell`, marked as counted into.
+    /// The counts of `cell` and its sums in the batch of `cluster` (a
+    /// position, or a calibrated study's robot), marked as counted into.
     #[inline]
-    pub(super) fn of(&mut self, cell: usize) -> &mut [C] {
+    pub(super) fn of(&mut self, cell: usize, cluster: u32) -> (&mut [C], BatchAt<'_>) {
         if !self.seen[cell] {
             self.seen[cell] = true;
             self.touched.push(cell);
         }
-        &mut self.counts[cell * self.width..(cell + 1) * self.width]
+        (
+            &mut self.counts[cell * self.width..(cell + 1) * self.width],
+            self.batches.at(cluster, cell),
+        )
     }
 
-    /// Adds the counted cells to `total` and zeroes them.
-    fn drain(&mut self, total: &mut [u64]) {
+    /// Adds the counted cells to `total` and the batch sums to `batches`,
+    /// and zeroes them (exact: integers).
+    fn drain(&mut self, total: &mut [u64], batches: &mut BatchSums) {
         for &cell in &self.touched {
             let range = cell * self.width..(cell + 1) * self.width;
             for (t, c) in total[range.clone()].iter_mut().zip(&mut self.counts[range]) {
@@ -373,6 +381,7 @@ impl<C: Count> CellCounts<C> {
                 *c = C::default();
             }
             self.seen[cell] = false;
+            self.batches.drain_config(batches, cell);
         }
         self.touched.clear();
     }
@@ -385,23 +394,24 @@ pub(crate) enum CellBuffers {
 }
 
 impl CellBuffers {
-    fn new(width: CountWidth, threads: usize, cells: usize, per_cell: usize) -> Self {
-        fn make<C: Count>(threads: usize, cells: usize, w: usize) -> Vec<Mutex<CellCounts<C>>> {
+    fn new(width: CountWidth, threads: usize, cells: usize, rows: usize) -> Self {
+        fn make<C: Count>(threads: usize, cells: usize, rows: usize) -> Vec<Mutex<CellCounts<C>>> {
             (0..threads.max(1))
-                .map(|_| Mutex::new(CellCounts::new(cells, w)))
+                .map(|_| Mutex::new(CellCounts::new(cells, rows)))
                 .collect()
         }
         match width {
-            CountWidth::Narrow => CellBuffers::Narrow(make(threads, cells, per_cell)),
-            CountWidth::Wide => CellBuffers::Wide(make(threads, cells, per_cell)),
+            CountWidth::Narrow => CellBuffers::Narrow(make(threads, cells, rows)),
+            CountWidth::Wide => CellBuffers::Wide(make(threads, cells, rows)),
         }
     }
 
-    /// Adds every thread's counts to `total` and zeroes them.
-    fn drain(&self, total: &mut [u64]) {
+    /// Adds every thread's counts and batch sums to `map`'s and zeroes them.
+    fn drain(&self, map: &mut WorkspaceMap) {
+        let (total, batches) = (&mut map.counts, &mut map.batches);
         match self {
-            CellBuffers::Narrow(b) => b.iter().for_each(|c| lock(c).drain(total)),
-            CellBuffers::Wide(b) => b.iter().for_each(|c| lock(c).drain(total)),
+            CellBuffers::Narrow(b) => b.iter().for_each(|c| lock(c).drain(total, batches)),
+            CellBuffers::Wide(b) => b.iter().for_each(|c| lock(c).drain(total, batches)),
         }
     }
 }

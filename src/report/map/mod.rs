@@ -18,7 +18,7 @@ use std::fmt::Write;
 
 use crate::mc::map::{Cell, Grid, MapSummaries, Robots, WorkspaceMap};
 use crate::mc::{RunState, Summary};
-use crate::report::number::sig;
+use crate::report::number::{sig, sig_u};
 use crate::study::{Response, Statistic, Study};
 
 /// The shading ramp, lightest first.
@@ -67,16 +67,17 @@ pub fn describe_cell(grid: &Grid, cell: Cell) -> String {
     )
 }
 
-/// `n 3000 (3 positions), mean …, std …, rms …, p95 …, max … um`.
+/// `n 3000 (3 positions), mean … ± …, std … ± …, rms … ± …, p95 … ± …,
+/// max … um` (± the Monte Carlo standard uncertainty, where known).
 pub fn describe_stats(s: &Summary, positions: u64, unit: &str) -> String {
     format!(
         "n {} ({positions} position{}), mean {}, std {}, rms {}, p95 {}, max {} {unit}",
         s.n,
         if positions == 1 { "" } else { "s" },
-        sig(s.mean),
-        sig(s.std),
-        sig(s.rms),
-        sig(s.p95),
+        sig_u(s.mean, s.u.mean),
+        sig_u(s.std, s.u.std),
+        sig_u(s.rms, s.u.rms),
+        sig_u(s.p95, s.u.p95),
         sig(s.max),
     )
 }
@@ -322,7 +323,7 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
                 out,
                 "Worst cell: {}: {response} {statistic} {} {unit}",
                 describe_cell(grid, grid.cell(c)),
-                sig(v)
+                sig_u(v, sums.cell(c, ri).u_of(statistic))
             );
             let _ = writeln!(
                 out,
@@ -338,8 +339,18 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
     let _ = writeln!(
         out,
         "All cells: {response} {statistic} {} {unit}; {} (the configuration's statistics)",
-        sig(all.get(statistic)),
+        sig_u(all.get(statistic), all.u_of(statistic)),
         describe_stats(all, sums.positions.iter().sum(), unit)
+    );
+    let _ = writeln!(
+        out,
+        "± u: the Monte Carlo standard uncertainty, by batch means of the {} in 16 batches \
+         (none where a cell's trials are in fewer than two)",
+        if map.robots.is_some() {
+            "robots"
+        } else {
+            "positions"
+        }
     );
     let infeasible: u64 = map.infeasible.iter().sum();
     if infeasible > 0 {

@@ -18,7 +18,8 @@ use super::{Theme, cut, wrap};
 use crate::mc::RunState;
 use crate::mc::map::{Cell, Grid, MapSummaries, WorkspaceMap};
 use crate::report::map::{RAMP, RAMP_ASCII, Scale, TopMark, shaded, short, side_view, top_view};
-use crate::report::number::sig;
+use crate::report::number::{sig, sig_u};
+use crate::study::Statistic;
 use crate::tui::app::App;
 use crate::tui::keymap::{Action, Context, key_name, normal_key};
 
@@ -180,19 +181,33 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         theme.title(),
     ));
     let s = sums.cell(c, ri);
-    tail.extend(lines_of(
-        &format!(
+    // the statistic shown with its Monte Carlo uncertainty, if it fits
+    let stats_line = |with_u: bool| {
+        let stat = |st: Statistic| {
+            if with_u && st == statistic {
+                sig_u(s.get(st), s.u_of(st))
+            } else {
+                sig(s.get(st))
+            }
+        };
+        format!(
             "n {} ({} pos.), mean {}, std {}, rms {}, p95 {}, max {} {unit}",
             s.n,
             sums.positions[c],
-            sig(s.mean),
-            sig(s.std),
-            sig(s.rms),
-            sig(s.p95),
+            stat(Statistic::Mean),
+            stat(Statistic::Std),
+            stat(Statistic::Rms),
+            stat(Statistic::P95),
             sig(s.max)
-        ),
-        Style::default(),
-    ));
+        )
+    };
+    let line = stats_line(true);
+    let line = if line.chars().count() <= w {
+        line
+    } else {
+        stats_line(false)
+    };
+    tail.extend(lines_of(&line, Style::default()));
     let mut optional = lines_of(
         &format!(
             "its column (all z) {statistic} {}, its ring and layer (all θ) {}",
@@ -206,7 +221,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
             &format!(
                 "worst cell {}: {statistic} {} {unit}",
                 bounds(grid, grid.cell(worst)),
-                sig(v)
+                sig_u(v, sums.cell(worst, ri).u_of(statistic))
             ),
             theme.error(),
         ));
