@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use assert_cmd::Command;
 use deltatol::mc::calibrated::view::uncalibrated_table;
-use deltatol::mc::map::{MapSpec, Robots, WorkspaceMap};
+use deltatol::mc::map::{MIN_BATCHES, MapSpec, Robots, WorkspaceMap};
 use deltatol::mc::stats::Moments;
 use deltatol::mc::{Engine, StatsTable};
 use deltatol::study::Study;
@@ -32,7 +32,11 @@ fn map(study: &Study, config: usize, spec: MapSpec, threads: usize) -> Workspace
     Engine::new(Some(threads))
         .unwrap()
         .map(study, config, spec, &AtomicBool::new(false), &mut |m| {
-            assert!(m.uncalibrated.is_some(), "every snapshot has both sides");
+            assert_eq!(
+                m.uncalibrated.is_some(),
+                study.calibrated().is_some(),
+                "every snapshot of a calibrated study has both sides"
+            );
         })
         .unwrap()
 }
@@ -144,7 +148,7 @@ fn the_cells_pool_back_to_the_runs_calibrated_and_uncalibrated_statistics() {
             assert_eq!(positions, targets, "{what}");
             assert_eq!((m.samples_done, m.samples_total), (targets, targets));
             let sums = m.summaries();
-            // (Debug: the map's summaries have no uncertainty, NaN)
+            // (Debug: NaN, an unknown uncertainty, is not equal to itself)
             assert_eq!(
                 format!("{:?}", sums.shown(true).overall),
                 format!("{:?}", u.summaries().overall),
@@ -226,6 +230,27 @@ fn deltatol_map_shows_the_robots_calibrated_or_uncalibrated_as_asked() {
     }
     assert_ne!(cal["overall"], uncal["overall"]);
 
+    // the CSV says which robots its rows hold
+    let csv = dir.path().join("cells.csv");
+    let out = deltatol()
+        .args([
+            "map",
+            preset,
+            "--config",
+            label,
+            "--uncalibrated",
+            "-q",
+            "--csv",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let csv = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].ends_with(",infeasible,robots"), "{}", lines[0]);
+    assert!(lines[1..].iter().all(|l| l.ends_with(",uncalibrated")));
+    assert_eq!(lines.len(), 193);
     // the text says which, and how to see the other
     let out = deltatol()
         .args(["map", preset, "--config", label])
@@ -238,6 +263,11 @@ fn deltatol_map_shows_the_robots_calibrated_or_uncalibrated_as_asked() {
         "{text}"
     );
     assert!(text.contains("80 robots × 100 targets"), "{text}");
+    assert!(text.contains("targets per cell"), "{text}");
+    assert!(
+        text.contains("by batch means of the robots in 16 batches (none where a cell's trials are in fewer than 4)"),
+        "{text}"
+    );
     // without --config: the worst configuration of the side asked for
     let worst = map_json(&["map", preset, "--uncalibrated", "--statistic", "p95"]);
     let uncal_p95 = |c: &Value| c["uncalibrated"]["et"]["p95"].as_f64().unwrap();
@@ -325,4 +355,64 @@ fn robots_whose_fit_does_not_converge_are_infeasible_in_their_targets_cells() {
     }
     // they are spread over the cells, as their targets are
     assert!(m.infeasible.iter().filter(|n| **n > 0).count() > 10);
+}
+
+/// Every cell's batch sums are its own trials: per response, Σ_b n_b is the
+/// cell's n and Σ_b Σx its n·mean; a cell whose trials are in fewer than
+/// [`MIN_BATCHES`] batches has no uncertainty, the others have one.
+fn cells_carry_their_batch_sums(map: &WorkspaceMap, what: &str) {
+    let sums = map.summaries();
+    let (mut known, mut unknown) = (0, 0);
+    for c in 0..map.grid.cells() {
+        for r in 0..map.responses.len() {
+            let m = map.moments_of([c], r);
+            let b = map.batch_sums_of([c], r);
+            let n: f64 = b.iter().map(|x| x.0).sum();
+            let sum: f64 = b.iter().map(|x| x.1).sum();
+            assert_eq!(n, m.n as f64, "{what}: cell {c}, response {r}: n");
+            if m.n > 0 {
+                let want = m.mean * m.n as f64;
+                let tol = 1e-9 * want.abs() + 1e-6 * m.n as f64;
+                assert!(
+                    (sum - want).abs() <= tol,
+                    "{what}: cell {c}: Σx {sum} vs {want}"
+                );
+            }
+            let batches = b.iter().filter(|x| x.0 > 0.0).count();
+            let u = sums.cell(c, r).u.std;
+            if batches < MIN_BATCHES {
+                assert!(u.is_nan(), "{what}: cell {c}: {batches} batches, u {u}");
+                unknown += 1;
+            } else if m.n > 2 {
+                assert!(u.is_finite() && u > 0.0, "{what}: cell {c}: u {u}");
+                known += 1;
+            }
+        }
+    }
+    assert!(known > 0, "{what}: no cell with an uncertainty");
+    let _ = unknown;
+}
+
+#[test]
+fn every_cell_carries_its_own_batch_sums_over_several_rounds_on_both_sides() {
+    // 400 robots × 100 targets: more than one round
+    let mut study = calibrated(true, 1);
+    study.monte_carlo.samples = 400;
+    study.monte_carlo.positions = 100;
+    let m = map(&study, 3, MapSpec::default(), 2);
+    assert!(m.rounds > 1, "{} rounds", m.rounds);
+    cells_carry_their_batch_sums(&m, "calibrated");
+    cells_carry_their_batch_sums(m.shown(true), "uncalibrated");
+    // the same in a study without calibration, where cells of few
+    // positions have no uncertainty
+    let mut plain = deltatol::preset::load("thesis").unwrap();
+    plain.monte_carlo.positions = 600;
+    plain.monte_carlo.samples = 50;
+    let p = map(&plain, 5, MapSpec::default(), 2);
+    assert!(p.rounds > 1 && p.robots.is_none());
+    cells_carry_their_batch_sums(&p, "thesis");
+    assert!(
+        (0..p.grid.cells()).any(|c| p.positions(c) == 1 && p.summaries().cell(c, 0).u.std.is_nan()),
+        "a cell of one position has no uncertainty"
+    );
 }

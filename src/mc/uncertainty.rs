@@ -220,13 +220,16 @@ impl FixedPoint {
     }
 }
 
-/// `v` rounded to the nearest integer, halves away from 0: through i64
-/// (an add and a truncating conversion, no libm call in a baseline build)
-/// when it fits, else as i128 (saturating; NaN to 0 as `as` does).
+/// `v.round() as i128` (nearest, halves away from 0; NaN to 0, saturating),
+/// without the libm call `round` is in a baseline build when |v| < 2⁵²:
+/// the truncation `t` and the fraction `v − t` are exact there.
 #[inline(always)]
 fn fixed(v: f64) -> i128 {
-    if v.abs() < 9.0e18 {
-        i128::from((v + 0.5f64.copysign(v)) as i64)
+    const EXACT: f64 = (1u64 << 52) as f64;
+    if v.abs() < EXACT {
+        let t = v as i64;
+        let f = v - t as f64;
+        i128::from(t + i64::from(f >= 0.5) - i64::from(f <= -0.5))
     } else {
         v.round() as i128
     }
@@ -393,7 +396,26 @@ mod tests {
 
     #[test]
     fn a_value_at_a_time_is_rounded_as_a_chunk_is_and_sums_like_it() {
-        for v in [0.0, 0.4, 0.5, 1.5, -0.5, -2.5, 2.6, -7.49, 1e15 + 0.5, 3e19, -3e19] {
+        for v in [
+            0.0,
+            0.4,
+            0.5,
+            1.5,
+            -0.5,
+            -2.5,
+            2.6,
+            -7.49,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e15 + 0.5,
+            4503599627370495.5,
+            4503599627370497.0,
+            -4503599627370497.0,
+            3e19,
+            -3e19,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
             assert_eq!(fixed(v), v.round() as i128, "{v}");
         }
         // values one at a time give the chunk's sums, to a unit per value

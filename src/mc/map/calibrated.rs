@@ -44,6 +44,14 @@ pub(super) fn wide(mut map: WorkspaceMap) -> WorkspaceMap {
     map
 }
 
+/// [`shown`] of a map given away: a plain map is returned as it is.
+pub(super) fn into_shown(map: WorkspaceMap) -> WorkspaceMap {
+    match shown(&map) {
+        Cow::Borrowed(_) => map,
+        Cow::Owned(split) => split,
+    }
+}
+
 /// The map as published: a plain map as it is; a wide one split into the
 /// calibrated map with the uncalibrated one in
 /// [`WorkspaceMap::uncalibrated`].
@@ -129,10 +137,7 @@ pub(super) fn block<C: Count>(
     counts: &mut CellCounts<C>,
     slots: &mut [u32],
 ) -> BlockCells {
-    let mut out = BlockCells {
-        entries: Vec::new(),
-        samples: 0,
-    };
+    let mut out = BlockCells::new(job.rows.len());
     let plan = job.plan;
     let Some(cal) = plan.calibration.as_deref() else {
         return out;
@@ -164,7 +169,7 @@ pub(super) fn block<C: Count>(
                         .iter()
                         .all(|&row| work.out[row * stride + t].is_finite());
                 if !used {
-                    e.infeasible += 1;
+                    *e.infeasible += 1;
                     continue;
                 }
                 let (c, mut batch) = counts.of(cell, robot);

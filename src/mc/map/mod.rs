@@ -52,6 +52,10 @@ pub const MAX_DIVISIONS: u32 = 64;
 /// Most cells of a map (each holds a histogram per response).
 pub const MAX_CELLS: u32 = 4096;
 
+/// Fewest batches that must hold a cell's trials for its uncertainties (two
+/// would give them, with one degree of freedom: mostly noise).
+pub const MIN_BATCHES: usize = 4;
+
 /// An axis of the cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Axis {
@@ -434,7 +438,8 @@ impl WorkspaceMap {
     }
 
     /// The summary of `cells` together, with its Monte Carlo uncertainties
-    /// (by batch means, as a run's).
+    /// (by batch means, as a run's; unknown, NaN, unless the trials are in
+    /// at least [`MIN_BATCHES`] batches).
     pub fn summary_of(
         &self,
         cells: impl IntoIterator<Item = usize> + Clone,
@@ -443,7 +448,10 @@ impl WorkspaceMap {
         let m = self.moments_of(cells.clone(), response);
         let h = self.histogram_of(cells.clone(), response);
         let mut s = Summary::of(&m, &h);
-        s.u = uncertainty(&self.batch_sums_of(cells, response), &m, &h);
+        let batches = self.batch_sums_of(cells, response);
+        if batches.iter().filter(|b| b.0 > 0.0).count() >= MIN_BATCHES {
+            s.u = uncertainty(&batches, &m, &h);
+        }
         s
     }
 

@@ -10,7 +10,6 @@ use rayon::prelude::*;
 use super::{Grid, MapError, MapSpec, WorkspaceMap, calibrated};
 use crate::mc::RunState;
 use crate::mc::block::visit;
-use crate::mc::calibrated::robot::SIDE;
 use crate::mc::counts::{CountWidth, lock};
 use crate::mc::engine::Engine;
 use crate::mc::kernel::{self, Count, Scratch};
@@ -101,7 +100,7 @@ impl Engine {
                 publish(&calibrated::shown(&map));
             }
             map.state = RunState::Done;
-            Ok(calibrated::shown(&map).into_owned())
+            Ok(calibrated::into_shown(map))
         })
     }
 }
@@ -114,7 +113,7 @@ fn finish(
 ) -> WorkspaceMap {
     map.state = RunState::Cancelled;
     map.elapsed = start.elapsed();
-    let map = calibrated::shown(&map).into_owned();
+    let map = calibrated::into_shown(map);
     publish(&map);
     map
 }
@@ -184,12 +183,12 @@ impl MapJob<'_> {
                 .collect();
             for res in results {
                 let res = res?;
-                for e in &res.entries {
-                    let slots = &mut pending.moments[e.cell * r..(e.cell + 1) * r];
-                    for (p, m) in slots.iter_mut().zip(&e.moments) {
+                for (i, &cell) in res.cells.iter().enumerate() {
+                    let slots = &mut pending.moments[cell * r..(cell + 1) * r];
+                    for (p, m) in slots.iter_mut().zip(&res.moments[i * r..(i + 1) * r]) {
                         p.merge(m);
                     }
-                    pending.infeasible[e.cell] += e.infeasible;
+                    pending.infeasible[cell] += res.infeasible[i];
                 }
                 pending.samples += res.samples;
             }
@@ -223,48 +222,59 @@ impl MapJob<'_> {
     }
 }
 
-/// Most rows a map keeps per cell: a calibrated study's responses on both
-/// sides.
-pub(super) const MAP_ROWS: usize = 2 * SIDE;
-
-/// One cell's share of a block.
-pub(super) struct Entry {
-    pub cell: usize,
-    pub infeasible: u64,
-    pub moments: [Moments; MAP_ROWS],
-}
-
 /// What a block yields besides its counts: its cells in the order it
-/// first reached them.
+/// first reached them, with their infeasible trials and their moments
+/// (`rows` per cell).
 pub(super) struct BlockCells {
-    pub entries: Vec<Entry>,
+    pub cells: Vec<usize>,
+    pub infeasible: Vec<u64>,
+    pub moments: Vec<Moments>,
+    rows: usize,
     pub samples: u64,
 }
 
+/// One cell's share of a block: its infeasible trials and its moments.
+pub(super) struct Entry<'a> {
+    pub infeasible: &'a mut u64,
+    pub moments: &'a mut [Moments],
+}
+
 impl BlockCells {
+    pub fn new(rows: usize) -> BlockCells {
+        BlockCells {
+            cells: Vec::new(),
+            infeasible: Vec::new(),
+            moments: Vec::new(),
+            rows,
+            samples: 0,
+        }
+    }
+
     /// The entry of `cell`, made when the block first reaches it (`slots`
     /// holds, per cell, its entry's index or `u32::MAX`).
     #[inline]
-    pub fn entry(&mut self, slots: &mut [u32], cell: usize) -> &mut Entry {
+    pub fn entry(&mut self, slots: &mut [u32], cell: usize) -> Entry<'_> {
         let i = match slots[cell] {
             u32::MAX => {
-                slots[cell] = self.entries.len() as u32;
-                self.entries.push(Entry {
-                    cell,
-                    infeasible: 0,
-                    moments: [Moments::default(); MAP_ROWS],
-                });
-                self.entries.len() - 1
+                slots[cell] = self.cells.len() as u32;
+                self.cells.push(cell);
+                self.infeasible.push(0);
+                self.moments
+                    .resize(self.moments.len() + self.rows, Moments::default());
+                self.cells.len() - 1
             }
             i => i as usize,
         };
-        &mut self.entries[i]
+        Entry {
+            infeasible: &mut self.infeasible[i],
+            moments: &mut self.moments[i * self.rows..(i + 1) * self.rows],
+        }
     }
 
     /// Leaves `slots` all `u32::MAX` again.
     pub fn clear(&self, slots: &mut [u32]) {
-        for e in &self.entries {
-            slots[e.cell] = u32::MAX;
+        for &cell in &self.cells {
+            slots[cell] = u32::MAX;
         }
     }
 }
@@ -297,10 +307,7 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
             slots,
         } = self;
         let rows = &job.rows[..];
-        let mut out = BlockCells {
-            entries: Vec::new(),
-            samples: 0,
-        };
+        let mut out = BlockCells::new(rows.len());
         visit(
             isa,
             job.plan,
@@ -313,18 +320,9 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
                 let cell = job.grid.locate(place.target.p_mm);
                 let e = out.entry(slots, cell);
                 let (counts, batch) = counts.of(cell, place.position);
-                let refused = kernel::accumulate_all(
-                    isa,
-                    s,
-                    rows,
-                    n,
-                    bad,
-                    &mut e.moments[..rows.len()],
-                    counts,
-                    batch,
-                    ranges,
-                );
-                e.infeasible += (bad + refused) as u64;
+                let refused =
+                    kernel::accumulate_all(isa, s, rows, n, bad, e.moments, counts, batch, ranges);
+                *e.infeasible += (bad + refused) as u64;
             },
         );
         out.clear(slots);

@@ -16,7 +16,8 @@ pub use views::{Scale, TopMark, side_view, top_view};
 
 use std::fmt::Write;
 
-use crate::mc::map::{Cell, Grid, MapSummaries, Robots, WorkspaceMap};
+use crate::mc::map::{Cell, Grid, MIN_BATCHES, MapSummaries, Robots, WorkspaceMap};
+use crate::mc::uncertainty::BATCHES;
 use crate::mc::{RunState, Summary};
 use crate::report::number::{sig, sig_u};
 use crate::study::{Response, Statistic, Study};
@@ -197,7 +198,7 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
     let _ = writeln!(
         out,
         "{} rings (equal area) × {} sectors (counter-clockwise from +x) × {} layers (z {}–{} mm) = {} cells\n\
-         {} {} × {} {} × {} replicate{}: up to {most} positions per cell, {empty} cells without any{}",
+         {} {} × {} {} × {} replicate{}: up to {most} {} per cell, {empty} cells without any{}",
         spec.rings,
         spec.sectors,
         spec.layers,
@@ -210,6 +211,11 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
         per.1,
         mc.replicates,
         if mc.replicates == 1 { "" } else { "s" },
+        if map.robots.is_some() {
+            "targets"
+        } else {
+            "positions"
+        },
         if empty > 0 {
             " (more `positions` fill them)"
         } else {
@@ -344,8 +350,8 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
     );
     let _ = writeln!(
         out,
-        "± u: the Monte Carlo standard uncertainty, by batch means of the {} in 16 batches \
-         (none where a cell's trials are in fewer than two)",
+        "± u: the Monte Carlo standard uncertainty, by batch means of the {} in {BATCHES} batches \
+         (none where a cell's trials are in fewer than {MIN_BATCHES})",
         if map.robots.is_some() {
             "robots"
         } else {
@@ -393,6 +399,11 @@ pub fn csv(map: &WorkspaceMap, sums: &MapSummaries) -> String {
         header.push(format!("{}_n", r.name()));
     }
     header.push("infeasible".into());
+    // a calibrated study: which of its robots' errors the rows hold
+    let robots = map.robots.map(|r| r.name());
+    if robots.is_some() {
+        header.push("robots".into());
+    }
     let number = |v: f64| {
         if v.is_finite() {
             format!("{v:?}")
@@ -419,6 +430,7 @@ pub fn csv(map: &WorkspaceMap, sums: &MapSummaries) -> String {
             row.push(s.n.to_string());
         }
         row.push(map.infeasible[c].to_string());
+        row.extend(robots.map(str::to_string));
         rows.push(row);
     }
     let mut writer = csv::Writer::from_writer(Vec::new());
