@@ -109,6 +109,23 @@ impl BatchSums {
         }
     }
 
+    /// The sums of responses `rows` alone (every configuration and batch;
+    /// the trial counts are shared): a view of a wider table's rows. Rows
+    /// this one does not have are left 0.
+    pub fn select(&self, rows: std::ops::Range<usize>) -> BatchSums {
+        let r = rows.len();
+        let mut out = BatchSums::new(self.configs, r);
+        out.n.clone_from(&self.n);
+        for slot in 0..self.n.len() {
+            let from = slot * self.responses + rows.start..slot * self.responses + rows.end;
+            if let (Some(s), Some(q)) = (self.sum.get(from.clone()), self.sq.get(from)) {
+                out.sum[slot * r..(slot + 1) * r].copy_from_slice(s);
+                out.sq[slot * r..(slot + 1) * r].copy_from_slice(q);
+            }
+        }
+        out
+    }
+
     /// Adds configuration `config`'s sums (every batch) to `into` (same
     /// shape) and zeroes them here: exact.
     pub fn drain_config(&mut self, into: &mut BatchSums, config: usize) {

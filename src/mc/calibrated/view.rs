@@ -9,7 +9,6 @@ use super::Rows;
 use crate::analysis::table::{TableAnalysisError, analyze_table};
 use crate::calibration::Fitted;
 use crate::mc::stats::Moments;
-use crate::mc::uncertainty::BatchSums;
 use crate::mc::{Snapshot, StatsTable};
 use crate::study::Study;
 
@@ -48,25 +47,10 @@ pub fn uncalibrated_table(study: &Study, table: &StatsTable) -> Option<StatsTabl
         }
     }
     out.infeasible.clone_from(&table.infeasible);
-    out.batches = narrow_batches(&table.batches, rows, |ri| rows.uncalibrated(ri));
+    out.batches = table
+        .batches
+        .select(rows.uncalibrated(0)..rows.uncalibrated(r));
     Some(out)
-}
-
-/// The batch sums of the rows `row(0..responses)` of `wide`.
-fn narrow_batches(wide: &BatchSums, rows: Rows, row: impl Fn(usize) -> usize) -> BatchSums {
-    let r = rows.responses;
-    let mut out = BatchSums::new(wide.configs, r);
-    out.n.clone_from(&wide.n);
-    for cell in 0..wide.n.len() {
-        for ri in 0..r {
-            let (from, to) = (cell * wide.responses + row(ri), cell * r + ri);
-            if let (Some(s), Some(q)) = (wide.sum.get(from), wide.sq.get(from)) {
-                out.sum[to] = *s;
-                out.sq[to] = *q;
-            }
-        }
-    }
-    out
 }
 
 /// The snapshot of the same run showing the uncalibrated statistics: its

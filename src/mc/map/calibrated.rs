@@ -73,21 +73,8 @@ pub(super) fn shown(map: &WorkspaceMap) -> Cow<'_, WorkspaceMap> {
                     ..(wide + rows.end) * Layout::HISTOGRAM],
             );
         }
-        let mut batches = BatchSums::new(cells, r);
-        batches.n.clone_from(&map.batches.n);
-        for (slot, (sum, sq)) in batches
-            .sum
-            .chunks_mut(r)
-            .zip(batches.sq.chunks_mut(r))
-            .enumerate()
-        {
-            // (batch, cell) `slot`: the same slot of the wide sums, 2r rows
-            let wide = slot * 2 * r;
-            sum.copy_from_slice(&map.batches.sum[wide + rows.start..wide + rows.end]);
-            sq.copy_from_slice(&map.batches.sq[wide + rows.start..wide + rows.end]);
-        }
         WorkspaceMap {
-            batches,
+            batches: map.batches.select(rows.clone()),
             responses: map.responses[rows.clone()].to_vec(),
             ranges: map.ranges[rows].to_vec(),
             moments,
