@@ -4,6 +4,8 @@
 //! say; thread-count independence; bad input refused; `method = "none"`
 //! the study without calibration, bit for bit.
 
+mod support;
+
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
@@ -14,6 +16,7 @@ use deltatol::mc::Engine;
 use deltatol::report::json::{RunReport, to_string};
 use deltatol::study::{CalibrationSettings, Distribution, Param, Study, Tolerance};
 use serde_json::Value;
+use support::map::unconverged_study;
 
 fn tolerance(param: Param, half_width: f64) -> Tolerance {
     Tolerance {
@@ -543,33 +546,9 @@ fn an_exported_configuration_reproduces_its_statistics() {
 
 #[test]
 fn fits_that_do_not_converge_are_counted_and_left_out() {
-    // errors far beyond any assembly (endstops ±10.7 mm, towers ±5°, bed
-    // ±5°) and a pattern that tells the parameters apart badly (condition
-    // number ~9300): the chord steps on the nominal Jacobian do not all
-    // converge within their 50 steps
-    let tolerances = vec![
-        tolerance(Param::LinkLength(None), 10.7),
-        tolerance(Param::LinkLength(Some(0)), 0.05),
-        tolerance(Param::RailRadius(None), 6.2),
-        tolerance(Param::Endstop(None), 10.7),
-        tolerance(Param::TowerAngle(0), 5.0),
-        tolerance(Param::TowerAngle(1), 5.0),
-        tolerance(Param::BedTilt(None), 5.0),
-    ];
-    let mut s = study(Method::Full9, tolerances, 4000, 10);
-    if let Some(c) = s.calibration.as_mut() {
-        c.pattern = deltatol::calibration::probe::Pattern::Points(vec![
-            [0.0, 0.0],
-            [80.0, 0.0],
-            [-40.0, 69.0],
-            [-40.0, -69.0],
-            [40.0, 0.0],
-            [-20.0, 34.0],
-            [-20.0, -34.0],
-            [0.0, 80.0],
-            [10.0, 10.0],
-        ]);
-    }
+    // errors far beyond any assembly and a badly conditioned pattern
+    // (support::map::unconverged_study): not every fit converges
+    let s = unconverged_study(4000, 10);
     let r = run(&s, 2);
     let condition = r["calibration"]["condition"].as_f64().unwrap();
     assert!(condition > 1000.0, "{condition}");

@@ -5,15 +5,17 @@
 //! within Monte Carlo noise, and `deltatol map` end to end: text, JSON, CSV,
 //! refusals. The map of a calibrated study is in `map_calibrated.rs`.
 
+mod support;
+
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use assert_cmd::Command;
 use deltatol::mc::map::{MapSpec, WorkspaceMap};
-use deltatol::mc::stats::Moments;
 use deltatol::mc::{Engine, Snapshot};
 use deltatol::study::{Distribution, Factor, Param, Response, Statistic, Study, Tolerance};
 use serde_json::Value;
+use support::map::{close, pools_back};
 
 fn deltatol() -> Command {
     Command::new(env!("CARGO_BIN_EXE_deltatol"))
@@ -77,10 +79,6 @@ fn map(study: &Study, config: usize, spec: MapSpec, threads: usize) -> Workspace
     m
 }
 
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
-}
-
 #[test]
 fn the_cells_pool_back_to_the_configurations_statistics() {
     for (crn, replicates) in [(true, 1), (false, 1), (true, 2)] {
@@ -89,51 +87,10 @@ fn the_cells_pool_back_to_the_configurations_statistics() {
         let table = &snapshot.table;
         for config in [0, 5, 7] {
             let m = map(&study, config, MapSpec::default(), 2);
-            assert_eq!(m.responses, table.responses);
             let cells = m.grid.cells();
-            let mut samples = 0;
-            for r in 0..table.responses.len() {
-                let mut pooled = Moments::default();
-                for c in 0..cells {
-                    pooled.merge(&m.moments[c * table.responses.len() + r]);
-                }
-                let want = table.moments_pooled(config, r);
-                let what = format!("crn {crn}, {replicates} rep, config {config}, response {r}");
-                assert_eq!(pooled.n, want.n, "{what}");
-                assert!(pooled.n > 0, "{what}");
-                assert!(close(pooled.mean, want.mean), "{what}: mean");
-                assert!(close(pooled.std(), want.std()), "{what}: std");
-                assert!(close(pooled.rms(), want.rms()), "{what}: rms");
-                assert_eq!(pooled.max, want.max, "{what}: max");
-                assert_eq!(pooled.min, want.min, "{what}: min");
-                // the same histogram ranges, the same counts
-                let h = m.histogram_of(0..cells, r);
-                let t = table.histogram(config, r);
-                assert_eq!((h.lo, h.hi), (t.lo, t.hi), "{what}: ranges");
-                assert_eq!(
-                    (&h.bins, h.under, h.over),
-                    (&t.bins, t.under, t.over),
-                    "{what}"
-                );
-                let sums = m.summaries();
-                let run = table.summary(config, r);
-                assert_eq!(sums.overall[r].p95, run.p95, "{what}");
-                // the cells' batch sums pool back to the run's: the same u
-                let u = sums.overall[r].u;
-                for (a, b) in [
-                    (u.mean, run.u.mean),
-                    (u.std, run.u.std),
-                    (u.rms, run.u.rms),
-                    (u.p95, run.u.p95),
-                ] {
-                    assert!(a > 0.0 && close(a, b), "{what}: u {a} vs {b}");
-                }
-                samples = pooled.n;
-            }
-            assert_eq!(
-                m.infeasible.iter().sum::<u64>(),
-                table.infeasible_config(config)
-            );
+            let what = format!("crn {crn}, {replicates} rep, config {config}");
+            pools_back(&m, table, config, 1e-9, &what);
+            let samples = m.moments_of(0..cells, 0).n;
             assert_eq!(
                 samples + table.infeasible_config(config),
                 u64::from(study.monte_carlo.positions)

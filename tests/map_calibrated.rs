@@ -4,15 +4,17 @@
 //! map does not depend on the thread count, and `deltatol map` shows the
 //! robots calibrated, or uncalibrated with `--uncalibrated`.
 
+mod support;
+
 use std::sync::atomic::AtomicBool;
 
 use assert_cmd::Command;
+use deltatol::mc::Engine;
 use deltatol::mc::calibrated::view::uncalibrated_table;
 use deltatol::mc::map::{MIN_BATCHES, MapSpec, Robots, WorkspaceMap};
-use deltatol::mc::stats::Moments;
-use deltatol::mc::{Engine, StatsTable};
 use deltatol::study::Study;
 use serde_json::Value;
+use support::map::{close, pools_back, unconverged_study};
 
 fn deltatol() -> Command {
     Command::new(env!("CARGO_BIN_EXE_deltatol"))
@@ -39,58 +41,6 @@ fn map(study: &Study, config: usize, spec: MapSpec, threads: usize) -> Workspace
             );
         })
         .unwrap()
-}
-
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
-}
-
-/// Every response of `map` pooled over its cells is `table`'s
-/// configuration `config`: n, min, max and the histogram exactly, the
-/// moments to rounding.
-fn pools_back(map: &WorkspaceMap, table: &StatsTable, config: usize, what: &str) {
-    let cells = map.grid.cells();
-    assert_eq!(map.responses, table.responses, "{what}");
-    for r in 0..map.responses.len() {
-        let mut pooled = Moments::default();
-        for c in 0..cells {
-            pooled.merge(&map.moments[c * map.responses.len() + r]);
-        }
-        let want = table.moments_pooled(config, r);
-        let what = format!("{what}, response {}", map.responses[r]);
-        assert!(pooled.n > 0, "{what}");
-        assert_eq!(pooled.n, want.n, "{what}");
-        assert_eq!((pooled.min, pooled.max), (want.min, want.max), "{what}");
-        assert!(close(pooled.mean, want.mean), "{what}: mean");
-        assert!(close(pooled.std(), want.std()), "{what}: std");
-        let h = map.histogram_of(0..cells, r);
-        let t = table.histogram(config, r);
-        assert_eq!((h.lo, h.hi), (t.lo, t.hi), "{what}: ranges");
-        assert_eq!(
-            (&h.bins, h.under, h.over),
-            (&t.bins, t.under, t.over),
-            "{what}: counts"
-        );
-        let sums = map.summaries();
-        let run = table.summary(config, r);
-        assert_eq!(sums.overall[r].p95, run.p95, "{what}");
-        // the targets' batch sums (by robot) pool back to the run's, value by
-        // value in fixed point where the run adds chunks: u to rounding
-        let u = sums.overall[r].u;
-        for (a, b) in [
-            (u.mean, run.u.mean),
-            (u.std, run.u.std),
-            (u.rms, run.u.rms),
-            (u.p95, run.u.p95),
-        ] {
-            assert!(a > 0.0 && (a - b).abs() <= 1e-6 * b, "{what}: u {a} vs {b}");
-        }
-    }
-    assert_eq!(
-        map.infeasible.iter().sum::<u64>(),
-        table.infeasible_config(config),
-        "{what}: infeasible"
-    );
 }
 
 #[test]
@@ -133,10 +83,18 @@ fn the_cells_pool_back_to_the_runs_calibrated_and_uncalibrated_statistics() {
             let m = map(&study, config, MapSpec::default(), 2);
             let what = format!("crn {crn}, {replicates} rep, config {config}");
             assert_eq!(m.robots, Some(Robots::Calibrated));
-            pools_back(&m, &calibrated_rows, config, &format!("{what}, calibrated"));
+            // u to 1e-6: the map adds values one at a time in fixed point
+            // where the run adds chunks
+            pools_back(
+                &m,
+                &calibrated_rows,
+                config,
+                1e-6,
+                &format!("{what}, calibrated"),
+            );
             let u = m.shown(true);
             assert_eq!(u.robots, Some(Robots::Uncalibrated));
-            pools_back(u, &uncal, config, &format!("{what}, uncalibrated"));
+            pools_back(u, &uncal, config, 1e-6, &format!("{what}, uncalibrated"));
             // the two sides are different errors of the same targets
             assert_ne!(m.moments, u.moments, "{what}");
             assert_eq!(m.shown(false), &m);
@@ -297,47 +255,8 @@ fn uncalibrated_is_refused_for_a_study_without_calibration() {
 
 #[test]
 fn robots_whose_fit_does_not_converge_are_infeasible_in_their_targets_cells() {
-    use deltatol::calibration::Method;
-    use deltatol::calibration::probe::Pattern;
-    use deltatol::study::{CalibrationSettings, Distribution, Param, Tolerance};
-    // the errors and the badly conditioned pattern of the calibration
-    // tests' unconverged case: some fits do not converge in 50 steps
-    let tolerance = |param, half_width| Tolerance {
-        param,
-        half_width,
-        distribution: Distribution::Uniform,
-    };
-    let mut s = Study {
-        name: "unconverged".into(),
-        tolerances: vec![
-            tolerance(Param::LinkLength(None), 10.7),
-            tolerance(Param::LinkLength(Some(0)), 0.05),
-            tolerance(Param::RailRadius(None), 6.2),
-            tolerance(Param::Endstop(None), 10.7),
-            tolerance(Param::TowerAngle(0), 5.0),
-            tolerance(Param::TowerAngle(1), 5.0),
-            tolerance(Param::BedTilt(None), 5.0),
-        ],
-        calibration: Some(CalibrationSettings {
-            method: Method::Full9,
-            probe_noise_mm: 0.0,
-            pattern: Pattern::Points(vec![
-                [0.0, 0.0],
-                [80.0, 0.0],
-                [-40.0, 69.0],
-                [-40.0, -69.0],
-                [40.0, 0.0],
-                [-20.0, 34.0],
-                [-20.0, -34.0],
-                [0.0, 80.0],
-                [10.0, 10.0],
-            ]),
-            ..CalibrationSettings::default()
-        }),
-        ..Study::default()
-    };
-    s.monte_carlo.samples = 4000;
-    s.monte_carlo.positions = 10;
+    // some fits do not converge in 50 steps
+    let s = unconverged_study(4000, 10);
     let snapshot = Engine::new(Some(2))
         .unwrap()
         .run(&s, &AtomicBool::new(false), &mut |_| {})
