@@ -12,9 +12,10 @@
 //! so pooled moments agree to rounding); histogram slots are the run's
 //! ([`slot`] on the same ranges), so the counts pool back exactly.
 //!
-//! While running, the map is *wide*: its rows are the study's responses
-//! calibrated, then uncalibrated. What is published is [`shown`]: the
-//! calibrated map, with the uncalibrated one beside it.
+//! While running, the map is *wide* ([`WorkspaceMap::empty`]): its rows
+//! are the study's responses calibrated, then uncalibrated. What is
+//! published is [`shown`]: the calibrated map, with the uncalibrated one
+//! beside it.
 
 use std::borrow::Cow;
 
@@ -24,25 +25,11 @@ use crate::mc::calibrated::robot::{self, Work};
 use crate::mc::calibrated::robots_of;
 use crate::mc::kernel::Count;
 use crate::mc::schedule::Block;
-use crate::mc::stats::{BINS, Moments, slot};
+use crate::mc::stats::{BINS, slot};
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::{BatchSums, FixedPoint};
 
 use super::Robots;
-
-/// `map` (of a calibrated study, as [`WorkspaceMap::empty`] made it) made
-/// wide: room for its responses on both sides.
-pub(super) fn wide(mut map: WorkspaceMap) -> WorkspaceMap {
-    let r = map.responses.len();
-    let cells = map.grid.cells();
-    map.responses = map.responses.repeat(2);
-    map.ranges = vec![(-1.0, 1.0); 2 * r];
-    map.moments = vec![Moments::default(); cells * 2 * r];
-    map.counts = vec![0; cells * 2 * r * Layout::HISTOGRAM];
-    map.batches = BatchSums::new(cells, 2 * r);
-    map.robots = Some(Robots::Calibrated);
-    map
-}
 
 /// [`shown`] of a map given away: a plain map is returned as it is.
 pub(super) fn into_shown(map: WorkspaceMap) -> WorkspaceMap {

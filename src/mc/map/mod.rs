@@ -335,23 +335,23 @@ impl WorkspaceMap {
         rounds: usize,
         threads: usize,
     ) -> Self {
-        let r = plan.responses.len();
+        // a calibrated study's map is wide while it runs: its responses
+        // calibrated, then uncalibrated (split for publishing by `shown`)
+        let calibrated = plan.calibration.is_some();
+        let responses = plan.responses.repeat(if calibrated { 2 } else { 1 });
+        let r = responses.len();
         let cells = grid.cells();
         WorkspaceMap {
             config,
             grid,
-            responses: plan.responses.clone(),
+            responses,
             ranges: vec![(-1.0, 1.0); r],
             moments: vec![Moments::default(); cells * r],
             counts: vec![0; cells * r * Layout::HISTOGRAM],
             infeasible: vec![0; cells],
             batches: BatchSums::new(cells, r),
-            samples_per_position: if plan.calibration.is_some() {
-                1
-            } else {
-                plan.samples
-            },
-            robots: None,
+            samples_per_position: if calibrated { 1 } else { plan.samples },
+            robots: calibrated.then_some(Robots::Calibrated),
             uncalibrated: None,
             state: RunState::Running,
             round: 0,

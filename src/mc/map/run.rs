@@ -58,9 +58,6 @@ impl Engine {
             rows.len(),
         );
         let mut map = WorkspaceMap::empty(&plan, config, grid, blocks.len(), self.threads());
-        if plan.calibration.is_some() {
-            map = calibrated::wide(map);
-        }
         let job = MapJob {
             plan: &plan,
             config,
