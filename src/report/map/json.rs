@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::{Chosen, MapSubject};
 use crate::mc::Summary;
-use crate::mc::map::{MapSummaries, WorkspaceMap};
+use crate::mc::map::{Grid, MapSummaries, WorkspaceMap};
 use crate::report::json::{ByResponse, MonteCarloReport, StatsReport};
 
 /// The JSON report of `deltatol map`.
@@ -70,8 +70,9 @@ pub struct TowerReport {
     pub radius_mm: f64,
 }
 
+/// Where a cell is: its indices and bounds.
 #[derive(Serialize)]
-pub struct CellReport {
+pub struct CellBounds {
     pub ring: u32,
     pub sector: u32,
     pub layer: u32,
@@ -81,6 +82,28 @@ pub struct CellReport {
     pub theta: [f64; 2],
     /// [bottom, top], mm.
     pub z: [f64; 2],
+}
+
+impl CellBounds {
+    /// The bounds of flat cell `c` of `grid`.
+    pub fn of(grid: &Grid, c: usize) -> CellBounds {
+        let cell = grid.cell(c);
+        let pair = |(a, b): (f64, f64)| [a, b];
+        CellBounds {
+            ring: cell.ring,
+            sector: cell.sector,
+            layer: cell.layer,
+            r: pair(grid.ring_mm(cell.ring)),
+            theta: pair(grid.sector_deg(cell.sector)),
+            z: pair(grid.layer_mm(cell.layer)),
+        }
+    }
+}
+
+#[derive(Serialize)]
+pub struct CellReport {
+    #[serde(flatten)]
+    pub at: CellBounds,
     pub positions: u64,
     pub infeasible: u64,
     pub stats: ByResponse<StatsReport>,
@@ -88,17 +111,9 @@ pub struct CellReport {
 
 #[derive(Serialize)]
 pub struct WorstReport {
-    pub ring: u32,
-    pub sector: u32,
-    pub layer: u32,
-    pub r: [f64; 2],
-    pub theta: [f64; 2],
-    pub z: [f64; 2],
+    #[serde(flatten)]
+    pub at: CellBounds,
     pub value: f64,
-}
-
-fn pair((a, b): (f64, f64)) -> [f64; 2] {
-    [a, b]
 }
 
 impl MapReport<'_> {
@@ -114,35 +129,19 @@ impl MapReport<'_> {
             ByResponse(names().enumerate().map(|(r, n)| (n, s(r).into())).collect())
         };
         let cells = (0..grid.cells())
-            .map(|c| {
-                let cell = grid.cell(c);
-                CellReport {
-                    ring: cell.ring,
-                    sector: cell.sector,
-                    layer: cell.layer,
-                    r: pair(grid.ring_mm(cell.ring)),
-                    theta: pair(grid.sector_deg(cell.sector)),
-                    z: pair(grid.layer_mm(cell.layer)),
-                    positions: sums.positions[c],
-                    infeasible: map.infeasible[c],
-                    stats: by_response(&|r| *sums.cell(c, r)),
-                }
+            .map(|c| CellReport {
+                at: CellBounds::of(grid, c),
+                positions: sums.positions[c],
+                infeasible: map.infeasible[c],
+                stats: by_response(&|r| *sums.cell(c, r)),
             })
             .collect();
         let worst = map
             .response_index(subject.response)
             .and_then(|ri| sums.worst(ri, subject.statistic))
-            .map(|(c, value)| {
-                let cell = grid.cell(c);
-                WorstReport {
-                    ring: cell.ring,
-                    sector: cell.sector,
-                    layer: cell.layer,
-                    r: pair(grid.ring_mm(cell.ring)),
-                    theta: pair(grid.sector_deg(cell.sector)),
-                    z: pair(grid.layer_mm(cell.layer)),
-                    value,
-                }
+            .map(|(c, value)| WorstReport {
+                at: CellBounds::of(grid, c),
+                value,
             });
         let mc = &study.monte_carlo;
         let seconds = map.elapsed.as_secs_f64();

@@ -11,7 +11,9 @@
 mod json;
 mod views;
 
-pub use json::{CellReport, ConfigChoice, GridReport, MapReport, TowerReport, WorstReport};
+pub use json::{
+    CellBounds, CellReport, ConfigChoice, GridReport, MapReport, TowerReport, WorstReport,
+};
 pub use views::{Scale, TopMark, side_view, top_view};
 
 use std::fmt::Write;
