@@ -13,6 +13,9 @@
 //! tested against these.
 
 pub mod delta;
+pub mod rail;
+pub mod rotation;
+pub mod six_rod;
 pub mod tilt;
 pub mod wrist;
 

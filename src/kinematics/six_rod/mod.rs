@@ -1,0 +1,182 @@
+//! A rigid platform hung on six rods: two per chain (docs/six-rod.md).
+//!
+//! Chain i has a pair of rods, a and b. With r̂, t̂ the rail's radial and
+//! tangential directions ([`super::rail`]): rod **a** is the one on the +t̂
+//! side of the pair (towards increasing rail angle, counter-clockwise seen
+//! from above), rod b the one on the −t̂ side. At the carriage the pair's
+//! joints are at C_i(q) ± (d_i + δc_i)/2·w_i (w_i the carriage's cross axis,
+//! t̂_i on a vertical rail), at the platform at b_i ± (d_i + δp_i)/2·t̂_i
+//! in the platform frame, with b_i = Rp_i·r̂(ψ_i) the pair's centre (ψ_i the
+//! joint angle). The rods are l_i ± m_i/2 long: `rod_mismatch` m_i is rod
+//! a minus rod b and the pair's mean stays `link_length` l_i. A positive
+//! `carriage_spacing` δc_i or `platform_spacing` δp_i widens that end.
+//!
+//! The platform's pose is its reference point P (the tool-centre point of
+//! the parallelogram model) and its rotation R: rod k of chain i from
+//! carriage joint A_ik to platform joint P + R·b_ik has length l_ik,
+//!
+//!   |P + R·b_ik − A_ik| = l_ik,   i = 1..3, k = a, b   (six equations)
+//!
+//! solved by [`solve::solve`]. When both rods of every pair are equal and
+//! both ends equally spaced (and the carriage cross axes are the platform's
+//! pair axes), every pair is a parallelogram: R = I and P is the
+//! parallelogram model's solution, the start of the solve.
+
+pub mod solve;
+
+use super::Robot;
+use super::delta::intersect_spheres;
+use super::rail::{Lean, RailFrame};
+use super::rotation::{self, Mat3};
+use crate::study::CHAINS;
+
+/// Rods of the platform: a and b of each chain.
+pub const RODS: usize = 2 * CHAINS;
+
+/// The index of rod a of chain i is `2i`, of rod b `2i + 1`; this is the
+/// side of each (+1 for a, −1 for b).
+pub const SIDE: [f64; 2] = [1.0, -1.0];
+
+/// The pairs of rods of a six-rod robot, mm: nominal spacing and the errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pairs {
+    /// d_i: nominal centre-to-centre distance of the two rods of pair i, at
+    /// the carriage and at the platform.
+    pub spacing_mm: [f64; CHAINS],
+    /// m_i: rod a minus rod b.
+    pub mismatch_mm: [f64; CHAINS],
+    /// δc_i: error of the spacing at the carriage.
+    pub carriage_spacing_mm: [f64; CHAINS],
+    /// δp_i: error of the spacing at the platform.
+    pub platform_spacing_mm: [f64; CHAINS],
+}
+
+/// A six-rod robot (nominal or as built): the chains' geometry (the
+/// `link_mm` of each chain is the mean of its pair), the rails' leans and
+/// the pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SixRod {
+    pub robot: Robot,
+    pub leans: [Lean; CHAINS],
+    pub pairs: Pairs,
+}
+
+/// The six rods at one set of carriage travels: each rod's carriage joint
+/// (world frame), platform joint (platform frame, about P) and length, mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rods {
+    pub carriage: [[f64; 3]; RODS],
+    pub platform: [[f64; 3]; RODS],
+    pub length: [f64; RODS],
+}
+
+/// A pose of the platform: its reference point P (mm) and rotation R.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub p_mm: [f64; 3],
+    pub r: Mat3,
+}
+
+impl SixRod {
+    /// The rails of the robot, each leaning by its lean.
+    pub fn rails(&self) -> [RailFrame; CHAINS] {
+        std::array::from_fn(|i| RailFrame::new(self.robot.rail_angle_rad[i], self.leans[i]))
+    }
+
+    /// The rods when the carriages have travelled `q_mm`.
+    pub fn rods(&self, q_mm: [f64; CHAINS]) -> Rods {
+        self.rods_on(&self.rails(), q_mm)
+    }
+
+    /// [`SixRod::rods`] with the rails already built.
+    pub fn rods_on(&self, rails: &[RailFrame; CHAINS], q_mm: [f64; CHAINS]) -> Rods {
+        let mut rods = Rods {
+            carriage: [[0.0; 3]; RODS],
+            platform: [[0.0; 3]; RODS],
+            length: [0.0; RODS],
+        };
+        let r = &self.robot;
+        let p = &self.pairs;
+        for i in 0..CHAINS {
+            let rail = &rails[i];
+            let c = rail.carriage(r.rail_radius_mm[i], q_mm[i]);
+            let (sj, cj) = r.joint_angle_rad[i].sin_cos();
+            let centre = [r.platform_radius_mm[i] * cj, r.platform_radius_mm[i] * sj];
+            let across = [-sj, cj];
+            let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
+            let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
+            for (k, side) in SIDE.iter().enumerate() {
+                let rod = 2 * i + k;
+                rods.carriage[rod] = [
+                    c[0] + side * half_c * rail.cross[0],
+                    c[1] + side * half_c * rail.cross[1],
+                    c[2] + side * half_c * rail.cross[2],
+                ];
+                rods.platform[rod] = [
+                    centre[0] + side * half_p * across[0],
+                    centre[1] + side * half_p * across[1],
+                    0.0,
+                ];
+                rods.length[rod] = r.link_mm[i] + side * 0.5 * p.mismatch_mm[i];
+            }
+        }
+        rods
+    }
+
+    /// The pose at carriage travels `q_mm`, or `None` when the rods have no
+    /// solution, the solve does not converge, or a rod does not rise from
+    /// its carriage to the platform.
+    pub fn pose(&self, q_mm: [f64; CHAINS]) -> Option<Pose> {
+        let rails = self.rails();
+        let start = forward_on_rails(&self.robot, &rails, q_mm)?;
+        let rods = self.rods_on(&rails, q_mm);
+        solve::solve(&rods, start).map(|s| s.pose)
+    }
+}
+
+/// The parallelogram model on leaning rails: each chain one link l_i from
+/// the carriage centre C_i(q_i) to the platform joint, the platform not
+/// rotating, so P lies on the sphere of radius l_i about C_i(q_i) − b_i.
+/// The root above the carriages, or `None`.
+pub fn forward_on_rails(
+    robot: &Robot,
+    rails: &[RailFrame; CHAINS],
+    q_mm: [f64; CHAINS],
+) -> Option<[f64; 3]> {
+    let c: [[f64; 3]; CHAINS] = std::array::from_fn(|i| {
+        let carriage = rails[i].carriage(robot.rail_radius_mm[i], q_mm[i]);
+        let (sj, cj) = robot.joint_angle_rad[i].sin_cos();
+        [
+            carriage[0] - robot.platform_radius_mm[i] * cj,
+            carriage[1] - robot.platform_radius_mm[i] * sj,
+            carriage[2],
+        ]
+    });
+    let p = intersect_spheres(c, robot.link_mm)?;
+    c.iter().all(|ci| p[2] > ci[2]).then_some(p)
+}
+
+impl Pose {
+    /// The platform joint of `rod` in the world frame, P + R·b.
+    pub fn joint(&self, rods: &Rods, rod: usize) -> [f64; 3] {
+        let b = rotation::apply(&self.r, rods.platform[rod]);
+        [
+            self.p_mm[0] + b[0],
+            self.p_mm[1] + b[1],
+            self.p_mm[2] + b[2],
+        ]
+    }
+
+    /// |joint − carriage| − length of every rod, mm.
+    pub fn residuals_mm(&self, rods: &Rods) -> [f64; RODS] {
+        std::array::from_fn(|k| {
+            let j = self.joint(rods, k);
+            let a = rods.carriage[k];
+            let d = [j[0] - a[0], j[1] - a[1], j[2] - a[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - rods.length[k]
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;
