@@ -371,6 +371,7 @@ fn calibrated_everything() -> Study {
         probe_radius_mm: Some(75.5),
         probe_noise_mm: 0.0025,
         probe_bias_mm: Some(-0.0125),
+        probe_offset_mm: Some([1.5, -2.0, -30.0]),
     });
     s.tolerances = vec![
         Tolerance {

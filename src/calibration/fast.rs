@@ -200,6 +200,17 @@ impl FastFit {
         self.n
     }
 
+    /// The carriage commands of the nominal inverse kinematics at probe
+    /// point `k` at the bed's height (before any endstop offset).
+    pub fn command(&self, k: usize) -> [f64; CHAINS] {
+        self.command[k]
+    }
+
+    /// The bed plane's height at its origin, mm.
+    pub fn bed_z_mm(&self) -> f64 {
+        self.bed_z_mm
+    }
+
     /// The fitted parameters, in the method's order.
     pub fn params(&self) -> impl Iterator<Item = Fitted> + '_ {
         self.params[..self.p].iter().flatten().copied()

@@ -43,8 +43,9 @@ impl Count for u64 {
 
 /// Trials per chunk.
 pub const CHUNK: usize = 256;
-/// Response rows of the kernel output (`Response::index` order).
-pub const ROWS: usize = 9;
+/// Response rows of the kernel output (`Response::index` order): every
+/// response but `ed` (the last, a calibrated robot's).
+pub const ROWS: usize = crate::study::Response::Ed as usize;
 
 /// What is fixed for a target position: the target and the commands the
 /// controller sends (nominal inverse kinematics of delta and wrist).
@@ -212,6 +213,9 @@ pub(crate) fn evaluate(
     n: usize,
 ) -> usize {
     debug_assert!(n <= CHUNK);
+    if let Some(pose) = &plan.pose {
+        return crate::mc::pose::chunk(plan, pose, config, nominal, scratch, n);
+    }
     let feeds = scratch.feeds(plan, config, n);
     if plan.angles {
         trials::<true>(plan, nominal, scratch, &feeds, n)

@@ -17,6 +17,7 @@ pub(crate) mod kernel;
 pub mod map;
 pub(crate) mod pilot;
 pub mod plan;
+pub mod pose;
 pub mod sampling;
 pub(crate) mod schedule;
 pub mod shard;

@@ -29,8 +29,15 @@ pub mod quantity {
     pub const TOWER_ANGLE: usize = 21;
     pub const BED_TILT: usize = 24;
     pub const PROBE_NOISE: usize = 26;
+    /// The rails' leans (both models) and the pairs' errors (`six_rod`):
+    /// only the pose kernel (`crate::mc::pose`) reads these.
+    pub const LEAN_RADIAL: usize = 27;
+    pub const LEAN_TANGENTIAL: usize = 30;
+    pub const ROD_MISMATCH: usize = 33;
+    pub const CARRIAGE_SPACING: usize = 36;
+    pub const PLATFORM_SPACING: usize = 39;
     /// Every quantity, calibrated studies' included.
-    pub const ALL: usize = 27;
+    pub const ALL: usize = 42;
 }
 
 #[derive(Clone, Debug)]
@@ -81,6 +88,10 @@ pub struct Plan {
     /// A calibrated study's calibration (`None`: the study is not
     /// calibrated).
     pub calibration: Option<Box<crate::mc::calibrated::CalibratedPlan>>,
+    /// A study whose platform needs the pose kernel (`six_rod`, or
+    /// leaning rails): see [`crate::mc::pose`]. `None`: the batched
+    /// parallelogram kernel.
+    pub pose: Option<crate::mc::pose::PosePlan>,
 }
 
 fn quantities_of(param: Param) -> Vec<usize> {
@@ -98,6 +109,11 @@ fn quantities_of(param: Param) -> Vec<usize> {
         Param::SliderEncoder(i) => chains(SLIDER, i),
         Param::WristEncoder(Some(j)) => vec![WRIST_JOINT + usize::from(j)],
         Param::WristEncoder(None) => (0..WRIST_JOINTS).map(|j| WRIST_JOINT + j).collect(),
+        Param::RailLeanRadial(i) => chains(LEAN_RADIAL, i),
+        Param::RailLeanTangential(i) => chains(LEAN_TANGENTIAL, i),
+        Param::RodMismatch(i) => chains(ROD_MISMATCH, i),
+        Param::CarriageSpacing(i) => chains(CARRIAGE_SPACING, i),
+        Param::PlatformSpacing(i) => chains(PLATFORM_SPACING, i),
         Param::Endstop(i) => chains(ENDSTOP, i),
         Param::TowerAngle(i) => vec![TOWER_ANGLE + usize::from(i)],
         Param::BedTilt(Some(k)) => vec![BED_TILT + usize::from(k)],
@@ -230,6 +246,7 @@ impl Plan {
         let w = &study.workspace;
         let mc = &study.monte_carlo;
         let calibration = crate::mc::calibrated::CalibratedPlan::new(study, &sources).map(Box::new);
+        let pose = crate::mc::pose::PosePlan::new(study, &sources);
         // robot-major: robots are the schedule's positions
         let (positions, samples) = if calibration.is_some() {
             (mc.samples, mc.positions)
@@ -258,6 +275,7 @@ impl Plan {
             wrist,
             config_keys,
             calibration,
+            pose,
         }
     }
 

@@ -20,6 +20,9 @@ use crate::kinematics::Robot;
 /// evaluated together (for `ed`), so each worker holds them all (about
 /// 300 bytes each).
 pub const MAX_TARGETS_PER_ROBOT: u32 = 100_000;
+/// The largest probe offset from the platform's reference point, per axis,
+/// mm: a probe mounted on the effector.
+pub const MAX_PROBE_OFFSET_MM: f64 = 100.0;
 
 settings_table! {
     /// The firmware's calibration: every robot is probed and its geometry
@@ -43,6 +46,11 @@ settings_table! {
         /// A systematic error of every probe reading (the probe's trigger height).
         ProbeBias => probe_bias_mm: Option<f64> = None,
             Def::optional("probe_bias").unit(Unit::Mm).rule(Rule::between(-0.025, 0.025)).tui("probe bias");
+        /// Where the probe's tip is, [x, y, z] in the platform frame from its reference point
+        /// (absent: at it). The firmware compensates it as if the platform did not rotate, so a
+        /// tilt of a `six_rod` platform enters the readings as it does on a real effector.
+        ProbeOffset => probe_offset_mm: Option<[f64; 3]> = None,
+            Def::optional("probe_offset").unit(Unit::Mm).rule(Rule::between(-MAX_PROBE_OFFSET_MM, MAX_PROBE_OFFSET_MM));
     }
 }
 
@@ -50,6 +58,11 @@ impl CalibrationSettings {
     /// The probe pattern's radius for `study`.
     pub fn probe_radius(&self, study: &Study) -> f64 {
         self.probe_radius_mm.unwrap_or(study.workspace.radius_mm)
+    }
+
+    /// The probe's tip from the platform's reference point, platform frame, mm.
+    pub fn probe_offset(&self) -> [f64; 3] {
+        self.probe_offset_mm.unwrap_or([0.0; 3])
     }
 
     /// The probe bias, mm (0 when not given).

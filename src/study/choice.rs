@@ -1,5 +1,5 @@
-//! The closed sets of names of a study: distributions, statistics and
-//! responses. Each name table is the enum itself (`strum`); files, messages,
+//! The closed sets of names of a study: distributions, statistics,
+//! responses and the kinematic model. Each name table is the enum itself (`strum`); files, messages,
 //! reports and the explorer all read it from there.
 
 use std::fmt;
@@ -87,15 +87,22 @@ pub enum Response {
     Ey,
     Ez,
     Et,
-    /// Platform tilt about x from the y error, arcsec (thesis 3.10).
+    /// Platform tilt about x, arcsec: from the y error (thesis 3.10), or in
+    /// a `six_rod` study the platform's true rotation about x.
     Roll,
-    /// Platform tilt about y from the x error, arcsec (thesis 3.9).
+    /// Platform tilt about y, arcsec: from the x error (thesis 3.9), or in
+    /// a `six_rod` study the platform's true rotation about y.
     Pitch,
     /// Displacement of the wrist centre caused by tilt and offset error, µm.
     Shift,
-    /// Agile-eye orientation errors from the rotary encoders, arcsec.
+    /// Agile-eye orientation errors from the rotary encoders (composed with
+    /// the platform's rotation in a `six_rod` study), arcsec.
     WristRoll,
     WristPitch,
+    /// A `six_rod` study's platform rotation about z, arcsec.
+    Twist,
+    /// A `six_rod` study's angle of the platform normal from z, arcsec.
+    Tilt,
     /// Dimensional error of a calibrated robot: |e| after the best rigid
     /// motion in the bed plane over its targets, µm.
     Ed,
@@ -112,17 +119,35 @@ impl Response {
     pub fn is_angle(self) -> bool {
         matches!(
             self,
-            Response::Roll | Response::Pitch | Response::WristRoll | Response::WristPitch
+            Response::Roll
+                | Response::Pitch
+                | Response::WristRoll
+                | Response::WristPitch
+                | Response::Twist
+                | Response::Tilt
         )
     }
     /// Output unit: `um` for lengths, `arcsec` for angles.
     pub fn unit(self) -> &'static str {
         if self.is_angle() { "arcsec" } else { "um" }
     }
-    /// Index into the fixed 9-slot response arrays of the kernel.
+    /// Index into the fixed response arrays of the kernel.
     pub fn index(self) -> usize {
         self as usize
     }
+}
+
+/// The kinematic model of the chains (`[geometry] model`).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, IntoStaticStr, VariantArray, EnumCount,
+)]
+#[strum(serialize_all = "snake_case")]
+pub enum Model {
+    /// Each chain one ideal link: the platform only translates.
+    #[default]
+    Parallelogram,
+    /// Each chain a pair of rods: the platform can tilt and twist.
+    SixRod,
 }
 
 macro_rules! choice {
@@ -144,4 +169,4 @@ macro_rules! choice {
     )*};
 }
 
-choice!(Distribution: "distribution", Statistic: "statistic", Response: "response");
+choice!(Distribution: "distribution", Statistic: "statistic", Response: "response", Model: "model");

@@ -150,10 +150,24 @@ pub fn nominal_size_mm(param: Param, g: &Geometry) -> Result<f64, String> {
         Param::RailRadius(i) => of(&g.rail_radius_mm, i, "rail radius"),
         Param::PlatformRadius(i) => of(&g.platform_radius_mm, i, "platform radius"),
         Param::WristOffset => Ok(g.wrist_offset_mm),
+        Param::CarriageSpacing(i) | Param::PlatformSpacing(i) => match &g.rod_spacing_mm {
+            Some(d) => of(d, i, "rod spacing"),
+            None => Err(format!(
+                "`{param}` needs `[geometry] rod_spacing`, its nominal size"
+            )),
+        },
+        Param::RodMismatch(_) => Err(format!(
+            "`{param}` is the difference of a pair's two rods, not a size with ISO 286 grades \
+             (give it a `cost` model)"
+        )),
         Param::Endstop(_) | Param::ProbeNoise => Err(format!(
             "`{param}` has no nominal size for ISO 286 grades (give it a `cost` model)"
         )),
-        Param::RailAngle(_) | Param::TowerAngle(_) | Param::BedTilt(_) => Err(format!(
+        Param::RailAngle(_)
+        | Param::TowerAngle(_)
+        | Param::BedTilt(_)
+        | Param::RailLeanRadial(_)
+        | Param::RailLeanTangential(_) => Err(format!(
             "`{param}` is an angle; ISO 286 grades are tolerances of lengths (give it a `cost` model)"
         )),
         Param::SliderEncoder(_) | Param::WristEncoder(_) => Err(format!(

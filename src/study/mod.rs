@@ -17,12 +17,13 @@ pub mod design;
 mod lists;
 mod param;
 pub mod schema;
+mod six_rod;
 #[cfg(test)]
 mod tests;
 mod validate;
 
 pub use calibration::{CalibrationKey, CalibrationSettings};
-pub use choice::{Distribution, Response, Statistic};
+pub use choice::{Distribution, Model, Response, Statistic};
 pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
 pub use lists::{Check, LimitMismatch, Spread, SpreadKey, Tolerance};
 pub use param::{Param, parameter_names};
@@ -131,6 +132,15 @@ settings_table! {
         /// h, platform to agile-eye centre.
         WristOffset => wrist_offset_mm: f64 = 50.0,
             Def::required("wrist_offset").unit(Unit::Mm).rule(LENGTH).tui("wrist_offset");
+        /// `parallelogram`: each chain one ideal link, the platform only translates;
+        /// `six_rod`: two rods per chain, the platform can tilt and twist (docs/six-rod.md).
+        /// (Absent: `parallelogram`, today's model bit for bit.)
+        Model => model: Option<Model> = None,
+            Def::optional("model");
+        /// d_i, the centre-to-centre distance of the two rods of a pair, at the carriage and
+        /// at the platform (required for `six_rod`; neighbouring pairs must not collide).
+        RodSpacing => rod_spacing_mm: Option<[f64; CHAINS]> = None,
+            Def::optional("rod_spacing").unit(Unit::Mm).rule(LENGTH);
     }
 }
 
@@ -270,6 +280,13 @@ settings_table! {
     }
 }
 
+impl Geometry {
+    /// The kinematic model (`parallelogram` when `model` is absent).
+    pub fn model(&self) -> Model {
+        self.model.unwrap_or_default()
+    }
+}
+
 impl Study {
     /// The 2^k configurations.
     pub fn configurations(&self) -> usize {
@@ -349,7 +366,13 @@ impl Study {
                 .any(|f| matches!(f.param, Param::WristEncoder(_)))
     }
 
-    /// The responses this study reports, in output order.
+    /// Whether the study's platform hangs on six rods (`[geometry] model`).
+    pub fn is_six_rod(&self) -> bool {
+        self.geometry.model() == Model::SixRod
+    }
+
+    /// The responses this study reports, in output order: a `six_rod`
+    /// study adds the platform's twist and tilt after its roll and pitch.
     pub fn responses(&self) -> Vec<Response> {
         let mut out = vec![
             Response::Ex,
@@ -358,8 +381,12 @@ impl Study {
             Response::Et,
             Response::Roll,
             Response::Pitch,
-            Response::Shift,
         ];
+        if self.is_six_rod() {
+            out.push(Response::Twist);
+            out.push(Response::Tilt);
+        }
+        out.push(Response::Shift);
         if self.has_wrist_errors() {
             out.push(Response::WristRoll);
             out.push(Response::WristPitch);

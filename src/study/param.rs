@@ -19,6 +19,12 @@ use super::schema::{Def, InvalidStudy, KeyPath, Value, write_scalar};
 /// *class*: every joint gets the same half-width, but each joint draws its
 /// own independent reading error, as real encoders do.
 ///
+/// `rail_lean_radial` and `rail_lean_tangential` lean a rail from vertical
+/// about its foot (both models; `crate::kinematics::rail`); `rod_mismatch`,
+/// `carriage_spacing` and `platform_spacing` are errors of a chain's pair
+/// of rods and exist only in a `six_rod` study
+/// (`crate::kinematics::six_rod`).
+///
 /// The last four exist only for a calibrated study (`[calibration]` with a
 /// method): the carriage endstop offsets, a whole tower turned about the
 /// centre (rail and effector joints: what the firmware's tower angle
@@ -33,6 +39,11 @@ pub enum Param {
     WristOffset,
     SliderEncoder(Option<u8>),
     WristEncoder(Option<u8>),
+    RailLeanRadial(Option<u8>),
+    RailLeanTangential(Option<u8>),
+    RodMismatch(Option<u8>),
+    CarriageSpacing(Option<u8>),
+    PlatformSpacing(Option<u8>),
     Endstop(Option<u8>),
     TowerAngle(u8),
     BedTilt(Option<u8>),
@@ -50,6 +61,11 @@ enum Base {
     WristOffset,
     SliderEncoder,
     WristEncoder,
+    RailLeanRadial,
+    RailLeanTangential,
+    RodMismatch,
+    CarriageSpacing,
+    PlatformSpacing,
     Endstop,
     TowerAngle,
     BedTilt,
@@ -171,6 +187,11 @@ impl Param {
             Base::WristOffset => Param::WristOffset,
             Base::SliderEncoder => Param::SliderEncoder(chain()?),
             Base::WristEncoder => Param::WristEncoder(joint),
+            Base::RailLeanRadial => Param::RailLeanRadial(chain()?),
+            Base::RailLeanTangential => Param::RailLeanTangential(chain()?),
+            Base::RodMismatch => Param::RodMismatch(chain()?),
+            Base::CarriageSpacing => Param::CarriageSpacing(chain()?),
+            Base::PlatformSpacing => Param::PlatformSpacing(chain()?),
             Base::Endstop => Param::Endstop(chain()?),
             Base::TowerAngle => match chain()? {
                 Some(i) => Param::TowerAngle(i),
@@ -195,6 +216,11 @@ impl Param {
             Param::WristOffset => (Base::WristOffset, None),
             Param::SliderEncoder(i) => (Base::SliderEncoder, i),
             Param::WristEncoder(i) => (Base::WristEncoder, i),
+            Param::RailLeanRadial(i) => (Base::RailLeanRadial, i),
+            Param::RailLeanTangential(i) => (Base::RailLeanTangential, i),
+            Param::RodMismatch(i) => (Base::RodMismatch, i),
+            Param::CarriageSpacing(i) => (Base::CarriageSpacing, i),
+            Param::PlatformSpacing(i) => (Base::PlatformSpacing, i),
             Param::Endstop(i) => (Base::Endstop, i),
             Param::TowerAngle(i) => (Base::TowerAngle, Some(i)),
             Param::BedTilt(k) => (Base::BedTilt, k),
@@ -211,7 +237,30 @@ impl Param {
     pub fn is_angle(self) -> bool {
         matches!(
             self,
-            Param::RailAngle(_) | Param::WristEncoder(_) | Param::TowerAngle(_) | Param::BedTilt(_)
+            Param::RailAngle(_)
+                | Param::WristEncoder(_)
+                | Param::TowerAngle(_)
+                | Param::BedTilt(_)
+                | Param::RailLeanRadial(_)
+                | Param::RailLeanTangential(_)
+        )
+    }
+
+    /// Whether the parameter is an error of a pair of rods, which exists
+    /// only in a `six_rod` study (rod mismatch, carriage and platform
+    /// spacing).
+    pub fn is_six_rod(self) -> bool {
+        matches!(
+            self,
+            Param::RodMismatch(_) | Param::CarriageSpacing(_) | Param::PlatformSpacing(_)
+        )
+    }
+
+    /// Whether the parameter leans a rail.
+    pub fn is_lean(self) -> bool {
+        matches!(
+            self,
+            Param::RailLeanRadial(_) | Param::RailLeanTangential(_)
         )
     }
 
@@ -303,6 +352,16 @@ mod tests {
             "slider_encoder",
             "wrist_encoder[2]",
             "wrist_encoder",
+            "rail_lean_radial[1]",
+            "rail_lean_radial",
+            "rail_lean_tangential[3]",
+            "rail_lean_tangential",
+            "rod_mismatch[2]",
+            "rod_mismatch",
+            "carriage_spacing[1]",
+            "carriage_spacing",
+            "platform_spacing[3]",
+            "platform_spacing",
             "endstop[3]",
             "endstop",
             "tower_angle[1]",
@@ -348,7 +407,10 @@ mod tests {
             parameter_names(),
             "link_length[i], link_length, rail_radius[i], rail_radius, \
              platform_radius[i], platform_radius, rail_angle[i], wrist_offset, slider_encoder[i], \
-             slider_encoder, wrist_encoder[j], wrist_encoder, endstop[i], endstop, tower_angle[i], \
+             slider_encoder, wrist_encoder[j], wrist_encoder, rail_lean_radial[i], rail_lean_radial, \
+             rail_lean_tangential[i], rail_lean_tangential, rod_mismatch[i], rod_mismatch, \
+             carriage_spacing[i], carriage_spacing, platform_spacing[i], platform_spacing, \
+             endstop[i], endstop, tower_angle[i], \
              bed_tilt[k], bed_tilt, probe_noise (i = 1..3, j = 1..2, k = 1..2)"
         );
     }

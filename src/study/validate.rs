@@ -45,6 +45,7 @@ type Validator = fn(&Study) -> Result<(), InvalidStudy>;
 const SECTIONS: &[Validator] = &[
     names,
     geometry,
+    super::six_rod::validate,
     workspace,
     monte_carlo,
     encoders,
@@ -383,6 +384,11 @@ fn combined(study: &Study) -> Result<(), InvalidStudy> {
             Param::RailRadius(Some(_)) => Param::RailRadius(None),
             Param::PlatformRadius(Some(_)) => Param::PlatformRadius(None),
             Param::Endstop(Some(_)) => Param::Endstop(None),
+            Param::RailLeanRadial(Some(_)) => Param::RailLeanRadial(None),
+            Param::RailLeanTangential(Some(_)) => Param::RailLeanTangential(None),
+            Param::RodMismatch(Some(_)) => Param::RodMismatch(None),
+            Param::CarriageSpacing(Some(_)) => Param::CarriageSpacing(None),
+            Param::PlatformSpacing(Some(_)) => Param::PlatformSpacing(None),
             _ => continue,
         };
         if let Some((_, shared, shared_key)) = largest.iter().find(|(p, ..)| *p == common) {
@@ -499,6 +505,13 @@ fn check_magnitude(
         Param::SliderEncoder(_) | Param::Endstop(_) => {
             (min_of(&g.link_length_mm, None), "the link length")
         }
+        // rod a minus rod b: a fraction of the rods themselves
+        Param::RodMismatch(i) => (min_of(&g.link_length_mm, i), "the link length"),
+        // the six-rod rules (run before these) make sure a spacing exists
+        Param::CarriageSpacing(i) | Param::PlatformSpacing(i) => (
+            min_of(&g.rod_spacing_mm.unwrap_or([f64::INFINITY; CHAINS]), i),
+            "the rod spacing",
+        ),
         Param::ProbeNoise => {
             if half_width > MAX_PROBE_NOISE_MM {
                 return Err(InvalidStudy::new(
@@ -511,7 +524,12 @@ fn check_magnitude(
             }
             (f64::INFINITY, "")
         }
-        Param::RailAngle(_) | Param::WristEncoder(_) | Param::TowerAngle(_) | Param::BedTilt(_) => {
+        Param::RailAngle(_)
+        | Param::WristEncoder(_)
+        | Param::TowerAngle(_)
+        | Param::BedTilt(_)
+        | Param::RailLeanRadial(_)
+        | Param::RailLeanTangential(_) => {
             if half_width > MAX_ANGLE_DEG {
                 return Err(InvalidStudy::new(
                     key.clone(),

@@ -130,13 +130,17 @@ fn the_jacobian_is_the_derivative_of_the_residuals() {
 fn the_linear_solve_matches_nalgebra() {
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
     for _ in 0..200 {
-        let a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| uniform(&mut rng, 1.0)));
+        let a: [[f64; 6]; 6] =
+            std::array::from_fn(|_| std::array::from_fn(|_| uniform(&mut rng, 1.0)));
         let b: [f64; 6] = std::array::from_fn(|_| uniform(&mut rng, 1.0));
         let x = solve6(a, b).unwrap();
         let m = nalgebra::SMatrix::<f64, 6, 6>::from_fn(|i, j| a[i][j]);
         let y = m.lu().solve(&nalgebra::SVector::<f64, 6>::from(b)).unwrap();
         for i in 0..6 {
-            assert!((x[i] - y[i]).abs() < 1e-9 * (1.0 + y[i].abs()), "{x:?} {y:?}");
+            assert!(
+                (x[i] - y[i]).abs() < 1e-9 * (1.0 + y[i].abs()),
+                "{x:?} {y:?}"
+            );
         }
     }
     let mut singular = [[0.0; 6]; 6];
@@ -298,7 +302,11 @@ fn the_centre_check_of_the_issue() {
     ];
     let moved = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
     let within = |x: f64, y: f64| (x - y).abs() <= 0.01 * y.abs();
-    assert!(within(tilt(&pose.r), tilt_1), "tilt {} vs {tilt_1}", tilt(&pose.r));
+    assert!(
+        within(tilt(&pose.r), tilt_1),
+        "tilt {} vs {tilt_1}",
+        tilt(&pose.r)
+    );
     assert!(within(a.twist, twist_1), "twist {} vs {twist_1}", a.twist);
     assert!(within(moved, moved_1), "moved {moved} vs {moved_1}");
     // the issue's numbers: 1.53 mrad, 1.37 mrad, 68 µm
@@ -328,7 +336,9 @@ fn the_model_has_the_robots_120_degree_symmetry() {
         two.pairs.platform_spacing_mm[1] = 0.2;
         two.leans[1].tangential_rad = 0.1f64.to_radians();
         let a = one.pose(command(&check_robot(), target)).unwrap();
-        let b = two.pose(command(&check_robot(), apply(&turn, target))).unwrap();
+        let b = two
+            .pose(command(&check_robot(), apply(&turn, target)))
+            .unwrap();
         let p = apply(&turn, a.p_mm);
         let r = rotation::mul(&turn, &rotation::mul(&a.r, &rot_z(-120f64.to_radians())));
         for k in 0..3 {

@@ -15,6 +15,7 @@ use crate::mc::kernel::{
     CHUNK, ROWS, SERIES_LIMIT, atan_series, one_minus_nz_exact, one_minus_nz_series,
 };
 use crate::mc::plan::{Plan, quantity};
+use crate::mc::pose;
 use crate::mc::sampling::{self, mix64};
 use crate::study::CHAINS;
 
@@ -62,12 +63,12 @@ pub(crate) struct Work {
     pub tx: Vec<f64>,
     pub ty: Vec<f64>,
     pub tz: Vec<f64>,
-    alpha: Vec<f64>,
-    beta: Vec<f64>,
+    pub(crate) alpha: Vec<f64>,
+    pub(crate) beta: Vec<f64>,
     /// Nominal inverse kinematics of each target.
-    q0: [Vec<f64>; CHAINS],
+    pub(crate) q0: [Vec<f64>; CHAINS],
     /// Wrist motor commands of each target.
-    theta: [Vec<f64>; 2],
+    pub(crate) theta: [Vec<f64>; 2],
     /// Unit draw of each source (its per-robot draw; unused for others).
     pub unit_robot: Vec<f64>,
     /// Per-target unit draws of the reading sources, `[reading][target]`.
@@ -75,8 +76,8 @@ pub(crate) struct Work {
     /// Unit draws at the probe points, `[source][MAX_POINTS]`.
     unit_probe: Vec<f64>,
     /// This configuration's carriage and wrist reading errors per target.
-    dq: [Vec<f64>; CHAINS],
-    dw: [Vec<f64>; 2],
+    pub(crate) dq: [Vec<f64>; CHAINS],
+    pub(crate) dw: [Vec<f64>; 2],
     /// Outputs, `[side][SIDE][target]` (µm, arcsec).
     pub out: Vec<f64>,
     pub ok: Vec<bool>,
@@ -320,7 +321,18 @@ fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -
     } else {
         &[]
     };
-    if !fit.read(&real, carriage, &mut readings[..points]) {
+    // a pose plan's machine: six rods or leaning rails (`mc::pose`)
+    let posed = plan
+        .pose
+        .as_ref()
+        .map(|p| (p, crate::mc::pose::machine(p, &deltas)));
+    let read = match &posed {
+        None => fit.read(&real, carriage, &mut readings[..points]),
+        Some((p, six)) => {
+            pose::calibrated::read(p, fit, six, &real, carriage, &mut readings[..points])
+        }
+    };
+    if !read {
         return Outcome::failed(0);
     }
     for (h, e) in readings.iter_mut().zip(&noise).take(points) {
@@ -333,7 +345,19 @@ fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -
     let belief = fit.believed(&result.theta);
     let errors = fit.errors(&real, &result.theta);
     reading_errors(plan, cal, work, config);
-    targets(plan, work, &real, &belief, wrist_offset);
+    match &posed {
+        None => targets(plan, work, &real, &belief, wrist_offset),
+        Some((p, six)) => pose::calibrated::targets(
+            p,
+            plan.wrist,
+            work,
+            six,
+            &real,
+            &belief,
+            plan.robot.wrist_offset_mm,
+            wrist_offset,
+        ),
+    }
     dimensional(work);
     Outcome {
         converged: true,

@@ -248,7 +248,8 @@ impl App {
 }
 
 /// A factor's name for `param`, as the presets name them: `l1`, `r2`,
-/// `Rp`, `ra3`, `h`, `q1`, `w2`.
+/// `Rp`, `ra3`, `h`, `q1`, `w2`, `lr1` (lean), `m2` (rod mismatch), `dp3`
+/// (platform spacing).
 fn short_name(param: Param) -> String {
     let index = |i: Option<u8>| i.map_or(String::new(), |i| (i + 1).to_string());
     match param {
@@ -259,6 +260,11 @@ fn short_name(param: Param) -> String {
         Param::WristOffset => "h".into(),
         Param::SliderEncoder(i) => format!("q{}", index(i)),
         Param::WristEncoder(i) => format!("w{}", index(i)),
+        Param::RailLeanRadial(i) => format!("lr{}", index(i)),
+        Param::RailLeanTangential(i) => format!("lt{}", index(i)),
+        Param::RodMismatch(i) => format!("m{}", index(i)),
+        Param::CarriageSpacing(i) => format!("dc{}", index(i)),
+        Param::PlatformSpacing(i) => format!("dp{}", index(i)),
         Param::Endstop(i) => format!("e{}", index(i)),
         Param::TowerAngle(i) => format!("ta{}", i + 1),
         Param::BedTilt(i) => format!("tilt{}", index(i)),

@@ -1,0 +1,151 @@
+//! A calibrated robot with a pose plan: what the firmware's probe reads on
+//! it, and its calibrated and uncalibrated errors at its targets. The fit
+//! is the firmware's single-link model, exactly as for any calibrated
+//! study (`calibration::fast`); only the real machine is the pose model's.
+//!
+//! **Probing.** The pattern's points are where the firmware puts the
+//! platform's reference point; the probe's tip is at P + R·o (o the
+//! `probe_offset`, platform frame). The firmware knows o and compensates
+//! it as if the platform did not rotate: it commands the reference point
+//! to the point at the bed's height minus o_z and descends by Δ until the
+//! tip touches the bed under it; the reading is Δ (0 on the nominal
+//! machine, as `FastFit::read`'s). On a rotating platform the tip is off by
+//! (R − I)·o, so a tilt enters the readings as on a real effector. The
+//! descent is solved by the secant method on
+//! g(Δ) = tip_z − o_z − (bed_z + bed(tip_x, tip_y)), whose slope is 1 up
+//! to the rails' lean and the tilt's change: from Δ = 0 it converges in
+//! two or three pose solves.
+
+use super::{PosePlan, WristTrial, pose, responses};
+use crate::calibration::fast::{FastFit, Spheres};
+use crate::kinematics::rotation;
+use crate::kinematics::six_rod::SixRod;
+use crate::mc::calibrated::robot::{SIDE, Work};
+use crate::mc::kernel::ROWS;
+use crate::study::CHAINS;
+
+/// The descent has found the bed when a secant step is below this, mm.
+const DESCENT_TOL_MM: f64 = 1e-10;
+/// Secant steps of a descent at the most.
+const DESCENT_STEPS: usize = 20;
+
+/// What the firmware reads at every probe point of the real `machine`
+/// (its endstops and bed in `real`), noise-free, into `out`;
+/// `carriage[k]`, where given, is the carriages' reading error at point k.
+/// `false` when a point is not reached.
+pub(crate) fn read(
+    plan: &PosePlan,
+    fit: &FastFit,
+    machine: &SixRod,
+    real: &Spheres,
+    carriage: &[[f64; CHAINS]],
+    out: &mut [f64],
+) -> bool {
+    let rails = machine.rails();
+    let o = plan.probe_offset_mm;
+    let bed_z = fit.bed_z_mm();
+    for (k, reading) in out.iter_mut().enumerate().take(fit.points()) {
+        let dq = carriage.get(k).copied().unwrap_or([0.0; CHAINS]);
+        let command = fit.command(k);
+        let base: [f64; CHAINS] =
+            std::array::from_fn(|i| command[i] - o[2] + real.endstop_mm[i] + dq[i]);
+        let gap = |delta: f64| -> Option<f64> {
+            let q = base.map(|b| b + delta);
+            let p = pose(plan.model, machine, &rails, q)?;
+            let arm = rotation::apply(&p.r, o);
+            let tip = [p.p_mm[0] + arm[0], p.p_mm[1] + arm[1], p.p_mm[2] + arm[2]];
+            Some(tip[2] - o[2] - (bed_z + real.bed(tip[0], tip[1])))
+        };
+        let Some(found) = descend(gap) else {
+            return false;
+        };
+        *reading = found;
+    }
+    true
+}
+
+/// The root of `gap` (slope near 1) by the secant method from 0.
+fn descend(gap: impl Fn(f64) -> Option<f64>) -> Option<f64> {
+    let (mut a, mut ga) = (0.0, gap(0.0)?);
+    let mut slope = 1.0;
+    for _ in 0..DESCENT_STEPS {
+        let step = -ga / slope;
+        let b = a + step;
+        if !b.is_finite() {
+            return None;
+        }
+        if step.abs() <= DESCENT_TOL_MM {
+            return Some(b);
+        }
+        let gb = gap(b)?;
+        let secant = (gb - ga) / (b - a);
+        slope = if secant.is_finite() && secant != 0.0 {
+            secant
+        } else {
+            1.0
+        };
+        (a, ga) = (b, gb);
+    }
+    None
+}
+
+/// Every target of the robot in `work` (its reading errors set), into
+/// `work.out` and `work.ok`: commanded with the `belief` (calibrated) and
+/// with the nominal geometry (uncalibrated), as `robot::targets` commands
+/// them, the platform where the pose model puts it, the errors against the
+/// real bed. `h`, `hr`: nominal and real wrist offsets.
+#[allow(clippy::too_many_arguments)] // the robot's pieces, all needed
+pub(crate) fn targets(
+    plan: &PosePlan,
+    wrist: bool,
+    work: &mut Work,
+    machine: &SixRod,
+    real: &Spheres,
+    belief: &Spheres,
+    h: f64,
+    hr: f64,
+) {
+    let (n, stride) = (work.n, work.tx.len());
+    let rails = machine.rails();
+    for t in 0..n {
+        let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
+        let ideal = pz + real.bed(px, py);
+        let dq: [f64; CHAINS] = std::array::from_fn(|i| work.dq[i][t]);
+        let qu: [f64; CHAINS] = std::array::from_fn(|i| work.q0[i][t] + real.endstop_mm[i] + dq[i]);
+        let command = pz + belief.bed(px, py);
+        let mut reach = true;
+        let qc: [f64; CHAINS] = std::array::from_fn(|i| {
+            let dx = px - belief.centre[i][0];
+            let dy = py - belief.centre[i][1];
+            let h2 = belief.link_mm[i] * belief.link_mm[i] - dx * dx - dy * dy;
+            reach &= h2 > 0.0;
+            (command - h2.max(0.0).sqrt()) - belief.endstop_mm[i] + real.endstop_mm[i] + dq[i]
+        });
+        let w = wrist.then(|| WristTrial {
+            target: (work.alpha[t], work.beta[t]),
+            theta: (
+                work.theta[0][t] + work.dw[0][t],
+                work.theta[1][t] + work.dw[1][t],
+            ),
+        });
+        let poses = (
+            pose(plan.model, machine, &rails, qc),
+            pose(plan.model, machine, &rails, qu),
+        );
+        let mut sides = [[f64::NAN; ROWS]; 2];
+        let ok = match poses {
+            (Some(c), Some(u)) if reach => {
+                responses(plan.model, &c, [px, py, ideal], h, hr, w, &mut sides[0]);
+                responses(plan.model, &u, [px, py, ideal], h, hr, w, &mut sides[1]);
+                true
+            }
+            _ => false,
+        };
+        for (side, rows) in sides.iter().enumerate() {
+            for (r, v) in rows.iter().enumerate() {
+                work.out[(side * SIDE + r) * stride + t] = *v;
+            }
+        }
+        work.ok[t] = ok;
+    }
+}

@@ -1,0 +1,237 @@
+//! The pose kernel: the trials of a study whose platform's pose needs the
+//! kinematics of `crate::kinematics::six_rod` (docs/six-rod.md), a
+//! `six_rod` study or a parallelogram on leaning rails. The study's plan
+//! holds a [`PosePlan`] exactly then (decided once, in `Plan::new`); the
+//! batched parallelogram kernel (`mc::kernel`) hands every chunk of such a
+//! plan to [`chunk`], and the calibrated robot (`mc::calibrated::robot`)
+//! its probing and targets to [`calibrated`]. Everything else (streams,
+//! draws, accumulation, the fit) is the other kernels'.
+//!
+//! A trial: the as-built machine from the trial's perturbation of every
+//! quantity ([`machine`]), the carriages at the firmware's commands, the
+//! pose ([`pose`]), and the responses from it ([`responses`]). One trial at
+//! a time, on the stack: no allocation.
+
+pub(crate) mod calibrated;
+
+use crate::kinematics::rail::{Lean, RailFrame};
+use crate::kinematics::rotation::{self, IDENTITY};
+use crate::kinematics::six_rod::{Pairs, Pose, SixRod, forward_on_rails, solve};
+use crate::kinematics::{ARCSEC_PER_RAD, Robot, UM_PER_MM, tilt, wrist};
+use crate::mc::kernel::{CHUNK, Nominal, ROWS, Scratch};
+use crate::mc::plan::{Plan, Source, quantity};
+use crate::study::{CHAINS, Model, Response, Study};
+
+/// What a plan holds of a study that takes the pose kernel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PosePlan {
+    pub model: Model,
+    /// The nominal robot on six rods: the pairs' spacing, no errors, no
+    /// lean (for a parallelogram, spacing 0: it is not read).
+    pub nominal: SixRod,
+    /// A calibrated study's probe tip from the reference point, platform frame, mm.
+    pub probe_offset_mm: [f64; 3],
+}
+
+impl PosePlan {
+    /// The pose plan of `study` with the plan's `sources`: `Some` for a
+    /// `six_rod` study, and for a parallelogram one where any source
+    /// leans a rail; `None` takes the batched parallelogram kernel.
+    pub fn new(study: &Study, sources: &[Source]) -> Option<PosePlan> {
+        let model = study.geometry.model();
+        let leans = sources.iter().any(|s| s.param.is_lean());
+        if model == Model::Parallelogram && !leans {
+            return None;
+        }
+        Some(PosePlan {
+            model,
+            nominal: SixRod {
+                robot: Robot::nominal(&study.geometry),
+                leans: [Lean::default(); CHAINS],
+                pairs: Pairs {
+                    spacing_mm: study.geometry.rod_spacing_mm.unwrap_or([0.0; CHAINS]),
+                    ..Pairs::default()
+                },
+            },
+            probe_offset_mm: study.calibrated().map_or([0.0; 3], |c| c.probe_offset()),
+        })
+    }
+}
+
+/// The as-built machine for the perturbation `d` of every quantity (mm,
+/// rad): the nominal robot plus its errors, as `mc::calibrated::robot`'s
+/// real machine adds them (a tower angle turns the rail and its joints).
+#[inline(always)]
+pub fn machine(pose: &PosePlan, d: &[f64; quantity::ALL]) -> SixRod {
+    use quantity::*;
+    let mut s = pose.nominal;
+    let r = &mut s.robot;
+    for i in 0..CHAINS {
+        r.link_mm[i] += d[LINK + i];
+        r.rail_radius_mm[i] += d[RAIL_RADIUS + i];
+        r.platform_radius_mm[i] += d[PLATFORM_RADIUS + i];
+        r.rail_angle_rad[i] += d[RAIL_ANGLE + i];
+        r.rail_angle_rad[i] += d[TOWER_ANGLE + i];
+        r.joint_angle_rad[i] += d[TOWER_ANGLE + i];
+        s.leans[i] = Lean {
+            radial_rad: d[LEAN_RADIAL + i],
+            tangential_rad: d[LEAN_TANGENTIAL + i],
+        };
+        s.pairs.mismatch_mm[i] = d[ROD_MISMATCH + i];
+        s.pairs.carriage_spacing_mm[i] = d[CARRIAGE_SPACING + i];
+        s.pairs.platform_spacing_mm[i] = d[PLATFORM_SPACING + i];
+    }
+    r.wrist_offset_mm += d[WRIST_OFFSET];
+    s
+}
+
+/// The platform's pose on `machine` (its `rails`) with the carriages at
+/// travels `q_mm`: the parallelogram's solution on the rails, and for six
+/// rods the Newton solve from it. `None`: no solution (infeasible).
+#[inline(always)]
+pub fn pose(
+    model: Model,
+    machine: &SixRod,
+    rails: &[RailFrame; CHAINS],
+    q_mm: [f64; CHAINS],
+) -> Option<Pose> {
+    let start = forward_on_rails(&machine.robot, rails, q_mm)?;
+    match model {
+        Model::Parallelogram => Some(Pose {
+            p_mm: start,
+            r: IDENTITY,
+        }),
+        Model::SixRod => solve::solve(&machine.rods_on(rails, q_mm), start).map(|s| s.pose),
+    }
+}
+
+/// The wrist of a trial: its targets (α, β) and where its motors are,
+/// commands plus reading errors (θ1, θ2), rad.
+#[derive(Clone, Copy, Debug)]
+pub struct WristTrial {
+    pub target: (f64, f64),
+    pub theta: (f64, f64),
+}
+
+/// Every response of a trial whose platform is at `pose` and should be
+/// at `ideal` (mm), with nominal and real wrist offsets `h`, `hr` (mm),
+/// into `out` (`Response::index` order, µm and arcsec).
+///
+/// A parallelogram's responses are the thesis' (`kinematics::tilt`, the
+/// tilt from the position error). A six-rod platform's are its true
+/// rotation R = Rx(roll)·Ry(pitch)·Rz(twist), its tilt, the shift
+/// |R·h′ẑ − h·ẑ|, and the wrist's orientation Rx(α′)·Ry(β′) composed with
+/// R: the wrist responses are the angles of R·Rx(α′)·Ry(β′) in the same
+/// convention minus the targets.
+#[inline(always)]
+pub fn responses(
+    model: Model,
+    pose: &Pose,
+    ideal: [f64; 3],
+    h: f64,
+    hr: f64,
+    wrist: Option<WristTrial>,
+    out: &mut [f64; ROWS],
+) {
+    let p = pose.p_mm;
+    let e = tilt::platform_errors(ideal, p, h, hr);
+    out[Response::Ex.index()] = e.ex_um;
+    out[Response::Ey.index()] = e.ey_um;
+    out[Response::Ez.index()] = e.ez_um;
+    out[Response::Et.index()] = e.et_um;
+    let (at, ap) = match wrist {
+        Some(w) => wrist::forward(w.theta.0, w.theta.1),
+        None => (0.0, 0.0),
+    };
+    match model {
+        Model::Parallelogram => {
+            out[Response::Roll.index()] = e.roll_arcsec;
+            out[Response::Pitch.index()] = e.pitch_arcsec;
+            out[Response::Shift.index()] = e.shift_um;
+            if let Some(w) = wrist {
+                out[Response::WristRoll.index()] = (at - w.target.0) * ARCSEC_PER_RAD;
+                out[Response::WristPitch.index()] = (ap - w.target.1) * ARCSEC_PER_RAD;
+            }
+        }
+        Model::SixRod => {
+            let r = &pose.r;
+            let a = rotation::angles(r);
+            out[Response::Roll.index()] = a.roll * ARCSEC_PER_RAD;
+            out[Response::Pitch.index()] = a.pitch * ARCSEC_PER_RAD;
+            out[Response::Twist.index()] = a.twist * ARCSEC_PER_RAD;
+            out[Response::Tilt.index()] = rotation::tilt(r) * ARCSEC_PER_RAD;
+            let dh = hr - h;
+            let shift = (dh * dh + 2.0 * h * hr * rotation::one_minus_nz(r)).sqrt();
+            out[Response::Shift.index()] = shift * UM_PER_MM;
+            if let Some(w) = wrist {
+                let tool = rotation::mul(
+                    r,
+                    &rotation::mul(&rotation::rot_x(at), &rotation::rot_y(ap)),
+                );
+                let t = rotation::angles(&tool);
+                out[Response::WristRoll.index()] = (t.roll - w.target.0) * ARCSEC_PER_RAD;
+                out[Response::WristPitch.index()] = (t.pitch - w.target.1) * ARCSEC_PER_RAD;
+            }
+        }
+    }
+}
+
+/// The perturbation of every quantity in trial `t` of the chunk whose
+/// unit draws are `draws` (`[source][CHUNK]`), in `config`.
+#[inline(always)]
+fn deltas(plan: &Plan, config: usize, draws: &[f64], t: usize) -> [f64; quantity::ALL] {
+    let mut d = [0.0; quantity::ALL];
+    for (s, source) in plan.sources.iter().enumerate() {
+        let v = source.scale[config] * draws[s * CHUNK + t];
+        for &q in &source.quantities {
+            d[q] += v;
+        }
+    }
+    d
+}
+
+/// Trials `0..n` of a chunk of an uncalibrated plan with a pose plan:
+/// responses into `scratch.out`, feasibility into `scratch.ok`; returns
+/// the infeasible count (what `mc::kernel::evaluate` returns).
+pub(crate) fn chunk(
+    plan: &Plan,
+    pose_plan: &PosePlan,
+    config: usize,
+    nominal: &Nominal,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    use quantity::*;
+    let mut infeasible = 0;
+    let target = nominal.target;
+    let h = plan.robot.wrist_offset_mm;
+    for t in 0..n {
+        let d = deltas(plan, config, &scratch.draws, t);
+        let real = machine(pose_plan, &d);
+        let rails = real.rails();
+        let q: [f64; CHAINS] = std::array::from_fn(|i| nominal.q_mm[i] + d[SLIDER + i]);
+        let wrist = plan.wrist.then(|| WristTrial {
+            target: (target.alpha_rad, target.beta_rad),
+            theta: (
+                nominal.theta_rad.0 + d[WRIST_JOINT],
+                nominal.theta_rad.1 + d[WRIST_JOINT + 1],
+            ),
+        });
+        let mut out = [f64::NAN; ROWS];
+        let ok = match pose(pose_plan.model, &real, &rails, q) {
+            Some(p) => {
+                let hr = real.robot.wrist_offset_mm;
+                responses(pose_plan.model, &p, target.p_mm, h, hr, wrist, &mut out);
+                true
+            }
+            None => false,
+        };
+        for (r, v) in out.iter().enumerate() {
+            scratch.out[r * CHUNK + t] = *v;
+        }
+        scratch.ok[t] = ok;
+        infeasible += usize::from(!ok);
+    }
+    infeasible
+}
+
