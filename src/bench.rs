@@ -3,7 +3,8 @@
 //! run with one thread and with all threads, full statistics (every
 //! response, histograms, the analysis after each round). Also times the
 //! first snapshot of the unscaled preset and one analysis of a 2^12 design,
-//! and a run of the `calibrated` preset against one of `thesis`.
+//! and a run of the `calibrated` preset against one of `thesis`, and the
+//! `thesis` and `calibrated` studies on six rods against them.
 //! With `--scaling`, the per-sample time at three sizes a decade apart,
 //! measured interleaved so that all three see the same machine.
 
@@ -234,6 +235,56 @@ fn calibrated_against_uncalibrated(
     Ok(())
 }
 
+/// `study` on six rods (`model = "six_rod"`, pairs 40 mm apart, exact):
+/// the same trials, the pose kernel.
+fn on_six_rods(study: &crate::study::Study) -> crate::study::Study {
+    let mut s = study.clone();
+    s.geometry.model = Some(crate::study::Model::SixRod);
+    s.geometry.rod_spacing_mm = Some([40.0; crate::study::CHAINS]);
+    s
+}
+
+/// The `thesis` study on six rods against itself as parallelogram, and
+/// the `calibrated` study on six rods against `thesis` on six rods, the
+/// sizes of [`calibrated_against_uncalibrated`], interleaved: the time per
+/// sample of the pose kernel in units of the batched one's.
+fn six_rod_against_parallelogram(
+    engines: &[Engine],
+    thread_counts: &[usize],
+    samples: u64,
+    repeat: u32,
+) -> Result<(), Stop> {
+    let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
+    let size = samples.min(calibrated.total_samples());
+    let plain = scaled(&plain, size);
+    let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
+    let robots = size / calibrated.configurations() as u64 / per_robot;
+    calibrated.monte_carlo.samples = robots.clamp(1, u64::from(u32::MAX)) as u32;
+    let (six, six_calibrated) = (on_six_rods(&plain), on_six_rods(&calibrated));
+    let ns = |secs: f64, s: &crate::study::Study| secs * 1e9 / s.total_samples() as f64;
+    for (engine, &threads) in engines.iter().zip(thread_counts) {
+        let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..repeat.max(1) {
+            a.push(ns(time_run(engine, &plain)?, &plain));
+            b.push(ns(time_run(engine, &six)?, &six));
+            c.push(ns(time_run(engine, &six_calibrated)?, &six_calibrated));
+        }
+        let (a, b, c) = (median(a), median(b), median(c));
+        line(format_args!(
+            "  six_rod vs parallelogram, `thesis` ({} samples), {}: {b:.1} vs {a:.1} ns/sample, {:.2}×; \
+             calibrated six_rod (`calibrated`, {} samples) {c:.1} ns/sample, {:.2}× uncalibrated six_rod \
+             (median of {})",
+            six.total_samples(),
+            threads_label(threads).trim_end(),
+            b / a,
+            six_calibrated.total_samples(),
+            c / b,
+            repeat.max(1)
+        ))?;
+    }
+    Ok(())
+}
+
 fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let base = preset::load("thesis")?;
     let configs = base.configurations() as u64;
@@ -277,6 +328,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
         ))?;
     }
     calibrated_against_uncalibrated(&engines, &thread_counts, samples, repeat)?;
+    six_rod_against_parallelogram(&engines, &thread_counts, samples, repeat)?;
     let all = engines.last().ok_or_else(|| Error::internal("no engine"))?;
     let firsts: Vec<f64> = (0..repeat.max(5))
         .map(|_| first_snapshot(all, &base).map(|d| d.as_secs_f64() * 1e3))

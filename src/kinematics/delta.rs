@@ -51,14 +51,20 @@ pub fn intersect_spheres(c: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
 /// the same operation for operation, so both give the same bits.
 #[inline(always)]
 pub fn intersect_spheres_unchecked(c: [[f64; 3]; 3], r: [f64; 3]) -> ([f64; 3], bool) {
+    intersect_spheres_squared(c, [r[0] * r[0], r[1] * r[1], r[2] * r[2]])
+}
+
+/// [`intersect_spheres_unchecked`] of the spheres' squared radii `r2`.
+#[inline(always)]
+pub fn intersect_spheres_squared(c: [[f64; 3]; 3], r2: [f64; 3]) -> ([f64; 3], bool) {
     let a2 = [c[1][0] - c[0][0], c[1][1] - c[0][1], c[1][2] - c[0][2]];
     let a3 = [c[2][0] - c[0][0], c[2][1] - c[0][1], c[2][2] - c[0][2]];
-    let r1sq = r[0] * r[0];
+    let r1sq = r2[0];
     let d22 = a2[0] * a2[0] + a2[1] * a2[1] + a2[2] * a2[2];
     let d33 = a3[0] * a3[0] + a3[1] * a3[1] + a3[2] * a3[2];
     let d23 = a2[0] * a3[0] + a2[1] * a3[1] + a2[2] * a3[2];
-    let g2 = 0.5 * (d22 + r1sq - r[1] * r[1]);
-    let g3 = 0.5 * (d33 + r1sq - r[2] * r[2]);
+    let g2 = 0.5 * (d22 + r1sq - r2[1]);
+    let g3 = 0.5 * (d33 + r1sq - r2[2]);
     let det = d22 * d33 - d23 * d23;
     let inv = 1.0 / det;
     let x = (g2 * d33 - g3 * d23) * inv;

@@ -54,15 +54,28 @@ const SERIES_ANGLE_RAD: f64 = 1e-2;
 #[inline(always)]
 pub fn exp(w: [f64; 3]) -> Mat3 {
     let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-    let (a, b) = if t2 < SERIES_ANGLE_RAD * SERIES_ANGLE_RAD {
-        (
-            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)),
-            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)),
-        )
-    } else {
-        let t = t2.sqrt();
-        (t.sin() / t, (1.0 - t.cos()) / t2)
-    };
+    if t2 < SERIES_ANGLE_RAD * SERIES_ANGLE_RAD {
+        return exp_series(w);
+    }
+    let t = t2.sqrt();
+    rodrigues(w, t.sin() / t, (1.0 - t.cos()) / t2)
+}
+
+/// [`exp`] by its series, for |ω| below 10⁻² rad (above, it drifts from
+/// the rotation: the caller checks).
+#[inline(always)]
+pub fn exp_series(w: [f64; 3]) -> Mat3 {
+    let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    rodrigues(
+        w,
+        1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)),
+        0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)),
+    )
+}
+
+/// I + a·[ω]× + b·[ω]×².
+#[inline(always)]
+fn rodrigues(w: [f64; 3], a: f64, b: f64) -> Mat3 {
     let [x, y, z] = w;
     [
         [

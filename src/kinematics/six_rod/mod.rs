@@ -22,6 +22,7 @@
 //! pair axes), every pair is a parallelogram: R = I and P is the
 //! parallelogram model's solution, the start of the solve.
 
+pub mod fast;
 pub mod solve;
 
 use super::Robot;
@@ -77,60 +78,108 @@ pub struct Pose {
     pub r: Mat3,
 }
 
+/// (sin ψ_i, cos ψ_i) of each chain's platform joint angle.
+pub type Joints = [(f64, f64); CHAINS];
+
 impl SixRod {
     /// The rails of the robot, each leaning by its lean.
     pub fn rails(&self) -> [RailFrame; CHAINS] {
         std::array::from_fn(|i| RailFrame::new(self.robot.rail_angle_rad[i], self.leans[i]))
     }
 
-    /// The rods when the carriages have travelled `q_mm`.
-    pub fn rods(&self, q_mm: [f64; CHAINS]) -> Rods {
-        self.rods_on(&self.rails(), q_mm)
+    /// The directions of the platform's joints.
+    pub fn joints(&self) -> Joints {
+        self.robot.joint_angle_rad.map(f64::sin_cos)
     }
 
-    /// [`SixRod::rods`] with the rails already built.
-    pub fn rods_on(&self, rails: &[RailFrame; CHAINS], q_mm: [f64; CHAINS]) -> Rods {
+    /// The rods when the carriages have travelled `q_mm`.
+    pub fn rods(&self, q_mm: [f64; CHAINS]) -> Rods {
+        self.rods_on(&self.rails(), &self.joints(), q_mm)
+    }
+
+    /// [`SixRod::rods`] with the rails and joints already built.
+    pub fn rods_on(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [f64; CHAINS],
+    ) -> Rods {
         let mut rods = Rods {
             carriage: [[0.0; 3]; RODS],
             platform: [[0.0; 3]; RODS],
             length: [0.0; RODS],
         };
-        let r = &self.robot;
-        let p = &self.pairs;
-        for i in 0..CHAINS {
-            let rail = &rails[i];
-            let c = rail.carriage(r.rail_radius_mm[i], q_mm[i]);
-            let (sj, cj) = r.joint_angle_rad[i].sin_cos();
-            let centre = [r.platform_radius_mm[i] * cj, r.platform_radius_mm[i] * sj];
-            let across = [-sj, cj];
-            let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
-            let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
+        let pairs = self.pairs_on(rails, joints, q_mm);
+        for (i, pair) in pairs.iter().enumerate() {
             for (k, side) in SIDE.iter().enumerate() {
                 let rod = 2 * i + k;
+                let (c, hc) = (pair.carriage, pair.carriage_half);
                 rods.carriage[rod] = [
-                    c[0] + side * half_c * rail.cross[0],
-                    c[1] + side * half_c * rail.cross[1],
-                    c[2] + side * half_c * rail.cross[2],
+                    c[0] + side * hc[0],
+                    c[1] + side * hc[1],
+                    c[2] + side * hc[2],
                 ];
-                rods.platform[rod] = [
-                    centre[0] + side * half_p * across[0],
-                    centre[1] + side * half_p * across[1],
-                    0.0,
-                ];
-                rods.length[rod] = r.link_mm[i] + side * 0.5 * p.mismatch_mm[i];
+                let (b, hp) = (pair.joint, pair.joint_half);
+                rods.platform[rod] = [b[0] + side * hp[0], b[1] + side * hp[1], 0.0];
+                rods.length[rod] = pair.length + side * 0.5 * pair.mismatch;
             }
         }
         rods
     }
 
-    /// The pose at carriage travels `q_mm`, or `None` when the rods have no
-    /// solution, the solve does not converge, or a rod does not rise from
-    /// its carriage to the platform.
+    /// The three pairs (centres, half-spacing vectors, mean rods and
+    /// mismatches) when the carriages have travelled `q_mm`.
+    #[inline(always)]
+    pub fn pairs_on(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [f64; CHAINS],
+    ) -> [fast::Pair; CHAINS] {
+        let r = &self.robot;
+        let p = &self.pairs;
+        std::array::from_fn(|i| {
+            let rail = &rails[i];
+            let (sj, cj) = joints[i];
+            let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
+            let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
+            fast::Pair {
+                carriage: rail.carriage(r.rail_radius_mm[i], q_mm[i]),
+                carriage_half: rail.cross.map(|x| half_c * x),
+                joint: [r.platform_radius_mm[i] * cj, r.platform_radius_mm[i] * sj],
+                joint_half: [-half_p * sj, half_p * cj],
+                length: r.link_mm[i],
+                mismatch: p.mismatch_mm[i],
+            }
+        })
+    }
+
+    /// The pose at carriage travels `q_mm` by Newton's method
+    /// ([`solve::solve`]), or `None` when the rods have no solution, the
+    /// solve does not converge, or a rod does not rise from its carriage
+    /// to the platform.
     pub fn pose(&self, q_mm: [f64; CHAINS]) -> Option<Pose> {
-        let rails = self.rails();
-        let start = forward_on_rails(&self.robot, &rails, q_mm)?;
-        let rods = self.rods_on(&rails, q_mm);
+        let (rails, joints) = (self.rails(), self.joints());
+        let start = forward_on_rails(&self.robot, &rails, &joints, q_mm)?;
+        let rods = self.rods_on(&rails, &joints, q_mm);
         solve::solve(&rods, start).map(|s| s.pose)
+    }
+
+    /// The same pose by the Monte Carlo's fast solve ([`fast::solve`]),
+    /// and by Newton's method where that does not accept its pose.
+    #[inline(always)]
+    pub fn pose_fast(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [f64; CHAINS],
+    ) -> Option<Pose> {
+        let (pose, ok) = fast::solve(&self.pairs_on(rails, joints, q_mm));
+        if ok {
+            return Some(pose);
+        }
+        let start = forward_on_rails(&self.robot, rails, joints, q_mm)?;
+        solve::solve(&self.rods_on(rails, joints, q_mm), start).map(|s| s.pose)
     }
 }
 
@@ -138,14 +187,16 @@ impl SixRod {
 /// the carriage centre C_i(q_i) to the platform joint, the platform not
 /// rotating, so P lies on the sphere of radius l_i about C_i(q_i) − b_i.
 /// The root above the carriages, or `None`.
+#[inline(always)]
 pub fn forward_on_rails(
     robot: &Robot,
     rails: &[RailFrame; CHAINS],
+    joints: &Joints,
     q_mm: [f64; CHAINS],
 ) -> Option<[f64; 3]> {
     let c: [[f64; 3]; CHAINS] = std::array::from_fn(|i| {
         let carriage = rails[i].carriage(robot.rail_radius_mm[i], q_mm[i]);
-        let (sj, cj) = robot.joint_angle_rad[i].sin_cos();
+        let (sj, cj) = joints[i];
         [
             carriage[0] - robot.platform_radius_mm[i] * cj,
             carriage[1] - robot.platform_radius_mm[i] * sj,

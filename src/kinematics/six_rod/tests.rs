@@ -167,7 +167,7 @@ fn equal_rods_and_spacings_are_the_parallelogram() {
             s.leans[i].tangential_rad = 0.0;
         }
         let q = command(&thesis(), workspace_point(&mut rng));
-        let parallelogram = forward_on_rails(&s.robot, &s.rails(), q).unwrap();
+        let parallelogram = forward_on_rails(&s.robot, &s.rails(), &s.joints(), q).unwrap();
         let pose = s.pose(q).unwrap();
         for k in 0..3 {
             worst = worst.max((pose.p_mm[k] - parallelogram[k]).abs());
@@ -185,7 +185,7 @@ fn on_vertical_rails_the_start_is_the_delta_forward_kinematics() {
         let mut s = perturbed(&mut rng, 0.5, 0.5);
         s.leans = [Lean::default(); 3];
         let q = command(&thesis(), workspace_point(&mut rng));
-        let a = forward_on_rails(&s.robot, &s.rails(), q).unwrap();
+        let a = forward_on_rails(&s.robot, &s.rails(), &s.joints(), q).unwrap();
         let b = delta::forward(&s.robot, q).unwrap();
         for k in 0..3 {
             assert!((a[k] - b[k]).abs() < 1e-10, "{a:?} {b:?}");
@@ -201,7 +201,7 @@ fn every_pose_satisfies_all_six_rods() {
         let s = perturbed(&mut rng, 0.5, 0.5);
         let q = command(&thesis(), workspace_point(&mut rng));
         let rods = s.rods(q);
-        let start = forward_on_rails(&s.robot, &s.rails(), q).unwrap();
+        let start = forward_on_rails(&s.robot, &s.rails(), &s.joints(), q).unwrap();
         let solved = solve::solve(&rods, start).unwrap();
         iterations = iterations.max(solved.iterations);
         for r in solved.pose.residuals_mm(&rods) {
@@ -383,4 +383,97 @@ fn unreachable_rods_have_no_pose() {
     let mut short = thesis();
     short.robot.link_mm = [50.0; 3];
     assert!(short.pose([100.0, 100.0, 100.0]).is_none());
+}
+
+/// docs/six-rod.md: a spacing error, a tangential lean and a rail-angle
+/// error rotate the platform as a rod mismatch of (δc − δp)·(u·t̂)/l,
+/// −d·θt·ĥ/l and d·c·δφ/l does (to first order).
+#[test]
+fn other_pair_errors_act_as_a_mismatch() {
+    let (l, d) = (215.0f64, 50.0f64);
+    let c = 130.0 - 25.0;
+    let h = (l * l - c * c).sqrt();
+    let rotation_of = |s: &SixRod, target: [f64; 3]| {
+        let pose = s.pose(command(&check_robot(), target)).unwrap();
+        (tilt(&pose.r), angles(&pose.r).twist)
+    };
+    let matches = |a: (f64, f64), b: (f64, f64)| {
+        (a.0 - b.0).abs() <= 0.02 * b.0.abs() && (a.1 - b.1).abs() <= 0.02 * b.1.abs()
+    };
+    let centre = [0.0, 0.0, 300.0];
+    let with_mismatch = |m: f64, target: [f64; 3]| {
+        let mut s = check_robot();
+        s.pairs.mismatch_mm[0] = m;
+        rotation_of(&s, target)
+    };
+    // tangential lean of rail 1
+    let theta = 0.1f64.to_radians();
+    let mut lean = check_robot();
+    lean.leans[0].tangential_rad = theta;
+    let m = -d * theta * h / l;
+    assert!(matches(
+        rotation_of(&lean, centre),
+        with_mismatch(m, centre)
+    ));
+    // rail-angle error of rail 1
+    let dphi = 0.05f64.to_radians();
+    let mut turned = check_robot();
+    turned.robot.rail_angle_rad[0] += dphi;
+    let m = d * c * dphi / l;
+    assert!(matches(
+        rotation_of(&turned, centre),
+        with_mismatch(m, centre)
+    ));
+    // a wider platform end of pair 1: nothing at the centre, and off it
+    // the mismatch of its rods' sideways component
+    let mut wide = check_robot();
+    wide.pairs.platform_spacing_mm[0] = 0.5;
+    assert!(rotation_of(&wide, centre).0 < 1e-6);
+    let aside = [0.0, 60.0, 300.0];
+    let q = command(&check_robot(), aside);
+    let rail = wide.rails()[0];
+    let joint = [25.0 + aside[0], aside[1], aside[2]];
+    let carriage = rail.carriage(130.0, q[0]);
+    let u_t = (0..3)
+        .map(|k| (joint[k] - carriage[k]) * rail.tangential[k])
+        .sum::<f64>();
+    let m = (0.0 - 0.5) * u_t / l;
+    assert!(u_t > 10.0, "{u_t}");
+    assert!(matches(rotation_of(&wide, aside), with_mismatch(m, aside)));
+}
+
+#[test]
+fn the_fast_solve_is_the_newton_solve() {
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(41);
+    let mut refused = 0;
+    let trials = 5000;
+    for k in 0..trials {
+        // tolerance-sized robots, and every tenth ten times worse
+        let (mm, deg) = if k % 10 == 0 { (1.0, 1.0) } else { (0.1, 0.1) };
+        let s = perturbed(&mut rng, mm, deg);
+        let q = command(&thesis(), workspace_point(&mut rng));
+        let (rails, joints) = (s.rails(), s.joints());
+        let (pose, ok) = super::fast::solve(&s.pairs_on(&rails, &joints, q));
+        let newton = s.pose(q).unwrap();
+        if !ok {
+            refused += 1;
+            assert!(k % 10 == 0, "a tolerance-sized robot refused");
+            continue;
+        }
+        for r in pose.residuals_mm(&s.rods(q)) {
+            assert!(r.abs() <= POSITION_TOL_MM, "{r} mm");
+        }
+        for i in 0..3 {
+            assert!((pose.p_mm[i] - newton.p_mm[i]).abs() < 1e-9);
+            for j in 0..3 {
+                // both within their 1e-9 rad stop of the root
+                assert!((pose.r[i][j] - newton.r[i][j]).abs() < 1e-10);
+            }
+        }
+        // and what the kernel calls gives the Newton pose either way
+        let either = s.pose_fast(&rails, &joints, q).unwrap();
+        assert!((either.p_mm[2] - newton.p_mm[2]).abs() < 1e-9);
+    }
+    // the ten times worse (1 mm, 1°: rotations of 10⁻² rad) are left to Newton
+    assert!(refused <= trials / 10, "{refused} refused");
 }

@@ -12,7 +12,7 @@
 //! machine, as `FastFit::read`'s). On a rotating platform the tip is off by
 //! (R − I)·o, so a tilt enters the readings as on a real effector. The
 //! descent is solved by the secant method on
-//! g(Δ) = tip_z − o_z − (bed_z + bed(tip_x, tip_y)), whose slope is 1 up
+//! g(Δ) = tip_z − (bed_z + bed(tip_x, tip_y)), whose slope is 1 up
 //! to the rails' lean and the tilt's change: from Δ = 0 it converges in
 //! two or three pose solves.
 
@@ -41,7 +41,7 @@ pub(crate) fn read(
     carriage: &[[f64; CHAINS]],
     out: &mut [f64],
 ) -> bool {
-    let rails = machine.rails();
+    let (rails, joints) = plan.frames(machine);
     let o = plan.probe_offset_mm;
     let bed_z = fit.bed_z_mm();
     for (k, reading) in out.iter_mut().enumerate().take(fit.points()) {
@@ -51,10 +51,10 @@ pub(crate) fn read(
             std::array::from_fn(|i| command[i] - o[2] + real.endstop_mm[i] + dq[i]);
         let gap = |delta: f64| -> Option<f64> {
             let q = base.map(|b| b + delta);
-            let p = pose(plan.model, machine, &rails, q)?;
+            let p = pose(plan.model, machine, &rails, &joints, q)?;
             let arm = rotation::apply(&p.r, o);
             let tip = [p.p_mm[0] + arm[0], p.p_mm[1] + arm[1], p.p_mm[2] + arm[2]];
-            Some(tip[2] - o[2] - (bed_z + real.bed(tip[0], tip[1])))
+            Some(tip[2] - (bed_z + real.bed(tip[0], tip[1])))
         };
         let Some(found) = descend(gap) else {
             return false;
@@ -106,7 +106,7 @@ pub(crate) fn targets(
     hr: f64,
 ) {
     let (n, stride) = (work.n, work.tx.len());
-    let rails = machine.rails();
+    let (rails, joints) = plan.frames(machine);
     for t in 0..n {
         let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
         let ideal = pz + real.bed(px, py);
@@ -129,8 +129,8 @@ pub(crate) fn targets(
             ),
         });
         let poses = (
-            pose(plan.model, machine, &rails, qc),
-            pose(plan.model, machine, &rails, qu),
+            pose(plan.model, machine, &rails, &joints, qc),
+            pose(plan.model, machine, &rails, &joints, qu),
         );
         let mut sides = [[f64::NAN; ROWS]; 2];
         let ok = match poses {

@@ -16,9 +16,9 @@ pub(crate) mod calibrated;
 
 use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::rotation::{self, IDENTITY};
-use crate::kinematics::six_rod::{Pairs, Pose, SixRod, forward_on_rails, solve};
+use crate::kinematics::six_rod::{Joints, Pairs, Pose, SixRod, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, Robot, UM_PER_MM, tilt, wrist};
-use crate::mc::kernel::{CHUNK, Nominal, ROWS, Scratch};
+use crate::mc::kernel::{CHUNK, Nominal, ROWS, SERIES_LIMIT, Scratch, atan_series};
 use crate::mc::plan::{Plan, Source, quantity};
 use crate::study::{CHAINS, Model, Response, Study};
 
@@ -31,6 +31,13 @@ pub struct PosePlan {
     pub nominal: SixRod,
     /// A calibrated study's probe tip from the reference point, platform frame, mm.
     pub probe_offset_mm: [f64; 3],
+    /// The nominal rails and platform joints, and whether any source moves
+    /// a rail (its angle, lean or tower) or turns the joints (a tower): the
+    /// trials then build their own.
+    rails: [RailFrame; CHAINS],
+    joints: Joints,
+    rails_move: bool,
+    joints_turn: bool,
 }
 
 impl PosePlan {
@@ -43,18 +50,50 @@ impl PosePlan {
         if model == Model::Parallelogram && !leans {
             return None;
         }
+        let nominal = SixRod {
+            robot: Robot::nominal(&study.geometry),
+            leans: [Lean::default(); CHAINS],
+            pairs: Pairs {
+                spacing_mm: study.geometry.rod_spacing_mm.unwrap_or([0.0; CHAINS]),
+                ..Pairs::default()
+            },
+        };
+        let moves = |range: std::ops::Range<usize>| {
+            sources
+                .iter()
+                .any(|s| s.quantities.iter().any(|q| range.contains(q)))
+        };
+        use quantity::*;
+        let joints_turn = moves(TOWER_ANGLE..TOWER_ANGLE + CHAINS);
+        let rails_move = joints_turn
+            || moves(RAIL_ANGLE..RAIL_ANGLE + CHAINS)
+            || moves(LEAN_RADIAL..LEAN_TANGENTIAL + CHAINS);
         Some(PosePlan {
             model,
-            nominal: SixRod {
-                robot: Robot::nominal(&study.geometry),
-                leans: [Lean::default(); CHAINS],
-                pairs: Pairs {
-                    spacing_mm: study.geometry.rod_spacing_mm.unwrap_or([0.0; CHAINS]),
-                    ..Pairs::default()
-                },
-            },
+            rails: nominal.rails(),
+            joints: nominal.joints(),
+            nominal,
             probe_offset_mm: study.calibrated().map_or([0.0; 3], |c| c.probe_offset()),
+            rails_move,
+            joints_turn,
         })
+    }
+
+    /// The rails and joints of `machine`, one of this plan's: the nominal
+    /// ones unless a source moves them.
+    #[inline(always)]
+    pub fn frames(&self, machine: &SixRod) -> ([RailFrame; CHAINS], Joints) {
+        let rails = if self.rails_move {
+            machine.rails()
+        } else {
+            self.rails
+        };
+        let joints = if self.joints_turn {
+            machine.joints()
+        } else {
+            self.joints
+        };
+        (rails, joints)
     }
 }
 
@@ -85,23 +124,35 @@ pub fn machine(pose: &PosePlan, d: &[f64; quantity::ALL]) -> SixRod {
     s
 }
 
-/// The platform's pose on `machine` (its `rails`) with the carriages at
-/// travels `q_mm`: the parallelogram's solution on the rails, and for six
-/// rods the Newton solve from it. `None`: no solution (infeasible).
+/// The platform's pose on `machine` (its `rails` and `joints`) with the
+/// carriages at travels `q_mm`: the parallelogram's solution on the rails,
+/// or the six rods' (`SixRod::pose_fast`). `None`: no solution (infeasible).
 #[inline(always)]
 pub fn pose(
     model: Model,
     machine: &SixRod,
     rails: &[RailFrame; CHAINS],
+    joints: &Joints,
     q_mm: [f64; CHAINS],
 ) -> Option<Pose> {
-    let start = forward_on_rails(&machine.robot, rails, q_mm)?;
     match model {
-        Model::Parallelogram => Some(Pose {
-            p_mm: start,
-            r: IDENTITY,
-        }),
-        Model::SixRod => solve::solve(&machine.rods_on(rails, q_mm), start).map(|s| s.pose),
+        Model::Parallelogram => {
+            forward_on_rails(&machine.robot, rails, joints, q_mm).map(|p| Pose {
+                p_mm: p,
+                r: IDENTITY,
+            })
+        }
+        Model::SixRod => machine.pose_fast(rails, joints, q_mm),
+    }
+}
+
+/// atan x, by its series inside the kernel's limit.
+#[inline(always)]
+fn small_atan(x: f64) -> f64 {
+    if x.abs() < SERIES_LIMIT {
+        atan_series(x)
+    } else {
+        x.atan()
     }
 }
 
@@ -134,34 +185,42 @@ pub fn responses(
     out: &mut [f64; ROWS],
 ) {
     let p = pose.p_mm;
-    let e = tilt::platform_errors(ideal, p, h, hr);
-    out[Response::Ex.index()] = e.ex_um;
-    out[Response::Ey.index()] = e.ey_um;
-    out[Response::Ez.index()] = e.ez_um;
-    out[Response::Et.index()] = e.et_um;
+    let e = [p[0] - ideal[0], p[1] - ideal[1], p[2] - ideal[2]];
+    out[Response::Ex.index()] = e[0] * UM_PER_MM;
+    out[Response::Ey.index()] = e[1] * UM_PER_MM;
+    out[Response::Ez.index()] = e[2] * UM_PER_MM;
+    out[Response::Et.index()] = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() * UM_PER_MM;
     let (at, ap) = match wrist {
         Some(w) => wrist::forward(w.theta.0, w.theta.1),
         None => (0.0, 0.0),
     };
     match model {
         Model::Parallelogram => {
-            out[Response::Roll.index()] = e.roll_arcsec;
-            out[Response::Pitch.index()] = e.pitch_arcsec;
-            out[Response::Shift.index()] = e.shift_um;
+            let thesis = tilt::platform_errors(ideal, p, h, hr);
+            out[Response::Roll.index()] = thesis.roll_arcsec;
+            out[Response::Pitch.index()] = thesis.pitch_arcsec;
+            out[Response::Shift.index()] = thesis.shift_um;
             if let Some(w) = wrist {
                 out[Response::WristRoll.index()] = (at - w.target.0) * ARCSEC_PER_RAD;
                 out[Response::WristPitch.index()] = (ap - w.target.1) * ARCSEC_PER_RAD;
             }
         }
         Model::SixRod => {
+            // rotation::angles and tilt, by the series for small angles
+            // (R₂₂ and R₀₀ are near 1)
             let r = &pose.r;
-            let a = rotation::angles(r);
-            out[Response::Roll.index()] = a.roll * ARCSEC_PER_RAD;
-            out[Response::Pitch.index()] = a.pitch * ARCSEC_PER_RAD;
-            out[Response::Twist.index()] = a.twist * ARCSEC_PER_RAD;
-            out[Response::Tilt.index()] = rotation::tilt(r) * ARCSEC_PER_RAD;
+            let roll = small_atan(-r[1][2] / r[2][2]);
+            let pitch = small_atan(r[0][2] / r[0][0].hypot(r[0][1]));
+            let twist = small_atan(-r[0][1] / r[0][0]);
+            let lateral2 = r[0][2] * r[0][2] + r[1][2] * r[1][2];
+            let tilt = small_atan(lateral2.sqrt() / r[2][2]);
+            out[Response::Roll.index()] = roll * ARCSEC_PER_RAD;
+            out[Response::Pitch.index()] = pitch * ARCSEC_PER_RAD;
+            out[Response::Twist.index()] = twist * ARCSEC_PER_RAD;
+            out[Response::Tilt.index()] = tilt * ARCSEC_PER_RAD;
             let dh = hr - h;
-            let shift = (dh * dh + 2.0 * h * hr * rotation::one_minus_nz(r)).sqrt();
+            let one_minus_nz = lateral2 / (1.0 + r[2][2]);
+            let shift = (dh * dh + 2.0 * h * hr * one_minus_nz).sqrt();
             out[Response::Shift.index()] = shift * UM_PER_MM;
             if let Some(w) = wrist {
                 let tool = rotation::mul(
@@ -208,7 +267,7 @@ pub(crate) fn chunk(
     for t in 0..n {
         let d = deltas(plan, config, &scratch.draws, t);
         let real = machine(pose_plan, &d);
-        let rails = real.rails();
+        let (rails, joints) = pose_plan.frames(&real);
         let q: [f64; CHAINS] = std::array::from_fn(|i| nominal.q_mm[i] + d[SLIDER + i]);
         let wrist = plan.wrist.then(|| WristTrial {
             target: (target.alpha_rad, target.beta_rad),
@@ -218,7 +277,7 @@ pub(crate) fn chunk(
             ),
         });
         let mut out = [f64::NAN; ROWS];
-        let ok = match pose(pose_plan.model, &real, &rails, q) {
+        let ok = match pose(pose_plan.model, &real, &rails, &joints, q) {
             Some(p) => {
                 let hr = real.robot.wrist_offset_mm;
                 responses(pose_plan.model, &p, target.p_mm, h, hr, wrist, &mut out);
@@ -234,4 +293,3 @@ pub(crate) fn chunk(
     }
     infeasible
 }
-
