@@ -74,16 +74,28 @@ fn embedded_presets_parse_and_validate() {
             "wrist",
             "full",
             "chains",
-            "calibrated"
+            "calibrated",
+            "six_rod"
         ]
     );
     let nominal = Geometry::default();
+    // `six_rod` is the thesis geometry on six rods
+    let six_rod = Geometry {
+        model: Some(deltatol::study::Model::SixRod),
+        rod_spacing_mm: Some([40.0; 3]),
+        ..Geometry::default()
+    };
     for (name, text) in embedded() {
         assert!(text.starts_with("# "), "{name} has no comment header");
         let s = parse(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
         s.validate().unwrap();
         assert_eq!(s.name, *name);
-        assert_eq!(s.geometry, nominal, "{name}");
+        let geometry = if *name == "six_rod" {
+            &six_rod
+        } else {
+            &nominal
+        };
+        assert_eq!(&s.geometry, geometry, "{name}");
         assert_eq!(s.workspace, Workspace::default(), "{name}");
         assert_eq!(s.monte_carlo, MonteCarlo::default(), "{name}");
         assert_eq!(s.analysis, AnalysisSettings::default(), "{name}");
@@ -728,7 +740,7 @@ fn load_names_and_paths() {
         Err(Error::Input(m)) => assert_eq!(
             m,
             "unknown preset \"thesys\"; embedded presets: thesis, encoders, wrist, full, chains, \
-             calibrated (or give a path to a .toml file)"
+             calibrated, six_rod (or give a path to a .toml file)"
         ),
         other => panic!("{other:?}"),
     }

@@ -22,4 +22,5 @@ pub(crate) const PRESETS: &[(&str, &str)] = &[
     preset!("full"),
     preset!("chains"),
     preset!("calibrated"),
+    preset!("six_rod"),
 ];

@@ -152,13 +152,22 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// unaccepted pose is to be solved again by [`super::solve::solve`].
 #[inline(always)]
 pub fn solve(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
+    solve_steps::<true, STEPS>(pairs)
+}
+
+/// The chord iteration, stopping at convergence (`EARLY`) or after
+/// `STEPS` steps.
+#[inline(always)]
+fn solve_steps<const EARLY: bool, const STEPS: usize>(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
     let mut e = evaluate(pairs, [0.0; 3]);
     let mut solved = e.solved;
     // M's rows (R = I) and M⁻¹'s columns, the adjugate over the determinant
-    let rows: [[f64; 3]; CHAINS] = std::array::from_fn(|i| {
-        let h = pairs[i].joint_half;
-        cross([h[0], h[1], 0.0], e.centre_line[i])
-    });
+    let half = |i: usize| [pairs[i].joint_half[0], pairs[i].joint_half[1], 0.0];
+    let rows = [
+        cross(half(0), e.centre_line[0]),
+        cross(half(1), e.centre_line[1]),
+        cross(half(2), e.centre_line[2]),
+    ];
     let det = dot(rows[0], cross(rows[1], rows[2]));
     let inv = 1.0 / det;
     let cols = [
@@ -167,16 +176,20 @@ pub fn solve(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
         cross(rows[0], rows[1]),
     ];
     let step_of = |g: [f64; CHAINS]| -> [f64; 3] {
-        std::array::from_fn(|k| (cols[0][k] * g[0] + cols[1][k] * g[1] + cols[2][k] * g[2]) * inv)
+        let k = |k: usize| (cols[0][k] * g[0] + cols[1][k] * g[1] + cols[2][k] * g[2]) * inv;
+        [k(0), k(1), k(2)]
     };
     let small = |v: [f64; 3], tol: f64| dot(v, v) <= tol * tol;
     let mut w = [0.0; 3];
     let mut converged = false;
-    for _ in 0..=STEPS {
+    for k in 0..=STEPS {
         let s = step_of(e.g);
-        let fits = (0..CHAINS).all(|i| e.g[i].abs() <= 0.5 * POSITION_TOL_MM * pairs[i].length);
-        if small(s, STEP_TOL_RAD) & fits {
-            converged = true;
+        let mut fits = true;
+        for i in 0..CHAINS {
+            fits &= e.g[i].abs() <= 0.5 * POSITION_TOL_MM * pairs[i].length;
+        }
+        converged = small(s, STEP_TOL_RAD) & fits;
+        if k == STEPS || (EARLY && converged) {
             break;
         }
         w = [w[0] - s[0], w[1] - s[1], w[2] - s[2]];

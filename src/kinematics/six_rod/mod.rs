@@ -138,20 +138,23 @@ impl SixRod {
     ) -> [fast::Pair; CHAINS] {
         let r = &self.robot;
         let p = &self.pairs;
-        std::array::from_fn(|i| {
+        let mut out = [fast::Pair::default(); CHAINS];
+        for (i, pair) in out.iter_mut().enumerate() {
             let rail = &rails[i];
             let (sj, cj) = joints[i];
             let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
             let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
-            fast::Pair {
+            let w = rail.cross;
+            *pair = fast::Pair {
                 carriage: rail.carriage(r.rail_radius_mm[i], q_mm[i]),
-                carriage_half: rail.cross.map(|x| half_c * x),
+                carriage_half: [half_c * w[0], half_c * w[1], half_c * w[2]],
                 joint: [r.platform_radius_mm[i] * cj, r.platform_radius_mm[i] * sj],
                 joint_half: [-half_p * sj, half_p * cj],
                 length: r.link_mm[i],
                 mismatch: p.mismatch_mm[i],
-            }
-        })
+            };
+        }
+        out
     }
 
     /// The pose at carriage travels `q_mm` by Newton's method

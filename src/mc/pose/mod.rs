@@ -210,7 +210,7 @@ pub fn responses(
             // (R₂₂ and R₀₀ are near 1)
             let r = &pose.r;
             let roll = small_atan(-r[1][2] / r[2][2]);
-            let pitch = small_atan(r[0][2] / r[0][0].hypot(r[0][1]));
+            let pitch = small_atan(r[0][2] / (r[0][0] * r[0][0] + r[0][1] * r[0][1]).sqrt());
             let twist = small_atan(-r[0][1] / r[0][0]);
             let lateral2 = r[0][2] * r[0][2] + r[1][2] * r[1][2];
             let tilt = small_atan(lateral2.sqrt() / r[2][2]);
@@ -252,6 +252,7 @@ fn deltas(plan: &Plan, config: usize, draws: &[f64], t: usize) -> [f64; quantity
 /// Trials `0..n` of a chunk of an uncalibrated plan with a pose plan:
 /// responses into `scratch.out`, feasibility into `scratch.ok`; returns
 /// the infeasible count (what `mc::kernel::evaluate` returns).
+#[inline(always)]
 pub(crate) fn chunk(
     plan: &Plan,
     pose_plan: &PosePlan,
@@ -264,11 +265,15 @@ pub(crate) fn chunk(
     let mut infeasible = 0;
     let target = nominal.target;
     let h = plan.robot.wrist_offset_mm;
+    let model = pose_plan.model;
     for t in 0..n {
         let d = deltas(plan, config, &scratch.draws, t);
         let real = machine(pose_plan, &d);
         let (rails, joints) = pose_plan.frames(&real);
-        let q: [f64; CHAINS] = std::array::from_fn(|i| nominal.q_mm[i] + d[SLIDER + i]);
+        let mut q = nominal.q_mm;
+        for (i, qi) in q.iter_mut().enumerate() {
+            *qi += d[SLIDER + i];
+        }
         let wrist = plan.wrist.then(|| WristTrial {
             target: (target.alpha_rad, target.beta_rad),
             theta: (
@@ -277,19 +282,16 @@ pub(crate) fn chunk(
             ),
         });
         let mut out = [f64::NAN; ROWS];
-        let ok = match pose(pose_plan.model, &real, &rails, &joints, q) {
-            Some(p) => {
-                let hr = real.robot.wrist_offset_mm;
-                responses(pose_plan.model, &p, target.p_mm, h, hr, wrist, &mut out);
-                true
-            }
-            None => false,
-        };
+        let solved = pose(model, &real, &rails, &joints, q);
+        if let Some(p) = &solved {
+            let hr = real.robot.wrist_offset_mm;
+            responses(model, p, target.p_mm, h, hr, wrist, &mut out);
+        }
         for (r, v) in out.iter().enumerate() {
             scratch.out[r * CHUNK + t] = *v;
         }
-        scratch.ok[t] = ok;
-        infeasible += usize::from(!ok);
+        scratch.ok[t] = solved.is_some();
+        infeasible += usize::from(solved.is_none());
     }
     infeasible
 }
