@@ -280,6 +280,8 @@ fn everything() -> Study {
     s.geometry.platform_radius_mm = [19.9, 20.000000000000004, 0.1 + 19.8];
     s.geometry.rail_angle_deg = [-0.0, 120.00000000000001, 240.0];
     s.geometry.wrist_offset_mm = 9999.125;
+    s.geometry.model = Some(deltatol::study::Model::SixRod);
+    s.geometry.rod_spacing_mm = Some([40.0, 40.5, 39.99999999999999]);
     s.workspace.radius_mm = 0.1;
     s.workspace.z_min_mm = 1e-7;
     s.workspace.z_max_mm = 9876.543;
@@ -287,7 +289,7 @@ fn everything() -> Study {
     s.monte_carlo = MonteCarlo {
         positions: u32::MAX,
         samples: 7,
-        replicates: 64,
+        replicates: 52, // × 128 configurations: at most 8192·9/11 sets for 11 responses
         // The largest TOML integer (TOML integers are i64).
         seed: i64::MAX as u64,
         common_random_numbers: false,
@@ -315,13 +317,20 @@ fn everything() -> Study {
         Param::PlatformRadius(Some(1)),
         Param::RailRadius(None),
         Param::WristOffset,
+        Param::RodMismatch(Some(1)),
+        Param::CarriageSpacing(Some(2)),
+        Param::PlatformSpacing(None),
+        Param::RailLeanRadial(Some(0)),
+        Param::RailLeanTangential(None),
     ];
     s.tolerances = tolerances
         .iter()
         .enumerate()
         .map(|(i, p)| Tolerance {
             param: *p,
-            half_width: [0.1, 1.25e-6, 0.3, 0.015, 2.5e-5, 0.0][i],
+            half_width: [
+                0.1, 1.25e-6, 0.3, 0.015, 2.5e-5, 0.0, 0.05, 0.1, 1e-3, 0.02, 0.1,
+            ][i],
             distribution: dists[i % 3],
         })
         .collect();
@@ -354,7 +363,9 @@ fn everything() -> Study {
         .map(|(i, r)| Check {
             response: *r,
             statistic: Statistic::ALL[i % 4],
-            limit: [0.1, 1e-300, 1e300, 60.0, 20.0, 1.5, 3.0, 0.3, 7.0][i],
+            limit: [
+                0.1, 1e-300, 1e300, 60.0, 20.0, 1.5, 3.0, 0.3, 7.0, 2.5, 11.0,
+            ][i],
         })
         .collect();
     s

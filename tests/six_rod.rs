@@ -529,3 +529,25 @@ fn bad_six_rod_input_is_refused_naming_the_key() {
         "together with the common-mode",
     );
 }
+
+#[test]
+fn more_responses_allow_fewer_histogram_sets() {
+    // 8 configurations × 1000 replicates = 8000 sets: within the 8192 of a
+    // study of up to 9 responses, over the 8192·9/11 = 6702 of a six-rod
+    // study with the wrist (11 responses)
+    let mut s = six_rod(vec![], 1, 1);
+    s.encoders.wrist_deg = 0.001;
+    s.factors = vec![
+        factor("a", Param::RodMismatch(Some(0)), 0.01, 0.1),
+        factor("b", Param::LinkLength(None), 0.01, 0.1),
+        factor("c", Param::RailRadius(None), 0.01, 0.1),
+    ];
+    s.monte_carlo.replicates = 1000;
+    let e = s.validate().unwrap_err();
+    assert_eq!(e.key.to_string(), "monte_carlo.replicates", "{e}");
+    assert!(e.message.contains("more than 6702"), "{e}");
+    let mut parallelogram = s.clone();
+    parallelogram.geometry.model = None;
+    parallelogram.factors[0].param = Param::LinkLength(Some(0));
+    parallelogram.validate().unwrap();
+}

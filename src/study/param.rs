@@ -121,6 +121,21 @@ pub fn parameter_names() -> String {
     format!("{} (i = 1..3, j = 1..2, k = 1..2)", forms.join(", "))
 }
 
+/// The base names, short enough for a message line:
+/// `link_length, …, rail_angle[i], … ([i]: chain, [j]: joint, [k]: axis)`
+/// (`rail_angle` and `tower_angle` take an index always, the others where
+/// [`parameter_names`] lists one).
+fn parameter_bases() -> String {
+    let names: Vec<String> = Base::VARIANTS
+        .iter()
+        .map(|b| match b.indices() {
+            Indices::ChainOnly => format!("{}[i]", b.name()),
+            _ => b.name().to_owned(),
+        })
+        .collect();
+    format!("{} ([i]: chain, [j]: joint, [k]: axis)", names.join(", "))
+}
+
 impl Param {
     /// Parses `link_length[2]`, `wrist_offset`, ... (1-based indices).
     pub fn parse(text: &str) -> Result<Param, String> {
@@ -141,7 +156,7 @@ impl Param {
         let unknown = || {
             format!(
                 "unknown parameter `{text}`; expected one of {}",
-                parameter_names()
+                parameter_bases()
             )
         };
         let base = Base::VARIANTS
@@ -383,6 +398,11 @@ mod tests {
         let e = Param::parse("link_lenght[1]").unwrap_err();
         assert!(e.contains("unknown parameter `link_lenght[1]`"), "{e}");
         assert!(e.contains("wrist_offset"), "{e}");
+        assert!(e.contains("rod_mismatch, carriage_spacing"), "{e}");
+        assert!(
+            e.contains("rail_angle[i]") && e.ends_with("[k]: axis)"),
+            "{e}"
+        );
         assert!(
             Param::parse("link_length[4]")
                 .unwrap_err()

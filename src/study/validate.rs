@@ -6,7 +6,7 @@
 use super::schema::{Def, InvalidStudy, KeyPath, Value};
 use super::{
     CHAINS, Check, EncodersKey, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS,
-    MAX_SAMPLES, MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
+    MAX_SAMPLES, MonteCarloKey, Param, ROWS_PER_HISTOGRAM_SET, Study, StudyKey, WorkspaceKey,
 };
 use crate::study::UntilKey;
 
@@ -166,11 +166,19 @@ fn workspace(study: &Study) -> Result<(), InvalidStudy> {
 fn monte_carlo(study: &Study) -> Result<(), InvalidStudy> {
     let mc = &study.monte_carlo;
     let slots = u64::from(mc.replicates) * study.configurations() as u64;
-    if slots > MAX_HISTOGRAM_SETS {
+    // a study of more responses than the bound is sized for (six rods and
+    // the wrist: 11) is allowed proportionally fewer sets
+    let rows = study.responses().len() as u64;
+    let most = if rows > ROWS_PER_HISTOGRAM_SET {
+        MAX_HISTOGRAM_SETS * ROWS_PER_HISTOGRAM_SET / rows
+    } else {
+        MAX_HISTOGRAM_SETS
+    };
+    if slots > most {
         return Err(invalid(
             StudyKey::MonteCarlo(MonteCarloKey::Replicates),
             format!(
-                "replicates × configurations = {slots} is more than {MAX_HISTOGRAM_SETS}: every one keeps \
+                "replicates × configurations = {slots} is more than {most}: every one keeps \
                  a histogram per response (and two per worker thread), so use fewer replicates or factors"
             ),
         ));
