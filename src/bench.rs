@@ -193,6 +193,19 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
     Ok(())
 }
 
+/// The `thesis` and `calibrated` presets at their default size (6.4 M
+/// samples) or, for fewer `samples`, both scaled down in the same
+/// proportions (100 targets per robot, fewer robots; fewer positions).
+fn thesis_and_calibrated(samples: u64) -> Result<(crate::study::Study, crate::study::Study), Stop> {
+    let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
+    let size = samples.min(calibrated.total_samples());
+    let plain = scaled(&plain, size);
+    let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
+    let robots = size / calibrated.configurations() as u64 / per_robot;
+    calibrated.monte_carlo.samples = robots.clamp(1, u64::from(u32::MAX)) as u32;
+    Ok((plain, calibrated))
+}
+
 /// The `calibrated` preset (the thesis design on calibrated robots) against
 /// `thesis`, both at their default size (6.4 M samples) or, for fewer
 /// `samples`, both scaled down in the same proportions (100 targets per
@@ -204,12 +217,7 @@ fn calibrated_against_uncalibrated(
     samples: u64,
     repeat: u32,
 ) -> Result<(), Stop> {
-    let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
-    let size = samples.min(calibrated.total_samples());
-    let plain = scaled(&plain, size);
-    let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
-    let robots = size / calibrated.configurations() as u64 / per_robot;
-    calibrated.monte_carlo.samples = robots.clamp(1, u64::from(u32::MAX)) as u32;
+    let (plain, calibrated) = thesis_and_calibrated(samples)?;
     let fits = calibrated.configurations() as u64
         * u64::from(calibrated.monte_carlo.samples)
         * u64::from(calibrated.monte_carlo.replicates);
@@ -254,12 +262,7 @@ fn six_rod_against_parallelogram(
     samples: u64,
     repeat: u32,
 ) -> Result<(), Stop> {
-    let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
-    let size = samples.min(calibrated.total_samples());
-    let plain = scaled(&plain, size);
-    let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
-    let robots = size / calibrated.configurations() as u64 / per_robot;
-    calibrated.monte_carlo.samples = robots.clamp(1, u64::from(u32::MAX)) as u32;
+    let (plain, calibrated) = thesis_and_calibrated(samples)?;
     let (six, six_calibrated) = (on_six_rods(&plain), on_six_rods(&calibrated));
     let ns = |secs: f64, s: &crate::study::Study| secs * 1e9 / s.total_samples() as f64;
     for (engine, &threads) in engines.iter().zip(thread_counts) {

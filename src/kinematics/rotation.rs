@@ -154,6 +154,7 @@ pub fn one_minus_nz(r: &Mat3) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // matrix entries by row and column
 mod tests {
     use super::*;
 

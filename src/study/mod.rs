@@ -202,7 +202,7 @@ settings_table! {
         /// Largest 95 % half-width, for a length response (ex … shift).
         ToleranceUm => tolerance_um: Option<f64> = None,
             Def::optional("tolerance_um").unit(Unit::Um).rule(Rule::POSITIVE);
-        /// The same for an angle response (roll, pitch, wrist_*).
+        /// The same for an angle response (roll, pitch, twist, tilt, wrist_*).
         ToleranceArcsec => tolerance_arcsec: Option<f64> = None,
             Def::optional("tolerance_arcsec").unit(Unit::Arcsec).rule(Rule::POSITIVE);
     }

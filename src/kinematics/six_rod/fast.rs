@@ -185,8 +185,8 @@ fn solve_steps<const EARLY: bool, const STEPS: usize>(pairs: &[Pair; CHAINS]) ->
     for k in 0..=STEPS {
         let s = step_of(e.g);
         let mut fits = true;
-        for i in 0..CHAINS {
-            fits &= e.g[i].abs() <= 0.5 * POSITION_TOL_MM * pairs[i].length;
+        for (g, pair) in e.g.iter().zip(pairs) {
+            fits &= g.abs() <= 0.5 * POSITION_TOL_MM * pair.length;
         }
         converged = small(s, STEP_TOL_RAD) & fits;
         if k == STEPS || (EARLY && converged) {

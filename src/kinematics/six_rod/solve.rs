@@ -93,8 +93,9 @@ pub fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
         for row in col + 1..6 {
             let factor = a[row][col] * inv;
             if factor != 0.0 {
-                for c in col..6 {
-                    a[row][c] -= factor * a[col][c];
+                let pivot_row = a[col];
+                for (x, p) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= factor * p;
                 }
                 b[row] -= factor * b[col];
             }

@@ -1,4 +1,5 @@
 //! Unit tests of the six-rod geometry and its pose solve.
+#![allow(clippy::needless_range_loop)] // coordinates and matrix entries by index
 
 use super::solve::{self, POSITION_TOL_MM, solve6, system};
 use super::*;

@@ -208,22 +208,33 @@ impl Work {
 /// wrist offset.
 pub(crate) fn real_machine(plan: &Plan, deltas: &[f64; quantity::ALL]) -> (Machine, f64) {
     use quantity::*;
-    let mut robot = plan.robot;
-    for i in 0..CHAINS {
-        robot.link_mm[i] += deltas[LINK + i];
-        robot.rail_radius_mm[i] += deltas[RAIL_RADIUS + i];
-        robot.platform_radius_mm[i] += deltas[PLATFORM_RADIUS + i];
-        // the rail turned on its own, and with the whole tower
-        robot.rail_angle_rad[i] += deltas[RAIL_ANGLE + i];
-        robot.rail_angle_rad[i] += deltas[TOWER_ANGLE + i];
-        robot.joint_angle_rad[i] += deltas[TOWER_ANGLE + i];
-    }
+    let robot = as_built(plan.robot, deltas);
     let machine = Machine {
         robot,
         endstop_mm: std::array::from_fn(|i| deltas[ENDSTOP + i]),
         bed_slope: [deltas[BED_TILT].tan(), deltas[BED_TILT + 1].tan()],
     };
     (machine, plan.robot.wrist_offset_mm + deltas[WRIST_OFFSET])
+}
+
+/// `robot`'s chains with the perturbations `deltas` (mm, rad): links,
+/// radii, and the rail turned on its own and with its whole tower (whose
+/// joints turn too). The wrist offset is the caller's.
+#[inline(always)]
+pub(crate) fn as_built(
+    mut robot: crate::kinematics::Robot,
+    deltas: &[f64; quantity::ALL],
+) -> crate::kinematics::Robot {
+    use quantity::*;
+    for i in 0..CHAINS {
+        robot.link_mm[i] += deltas[LINK + i];
+        robot.rail_radius_mm[i] += deltas[RAIL_RADIUS + i];
+        robot.platform_radius_mm[i] += deltas[PLATFORM_RADIUS + i];
+        robot.rail_angle_rad[i] += deltas[RAIL_ANGLE + i];
+        robot.rail_angle_rad[i] += deltas[TOWER_ANGLE + i];
+        robot.joint_angle_rad[i] += deltas[TOWER_ANGLE + i];
+    }
+    robot
 }
 
 /// Per-robot deltas of every quantity in `config`.

@@ -104,14 +104,8 @@ impl PosePlan {
 pub fn machine(pose: &PosePlan, d: &[f64; quantity::ALL]) -> SixRod {
     use quantity::*;
     let mut s = pose.nominal;
-    let r = &mut s.robot;
+    s.robot = crate::mc::calibrated::robot::as_built(s.robot, d);
     for i in 0..CHAINS {
-        r.link_mm[i] += d[LINK + i];
-        r.rail_radius_mm[i] += d[RAIL_RADIUS + i];
-        r.platform_radius_mm[i] += d[PLATFORM_RADIUS + i];
-        r.rail_angle_rad[i] += d[RAIL_ANGLE + i];
-        r.rail_angle_rad[i] += d[TOWER_ANGLE + i];
-        r.joint_angle_rad[i] += d[TOWER_ANGLE + i];
         s.leans[i] = Lean {
             radial_rad: d[LEAN_RADIAL + i],
             tangential_rad: d[LEAN_TANGENTIAL + i],
@@ -120,7 +114,7 @@ pub fn machine(pose: &PosePlan, d: &[f64; quantity::ALL]) -> SixRod {
         s.pairs.carriage_spacing_mm[i] = d[CARRIAGE_SPACING + i];
         s.pairs.platform_spacing_mm[i] = d[PLATFORM_SPACING + i];
     }
-    r.wrist_offset_mm += d[WRIST_OFFSET];
+    s.robot.wrist_offset_mm += d[WRIST_OFFSET];
     s
 }
 
