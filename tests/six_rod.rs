@@ -285,12 +285,21 @@ fn the_same_bits_on_one_and_two_threads() {
     };
     leaning.monte_carlo.positions = 5;
     leaning.monte_carlo.samples = 300;
-    for s in [plain, independent, cal, leaning] {
+    // a calibrated parallelogram on leaning rails: the pose kernel's probing
+    let mut leaning_calibrated = leaning.clone();
+    leaning_calibrated.monte_carlo.samples = 7;
+    leaning_calibrated.monte_carlo.positions = 40;
+    leaning_calibrated.calibration = Some(CalibrationSettings {
+        method: Method::Standard6,
+        ..CalibrationSettings::default()
+    });
+    for s in [plain, independent, cal, leaning, leaning_calibrated] {
         let (a, b) = (run(&s, 1), run(&s, 2));
         let bits = |s: &Snapshot| format!("{:?}", s.table.moments);
         assert_eq!(bits(&a), bits(&b), "{}", s.name);
         assert_eq!(a.table.counts, b.table.counts, "{}", s.name);
         assert_eq!(a.table.infeasible, b.table.infeasible, "{}", s.name);
+        assert!(a.table.infeasible.iter().all(|n| *n == 0), "{}", s.name);
     }
 }
 
