@@ -133,7 +133,7 @@ fn time_run(engine: &Engine, study: &crate::study::Study) -> Result<f64, Stop> {
         .run(study, &cancel, &mut |_| {})
         .map_err(engine_error)?;
     let secs = start.elapsed().as_secs_f64();
-    if snap.samples_done != study.total_samples() {
+    if snap.trials_done != study.total_trials() {
         return Err(Error::internal("benchmark run ended early").into());
     }
     Ok(secs)
@@ -153,7 +153,7 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
     let engines = engines(&threads)?;
     let sizes: Vec<String> = studies
         .iter()
-        .map(|s| s.total_samples().to_string())
+        .map(|s| s.total_trials().to_string())
         .collect();
     line(format_args!(
         "deltatol bench --scaling: thesis preset at {} samples; {repeat} interleaved rounds, \
@@ -161,16 +161,16 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
         sizes.join(", "),
         threads.last().copied().unwrap_or(1)
     ))?;
-    let largest = studies.last().map_or(1, |s| s.total_samples());
+    let largest = studies.last().map_or(1, |s| s.total_trials());
     // ns per sample, [thread count][size]
     let mut ns: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); studies.len()]; threads.len()];
     for _ in 0..repeat {
         for (j, study) in studies.iter().enumerate() {
-            let runs = (largest / study.total_samples().max(1)).clamp(1, 10);
+            let runs = (largest / study.total_trials().max(1)).clamp(1, 10);
             for _ in 0..runs {
                 for (k, engine) in engines.iter().enumerate() {
                     let secs = time_run(engine, study)?;
-                    ns[k][j].push(secs * 1e9 / study.total_samples() as f64);
+                    ns[k][j].push(secs * 1e9 / study.total_trials() as f64);
                 }
             }
         }
@@ -204,7 +204,7 @@ fn calibrated_against_uncalibrated(
     repeat: u32,
 ) -> Result<(), Stop> {
     let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
-    let size = samples.min(calibrated.total_samples());
+    let size = samples.min(calibrated.total_trials());
     let plain = scaled(&plain, size);
     let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
     let robots = size / calibrated.configurations() as u64 / per_robot;
@@ -222,8 +222,8 @@ fn calibrated_against_uncalibrated(
         line(format_args!(
             "  calibrated vs uncalibrated, `calibrated` ({} samples, {fits} robots fitted) vs `thesis` \
              ({} samples), {}: {:.3} s vs {:.3} s, {:.2}× (median of {})",
-            calibrated.total_samples(),
-            plain.total_samples(),
+            calibrated.total_trials(),
+            plain.total_trials(),
             threads_label(threads).trim_end(),
             b,
             a,
@@ -240,7 +240,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let study = scaled(&base, samples);
     let positions = study.monte_carlo.positions;
     let trials = study.monte_carlo.samples;
-    let total = study.total_samples();
+    let total = study.total_trials();
     let thread_counts = thread_counts();
     let engines = engines(&thread_counts)?;
     let cores = thread_counts.last().copied().unwrap_or(1);

@@ -184,14 +184,14 @@ fn run(
     let json_file = json.filter(|p| *p != "-").map(Path::new);
     let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
     let signals = signals::Stop::install()?;
-    let progress = progress_bar(study.total_samples(), study.name.clone(), quiet);
+    let progress = progress_bar(study.total_trials(), study.name.clone(), quiet);
     // The engine, its threads and buffers go with the run: nothing is kept
     // while the reports are made.
     let snapshot = mc::Engine::new(threads)
         .and_then(|engine| {
             engine.run(&study, signals.flag(), &mut |s| {
                 if let Some(bar) = &progress {
-                    bar.set_position(s.samples_done);
+                    bar.set_position(s.trials_done);
                 }
             })
         })
@@ -210,8 +210,8 @@ fn run(
         let written = report.write(&snapshot)?;
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples{}",
-            snapshot.samples_done,
-            snapshot.samples_total,
+            snapshot.trials_done,
+            snapshot.trials_total,
             if written {
                 "; the report is marked cancelled"
             } else {
@@ -332,14 +332,14 @@ fn run_shard(
         );
         return Ok(signals.exit_code().unwrap_or(exit::INTERNAL));
     };
-    let (samples, blocks, seconds) = (result.samples(), result.blocks(&study), result.seconds);
+    let (trials, blocks, seconds) = (result.trials(), result.blocks(&study), result.seconds);
     let bytes = deltatol::state::State::new(&study, source, spec, result).encode()?;
     let files: Vec<(&fsutil::Output, &[u8])> =
         outputs.iter().map(|(_, o)| (o, &bytes[..])).collect();
     fsutil::write_outputs(&files)?;
     if !quiet {
         eprintln!(
-            "deltatol: shard {spec} of {source}: {blocks} blocks, {samples} samples in {seconds:.2} s; state in {} ({} bytes)",
+            "deltatol: shard {spec} of {source}: {blocks} blocks, {trials} samples in {seconds:.2} s; state in {} ({} bytes)",
             state_path.display(),
             bytes.len()
         );

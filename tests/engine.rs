@@ -187,7 +187,7 @@ fn results_do_not_depend_on_the_thread_count() {
                 study.name
             );
             assert_eq!(one.analysis, other.analysis, "{}", study.name);
-            assert_eq!(one.samples_done, other.samples_done);
+            assert_eq!(one.trials_done, other.trials_done);
         }
     }
 }
@@ -237,7 +237,7 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     let cancel = AtomicBool::new(false);
     let last = engine(2)
         .run(&study, &cancel, &mut |s| {
-            seen.push((s.samples_done, s.state));
+            seen.push((s.trials_done, s.state));
             // every snapshot covers every configuration, and its histograms
             // hold exactly the samples of its moments: none of a round the
             // workers have started but the snapshot does not include
@@ -259,7 +259,7 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
         .unwrap();
     assert_eq!(last.state, RunState::Cancelled);
     assert!(last.is_partial());
-    assert!(last.samples_done < last.samples_total);
+    assert!(last.trials_done < last.trials_total);
     assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0));
     assert_eq!(seen.last().map(|s| s.1), Some(RunState::Cancelled));
     // counts and moments describe the same samples
@@ -267,7 +267,7 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     let counted: u64 = (0..t.configs)
         .map(|c| t.samples_config(c) + t.infeasible_config(c))
         .sum();
-    assert_eq!(counted, last.samples_done);
+    assert_eq!(counted, last.trials_done);
     for c in 0..t.configs {
         assert_eq!(t.histogram(c, 0).total(), t.samples_config(c));
     }
@@ -275,8 +275,8 @@ fn rounds_progress_and_cancel_leaves_consistent_partial_results() {
     cancel.store(false, Ordering::Relaxed);
     let done = run(&study, 2);
     assert_eq!(done.state, RunState::Done);
-    assert_eq!(done.samples_done, study.total_samples());
-    assert_eq!(done.positions_done, 3000);
+    assert_eq!(done.trials_done, study.total_trials());
+    assert_eq!(done.clusters_done, 3000);
 }
 
 #[test]
@@ -305,7 +305,7 @@ fn infeasible_samples_are_counted_never_averaged() {
     assert!(t.samples_config(0) > 0);
     assert_eq!(
         t.samples_config(0) + t.infeasible_total(),
-        study.total_samples()
+        study.total_trials()
     );
     for r in 0..t.responses.len() {
         let s = t.summary(0, r);

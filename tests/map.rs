@@ -97,7 +97,7 @@ fn the_cells_pool_back_to_the_configurations_statistics() {
                     * u64::from(study.monte_carlo.samples)
                     * u64::from(replicates)
             );
-            assert_eq!(m.samples_done, m.samples_total);
+            assert_eq!(m.trials_done, m.trials_total);
             // every position is in one cell
             let positions: u64 = (0..cells).map(|c| m.positions(c)).sum();
             assert_eq!(
@@ -133,7 +133,7 @@ fn a_cancelled_map_stops_and_says_so() {
         .map(&study, 0, MapSpec::default(), &cancel, &mut |_| {})
         .unwrap();
     assert_eq!(m.state, deltatol::mc::RunState::Cancelled);
-    assert_eq!(m.samples_done, 0);
+    assert_eq!(m.trials_done, 0);
     // refusals
     let engine = Engine::new(Some(1)).unwrap();
     let go = AtomicBool::new(false);

@@ -104,7 +104,7 @@ fn the_cells_pool_back_to_the_runs_calibrated_and_uncalibrated_statistics() {
                 * u64::from(replicates);
             let positions: u64 = (0..m.grid.cells()).map(|c| m.positions(c)).sum();
             assert_eq!(positions, targets, "{what}");
-            assert_eq!((m.samples_done, m.samples_total), (targets, targets));
+            assert_eq!((m.trials_done, m.trials_total), (targets, targets));
             let sums = m.summaries();
             // (Debug: NaN, an unknown uncertainty, is not equal to itself)
             assert_eq!(

@@ -181,7 +181,7 @@ fn until_stops_at_the_first_round_within_the_tolerance_and_finds_the_known_answe
     assert_eq!(snap.state, deltatol::mc::RunState::Done);
     assert!(u.reached && u.half_width <= 0.05, "{u:?}");
     // it stopped early, at the first round within the tolerance
-    assert!(snap.positions_done < 20_000, "{}", snap.positions_done);
+    assert!(snap.clusters_done < 20_000, "{}", snap.clusters_done);
     assert_eq!(seen.last(), Some(&u));
     assert!(seen.len() >= 2, "{seen:?}");
     assert!(
@@ -200,14 +200,14 @@ fn until_stops_at_the_first_round_within_the_tolerance_and_finds_the_known_answe
     // and it took about the trials the textbook says: (2σ/δ)², within the
     // doubling of the rounds and the clustering by position
     let needed = (2.0 * s.std / 0.05).powi(2);
-    let done = snap.samples_done as f64;
+    let done = snap.trials_done as f64;
     assert!(
         done >= 0.5 * needed && done <= 8.0 * needed,
         "{done} trials for {needed}"
     );
     // the same stop on one thread
     let (one, _) = run_recording(&study, 1);
-    assert_eq!(one.positions_done, snap.positions_done);
+    assert_eq!(one.clusters_done, snap.clusters_done);
     assert_eq!(one.table.moments, snap.table.moments);
 }
 
@@ -217,7 +217,7 @@ fn until_not_reached_runs_to_the_cap_and_says_so() {
     let (snap, _) = run_recording(&study, 2);
     let u = snap.until.unwrap();
     assert!(!u.reached);
-    assert_eq!(snap.positions_done, 300);
+    assert_eq!(snap.clusters_done, 300);
     assert_eq!(snap.state, deltatol::mc::RunState::Done);
     let text = deltatol::report::text::run_report(&snap, "until");
     assert!(

@@ -65,14 +65,14 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         None if labels.len() == 1 => (0, Chosen::Only),
         None => {
             let bar = progress_bar(
-                study.total_samples(),
+                study.total_trials(),
                 format!("{}: the whole design", study.name),
                 args.quiet,
             );
             let snapshot = engine
                 .run(&study, signals.flag(), &mut |s| {
                     if let Some(bar) = &bar {
-                        bar.set_position(s.samples_done);
+                        bar.set_position(s.trials_done);
                     }
                 })
                 .map_err(|e| Error::internal(e.to_string()))?;
@@ -97,14 +97,14 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         }
     };
     let bar = progress_bar(
-        study.total_samples() / labels.len().max(1) as u64,
+        study.total_trials() / labels.len().max(1) as u64,
         format!("{}: map of {}", study.name, labels[config]),
         args.quiet,
     );
     let map = engine
         .map(&study, config, spec, signals.flag(), &mut |m| {
             if let Some(bar) = &bar {
-                bar.set_position(m.samples_done);
+                bar.set_position(m.trials_done);
             }
         })
         .map_err(|e| match e {
@@ -151,8 +151,8 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     if let Some(code) = signals.exit_code() {
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples of the map{}",
-            map.samples_done,
-            map.samples_total,
+            map.trials_done,
+            map.trials_total,
             if files.is_empty() {
                 ""
             } else {

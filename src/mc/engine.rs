@@ -1,58 +1,20 @@
-//! Runs a study in rounds on a rayon pool and publishes snapshots.
-//!
-//! The pilot fixes the histogram ranges. Then every block of every round
-//! (see [`crate::mc::schedule`]) is a job of one `rayon::scope_fifo`, started
-//! in fold order by the fold loop, which runs on a thread of the pool. A job
-//! counts into its thread's histogram buffer and sends its block's result
-//! over a channel to the fold loop, which folds the results in block order
-//! (holding any that come early) and merges a round into the table (its
-//! threads' histogram counts added), analyses and publishes it as soon as
-//! its last block is folded. The cut and the fold order depend on the study
-//! alone, not on which thread runs a block or when, so the result is the same
-//! bits for any number of threads.
-//!
-//! Two rounds are in flight: round k + 2 starts once round k is merged, so a
-//! thread done with round k + 1's blocks goes on with round k + 2's while the
-//! others finish theirs (no thread waits for a round's last block). The two
-//! rounds count into two sets of buffers: round k's set is drained by its
-//! merge before round k + 2, the next to count into it, starts. The second
-//! round starts only after the first is merged, so the first snapshot waits
-//! on no block of the second. At most `BATCH_BYTES` of results (at least
-//! four blocks per thread) are started and not yet folded.
-//!
-//! While it waits for a result the fold loop runs blocks itself (those of its
-//! jobs no other thread has taken, by `rayon::yield_local`); it blocks on the
-//! channel only when there is none. A block that finds `cancel` set is
-//! skipped and says so, and the run ends `Cancelled`: the blocks not begun
-//! are skipped, those in progress finish before [`Engine::run`] returns. A
-//! panic of a block is sent to the fold loop as well, and passed on when the
-//! scope is over.
-//!
-//! An [`Engine`] owns the pool and the spare histogram buffers: the
-//! explorer and `bench`, which run again and again, keep one and reuse the
-//! buffers (fresh memory costs page faults); a headless run drops it.
-
-use std::any::Any;
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use rayon::{ScopeFifo, Yield};
-
 use crate::analysis::table::{TableAnalysisError, analyze_table_parallel};
-use crate::mc::block::{BlockResult, RunBlock};
+use crate::mc::block::{BlockResult, Folded};
 use crate::mc::counts::{Buffers, CountWidth, PerThread, lock};
-use crate::mc::kernel::{Count, Scratch};
-use crate::mc::pilot::{default_ranges, pilot_ranges_parallel};
+use crate::mc::executor::{Ended, Flow, Job, Lost, execute};
+use crate::mc::kernel::Count;
+use crate::mc::model::{Model, WithModel};
+use crate::mc::pilot::default_ranges;
 use crate::mc::plan::Plan;
 use crate::mc::schedule::{Block, round_blocks, schedule};
-use crate::mc::simd;
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
-use crate::mc::window::Window;
 use crate::mc::{RunState, Snapshot, StatsTable};
 use crate::study::{InvalidStudy, Study};
 
@@ -75,10 +37,16 @@ pub enum EngineError {
     /// passes the panic on).
     #[error("the run failed: {0}")]
     Panicked(String),
-    /// A block's result never reached the fold loop (it cannot, while the
-    /// loop holds the channel's sender: an error rather than a panic).
+    /// A block's result never reached the fold loop (it cannot: an error
+    /// rather than a panic, see [`Lost`]).
     #[error("a block's result was lost")]
     LostBlock,
+}
+
+impl From<Lost> for EngineError {
+    fn from(_: Lost) -> EngineError {
+        EngineError::LostBlock
+    }
 }
 
 /// Buffers bigger than this, both sets of all threads together, are not
@@ -155,44 +123,22 @@ impl Engine {
     ) -> Result<Snapshot, EngineError> {
         let start = Instant::now();
         let plan = Plan::new(study);
-        let rounds = schedule(plan.positions, plan.samples, plan.replicates);
-        let layout = Layout {
-            replicates: plan.replicates as usize,
-            configs: plan.configs,
-            responses: plan.rows(),
-        };
-        let width = match (self.count_width, CountWidth::of(&rounds, plan.samples)) {
+        plan.with_model(RunStudy {
+            engine: self,
+            study,
+            cancel,
+            publish,
+            start,
+        })
+    }
+
+    /// The width of the histogram buffers of a run of `rounds` of
+    /// `trials` trials per cluster.
+    pub(crate) fn count_width(&self, rounds: &[std::ops::Range<u32>], trials: u32) -> CountWidth {
+        match (self.count_width, CountWidth::of(rounds, trials)) {
             (Some(CountWidth::Wide), _) | (_, CountWidth::Wide) => CountWidth::Wide,
             _ => CountWidth::Narrow,
-        };
-        let buffers = self.buffers(width, layout);
-        let table = StatsTable::with_rows(
-            layout.configs,
-            layout.replicates,
-            plan.responses.clone(),
-            layout.responses,
-            default_ranges(&plan),
-        );
-        let run = Run {
-            study,
-            study_arc: Arc::new(study.clone()),
-            plan: &plan,
-            rounds: rounds.len(),
-            positions_done: rounds.iter().map(|r| r.end).collect(),
-            layout,
-            batch: batch_len(layout, self.threads),
-            start,
-            threads: self.threads,
-            table: Arc::new(table),
-            samples_done: 0,
-            last: None,
-        };
-        let blocks = round_blocks(&rounds, plan.samples, plan.replicates);
-        let outcome = self
-            .pool
-            .install(|| run.go(&blocks, &buffers, cancel, publish));
-        self.keep(buffers);
-        outcome
+        }
     }
 
     /// Zeroed (or stale) buffers for this run: the spare ones if they have
@@ -216,135 +162,199 @@ impl Engine {
     }
 }
 
-/// One run, on a thread of the pool.
+/// A run of a study, for [`Plan::with_model`].
+struct RunStudy<'a> {
+    engine: &'a Engine,
+    study: &'a Study,
+    cancel: &'a AtomicBool,
+    publish: &'a mut (dyn FnMut(&Snapshot) + Send),
+    start: Instant,
+}
+
+impl WithModel for RunStudy<'_> {
+    type Output = Result<Snapshot, EngineError>;
+
+    /// The pilot, then the rounds, until every one is merged, `until` is
+    /// reached, or `cancel` is set.
+    fn run<M: Model>(self, plan: &Plan, model: &M) -> Self::Output {
+        let RunStudy {
+            engine,
+            study,
+            cancel,
+            publish,
+            start,
+        } = self;
+        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
+        let layout = plan.layout();
+        let width = engine.count_width(&rounds, plan.trials_per_cluster);
+        let buffers = engine.buffers(width, layout);
+        let blocks = round_blocks(&rounds, plan.trials_per_cluster, plan.replicates);
+        let threads = engine.threads;
+        let pilot = engine.pool.install(|| model.pilot(plan, threads, cancel));
+        let mut run = Run {
+            study,
+            study_arc: Arc::new(study.clone()),
+            rounds: rounds.len(),
+            clusters_done: rounds.iter().map(|r| r.end).collect(),
+            start,
+            threads,
+            table: Arc::new(StatsTable::with_rows(
+                layout.configs,
+                layout.replicates,
+                plan.responses.clone(),
+                layout.responses,
+                pilot.clone().unwrap_or_else(|| default_ranges(plan)),
+            )),
+            trials_done: 0,
+            last: None,
+            publish,
+        };
+        let outcome = match &pilot {
+            None => Ok(run.finish(RunState::Cancelled)),
+            Some(ranges) => {
+                let job = RunJob {
+                    blocks: RunBlocks {
+                        plan,
+                        model,
+                        ranges,
+                        buffers: &buffers,
+                    },
+                    layout,
+                };
+                match execute(&engine.pool, &job, &mut run, &blocks, cancel) {
+                    Ok(Ended::Done | Ended::Stopped) => Ok(run.finish(RunState::Done)),
+                    Ok(Ended::Cancelled) => Ok(run.finish(RunState::Cancelled)),
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        engine.keep(buffers);
+        outcome
+    }
+}
+
+/// The blocks of a run on model `M`, each counting into its thread's
+/// buffer of its round's set: what a run and a shard share.
+pub(crate) struct RunBlocks<'a, M> {
+    pub plan: &'a Plan,
+    pub model: &'a M,
+    pub ranges: &'a [(f64, f64)],
+    /// Round k counts into set k mod 2.
+    pub buffers: &'a [Buffers; 2],
+}
+
+impl<M: Model> RunBlocks<'_, M> {
+    pub fn scratch(&self) -> M::Scratch {
+        self.model.scratch(self.plan)
+    }
+
+    /// Runs `block` of round `round`.
+    pub fn run(&self, scratch: &mut M::Scratch, round: usize, block: &Block) -> BlockResult {
+        match &self.buffers[round % 2] {
+            Buffers::Narrow(b) => self.count_into(b, scratch, block),
+            Buffers::Wide(b) => self.count_into(b, scratch, block),
+        }
+    }
+
+    fn count_into<C: Count>(
+        &self,
+        buffers: &PerThread<C>,
+        scratch: &mut M::Scratch,
+        block: &Block,
+    ) -> BlockResult {
+        // one buffer per pool thread: never contended
+        let me = rayon::current_thread_index().unwrap_or(0) % buffers.len().max(1);
+        let mut counts = lock(&buffers[me]);
+        let (counts, batches) = counts.fresh();
+        self.model
+            .run_block(self.plan, block, self.ranges, counts, batches, scratch)
+    }
+}
+
+/// Bytes of a block's result for `layout`.
+pub(crate) fn result_bytes(layout: Layout) -> usize {
+    layout.configs
+        * (layout.responses * std::mem::size_of::<Moments>() + std::mem::size_of::<u64>())
+}
+
+/// A run's rounds, merged into the table and published.
+struct RunJob<'a, M> {
+    blocks: RunBlocks<'a, M>,
+    layout: Layout,
+}
+
+impl<'a, M: Model> Job for RunJob<'a, M> {
+    type Scratch = M::Scratch;
+    type Output = BlockResult;
+    type Round = Folded;
+    type State = Run<'a>;
+    type Error = EngineError;
+
+    fn scratch(&self) -> M::Scratch {
+        self.blocks.scratch()
+    }
+
+    fn output_bytes(&self) -> usize {
+        result_bytes(self.layout)
+    }
+
+    fn run(&self, scratch: &mut M::Scratch, round: usize, block: &Block) -> BlockResult {
+        self.blocks.run(scratch, round, block)
+    }
+
+    fn round(&self, _: usize) -> Folded {
+        Folded::new(self.layout)
+    }
+
+    fn fold(&self, round: &mut Folded, _: usize, output: BlockResult) {
+        round.fold(self.layout, &output);
+    }
+
+    fn merge(&self, run: &mut Run<'a>, round: usize, folded: Folded) -> Result<Flow, EngineError> {
+        run.merge(round, &folded, &self.blocks.buffers[round % 2])
+    }
+
+    fn publish(&self, run: &mut Run<'a>, _: usize) {
+        if let Some(s) = &run.last {
+            (run.publish)(s);
+        }
+    }
+}
+
+/// What a run's merges build: the table and its snapshots.
 struct Run<'a> {
     study: &'a Study,
     study_arc: Arc<Study>,
-    plan: &'a Plan,
     rounds: usize,
-    /// Positions per replicate done after each round.
-    positions_done: Vec<u32>,
-    layout: Layout,
-    /// Blocks started and not yet folded, at most (see [`BATCH_BYTES`]).
-    batch: usize,
+    /// Clusters (positions, or a calibrated study's robots) per replicate
+    /// done after each round.
+    clusters_done: Vec<u32>,
     start: Instant,
     threads: usize,
     /// Shared with the snapshots; copied on write only while a subscriber
     /// still holds an older one.
     table: Arc<StatsTable>,
-    samples_done: u64,
+    trials_done: u64,
     last: Option<Snapshot>,
+    publish: &'a mut (dyn FnMut(&Snapshot) + Send),
 }
 
 impl Run<'_> {
-    /// The pilot, then the rounds, until every one is merged or `cancel`
-    /// is set.
-    fn go(
-        mut self,
-        blocks: &[Vec<Block>],
-        buffers: &[Buffers; 2],
-        cancel: &AtomicBool,
-        publish: &mut (dyn FnMut(&Snapshot) + Send),
-    ) -> Result<Snapshot, EngineError> {
-        let Some(ranges) = pilot_ranges_parallel(self.plan, self.threads, cancel) else {
-            return Ok(self.finish(RunState::Cancelled, publish));
-        };
-        Arc::make_mut(&mut self.table).ranges.clone_from(&ranges);
-        let (sender, reports) = mpsc::channel();
-        let work = Work {
-            plan: self.plan,
-            ranges: &ranges,
-            buffers,
-            cancel,
-            stop: AtomicBool::new(false),
-            reports: sender,
-        };
-        let end = rayon::scope_fifo(|scope| {
-            // however the fold loop ends, the blocks not begun are skipped
-            let _stop = StopOnDrop(&work.stop);
-            let reports = reports; // moved in: a receiver is not shared
-            self.fold_rounds(scope, &work, blocks, &reports, publish)
-        });
-        match end {
-            End::Done => Ok(self.finish(RunState::Done, publish)),
-            End::Cancelled => Ok(self.finish(RunState::Cancelled, publish)),
-            End::Failed(e) => Err(e),
-            End::Panicked(panic) => std::panic::resume_unwind(panic),
-        }
-    }
-
-    /// The fold loop: starts the blocks as the window allows, folds their
-    /// results in block order, and merges and publishes each round as soon
-    /// as its last block is folded. While it waits for a result it runs
-    /// blocks of its own.
-    fn fold_rounds<'s>(
-        &mut self,
-        scope: &ScopeFifo<'s>,
-        work: &'s Work<'s>,
-        blocks: &'s [Vec<Block>],
-        reports: &Receiver<Report>,
-        publish: &mut (dyn FnMut(&Snapshot) + Send),
-    ) -> End {
-        let mut window = Window::new(blocks, self.batch);
-        let mut pending = Pending::new(self.layout);
-        loop {
-            while let Some(res) = window.next_folded() {
-                pending.fold(&res);
-            }
-            if let Some(round) = window.round_folded() {
-                let folded = std::mem::replace(&mut pending, Pending::new(self.layout));
-                if let Err(e) = self.merge(round, folded, &work.buffers[round % 2]) {
-                    return End::Failed(e);
-                }
-                if let Some(s) = self
-                    .last
-                    .as_ref()
-                    .filter(|s| s.until.is_some_and(|u| u.reached))
-                {
-                    // `until` is reached at this round: it ends the run, and
-                    // the blocks begun beside it are not part of the result
-                    publish(s);
-                    return End::Done;
-                }
-                // round + 2 may start now: it counts into the buffers just
-                // drained; the threads run it while the snapshot is published
-                window.next_round();
-                start_blocks(&mut window, scope, work);
-                if let Some(s) = &self.last {
-                    publish(s);
-                }
-                continue;
-            }
-            if window.done() {
-                return End::Done;
-            }
-            start_blocks(&mut window, scope, work);
-            match next_report(reports) {
-                Ok(Report { seq, outcome }) => match outcome {
-                    Outcome::Done(res) => window.arrived(seq, res),
-                    Outcome::Skipped => return End::Cancelled,
-                    Outcome::Panicked(panic) => return End::Panicked(panic),
-                },
-                Err(RecvError) => return End::Failed(EngineError::LostBlock),
-            }
-        }
-    }
-
-    /// Merges round `round`, folded into `pending`, into the table: the
-    /// moments merged into the table's, the threads' counts added. Then the
-    /// analysis and the snapshot.
+    /// Merges round `round`, `folded`, into the table: the moments merged
+    /// into the table's, the threads' counts added. Then the analysis and
+    /// the snapshot; [`Flow::Stop`] when `until` is reached.
     fn merge(
         &mut self,
         round: usize,
-        pending: Pending,
+        folded: &Folded,
         buffers: &Buffers,
-    ) -> Result<(), EngineError> {
+    ) -> Result<Flow, EngineError> {
         // The last snapshot is published already: dropping it here leaves the
         // table unshared unless a subscriber kept a copy.
         self.last = None;
         let table = Arc::make_mut(&mut self.table);
-        pending.merge_into(table);
-        self.samples_done += pending.samples;
+        folded.merge_into(table);
+        self.trials_done += folded.trials;
         buffers.drain(&mut table.counts, &mut table.batches);
         let state = if round + 1 == self.rounds {
             RunState::Done
@@ -353,38 +363,39 @@ impl Run<'_> {
         };
         let analysis = analyze_table_parallel(self.study, table, self.study.analysis.statistic)?;
         let until = crate::mc::until::status(self.study, table);
-        // reached: this round ends the run
-        let (state, samples_total) = match until {
-            Some(u) if u.reached => (RunState::Done, self.samples_done),
-            _ => (state, self.study.total_samples()),
+        // reached: this round ends the run, and the blocks begun beside it
+        // are not part of the result
+        let (state, trials_total, flow) = match until {
+            Some(u) if u.reached => (RunState::Done, self.trials_done, Flow::Stop),
+            _ => (state, self.study.total_trials(), Flow::Go),
         };
         self.last = Some(Snapshot {
             study: Arc::clone(&self.study_arc),
             state,
             round: round + 1,
             rounds: self.rounds,
-            positions_done: self.positions_done[round],
-            samples_done: self.samples_done,
-            samples_total,
+            clusters_done: self.clusters_done[round],
+            trials_done: self.trials_done,
+            trials_total,
             elapsed: self.start.elapsed(),
             threads: self.threads,
             table: Arc::clone(&self.table),
             analysis,
             until,
         });
-        Ok(())
+        Ok(flow)
     }
 
     /// The run's last snapshot: the last round's if `Done`; the last
     /// published one, published again as `Cancelled`; or an empty one if
     /// no round was merged.
-    fn finish(self, state: RunState, publish: &mut (dyn FnMut(&Snapshot) + Send)) -> Snapshot {
+    fn finish(self, state: RunState) -> Snapshot {
         match self.last {
             Some(s) if state == RunState::Done => s,
             Some(mut s) => {
                 s.state = state;
                 s.elapsed = self.start.elapsed();
-                publish(&s);
+                (self.publish)(&s);
                 s
             }
             None => {
@@ -394,204 +405,20 @@ impl Run<'_> {
                     state,
                     round: 0,
                     rounds: self.rounds,
-                    positions_done: 0,
-                    samples_done: 0,
-                    samples_total: self.study.total_samples(),
+                    clusters_done: 0,
+                    trials_done: 0,
+                    trials_total: self.study.total_trials(),
                     elapsed: self.start.elapsed(),
                     threads: self.threads,
                     table: self.table,
                     analysis: Vec::new(),
                     until: None,
                 };
-                publish(&s);
+                (self.publish)(&s);
                 s
             }
         }
     }
-}
-
-/// A round's blocks folded so far, in block order.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Pending {
-    pub layout: Layout,
-    pub moments: Vec<Moments>,
-    pub infeasible: Vec<u64>,
-    pub samples: u64,
-}
-
-impl Pending {
-    pub fn new(layout: Layout) -> Pending {
-        Pending {
-            layout,
-            moments: vec![Moments::default(); layout.slots()],
-            infeasible: vec![0; layout.replicates * layout.configs],
-            samples: 0,
-        }
-    }
-
-    /// Folds the next block in: a Chan merge per slot, so the order is part
-    /// of the bits.
-    pub fn fold(&mut self, res: &BlockResult) {
-        let layout = self.layout;
-        let own = Layout {
-            replicates: 1,
-            ..layout
-        };
-        for config in 0..layout.configs {
-            let slots = layout.slots_of(res.rep, config);
-            for (p, m) in self.moments[slots]
-                .iter_mut()
-                .zip(&res.moments[own.slots_of(0, config)])
-            {
-                p.merge(m);
-            }
-            self.infeasible[layout.cell(res.rep, config)] += res.infeasible[config];
-        }
-        self.samples += res.samples;
-    }
-
-    /// Merges the folded round into `table`'s moments and infeasible counts
-    /// (rounds are merged in round order: the order is part of the bits).
-    pub fn merge_into(&self, table: &mut StatsTable) {
-        for (m, p) in table.moments.iter_mut().zip(&self.moments) {
-            m.merge(p);
-        }
-        for (a, p) in table.infeasible.iter_mut().zip(&self.infeasible) {
-            *a += p;
-        }
-    }
-}
-
-/// Block results held at once, about, at most: the blocks started and not
-/// yet folded are limited to about this many bytes of results, so two
-/// rounds of many blocks of a big design do not hold them all.
-const BATCH_BYTES: usize = 1 << 20;
-
-/// Blocks started and not yet folded, at most, for `layout` on `threads`
-/// threads: at least four per thread.
-pub(crate) fn batch_len(layout: Layout, threads: usize) -> usize {
-    let bytes = layout.configs
-        * (layout.responses * std::mem::size_of::<Moments>() + std::mem::size_of::<u64>());
-    (BATCH_BYTES / bytes.max(1)).max(4 * threads)
-}
-
-/// What every block job of a run shares.
-struct Work<'a> {
-    plan: &'a Plan,
-    ranges: &'a [(f64, f64)],
-    /// Round k counts into set k mod 2.
-    buffers: &'a [Buffers; 2],
-    cancel: &'a AtomicBool,
-    /// Set when the fold loop has ended, however it ended: a block not
-    /// begun is skipped.
-    stop: AtomicBool,
-    /// To the fold loop.
-    reports: Sender<Report>,
-}
-
-impl Work<'_> {
-    /// Runs block number `seq` (of round `round`) unless the run is ending,
-    /// and reports it to the fold loop.
-    fn run(&self, seq: usize, round: usize, block: &Block) {
-        let outcome = if self.cancel.load(Ordering::Relaxed) || self.stop.load(Ordering::Relaxed) {
-            Outcome::Skipped
-        } else {
-            let buffers = &self.buffers[round % 2];
-            let ran = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                let mut scratch = Scratch::new(self.plan);
-                match buffers {
-                    Buffers::Narrow(b) => run_block(self.plan, block, self.ranges, b, &mut scratch),
-                    Buffers::Wide(b) => run_block(self.plan, block, self.ranges, b, &mut scratch),
-                }
-            }));
-            match ran {
-                Ok(res) => Outcome::Done(res),
-                Err(panic) => Outcome::Panicked(panic),
-            }
-        };
-        // nobody listens once the fold loop has ended: nothing to report then
-        let _ = self.reports.send(Report { seq, outcome });
-    }
-}
-
-/// A block job's report: its number in fold order, and how it went.
-struct Report {
-    seq: usize,
-    outcome: Outcome,
-}
-
-enum Outcome {
-    Done(BlockResult),
-    /// Not run: `cancel` was set (or the run was ending) when it was to
-    /// begin.
-    Skipped,
-    /// The block panicked; passed on once the scope is over.
-    Panicked(Box<dyn Any + Send>),
-}
-
-/// How the fold loop ended.
-enum End {
-    Done,
-    Cancelled,
-    Failed(EngineError),
-    Panicked(Box<dyn Any + Send>),
-}
-
-/// Sets the flag when dropped (also when unwinding from a panic).
-struct StopOnDrop<'a>(&'a AtomicBool);
-
-impl Drop for StopOnDrop<'_> {
-    fn drop(&mut self) {
-        self.0.store(true, Ordering::Relaxed);
-    }
-}
-
-/// Starts every block the window allows, as jobs of `scope`, in fold order
-/// (the scope runs a thread's jobs first in, first out).
-fn start_blocks<'s>(window: &mut Window<'s>, scope: &ScopeFifo<'s>, work: &'s Work<'s>) {
-    while let Some((seq, round, block)) = window.next_to_start() {
-        scope.spawn_fifo(move |_| work.run(seq, round, block));
-        window.started();
-    }
-}
-
-/// The next report. Meanwhile this thread runs blocks the others have not
-/// taken; with none left, it waits for one of theirs.
-fn next_report(reports: &Receiver<Report>) -> Result<Report, RecvError> {
-    loop {
-        if let Ok(report) = reports.try_recv() {
-            return Ok(report);
-        }
-        if rayon::yield_local() != Some(Yield::Executed) {
-            return reports.recv();
-        }
-    }
-}
-
-/// Runs `block`, counting into the current thread's buffer of `buffers`.
-pub(crate) fn run_block<C: Count>(
-    plan: &Plan,
-    block: &Block,
-    ranges: &[(f64, f64)],
-    buffers: &PerThread<C>,
-    scratch: &mut Scratch,
-) -> BlockResult {
-    // one buffer per pool thread: never contended
-    let me = rayon::current_thread_index().unwrap_or(0) % buffers.len().max(1);
-    let mut counts = lock(&buffers[me]);
-    let (counts, batches) = counts.fresh();
-    // a calibrated study is robot-major (its blocks hold robots)
-    if plan.calibration.is_some() {
-        return crate::mc::calibrated::run_block(plan, block, ranges, counts, batches);
-    }
-    simd::dispatch(RunBlock {
-        plan,
-        block,
-        ranges,
-        counts,
-        batches,
-        scratch,
-    })
 }
 
 /// A run on a background thread.

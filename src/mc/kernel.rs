@@ -485,36 +485,68 @@ pub(crate) fn accumulate_all<C: Count, I: Isa>(
         total.merge(m);
     }
     batch.add_chunk(len, &chunk[..rows.len()], ranges);
-    let width = BINS + 2;
-    let counts = &mut counts[..rows.len() * width];
-    match rows.len() {
-        // the presets' response counts, unrolled
-        7 => scatter::<7, C>(&scratch.slots, len, counts),
-        9 => scatter::<9, C>(&scratch.slots, len, counts),
+    // SAFETY: the chunk pass wrote every slot of the `rows.len()` rows.
+    unsafe { scatter(&scratch.slots, rows.len(), len, counts) };
+    refused
+}
+
+/// Counts per histogram: under, bins, over.
+const WIDTH: usize = BINS + 2;
+
+/// The histogram increments of a chunk of `len` trials and `rows` rows:
+/// one count in `counts[ri · (BINS + 2) + slots[ri · CHUNK + t]]` for every
+/// row `ri < rows` and trial `t < len` (every row's `[under, BINS, over]`).
+/// They go row by row within each trial, not trial by trial within each
+/// row: neighbouring trials of one row often fall in the same bin, and
+/// back-to-back increments of one counter wait on each other's store.
+/// Integer counts do not depend on the order.
+///
+/// # Safety
+///
+/// Every slot `slots[ri · CHUNK + t]` read (`ri < rows`, `t < len`) must be
+/// in `0..=BINS + 1`. A chunk pass writes such slots for every value, NaN
+/// and ±∞ included (both paths: [`crate::mc::stats::slot`], and the AVX2
+/// clamp before `cvttpd`). The lengths are checked: it panics unless
+/// `len ≤ CHUNK`, `slots` holds `rows` rows of [`CHUNK`] and `counts`
+/// `rows` histograms.
+#[inline(always)]
+pub(crate) unsafe fn scatter<C: Count>(slots: &[i32], rows: usize, len: usize, counts: &mut [C]) {
+    assert!(len <= CHUNK && slots.len() >= rows * CHUNK && counts.len() >= rows * WIDTH);
+    // SAFETY (of each call): the caller's slots, and the lengths just checked
+    match rows {
+        // the presets' row counts, unrolled: 7 or 9 responses; both sides of
+        // a calibrated study's 8 or 10
+        7 => unsafe { scatter_rows::<7, C>(slots, len, counts) },
+        9 => unsafe { scatter_rows::<9, C>(slots, len, counts) },
+        16 => unsafe { scatter_rows::<16, C>(slots, len, counts) },
+        20 => unsafe { scatter_rows::<20, C>(slots, len, counts) },
         _ => {
             for t in 0..len {
-                for ri in 0..rows.len() {
-                    counts[ri * width + scratch.slots[ri * CHUNK + t] as usize].bump();
+                for ri in 0..rows {
+                    let k = ri * WIDTH + slots[ri * CHUNK + t] as usize;
+                    debug_assert!(k < (ri + 1) * WIDTH);
+                    // SAFETY: the slot is in 0..WIDTH, so k < rows·WIDTH ≤ counts.len()
+                    unsafe { counts.get_unchecked_mut(k).bump() };
                 }
             }
         }
     }
-    refused
 }
 
-/// The increments of [`accumulate_all`] for `R` responses.
+/// [`scatter`] of `R` rows.
+///
+/// # Safety
+///
+/// As [`scatter`], with `rows = R` and its lengths checked.
 #[inline(always)]
-fn scatter<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
-    let width = BINS + 2;
+unsafe fn scatter_rows<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
     let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
-    assert!(counts.len() >= R * width);
     for t in 0..len {
         for (ri, row) in rows.iter().enumerate() {
-            let k = ri * width + row[t] as usize;
-            debug_assert!(row[t] >= 0 && (row[t] as usize) < width);
-            // SAFETY: the chunk pass (both paths: `slot`, and the AVX2 clamp
-            // before `cvttpd`) gives 0..=BINS + 1 for every value, NaN and ±∞
-            // included, so k < R·width ≤ counts.len(), asserted above.
+            let k = ri * WIDTH + row[t] as usize;
+            debug_assert!(row[t] >= 0 && (row[t] as usize) < WIDTH);
+            // SAFETY: the slot is in 0..WIDTH (the caller's), so
+            // k < R·WIDTH ≤ counts.len() (checked by `scatter`)
             unsafe { counts.get_unchecked_mut(k).bump() };
         }
     }

@@ -1,10 +1,13 @@
 //! The Monte Carlo engine and what it publishes.
 //!
-//! `plan` compiles a [`Study`] into sources of random error and
-//! per-configuration scales; `sampling` owns the keyed random streams.
-//! `schedule` cuts a run into rounds and blocks, `pilot` fixes the histogram
-//! ranges, `block` evaluates a block of trials with `kernel` (compiled per
-//! instruction set by `simd`) and accumulates it with `stats`.
+//! `plan` compiles a [`Study`] into sources of random error, per-configuration
+//! scales and the model of a trial, chosen there once (`model`: the plain
+//! model in `plain`, a calibrated robot in `calibrated`); `sampling` owns
+//! the keyed random streams. `schedule` cuts a run into rounds and blocks,
+//! the pilot fixes the histogram ranges, and `executor` runs the rounds of
+//! blocks of every kind of job (the run in `engine`, a shard in `shard`, a
+//! map in `map`), each block on the model's kernel (`kernel`, compiled per
+//! instruction set by `simd`) accumulated with `stats`.
 //!
 //! [`Engine`] runs the rounds on its rayon pool and publishes a [`Snapshot`]
 //! after each; `table` holds the statistics and their flat [`Layout`].
@@ -13,18 +16,23 @@ pub(crate) mod block;
 pub mod calibrated;
 pub(crate) mod counts;
 pub mod engine;
+pub(crate) mod executor;
 pub(crate) mod kernel;
 pub mod map;
+pub(crate) mod model;
 pub(crate) mod pilot;
+pub(crate) mod plain;
 pub mod plan;
 pub mod sampling;
 pub(crate) mod schedule;
 pub mod shard;
 pub(crate) mod simd;
+pub(crate) mod sources;
 pub mod stats;
 pub mod table;
 pub mod uncertainty;
 pub mod until;
+pub(crate) mod visit;
 pub(crate) mod window;
 
 use std::sync::Arc;
@@ -137,11 +145,13 @@ pub struct Snapshot {
     /// Rounds completed and planned.
     pub round: usize,
     pub rounds: usize,
-    /// Positions completed per replicate (robots, in a calibrated study).
-    pub positions_done: u32,
-    /// Samples evaluated so far (feasible and infeasible), all configurations.
-    pub samples_done: u64,
-    pub samples_total: u64,
+    /// Clusters completed per replicate: target positions, or a calibrated
+    /// study's robots ([`plan::Plan::clusters`]).
+    pub clusters_done: u32,
+    /// Trials evaluated so far (feasible and infeasible), all configurations.
+    pub trials_done: u64,
+    /// Trials of the whole run (those done, once `until` is reached).
+    pub trials_total: u64,
     pub elapsed: Duration,
     pub threads: usize,
     pub table: Arc<StatsTable>,
@@ -157,20 +167,20 @@ impl Snapshot {
         self.state != RunState::Done
     }
 
-    pub fn samples_per_second(&self) -> f64 {
+    pub fn trials_per_second(&self) -> f64 {
         let s = self.elapsed.as_secs_f64();
         if s > 0.0 {
-            self.samples_done as f64 / s
+            self.trials_done as f64 / s
         } else {
             0.0
         }
     }
 
     pub fn fraction_done(&self) -> f64 {
-        if self.samples_total == 0 {
+        if self.trials_total == 0 {
             1.0
         } else {
-            self.samples_done as f64 / self.samples_total as f64
+            self.trials_done as f64 / self.trials_total as f64
         }
     }
 }

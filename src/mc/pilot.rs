@@ -11,11 +11,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use crate::mc::block::visit;
 use crate::mc::kernel::{CHUNK, Scratch};
+use crate::mc::model::{Model, WithModel};
 use crate::mc::plan::Plan;
 use crate::mc::schedule::{Block, chunks_per_position};
 use crate::mc::simd::{self, Isa, Kernel};
+use crate::mc::visit::visit;
 
 /// Positions of the pilot (replicate 0).
 pub const PILOT_POSITIONS: u32 = 4;
@@ -54,40 +55,40 @@ impl Extremes {
     }
 }
 
-/// Histogram ranges per `[config][response]`, on the calling thread (the
-/// scalar reference of the tests uses this form).
+/// Histogram ranges per `[config][row]` of the plan's model, on the
+/// calling thread (the scalar reference of the tests uses this form).
 pub fn pilot_ranges(plan: &Plan) -> Vec<(f64, f64)> {
-    if plan.calibration.is_some() {
-        let cancel = AtomicBool::new(false);
-        return crate::mc::calibrated::pilot_ranges(plan, 1, &cancel)
-            .unwrap_or_else(|| default_ranges(plan));
+    struct Alone;
+    impl WithModel for Alone {
+        type Output = Vec<(f64, f64)>;
+        fn run<M: Model>(self, plan: &Plan, model: &M) -> Vec<(f64, f64)> {
+            let never = AtomicBool::new(false);
+            model
+                .pilot(plan, 1, &never)
+                .unwrap_or_else(|| default_ranges(plan))
+        }
     }
-    let mut scratch = Scratch::new(plan);
-    let len = plan.configs * plan.responses.len();
-    let all = (0..pieces(plan, 1)).fold(Extremes::none(len), |all, i| {
-        all.absorb(&piece(plan, i, 1, &mut scratch))
-    });
-    widen(&all)
+    plan.with_model(Alone)
 }
 
-/// The same ranges, the pilot shared by the threads of the current rayon
-/// pool in pieces of one position and a slice of the configurations; `None`
-/// if `cancel` is set before every piece is taken.
-pub(crate) fn pilot_ranges_parallel(
-    plan: &Plan,
-    threads: usize,
-    cancel: &AtomicBool,
-) -> Option<Vec<(f64, f64)>> {
-    if plan.calibration.is_some() {
-        return crate::mc::calibrated::pilot_ranges(plan, threads, cancel);
-    }
-    // (one thread has nobody to finish with)
-    let slices = if threads > 1 {
-        PILOT_SLICES.clamp(1, plan.configs.max(1))
-    } else {
-        1
-    };
+/// The plain model's ranges, the pilot shared by the threads of the
+/// current rayon pool in pieces of one position and a slice of the
+/// configurations (on the calling thread for one); `None` if `cancel` is
+/// set before every piece is taken.
+pub(crate) fn plain(plan: &Plan, threads: usize, cancel: &AtomicBool) -> Option<Vec<(f64, f64)>> {
     let len = plan.configs * plan.responses.len();
+    if threads <= 1 {
+        let mut scratch = Scratch::new(plan);
+        let mut all = Extremes::none(len);
+        for i in 0..pieces(plan, 1) {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            all = all.absorb(&piece(plan, i, 1, &mut scratch));
+        }
+        return Some(widen(&all));
+    }
+    let slices = PILOT_SLICES.clamp(1, plan.configs.max(1));
     let all = (0..pieces(plan, slices))
         .into_par_iter()
         .with_max_len(1)
@@ -100,7 +101,7 @@ pub(crate) fn pilot_ranges_parallel(
 }
 
 fn pieces(plan: &Plan, slices: usize) -> usize {
-    plan.positions.min(PILOT_POSITIONS) as usize * slices
+    plan.clusters.min(PILOT_POSITIONS) as usize * slices
 }
 
 /// Piece `i` of the pilot cut into `slices` per position: the extremes of
@@ -136,7 +137,7 @@ impl Kernel for PilotPiece<'_> {
         } = self;
         let r = plan.responses.len();
         let mut all = Extremes::none(plan.configs * r);
-        let trials = plan.samples.min(PILOT_TRIALS);
+        let trials = plan.trials_per_cluster.min(PILOT_TRIALS);
         let chunks = chunks_per_position(trials);
         let mut penalty = [0.0; CHUNK];
         visit(

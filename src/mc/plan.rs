@@ -1,57 +1,62 @@
-//! Compiles a [`Study`] into what the kernel evaluates: the nominal robot,
-//! the independent sources of random error, and for every configuration the
-//! half-width (scale) of every source.
-//!
-//! A source is one independent random variable: a geometric tolerance
-//! (`link_length` is one common-mode source acting on three chains,
-//! `link_length[2]` acts on one), or one encoder reading (the class form
-//! `slider_encoder` becomes three independent sources with one half-width).
-//! A perturbed quantity is the sum of its sources' contributions, each the
-//! unit draw times the configuration's half-width.
+//! Compiles a [`Study`] into what the kernels evaluate: the nominal robot,
+//! the independent sources of random error ([`crate::mc::sources`]), for
+//! every configuration the half-width (scale) of every source, and the
+//! model a trial is ([`ModelPlan`]), chosen here once.
 
 use crate::kinematics::Robot;
-use crate::mc::sampling::{key_of, mix64};
-use crate::study::{CHAINS, Distribution, Param, Response, Study, WRIST_JOINTS};
+use crate::mc::calibrated::plan::CalibratedPlan;
+use crate::mc::sampling::mix64;
+pub use crate::mc::sources::{Source, quantity};
+use crate::mc::table::Layout;
+use crate::study::{CHAINS, Distribution, MonteCarlo, Param, Response, Study, WRIST_JOINTS};
 
-/// Perturbed quantities, in kernel units (mm, rad).
-pub mod quantity {
-    pub const LINK: usize = 0;
-    pub const RAIL_RADIUS: usize = 3;
-    pub const PLATFORM_RADIUS: usize = 6;
-    pub const RAIL_ANGLE: usize = 9;
-    pub const WRIST_OFFSET: usize = 12;
-    pub const SLIDER: usize = 13;
-    pub const WRIST_JOINT: usize = 16;
-    /// The uncalibrated kernel's quantities end here; those below exist
-    /// only in a calibrated study.
-    pub const COUNT: usize = 18;
-    pub const ENDSTOP: usize = 18;
-    pub const TOWER_ANGLE: usize = 21;
-    pub const BED_TILT: usize = 24;
-    pub const PROBE_NOISE: usize = 26;
-    /// Every quantity, calibrated studies' included.
-    pub const ALL: usize = 27;
+/// The model a study's trials are drawn from, decided when the study is
+/// compiled: every job reaches its kernel through it
+/// ([`crate::mc::model::Model`], [`Plan::with_model`]).
+#[derive(Clone, Debug)]
+pub enum ModelPlan {
+    /// Position-major: a trial is a draw of every source at a target
+    /// position ([`crate::mc::plain`]).
+    Plain(Plain),
+    /// Robot-major: a trial is a robot, probed, fitted and commanded to its
+    /// targets ([`crate::mc::calibrated`]).
+    Calibrated(Box<CalibratedPlan>),
 }
 
-#[derive(Clone, Debug)]
-pub struct Source {
-    /// The atomic parameter (encoder classes are expanded to single encoders).
-    pub param: Param,
-    /// Stream key, from the parameter name.
-    pub key: u64,
-    pub distribution: Distribution,
-    /// Quantities this source adds to.
-    pub quantities: Vec<usize>,
-    /// Half-width per configuration, kernel units (mm or rad).
-    pub scale: Vec<f64>,
+/// The plain model of the delta robot and its wrist (what it needs is in
+/// the [`Plan`] itself).
+#[derive(Clone, Copy, Debug)]
+pub struct Plain;
+
+impl ModelPlan {
+    /// The model of `study`, with the plan's `sources`.
+    fn of(study: &Study, sources: &[Source]) -> ModelPlan {
+        match CalibratedPlan::new(study, sources) {
+            Some(cal) => ModelPlan::Calibrated(Box::new(cal)),
+            None => ModelPlan::Plain(Plain),
+        }
+    }
+
+    /// (clusters, trials per cluster) of `mc`: positions and trials per
+    /// position, or a calibrated study's robots and targets per robot.
+    fn clusters(&self, mc: &MonteCarlo) -> (u32, u32) {
+        match self {
+            ModelPlan::Plain(_) => (mc.positions, mc.samples),
+            ModelPlan::Calibrated(_) => (mc.samples, mc.positions),
+        }
+    }
+
+    /// Rows of the statistics table per configuration for `responses`
+    /// responses.
+    fn rows(&self, responses: usize) -> usize {
+        match self {
+            ModelPlan::Plain(_) => responses,
+            ModelPlan::Calibrated(cal) => cal.rows.count(),
+        }
+    }
 }
 
 /// What the kernels evaluate for a study.
-///
-/// For a calibrated study (robot-major, see [`crate::mc::calibrated`]) the
-/// schedule's roles are swapped: `positions` holds the robots per
-/// replicate (the study's `samples`) and `samples` the targets per robot
-/// (the study's `positions`).
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub robot: Robot,
@@ -63,8 +68,13 @@ pub struct Plan {
     pub wrist_tilt_rad: f64,
     pub responses: Vec<Response>,
     pub configs: usize,
-    pub positions: u32,
-    pub samples: u32,
+    /// Independent clusters of trials per replicate, which the schedule cuts
+    /// into rounds and blocks: the target positions (`monte_carlo.positions`),
+    /// or a calibrated study's robots (`monte_carlo.samples`).
+    pub clusters: u32,
+    /// Trials per cluster: trials per position (`monte_carlo.samples`), or a
+    /// calibrated study's targets per robot (`monte_carlo.positions`).
+    pub trials_per_cluster: u32,
     pub replicates: u32,
     pub seed: u64,
     pub common_random_numbers: bool,
@@ -78,55 +88,10 @@ pub struct Plan {
     /// a hash of every source's key, distribution and half-width in that
     /// configuration, so it names the configuration by content.
     pub config_keys: Vec<u64>,
-    /// A calibrated study's calibration (`None`: the study is not
-    /// calibrated).
-    pub calibration: Option<Box<crate::mc::calibrated::CalibratedPlan>>,
-}
-
-fn quantities_of(param: Param) -> Vec<usize> {
-    use quantity::*;
-    let chains = |base: usize, i: Option<u8>| match i {
-        Some(i) => vec![base + usize::from(i)],
-        None => (0..CHAINS).map(|k| base + k).collect(),
-    };
-    match param {
-        Param::LinkLength(i) => chains(LINK, i),
-        Param::RailRadius(i) => chains(RAIL_RADIUS, i),
-        Param::PlatformRadius(i) => chains(PLATFORM_RADIUS, i),
-        Param::RailAngle(i) => vec![RAIL_ANGLE + usize::from(i)],
-        Param::WristOffset => vec![WRIST_OFFSET],
-        Param::SliderEncoder(i) => chains(SLIDER, i),
-        Param::WristEncoder(Some(j)) => vec![WRIST_JOINT + usize::from(j)],
-        Param::WristEncoder(None) => (0..WRIST_JOINTS).map(|j| WRIST_JOINT + j).collect(),
-        Param::Endstop(i) => chains(ENDSTOP, i),
-        Param::TowerAngle(i) => vec![TOWER_ANGLE + usize::from(i)],
-        Param::BedTilt(Some(k)) => vec![BED_TILT + usize::from(k)],
-        Param::BedTilt(None) => vec![BED_TILT, BED_TILT + 1],
-        Param::ProbeNoise => vec![PROBE_NOISE],
-    }
-}
-
-/// Expands an encoder class into single encoders; geometric params stay.
-fn atomic(param: Param) -> Vec<Param> {
-    match param {
-        Param::SliderEncoder(None) => (0..CHAINS as u8)
-            .map(|i| Param::SliderEncoder(Some(i)))
-            .collect(),
-        Param::WristEncoder(None) => (0..WRIST_JOINTS as u8)
-            .map(|j| Param::WristEncoder(Some(j)))
-            .collect(),
-        Param::BedTilt(None) => (0..2u8).map(|k| Param::BedTilt(Some(k))).collect(),
-        p => vec![p],
-    }
-}
-
-/// Factor from user units (mm, deg) to kernel units (mm, rad).
-fn to_kernel_units(param: Param) -> f64 {
-    if param.is_angle() {
-        std::f64::consts::PI / 180.0
-    } else {
-        1.0
-    }
+    /// The model of a trial.
+    pub model: ModelPlan,
+    /// Rows of the statistics table per configuration.
+    rows: usize,
 }
 
 impl Plan {
@@ -134,60 +99,34 @@ impl Plan {
     pub fn new(study: &Study) -> Plan {
         let configs = study.configurations();
         let mut sources: Vec<Source> = Vec::new();
-        fn add(
-            sources: &mut Vec<Source>,
-            param: Param,
-            distribution: Distribution,
-            scale: Vec<f64>,
-        ) {
-            let units = to_kernel_units(param);
-            for p in atomic(param) {
-                sources.push(Source {
-                    param: p,
-                    key: key_of(&p.to_string()),
-                    distribution,
-                    quantities: quantities_of(p),
-                    scale: scale.iter().map(|s| s * units).collect(),
-                });
-            }
-        }
         for t in &study.tolerances {
-            add(
-                &mut sources,
+            sources.extend(Source::of(
                 t.param,
                 t.distribution,
-                vec![t.half_width; configs],
-            );
+                &vec![t.half_width; configs],
+            ));
         }
         let run_levels = study.run_levels();
         for (j, f) in study.factors.iter().enumerate() {
-            let scale = run_levels
+            let scale: Vec<f64> = run_levels
                 .iter()
                 .map(|mask| f.half_width(mask >> j & 1 == 1))
                 .collect();
-            add(&mut sources, f.param, f.distribution, scale);
+            sources.extend(Source::of(f.param, f.distribution, &scale));
         }
         let named = |p: Param, sources: &[Source]| sources.iter().any(|s| s.param == p);
         for i in 0..CHAINS as u8 {
             let p = Param::SliderEncoder(Some(i));
             if !named(p, &sources) {
-                add(
-                    &mut sources,
-                    p,
-                    Distribution::Uniform,
-                    vec![study.encoders.slider_mm; configs],
-                );
+                let scale = vec![study.encoders.slider_mm; configs];
+                sources.extend(Source::of(p, Distribution::Uniform, &scale));
             }
         }
         for j in 0..WRIST_JOINTS as u8 {
             let p = Param::WristEncoder(Some(j));
             if !named(p, &sources) {
-                add(
-                    &mut sources,
-                    p,
-                    Distribution::Uniform,
-                    vec![study.encoders.wrist_deg; configs],
-                );
+                let scale = vec![study.encoders.wrist_deg; configs];
+                sources.extend(Source::of(p, Distribution::Uniform, &scale));
             }
         }
         // A calibrated study's probe noise: `[calibration] probe_noise` is
@@ -196,12 +135,8 @@ impl Plan {
         if let Some(c) = study.calibrated()
             && !named(Param::ProbeNoise, &sources)
         {
-            add(
-                &mut sources,
-                Param::ProbeNoise,
-                Distribution::Normal,
-                vec![3.0 * c.probe_noise_mm; configs],
-            );
+            let scale = vec![3.0 * c.probe_noise_mm; configs];
+            sources.extend(Source::of(Param::ProbeNoise, Distribution::Normal, &scale));
         }
         // Sources that are exact everywhere draw nothing.
         sources.retain(|s| s.scale.iter().any(|x| *x != 0.0));
@@ -229,27 +164,21 @@ impl Plan {
         let wrist = responses.contains(&Response::WristRoll);
         let w = &study.workspace;
         let mc = &study.monte_carlo;
-        let calibration = crate::mc::calibrated::CalibratedPlan::new(study, &sources).map(Box::new);
-        // robot-major: robots are the schedule's positions
-        let (positions, samples) = if calibration.is_some() {
-            (mc.samples, mc.positions)
-        } else {
-            (mc.positions, mc.samples)
-        };
+        let model = ModelPlan::of(study, &sources);
+        let (clusters, trials_per_cluster) = model.clusters(mc);
+        let rows = model.rows(responses.len());
+        let robot = Robot::nominal(&study.geometry);
         Plan {
-            joint_sin_cos: {
-                let robot = Robot::nominal(&study.geometry);
-                std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos())
-            },
-            robot: Robot::nominal(&study.geometry),
+            joint_sin_cos: std::array::from_fn(|i| robot.joint_angle_rad[i].sin_cos()),
+            robot,
             radius_mm: w.radius_mm,
             z_min_mm: w.z_min_mm,
             z_max_mm: w.z_max_mm,
             wrist_tilt_rad: w.wrist_tilt_deg.to_radians(),
             responses,
             configs,
-            positions,
-            samples,
+            clusters,
+            trials_per_cluster,
             replicates: mc.replicates,
             seed: mc.seed,
             common_random_numbers: mc.common_random_numbers,
@@ -257,16 +186,24 @@ impl Plan {
             angles,
             wrist,
             config_keys,
-            calibration,
+            model,
+            rows,
         }
     }
 
     /// Rows of the statistics table per configuration: the responses, and
     /// a calibrated study's further rows ([`crate::mc::calibrated::Rows`]).
     pub fn rows(&self) -> usize {
-        self.calibration
-            .as_ref()
-            .map_or(self.responses.len(), |c| c.rows.count())
+        self.rows
+    }
+
+    /// The statistics table's layout.
+    pub fn layout(&self) -> Layout {
+        Layout {
+            replicates: self.replicates as usize,
+            configs: self.configs,
+            responses: self.rows,
+        }
     }
 }
 

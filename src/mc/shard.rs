@@ -14,22 +14,20 @@
 use std::fmt;
 use std::ops::Range;
 use std::str::FromStr;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-use rayon::prelude::*;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::table::analyze_table_parallel;
 use crate::mc::block::BlockResult;
-use crate::mc::counts::{Buffers, CountWidth};
-use crate::mc::engine::{Engine, EngineError, Pending, batch_len, run_block};
-use crate::mc::kernel::Scratch;
-use crate::mc::pilot::pilot_ranges_parallel;
+pub use crate::mc::block::Folded;
+use crate::mc::counts::CountWidth;
+use crate::mc::engine::{Engine, EngineError, RunBlocks, result_bytes};
+use crate::mc::executor::{Ended, Flow, Job, execute};
+use crate::mc::model::{Model, WithModel};
 use crate::mc::plan::Plan;
 use crate::mc::schedule::{Block, round_blocks, schedule};
-use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::BatchSums;
 use crate::mc::{RunState, Snapshot, StatsTable};
@@ -67,16 +65,6 @@ impl fmt::Display for ShardSpec {
     }
 }
 
-/// A round's blocks folded in block order.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Folded {
-    /// `[rep][config][response]`
-    pub moments: Vec<Moments>,
-    /// Infeasible trials per `[rep][config]`.
-    pub infeasible: Vec<u64>,
-    pub samples: u64,
-}
-
 /// What a shard holds of one round.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) enum Part {
@@ -104,12 +92,12 @@ pub struct ShardResult {
 
 impl ShardResult {
     /// Trials evaluated, all configurations.
-    pub fn samples(&self) -> u64 {
+    pub fn trials(&self) -> u64 {
         self.rounds
             .iter()
             .map(|(_, p)| match p {
-                Part::Whole(f) => f.samples,
-                Part::Blocks(b) => b.iter().map(|(_, r)| r.samples).sum(),
+                Part::Whole(f) => f.trials,
+                Part::Blocks(b) => b.iter().map(|(_, r)| r.trials).sum(),
             })
             .sum()
     }
@@ -129,8 +117,8 @@ impl ShardResult {
 
 /// The blocks of `study`'s run: per round, in fold order.
 fn run_blocks(plan: &Plan) -> Vec<Vec<Block>> {
-    let rounds = schedule(plan.positions, plan.samples, plan.replicates);
-    round_blocks(&rounds, plan.samples, plan.replicates)
+    let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
+    round_blocks(&rounds, plan.trials_per_cluster, plan.replicates)
 }
 
 /// The blocks `spec` owns: (round, range of block indices in the round), in
@@ -166,24 +154,6 @@ fn units(b: &Block) -> u128 {
     u128::from(b.units.end - b.units.start)
 }
 
-fn layout_of(plan: &Plan) -> Layout {
-    Layout {
-        replicates: plan.replicates as usize,
-        configs: plan.configs,
-        responses: plan.rows(),
-    }
-}
-
-impl From<Pending> for Folded {
-    fn from(p: Pending) -> Folded {
-        Folded {
-            moments: p.moments,
-            infeasible: p.infeasible,
-            samples: p.samples,
-        }
-    }
-}
-
 impl Engine {
     /// Runs only the blocks of shard `spec` of `study` (the pilot included,
     /// which every shard runs alike). `None` if `cancel` was set.
@@ -196,83 +166,148 @@ impl Engine {
         study.validate()?;
         let start = Instant::now();
         let plan = Plan::new(study);
-        let rounds = schedule(plan.positions, plan.samples, plan.replicates);
-        let blocks = round_blocks(&rounds, plan.samples, plan.replicates);
-        let layout = layout_of(&plan);
-        let threads = self.threads();
-        let batch = batch_len(layout, threads);
-        let buffers = self.buffers(CountWidth::of(&rounds, plan.samples), layout);
-        let result = self.pool().install(|| {
-            let ranges = pilot_ranges_parallel(&plan, threads, cancel)?;
-            let mut counts = vec![0u64; layout.counts_len()];
-            let mut batches = BatchSums::new(layout.configs, layout.responses);
-            let mut parts = Vec::new();
-            for (round, range) in owned(&blocks, spec) {
-                let all = &blocks[round];
-                let whole = range.len() == all.len();
-                let mut pending = Pending::new(layout);
-                let mut kept = Vec::new();
-                let mut index = range.start;
-                for batch in all[range].chunks(batch) {
-                    for res in run_batch(&plan, batch, &ranges, &buffers[0], cancel)? {
-                        if whole {
-                            pending.fold(&res);
-                        } else {
-                            kept.push((index as u32, res));
-                        }
-                        index += 1;
-                    }
-                }
-                // a round's counts fit the buffers' width; the total is u64
-                buffers[0].drain(&mut counts, &mut batches);
-                let part = if whole {
-                    Part::Whole(pending.into())
-                } else {
-                    Part::Blocks(kept)
-                };
-                parts.push((round as u32, part));
-            }
-            Some(ShardResult {
-                ranges,
-                rounds: parts,
-                counts,
-                batches,
-                seconds: start.elapsed().as_secs_f64(),
-                threads,
-            })
-        });
-        self.keep(buffers);
-        Ok(result)
+        plan.with_model(RunShard {
+            engine: self,
+            spec,
+            cancel,
+            start,
+        })
     }
 }
 
-/// Runs `blocks` on the current pool, each counting into its thread's
-/// buffer; their results in block order. `None` if `cancel` was set before
-/// some block started (the blocks in progress finish).
-fn run_batch(
-    plan: &Plan,
-    blocks: &[Block],
-    ranges: &[(f64, f64)],
-    buffers: &Buffers,
-    cancel: &AtomicBool,
-) -> Option<Vec<BlockResult>> {
-    let results: Vec<Option<BlockResult>> = blocks
-        .par_iter()
-        .with_max_len(1)
-        .map_init(
-            || Scratch::new(plan),
-            |scratch, block| {
-                if cancel.load(Ordering::Relaxed) {
-                    return None;
-                }
-                Some(match buffers {
-                    Buffers::Narrow(b) => run_block(plan, block, ranges, b, scratch),
-                    Buffers::Wide(b) => run_block(plan, block, ranges, b, scratch),
-                })
+/// A shard's run, for [`Plan::with_model`].
+struct RunShard<'a> {
+    engine: &'a Engine,
+    spec: ShardSpec,
+    cancel: &'a AtomicBool,
+    start: Instant,
+}
+
+impl WithModel for RunShard<'_> {
+    type Output = Result<Option<ShardResult>, EngineError>;
+
+    fn run<M: Model>(self, plan: &Plan, model: &M) -> Self::Output {
+        let RunShard {
+            engine,
+            spec,
+            cancel,
+            start,
+        } = self;
+        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
+        let all = round_blocks(&rounds, plan.trials_per_cluster, plan.replicates);
+        let layout = plan.layout();
+        let threads = engine.threads();
+        // this shard's blocks of every round of the run (none of most)
+        let mut blocks = vec![Vec::new(); all.len()];
+        let mut parts = vec![(false, 0); all.len()];
+        for (round, range) in owned(&all, spec) {
+            parts[round] = (range.len() == all[round].len(), range.start);
+            blocks[round] = all[round][range].to_vec();
+        }
+        let buffers = engine.buffers(CountWidth::of(&rounds, plan.trials_per_cluster), layout);
+        let Some(ranges) = engine.pool().install(|| model.pilot(plan, threads, cancel)) else {
+            engine.keep(buffers);
+            return Ok(None);
+        };
+        let job = ShardJob {
+            blocks: RunBlocks {
+                plan,
+                model,
+                ranges: &ranges,
+                buffers: &buffers,
             },
-        )
-        .collect();
-    results.into_iter().collect()
+            layout,
+            parts,
+            empty: blocks.iter().map(Vec::is_empty).collect(),
+        };
+        let mut held = Held {
+            counts: vec![0u64; layout.counts_len()],
+            batches: BatchSums::new(layout.configs, layout.responses),
+            rounds: Vec::new(),
+        };
+        let ended = execute(engine.pool(), &job, &mut held, &blocks, cancel);
+        engine.keep(buffers);
+        Ok(match ended? {
+            Ended::Done | Ended::Stopped => Some(ShardResult {
+                ranges,
+                rounds: held.rounds,
+                counts: held.counts,
+                batches: held.batches,
+                seconds: start.elapsed().as_secs_f64(),
+                threads,
+            }),
+            Ended::Cancelled => None,
+        })
+    }
+}
+
+/// A shard's blocks: a round it holds whole is folded as the engine folds
+/// it, a round it holds part of is kept block by block.
+struct ShardJob<'a, M> {
+    blocks: RunBlocks<'a, M>,
+    layout: Layout,
+    /// Per round of the run: whether the shard holds all of its blocks,
+    /// and the index in the round of its first.
+    parts: Vec<(bool, usize)>,
+    /// Per round: whether the shard holds none of its blocks.
+    empty: Vec<bool>,
+}
+
+/// What a shard holds so far.
+struct Held {
+    counts: Vec<u64>,
+    batches: BatchSums,
+    rounds: Vec<(u32, Part)>,
+}
+
+impl<M: Model> Job for ShardJob<'_, M> {
+    type Scratch = M::Scratch;
+    type Output = BlockResult;
+    /// The round's part, and the index in the round of its first block.
+    type Round = (Part, usize);
+    type State = Held;
+    type Error = EngineError;
+
+    fn scratch(&self) -> M::Scratch {
+        self.blocks.scratch()
+    }
+
+    fn output_bytes(&self) -> usize {
+        result_bytes(self.layout)
+    }
+
+    fn run(&self, scratch: &mut M::Scratch, round: usize, block: &Block) -> BlockResult {
+        self.blocks.run(scratch, round, block)
+    }
+
+    fn round(&self, round: usize) -> (Part, usize) {
+        match self.parts[round] {
+            (true, first) => (Part::Whole(Folded::new(self.layout)), first),
+            (false, first) => (Part::Blocks(Vec::new()), first),
+        }
+    }
+
+    fn fold(&self, (part, first): &mut (Part, usize), index: usize, output: BlockResult) {
+        match part {
+            Part::Whole(folded) => folded.fold(self.layout, &output),
+            Part::Blocks(kept) => kept.push(((*first + index) as u32, output)),
+        }
+    }
+
+    fn merge(
+        &self,
+        held: &mut Held,
+        round: usize,
+        (part, _): (Part, usize),
+    ) -> Result<Flow, EngineError> {
+        if self.empty[round] {
+            return Ok(Flow::Go);
+        }
+        // a round's counts fit the buffers' width; the total is u64
+        self.blocks.buffers[round % 2].drain(&mut held.counts, &mut held.batches);
+        held.rounds.push((round as u32, part));
+        Ok(Flow::Go)
+    }
 }
 
 /// Why shard results do not fold.
@@ -305,7 +340,7 @@ pub fn fold(
     threads: usize,
 ) -> Result<Folding, FoldError> {
     let plan = Plan::new(study);
-    let layout = layout_of(&plan);
+    let layout = plan.layout();
     let blocks = run_blocks(&plan);
     let first_ranges = shards.first().map(|s| &s.ranges);
     let ranges = match first_ranges {
@@ -334,11 +369,11 @@ pub fn fold(
         layout.responses,
         ranges,
     );
-    let mut samples = 0u64;
+    let mut trials = 0u64;
     let mut missing = 0usize;
-    let mut positions_done = 0u32;
+    let mut clusters_done = 0u32;
     let mut complete_so_far = true;
-    let rounds = schedule(plan.positions, plan.samples, plan.replicates);
+    let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
     for (k, round_blocks) in blocks.iter().enumerate() {
         let parts: Vec<&Part> = shards
             .iter()
@@ -346,14 +381,14 @@ pub fn fold(
             .filter(|(r, _)| *r as usize == k)
             .map(|(_, p)| p)
             .collect();
-        let (pending, absent) = fold_round(layout, round_blocks.len(), k as u32, &parts)?;
+        let (folded, absent) = fold_round(layout, round_blocks.len(), k as u32, &parts)?;
         missing += absent;
         complete_so_far &= absent == 0;
         if complete_so_far {
-            positions_done = rounds.get(k).map_or(positions_done, |r| r.end);
+            clusters_done = rounds.get(k).map_or(clusters_done, |r| r.end);
         }
-        pending.merge_into(&mut table);
-        samples += pending.samples;
+        folded.merge_into(&mut table);
+        trials += folded.trials;
     }
     if shards
         .iter()
@@ -385,9 +420,9 @@ pub fn fold(
             state,
             round: blocks.len(),
             rounds: blocks.len(),
-            positions_done,
-            samples_done: samples,
-            samples_total: study.total_samples(),
+            clusters_done,
+            trials_done: trials,
+            trials_total: study.total_trials(),
             elapsed,
             threads,
             table: std::sync::Arc::new(table),
@@ -406,7 +441,7 @@ fn fold_round(
     len: usize,
     round: u32,
     parts: &[&Part],
-) -> Result<(Pending, usize), FoldError> {
+) -> Result<(Folded, usize), FoldError> {
     let wholes: Vec<&Folded> = parts
         .iter()
         .filter_map(|p| match p {
@@ -427,39 +462,26 @@ fn fold_round(
     match (wholes.as_slice(), listed.first()) {
         ([], _) => {}
         ([f], None) => {
-            if f.moments.len() != layout.slots()
-                || f.infeasible.len() != layout.replicates * layout.configs
-            {
+            if !f.has_shape(layout) {
                 return Err(FoldError::Shape { what: "moments" });
             }
-            let pending = Pending {
-                layout,
-                moments: f.moments.clone(),
-                infeasible: f.infeasible.clone(),
-                samples: f.samples,
-            };
-            return Ok((pending, 0));
+            return Ok(((*f).clone(), 0));
         }
         (_, first) => return Err(duplicate(first.map_or(0, |(i, _)| *i))),
     }
-    let mut pending = Pending::new(layout);
-    let own = layout.configs * layout.responses;
+    let mut folded = Folded::new(layout);
     for w in listed.windows(2) {
         if w[0].0 == w[1].0 {
             return Err(duplicate(w[0].0));
         }
     }
     for (i, res) in &listed {
-        if *i as usize >= len
-            || res.rep >= layout.replicates
-            || res.moments.len() != own
-            || res.infeasible.len() != layout.configs
-        {
+        if *i as usize >= len || !Folded::fits(layout, res) {
             return Err(FoldError::Shape { what: "blocks" });
         }
-        pending.fold(res);
+        folded.fold(layout, res);
     }
-    Ok((pending, len - listed.len()))
+    Ok((folded, len - listed.len()))
 }
 
 #[cfg(test)]

@@ -136,3 +136,48 @@ pub(crate) fn dispatch<K: Kernel>(kernel: K) -> K::Output {
 fn run_avx2<K: Kernel>(kernel: K, isa: Avx2) -> K::Output {
     kernel.run(isa)
 }
+
+/// An instruction set a test runs a kernel on (the tests compare AVX2 with
+/// the baseline, bit for bit).
+#[cfg(test)]
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum TestIsa {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2(Avx2),
+}
+
+#[cfg(test)]
+impl TestIsa {
+    pub(crate) fn run<K: Kernel>(self, kernel: K) -> K::Output {
+        match self {
+            TestIsa::Baseline => kernel.run(Portable),
+            // SAFETY: an `Avx2` proves the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            TestIsa::Avx2(avx2) => unsafe { run_avx2(kernel, avx2) },
+        }
+    }
+}
+
+/// The baseline and AVX2, for `test` to compare. `None` where this CPU has
+/// no AVX2, after saying on standard error (written past the test
+/// harness's capture, so that it shows) that `test` is skipped: the
+/// baseline against itself would prove nothing. With
+/// `DELTATOL_REQUIRE_AVX2` set, no AVX2 fails the test instead.
+#[cfg(test)]
+pub(crate) fn avx2_against_baseline(test: &str) -> Option<[TestIsa; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx2) = Avx2::detect() {
+        return Some([TestIsa::Baseline, TestIsa::Avx2(avx2)]);
+    }
+    assert!(
+        std::env::var_os("DELTATOL_REQUIRE_AVX2").is_none(),
+        "{test}: this CPU has no AVX2 (DELTATOL_REQUIRE_AVX2 is set)"
+    );
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "test {test} ... SKIPPED: this CPU has no AVX2, and the baseline against itself proves nothing"
+    );
+    None
+}

@@ -28,6 +28,14 @@ impl Layout {
         self.replicates * self.configs * self.responses
     }
 
+    /// The layout of one replicate's slots (a block's).
+    pub fn one_replicate(self) -> Layout {
+        Layout {
+            replicates: 1,
+            ..self
+        }
+    }
+
     /// The moments slot of (replicate, configuration, response).
     #[inline]
     pub fn slot(&self, rep: usize, config: usize, response: usize) -> usize {

@@ -34,6 +34,16 @@
 //! units of 2⁻⁴⁰ of the pilot's range per configuration and response), so
 //! they are added exactly, in any order: per thread, like the histogram
 //! counts, and across shards.
+//!
+//! They are exact while every addend (a chunk's Σx or Σx², or one value's)
+//! is below 2⁸³ units and a batch holds at most [`MAX_BATCH_TRIALS`]
+//! trials: no partial sum, in any order, can then reach 2¹²⁷. A bigger
+//! addend (a chunk whose rms passes about 4·10⁴ × the pilot's scale, far
+//! outside its histogram) leaves its slot *overflowed* for good, and a
+//! bigger batch leaves its slots unknown; either way the uncertainties of
+//! that (configuration, response) are unknown, NaN, instead of the sums
+//! wrapping silently. Both are decided by the addends and the final counts
+//! alone, so they are the same bits in any order.
 
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +54,39 @@ pub const BATCHES: usize = 16;
 
 /// Fixed-point units per unit of a slot's scale.
 const FIXED: f64 = (1u64 << 40) as f64;
+
+/// Addends of this magnitude or more (or not a number) overflow their slot.
+const MAX_ADDEND: f64 = (1u128 << 83) as f64;
+
+/// Trials a batch of one configuration may hold for its sums to be exact
+/// (2⁴⁴ addends below 2⁸³ stay below 2¹²⁷).
+pub const MAX_BATCH_TRIALS: u64 = 1 << 44;
+
+/// A slot that an addend of [`MAX_ADDEND`] or more went into (no exact sum
+/// reaches it: they stay above −2¹²⁷).
+const OVERFLOWED: i128 = i128::MIN;
+
+/// `acc + addend`, exact, or [`OVERFLOWED`] once either is.
+#[inline(always)]
+fn add_exact(acc: i128, addend: i128) -> i128 {
+    if acc == OVERFLOWED || addend == OVERFLOWED {
+        OVERFLOWED
+    } else {
+        // cannot wrap while the batch's trials are within MAX_BATCH_TRIALS;
+        // beyond, the slot is read as unknown
+        acc.wrapping_add(addend)
+    }
+}
+
+/// `v` in fixed-point units, rounded, or [`OVERFLOWED`] if it is too big.
+#[inline(always)]
+fn addend(v: f64) -> i128 {
+    if v.abs() < MAX_ADDEND {
+        fixed(v)
+    } else {
+        OVERFLOWED
+    }
+}
 
 /// The fixed-point scale of a (configuration, response): the larger end of
 /// its histogram range (1 if both are 0 or not finite).
@@ -102,10 +145,10 @@ impl BatchSums {
             *a += b;
         }
         for (a, b) in self.sum.iter_mut().zip(&other.sum) {
-            *a = a.wrapping_add(*b);
+            *a = add_exact(*a, *b);
         }
         for (a, b) in self.sq.iter_mut().zip(&other.sq) {
-            *a = a.wrapping_add(*b);
+            *a = add_exact(*a, *b);
         }
     }
 
@@ -138,10 +181,10 @@ impl BatchSums {
                 .iter_mut()
                 .zip(&mut self.sum[slots.clone()])
             {
-                *a = a.wrapping_add(std::mem::take(x));
+                *a = add_exact(*a, std::mem::take(x));
             }
             for (a, x) in into.sq[slots.clone()].iter_mut().zip(&mut self.sq[slots]) {
-                *a = a.wrapping_add(std::mem::take(x));
+                *a = add_exact(*a, std::mem::take(x));
             }
         }
     }
@@ -161,19 +204,38 @@ impl BatchSums {
             && self.sq.len() == self.sum.len()
     }
 
+    /// Whether the sums of (config, response) are not exact: an addend
+    /// overflowed one of its batches, or a batch holds more than
+    /// [`MAX_BATCH_TRIALS`] trials.
+    pub fn overflowed(&self, config: usize, response: usize) -> bool {
+        (0..BATCHES).any(|b| {
+            let cell = b * self.configs + config;
+            let slot = cell * self.responses + response;
+            self.n.get(cell).is_some_and(|&n| n > MAX_BATCH_TRIALS)
+                || self.sum.get(slot) == Some(&OVERFLOWED)
+                || self.sq.get(slot) == Some(&OVERFLOWED)
+        })
+    }
+
     /// Per batch (n, Σx, Σx²) of (config, response), in the response's
-    /// units; `scale` from [`scale_of`].
+    /// units; `scale` from [`scale_of`]. The sums are NaN, every batch's,
+    /// when they are not exact ([`BatchSums::overflowed`]).
     pub fn batches(
         &self,
         config: usize,
         response: usize,
         scale: f64,
     ) -> [(f64, f64, f64); BATCHES] {
+        let unknown = self.overflowed(config, response);
         std::array::from_fn(|b| {
             let cell = b * self.configs + config;
             let slot = cell * self.responses + response;
+            let n = self.n.get(cell).map_or(0.0, |&n| n as f64);
+            if unknown {
+                return (n, f64::NAN, f64::NAN);
+            }
             (
-                self.n.get(cell).map_or(0.0, |&n| n as f64),
+                n,
                 self.sum.get(slot).map_or(0.0, |&s| s as f64) * scale / FIXED,
                 self.sq.get(slot).map_or(0.0, |&q| q as f64) * scale * scale / FIXED,
             )
@@ -187,8 +249,8 @@ impl BatchAt<'_> {
     /// counted by [`BatchAt::count`], once for all its responses.
     #[inline(always)]
     pub fn add_value(&mut self, r: usize, x: f64, f: FixedPoint) {
-        self.sum[r] = self.sum[r].wrapping_add(fixed(x * f.sum));
-        self.sq[r] = self.sq[r].wrapping_add(fixed(x * x * f.sq));
+        self.sum[r] = add_exact(self.sum[r], addend(x * f.sum));
+        self.sq[r] = add_exact(self.sq[r], addend(x * x * f.sq));
     }
 
     /// Counts `n` trials.
@@ -213,8 +275,8 @@ impl BatchAt<'_> {
             let inv = FIXED / scale_of(*range);
             let sum = m.mean * len as f64;
             let sq = m.m2 + sum * m.mean;
-            *s = s.wrapping_add((sum * inv).round() as i128);
-            *q = q.wrapping_add((sq * inv / scale_of(*range)).round() as i128);
+            *s = add_exact(*s, addend(sum * inv));
+            *q = add_exact(*q, addend(sq * inv / scale_of(*range)));
         }
     }
 }
@@ -333,7 +395,10 @@ pub fn uncertainty(
     let half = |u: f64, x: f64| if x > 0.0 { u / (2.0 * x) } else { f64::NAN };
     // the position clustering, as the mean sees it
     let iid = m.std() * m.std() / m.n as f64;
-    let design_effect = if iid > 0.0 {
+    let design_effect = if u_mean.is_nan() {
+        // sums that are not exact: the clustering is unknown
+        f64::NAN
+    } else if iid > 0.0 {
         (u_mean * u_mean / iid).max(1.0)
     } else {
         1.0
@@ -501,5 +566,95 @@ mod tests {
         let mut one = BatchSums::new(1, 1);
         one.at(0, 0).add_chunk(1, &[all], &[range]);
         assert!(uncertainty(&one.batches(0, 0, 4.0), &all, &h).mean.is_nan());
+    }
+
+    /// A chunk of `len` values all `x`.
+    fn chunk_of(x: f64, len: u32) -> Moments {
+        let mut m = Moments::default();
+        (0..len).for_each(|_| m.push(x));
+        m
+    }
+
+    #[test]
+    fn sums_too_big_for_fixed_point_are_flagged_never_wrapped() {
+        // values 10¹⁰ × the pilot's scale: Σx² of one chunk of 256 is about
+        // 2.8·10³⁴ units, and 10 000 chunks in one batch pass i128::MAX
+        let range = (-1.0, 1.0);
+        let big = chunk_of(1e10, 256);
+        let mut b = BatchSums::new(1, 1);
+        for _ in 0..10_000 {
+            b.at(0, 0).add_chunk(256, &[big], &[range]);
+        }
+        let per = b.batches(0, 0, scale_of(range));
+        assert!(
+            per.iter().all(|(_, s, q)| s.is_nan() && q.is_nan()),
+            "the sums are unknown, not wrapped: {:?} (Σx² is {:e})",
+            per[0],
+            2.56e6 * 1e20
+        );
+        assert!(b.overflowed(0, 0));
+        // the uncertainties built on them are unknown, all four
+        let mut all = Moments::default();
+        (0..10_000).for_each(|_| all.merge(&big));
+        let h = Histogram {
+            lo: -1.0,
+            hi: 1.0,
+            bins: vec![0; 256],
+            under: 0,
+            over: all.n,
+            min: 1e10,
+            max: 1e10,
+        };
+        let u = uncertainty(&per, &all, &h);
+        assert!(u.mean.is_nan() && u.std.is_nan() && u.rms.is_nan() && u.p95.is_nan());
+        // a single value too big for a value-at-a-time sum is flagged too
+        let mut one = BatchSums::new(1, 2);
+        let mut at = one.at(0, 0);
+        at.add_value(0, 1e30, FixedPoint::of(range));
+        at.add_value(1, 0.5, FixedPoint::of(range));
+        at.count(1);
+        assert!(one.overflowed(0, 0) && !one.overflowed(0, 1));
+        // the flag survives any order of adding (shards, threads) and is
+        // the same bits
+        let mut small = BatchSums::new(1, 2);
+        small
+            .at(0, 0)
+            .add_chunk(10, &[chunk_of(0.5, 10); 2], &[range; 2]);
+        let mut ab = one.clone();
+        ab.add(&small);
+        let mut ba = small.clone();
+        ba.add(&one);
+        assert_eq!(ab, ba);
+        assert!(ab.overflowed(0, 0) && !ab.overflowed(0, 1));
+        let mut drained = BatchSums::new(1, 2);
+        small.drain_config(&mut drained, 0);
+        one.drain_config(&mut drained, 0);
+        assert_eq!(drained, ab);
+    }
+
+    #[test]
+    fn sums_below_the_limit_are_exact_and_a_huge_count_is_refused() {
+        // 4·10⁴ × the scale, the largest rms the fixed point takes in a
+        // chunk of 256 (2⁸³ units of Σx²)
+        let range = (-1.0, 1.0);
+        let x = 4e4;
+        let mut b = BatchSums::new(1, 1);
+        for pos in 0..1000u32 {
+            b.at(pos, 0).add_chunk(256, &[chunk_of(x, 256)], &[range]);
+        }
+        assert!(!b.overflowed(0, 0));
+        let (n, s, q) = b
+            .batches(0, 0, 1.0)
+            .iter()
+            .fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+        assert_eq!(n, 256_000.0);
+        assert!((s / (n * x) - 1.0).abs() < 1e-12, "{s}");
+        assert!((q / (n * x * x) - 1.0).abs() < 1e-12, "{q}");
+        // more trials in one batch than the sums are exact for: unknown
+        let mut many = BatchSums::new(1, 1);
+        many.at(0, 0).add_chunk(1, &[chunk_of(0.5, 1)], &[range]);
+        many.n[0] = MAX_BATCH_TRIALS + 1;
+        assert!(many.overflowed(0, 0));
+        assert!(many.batches(0, 0, 1.0)[0].1.is_nan());
     }
 }

@@ -1,18 +1,42 @@
-//! The fold loop's window over a run's blocks (see [`crate::mc::engine`]):
+//! The executor's window over a job's blocks (see [`crate::mc::executor`]):
 //! which blocks may start (at most two rounds, the second only after the
 //! first is merged, at most so many results outstanding) and which results
 //! fold next, in block order.
+//!
+//! A block is started by taking its [`Ticket`], its place in the fold
+//! order; its result comes back with the ticket. A ticket is made only
+//! here and used up by [`Window::arrived`], so a result cannot come twice,
+//! and within one window every result has a place: the slot of a ticket
+//! is made when it is issued and emptied only by folding the result it
+//! waits for. A ticket of another window is refused ([`Unplaced`]), never
+//! dropped: the fold loop would wait for it for ever.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::mc::block::BlockResult;
 use crate::mc::schedule::Block;
+
+/// Tells windows apart.
+static WINDOWS: AtomicU64 = AtomicU64::new(0);
+
+/// A started block's place in the fold order.
+#[must_use = "a ticket's block result must come back to its window"]
+#[derive(Debug)]
+pub(crate) struct Ticket {
+    window: u64,
+    seq: usize,
+}
+
+/// A result its window cannot place: its ticket is another window's.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) struct Unplaced;
 
 /// The blocks of every round in fold order, and the fold loop's place in
 /// them: which blocks have started and which are folded.
-pub(crate) struct Window<'b> {
+pub(crate) struct Window<'b, T> {
+    id: u64,
     blocks: &'b [Vec<Block>],
-    /// Blocks started and not yet folded, at most (see [`BATCH_BYTES`]).
+    /// Blocks started and not yet folded, at most.
     most: usize,
     /// The next block to start, as (round, block of the round).
     start: (usize, usize),
@@ -22,12 +46,13 @@ pub(crate) struct Window<'b> {
     folded: usize,
     /// Results of the blocks started and not yet folded, in fold order
     /// (numbers `folded..`); `None` until in.
-    results: VecDeque<Option<BlockResult>>,
+    results: VecDeque<Option<T>>,
 }
 
-impl<'b> Window<'b> {
-    pub(crate) fn new(blocks: &'b [Vec<Block>], most: usize) -> Window<'b> {
+impl<'b, T> Window<'b, T> {
+    pub(crate) fn new(blocks: &'b [Vec<Block>], most: usize) -> Window<'b, T> {
         Window {
+            id: WINDOWS.fetch_add(1, Ordering::Relaxed),
             blocks,
             most: most.max(1),
             start: past_empty(blocks, (0, 0)),
@@ -37,35 +62,45 @@ impl<'b> Window<'b> {
         }
     }
 
-    /// The next block to start, with its round and number, if the window
-    /// allows it now: round k + 2 only after round k is merged (two sets of
-    /// buffers), the second round only after the first is (so the first
-    /// snapshot does not wait on a block of the second), and at most `most`
-    /// results outstanding.
-    pub(crate) fn next_to_start(&self) -> Option<(usize, usize, &'b Block)> {
+    /// Starts the next block, if the window allows it now: round k + 2
+    /// only after round k is merged (two sets of buffers), the second round
+    /// only after the first is (so the first snapshot does not wait on a
+    /// block of the second), and at most `most` results outstanding.
+    /// Returns its ticket, its round and the block.
+    pub(crate) fn start(&mut self) -> Option<(Ticket, usize, &'b Block)> {
         let (round, i) = self.start;
         let ahead = usize::from(self.fold.0 > 0);
         if self.results.len() >= self.most || round > self.fold.0 + ahead {
             return None;
         }
         let block = self.blocks.get(round)?.get(i)?;
-        Some((self.folded + self.results.len(), round, block))
-    }
-
-    pub(crate) fn started(&mut self) {
-        self.start = past_empty(self.blocks, (self.start.0, self.start.1 + 1));
+        let ticket = Ticket {
+            window: self.id,
+            seq: self.folded + self.results.len(),
+        };
+        self.start = past_empty(self.blocks, (round, i + 1));
         self.results.push_back(None);
+        Some((ticket, round, block))
     }
 
-    pub(crate) fn arrived(&mut self, seq: usize, res: BlockResult) {
-        if let Some(slot) = self.results.get_mut(seq.wrapping_sub(self.folded)) {
-            *slot = Some(res);
+    /// Takes in the result of the block of `ticket`.
+    pub(crate) fn arrived(&mut self, ticket: Ticket, result: T) -> Result<(), Unplaced> {
+        if ticket.window != self.id {
+            return Err(Unplaced);
         }
+        let slot = ticket
+            .seq
+            .checked_sub(self.folded)
+            .and_then(|i| self.results.get_mut(i))
+            .filter(|slot| slot.is_none())
+            .ok_or(Unplaced)?;
+        *slot = Some(result);
+        Ok(())
     }
 
-    /// The next result in fold order if it is in and of the round being
-    /// folded.
-    pub(crate) fn next_folded(&mut self) -> Option<BlockResult> {
+    /// The next result in fold order, with its index in its round, if it is
+    /// in and of the round being folded.
+    pub(crate) fn next_folded(&mut self) -> Option<(usize, T)> {
         let (round, i) = self.fold;
         if i >= self.blocks.get(round)?.len() {
             return None;
@@ -74,7 +109,12 @@ impl<'b> Window<'b> {
         self.results.pop_front();
         self.fold.1 += 1;
         self.folded += 1;
-        Some(res)
+        Some((i, res))
+    }
+
+    /// The round being folded.
+    pub(crate) fn folding(&self) -> usize {
+        self.fold.0
     }
 
     /// The round being folded, if every block of it is.
@@ -106,57 +146,60 @@ fn past_empty(blocks: &[Vec<Block>], (mut round, mut i): (usize, usize)) -> (usi
 mod tests {
     use super::*;
 
-    /// Starts what the window allows: (number, round) of each.
-    fn start_all(w: &mut Window) -> Vec<(usize, usize)> {
+    /// Starts what the window allows: the tickets, and (number, round) of
+    /// each.
+    fn start_all(w: &mut Window<u64>) -> (Vec<Ticket>, Vec<(usize, usize)>) {
+        let mut tickets = Vec::new();
         let mut out = Vec::new();
-        while let Some((seq, round, _)) = w.next_to_start() {
-            out.push((seq, round));
-            w.started();
+        while let Some((ticket, round, _)) = w.start() {
+            out.push((ticket.seq, round));
+            tickets.push(ticket);
         }
-        out
+        (tickets, out)
     }
 
-    fn arrive(w: &mut Window, seq: usize) {
-        let samples = seq as u64;
-        let res = BlockResult {
-            rep: 0,
-            moments: Vec::new(),
-            infeasible: Vec::new(),
-            samples,
-        };
-        w.arrived(seq, res);
+    /// Delivers the tickets' results (each its number) in `order`.
+    fn arrive(w: &mut Window<u64>, tickets: Vec<Ticket>, order: &[usize]) {
+        let mut tickets: Vec<Option<Ticket>> = tickets.into_iter().map(Some).collect();
+        for &k in order {
+            let t = tickets[k].take().unwrap();
+            let seq = t.seq as u64;
+            assert_eq!(w.arrived(t, seq), Ok(()));
+        }
+    }
+
+    fn round(n: u64) -> Vec<Block> {
+        (0..n)
+            .map(|u| Block {
+                rep: 0,
+                units: u..u + 1,
+            })
+            .collect()
     }
 
     #[test]
     fn the_window_starts_two_rounds_at_most_and_folds_in_block_order() {
-        let round = |n: u64| -> Vec<Block> {
-            (0..n)
-                .map(|u| Block {
-                    rep: 0,
-                    units: u..u + 1,
-                })
-                .collect()
-        };
         let blocks = vec![round(2), round(3), Vec::new(), round(3), round(2)];
         let mut w = Window::new(&blocks, 4);
         // the first round alone
-        assert_eq!(start_all(&mut w), [(0, 0), (1, 0)]);
-        arrive(&mut w, 1);
+        let (tickets, started) = start_all(&mut w);
+        assert_eq!(started, [(0, 0), (1, 0)]);
+        let mut tickets = tickets.into_iter();
+        let (first, second) = (tickets.next().unwrap(), tickets.next().unwrap());
+        assert_eq!(w.arrived(second, 1), Ok(()));
         assert!(w.next_folded().is_none(), "block 1 waits for block 0");
-        arrive(&mut w, 0);
-        let folded: Vec<u64> = std::iter::from_fn(|| w.next_folded())
-            .map(|r| r.samples)
-            .collect();
-        assert_eq!(folded, [0, 1]);
+        assert_eq!(w.arrived(first, 0), Ok(()));
+        let folded: Vec<(usize, u64)> = std::iter::from_fn(|| w.next_folded()).collect();
+        assert_eq!(folded, [(0, 0), (1, 1)]);
         assert_eq!(w.round_folded(), Some(0));
         w.next_round();
         // rounds 1 and 2 (empty) may run, round 3 only after round 1 is merged;
         // at most four results outstanding
-        assert_eq!(start_all(&mut w), [(2, 1), (3, 1), (4, 1)]);
-        for seq in [4, 2, 3] {
-            arrive(&mut w, seq);
-        }
-        assert_eq!(std::iter::from_fn(|| w.next_folded()).count(), 3);
+        let (tickets, started) = start_all(&mut w);
+        assert_eq!(started, [(2, 1), (3, 1), (4, 1)]);
+        arrive(&mut w, tickets, &[2, 0, 1]);
+        let folded: Vec<(usize, u64)> = std::iter::from_fn(|| w.next_folded()).collect();
+        assert_eq!(folded, [(0, 2), (1, 3), (2, 4)], "indices in the round");
         assert_eq!(w.round_folded(), Some(1));
         w.next_round();
         assert_eq!(
@@ -165,7 +208,24 @@ mod tests {
             "an empty round is folded at once"
         );
         w.next_round();
-        assert_eq!(start_all(&mut w), [(5, 3), (6, 3), (7, 3), (8, 4)]);
+        assert_eq!(w.folding(), 3);
+        let (_, started) = start_all(&mut w);
+        assert_eq!(started, [(5, 3), (6, 3), (7, 3), (8, 4)]);
         assert!(!w.done());
+    }
+
+    #[test]
+    fn a_result_the_window_cannot_place_is_refused_not_dropped() {
+        let blocks = vec![round(2)];
+        let mut mine: Window<u64> = Window::new(&blocks, 4);
+        let mut other: Window<u64> = Window::new(&blocks, 4);
+        let (foreign, _, _) = other.start().unwrap();
+        let (own, _, _) = mine.start().unwrap();
+        // another window's ticket, even with a number this one has issued
+        assert_eq!(foreign.seq, own.seq);
+        assert_eq!(mine.arrived(foreign, 9), Err(Unplaced));
+        assert!(mine.next_folded().is_none());
+        assert_eq!(mine.arrived(own, 0), Ok(()));
+        assert_eq!(mine.next_folded(), Some((0, 0)));
     }
 }

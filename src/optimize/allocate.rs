@@ -105,8 +105,8 @@ pub fn allocate(
     // 1. the factorial run
     let snapshot = engine.run(study, cancel, &mut |s| {
         progress(Progress::Factorial {
-            samples_done: s.samples_done,
-            samples_total: s.samples_total,
+            trials_done: s.trials_done,
+            trials_total: s.trials_total,
         })
     })?;
     if snapshot.state != RunState::Done {
@@ -124,7 +124,7 @@ pub fn allocate(
         .collect();
     let factorial = Factorial {
         runs: levels.len(),
-        samples: snapshot.samples_done,
+        samples: snapshot.trials_done,
         seconds: snapshot.elapsed.as_secs_f64(),
     };
 

@@ -54,11 +54,11 @@ pub fn run(req: Request) -> Result<u8, Error> {
         }
         match p {
             Progress::Factorial {
-                samples_done,
-                samples_total,
+                trials_done,
+                trials_total,
             } => eprint!(
                 "\rdeltatol optimize: factorial {:>3.0} %   ",
-                100.0 * samples_done as f64 / samples_total.max(1) as f64
+                100.0 * trials_done as f64 / trials_total.max(1) as f64
             ),
             Progress::Verifying { run } => {
                 eprint!("\rdeltatol optimize: verification run {run}   ")

@@ -189,10 +189,7 @@ impl Allocation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Progress {
     /// The factorial run.
-    Factorial {
-        samples_done: u64,
-        samples_total: u64,
-    },
+    Factorial { trials_done: u64, trials_total: u64 },
     /// Verification run `run` (1-based) is going.
     Verifying { run: usize },
 }

@@ -271,10 +271,10 @@ impl<'a> RunReport<'a> {
             configs,
             analysis: ByResponse(names().zip(&snapshot.analysis).collect()),
             checks,
-            samples: snapshot.samples_done,
+            samples: snapshot.trials_done,
             infeasible: table.infeasible_total(),
             seconds: snapshot.elapsed.as_secs_f64(),
-            samples_per_second: snapshot.samples_per_second(),
+            samples_per_second: snapshot.trials_per_second(),
             threads: snapshot.threads,
             missing_shards: None,
             until: snapshot.until.map(|u| UntilReport {

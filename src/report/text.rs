@@ -362,7 +362,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
     let _ = writeln!(
         out,
         "samples {} ({}), infeasible {}, {:.3} s, {:.1} M samples/s on {} threads, seed {}",
-        snapshot.samples_done,
+        snapshot.trials_done,
         if snapshot.is_partial() {
             "PARTIAL: run cancelled"
         } else {
@@ -370,7 +370,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
         },
         table.infeasible_total(),
         snapshot.elapsed.as_secs_f64(),
-        snapshot.samples_per_second() / 1e6,
+        snapshot.trials_per_second() / 1e6,
         snapshot.threads,
         mc.seed,
     );
@@ -385,7 +385,7 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
             if u.reached { "within" } else { "above" },
             sig(u.tolerance),
             if u.reached {
-                format!("reached after {} {}", snapshot.positions_done, per.0)
+                format!("reached after {} {}", snapshot.clusters_done, per.0)
             } else {
                 format!("NOT reached within the cap of {} {}", sizes.0, per.0)
             },

@@ -156,10 +156,13 @@ settings_table! {
 settings_table! {
     /// How much to simulate, and with which random numbers.
     pub struct MonteCarlo / MonteCarloKey {
-        /// Random target positions per configuration and replicate.
+        /// Random target positions per configuration and replicate (in a
+        /// calibrated study: the targets of each robot).
         Positions => positions: u32 = 100,
             Def::required("positions").rule(Rule::at_least(1.0)).tui("positions");
-        /// Trials (robots drawn from the tolerance distributions) per position.
+        /// Trials (robots drawn from the tolerance distributions) per position
+        /// (in a calibrated study: the robots per configuration and replicate,
+        /// each commanded to its `positions` targets).
         Samples => samples: u32 = 1000,
             Def::required("samples").rule(Rule::at_least(1.0)).tui("samples");
         /// Independent repetitions of the whole design.
@@ -370,8 +373,9 @@ impl Study {
         out
     }
 
-    /// Total samples of a complete run: configurations × replicates × positions × samples.
-    pub fn total_samples(&self) -> u64 {
+    /// Trials (evaluations) of a complete run: configurations × replicates ×
+    /// positions × samples.
+    pub fn total_trials(&self) -> u64 {
         (self.configurations() as u64)
             .saturating_mul(u64::from(self.monte_carlo.replicates))
             .saturating_mul(u64::from(self.monte_carlo.positions))

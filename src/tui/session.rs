@@ -219,7 +219,7 @@ impl Session {
     /// of the last run (or an assumed one before any).
     pub fn estimate(&self) -> Estimate {
         Estimate {
-            samples: self.study.total_samples(),
+            samples: self.study.total_trials(),
             samples_per_second: self.measured_rate.unwrap_or(ASSUMED_SAMPLES_PER_SECOND),
             measured: self.measured_rate.is_some(),
         }
@@ -343,8 +343,8 @@ impl Session {
             .as_ref()
             .is_none_or(|r| r.snapshot.table.configs != configs);
         let finished = snapshot.state != RunState::Running;
-        if snapshot.elapsed.as_secs_f64() >= MEASURED_AFTER_SECONDS && snapshot.samples_done > 0 {
-            self.measured_rate = Some(snapshot.samples_per_second());
+        if snapshot.elapsed.as_secs_f64() >= MEASURED_AFTER_SECONDS && snapshot.trials_done > 0 {
+            self.measured_rate = Some(snapshot.trials_per_second());
         }
         if finished {
             self.run = RunStatus::Finished;

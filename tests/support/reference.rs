@@ -26,9 +26,9 @@ pub fn run(study: &Study) -> StatsTable {
         plan.responses.clone(),
         ranges,
     );
-    let samples = plan.samples as usize;
+    let trials_per_position = plan.trials_per_cluster as usize;
     for rep in 0..plan.replicates {
-        for pos in 0..plan.positions {
+        for pos in 0..plan.clusters {
             for config in 0..plan.configs {
                 let key = (!plan.common_random_numbers).then(|| plan.config_keys[config]);
                 let mut rng = sampling::stream(plan.seed, rep, pos, TARGET, key);
@@ -43,7 +43,7 @@ pub fn run(study: &Study) -> StatsTable {
                     .sources
                     .iter()
                     .map(|s| {
-                        let mut v = vec![0.0; samples];
+                        let mut v = vec![0.0; trials_per_position];
                         for (chunk, part) in v.chunks_mut(CHUNK).enumerate() {
                             let mut rng = sampling::chunk_stream(
                                 plan.seed,
@@ -60,7 +60,7 @@ pub fn run(study: &Study) -> StatsTable {
                     .collect();
                 let q = delta::inverse(&plan.robot, target.p_mm);
                 let theta = wrist::inverse(target.alpha_rad, target.beta_rad);
-                for t in 0..samples {
+                for t in 0..trials_per_position {
                     let mut robot = plan.robot;
                     let mut d = [0.0f64; quantity::COUNT];
                     for (s, source) in plan.sources.iter().enumerate() {

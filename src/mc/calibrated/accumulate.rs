@@ -4,9 +4,9 @@
 //! uncalibrated kernel's `accumulate_all`), and the fit's one value per
 //! robot.
 
-use super::CalibratedPlan;
-use super::robot::{Outcome, SIDE, Work};
-use crate::mc::kernel::{CHUNK, Count};
+use super::plan::{CalibratedPlan, SIDE};
+use super::robot::{Outcome, Work};
+use crate::mc::kernel::{CHUNK, Count, scatter};
 use crate::mc::simd::Isa;
 use crate::mc::stats::{BINS, Moments, slot};
 use crate::mc::uncertainty::BatchAt;
@@ -163,36 +163,7 @@ fn chunk<C: Count, I: Isa>(
         total.merge(m);
     }
     batch.add_chunk(len, &chunk[..used], &ranges[..used]);
-    match used {
-        // the response rows of both sides without and with the wrist
-        16 => scatter::<16, C>(&work.slots, len, counts),
-        20 => scatter::<20, C>(&work.slots, len, counts),
-        _ => {
-            for t in 0..len {
-                for ri in 0..used {
-                    counts[ri * WIDTH + work.slots[ri * CHUNK + t] as usize].bump();
-                }
-            }
-        }
-    }
+    // SAFETY: the chunk pass wrote every slot of the `used` rows.
+    unsafe { scatter(&work.slots, used, len, counts) };
     bad
-}
-
-/// The histogram increments of `R` rows, trial by trial (neighbouring
-/// trials of one row often hit the same bin: back-to-back increments of
-/// one counter would wait on each other's store).
-#[inline(always)]
-fn scatter<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
-    let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
-    assert!(counts.len() >= R * WIDTH);
-    for t in 0..len {
-        for (ri, row) in rows.iter().enumerate() {
-            let k = ri * WIDTH + row[t] as usize;
-            debug_assert!(row[t] >= 0 && (row[t] as usize) < WIDTH);
-            // SAFETY: the chunk pass gives every value a slot in
-            // 0..=BINS + 1 (NaN and ±∞ included), so k < R·WIDTH ≤
-            // counts.len(), asserted above.
-            unsafe { counts.get_unchecked_mut(k).bump() };
-        }
-    }
 }

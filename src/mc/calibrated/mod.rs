@@ -18,10 +18,10 @@
 //! same robots' unit draws and targets, scaled by its own half-widths;
 //! without, each configuration's keys hold its own content key.
 //!
-//! **The engine's rounds and blocks, roles swapped.** [`crate::mc::plan::Plan`]
+//! **The engine's rounds and blocks, over robots.** [`crate::mc::plan::Plan`]
 //! holds a calibrated study's robots (`monte_carlo.samples`) as the
-//! schedule's positions and its targets per robot (`monte_carlo.positions`)
-//! as the schedule's samples, so `schedule` cuts rounds over robots,
+//! schedule's clusters and its targets per robot (`monte_carlo.positions`)
+//! as the trials per cluster, so `schedule` cuts rounds over robots,
 //! `round_blocks` cuts them into blocks of work units (a unit is a chunk of
 //! 256 targets of one robot), and the engine folds the blocks in block
 //! order, exactly as it does positions. A block evaluates the robots whose
@@ -53,195 +53,93 @@
 
 pub(crate) mod accumulate;
 mod pilot;
+pub(crate) mod plan;
 pub(crate) mod robot;
 #[cfg(test)]
 mod tests;
 pub mod view;
 
-use crate::calibration::fast::FastFit;
-use crate::calibration::{Fitted, Method};
+use std::sync::atomic::AtomicBool;
+
 use crate::mc::block::BlockResult;
 use crate::mc::kernel::Count;
-use crate::mc::plan::{Plan, Source};
-use crate::mc::schedule::{Block, chunks_per_position};
+use crate::mc::map::cells::{BlockCells, CellCounts, MapRows, Mapping, Robots};
+use crate::mc::model::Model;
+use crate::mc::plan::Plan;
+use crate::mc::schedule::Block;
 use crate::mc::simd::{self, Isa, Kernel};
 use crate::mc::stats::Moments;
-use crate::mc::table::Layout;
 use crate::mc::uncertainty::BatchSums;
-use crate::study::{Param, Study};
 
-pub(crate) use pilot::pilot_ranges;
+pub use plan::{CalibratedPlan, Rows};
+use robot::{Work, robots_of};
 
-/// The rows a calibrated study's table keeps per configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Rows {
-    /// The study's responses (`ed` last).
-    pub responses: usize,
-    /// The method's fitted parameters.
-    pub params: usize,
-}
+impl Model for CalibratedPlan {
+    /// The robots' buffers, for robots of the study's targets.
+    type Scratch = Work;
 
-impl Rows {
-    /// The rows of `study`; `None` when it is not calibrated.
-    pub fn of(study: &Study) -> Option<Rows> {
-        let c = study.calibrated()?;
-        Some(Rows {
-            responses: study.responses().len(),
-            params: c.method.parameters().len(),
+    fn scratch(&self, plan: &Plan) -> Work {
+        Work::new(plan, self, plan.trials_per_cluster as usize)
+    }
+
+    fn pilot(&self, plan: &Plan, threads: usize, cancel: &AtomicBool) -> Option<Vec<(f64, f64)>> {
+        pilot::pilot_ranges(plan, self, threads, cancel)
+    }
+
+    fn run_block<C: Count>(
+        &self,
+        plan: &Plan,
+        block: &Block,
+        ranges: &[(f64, f64)],
+        counts: &mut [C],
+        batches: &mut BatchSums,
+        work: &mut Work,
+    ) -> BlockResult {
+        simd::dispatch(CalibratedBlock {
+            plan,
+            cal: self,
+            block,
+            ranges,
+            counts,
+            batches,
+            work,
         })
     }
 
-    /// Response `r` calibrated (the rows every report reads as responses).
-    pub fn calibrated(self, r: usize) -> usize {
-        r
-    }
-
-    /// Response `r` of the same robots, uncalibrated.
-    pub fn uncalibrated(self, r: usize) -> usize {
-        self.responses + r
-    }
-
-    /// The probe residual RMS after the fit, µm, one per converged robot.
-    pub fn residual(self) -> usize {
-        2 * self.responses
-    }
-
-    /// The fit's chord steps, one per robot (converged or not).
-    pub fn iterations(self) -> usize {
-        2 * self.responses + 1
-    }
-
-    /// Fitted − true of fitted parameter `k`, µm or arcsec, one per
-    /// converged robot.
-    pub fn parameter(self, k: usize) -> usize {
-        2 * self.responses + 2 + k
-    }
-
-    /// Rows per configuration.
-    pub fn count(self) -> usize {
-        2 * self.responses + 2 + self.params
-    }
-}
-
-/// How a source enters a calibrated trial.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Role {
-    /// Drawn once per robot: geometry, endstops, tower angles, bed tilt.
-    Robot,
-    /// A reading error, drawn per target (and per probe point for the
-    /// carriages): the encoders.
-    Reading,
-    /// The probe's noise, drawn per probe point.
-    Probe,
-}
-
-impl Role {
-    fn of(source: &Source) -> Role {
-        match source.param {
-            Param::SliderEncoder(_) | Param::WristEncoder(_) => Role::Reading,
-            Param::ProbeNoise => Role::Probe,
-            _ => Role::Robot,
+    fn map_rows(&self, plan: &Plan) -> MapRows {
+        // wide while it runs: the responses calibrated, then uncalibrated;
+        // every target of every robot is a position of its own
+        MapRows {
+            rows: self.out_rows.clone(),
+            responses: plan.responses.repeat(2),
+            trials_per_position: 1,
+            robots: Some(Robots::Calibrated),
         }
     }
-}
 
-/// What a plan holds of a calibrated study beyond the sources.
-#[derive(Clone, Debug)]
-pub struct CalibratedPlan {
-    pub rows: Rows,
-    pub method: Method,
-    pub params: Vec<Fitted>,
-    /// The fit (`None` only for a study validation refuses: then no robot
-    /// calibrates, and every trial is counted infeasible).
-    pub fit: Option<FastFit>,
-    /// Added to every probe reading, mm.
-    pub bias_mm: f64,
-    /// The role of each of the plan's sources.
-    pub(crate) roles: Vec<Role>,
-    /// The plan's sources that are reading errors (the encoders).
-    pub(crate) reading: Vec<usize>,
-    /// Whether any carriage (slider) reading error exists.
-    pub(crate) carriage_errors: bool,
-    /// The table's response rows (calibrated, then uncalibrated) as rows
-    /// of the robot's outputs (`side · SIDE + Response::index()`).
-    pub(crate) out_rows: Vec<usize>,
-}
-
-impl CalibratedPlan {
-    /// The calibration of `study` (calibrated) with the plan's `sources`.
-    pub fn new(study: &Study, sources: &[Source]) -> Option<CalibratedPlan> {
-        let settings = study.calibrated()?;
-        let rows = Rows::of(study)?;
-        let fit = study
-            .calibration_setup()
-            .and_then(Result::ok)
-            .and_then(|cal| FastFit::new(&cal));
-        let roles: Vec<Role> = sources.iter().map(Role::of).collect();
-        let reading: Vec<usize> = (0..sources.len())
-            .filter(|&s| roles[s] == Role::Reading)
-            .collect();
-        let carriage_errors = sources
-            .iter()
-            .any(|s| matches!(s.param, Param::SliderEncoder(_)));
-        let responses = study.responses();
-        let out_rows = (0..2)
-            .flat_map(|side| {
-                responses
-                    .iter()
-                    .map(move |r| side * robot::SIDE + r.index())
-            })
-            .collect();
-        Some(CalibratedPlan {
-            rows,
-            method: settings.method,
-            params: settings.method.parameters(),
-            fit,
-            bias_mm: settings.bias_mm(),
-            roles,
-            reading,
-            carriage_errors,
-            out_rows,
-        })
+    fn map_block<C: Count>(
+        &self,
+        map: &Mapping<'_>,
+        block: &Block,
+        ranges: &[(f64, f64)],
+        counts: &mut CellCounts<C>,
+        work: &mut Work,
+        slots: &mut [u32],
+    ) -> BlockCells {
+        crate::mc::map::calibrated::block(self, map, block, ranges, counts, work, slots)
     }
 }
 
-/// Robots of a block: those whose first work unit it holds (see the
-/// module's documentation).
-pub(crate) fn robots_of(plan: &Plan, block: &Block) -> std::ops::Range<u32> {
-    let chunks = chunks_per_position(plan.samples);
-    let first = block.units.start.div_ceil(chunks);
-    let end = block
-        .units
-        .end
-        .div_ceil(chunks)
-        .min(u64::from(plan.positions));
-    // robots are u32 (the study's samples)
-    first as u32..end.max(first) as u32
-}
-
-/// Runs `block` of a calibrated plan, counting into a thread's buffers.
-pub(crate) fn run_block<C: Count>(
-    plan: &Plan,
-    block: &Block,
-    ranges: &[(f64, f64)],
-    counts: &mut [C],
-    batches: &mut BatchSums,
-) -> BlockResult {
-    simd::dispatch(CalibratedBlock {
-        plan,
-        block,
-        ranges,
-        counts,
-        batches,
-    })
-}
-
-struct CalibratedBlock<'a, C> {
-    plan: &'a Plan,
-    block: &'a Block,
-    ranges: &'a [(f64, f64)],
-    counts: &'a mut [C],
-    batches: &'a mut BatchSums,
+/// A block of a calibrated plan: its robots, counting into a thread's
+/// buffers.
+pub(crate) struct CalibratedBlock<'a, C> {
+    pub plan: &'a Plan,
+    pub cal: &'a CalibratedPlan,
+    pub block: &'a Block,
+    pub ranges: &'a [(f64, f64)],
+    pub counts: &'a mut [C],
+    pub batches: &'a mut BatchSums,
+    pub work: &'a mut Work,
 }
 
 impl<C: Count> Kernel for CalibratedBlock<'_, C> {
@@ -251,33 +149,23 @@ impl<C: Count> Kernel for CalibratedBlock<'_, C> {
     fn run<I: Isa>(self, isa: I) -> BlockResult {
         let CalibratedBlock {
             plan,
+            cal,
             block,
             ranges,
             counts,
             batches,
+            work,
         } = self;
-        let rows = plan.rows();
-        let layout = Layout {
-            replicates: plan.replicates as usize,
-            configs: plan.configs,
-            responses: rows,
-        };
-        let own = Layout {
-            replicates: 1,
-            ..layout
-        };
+        let layout = plan.layout();
+        let own = layout.one_replicate();
         let rep = block.rep as usize;
         let mut result = BlockResult {
             rep,
             moments: vec![Moments::default(); own.slots()],
             infeasible: vec![0; plan.configs],
-            samples: 0,
+            trials: 0,
         };
-        let Some(cal) = plan.calibration.as_deref() else {
-            return result;
-        };
-        let mut work = robot::Work::new(plan, cal, plan.samples as usize);
-        let targets = plan.samples;
+        let targets = plan.trials_per_cluster;
         robot::visit(
             plan,
             cal,
@@ -285,9 +173,9 @@ impl<C: Count> Kernel for CalibratedBlock<'_, C> {
             robots_of(plan, block),
             targets,
             0..plan.configs,
-            &mut work,
+            work,
             |config, robot, work, outcome| {
-                result.samples += u64::from(targets);
+                result.trials += u64::from(targets);
                 let moments = &mut result.moments[own.slots_of(0, config)];
                 let counts = &mut counts[layout.counts_of(rep, config)];
                 let ranges = &ranges[layout.ranges_of(config)];

@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use super::CalibratedPlan;
-use super::robot::{self, Outcome, SIDE, Work};
+use super::plan::{CalibratedPlan, SIDE};
+use super::robot::{self, Outcome, Work};
 use crate::mc::pilot::{Extremes, widen};
 use crate::mc::plan::Plan;
 
@@ -22,14 +22,14 @@ const PILOT_TARGETS: u32 = 32;
 /// ranges are the same bits however the pilot is shared.
 pub(crate) fn pilot_ranges(
     plan: &Plan,
+    cal: &CalibratedPlan,
     threads: usize,
     cancel: &AtomicBool,
 ) -> Option<Vec<(f64, f64)>> {
-    let cal = plan.calibration.as_deref()?;
     let rows = cal.rows.count();
     let len = plan.configs * rows;
-    let robots = plan.positions.min(PILOT_ROBOTS);
-    let targets = plan.samples.min(PILOT_TARGETS);
+    let robots = plan.clusters.min(PILOT_ROBOTS);
+    let targets = plan.trials_per_cluster.min(PILOT_TARGETS);
     let piece = |r: u32| -> Extremes {
         let mut work = Work::new(plan, cal, targets as usize);
         let mut all = Extremes::none(len);

@@ -5,7 +5,7 @@
 
 use std::ops::Range;
 
-use super::{CalibratedPlan, Role};
+use super::plan::{CalibratedPlan, Role, SIDE};
 use crate::calibration::Machine;
 use crate::calibration::fast::{MAX_POINTS, Spheres};
 use crate::calibration::fit::MAX_FITTED;
@@ -16,13 +16,12 @@ use crate::mc::kernel::{
 };
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::{self, mix64};
+use crate::mc::schedule::{Block, chunks_per_position};
 use crate::study::CHAINS;
 
-/// Output rows per side (calibrated, uncalibrated): `Response::index()`
-/// order, `ed` last.
-pub(crate) const SIDE: usize = ROWS + 1;
-/// Row of `ed` within a side.
+/// Row of `ed` within a side (a side is the kernel's rows and `ed`).
 const ED: usize = ROWS;
+const _: () = assert!(SIDE == ROWS + 1);
 
 /// Key of a robot's target streams (with the target's index).
 const TARGETS: u64 = 0x726f_626f_7474_0001;
@@ -201,6 +200,20 @@ impl Work {
             }
         }
     }
+}
+
+/// Robots of a block: those whose first work unit it holds (see the
+/// module's documentation).
+pub(crate) fn robots_of(plan: &Plan, block: &Block) -> Range<u32> {
+    let chunks = chunks_per_position(plan.trials_per_cluster);
+    let first = block.units.start.div_ceil(chunks);
+    let end = block
+        .units
+        .end
+        .div_ceil(chunks)
+        .min(u64::from(plan.clusters));
+    // robots are u32 (the study's samples)
+    first as u32..end.max(first) as u32
 }
 
 /// The real machine of `config` from the per-robot unit draws, and its

@@ -2,16 +2,24 @@
 //! robot, probed with the secant readings, fitted with the reference fit,
 //! and commanded through `Machine::error`.
 
-use super::robot::{self, Work, real_machine, robot_deltas};
-use super::{Rows, robots_of};
+use super::robot::{self, Work, real_machine, robot_deltas, robots_of};
+use super::{CalibratedPlan, Rows};
 use crate::calibration::Machine;
 use crate::calibration::fast::Spheres;
 use crate::calibration::planar::PlanarSums;
 use crate::calibration::probe::Pattern;
 use crate::kinematics::UM_PER_MM;
-use crate::mc::plan::Plan;
+use crate::mc::plan::{ModelPlan, Plan};
 use crate::mc::schedule::{Block, chunks_per_position, round_blocks, schedule};
 use crate::study::{CalibrationSettings, Distribution, Param, Response, Study, Tolerance};
+
+/// The calibration of a calibrated study's plan.
+fn calibrated(plan: &Plan) -> &CalibratedPlan {
+    match &plan.model {
+        ModelPlan::Calibrated(cal) => cal,
+        ModelPlan::Plain(_) => panic!("the study is not calibrated"),
+    }
+}
 
 fn tolerance(param: Param, half_width: f64) -> Tolerance {
     Tolerance {
@@ -53,10 +61,10 @@ fn every_robot_is_evaluated_by_exactly_one_block() {
         s.monte_carlo.positions = targets;
         s.monte_carlo.samples = 777;
         let plan = Plan::new(&s);
-        assert_eq!((plan.positions, plan.samples), (777, targets));
-        let rounds = schedule(plan.positions, plan.samples, plan.replicates);
+        assert_eq!((plan.clusters, plan.trials_per_cluster), (777, targets));
+        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
         let mut seen = vec![0u32; 777];
-        for round in round_blocks(&rounds, plan.samples, plan.replicates) {
+        for round in round_blocks(&rounds, plan.trials_per_cluster, plan.replicates) {
             for block in &round {
                 for r in robots_of(&plan, block) {
                     seen[r as usize] += 1;
@@ -69,7 +77,7 @@ fn every_robot_is_evaluated_by_exactly_one_block() {
     let mut s = study(crate::calibration::Method::Standard6);
     s.monte_carlo.positions = 1000;
     let plan = Plan::new(&s);
-    assert_eq!(chunks_per_position(plan.samples), 4);
+    assert_eq!(chunks_per_position(plan.trials_per_cluster), 4);
     let block = Block {
         rep: 0,
         units: 5..7,
@@ -86,7 +94,7 @@ fn the_kernel_is_the_plain_model() {
     ] {
         let s = study(method);
         let plan = Plan::new(&s);
-        let cal = plan.calibration.as_deref().unwrap();
+        let cal = calibrated(&plan);
         let reference = s.calibration_setup().unwrap().unwrap();
         let responses = s.responses();
         assert_eq!(*responses.last().unwrap(), Response::Ed);
@@ -162,7 +170,7 @@ fn the_kernel_is_the_plain_model() {
                         let a = [target[0] * UM_PER_MM, target[1] * UM_PER_MM];
                         let r = motions[side].residual(a, [e[0] * UM_PER_MM, e[1] * UM_PER_MM]);
                         let want = (r[0] * r[0] + r[1] * r[1] + (e[2] * UM_PER_MM).powi(2)).sqrt();
-                        let got = work.row(side, robot::SIDE - 1)[t];
+                        let got = work.row(side, super::plan::SIDE - 1)[t];
                         assert!((got - want).abs() < 1e-4, "ed {got} vs {want}");
                     }
                 }
@@ -184,7 +192,7 @@ fn the_real_machine_is_the_nominal_one_plus_each_sources_draw() {
         tolerance(Param::BedTilt(Some(0)), 0.05),
     ];
     let plan = Plan::new(&s);
-    let cal = plan.calibration.as_deref().unwrap();
+    let cal = calibrated(&plan);
     let mut work = Work::new(&plan, cal, 4);
     robot::visit(
         &plan,
@@ -229,4 +237,49 @@ fn the_real_machine_is_the_nominal_one_plus_each_sources_draw() {
         .unwrap();
     assert_eq!(noise.distribution, Distribution::Normal);
     assert!((noise.scale[0] - 0.015).abs() < 1e-15);
+}
+
+#[test]
+fn avx2_and_the_baseline_give_a_calibrated_block_the_same_bits() {
+    let test = "calibrated::tests::avx2_and_the_baseline_give_a_calibrated_block_the_same_bits";
+    let Some(isas) = crate::mc::simd::avx2_against_baseline(test) else {
+        return;
+    };
+    let mut s = study(crate::calibration::Method::Standard6);
+    s.encoders.slider_mm = 0.005;
+    s.encoders.wrist_deg = 5.0 / 3600.0;
+    s.monte_carlo.positions = 300; // targets per robot: a partial last chunk
+    s.monte_carlo.samples = 12;
+    if let Some(c) = s.calibration.as_mut() {
+        c.probe_noise_mm = 0.002;
+    }
+    let plan = Plan::new(&s);
+    let cal = calibrated(&plan);
+    let layout = plan.layout();
+    let ranges = crate::mc::pilot_ranges(&plan);
+    // robots 1 to 3, whole
+    let chunks = chunks_per_position(plan.trials_per_cluster);
+    let block = Block {
+        rep: 0,
+        units: chunks..4 * chunks,
+    };
+    assert_eq!(robots_of(&plan, &block), 1..4);
+    let [baseline, avx2] = isas.map(|isa| {
+        let mut counts = vec![0u32; layout.counts_len()];
+        let mut batches = crate::mc::uncertainty::BatchSums::new(layout.configs, layout.responses);
+        let mut work = Work::new(&plan, cal, plan.trials_per_cluster as usize);
+        let kernel = super::CalibratedBlock {
+            plan: &plan,
+            cal,
+            block: &block,
+            ranges: &ranges,
+            counts: &mut counts,
+            batches: &mut batches,
+            work: &mut work,
+        };
+        (isa.run(kernel), counts, batches)
+    });
+    assert_eq!(baseline.0.trials, 3 * 300);
+    assert!(baseline.1.iter().any(|&c| c > 0) && baseline.2.n.iter().any(|&n| n > 0));
+    assert_eq!(avx2, baseline);
 }

@@ -1,5 +1,5 @@
-//! The map of a calibrated study: each robot's targets, calibrated and
-//! uncalibrated, binned into the cells of their positions.
+//! The map block of a calibrated study: each robot's targets, calibrated
+//! and uncalibrated, binned into the cells of their positions.
 //!
 //! A block evaluates the same robots as in the run (`robots_of`), for the
 //! one configuration mapped, with the run's robot visit, so the robots,
@@ -12,130 +12,52 @@
 //! so pooled moments agree to rounding); histogram slots are the run's
 //! ([`slot`] on the same ranges), so the counts pool back exactly.
 //!
-//! While running, the map is *wide* ([`WorkspaceMap::empty`]): its rows
-//! are the study's responses calibrated, then uncalibrated. What is
-//! published is [`shown`]: the calibrated map, with the uncalibrated one
-//! beside it.
+//! While running, the map is *wide*: its rows are the study's responses
+//! calibrated, then uncalibrated ([`crate::mc::map::wide`] splits it for
+//! publishing).
 
-use std::borrow::Cow;
-
-use super::WorkspaceMap;
-use super::run::{BlockCells, CellCounts, MapJob};
-use crate::mc::calibrated::robot::{self, Work};
-use crate::mc::calibrated::robots_of;
+use crate::mc::calibrated::plan::CalibratedPlan;
+use crate::mc::calibrated::robot::{self, Work, robots_of};
 use crate::mc::kernel::Count;
+use crate::mc::map::cells::{BlockCells, CellCounts, Mapping};
 use crate::mc::schedule::Block;
 use crate::mc::stats::{BINS, slot};
 use crate::mc::table::Layout;
-use crate::mc::uncertainty::{BatchSums, FixedPoint};
-
-use super::Robots;
-
-/// [`shown`] of a map given away: a plain map is returned as it is.
-pub(super) fn into_shown(map: WorkspaceMap) -> WorkspaceMap {
-    match shown(&map) {
-        Cow::Borrowed(_) => map,
-        Cow::Owned(split) => split,
-    }
-}
-
-/// The map as published: a plain map as it is; a wide one split into the
-/// calibrated map with the uncalibrated one in
-/// [`WorkspaceMap::uncalibrated`].
-pub(super) fn shown(map: &WorkspaceMap) -> Cow<'_, WorkspaceMap> {
-    if map.robots.is_none() {
-        return Cow::Borrowed(map);
-    }
-    let r = map.responses.len() / 2;
-    let side = |s: usize, robots: Robots| {
-        let rows = s * r..(s + 1) * r;
-        let cells = map.grid.cells();
-        let mut moments = Vec::with_capacity(cells * r);
-        let mut counts = Vec::with_capacity(cells * r * Layout::HISTOGRAM);
-        for c in 0..cells {
-            let wide = c * 2 * r;
-            moments.extend_from_slice(&map.moments[wide + rows.start..wide + rows.end]);
-            counts.extend_from_slice(
-                &map.counts[(wide + rows.start) * Layout::HISTOGRAM
-                    ..(wide + rows.end) * Layout::HISTOGRAM],
-            );
-        }
-        WorkspaceMap {
-            batches: map.batches.select(rows.clone()),
-            responses: map.responses[rows.clone()].to_vec(),
-            ranges: map.ranges[rows].to_vec(),
-            moments,
-            counts,
-            robots: Some(robots),
-            uncalibrated: None,
-            ..map.clone_header()
-        }
-    };
-    let mut calibrated = side(0, Robots::Calibrated);
-    calibrated.uncalibrated = Some(Box::new(side(1, Robots::Uncalibrated)));
-    Cow::Owned(calibrated)
-}
-
-impl WorkspaceMap {
-    /// Everything but the cells' statistics (left empty).
-    fn clone_header(&self) -> WorkspaceMap {
-        WorkspaceMap {
-            config: self.config,
-            grid: self.grid,
-            responses: Vec::new(),
-            ranges: Vec::new(),
-            moments: Vec::new(),
-            counts: Vec::new(),
-            infeasible: self.infeasible.clone(),
-            batches: BatchSums::default(),
-            samples_per_position: self.samples_per_position,
-            robots: self.robots,
-            uncalibrated: None,
-            state: self.state,
-            round: self.round,
-            rounds: self.rounds,
-            samples_done: self.samples_done,
-            samples_total: self.samples_total,
-            elapsed: self.elapsed,
-            threads: self.threads,
-        }
-    }
-}
+use crate::mc::uncertainty::FixedPoint;
 
 /// The robots of `block` in the mapped configuration, every target into
 /// its cell (`counts`: this thread's; `ranges`: the wide map's rows).
-pub(super) fn block<C: Count>(
-    job: &MapJob<'_>,
+pub(crate) fn block<C: Count>(
+    cal: &CalibratedPlan,
+    map: &Mapping<'_>,
     block: &Block,
     ranges: &[(f64, f64)],
     counts: &mut CellCounts<C>,
+    work: &mut Work,
     slots: &mut [u32],
 ) -> BlockCells {
-    let mut out = BlockCells::new(job.rows.len());
-    let plan = job.plan;
-    let Some(cal) = plan.calibration.as_deref() else {
-        return out;
-    };
-    let rows = &job.rows[..];
+    let plan = map.plan;
+    let rows = map.rows;
+    let mut out = BlockCells::new(rows.len());
     let inv: Vec<f64> = ranges
         .iter()
         .map(|&(lo, hi)| BINS as f64 / (hi - lo))
         .collect();
     let fixed: Vec<FixedPoint> = ranges.iter().map(|&r| FixedPoint::of(r)).collect();
-    let mut work = Work::new(plan, cal, plan.samples as usize);
+    let targets = plan.trials_per_cluster;
     robot::visit(
         plan,
         cal,
         block.rep,
         robots_of(plan, block),
-        plan.samples,
-        job.config..job.config + 1,
-        &mut work,
+        targets,
+        map.config..map.config + 1,
+        work,
         |_, robot, work, outcome| {
-            out.samples += u64::from(plan.samples);
+            out.trials += u64::from(targets);
             let stride = work.tx.len();
             for t in 0..work.n {
-                let cell = job.grid.locate([work.tx[t], work.ty[t], work.tz[t]]);
+                let cell = map.grid.locate([work.tx[t], work.ty[t], work.tz[t]]);
                 let e = out.entry(slots, cell);
                 let used = outcome.converged
                     && work.ok[t]

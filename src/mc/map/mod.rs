@@ -11,20 +11,23 @@
 //! exactly the trials the full run evaluated for it.
 //!
 //! A map run ([`crate::mc::Engine::map`], in `run`) goes over the run's own
-//! rounds and blocks and pilot ranges, in parallel over the blocks on the
-//! engine's pool. Every chunk of trials shares one target position, so a
-//! chunk falls in one cell; its statistics are accumulated by the run's own
-//! chunk pass into that cell. A block's cells are folded in block order,
-//! rounds in round order, so the bits do not depend on the thread count;
-//! histogram counts are integers, counted into one buffer per pool thread
-//! (only the cells a round reached are drained and zeroed). Memory is one
+//! rounds and blocks and pilot ranges: it is a job of the Monte Carlo
+//! executor, on the engine's pool, and each block is the model's map block
+//! (`plain`, `calibrated`). Every chunk of trials of the plain model shares
+//! one target position, so a chunk falls in one cell; its statistics are
+//! accumulated by the run's own chunk pass into that cell. A block's cells
+//! are folded in block order, rounds in round order, so the bits do not
+//! depend on the thread count; histogram counts are integers, counted into
+//! one buffer per pool thread and round in flight (two sets; only the cells
+//! a round reached are drained and zeroed, `cells`). Memory is one
 //! configuration's cells, flat in the number of samples. A snapshot is
 //! published after every round, and a cancel flag stops the map between
 //! blocks.
 //!
 //! A calibrated study (`[calibration]` with a method) is simulated robot by
 //! robot (`crate::mc::calibrated`): a block evaluates whole robots, and a
-//! robot's targets are spread over the cylinder. Its map (in `calibrated`)
+//! robot's targets are spread over the cylinder. Its map (in `calibrated`,
+//! published through `wide`)
 //! bins each target into its cell, both the calibrated and the uncalibrated
 //! error of the same robot, with the run's own rule for what is left out
 //! (a fit that did not converge: all its targets; an infeasible or
@@ -34,130 +37,30 @@
 //! ([`WorkspaceMap::uncalibrated`]), so a view shows whichever its panes
 //! show.
 
-mod calibrated;
+pub(crate) mod calibrated;
+pub(crate) mod cells;
+mod grid;
+pub(crate) mod plain;
 mod run;
+mod wide;
 
 use std::time::Duration;
 
 use crate::mc::engine::EngineError;
+use crate::mc::executor::Lost;
 use crate::mc::plan::Plan;
 use crate::mc::stats::{BINS, Histogram, Moments};
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::{BATCHES, BatchSums, scale_of, uncertainty};
 use crate::mc::{RunState, Summary};
-use crate::study::{InvalidStudy, Response, Statistic, Study};
-
-/// Most rings, sectors or layers of a map.
-pub const MAX_DIVISIONS: u32 = 64;
-/// Most cells of a map (each holds a histogram per response).
-pub const MAX_CELLS: u32 = 4096;
+use crate::study::{InvalidStudy, Response, Statistic};
+use cells::MapRows;
+pub use cells::Robots;
+pub use grid::{Axis, Cell, Grid, MAX_CELLS, MAX_DIVISIONS, MapSpec, MapSpecError};
 
 /// Fewest batches that must hold a cell's trials for its uncertainties (two
 /// would give them, with one degree of freedom: mostly noise).
 pub const MIN_BATCHES: usize = 4;
-
-/// An axis of the cells.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Axis {
-    Rings,
-    Sectors,
-    Layers,
-}
-
-impl Axis {
-    pub fn name(self) -> &'static str {
-        match self {
-            Axis::Rings => "rings",
-            Axis::Sectors => "sectors",
-            Axis::Layers => "layers",
-        }
-    }
-}
-
-/// Which errors of a calibrated study's robots a map holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Robots {
-    /// After the firmware's calibration (what the panes show by default).
-    Calibrated,
-    /// The same robots, commanded with the nominal geometry.
-    Uncalibrated,
-}
-
-impl Robots {
-    pub fn name(self) -> &'static str {
-        match self {
-            Robots::Calibrated => "calibrated",
-            Robots::Uncalibrated => "uncalibrated",
-        }
-    }
-}
-
-/// How the working cylinder is cut into cells.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MapSpec {
-    /// Equal-area rings.
-    pub rings: u32,
-    /// Angular sectors, counter-clockwise from +x.
-    pub sectors: u32,
-    /// Layers of equal height.
-    pub layers: u32,
-}
-
-impl Default for MapSpec {
-    fn default() -> MapSpec {
-        MapSpec {
-            rings: 4,
-            sectors: 12,
-            layers: 4,
-        }
-    }
-}
-
-/// A cut the map refuses.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum MapSpecError {
-    #[error("{} = {value}: must be in 1..={MAX_DIVISIONS}", .axis.name())]
-    Divisions { axis: Axis, value: u32 },
-    #[error(
-        "{rings} rings × {sectors} sectors × {layers} layers = {cells} cells: at most {MAX_CELLS}"
-    )]
-    TooManyCells {
-        rings: u32,
-        sectors: u32,
-        layers: u32,
-        cells: u64,
-    },
-}
-
-impl MapSpec {
-    /// The number of cells.
-    pub fn cells(&self) -> usize {
-        self.rings as usize * self.sectors as usize * self.layers as usize
-    }
-
-    /// Every axis in 1..=[`MAX_DIVISIONS`], at most [`MAX_CELLS`] cells.
-    pub fn validate(&self) -> Result<(), MapSpecError> {
-        for (axis, value) in [
-            (Axis::Rings, self.rings),
-            (Axis::Sectors, self.sectors),
-            (Axis::Layers, self.layers),
-        ] {
-            if !(1..=MAX_DIVISIONS).contains(&value) {
-                return Err(MapSpecError::Divisions { axis, value });
-            }
-        }
-        let cells = u64::from(self.rings) * u64::from(self.sectors) * u64::from(self.layers);
-        if cells > u64::from(MAX_CELLS) {
-            return Err(MapSpecError::TooManyCells {
-                rings: self.rings,
-                sectors: self.sectors,
-                layers: self.layers,
-                cells,
-            });
-        }
-        Ok(())
-    }
-}
 
 /// Why a map was not made.
 #[derive(Debug, thiserror::Error)]
@@ -172,118 +75,9 @@ pub enum MapError {
     Engine(#[from] EngineError),
 }
 
-/// One cell: ring (from the centre out), sector (counter-clockwise from
-/// +x) and layer (from z_min up), all 0-based.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Cell {
-    pub ring: u32,
-    pub sector: u32,
-    pub layer: u32,
-}
-
-/// The cells of a working cylinder: where a position falls and each
-/// cell's bounds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grid {
-    pub spec: MapSpec,
-    pub radius_mm: f64,
-    pub z_min_mm: f64,
-    pub z_max_mm: f64,
-}
-
-impl Grid {
-    pub fn of(study: &Study, spec: MapSpec) -> Grid {
-        let w = &study.workspace;
-        Grid {
-            spec,
-            radius_mm: w.radius_mm,
-            z_min_mm: w.z_min_mm,
-            z_max_mm: w.z_max_mm,
-        }
-    }
-
-    pub fn cells(&self) -> usize {
-        self.spec.cells()
-    }
-
-    /// The flat index of a cell: ring-major, then sector, then layer.
-    pub fn index(&self, cell: Cell) -> usize {
-        let s = &self.spec;
-        ((cell.ring as usize * s.sectors as usize) + cell.sector as usize) * s.layers as usize
-            + cell.layer as usize
-    }
-
-    /// The cell of a flat index.
-    pub fn cell(&self, index: usize) -> Cell {
-        let s = &self.spec;
-        let layers = s.layers as usize;
-        let sectors = s.sectors as usize;
-        Cell {
-            ring: (index / layers / sectors) as u32,
-            sector: (index / layers % sectors) as u32,
-            layer: (index % layers) as u32,
-        }
-    }
-
-    /// The ring of radius `r_mm` (a radius beyond the cylinder's is in the
-    /// outer ring).
-    pub fn ring_of(&self, r_mm: f64) -> u32 {
-        let f = if self.radius_mm > 0.0 {
-            (r_mm / self.radius_mm).powi(2)
-        } else {
-            0.0
-        };
-        // `as` saturates: NaN and negatives go to 0
-        ((f * f64::from(self.spec.rings)) as u32).min(self.spec.rings - 1)
-    }
-
-    /// The sector of the angle `theta_rad` about +z from +x.
-    pub fn sector_of(&self, theta_rad: f64) -> u32 {
-        let tau = std::f64::consts::TAU;
-        let t = theta_rad.rem_euclid(tau) / tau;
-        ((t * f64::from(self.spec.sectors)) as u32).min(self.spec.sectors - 1)
-    }
-
-    /// The layer of height `z_mm`.
-    pub fn layer_of(&self, z_mm: f64) -> u32 {
-        let f = (z_mm - self.z_min_mm) / (self.z_max_mm - self.z_min_mm);
-        ((f * f64::from(self.spec.layers)) as u32).min(self.spec.layers - 1)
-    }
-
-    /// The cell of a position (x, y, z in mm).
-    pub fn locate(&self, p_mm: [f64; 3]) -> usize {
-        let [x, y, z] = p_mm;
-        self.index(Cell {
-            ring: self.ring_of(x.hypot(y)),
-            sector: self.sector_of(y.atan2(x)),
-            layer: self.layer_of(z),
-        })
-    }
-
-    /// Inner and outer radius of a ring, mm.
-    pub fn ring_mm(&self, ring: u32) -> (f64, f64) {
-        let n = f64::from(self.spec.rings);
-        let at = |i: u32| self.radius_mm * (f64::from(i) / n).sqrt();
-        (at(ring), at(ring + 1))
-    }
-
-    /// First and last angle of a sector, degrees.
-    pub fn sector_deg(&self, sector: u32) -> (f64, f64) {
-        let w = 360.0 / f64::from(self.spec.sectors);
-        (w * f64::from(sector), w * f64::from(sector + 1))
-    }
-
-    /// Bottom and top of a layer, mm.
-    pub fn layer_mm(&self, layer: u32) -> (f64, f64) {
-        let h = (self.z_max_mm - self.z_min_mm) / f64::from(self.spec.layers);
-        let at = |i: u32| {
-            if i == self.spec.layers {
-                self.z_max_mm
-            } else {
-                self.z_min_mm + h * f64::from(i)
-            }
-        };
-        (at(layer), at(layer + 1))
+impl From<Lost> for MapError {
+    fn from(lost: Lost) -> MapError {
+        MapError::Engine(lost.into())
     }
 }
 
@@ -309,7 +103,7 @@ pub struct WorkspaceMap {
     pub batches: BatchSums,
     /// Trials per target position (1 in a calibrated study: every target
     /// of every robot is a position of its own).
-    pub samples_per_position: u32,
+    pub trials_per_position: u32,
     /// A calibrated study: which of its robots' errors this map holds
     /// (`None`: the study is not calibrated).
     pub robots: Option<Robots>,
@@ -321,24 +115,26 @@ pub struct WorkspaceMap {
     pub round: usize,
     pub rounds: usize,
     /// Trials evaluated so far and in all (this configuration).
-    pub samples_done: u64,
-    pub samples_total: u64,
+    pub trials_done: u64,
+    pub trials_total: u64,
     pub elapsed: Duration,
     pub threads: usize,
 }
 
 impl WorkspaceMap {
+    /// A map of `plan`'s configuration `config` with nothing in it yet:
+    /// the rows `shape` gives (a calibrated study's map is wide while it
+    /// runs, its responses calibrated then uncalibrated: split for
+    /// publishing by `wide::shown`).
     pub(crate) fn empty(
         plan: &Plan,
         config: usize,
         grid: Grid,
+        shape: &MapRows,
         rounds: usize,
         threads: usize,
     ) -> Self {
-        // a calibrated study's map is wide while it runs: its responses
-        // calibrated, then uncalibrated (split for publishing by `shown`)
-        let calibrated = plan.calibration.is_some();
-        let responses = plan.responses.repeat(if calibrated { 2 } else { 1 });
+        let responses = shape.responses.clone();
         let r = responses.len();
         let cells = grid.cells();
         WorkspaceMap {
@@ -350,15 +146,15 @@ impl WorkspaceMap {
             counts: vec![0; cells * r * Layout::HISTOGRAM],
             infeasible: vec![0; cells],
             batches: BatchSums::new(cells, r),
-            samples_per_position: if calibrated { 1 } else { plan.samples },
-            robots: calibrated.then_some(Robots::Calibrated),
+            trials_per_position: shape.trials_per_position,
+            robots: shape.robots,
             uncalibrated: None,
             state: RunState::Running,
             round: 0,
             rounds,
-            samples_done: 0,
-            samples_total: u64::from(plan.positions)
-                * u64::from(plan.samples)
+            trials_done: 0,
+            trials_total: u64::from(plan.clusters)
+                * u64::from(plan.trials_per_cluster)
                 * u64::from(plan.replicates),
             elapsed: Duration::ZERO,
             threads,
@@ -460,7 +256,7 @@ impl WorkspaceMap {
     pub fn positions(&self, cell: usize) -> u64 {
         let r = self.responses.len();
         let n = if r == 0 { 0 } else { self.moments[cell * r].n };
-        (n + self.infeasible[cell]) / u64::from(self.samples_per_position.max(1))
+        (n + self.infeasible[cell]) / u64::from(self.trials_per_position.max(1))
     }
 
     /// The cells of the column (ring, sector): every layer.
@@ -594,79 +390,5 @@ impl MapSummaries {
             }
         }
         worst
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cells_are_located_and_bounded_as_documented() {
-        let grid = Grid {
-            spec: MapSpec::default(),
-            radius_mm: 80.0,
-            z_min_mm: 200.0,
-            z_max_mm: 400.0,
-        };
-        assert_eq!(grid.cells(), 192);
-        for i in 0..grid.cells() {
-            assert_eq!(grid.index(grid.cell(i)), i);
-        }
-        // equal-area rings: 40, 56.57, 69.28, 80 mm
-        assert_eq!(grid.ring_mm(0), (0.0, 40.0));
-        assert!((grid.ring_mm(1).1 - 80.0 * 0.5f64.sqrt()).abs() < 1e-12);
-        assert_eq!(grid.ring_mm(3).1, 80.0);
-        assert_eq!(grid.sector_deg(1), (30.0, 60.0));
-        assert_eq!(grid.layer_mm(3), (350.0, 400.0));
-        let cell = |p: [f64; 3]| grid.cell(grid.locate(p));
-        // on +x, inner ring, bottom layer
-        assert_eq!(cell([10.0, 0.0, 200.0]), Cell::default());
-        // 45°, r 50 mm (ring 1), z 399 (layer 3)
-        let (s, c) = 45f64.to_radians().sin_cos();
-        assert_eq!(
-            cell([50.0 * c, 50.0 * s, 399.0]),
-            Cell {
-                ring: 1,
-                sector: 1,
-                layer: 3
-            }
-        );
-        // just below +x (359°): the last sector; the rim and the top stay inside
-        assert_eq!(cell([80.0, -1e-9, 400.0]).sector, 11);
-        assert_eq!(cell([80.0, -1e-9, 400.0]).ring, 3);
-        assert_eq!(cell([80.0, -1e-9, 400.0]).layer, 3);
-        // 180° exactly: sector 6
-        assert_eq!(cell([-10.0, 0.0, 300.0]).sector, 6);
-        // a cylinder of radius 0: one ring
-        let point = Grid {
-            radius_mm: 0.0,
-            ..grid
-        };
-        assert_eq!(point.ring_of(0.0), 0);
-    }
-
-    #[test]
-    fn a_cut_is_refused_with_the_axis_named() {
-        assert_eq!(MapSpec::default().validate(), Ok(()));
-        let zero = MapSpec {
-            rings: 0,
-            ..MapSpec::default()
-        };
-        assert_eq!(
-            zero.validate().unwrap_err().to_string(),
-            "rings = 0: must be in 1..=64"
-        );
-        let many = MapSpec {
-            rings: 64,
-            sectors: 64,
-            layers: 2,
-        };
-        assert!(
-            many.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("8192 cells: at most 4096")
-        );
     }
 }

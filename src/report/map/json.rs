@@ -198,11 +198,11 @@ impl MapReport<'_> {
             cells,
             worst,
             overall: by_response(&|r| sums.overall[r]),
-            samples: map.samples_done,
+            samples: map.trials_done,
             infeasible: map.infeasible.iter().sum(),
             seconds,
             samples_per_second: if seconds > 0.0 {
-                map.samples_done as f64 / seconds
+                map.trials_done as f64 / seconds
             } else {
                 0.0
             },

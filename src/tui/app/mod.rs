@@ -516,7 +516,7 @@ fn finished_message(generation: u64, snapshot: &Snapshot) -> String {
     format!(
         "run {generation} {}: {} samples in {:.1} s",
         snapshot.state.name(),
-        snapshot.samples_done,
+        snapshot.trials_done,
         snapshot.elapsed.as_secs_f64()
     )
 }

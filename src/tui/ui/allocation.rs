@@ -49,11 +49,11 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
             let what = match p {
                 None => "starting".to_string(),
                 Some(Progress::Factorial {
-                    samples_done,
-                    samples_total,
+                    trials_done,
+                    trials_total,
                 }) => format!(
                     "the factorial run: {:.0} % — the models are fitted to it, then candidates are verified",
-                    100.0 * *samples_done as f64 / (*samples_total).max(1) as f64
+                    100.0 * *trials_done as f64 / (*trials_total).max(1) as f64
                 ),
                 Some(Progress::Verifying { run }) => format!(
                     "verification run {run} (at most {MAX_RUNS}): a Monte Carlo run of the candidate"

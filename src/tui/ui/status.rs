@@ -150,10 +150,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme, bottom: V
             )),
             Span::raw(format!(" {:.0}%", f * 100.0)),
         ]);
-        parts[RATE] = Part::new(vec![Span::raw(format!(
-            " {}/s",
-            si(s.samples_per_second())
-        ))]);
+        parts[RATE] = Part::new(vec![Span::raw(format!(" {}/s", si(s.trials_per_second())))]);
         if session.run == RunStatus::Running && f > 0.0 && f < 1.0 {
             let eta = duration(s.elapsed.as_secs_f64() * (1.0 - f) / f);
             parts[ETA] = Part::new(vec![

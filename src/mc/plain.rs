@@ -1,0 +1,209 @@
+//! The plain model (position-major): a trial is a draw of every source at
+//! a target position of the delta robot and its wrist. Its trial
+//! evaluation is `kernel` (compiled per instruction set by `simd`), its
+//! visit of a block `visit`, its pilot `pilot::plain`, its map block
+//! `map::plain`; here they are put together as a [`Model`].
+
+use std::sync::atomic::AtomicBool;
+
+use crate::mc::block::BlockResult;
+use crate::mc::kernel::{self, Count, Scratch};
+use crate::mc::map::cells::{BlockCells, CellCounts, MapRows, Mapping};
+use crate::mc::map::plain::MapBlock;
+use crate::mc::model::Model;
+use crate::mc::plan::{Plain, Plan};
+use crate::mc::schedule::Block;
+use crate::mc::simd::{self, Isa, Kernel};
+use crate::mc::stats::Moments;
+use crate::mc::table::Layout;
+use crate::mc::uncertainty::BatchSums;
+use crate::mc::visit::visit;
+
+impl Model for Plain {
+    type Scratch = Scratch;
+
+    fn scratch(&self, plan: &Plan) -> Scratch {
+        Scratch::new(plan)
+    }
+
+    fn pilot(&self, plan: &Plan, threads: usize, cancel: &AtomicBool) -> Option<Vec<(f64, f64)>> {
+        crate::mc::pilot::plain(plan, threads, cancel)
+    }
+
+    fn run_block<C: Count>(
+        &self,
+        plan: &Plan,
+        block: &Block,
+        ranges: &[(f64, f64)],
+        counts: &mut [C],
+        batches: &mut BatchSums,
+        scratch: &mut Scratch,
+    ) -> BlockResult {
+        simd::dispatch(RunBlock {
+            plan,
+            block,
+            ranges,
+            counts,
+            batches,
+            scratch,
+        })
+    }
+
+    fn map_rows(&self, plan: &Plan) -> MapRows {
+        MapRows {
+            rows: plan.responses.iter().map(|r| r.index()).collect(),
+            responses: plan.responses.clone(),
+            trials_per_position: plan.trials_per_cluster,
+            robots: None,
+        }
+    }
+
+    fn map_block<C: Count>(
+        &self,
+        map: &Mapping<'_>,
+        block: &Block,
+        ranges: &[(f64, f64)],
+        counts: &mut CellCounts<C>,
+        scratch: &mut Scratch,
+        slots: &mut [u32],
+    ) -> BlockCells {
+        simd::dispatch(MapBlock {
+            map,
+            block,
+            ranges,
+            counts,
+            scratch,
+            slots,
+        })
+    }
+}
+
+/// A block of trials, counting into `counts`, a thread's buffer laid out
+/// like the table's counts.
+pub(crate) struct RunBlock<'a, C> {
+    pub plan: &'a Plan,
+    pub block: &'a Block,
+    pub ranges: &'a [(f64, f64)],
+    pub counts: &'a mut [C],
+    /// The thread's batch sums (see [`crate::mc::uncertainty`]).
+    pub batches: &'a mut BatchSums,
+    pub scratch: &'a mut Scratch,
+}
+
+impl<C: Count> Kernel for RunBlock<'_, C> {
+    type Output = BlockResult;
+
+    #[inline(always)]
+    fn run<I: Isa>(self, isa: I) -> BlockResult {
+        let RunBlock {
+            plan,
+            block,
+            ranges,
+            counts,
+            batches,
+            scratch,
+        } = self;
+        let layout = Layout {
+            replicates: plan.replicates as usize,
+            configs: plan.configs,
+            responses: plan.responses.len(),
+        };
+        // this block's moments: one replicate's
+        let own = Layout {
+            replicates: 1,
+            ..layout
+        };
+        let rep = block.rep as usize;
+        let mut moments = vec![Moments::default(); own.slots()];
+        let mut infeasible = vec![0u64; plan.configs];
+        let mut trials = 0u64;
+        let rows: Vec<usize> = plan.responses.iter().map(|x| x.index()).collect();
+        visit(
+            isa,
+            plan,
+            block,
+            plan.trials_per_cluster,
+            0..plan.configs,
+            scratch,
+            |config, s, n, bad, place| {
+                trials += n as u64;
+                // plus the trials whose values turned out not to be finite
+                let refused = kernel::accumulate_all(
+                    isa,
+                    s,
+                    &rows,
+                    n,
+                    bad,
+                    &mut moments[own.slots_of(0, config)],
+                    &mut counts[layout.counts_of(rep, config)],
+                    batches.at(place.position, config),
+                    &ranges[layout.ranges_of(config)],
+                );
+                infeasible[config] += (bad + refused) as u64;
+            },
+        );
+        BlockResult {
+            rep,
+            moments,
+            infeasible,
+            trials,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::{Distribution, Param, Study, Tolerance};
+
+    #[test]
+    fn avx2_and_the_baseline_give_the_same_bits() {
+        let Some(isas) =
+            simd::avx2_against_baseline("plain::avx2_and_the_baseline_give_the_same_bits")
+        else {
+            return;
+        };
+        let mut study = Study {
+            tolerances: vec![
+                Tolerance {
+                    param: Param::LinkLength(None),
+                    half_width: 0.05,
+                    distribution: Distribution::Normal,
+                },
+                Tolerance {
+                    param: Param::RailAngle(1),
+                    half_width: 0.01,
+                    distribution: Distribution::Uniform,
+                },
+            ],
+            ..Study::default()
+        };
+        study.encoders.slider_mm = 0.005;
+        study.encoders.wrist_deg = 5.0 / 3600.0;
+        study.monte_carlo.samples = 300; // a partial last chunk
+        let plan = Plan::new(&study);
+        let layout = plan.layout();
+        let ranges = crate::mc::pilot_ranges(&plan);
+        let block = Block {
+            rep: 0,
+            units: 1..5,
+        };
+        let [baseline, avx2] = isas.map(|isa| {
+            let mut counts = vec![0u32; layout.counts_len()];
+            let mut batches = BatchSums::new(layout.configs, layout.responses);
+            let mut scratch = Scratch::new(&plan);
+            let kernel = RunBlock {
+                plan: &plan,
+                block: &block,
+                ranges: &ranges,
+                counts: &mut counts,
+                batches: &mut batches,
+                scratch: &mut scratch,
+            };
+            (isa.run(kernel), counts, batches)
+        });
+        assert!(baseline.0.trials > 0 && baseline.1.iter().any(|&c| c > 0));
+        assert!(baseline.2.n.iter().any(|&n| n > 0));
+        assert_eq!(avx2, baseline);
+    }
+}
