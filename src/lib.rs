@@ -25,11 +25,13 @@
 pub mod analysis;
 pub mod bench;
 pub mod calibration;
+pub mod checks;
 pub mod cli;
 pub mod commands;
 pub mod design;
 pub mod error;
 pub mod fsutil;
+pub mod iso286;
 pub mod kinematics;
 pub mod mc;
 pub mod optimize;

@@ -82,7 +82,7 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
             quiet,
         }) => {
             check_threads(threads.map(usize::from))?;
-            deltatol::optimize::command::run(deltatol::optimize::command::Request {
+            deltatol::commands::optimize::run(deltatol::commands::optimize::Request {
                 study: load_study(&preset, seed)?,
                 source: &preset,
                 json: json.as_deref(),
@@ -279,20 +279,29 @@ impl Report<'_> {
 
 /// Reports the failed checks on stderr; the exit code.
 fn report_checks(snapshot: &mc::Snapshot) -> u8 {
-    let failed: Vec<_> = report::evaluate_checks(snapshot)
+    let failed: Vec<_> = deltatol::checks::evaluate_checks(snapshot)
         .into_iter()
-        .filter(|c| !c.pass)
+        .filter(|c| !c.pass())
         .collect();
     for c in &failed {
-        eprintln!(
-            "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
-            c.response,
-            c.statistic,
-            report::text::sig(c.value),
-            c.config,
-            report::text::sig(c.limit),
-            unit = c.response.unit()
-        );
+        let unit = c.response.unit();
+        match (c.verdict, c.verdict.reason()) {
+            (study::CheckVerdict::NoData, Some(why)) => eprintln!(
+                "deltatol: check failed: {} {} in configuration {}: {why} (limit {} {unit})",
+                c.response,
+                c.statistic,
+                c.config,
+                report::text::sig(c.limit),
+            ),
+            _ => eprintln!(
+                "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
+                c.response,
+                c.statistic,
+                report::text::sig(c.value),
+                c.config,
+                report::text::sig(c.limit),
+            ),
+        }
     }
     if failed.is_empty() {
         exit::OK

@@ -5,7 +5,7 @@
 mod support;
 
 use crossterm::event::KeyCode;
-use deltatol::study::Statistic;
+use deltatol::study::{CheckVerdict, Statistic};
 use deltatol::tui::app::{App, Command, Mode, Pane, RunStatus};
 use deltatol::tui::event::{Event, WriteKind};
 use deltatol::tui::runtime::write_file;
@@ -396,9 +396,17 @@ fn the_digest_matches_the_table_and_the_checks() {
             format!("{:?}", r.snapshot.table.summary(c, et))
         );
         // The fixture's check: et std <= 7 um.
-        assert_eq!(r.digest.pass[c], Some(s.std <= 7.0), "config {c}");
+        let verdict = if s.std <= 7.0 {
+            CheckVerdict::Pass
+        } else {
+            CheckVerdict::Exceeds
+        };
+        assert_eq!(r.digest.pass[c], Some(verdict), "config {c}");
     }
-    assert!(r.digest.pass.contains(&Some(true)) && r.digest.pass.contains(&Some(false)));
+    assert!(
+        r.digest.pass.contains(&Some(CheckVerdict::Pass))
+            && r.digest.pass.contains(&Some(CheckVerdict::Exceeds))
+    );
     let (pooled, hist) = &r.digest.pooled[et];
     assert_eq!(pooled.n, 8 * 200);
     assert_eq!(hist.total(), 8 * 200);

@@ -11,7 +11,7 @@ use super::{FactorialData, Interaction, MainEffect};
 use crate::design::{FractionalDesign, treatment_label};
 
 /// Largest supported number of factors (the study's rule).
-pub use crate::study::MAX_FACTORS;
+use super::MAX_FACTORS;
 
 /// Checks the shape and values of `data` as a full 2^k design; returns (k, n).
 pub fn validate(data: &FactorialData) -> Result<(usize, usize), AnalysisError> {

@@ -26,12 +26,21 @@ pub mod effects;
 pub mod layout;
 pub mod lenth;
 pub mod model;
-pub mod table;
+pub mod names;
 
 pub use csv::{CsvExperiment, parse_csv, parse_experiment};
 
 use crate::design::{DesignSummary, FractionalDesign};
 use layout::Layout;
+
+/// Largest number of factors of a full 2^k design (the analysis and the
+/// engine's tables are sized by it).
+pub const MAX_FACTORS: usize = 12;
+/// The significance level `alpha` lies in `ALPHA_MIN..=ALPHA_MAX`. Below
+/// 10⁻⁴ the reference quantiles lose their meaning (and in the extreme
+/// overflow); above 0.5 nothing is "significant" in any sense.
+pub const ALPHA_MIN: f64 = 1e-4;
+pub const ALPHA_MAX: f64 = 0.5;
 
 /// Observations of a 2^k design.
 #[derive(Clone, Debug)]
@@ -58,6 +67,10 @@ pub struct AnalysisOptions {
 pub struct Analysis {
     /// Filled by the caller: `std`, `mean`, ... or the CSV column name.
     pub statistic: String,
+    /// The significance level the analysis was made at (the reports show
+    /// the terms with p < alpha; not in the JSON, which has the p values).
+    #[serde(skip)]
+    pub alpha: f64,
     /// Human-readable: "pure error (n replicates)", "pooled interactions of
     /// order ≥ 3", or "none".
     pub error_term: String,
@@ -176,7 +189,7 @@ pub struct ReducedModel {
 /// message names the configuration and replicate).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum AnalysisError {
-    #[error("{k} factors: at most {max} are supported (2^{max} configurations) in a full design", max = crate::study::MAX_FACTORS)]
+    #[error("{k} factors: at most {max} are supported (2^{max} configurations) in a full design", max = MAX_FACTORS)]
     TooManyFactors { k: usize },
     #[error("{got} configurations of observations: a {design} design needs {runs}")]
     WrongRunCount {
@@ -284,9 +297,11 @@ fn analyze_layout(
     options: &AnalysisOptions,
 ) -> Result<Analysis, AnalysisError> {
     let alpha = options.alpha;
-    crate::study::ALPHA
-        .check_float(alpha, "alpha", crate::study::schema::Unit::None)
-        .map_err(AnalysisError::Alpha)?;
+    if !(ALPHA_MIN..=ALPHA_MAX).contains(&alpha) {
+        return Err(AnalysisError::Alpha(format!(
+            "must be a finite number in {ALPHA_MIN}..={ALPHA_MAX} (got {alpha:?})"
+        )));
+    }
     let configs = layout.runs();
     let total_n = (n * configs) as f64;
     let dec = effects::decompose(data, layout, n);
@@ -341,6 +356,7 @@ fn analyze_layout(
 
     Ok(Analysis {
         statistic: String::new(),
+        alpha,
         error_term: err.label,
         error_df: err.df,
         lenth_pse: lenth.map(|l| l.0),

@@ -21,8 +21,8 @@
 
 use super::fit::{Calibration, FitResult, MAX_FITTED};
 use super::{Fitted, Machine};
+use crate::kinematics::CHAINS;
 use crate::kinematics::{Robot, delta};
-use crate::study::CHAINS;
 
 /// Probe points of a pattern at the most (RepRapFirmware's limit).
 pub const MAX_POINTS: usize = 32;
@@ -375,13 +375,12 @@ mod tests {
     use super::*;
     use crate::calibration::probe::{self, Pattern};
     use crate::calibration::{Machine, Method};
-    use crate::study::Geometry;
     use rand::{RngExt, SeedableRng};
 
     const BED_Z_MM: f64 = 200.0;
 
     fn nominal() -> Machine {
-        Machine::new(Robot::nominal(&Geometry::default()))
+        Machine::new(Robot::thesis())
     }
 
     fn calibration(method: Method) -> Calibration {

@@ -25,9 +25,7 @@ use std::fmt;
 
 use strum::{IntoStaticStr, VariantArray};
 
-use crate::kinematics::{ARCSEC_PER_RAD, Robot, UM_PER_MM, delta};
-use crate::study::CHAINS;
-use crate::study::schema::Choice;
+use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, Robot, UM_PER_MM, delta};
 
 /// A parameter the firmware can fit. Each acts on a [`Machine`] as the
 /// firmware's model does: a tower-angle correction rotates the tower's
@@ -120,19 +118,16 @@ pub enum Method {
     Full9,
 }
 
-impl Choice for Method {
-    const WHAT: &'static str = "calibration method";
-    fn all() -> &'static [Self] {
-        Method::VARIANTS
-    }
-    fn name(self) -> &'static str {
+impl Method {
+    /// The name presets give it: `none`, `standard6`, …
+    pub fn name(self) -> &'static str {
         self.into()
     }
 }
 
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(Choice::name(*self))
+        f.write_str(self.name())
     }
 }
 

@@ -91,7 +91,6 @@ pub fn reading(real: &Machine, belief: &Machine, bed_z_mm: f64, xy: [f64; 2]) ->
 mod tests {
     use super::*;
     use crate::kinematics::Robot;
-    use crate::study::Geometry;
 
     fn towers() -> [f64; 3] {
         [0.0f64, 120.0, 240.0].map(f64::to_radians)
@@ -122,7 +121,7 @@ mod tests {
 
     #[test]
     fn a_nominal_machine_reads_zero_and_an_endstop_offset_reads_itself() {
-        let nominal = Machine::new(Robot::nominal(&Geometry::default()));
+        let nominal = Machine::new(Robot::thesis());
         for xy in Pattern::Rrf10.points(towers(), 80.0) {
             let h = reading(&nominal, &nominal, 200.0, xy).unwrap();
             assert!(h.abs() < 1e-12, "{h}");

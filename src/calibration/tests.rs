@@ -9,13 +9,12 @@ use super::planar::PlanarSums;
 use super::probe::Pattern;
 use super::{Fitted, Machine, Method};
 use crate::kinematics::Robot;
-use crate::study::Geometry;
 
 const BED_Z_MM: f64 = 200.0;
 const PROBE_RADIUS_MM: f64 = 80.0;
 
 fn nominal() -> Machine {
-    Machine::new(Robot::nominal(&Geometry::default()))
+    Machine::new(Robot::thesis())
 }
 
 fn calibration(method: Method) -> Calibration {

@@ -105,12 +105,11 @@ pub fn forward(robot: &Robot, q: [f64; 3]) -> Option<[f64; 3]> {
 #[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
-    use crate::study::Geometry;
     use nalgebra::{Matrix3, Vector3};
     use rand::{RngExt, SeedableRng};
 
     fn perturbed(rng: &mut impl rand::Rng, scale: f64) -> Robot {
-        let mut r = Robot::nominal(&Geometry::default());
+        let mut r = Robot::thesis();
         let mut d = || scale * (2.0 * rng.random::<f64>() - 1.0);
         for i in 0..3 {
             r.link_mm[i] += d();
@@ -175,11 +174,7 @@ mod tests {
         for _ in 0..2_000 {
             let robot = perturbed(&mut rng, 1.0);
             // slider heights from the nominal robot, so robot and q disagree
-            let q = inverse(
-                &Robot::nominal(&Geometry::default()),
-                workspace_point(&mut rng),
-            )
-            .unwrap();
+            let q = inverse(&Robot::thesis(), workspace_point(&mut rng)).unwrap();
             let p = forward(&robot, q).unwrap();
             let start = [p[0] + 3.0, p[1] - 2.0, p[2] + 5.0];
             let n = newton(&robot, q, start);
@@ -198,7 +193,7 @@ mod tests {
     #[test]
     fn ik_matches_thesis_form_and_platform_is_above_sliders() {
         // thesis 3.1.1: q = d·u − sqrt(dᵀ(uuᵀ − I)d + l²) with u = ẑ
-        let robot = Robot::nominal(&Geometry::default());
+        let robot = Robot::thesis();
         let p = [30.0, -20.0, 300.0];
         let q = inverse(&robot, p).unwrap();
         for i in 0..3 {
@@ -217,7 +212,7 @@ mod tests {
 
     #[test]
     fn unreachable_geometry_has_no_solution() {
-        let robot = Robot::nominal(&Geometry::default());
+        let robot = Robot::thesis();
         assert!(inverse(&robot, [300.0, 0.0, 300.0]).is_none());
         // sliders so far apart that the spheres cannot meet
         assert!(forward(&robot, [0.0, 500.0, 1000.0]).is_none());
@@ -228,7 +223,7 @@ mod tests {
 
     #[test]
     fn a_longer_link_moves_the_platform_up() {
-        let nominal = Robot::nominal(&Geometry::default());
+        let nominal = Robot::thesis();
         let q = inverse(&nominal, [0.0, 0.0, 300.0]).unwrap();
         let mut longer = nominal;
         for l in &mut longer.link_mm {

@@ -16,7 +16,24 @@ pub mod delta;
 pub mod tilt;
 pub mod wrist;
 
-use crate::study::{CHAINS, Geometry};
+/// Number of kinematic chains (rails, sliders, links) of the linear delta.
+pub const CHAINS: usize = 3;
+/// Number of actuated joints of the agile-eye wrist (θ1, θ2).
+pub const WRIST_JOINTS: usize = 2;
+
+/// The nominal geometry of the thesis robot, mm and deg: Kossel-mini class
+/// (Marlin's kossel_mini example configuration: 215 mm rods, rail radius
+/// 145 − 19.5 = 125.5 mm, effector offset 19.9 mm), wrist offset 50 mm.
+/// These are the defaults of a preset's `[geometry]` (`crate::study`).
+pub mod thesis {
+    use super::CHAINS;
+
+    pub const LINK_LENGTH_MM: f64 = 215.0;
+    pub const RAIL_RADIUS_MM: f64 = 125.5;
+    pub const PLATFORM_RADIUS_MM: f64 = 19.9;
+    pub const RAIL_ANGLE_DEG: [f64; CHAINS] = [0.0, 120.0, 240.0];
+    pub const WRIST_OFFSET_MM: f64 = 50.0;
+}
 
 /// Micrometres per millimetre.
 pub const UM_PER_MM: f64 = 1000.0;
@@ -38,16 +55,36 @@ pub struct Robot {
 }
 
 impl Robot {
-    pub fn nominal(g: &Geometry) -> Robot {
-        let angles = g.rail_angle_deg.map(f64::to_radians);
+    /// The robot of a nominal geometry in mm and degrees: every platform
+    /// joint at its rail's angle. (A preset's `[geometry]` becomes one by
+    /// `Robot::nominal`, in `crate::study`, the layer that reads presets.)
+    pub fn from_mm_deg(
+        link_mm: [f64; CHAINS],
+        rail_radius_mm: [f64; CHAINS],
+        platform_radius_mm: [f64; CHAINS],
+        rail_angle_deg: [f64; CHAINS],
+        wrist_offset_mm: f64,
+    ) -> Robot {
+        let angles = rail_angle_deg.map(f64::to_radians);
         Robot {
-            link_mm: g.link_length_mm,
-            rail_radius_mm: g.rail_radius_mm,
-            platform_radius_mm: g.platform_radius_mm,
+            link_mm,
+            rail_radius_mm,
+            platform_radius_mm,
             rail_angle_rad: angles,
             joint_angle_rad: angles,
-            wrist_offset_mm: g.wrist_offset_mm,
+            wrist_offset_mm,
         }
+    }
+
+    /// The thesis robot ([`thesis`]), as the default preset geometry gives it.
+    pub fn thesis() -> Robot {
+        Robot::from_mm_deg(
+            [thesis::LINK_LENGTH_MM; CHAINS],
+            [thesis::RAIL_RADIUS_MM; CHAINS],
+            [thesis::PLATFORM_RADIUS_MM; CHAINS],
+            thesis::RAIL_ANGLE_DEG,
+            thesis::WRIST_OFFSET_MM,
+        )
     }
 
     /// Horizontal position of the centre of the sphere of chain i (rail

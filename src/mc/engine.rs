@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use rayon::{ScopeFifo, Yield};
 
-use crate::analysis::table::{TableAnalysisError, analyze_table_parallel};
+use crate::mc::analyze::{TableAnalysisError, analyze_table_parallel};
 use crate::mc::block::{BlockResult, RunBlock};
 use crate::mc::counts::{Buffers, CountWidth, PerThread, lock};
 use crate::mc::kernel::{Count, Scratch};

@@ -7,8 +7,10 @@
 //! instruction set by `simd`) and accumulates it with `stats`.
 //!
 //! [`Engine`] runs the rounds on its rayon pool and publishes a [`Snapshot`]
-//! after each; `table` holds the statistics and their flat [`Layout`].
+//! after each; `table` holds the statistics and their flat [`Layout`], and
+//! `analyze` their factorial analysis, attached to every snapshot.
 
+pub mod analyze;
 pub(crate) mod block;
 pub mod calibrated;
 pub(crate) mod counts;

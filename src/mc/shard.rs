@@ -21,7 +21,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::table::analyze_table_parallel;
+use crate::mc::analyze::analyze_table_parallel;
 use crate::mc::block::BlockResult;
 use crate::mc::counts::{Buffers, CountWidth};
 use crate::mc::engine::{Engine, EngineError, Pending, batch_len, run_block};

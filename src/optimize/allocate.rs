@@ -13,9 +13,9 @@ use super::{
     Allocation, CheckAllocation, Corner, FactorAllocation, Factorial, ModelSummary, OptimizeError,
     Progress, RangeEnd, Verdict, VerificationRun,
 };
+use crate::checks::evaluate_checks;
 use crate::mc::{Engine, RunState, Snapshot};
-use crate::report::evaluate_checks;
-use crate::study::{Study, Tolerance};
+use crate::study::{Basis, Study, Tolerance};
 
 /// At most this many verification runs.
 pub const MAX_RUNS: usize = 12;
@@ -388,10 +388,10 @@ fn cheapest_corner(
     let labels = study.labels();
     let mut best: Option<Corner> = None;
     for (r, t) in runs_t.iter().enumerate() {
-        let pass = study.checks.iter().zip(&values).all(|(check, (v, u))| {
-            let u = if u[r].is_finite() { u[r] } else { 0.0 };
-            v[r].is_finite() && v[r] + 2.0 * u <= check.limit
-        });
+        let pass =
+            study.checks.iter().zip(&values).all(|(check, (v, u))| {
+                check.verdict(Some(v[r]), u[r], Basis::ValuePlus2u).passes()
+            });
         let cost = search::total_cost(factors, t);
         if pass && cost.is_finite() && best.as_ref().is_none_or(|b| cost < b.cost) {
             best = Some(Corner {
@@ -422,10 +422,7 @@ fn verify(
     let u: Vec<f64> = results.iter().map(|c| c.u).collect();
     let pass = results
         .iter()
-        .map(|c| {
-            let u = if c.u.is_finite() { c.u } else { 0.0 };
-            c.value.is_finite() && c.value + 2.0 * u <= c.limit
-        })
+        .map(|c| c.verdict_by(Basis::ValuePlus2u).passes())
         .collect();
     Ok(Verified {
         t,

@@ -2,7 +2,7 @@
 //! with the reciprocal model, or the ISO 286 grades in the range with a
 //! cost per grade.
 
-use super::iso286::Grade;
+use crate::iso286::{self, Grade};
 use crate::study::cost::{grades_in_range, nominal_size_mm, search_range};
 use crate::study::{Factor, Geometry, Param, Reciprocal};
 
@@ -62,7 +62,7 @@ impl FactorCost {
                     cost: price(grade),
                 };
                 let size = nominal_size_mm(f.param, g)?;
-                let all: Vec<GradeOption> = super::iso286::grades(size)
+                let all: Vec<GradeOption> = iso286::grades(size)
                     .ok_or_else(|| format!("`{}`: no ISO 286 grades for {size} mm", f.param))?
                     .into_iter()
                     .map(option)

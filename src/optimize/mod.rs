@@ -27,9 +27,7 @@
 //! checks that fail there.
 
 mod allocate;
-pub mod command;
 pub mod cost;
-pub mod iso286;
 pub mod model;
 pub mod search;
 
@@ -37,9 +35,9 @@ use std::sync::Arc;
 
 pub use allocate::{MAX_RUNS, allocate, allocated_study};
 
+use crate::iso286::Grade;
 use crate::mc::EngineError;
 use crate::study::{Check, Param, Study};
-use iso286::Grade;
 use model::Kind;
 
 /// Whether an allocation was found.

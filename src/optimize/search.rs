@@ -653,8 +653,8 @@ mod tests {
 
     #[test]
     fn grades_are_enumerated_or_searched() {
+        use crate::iso286::grades;
         use crate::optimize::cost::GradeOption;
-        use crate::optimize::iso286::grades;
         let all: Vec<GradeOption> = grades(215.0)
             .unwrap()
             .iter()

@@ -10,11 +10,11 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use crate::analysis::Analysis;
-use crate::analysis::table::analyze_table;
 use crate::calibration::probe::Pattern;
+use crate::mc::analyze::analyze_table;
 use crate::mc::calibrated::view::{CalibrationSummary, calibration_summary, uncalibrated_table};
 use crate::mc::{Snapshot, StatsTable};
-use crate::report::json::{ByResponse, StatsReport};
+use crate::report::fields::{ByResponse, StatsReport};
 use crate::report::number::{sig, sig_u};
 use crate::study::{Statistic, Study};
 

@@ -1,20 +1,24 @@
-//! The JSON reports, as types: the README's schema is these structs.
+//! The JSON reports, as types: the schema of docs/REFERENCE.md is these
+//! structs (and those of [`super::fields`]).
 //!
 //! Non-finite numbers are written as `null` (serde_json's rule for `f64`).
 //! Everything except `seconds`, `samples_per_second` and `threads` is the
 //! same for any thread count. Maps keyed by response keep the study's
 //! response order.
 
+use std::borrow::Cow;
+
 use serde::Serialize;
-use serde::ser::{SerializeMap, Serializer};
 
 use crate::analysis::{Analysis, FactorialData};
+use crate::checks::evaluate_checks;
 use crate::design::DesignSummary;
-use crate::mc::{Snapshot, Summary};
+use crate::mc::Snapshot;
 use crate::report::calibration::{
     CalibrationReport, ConfigCalibrationReport, calibration_report, config_extras,
 };
-use crate::report::evaluate_checks;
+use crate::report::fields::{ByResponse, StatsReport};
+use crate::report::infeasible::{as_reported, significance_withheld};
 
 /// The report of `deltatol run`.
 #[derive(Serialize)]
@@ -34,7 +38,9 @@ pub struct RunReport<'a> {
     pub units: ByResponse<&'static str>,
     pub monte_carlo: MonteCarloReport,
     pub configs: Vec<ConfigReport>,
-    pub analysis: ByResponse<&'a Analysis>,
+    /// No Pareto bar is significant when a configuration has too many
+    /// infeasible trials (the 1 % rule of `report::infeasible`).
+    pub analysis: ByResponse<Cow<'a, Analysis>>,
     pub checks: Vec<CheckReport>,
     pub samples: u64,
     pub infeasible: u64,
@@ -103,51 +109,6 @@ pub struct ConfigReport {
     pub calibration: Option<ConfigCalibrationReport>,
 }
 
-/// One response's statistics in one configuration (µm or arcsec).
-#[derive(Serialize)]
-pub struct StatsReport {
-    pub mean: f64,
-    pub std: f64,
-    pub rms: f64,
-    pub p95: f64,
-    pub min: f64,
-    pub max: f64,
-    pub n: u64,
-    pub ci95: [f64; 2],
-    /// Monte Carlo standard uncertainties (`null`: unknown).
-    pub u: UncertaintyReport,
-}
-
-/// The standard uncertainties of mean, std, rms and p95.
-#[derive(Serialize)]
-pub struct UncertaintyReport {
-    pub mean: f64,
-    pub std: f64,
-    pub rms: f64,
-    pub p95: f64,
-}
-
-impl From<Summary> for StatsReport {
-    fn from(s: Summary) -> Self {
-        StatsReport {
-            mean: s.mean,
-            std: s.std,
-            rms: s.rms,
-            p95: s.p95,
-            min: s.min,
-            max: s.max,
-            n: s.n,
-            ci95: [s.ci95.0, s.ci95.1],
-            u: UncertaintyReport {
-                mean: s.u.mean,
-                std: s.u.std,
-                rms: s.u.rms,
-                p95: s.u.p95,
-            },
-        }
-    }
-}
-
 #[derive(Serialize)]
 pub struct CheckReport {
     pub response: &'static str,
@@ -175,19 +136,6 @@ pub struct AnalyzeReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub design: Option<DesignSummary>,
     pub analysis: ByResponse<&'a Analysis>,
-}
-
-/// A JSON object keyed by response (or CSV column) name, in the given order.
-pub struct ByResponse<T>(pub Vec<(String, T)>);
-
-impl<T: Serialize> Serialize for ByResponse<T> {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (name, value) in &self.0 {
-            map.serialize_entry(name, value)?;
-        }
-        map.end()
-    }
 }
 
 impl<'a> RunReport<'a> {
@@ -236,11 +184,12 @@ impl<'a> RunReport<'a> {
                 unit: c.response.unit(),
                 value: c.value,
                 u: c.u,
+                pass: c.pass(),
                 config: c.config,
-                pass: c.pass,
             })
             .collect();
         let mc = &study.monte_carlo;
+        let withheld = significance_withheld(table).is_some();
         RunReport {
             preset: &study.name,
             source,
@@ -269,7 +218,12 @@ impl<'a> RunReport<'a> {
                 common_random_numbers: mc.common_random_numbers,
             },
             configs,
-            analysis: ByResponse(names().zip(&snapshot.analysis).collect()),
+            analysis: ByResponse(
+                names()
+                    .zip(&snapshot.analysis)
+                    .map(|(n, a)| (n, as_reported(a, withheld)))
+                    .collect(),
+            ),
             checks,
             samples: snapshot.samples_done,
             infeasible: table.infeasible_total(),

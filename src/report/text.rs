@@ -6,9 +6,11 @@ use std::fmt::Write;
 
 use crate::analysis::Analysis;
 use crate::analysis::ParetoKind;
-use crate::mc::{Snapshot, StatsTable};
+use crate::checks::{CheckResult, evaluate_checks};
+use crate::mc::Snapshot;
+use crate::report::infeasible::{infeasible_configs, significance_withheld, withheld_reason};
 use crate::report::number::p_value;
-use crate::report::{CheckResult, evaluate_checks};
+use crate::study::CheckVerdict;
 
 pub use super::number::{sig, sig_u};
 
@@ -19,99 +21,6 @@ const BAR_WIDTH: usize = 36;
 const P_DECIMALS: usize = 4;
 /// Configurations named in the infeasible warning (the worst ones).
 const INFEASIBLE_LISTED: usize = 8;
-
-/// Above this fraction of infeasible trials in any configuration no effect
-/// is called significant: the statistics of that configuration leave out
-/// the trials that failed, so its effects are biased by an unknown amount.
-pub const INFEASIBLE_LIMIT: f64 = 0.01;
-
-/// The infeasible trials of one configuration.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Infeasible {
-    pub config: usize,
-    pub infeasible: u64,
-    /// Trials evaluated, feasible and infeasible.
-    pub trials: u64,
-}
-
-impl Infeasible {
-    /// Infeasible trials of configuration `config` so far.
-    pub fn of(table: &StatsTable, config: usize) -> Infeasible {
-        let infeasible = table.infeasible_config(config);
-        let trials = if table.responses.is_empty() {
-            infeasible
-        } else {
-            table.samples_config(config) + infeasible
-        };
-        Infeasible {
-            config,
-            infeasible,
-            trials,
-        }
-    }
-
-    /// The infeasible fraction of the trials (0 before any).
-    pub fn fraction(&self) -> f64 {
-        if self.trials == 0 {
-            0.0
-        } else {
-            self.infeasible as f64 / self.trials as f64
-        }
-    }
-
-    /// Too many for significance (above [`INFEASIBLE_LIMIT`]).
-    pub fn too_many(&self) -> bool {
-        self.fraction() > INFEASIBLE_LIMIT
-    }
-
-    /// `1.2 %`, `<0.01 %`.
-    pub fn percent(&self) -> String {
-        percent(self.fraction())
-    }
-}
-
-/// A fraction as a percentage with about two significant digits; never
-/// `0 %` for a fraction above zero.
-pub fn percent(fraction: f64) -> String {
-    let p = 100.0 * fraction;
-    if p == 0.0 {
-        "0 %".into()
-    } else if p < 0.01 {
-        "<0.01 %".into()
-    } else if p < 1.0 {
-        format!("{p:.2} %")
-    } else if p < 10.0 {
-        format!("{p:.1} %")
-    } else {
-        format!("{p:.0} %")
-    }
-}
-
-/// The configurations with any infeasible trial, in Yates order.
-pub fn infeasible_configs(table: &StatsTable) -> Vec<Infeasible> {
-    (0..table.configs)
-        .map(|c| Infeasible::of(table, c))
-        .filter(|i| i.infeasible > 0)
-        .collect()
-}
-
-/// The configuration with the largest infeasible fraction when it is above
-/// [`INFEASIBLE_LIMIT`]: then no effect is called significant.
-pub fn significance_withheld(table: &StatsTable) -> Option<Infeasible> {
-    infeasible_configs(table)
-        .into_iter()
-        .filter(Infeasible::too_many)
-        .max_by(|a, b| a.fraction().total_cmp(&b.fraction()))
-}
-
-/// Why no effect is called significant, naming the worst configuration.
-pub fn withheld_reason(worst: &Infeasible, label: &str) -> String {
-    format!(
-        "no significance drawn: configuration {label} has {} infeasible trials (above {})",
-        worst.percent(),
-        percent(INFEASIBLE_LIMIT)
-    )
-}
 
 fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), sig)
@@ -202,7 +111,8 @@ pub fn pareto_withheld(a: &Analysis, withheld: Option<&str>, out: &mut String) {
     }
 }
 
-/// Main effects and ANOVA of one response.
+/// Main effects and ANOVA of one response: every group row and main
+/// effect, and the interaction rows with p below the analysis's alpha.
 pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
     if !a.main_effects.is_empty() {
         let _ = writeln!(out, "  Main effects ({unit}):");
@@ -262,7 +172,7 @@ pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
             "Model" | "Linear" | "Blocks" | "Error" | "Total"
         ) && !row.source.ends_with("Interactions");
         let main = is_term && !row.source.contains('*');
-        let shown = !is_term || main || row.p.is_some_and(|p| p < 0.05);
+        let shown = !is_term || main || row.p.is_some_and(|p| p < a.alpha);
         if !shown {
             hidden += 1;
             continue;
@@ -281,7 +191,8 @@ pub fn analysis_tables(a: &Analysis, unit: &str, out: &mut String) {
     if hidden > 0 {
         let _ = writeln!(
             out,
-            "    ({hidden} interaction rows with p ≥ 0.05 not shown; see --json)"
+            "    ({hidden} interaction rows with p ≥ {} not shown; see --json)",
+            a.alpha
         );
     }
     if !a.model.terms.is_empty() {
@@ -296,15 +207,21 @@ fn checks_section(results: &[CheckResult], out: &mut String) {
     let _ = writeln!(out, "\nChecks (every configuration must meet the limit):");
     for c in results {
         let unit = c.response.unit();
+        let found = match (c.verdict, c.verdict.reason()) {
+            (CheckVerdict::NoData, Some(why)) => format!("{why} in configuration {}", c.config),
+            _ => format!(
+                "worst {} {unit} in configuration {}",
+                sig_u(c.value, c.u),
+                c.config
+            ),
+        };
         let _ = writeln!(
             out,
-            "  {} {} {} ≤ {} {unit}: worst {} {unit} in configuration {}",
-            if c.pass { "PASS" } else { "FAIL" },
+            "  {} {} {} ≤ {} {unit}: {found}",
+            if c.pass() { "PASS" } else { "FAIL" },
             c.response,
             c.statistic,
             sig(c.limit),
-            sig_u(c.value, c.u),
-            c.config
         );
     }
 }
@@ -459,4 +376,48 @@ pub fn run_report(snapshot: &Snapshot, source: &str) -> String {
     super::calibration::text_section(snapshot, &mut out);
     checks_section(&evaluate_checks(snapshot), &mut out);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{AnalysisOptions, FactorialData, analyze};
+
+    /// A replicated 2^2 whose interaction row is made p = 0.03.
+    fn with_interaction_p(alpha: f64) -> Analysis {
+        let data = FactorialData {
+            factors: vec!["A".into(), "B".into()],
+            y: vec![
+                vec![10.0, 10.4],
+                vec![14.0, 14.6],
+                vec![11.0, 11.2],
+                vec![16.0, 15.4],
+            ],
+            blocked: false,
+        };
+        let options = AnalysisOptions {
+            pool_order: 3,
+            alpha,
+        };
+        let mut a = analyze(&data, &options).unwrap();
+        let row = a.anova.iter_mut().find(|r| r.source == "A*B").unwrap();
+        row.p = Some(0.03);
+        a
+    }
+
+    #[test]
+    fn interaction_rows_are_shown_below_the_analysis_alpha() {
+        let mut out = String::new();
+        analysis_tables(&with_interaction_p(0.05), "um", &mut out);
+        assert!(out.contains("    A*B "), "{out}");
+        assert!(!out.contains("not shown"), "{out}");
+        // at alpha 0.01 the same row is not significant: hidden, and said so
+        let mut out = String::new();
+        analysis_tables(&with_interaction_p(0.01), "um", &mut out);
+        assert!(!out.contains("    A*B "), "{out}");
+        assert!(
+            out.contains("(1 interaction rows with p ≥ 0.01 not shown; see --json)"),
+            "{out}"
+        );
+    }
 }

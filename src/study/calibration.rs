@@ -8,7 +8,11 @@ use std::fmt;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use toml_edit::Item;
 
-use super::schema::{Def, InvalidStudy, KeyPath, Rule, Unit, Value, float_value, settings_table};
+use strum::VariantArray;
+
+use super::schema::{
+    Choice, Def, InvalidStudy, KeyPath, Rule, Unit, Value, float_value, settings_table,
+};
 use super::{MAX_HISTOGRAM_SETS, MonteCarloKey, Param, ROWS_PER_HISTOGRAM_SET, Study, StudyKey};
 use crate::calibration::fast::MAX_POINTS;
 use crate::calibration::fit::{Calibration, CalibrationError};
@@ -20,6 +24,17 @@ use crate::kinematics::Robot;
 /// evaluated together (for `ed`), so each worker holds them all (about
 /// 300 bytes each).
 pub const MAX_TARGETS_PER_ROBOT: u32 = 100_000;
+
+/// The calibration method as a preset setting (a closed set of names).
+impl Choice for Method {
+    const WHAT: &'static str = "calibration method";
+    fn all() -> &'static [Self] {
+        Method::VARIANTS
+    }
+    fn name(self) -> &'static str {
+        Method::name(self)
+    }
+}
 
 settings_table! {
     /// The firmware's calibration: every robot is probed and its geometry

@@ -18,7 +18,7 @@ use super::schema::{
     Choice, Def, InvalidStudy, KeyPath, Rule, Value, float_value, settings_table, write_scalar,
 };
 use super::{Factor, FactorKey, Geometry, Param, Study, StudyKey};
-use crate::optimize::iso286;
+use crate::iso286;
 
 settings_table! {
     /// `cost = { a = …, b = …, k = … }`: the cost of a part made to the

@@ -235,7 +235,64 @@ pub struct LimitMismatch {
     pub message: String,
 }
 
+/// What a check compares with its limit: the basis of its verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Basis {
+    /// The statistic itself: the report, `run`'s exit code, the explorer.
+    Value,
+    /// The statistic plus twice its Monte Carlo standard uncertainty (an
+    /// unknown u counts as 0): what `deltatol optimize` verifies.
+    ValuePlus2u,
+}
+
+/// What a check says of one configuration (or one verified point).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum CheckVerdict {
+    Pass,
+    /// The value (on the basis asked for) is above the limit.
+    Exceeds,
+    /// There is no value to compare: the configuration has no feasible
+    /// trial (or its statistic is not a number). It fails.
+    NoData,
+}
+
+impl CheckVerdict {
+    pub fn passes(self) -> bool {
+        self == CheckVerdict::Pass
+    }
+
+    /// Why it fails, in words (`None` when it passes).
+    pub fn reason(self) -> Option<&'static str> {
+        match self {
+            CheckVerdict::Pass => None,
+            CheckVerdict::Exceeds => Some("above the limit"),
+            CheckVerdict::NoData => Some("no feasible trial"),
+        }
+    }
+}
+
 impl Check {
+    /// The verdict of this check on `value` (`None`: there is none) with
+    /// its standard uncertainty `u`: the one rule the report, the explorer
+    /// and `optimize` apply. A value that is missing or not finite fails.
+    pub fn verdict(&self, value: Option<f64>, u: f64, basis: Basis) -> CheckVerdict {
+        let Some(value) = value.filter(|v| v.is_finite()) else {
+            return CheckVerdict::NoData;
+        };
+        let passes = match basis {
+            Basis::Value => value <= self.limit,
+            Basis::ValuePlus2u => {
+                let u = if u.is_finite() { u } else { 0.0 };
+                value + 2.0 * u <= self.limit
+            }
+        };
+        if passes {
+            CheckVerdict::Pass
+        } else {
+            CheckVerdict::Exceeds
+        }
+    }
+
     /// The definition of `response`, for error paths.
     pub fn response_def() -> &'static Def {
         &CHECK_DEFS[0]

@@ -21,28 +21,24 @@ pub mod schema;
 mod tests;
 mod validate;
 
+pub use crate::analysis::MAX_FACTORS;
+pub use crate::analysis::names::{RESERVED_NAMES, check_name};
+pub use crate::kinematics::{CHAINS, WRIST_JOINTS};
 pub use calibration::{CalibrationKey, CalibrationSettings};
 pub use choice::{Distribution, Response, Statistic};
 pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
-pub use lists::{Check, LimitMismatch, Spread, SpreadKey, Tolerance};
+pub use lists::{Basis, Check, CheckVerdict, LimitMismatch, Spread, SpreadKey, Tolerance};
 pub use param::{Param, parameter_names};
 pub use schema::{InvalidStudy, KeyPath, Segment};
-pub use validate::{RESERVED_NAMES, check_name};
 
+use crate::analysis::{ALPHA_MAX, ALPHA_MIN};
+use crate::kinematics::{Robot, thesis};
 use schema::{Def, Rule, Unit, settings_table};
 
-/// Number of kinematic chains (rails, sliders, links) of the linear delta.
-pub const CHAINS: usize = 3;
-/// Number of actuated joints of the agile-eye wrist (θ1, θ2).
-pub const WRIST_JOINTS: usize = 2;
-/// Largest number of factors of a full 2^k design (the analysis and the
-/// engine's tables are sized by it).
-pub const MAX_FACTORS: usize = 12;
-/// The significance level of the analysis: `0.0001 ≤ alpha ≤ 0.5` (for
-/// `[analysis] alpha`, `deltatol analyze --alpha` and the analysis itself).
-/// Below 10⁻⁴ the reference quantiles lose their meaning (and in the
-/// extreme overflow); above 0.5 nothing is "significant" in any sense.
-pub const ALPHA: Rule = Rule::between(1e-4, 0.5);
+/// The significance level of the analysis as a setting: the analysis's own
+/// range, `0.0001 ≤ alpha ≤ 0.5` (for `[analysis] alpha` and `deltatol
+/// analyze --alpha`).
+pub const ALPHA: Rule = Rule::between(ALPHA_MIN, ALPHA_MAX);
 /// Largest dimension of the robot or its working volume, mm: 10 m. Beyond
 /// it the error (µm) of a part that size is below the floating-point
 /// resolution of its coordinates.
@@ -117,19 +113,19 @@ settings_table! {
     /// Nominal geometry of the robot, mm and degrees.
     pub struct Geometry / GeometryKey {
         /// l_i, the diagonal rods (one number for all chains, or one per chain).
-        LinkLength => link_length_mm: [f64; CHAINS] = [215.0; CHAINS],
+        LinkLength => link_length_mm: [f64; CHAINS] = [thesis::LINK_LENGTH_MM; CHAINS],
             Def::required("link_length").unit(Unit::Mm).rule(LENGTH).tui("link_length");
         /// s_i, rail radius: the slider joints' distance from the centre.
-        RailRadius => rail_radius_mm: [f64; CHAINS] = [125.5; CHAINS],
+        RailRadius => rail_radius_mm: [f64; CHAINS] = [thesis::RAIL_RADIUS_MM; CHAINS],
             Def::required("rail_radius").unit(Unit::Mm).rule(LENGTH).tui("rail_radius");
         /// Rp_i, the platform joints' distance from the tool centre.
-        PlatformRadius => platform_radius_mm: [f64; CHAINS] = [19.9; CHAINS],
+        PlatformRadius => platform_radius_mm: [f64; CHAINS] = [thesis::PLATFORM_RADIUS_MM; CHAINS],
             Def::required("platform_radius").unit(Unit::Mm).rule(LENGTH_OR_ZERO).tui("platform_rad");
         /// φ_i, the rails' angles about the vertical axis.
-        RailAngle => rail_angle_deg: [f64; CHAINS] = [0.0, 120.0, 240.0],
+        RailAngle => rail_angle_deg: [f64; CHAINS] = thesis::RAIL_ANGLE_DEG,
             Def::optional("rail_angle").unit(Unit::Deg).rule(Rule::between(-360.0, 360.0)).tui("rail_angle");
         /// h, platform to agile-eye centre.
-        WristOffset => wrist_offset_mm: f64 = 50.0,
+        WristOffset => wrist_offset_mm: f64 = thesis::WRIST_OFFSET_MM,
             Def::required("wrist_offset").unit(Unit::Mm).rule(LENGTH).tui("wrist_offset");
     }
 }
@@ -427,6 +423,21 @@ impl Study {
             });
         }
         out
+    }
+}
+
+/// The robot of a preset's nominal geometry. Defined here, not in
+/// `crate::kinematics`: the kinematics sits below the study and knows only
+/// millimetres and degrees ([`Robot::from_mm_deg`]).
+impl Robot {
+    pub fn nominal(g: &Geometry) -> Robot {
+        Robot::from_mm_deg(
+            g.link_length_mm,
+            g.rail_radius_mm,
+            g.platform_radius_mm,
+            g.rail_angle_deg,
+            g.wrist_offset_mm,
+        )
     }
 }
 

@@ -222,3 +222,39 @@ fn the_key_table_lists_every_setting() {
         "{table}"
     );
 }
+
+/// The one verdict of a check: on the value (report, explorer) or on
+/// value + 2u (optimize, an unknown u counting 0); no value fails.
+#[test]
+fn a_check_passes_within_its_limit_and_fails_without_data() {
+    let check = Check {
+        response: Response::Et,
+        statistic: Statistic::P95,
+        limit: 10.0,
+    };
+    let v = |value, u, basis| check.verdict(value, u, basis);
+    assert_eq!(v(Some(10.0), 1.0, Basis::Value), CheckVerdict::Pass);
+    assert_eq!(v(Some(10.5), 0.0, Basis::Value), CheckVerdict::Exceeds);
+    assert_eq!(v(Some(9.0), 0.4, Basis::ValuePlus2u), CheckVerdict::Pass);
+    assert_eq!(v(Some(9.0), 0.6, Basis::ValuePlus2u), CheckVerdict::Exceeds);
+    assert_eq!(
+        v(Some(9.0), f64::NAN, Basis::ValuePlus2u),
+        CheckVerdict::Pass
+    );
+    for basis in [Basis::Value, Basis::ValuePlus2u] {
+        assert_eq!(v(None, 0.0, basis), CheckVerdict::NoData);
+        assert_eq!(v(Some(f64::NAN), 0.0, basis), CheckVerdict::NoData);
+        assert_eq!(v(Some(f64::INFINITY), 0.0, basis), CheckVerdict::NoData);
+    }
+    assert!(CheckVerdict::Pass.passes() && CheckVerdict::Pass.reason().is_none());
+    assert_eq!(CheckVerdict::NoData.reason(), Some("no feasible trial"));
+    // the worst of several: no data, then above the limit
+    let worst = [
+        CheckVerdict::Exceeds,
+        CheckVerdict::NoData,
+        CheckVerdict::Pass,
+    ]
+    .into_iter()
+    .max();
+    assert_eq!(worst, Some(CheckVerdict::NoData));
+}

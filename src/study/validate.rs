@@ -8,6 +8,7 @@ use super::{
     CHAINS, Check, EncodersKey, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS,
     MAX_SAMPLES, MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
 };
+use crate::analysis::names::check_name;
 use crate::study::UntilKey;
 
 /// Half-widths above this fraction of the dimension they perturb are refused:
@@ -24,19 +25,6 @@ const MAX_PROBE_NOISE_MM: f64 = 1.0;
 const MIN_HALF_WIDTH_MM: f64 = 1e-6;
 /// Smallest non-zero half-width of an angle, deg (0.4 milliarcseconds).
 const MIN_HALF_WIDTH_DEG: f64 = 1e-7;
-/// Longest factor name.
-const MAX_NAME_CHARS: usize = 32;
-/// Names the ANOVA table gives its group rows (compared without case), and
-/// the column names `deltatol analyze` reads as replicates or blocks.
-pub const RESERVED_NAMES: [&str; 7] = [
-    "Model",
-    "Linear",
-    "Blocks",
-    "Error",
-    "Total",
-    "replicate",
-    "block",
-];
 
 /// A validator of the rules between the settings of one section.
 type Validator = fn(&Study) -> Result<(), InvalidStudy>;
@@ -443,35 +431,6 @@ fn costs(study: &Study) -> Result<(), InvalidStudy> {
     super::cost::costs(study, |key, param, half_width| {
         check_magnitude(study, key, param, half_width)
     })
-}
-
-/// A factor name (also a column name of `deltatol analyze`): a letter,
-/// then letters, digits, `_`, `-` or `.`, at most 32 characters, and none
-/// of [`RESERVED_NAMES`] or `N-Way Interactions`, so that every term and
-/// ANOVA row is unambiguous.
-pub fn check_name(name: &str) -> Result<(), String> {
-    let shown: String = name
-        .chars()
-        .take(MAX_NAME_CHARS + 1)
-        .collect::<String>()
-        .escape_debug()
-        .to_string();
-    let mut chars = name.chars();
-    let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic());
-    let rest_ok = chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
-    if !first_ok || !rest_ok || name.chars().count() > MAX_NAME_CHARS {
-        return Err(format!(
-            "`{shown}`: a name is a letter, then letters, digits, `_`, `-` or `.`, \
-             at most {MAX_NAME_CHARS} characters"
-        ));
-    }
-    if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
-        return Err(format!(
-            "`{name}` is reserved (ANOVA rows and analyze columns use the names {})",
-            RESERVED_NAMES.join(", ")
-        ));
-    }
-    Ok(())
 }
 
 /// A half-width of `param` must be a tolerance: at most 5 % of the

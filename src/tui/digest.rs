@@ -7,7 +7,8 @@
 use std::sync::Arc;
 
 use crate::mc::{Histogram, Moments, Snapshot, Summary};
-use crate::report::text::{Infeasible, significance_withheld};
+use crate::report::infeasible::{Infeasible, significance_withheld};
+use crate::study::{Basis, Check, CheckVerdict};
 
 /// Bins of the pooled (all configurations) histogram.
 pub const POOLED_BINS: usize = 256;
@@ -18,14 +19,13 @@ pub struct Digest {
     pub responses: usize,
     /// `[config * responses + response]`.
     pub summaries: Vec<Summary>,
-    /// Per configuration: `None` when the study has no checks (or a checked
-    /// response is not in the table), else whether every check passes.
-    pub pass: Vec<Option<bool>>,
+    /// Per configuration: `None` when the study has no checks, else the
+    /// worst verdict of its checks (a check without data fails).
+    pub pass: Vec<Option<CheckVerdict>>,
     /// The number of the study's checks.
     pub checks: usize,
-    /// `[config * checks + check]`: whether that check passes (`None`
-    /// without data).
-    pub check_pass: Vec<Option<bool>>,
+    /// `[config * checks + check]`: that check's verdict ([`Check::verdict`]).
+    pub check_pass: Vec<CheckVerdict>,
     /// Per response: all configurations pooled.
     pub pooled: Vec<(Summary, Histogram)>,
     /// Per response: all configurations pooled for drawing, each
@@ -80,32 +80,29 @@ impl Digest {
                 summaries.push(table.summary(c, r));
             }
         }
-        let checks: Vec<_> = snapshot
+        let checks: Vec<(&Check, Option<usize>)> = snapshot
             .study
             .checks
             .iter()
-            .map(|ch| (table.response_index(ch.response), ch.statistic, ch.limit))
+            .map(|ch| (ch, table.response_index(ch.response)))
             .collect();
-        // per configuration and check: None without data
-        let check_pass: Vec<Option<bool>> = (0..table.configs)
+        // per configuration and check: the one verdict (no data fails)
+        let check_pass: Vec<CheckVerdict> = (0..table.configs)
             .flat_map(|c| {
                 let summaries = &summaries;
-                checks.iter().map(move |(r, statistic, limit)| {
-                    let s = summaries[c * nr + (*r)?];
-                    // NaN (no feasible sample) fails.
-                    (s.n > 0).then(|| s.get(*statistic) <= *limit)
+                checks.iter().map(move |(check, r)| {
+                    let s = r.map(|r| &summaries[c * nr + r]);
+                    check.verdict(
+                        s.map(|s| s.get(check.statistic)),
+                        s.map_or(f64::NAN, |s| s.u_of(check.statistic)),
+                        Basis::Value,
+                    )
                 })
             })
             .collect();
         let nc = checks.len();
         let pass = (0..table.configs)
-            .map(|c| {
-                let results = &check_pass[c * nc..(c + 1) * nc];
-                if results.is_empty() || results.iter().any(Option::is_none) {
-                    return None;
-                }
-                Some(results.iter().all(|p| *p == Some(true)))
-            })
+            .map(|c| check_pass[c * nc..(c + 1) * nc].iter().copied().max())
             .collect();
         let mut pooled_density = Vec::with_capacity(nr);
         let pooled = (0..nr)
@@ -149,15 +146,16 @@ impl Digest {
         }
     }
 
-    /// The checks configuration `config` fails (0-based).
-    pub fn failed_checks(&self, config: usize) -> Vec<usize> {
+    /// The checks configuration `config` fails (0-based), with their
+    /// verdicts.
+    pub fn failed_checks(&self, config: usize) -> Vec<(usize, CheckVerdict)> {
         self.check_pass
             .get(config * self.checks..(config + 1) * self.checks)
             .map_or_else(Vec::new, |r| {
                 r.iter()
+                    .copied()
                     .enumerate()
-                    .filter(|(_, p)| **p == Some(false))
-                    .map(|(i, _)| i)
+                    .filter(|(_, v)| !v.passes())
                     .collect()
             })
     }

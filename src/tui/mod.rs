@@ -15,6 +15,7 @@
 //! with `TestBackend`.
 
 pub mod app;
+mod command;
 pub mod digest;
 pub mod event;
 mod export;

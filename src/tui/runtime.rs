@@ -10,9 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::thread::JoinHandle;
 
-use crate::analysis::table::analyze_table;
 use crate::fsutil::write_atomic;
 use crate::mc::Snapshot;
+use crate::mc::analyze::analyze_table;
 use crate::mc::map::{MapSpec, WorkspaceMap};
 use crate::mc::{Engine, EngineError, RunHandle};
 

@@ -12,7 +12,7 @@ use crate::analysis::Analysis;
 use crate::mc::{RunState, Snapshot};
 use crate::study::{Response, Statistic, Study};
 
-use super::app::Command;
+use super::command::Command;
 use super::digest::Digest;
 
 /// Where the engine is, as far as the UI knows.

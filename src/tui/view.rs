@@ -10,7 +10,7 @@
 use std::cell::Cell;
 
 use crate::mc::map::{self, MapSpec};
-use crate::study::Response;
+use crate::study::{CheckVerdict, Response};
 
 use super::setup_fields::{Field, Row};
 
@@ -319,7 +319,7 @@ impl ConfigsView {
 
     /// Sorts the configurations by `value` (per configuration; NaN, nothing
     /// counted yet, last) and `pass`, keeping the cursor on the same one.
-    pub fn reorder(&mut self, value: &[f64], pass: &[Option<bool>]) {
+    pub fn reorder(&mut self, value: &[f64], pass: &[Option<CheckVerdict>]) {
         let keep = self.selected();
         let n = value.len();
         let mut order: Vec<usize> = (0..n).collect();
@@ -336,9 +336,9 @@ impl ConfigsView {
             }),
             SortMode::FailingFirst => {
                 let rank = |c: usize| match pass.get(c).copied().flatten() {
-                    Some(false) => 0,
+                    Some(v) if !v.passes() => 0,
                     None => 1,
-                    Some(true) => 2,
+                    Some(_) => 2,
                 };
                 order.sort_by(|a, b| rank(*a).cmp(&rank(*b)).then(ascending(b, a)));
             }

@@ -208,6 +208,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
             bars.sort_by(|a, b| b.value.total_cmp(&a.value));
             Analysis {
                 statistic: statistic.name().into(),
+                alpha: study.analysis.alpha,
                 error_term: "pooled interactions of order ≥ 3".into(),
                 error_df: 1,
                 lenth_pse: Some(me / 2.57),

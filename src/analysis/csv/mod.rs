@@ -296,7 +296,7 @@ pub fn parse_experiment(
         }
     }
     for (col, f) in &factor_cols {
-        crate::study::check_name(&f.name)
+        super::names::check_name(&f.name)
             .map_err(|m| Error::input(format!("{origin}:{hl}: column {}: {m}", col + 1)))?;
     }
     if factor_cols.is_empty() {

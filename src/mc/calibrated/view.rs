@@ -6,8 +6,8 @@
 use std::sync::Arc;
 
 use super::Rows;
-use crate::analysis::table::{TableAnalysisError, analyze_table};
 use crate::calibration::Fitted;
+use crate::mc::analyze::{TableAnalysisError, analyze_table};
 use crate::mc::stats::Moments;
 use crate::mc::{Snapshot, StatsTable};
 use crate::study::Study;

@@ -6,7 +6,8 @@ use serde::Serialize;
 use super::{Chosen, MapSubject};
 use crate::mc::Summary;
 use crate::mc::map::{Grid, MapSummaries, WorkspaceMap};
-use crate::report::json::{ByResponse, MonteCarloReport, StatsReport};
+use crate::report::fields::{ByResponse, StatsReport};
+use crate::report::json::MonteCarloReport;
 
 /// The JSON report of `deltatol map`.
 #[derive(Serialize)]

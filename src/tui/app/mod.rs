@@ -19,11 +19,10 @@ use std::sync::Arc;
 
 use crossterm::event::KeyEvent;
 
-use crate::mc::map::MapSpec;
-use crate::mc::{Snapshot, StatsTable};
+use crate::mc::Snapshot;
+use crate::report::infeasible::withheld_reason;
 use crate::report::number::sig;
-use crate::report::text::withheld_reason;
-use crate::study::{Statistic, Study};
+use crate::study::Study;
 
 use super::event::{Event, WriteKind};
 use super::keymap::{self, Action, Context};
@@ -39,62 +38,13 @@ mod views;
 
 pub use map::MapJob;
 
+pub use super::command::Command;
 pub use super::session::{Reanalysis, Results, RunStatus, Session};
 pub use super::view::{
     AllocationView, ConfigsView, EffectsView, HistogramView, MapView, Overlay, Pane, SetupView,
     SortMode, View,
 };
 pub use allocation::{AllocationJob, AllocationStatus};
-
-/// What the runtime is asked to do.
-#[derive(Clone, Debug)]
-pub enum Command {
-    /// Cancel any previous run and start `study` as run `generation`.
-    StartRun {
-        generation: u64,
-        study: Box<Study>,
-    },
-    CancelRun,
-    /// Re-analyse `table` of run `generation` on `statistic` (off the UI thread).
-    Analyze {
-        generation: u64,
-        round: usize,
-        study: Arc<Study>,
-        table: Arc<StatsTable>,
-        statistic: Statistic,
-    },
-    /// Start the tolerance allocation of `study` as job `job`, stopping any
-    /// other (in the background; progress and answer come back as events).
-    Optimize {
-        job: u64,
-        study: Box<Study>,
-    },
-    /// Stop the allocation that is going.
-    CancelOptimize,
-    /// Write `contents` to `path` atomically; refuse an existing file unless `overwrite`.
-    Write {
-        kind: WriteKind,
-        path: PathBuf,
-        contents: String,
-        overwrite: bool,
-    },
-    /// Stop any map job and start one: the map of configuration `config`
-    /// of `study`, cut by `spec`, as job `job`.
-    StartMap {
-        job: u64,
-        study: Arc<Study>,
-        config: usize,
-        spec: MapSpec,
-    },
-    /// Stop the map job.
-    CancelMap,
-    Quit,
-    /// Repaint the whole screen (Ctrl-L, a resize, SIGCONT).
-    Redraw,
-    /// Give the terminal back and stop until continued (Ctrl-Z, SIGTSTP);
-    /// the screen is repainted after.
-    Suspend,
-}
 
 /// What the one-line cell editor edits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

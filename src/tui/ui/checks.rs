@@ -11,26 +11,33 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, wrap};
 use crate::report::number::sig;
-use crate::study::Check;
+use crate::study::{Basis, Check, CheckVerdict};
 use crate::tui::app::{App, EditField, Mode};
 use crate::tui::keymap::{Action, Context, key_name};
 use crate::tui::settings::{self, Setting};
 
-/// The worst value of `check` over the configurations on screen, its
-/// configuration, and how many configurations pass (of how many).
+/// The worst value of `check` over the configurations on screen (not
+/// finite: a configuration without data, which fails), its configuration,
+/// and how many configurations pass (of how many), by [`Check::verdict`].
 fn against_results(app: &App, check: &Check) -> Option<(f64, usize, usize, usize)> {
     let r = app.session.results.as_ref()?;
     let ri = r.snapshot.table.response_index(check.response)?;
     let mut worst: Option<(f64, usize)> = None;
     let mut passing = 0;
     for c in 0..r.digest.configs {
-        let v = r.digest.summary(c, ri)?.get(check.statistic);
-        // no feasible sample: fails, and is the worst
-        let key = if v.is_nan() { f64::INFINITY } else { v };
+        let s = r.digest.summary(c, ri)?;
+        let v = s.get(check.statistic);
+        let verdict = check.verdict(Some(v), s.u_of(check.statistic), Basis::Value);
+        // no data: fails, and is the worst
+        let key = if verdict == CheckVerdict::NoData {
+            f64::INFINITY
+        } else {
+            v
+        };
         if worst.is_none_or(|(w, _)| key > w) {
             worst = Some((key, c));
         }
-        passing += usize::from(v <= check.limit);
+        passing += usize::from(verdict.passes());
     }
     let (w, c) = worst?;
     Some((w, c, passing, r.digest.configs))
@@ -148,9 +155,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         let (worst, passing, style) = match against_results(app, check) {
             Some((v, c, passing, n)) => (
                 format!(
-                    "{} {} ({})",
-                    if v.is_finite() { sig(v) } else { "—".into() },
-                    check.response.unit(),
+                    "{} ({})",
+                    if v.is_finite() {
+                        format!("{} {}", sig(v), check.response.unit())
+                    } else {
+                        CheckVerdict::NoData
+                            .reason()
+                            .unwrap_or("no data")
+                            .to_string()
+                    },
                     app.session
                         .results
                         .as_ref()

@@ -14,8 +14,9 @@ use ratatui::text::Line;
 use ratatui::widgets::{Cell, Paragraph, Row, Table, TableState};
 
 use super::{Theme, cut, notice, num_fit, num_u_fit, pane_block, wrap};
-use crate::study::Study;
+use crate::study::{CheckVerdict, Study};
 use crate::tui::app::{App, Pane};
+use crate::tui::digest::Digest;
 use crate::tui::keymap::{Action, normal_key};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
@@ -83,10 +84,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .count()
         .max(if with_u { 16 } else { 10 });
     let width = usize::from(inner.width);
-    // `FAIL 1,2`: the numbers of the failed checks
+    // `FAIL 1,2`: the numbers of the failed checks (and `no data`)
     let n_checks = res.snapshot.study.checks.len();
+    let no_data = res.digest.check_pass.contains(&CheckVerdict::NoData);
     let check_w = if n_checks == 0 {
         5
+    } else if no_data {
+        (12 + 2 * n_checks).min(18)
     } else {
         (4 + 2 * n_checks).clamp(6, 10)
     };
@@ -135,7 +139,6 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let rows = (inner.height as usize).saturating_sub(1);
     // whole pages: the first row of the cursor's page
     let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
-    let has_checks = !res.snapshot.study.checks.is_empty();
     let body = view
         .order
         .iter()
@@ -145,20 +148,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         .map(|(pos, &c)| {
             let chosen = view.chosen == Some(c);
             let (check, check_style) = match res.digest.pass.get(c).copied().flatten() {
-                Some(true) => ("pass".to_string(), theme.ok()),
-                Some(false) => {
-                    let failed: Vec<String> = res
-                        .digest
-                        .failed_checks(c)
-                        .iter()
-                        .map(|i| (i + 1).to_string())
-                        .collect();
-                    (
-                        cut(&format!("FAIL {}", failed.join(",")), check_w),
-                        theme.error(),
-                    )
-                }
-                None if has_checks => ("…".to_string(), theme.dim()),
+                Some(v) if v.passes() => ("pass".to_string(), theme.ok()),
+                Some(_) => (cut(&failed_text(&res.digest, c), check_w), theme.error()),
                 None => ("—".to_string(), theme.dim()),
             };
             let mut cells = vec![
@@ -256,5 +247,18 @@ pub fn check_name(i: usize, c: &crate::study::Check) -> String {
         c.statistic,
         crate::report::number::sig(c.limit),
         c.response.unit()
+    )
+}
+
+/// `FAIL 1,2`: the checks configuration `c` fails, with the reason when
+/// one has no data (`FAIL 1 no data`: no feasible trial).
+fn failed_text(digest: &Digest, c: usize) -> String {
+    let failed = digest.failed_checks(c);
+    let numbers: Vec<String> = failed.iter().map(|(i, _)| (i + 1).to_string()).collect();
+    let no_data = failed.iter().any(|(_, v)| *v == CheckVerdict::NoData);
+    format!(
+        "FAIL {}{}",
+        numbers.join(","),
+        if no_data { " no data" } else { "" }
     )
 }

@@ -19,7 +19,7 @@ use ratatui::widgets::Paragraph;
 use super::{Theme, notice, pad, pane_block, rpad, wrap};
 use crate::mc::{Histogram, Summary};
 use crate::report::number::{sig, sig_u};
-use crate::study::{Check, Response, Statistic};
+use crate::study::{Basis, Check, CheckVerdict, Response, Statistic};
 use crate::tui::app::{App, Pane};
 use crate::tui::digest::Density;
 use crate::tui::keymap::{Action, normal_key};
@@ -162,13 +162,19 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         let mut style = plain;
         if !app.view.histogram.pooled {
             let v = s.get(check.statistic);
-            let pass = v <= check.limit;
-            t.push_str(&format!(
-                ": {} {}",
-                sig(v),
-                if pass { "pass" } else { "FAIL" }
-            ));
-            style = if pass { theme.ok() } else { theme.error() };
+            let verdict = check.verdict(Some(v), s.u_of(check.statistic), Basis::Value);
+            t.push_str(&match verdict {
+                CheckVerdict::Pass => format!(": {} pass", sig(v)),
+                CheckVerdict::Exceeds => format!(": {} FAIL", sig(v)),
+                CheckVerdict::NoData => {
+                    format!(": FAIL ({})", verdict.reason().unwrap_or("no data"))
+                }
+            });
+            style = if verdict.passes() {
+                theme.ok()
+            } else {
+                theme.error()
+            };
         }
         text(t, style, &mut lines);
     }

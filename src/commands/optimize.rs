@@ -15,7 +15,7 @@ use crate::report::json;
 use crate::signals;
 use crate::study::Study;
 
-use super::{OptimizeError, Progress, Verdict, allocate};
+use crate::optimize::{OptimizeError, Progress, Verdict, allocate};
 
 /// What `deltatol optimize` was asked.
 pub struct Request<'a> {

@@ -6,12 +6,12 @@
 
 use rayon::prelude::*;
 
+use super::StatsTable;
+use super::uncertainty::{BATCHES, Influence};
 use crate::analysis::{
     Analysis, AnalysisOptions, FactorialData, analyze_fraction, effect_estimates,
 };
 use crate::design::FractionalDesign;
-use crate::mc::StatsTable;
-use crate::mc::uncertainty::{BATCHES, Influence};
 use crate::study::{Response, Statistic, Study};
 
 /// The analysis of one response failed (malformed observations).
