@@ -519,13 +519,12 @@ fn an_edit_that_makes_the_running_run_long_asks_before_restarting() {
 
 #[test]
 fn checks_are_edited_in_their_view_through_validate() {
-    use deltatol::study::{Response, Statistic};
+    use deltatol::study::{CheckKey, Response, Statistic};
     use deltatol::tui::app::{EditField, Overlay};
-    use deltatol::tui::settings::Setting;
     let mut app = app_with_results(study(3), 4, 4);
     feed(&mut app, chars("C"));
     assert_eq!(app.view.overlay, Some(Overlay::Checks));
-    assert_eq!(app.check_cell(), Some(Setting::CheckResponse(0)));
+    assert_eq!(app.check_cell(), Some(Field::Check(0, CheckKey::Response)));
     // Enter cycles the response through those the study simulates
     feed(&mut app, vec![key(KeyCode::Enter)]);
     let next = app.session.study.checks[0].response;
@@ -545,7 +544,7 @@ fn checks_are_edited_in_their_view_through_validate() {
     feed(&mut app, vec![key(KeyCode::Enter)]);
     match &app.mode {
         Mode::Edit {
-            field: EditField::Setting(Setting::CheckLimit(0)),
+            field: EditField::View(Field::Check(0, CheckKey::Limit)),
             error: Some(e),
             ..
         } => assert!(e.contains("check[1].max_arcsec"), "roll is an angle: {e}"),
@@ -565,7 +564,7 @@ fn checks_are_edited_in_their_view_through_validate() {
     // a adds a check (on a response none covers yet), d deletes the one under the cursor
     feed(&mut app, chars("a"));
     assert_eq!(app.session.study.checks.len(), 2);
-    assert_eq!(app.check_cell(), Some(Setting::CheckLimit(1)));
+    assert_eq!(app.check_cell(), Some(Field::Check(1, CheckKey::Limit)));
     assert_eq!(app.session.study.checks[1].statistic, Statistic::P95);
     feed(&mut app, chars("kd"));
     assert_eq!(app.session.study.checks.len(), 1);
@@ -595,8 +594,17 @@ fn checks_are_edited_in_their_view_through_validate() {
 
 #[test]
 fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
+    use deltatol::study::{AnalysisKey, StudyKey};
     use deltatol::tui::app::{EditField, Overlay};
-    use deltatol::tui::settings::Setting;
+    let alpha = Field::Setting(StudyKey::Analysis(AnalysisKey::Alpha), 0);
+    // the view's settings are the schema's [analysis] settings with a label
+    assert_eq!(
+        deltatol::tui::setup_fields::analysis_fields(),
+        vec![
+            alpha,
+            Field::Setting(StudyKey::Analysis(AnalysisKey::PoolOrder), 0)
+        ]
+    );
     let mut app = app_with_results(study(3), 4, 4);
     feed(&mut app, chars("A"));
     assert_eq!(app.view.overlay, Some(Overlay::Analysis));
@@ -606,10 +614,10 @@ fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
     feed(&mut app, vec![key(KeyCode::Enter)]);
     match &app.mode {
         Mode::Edit {
-            field: EditField::Setting(Setting::Alpha),
+            field: EditField::View(f),
             error: Some(e),
             ..
-        } => assert!(e.contains("analysis.alpha"), "{e}"),
+        } if *f == alpha => assert!(e.contains("analysis.alpha"), "{e}"),
         m => panic!("refused expected, got {m:?}"),
     }
     feed(&mut app, vec![ctrl('u')]);

@@ -838,8 +838,8 @@ fn the_analysis_view_shows_anova_lenth_contributions_and_the_model() {
     let text = screen(&app, 100, 32);
     for part in [
         "Analysis: et std, um",
-        "analysis.alpha 0.05",
-        "analysis.pool_order 3",
+        "alpha 0.05",
+        "pool_order 3",
         "error term: pooled interactions of order ≥ 3",
         "Lenth PSE",
         "reduced model: ",

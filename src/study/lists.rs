@@ -10,8 +10,8 @@ use toml_edit::{InlineTable, Item};
 
 use super::param::Param;
 use super::schema::{
-    Def, Entry, InvalidStudy, KeyPath, KeyRow, KeySeed, Rule, Unit, Value, ValueSeed, retain_keys,
-    settings_table, write_field, write_table,
+    Cell, Def, Entry, InvalidStudy, KeyPath, KeyRow, KeySeed, Rule, Unit, Value, ValueSeed,
+    retain_keys, settings_table, write_field, write_table,
 };
 use super::{Distribution, Response, Statistic};
 
@@ -235,6 +235,19 @@ pub struct LimitMismatch {
     pub message: String,
 }
 
+/// The settings of a `[[check]]`, in the order of its keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckKey {
+    Response,
+    Statistic,
+    /// `max_um` or `max_arcsec`, by the response.
+    Limit,
+}
+
+impl CheckKey {
+    pub const ALL: [CheckKey; 3] = [CheckKey::Response, CheckKey::Statistic, CheckKey::Limit];
+}
+
 /// What a check compares with its limit: the basis of its verdict.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Basis {
@@ -302,6 +315,42 @@ impl Check {
     /// `max_arcsec` for angles, `max_um` for lengths.
     pub fn limit_def(response: Response) -> &'static Def {
         &CHECK_DEFS[if response.is_angle() { 3 } else { 2 }]
+    }
+
+    /// The definition of setting `key` of this check (the limit's key
+    /// follows the response).
+    pub fn def(&self, key: CheckKey) -> &'static Def {
+        match key {
+            CheckKey::Response => &CHECK_DEFS[0],
+            CheckKey::Statistic => &CHECK_DEFS[1],
+            CheckKey::Limit => Check::limit_def(self.response),
+        }
+    }
+
+    /// Where setting `key` of check `index` (0-based) is in a preset:
+    /// `check[2].max_um`.
+    pub fn key_path(&self, index: usize, key: CheckKey) -> KeyPath {
+        KeyPath::of::<super::Study>(super::StudyKey::Checks)
+            .element(index, None)
+            .key(self.def(key).key)
+    }
+
+    /// Setting `key` as the explorer reads and edits it.
+    pub fn cell(&self, key: CheckKey) -> &dyn Cell {
+        match key {
+            CheckKey::Response => &self.response,
+            CheckKey::Statistic => &self.statistic,
+            CheckKey::Limit => &self.limit,
+        }
+    }
+
+    /// Setting `key`, to be edited.
+    pub fn cell_mut(&mut self, key: CheckKey) -> &mut dyn Cell {
+        match key {
+            CheckKey::Response => &mut self.response,
+            CheckKey::Statistic => &mut self.statistic,
+            CheckKey::Limit => &mut self.limit,
+        }
     }
 
     /// The one rule between a check's response and its limit keys: exactly

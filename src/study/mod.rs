@@ -27,7 +27,9 @@ pub use crate::kinematics::{CHAINS, WRIST_JOINTS};
 pub use calibration::{CalibrationKey, CalibrationSettings};
 pub use choice::{Distribution, Response, Statistic};
 pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
-pub use lists::{Basis, Check, CheckVerdict, LimitMismatch, Spread, SpreadKey, Tolerance};
+pub use lists::{
+    Basis, Check, CheckKey, CheckVerdict, LimitMismatch, Spread, SpreadKey, Tolerance,
+};
 pub use param::{Param, parameter_names};
 pub use schema::{InvalidStudy, KeyPath, Segment};
 
@@ -211,12 +213,12 @@ settings_table! {
         /// The per-configuration statistic analysed.
         Statistic => statistic: Statistic = Statistic::Std,
             Def::optional("statistic");
-        /// Unreplicated designs: interactions of this order and up form the error term.
-        PoolOrder => pool_order: u32 = 3,
-            Def::optional("pool_order").rule(POOL_ORDER);
         /// Significance level.
         Alpha => alpha: f64 = 0.05,
-            Def::optional("alpha").rule(ALPHA);
+            Def::optional("alpha").rule(ALPHA).tui("alpha");
+        /// Unreplicated designs: interactions of this order and up form the error term.
+        PoolOrder => pool_order: u32 = 3,
+            Def::optional("pool_order").rule(POOL_ORDER).tui("pool_order");
     }
 }
 

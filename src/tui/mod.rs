@@ -23,7 +23,6 @@ mod keymap;
 pub mod plain;
 pub mod runtime;
 mod session;
-pub mod settings;
 pub mod setup_fields;
 mod terminal;
 mod ui;

@@ -1,16 +1,19 @@
-//! The editable fields of the setup pane: which rows exist for a study,
-//! how each cell reads as text, and how an edit is parsed into a new study.
+//! The editable fields of the explorer: the setup pane's rows, the checks
+//! view's cells and the analysis view's settings; how each cell reads as
+//! text, and how an edit is parsed into a new study.
 //!
 //! The sections, their order, row labels and cells come from the study's
 //! definitions (`crate::study::schema`: a table's `Def::section` title and
-//! rank, a setting's `Def::tui` label); only the two lists, factors and
-//! fixed tolerances, are laid out here. Parsing a cell is the setting
-//! type's (`Value::set_cell`); validation is `Study::validate`'s, never
-//! rules of our own.
+//! rank, a setting's `Def::tui` label; the analysis view shows the
+//! `[analysis]` settings with a label; a check's cells are its
+//! [`CheckKey`]s); only the lists (factors, fixed tolerances, checks) are
+//! laid out here. Parsing a cell is the setting type's (`Value::set_cell`);
+//! validation is `Study::validate`'s, never rules of our own.
 
 use crate::study::schema::{Cell, Def, Table, Value, number_text};
 use crate::study::{
-    Distribution, EncodersKey, Factor, FactorKey, MonteCarloKey, Param, Study, StudyKey,
+    Check, CheckKey, Distribution, EncodersKey, Factor, FactorKey, MonteCarloKey, Param, Response,
+    Statistic, Study, StudyKey,
 };
 
 /// One editable cell.
@@ -26,6 +29,8 @@ pub enum Field {
     /// Cell `.1` of a setting of the study's tables (per-chain values have
     /// three cells, 0..3; others one).
     Setting(StudyKey, u8),
+    /// A setting of check `.0` (0-based), in the checks view.
+    Check(usize, CheckKey),
 }
 
 /// The settings the explorer and its tests name directly.
@@ -91,6 +96,55 @@ fn label_of(key: StudyKey) -> Option<&'static str> {
     let mut defs = Vec::new();
     Study::defs_to(key, &mut defs);
     defs.last().and_then(|d| d.tui)
+}
+
+/// The label of a field of the checks or analysis view: its setting's
+/// explorer label, or a check's key.
+pub fn label(study: &Study, field: Field) -> String {
+    match field {
+        Field::Setting(key, _) => label_of(key).unwrap_or_default().to_string(),
+        Field::Check(i, key) => study
+            .checks
+            .get(i)
+            .map_or("", |c| c.def(key).key)
+            .to_string(),
+        _ => String::new(),
+    }
+}
+
+/// The settings the analysis view edits: those of `[analysis]` with an
+/// explorer label, in the schema's order.
+pub fn analysis_fields() -> Vec<Field> {
+    Study::leaves()
+        .into_iter()
+        .filter(|k| matches!(k, StudyKey::Analysis(_)) && label_of(*k).is_some())
+        .map(|k| Field::Setting(k, 0))
+        .collect()
+}
+
+/// The cells of check `i`, left to right.
+pub fn check_cells(i: usize) -> [Field; 3] {
+    CheckKey::ALL.map(|k| Field::Check(i, k))
+}
+
+/// The check `a` adds: the first response the study simulates that no
+/// check covers yet (`et` first), on p95, limited to `limit` (the caller
+/// passes the worst value on screen), else 100 µm or arcsec.
+pub fn new_check(study: &Study, limit: Option<f64>) -> Check {
+    let responses = study.responses();
+    let uncovered = |r: &&Response| !study.checks.iter().any(|c| c.response == **r);
+    let response = responses
+        .iter()
+        .filter(uncovered)
+        .find(|r| **r == Response::Et)
+        .or_else(|| responses.iter().find(uncovered))
+        .copied()
+        .unwrap_or(Response::Et);
+    Check {
+        response,
+        statistic: Statistic::P95,
+        limit: limit.filter(|l| l.is_finite() && *l > 0.0).unwrap_or(100.0),
+    }
 }
 
 /// The rows of the setup pane for `study`, top to bottom.
@@ -208,6 +262,7 @@ pub fn is_choice(field: Field) -> bool {
         Field::Setting(key, _) => Study::default()
             .cell_mut(key)
             .is_some_and(|c| c.is_choice()),
+        Field::Check(_, key) => new_check(&Study::default(), None).cell(key).is_choice(),
         _ => factor_key(field)
             .is_some_and(|(_, k)| Factor::default().cell(k).is_some_and(|c| c.is_choice())),
     }
@@ -238,6 +293,11 @@ pub fn text(study: &Study, field: Field) -> String {
         Field::Setting(key, cell) => study
             .cell(key)
             .and_then(|c| c.texts().into_iter().nth(usize::from(cell)))
+            .unwrap_or_default(),
+        Field::Check(i, key) => study
+            .checks
+            .get(i)
+            .map(|c| first(c.cell(key).texts()))
             .unwrap_or_default(),
         _ => factor_key(field)
             .and_then(|(i, k)| study.factors.get(i)?.cell(k))
@@ -272,6 +332,20 @@ pub fn apply(study: &mut Study, field: Field, text: &str) -> Result<(), String> 
         Field::Setting(key, cell) => {
             let value = study.cell_mut(key).ok_or_else(missing)?;
             edit(value, usize::from(cell), text)
+        }
+        Field::Check(i, CheckKey::Response) => {
+            // the responses this study simulates, in turn (a check on
+            // another is refused by the rules)
+            let responses = study.responses();
+            let c = study.checks.get_mut(i).ok_or_else(missing)?;
+            let at = responses.iter().position(|r| *r == c.response);
+            let next = at.map_or(0, |at| (at + 1) % responses.len());
+            c.response = responses.get(next).copied().unwrap_or(c.response);
+            Ok(())
+        }
+        Field::Check(i, key) => {
+            let c = study.checks.get_mut(i).ok_or_else(missing)?;
+            edit(c.cell_mut(key), 0, text)
         }
         _ => {
             let (i, key) = factor_key(field).ok_or_else(missing)?;
@@ -359,5 +433,58 @@ pub fn new_factor(study: &Study, field: Option<Field>) -> Factor {
         high,
         distribution: Distribution::Uniform,
         ..Factor::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checks view's cells are the check's schema settings: their keys,
+    /// texts, choices and parsing are the types'.
+    #[test]
+    fn check_cells_come_from_the_schema() {
+        let mut s = Study::default();
+        s.checks.push(new_check(&s, None));
+        assert_eq!(s.checks[0].response, Response::Et);
+        assert_eq!(s.checks[0].limit, 100.0);
+        let [response, statistic, limit] = check_cells(0);
+        assert_eq!(label(&s, limit), "max_um");
+        assert_eq!(
+            s.checks[0].key_path(0, CheckKey::Limit).to_string(),
+            "check[1].max_um"
+        );
+        assert!(is_choice(response) && is_choice(statistic) && !is_choice(limit));
+        // p95 → std: the statistics in their schema order
+        apply(&mut s, statistic, "").unwrap();
+        assert_eq!(s.checks[0].statistic, Statistic::Std);
+        assert_eq!(text(&s, statistic), "std");
+        // the responses this study simulates, in turn
+        apply(&mut s, response, "").unwrap();
+        assert_ne!(s.checks[0].response, Response::Et);
+        assert!(s.responses().contains(&s.checks[0].response));
+        apply(&mut s, limit, " 12.5 ").unwrap();
+        assert_eq!(text(&s, limit), "12.5");
+        assert_eq!(
+            apply(&mut s, limit, "x").unwrap_err(),
+            "`x` is not a number"
+        );
+        assert!(apply(&mut s, Field::Check(3, CheckKey::Limit), "1").is_err());
+    }
+
+    #[test]
+    fn the_analysis_view_edits_alpha_and_pool_order_through_the_schema() {
+        let mut s = Study::default();
+        let fields = analysis_fields();
+        let labels: Vec<String> = fields.iter().map(|f| label(&s, *f)).collect();
+        assert_eq!(labels, ["alpha", "pool_order"]);
+        assert_eq!(text(&s, fields[0]), "0.05");
+        apply(&mut s, fields[1], "4").unwrap();
+        assert_eq!(s.analysis.pool_order, 4);
+        assert!(
+            apply(&mut s, fields[0], "x")
+                .unwrap_err()
+                .contains("not a number")
+        );
     }
 }

@@ -7,7 +7,6 @@ use super::{App, Command, EditField, Mode};
 use crate::study::{Factor, Param, Study};
 use crate::tui::keymap::{self, Action, Context};
 use crate::tui::session::StudyChange;
-use crate::tui::settings;
 use crate::tui::setup_fields::{self as fields, Field};
 use crate::tui::view::SetupView;
 
@@ -57,8 +56,9 @@ impl App {
     pub(super) fn start_editing(&mut self, field: EditField, out: &mut Vec<Command>) {
         let study = &self.session.study;
         let (choice, text) = match field {
-            EditField::Setup(f) => (fields::is_choice(f), fields::text(study, f)),
-            EditField::Setting(s) => (settings::is_choice(s), settings::text(study, s)),
+            EditField::Setup(f) | EditField::View(f) => {
+                (fields::is_choice(f), fields::text(study, f))
+            }
         };
         if choice {
             self.commit(field, "", out);
@@ -82,8 +82,7 @@ impl App {
     ) -> Option<String> {
         let mut candidate = self.session.study.clone();
         let applied = match field {
-            EditField::Setup(f) => fields::apply(&mut candidate, f, text),
-            EditField::Setting(s) => settings::apply(&mut candidate, s, text),
+            EditField::Setup(f) | EditField::View(f) => fields::apply(&mut candidate, f, text),
         };
         let refused = match applied {
             Err(e) => Some(e),

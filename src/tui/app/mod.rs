@@ -26,7 +26,6 @@ use crate::study::Study;
 
 use super::event::{Event, WriteKind};
 use super::keymap::{self, Action, Context};
-use super::settings::Setting;
 use super::setup_fields::{self as fields, Field};
 
 mod allocation;
@@ -52,7 +51,7 @@ pub enum EditField {
     /// A setup cell.
     Setup(Field),
     /// A cell of the checks or analysis view.
-    Setting(Setting),
+    View(Field),
 }
 
 /// Modal input state.

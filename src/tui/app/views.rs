@@ -7,7 +7,7 @@ use crossterm::event::KeyEvent;
 
 use super::{App, Command, EditField, Overlay};
 use crate::tui::keymap::{self, Action, Context};
-use crate::tui::settings::{self, ANALYSIS, Setting};
+use crate::tui::setup_fields::{self as fields, Field};
 
 impl App {
     pub(super) fn on_view_key(&mut self, overlay: Overlay, key: KeyEvent, out: &mut Vec<Command>) {
@@ -65,7 +65,7 @@ impl App {
                 self.view.checks.move_by(dx, dy, n);
             }
             (Overlay::Checks, Action::Edit) => match self.check_cell() {
-                Some(cell) => self.start_editing(EditField::Setting(cell), out),
+                Some(cell) => self.start_editing(EditField::View(cell), out),
                 None => self.set_error(format!(
                     "no checks: {} adds one",
                     keymap::key_name(&[Context::Checks], Action::AddCheck)
@@ -75,7 +75,7 @@ impl App {
             (Overlay::Checks, Action::DeleteCheck) => self.delete_check(out),
             (Overlay::Analysis, Action::Left | Action::Right) => {
                 let d = if action == Action::Left { -1 } else { 1 };
-                let n = ANALYSIS.len() as isize;
+                let n = fields::analysis_fields().len() as isize;
                 self.view.analysis.setting =
                     (self.view.analysis.setting as isize + d).clamp(0, n - 1) as usize;
             }
@@ -93,23 +93,29 @@ impl App {
                 self.view.allocation.scroll.by(dy);
             }
             (Overlay::Analysis, Action::Edit) => {
-                let setting = ANALYSIS[self.view.analysis.setting.min(ANALYSIS.len() - 1)];
-                self.start_editing(EditField::Setting(setting), out);
+                let settings = fields::analysis_fields();
+                let at = self
+                    .view
+                    .analysis
+                    .setting
+                    .min(settings.len().saturating_sub(1));
+                if let Some(&setting) = settings.get(at) {
+                    self.start_editing(EditField::View(setting), out);
+                }
             }
             (_, action) => self.act(action, out),
         }
     }
 
     /// The checks view's cell under the cursor.
-    pub fn check_cell(&self) -> Option<Setting> {
+    pub fn check_cell(&self) -> Option<Field> {
         let v = self.view.checks;
-        (v.row < self.session.study.checks.len())
-            .then(|| settings::check_cells(v.row)[v.col.min(2)])
+        (v.row < self.session.study.checks.len()).then(|| fields::check_cells(v.row)[v.col.min(2)])
     }
 
     fn add_check(&mut self, out: &mut Vec<Command>) {
         let mut candidate = self.session.study.clone();
-        candidate.checks.push(settings::new_check(&candidate, None));
+        candidate.checks.push(fields::new_check(&candidate, None));
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot add a check: {e}"));
             return;

@@ -16,7 +16,7 @@ use crate::analysis::Analysis;
 use crate::report::number::sig;
 use crate::tui::app::{App, EditField, Mode};
 use crate::tui::keymap::{Action, Context, key_name, normal_key};
-use crate::tui::settings::{self, ANALYSIS};
+use crate::tui::setup_fields as fields;
 
 fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), sig)
@@ -49,21 +49,28 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     // The settings line: the edited study's, the cursor's one highlighted.
     let editing = match &app.mode {
         Mode::Edit {
-            field: EditField::Setting(s),
+            field: EditField::View(s),
             buffer,
             error,
         } => Some((*s, buffer.as_str(), error.as_deref())),
         _ => None,
     };
     let mut spans = Vec::new();
-    for (i, setting) in ANALYSIS.into_iter().enumerate() {
-        let name = settings::key(setting);
+    let settings = fields::analysis_fields();
+    for (i, setting) in settings.iter().copied().enumerate() {
+        let name = fields::label(&app.session.study, setting);
         let value = match editing {
             Some((s, buffer, _)) if s == setting => format!("{buffer}▏"),
-            _ => settings::text(&app.session.study, setting),
+            _ => fields::text(&app.session.study, setting),
         };
         spans.push(Span::raw(format!("{name} ")));
-        let style = if i == app.view.analysis.setting.min(ANALYSIS.len() - 1) {
+        let style = if i
+            == app
+                .view
+                .analysis
+                .setting
+                .min(settings.len().saturating_sub(1))
+        {
             theme.selected()
         } else {
             Style::default()

@@ -11,10 +11,10 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, wrap};
 use crate::report::number::sig;
-use crate::study::{Basis, Check, CheckVerdict};
+use crate::study::{Basis, Check, CheckKey, CheckVerdict};
 use crate::tui::app::{App, EditField, Mode};
 use crate::tui::keymap::{Action, Context, key_name};
-use crate::tui::settings::{self, Setting};
+use crate::tui::setup_fields::{self as fields, Field};
 
 /// The worst value of `check` over the configurations on screen (not
 /// finite: a configuration without data, which fails), its configuration,
@@ -99,7 +99,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     let study = &app.session.study;
     let editing = match &app.mode {
         Mode::Edit {
-            field: EditField::Setting(s),
+            field: EditField::View(s),
             buffer,
             error,
         } => Some((*s, buffer.as_str(), error.as_deref())),
@@ -132,14 +132,14 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     let cursor = app.check_cell();
     for (i, check) in study.checks.iter().enumerate() {
         let mut spans = vec![Span::raw(pad(&(i + 1).to_string(), 3))];
-        for (j, cell) in settings::check_cells(i).into_iter().enumerate() {
+        for (j, cell) in fields::check_cells(i).into_iter().enumerate() {
             let width = [12, 9, 12][j];
             let text = match editing {
                 Some((s, buffer, _)) if s == cell => format!("{buffer}▏"),
-                _ if cell == Setting::CheckLimit(i) => {
-                    format!("{} {}", settings::text(study, cell), check.response.unit())
+                _ if cell == Field::Check(i, CheckKey::Limit) => {
+                    format!("{} {}", fields::text(study, cell), check.response.unit())
                 }
-                _ => settings::text(study, cell),
+                _ => fields::text(study, cell),
             };
             let style = if cursor == Some(cell) {
                 theme.selected()
