@@ -30,21 +30,13 @@ pub enum Command {
     Run {
         /// Embedded preset name (see `deltatol presets`) or path to a .toml file.
         preset: String,
-        /// Write the JSON report to PATH, or `-` for standard output (instead of the text report).
-        #[arg(long, value_name = "PATH|-")]
-        json: Option<String>,
+        #[command(flatten)]
+        output: Output,
         /// Write per-configuration statistics as CSV to PATH.
         #[arg(long, value_name = "PATH")]
         csv: Option<PathBuf>,
-        /// Override the preset's random seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Worker threads (default: all cores). Results do not depend on it.
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
-        /// No progress bar and no text report (failed checks still go to stderr).
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
         /// Run only shard I of N (0 ≤ I < N) and write its state with
         /// --state; `deltatol merge` folds the states into the run's report.
         #[arg(long, value_name = "I/N", requires = "state", conflicts_with_all = ["json", "csv"])]
@@ -59,21 +51,13 @@ pub enum Command {
     Optimize {
         /// Embedded preset name or path to a .toml file.
         preset: String,
-        /// Write the JSON answer to PATH, or `-` for standard output (instead of the text).
-        #[arg(long, value_name = "PATH|-")]
-        json: Option<String>,
+        #[command(flatten)]
+        output: Output,
         /// Write the allocation as a preset without factors (checks kept).
         #[arg(long, value_name = "PATH")]
         write: Option<PathBuf>,
-        /// Override the preset's random seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Worker threads (default: all cores). Results do not depend on it.
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
-        /// No progress and no text report (the reason of a failure still goes to stderr).
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
     },
     /// Fold the states of `run --shard` into the report of the whole run,
     /// bit-identical to a single `run` (timing fields aside).
@@ -81,9 +65,8 @@ pub enum Command {
         /// State files, in any order.
         #[arg(required = true, value_name = "STATE")]
         states: Vec<PathBuf>,
-        /// Write the JSON report to PATH, or `-` for standard output.
-        #[arg(long, value_name = "PATH|-")]
-        json: Option<String>,
+        #[command(flatten)]
+        output: Output,
         /// Write per-configuration statistics as CSV to PATH.
         #[arg(long, value_name = "PATH")]
         csv: Option<PathBuf>,
@@ -95,9 +78,6 @@ pub enum Command {
         /// later merge).
         #[arg(long, value_name = "PATH")]
         state: Option<PathBuf>,
-        /// No text report (failed checks still go to stderr).
-        #[arg(long, short)]
-        quiet: bool,
     },
     /// Where in the working volume the error is: per cell of the working
     /// cylinder (rings, sectors, layers) for one configuration, as top and
@@ -112,9 +92,8 @@ pub enum Command {
         /// Factor columns, in this order (default: the two-level columns).
         #[arg(long, value_delimiter = ',', value_name = "A,B,…")]
         factors: Option<Vec<String>>,
-        /// Write the JSON analysis to PATH, or `-` for standard output.
-        #[arg(long, value_name = "PATH|-")]
-        json: Option<String>,
+        #[command(flatten)]
+        output: Output,
         /// Unreplicated designs: interactions of this order and up form the error term.
         #[arg(long, default_value_t = 3)]
         pool_order: u32,
@@ -183,21 +162,54 @@ pub struct MapArgs {
     /// A calibrated study: map the same robots uncalibrated (default: calibrated).
     #[arg(long)]
     pub uncalibrated: bool,
-    /// Write the JSON map to PATH, or `-` for standard output (instead of the text).
-    #[arg(long, value_name = "PATH|-")]
-    pub json: Option<String>,
+    #[command(flatten)]
+    pub output: Output,
     /// Write one row per cell as CSV to PATH.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// The outputs every reporting command shares (`run`, `optimize`, `merge`,
+/// `map`, `analyze`).
+#[derive(Debug, Args)]
+pub struct Output {
+    /// Write the JSON to PATH, or `-` for standard output (instead of the text).
+    #[arg(long, value_name = "PATH|-")]
+    pub json: Option<String>,
+    /// No progress bar and no text (a failed check or a failure's reason
+    /// still goes to stderr).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl Output {
+    /// The JSON file, when `--json` names one (not `-`).
+    pub fn json_file(&self) -> Option<&std::path::Path> {
+        self.json
+            .as_deref()
+            .filter(|p| *p != "-")
+            .map(std::path::Path::new)
+    }
+}
+
+/// How the Monte Carlo runs, for every command that runs it (`run`,
+/// `optimize`, `map`).
+#[derive(Debug, Args)]
+pub struct EngineArgs {
     /// Override the preset's random seed.
     #[arg(long)]
     pub seed: Option<u64>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
-    /// No progress bar and no text.
-    #[arg(long, short)]
-    pub quiet: bool,
+}
+
+impl EngineArgs {
+    pub fn threads(&self) -> Option<usize> {
+        self.threads.map(usize::from)
+    }
 }
 
 fn parse_response(text: &str) -> Result<Response, String> {
@@ -215,4 +227,43 @@ fn parse_statistic(text: &str) -> Result<Statistic, String> {
             let names: Vec<&str> = Statistic::ALL.iter().map(|s| s.name()).collect();
             format!("unknown statistic; one of {}", names.join(", "))
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::*;
+
+    /// `--json`, `--quiet`, `--seed` and `--threads` are each defined once
+    /// ([`Output`], [`EngineArgs`]): every command that has one has the
+    /// same flag, with the same help.
+    #[test]
+    fn the_shared_flags_are_one_definition() {
+        let cli = Cli::command();
+        let help = |command: &str, flag: &str| {
+            let sub = cli
+                .find_subcommand(command)
+                .unwrap_or_else(|| panic!("no {command}"));
+            sub.get_arguments()
+                .find(|a| a.get_id() == flag)
+                .map(|a| a.get_help().map(|h| h.to_string()))
+        };
+        let reporting = ["run", "optimize", "merge", "map", "analyze"];
+        let running = ["run", "optimize", "map"];
+        for (flag, commands) in [
+            ("json", &reporting[..]),
+            ("quiet", &reporting[..]),
+            ("seed", &running[..]),
+            ("threads", &running[..]),
+        ] {
+            let first = help(commands[0], flag).flatten();
+            assert!(first.is_some(), "{flag}");
+            for c in commands {
+                assert_eq!(help(c, flag).flatten(), first, "{c} --{flag}");
+            }
+        }
+        assert_eq!(help("merge", "seed"), None, "a merge draws nothing");
+        Cli::command().debug_assert();
+    }
 }

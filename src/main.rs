@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use deltatol::cli::{Cli, Command};
+use deltatol::cli::{Cli, Command, EngineArgs, Output};
 use deltatol::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
 use deltatol::error::{self, Error, exit};
 use deltatol::mc::shard::ShardSpec;
@@ -53,66 +53,45 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => explore(&preset, no_color || tui_no_color),
         Some(Command::Run {
             preset,
-            json,
+            output,
             csv,
-            seed,
-            threads,
-            quiet,
+            engine,
             shard,
             state,
         }) => match (shard, state) {
-            (Some(spec), Some(state)) => {
-                run_shard(&preset, spec, &state, seed, threads.map(usize::from), quiet)
-            }
-            _ => run(
-                &preset,
-                json.as_deref(),
-                csv.as_deref(),
-                seed,
-                threads.map(usize::from),
-                quiet,
-            ),
+            (Some(spec), Some(state)) => run_shard(&preset, spec, &state, &engine, output.quiet),
+            _ => run(&preset, &output, csv.as_deref(), &engine),
         },
         Some(Command::Optimize {
             preset,
-            json,
+            output,
             write,
-            seed,
-            threads,
-            quiet,
+            engine,
         }) => {
-            check_threads(threads.map(usize::from))?;
+            check_threads(engine.threads())?;
             deltatol::commands::optimize::run(deltatol::commands::optimize::Request {
-                study: load_study(&preset, seed)?,
+                study: load_study(&preset, engine.seed)?,
                 source: &preset,
-                json: json.as_deref(),
+                json: output.json.as_deref(),
                 write: write.as_deref(),
-                threads: threads.map(usize::from),
-                quiet,
+                threads: engine.threads(),
+                quiet: output.quiet,
             })
         }
         Some(Command::Merge {
             states,
-            json,
+            output,
             csv,
             partial,
             state,
-            quiet,
-        }) => merge(
-            &states,
-            json.as_deref(),
-            csv.as_deref(),
-            partial,
-            state.as_deref(),
-            quiet,
-        ),
+        }) => merge(&states, &output, csv.as_deref(), partial, state.as_deref()),
         Some(Command::Analyze {
             csv,
             factors,
-            json,
+            output,
             pool_order,
             alpha,
-        }) => analyze(&csv, factors.as_deref(), json.as_deref(), pool_order, alpha),
+        }) => analyze(&csv, factors.as_deref(), &output, pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
         Some(Command::Bench {
@@ -173,16 +152,17 @@ fn print_stdout(text: &str) -> Result<(), Error> {
 
 fn run(
     source: &str,
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
-    seed: Option<u64>,
-    threads: Option<usize>,
-    quiet: bool,
+    engine: &EngineArgs,
 ) -> Result<u8, Error> {
+    let (json, quiet, threads) = (output.json.as_deref(), output.quiet, engine.threads());
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
-    let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
+    let study = load_study(source, engine.seed)?;
+    let outputs = resolve_outputs(
+        input_file(source),
+        &[("--json", output.json_file()), ("--csv", csv)],
+    )?;
     let signals = signals::Stop::install()?;
     let progress = progress_bar(study.total_samples(), study.name.clone(), quiet);
     // The engine, its threads and buffers go with the run: nothing is kept
@@ -316,12 +296,12 @@ fn run_shard(
     source: &str,
     spec: ShardSpec,
     state_path: &Path,
-    seed: Option<u64>,
-    threads: Option<usize>,
+    engine: &EngineArgs,
     quiet: bool,
 ) -> Result<u8, Error> {
+    let threads = engine.threads();
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
+    let study = load_study(source, engine.seed)?;
     if study.monte_carlo.until.is_some() {
         return Err(Error::input(format!(
             "{source}: `monte_carlo.until` stops a run by its own results, and a shard is a \
@@ -359,13 +339,13 @@ fn run_shard(
 /// `merge STATE...`: the shards folded and reported as `run` reports.
 fn merge(
     paths: &[std::path::PathBuf],
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
     partial: bool,
     state_out: Option<&Path>,
-    quiet: bool,
 ) -> Result<u8, Error> {
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
+    let (json, quiet) = (output.json.as_deref(), output.quiet);
+    let json_file = output.json_file();
     let outputs = resolve_outputs(
         None,
         &[
@@ -413,20 +393,18 @@ fn merge(
 fn analyze(
     path: &Path,
     factors: Option<&[String]>,
-    json: Option<&str>,
+    output: &Output,
     pool_order: u32,
     alpha: f64,
 ) -> Result<u8, Error> {
+    let json = output.json.as_deref();
     study::ALPHA
         .check_float(alpha, "alpha", Unit::None)
         .map_err(|e| Error::input(format!("--alpha {e}")))?;
     study::POOL_ORDER
         .check_integer(u64::from(pool_order), "pool_order")
         .map_err(|e| Error::input(format!("--pool-order {e}")))?;
-    let outputs = resolve_outputs(
-        Some(path),
-        &[("--json", json.filter(|p| *p != "-").map(Path::new))],
-    )?;
+    let outputs = resolve_outputs(Some(path), &[("--json", output.json_file())])?;
     let text = fsutil::read_text(path, fsutil::CSV_CAP_BYTES, "CSV file")?;
     let origin = path.display().to_string();
     let experiment = analysis::parse_experiment(&text, &origin, factors)?;
@@ -450,6 +428,9 @@ fn analyze(
         let files: Vec<(&fsutil::Output, &[u8])> =
             outputs.iter().map(|(_, o)| (o, text.as_bytes())).collect();
         fsutil::write_outputs(&files)?;
+    }
+    if output.quiet {
+        return Ok(exit::OK);
     }
     let mut out = String::new();
     if !design.is_full() {

@@ -453,6 +453,24 @@ fn analyze_gives_the_textbook_tables_for_a_csv() {
         .stdout(predicate::str::contains("pure error"));
 }
 
+/// `analyze` shares `run`'s output flags: `--quiet` prints no text, and
+/// `--json PATH` is still written.
+#[test]
+fn analyze_is_quiet_with_quiet() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("etch.csv");
+    std::fs::write(&csv, ETCH_CSV).unwrap();
+    let json = dir.path().join("a.json");
+    deltatol()
+        .args(["analyze", csv.to_str().unwrap(), "--quiet", "--json"])
+        .arg(&json)
+        .assert()
+        .success()
+        .stdout(predicate::str::is_empty());
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["analysis"]["etch"]["effects"].is_array());
+}
+
 #[test]
 fn a_malformed_csv_exits_2_naming_the_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -5,8 +5,6 @@
 //! the one a check would name); with it, only that configuration is
 //! simulated. The map then costs about one configuration's share of a run.
 
-use std::path::Path;
-
 use crate::cli::MapArgs;
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
 use crate::error::{Error, exit};
@@ -21,7 +19,7 @@ use crate::{fsutil, report, signals};
 const LABELS_LISTED: usize = 8;
 
 pub fn run(args: &MapArgs) -> Result<u8, Error> {
-    let threads = args.threads.map(usize::from);
+    let threads = args.engine.threads();
     check_threads(threads)?;
     let spec = MapSpec {
         rings: args.rings,
@@ -29,7 +27,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         layers: args.layers,
     };
     spec.validate().map_err(|e| spec_error(&e))?;
-    let study = load_study(&args.preset, args.seed)?;
+    let study = load_study(&args.preset, args.engine.seed)?;
     if args.uncalibrated && study.calibrated().is_none() {
         return Err(Error::input(format!(
             "--uncalibrated: {} is not a calibrated study (its [calibration] has no method), \
@@ -53,7 +51,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         Some(label) => Some(find_config(&labels, label)?),
         None => None,
     };
-    let json_file = args.json.as_deref().filter(|p| *p != "-").map(Path::new);
+    let json_file = args.output.json_file();
     let outputs = resolve_outputs(
         input_file(&args.preset),
         &[("--json", json_file), ("--csv", args.csv.as_deref())],
@@ -67,7 +65,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
             let bar = progress_bar(
                 study.total_samples(),
                 format!("{}: the whole design", study.name),
-                args.quiet,
+                args.output.quiet,
             );
             let snapshot = engine
                 .run(&study, signals.flag(), &mut |s| {
@@ -99,7 +97,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let bar = progress_bar(
         study.total_samples() / labels.len().max(1) as u64,
         format!("{}: map of {}", study.name, labels[config]),
-        args.quiet,
+        args.output.quiet,
     );
     let map = engine
         .map(&study, config, spec, signals.flag(), &mut |m| {
@@ -125,6 +123,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         statistic,
     };
     let json_text = args
+        .output
         .json
         .as_ref()
         .map(|_| report::json::to_string(&MapReport::new(map, &sums, &subject)));
@@ -141,10 +140,10 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         }
     }
     fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
+    if let (Some("-"), Some(text)) = (args.output.json.as_deref(), &json_text) {
         fsutil::write_stdout(text)?;
     }
-    if !args.quiet && args.json.as_deref() != Some("-") {
+    if !args.output.quiet && args.output.json.as_deref() != Some("-") {
         let text = report::map::text(map, &sums, &subject, !utf8_locale());
         fsutil::write_stdout(&text)?;
     }
