@@ -4,7 +4,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use crate::analysis::table::{TableAnalysisError, analyze_table_parallel};
+use crate::mc::analyze::{TableAnalysisError, analyze_table_parallel};
 use crate::mc::block::{BlockResult, Folded};
 use crate::mc::counts::{Buffers, CountWidth, PerThread, lock};
 use crate::mc::executor::{Ended, Flow, Job, Lost, execute};

@@ -12,8 +12,8 @@
 use std::sync::atomic::AtomicBool;
 
 use crate::mc::block::BlockResult;
+use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping};
 use crate::mc::kernel::Count;
-use crate::mc::map::cells::{BlockCells, CellCounts, MapRows, Mapping};
 use crate::mc::plan::{ModelPlan, Plan};
 use crate::mc::schedule::Block;
 use crate::mc::uncertainty::BatchSums;

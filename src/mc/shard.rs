@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::table::analyze_table_parallel;
+use crate::mc::analyze::analyze_table_parallel;
 use crate::mc::block::BlockResult;
 pub use crate::mc::block::Folded;
 use crate::mc::counts::CountWidth;

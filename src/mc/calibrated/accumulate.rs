@@ -4,9 +4,9 @@
 //! uncalibrated kernel's `accumulate_all`), and the fit's one value per
 //! robot.
 
-use super::plan::{CalibratedPlan, SIDE};
 use super::robot::{Outcome, Work};
 use crate::mc::kernel::{CHUNK, Count, scatter};
+use crate::mc::plan::calibrated::{CalibratedPlan, SIDE};
 use crate::mc::simd::Isa;
 use crate::mc::stats::{BINS, Moments, slot};
 use crate::mc::uncertainty::BatchAt;

@@ -52,8 +52,8 @@
 //! ones (s/√n).
 
 pub(crate) mod accumulate;
+pub(crate) mod map;
 mod pilot;
-pub(crate) mod plan;
 pub(crate) mod robot;
 #[cfg(test)]
 mod tests;
@@ -62,8 +62,8 @@ pub mod view;
 use std::sync::atomic::AtomicBool;
 
 use crate::mc::block::BlockResult;
+use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping, Robots};
 use crate::mc::kernel::Count;
-use crate::mc::map::cells::{BlockCells, CellCounts, MapRows, Mapping, Robots};
 use crate::mc::model::Model;
 use crate::mc::plan::Plan;
 use crate::mc::schedule::Block;
@@ -71,7 +71,7 @@ use crate::mc::simd::{self, Isa, Kernel};
 use crate::mc::stats::Moments;
 use crate::mc::uncertainty::BatchSums;
 
-pub use plan::{CalibratedPlan, Rows};
+pub use crate::mc::plan::calibrated::{CalibratedPlan, Rows};
 use robot::{Work, robots_of};
 
 impl Model for CalibratedPlan {
@@ -126,7 +126,7 @@ impl Model for CalibratedPlan {
         work: &mut Work,
         slots: &mut [u32],
     ) -> BlockCells {
-        crate::mc::map::calibrated::block(self, map, block, ranges, counts, work, slots)
+        crate::mc::calibrated::map::block(self, map, block, ranges, counts, work, slots)
     }
 }
 

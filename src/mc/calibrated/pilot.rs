@@ -6,10 +6,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
-use super::plan::{CalibratedPlan, SIDE};
 use super::robot::{self, Outcome, Work};
 use crate::mc::pilot::{Extremes, widen};
 use crate::mc::plan::Plan;
+use crate::mc::plan::calibrated::{CalibratedPlan, SIDE};
 
 /// Robots of the pilot (replicate 0).
 const PILOT_ROBOTS: u32 = 8;

@@ -5,7 +5,6 @@
 
 use std::ops::Range;
 
-use super::plan::{CalibratedPlan, Role, SIDE};
 use crate::calibration::Machine;
 use crate::calibration::fast::{MAX_POINTS, Spheres};
 use crate::calibration::fit::MAX_FITTED;
@@ -14,6 +13,7 @@ use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
 use crate::mc::kernel::{
     CHUNK, ROWS, SERIES_LIMIT, atan_series, one_minus_nz_exact, one_minus_nz_series,
 };
+use crate::mc::plan::calibrated::{CalibratedPlan, Role, SIDE};
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::{self, mix64};
 use crate::mc::schedule::{Block, chunks_per_position};

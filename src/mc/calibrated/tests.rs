@@ -170,7 +170,7 @@ fn the_kernel_is_the_plain_model() {
                         let a = [target[0] * UM_PER_MM, target[1] * UM_PER_MM];
                         let r = motions[side].residual(a, [e[0] * UM_PER_MM, e[1] * UM_PER_MM]);
                         let want = (r[0] * r[0] + r[1] * r[1] + (e[2] * UM_PER_MM).powi(2)).sqrt();
-                        let got = work.row(side, super::plan::SIDE - 1)[t];
+                        let got = work.row(side, crate::mc::plan::calibrated::SIDE - 1)[t];
                         assert!((got - want).abs() < 1e-4, "ed {got} vs {want}");
                     }
                 }

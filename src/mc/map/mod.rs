@@ -37,15 +37,16 @@
 //! ([`WorkspaceMap::uncalibrated`]), so a view shows whichever its panes
 //! show.
 
-pub(crate) mod calibrated;
-pub(crate) mod cells;
-mod grid;
-pub(crate) mod plain;
 mod run;
 mod wide;
 
 use std::time::Duration;
 
+use crate::mc::cells::MapRows;
+pub use crate::mc::cells::Robots;
+pub use crate::mc::cells::grid::{
+    Axis, Cell, Grid, MAX_CELLS, MAX_DIVISIONS, MapSpec, MapSpecError,
+};
 use crate::mc::engine::EngineError;
 use crate::mc::executor::Lost;
 use crate::mc::plan::Plan;
@@ -54,9 +55,6 @@ use crate::mc::table::Layout;
 use crate::mc::uncertainty::{BATCHES, BatchSums, scale_of, uncertainty};
 use crate::mc::{RunState, Summary};
 use crate::study::{InvalidStudy, Response, Statistic};
-use cells::MapRows;
-pub use cells::Robots;
-pub use grid::{Axis, Cell, Grid, MAX_CELLS, MAX_DIVISIONS, MapSpec, MapSpecError};
 
 /// Fewest batches that must hold a cell's trials for its uncertainties (two
 /// would give them, with one degree of freedom: mostly noise).

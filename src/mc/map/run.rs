@@ -4,9 +4,9 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::cells::{BlockCells, CellBuffers, CellsFolded, Mapping};
 use super::{Grid, MapError, MapSpec, WorkspaceMap, wide};
 use crate::mc::RunState;
+use crate::mc::cells::{BlockCells, CellBuffers, CellsFolded, Mapping};
 use crate::mc::counts::{CountWidth, lock};
 use crate::mc::engine::Engine;
 use crate::mc::executor::{Ended, Flow, Job, execute};

@@ -16,10 +16,10 @@
 //! calibrated, then uncalibrated ([`crate::mc::map::wide`] splits it for
 //! publishing).
 
-use crate::mc::calibrated::plan::CalibratedPlan;
 use crate::mc::calibrated::robot::{self, Work, robots_of};
+use crate::mc::cells::{BlockCells, CellCounts, Mapping};
 use crate::mc::kernel::Count;
-use crate::mc::map::cells::{BlockCells, CellCounts, Mapping};
+use crate::mc::plan::calibrated::CalibratedPlan;
 use crate::mc::schedule::Block;
 use crate::mc::stats::{BINS, slot};
 use crate::mc::table::Layout;

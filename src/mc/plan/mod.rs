@@ -3,8 +3,10 @@
 //! every configuration the half-width (scale) of every source, and the
 //! model a trial is ([`ModelPlan`]), chosen here once.
 
+pub(crate) mod calibrated;
+
 use crate::kinematics::Robot;
-use crate::mc::calibrated::plan::CalibratedPlan;
+use crate::mc::plan::calibrated::CalibratedPlan;
 use crate::mc::sampling::mix64;
 pub use crate::mc::sources::{Source, quantity};
 use crate::mc::table::Layout;

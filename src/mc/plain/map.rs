@@ -2,8 +2,8 @@
 //! chunk (one target position) accumulated into the cell of its target by
 //! the run's own chunk pass.
 
+use crate::mc::cells::{BlockCells, CellCounts, Mapping};
 use crate::mc::kernel::{self, Count, Scratch};
-use crate::mc::map::cells::{BlockCells, CellCounts, Mapping};
 use crate::mc::schedule::Block;
 use crate::mc::simd::{Isa, Kernel};
 use crate::mc::visit::visit;
@@ -63,7 +63,7 @@ impl<C: Count> Kernel for MapBlock<'_, C> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mc::map::{Grid, MapSpec};
+    use crate::mc::cells::grid::{Grid, MapSpec};
     use crate::mc::model::Model;
     use crate::mc::plan::{Plain, Plan};
     use crate::mc::simd;
@@ -71,7 +71,7 @@ mod tests {
 
     #[test]
     fn avx2_and_the_baseline_map_a_block_to_the_same_bits() {
-        let test = "map::plain::avx2_and_the_baseline_map_a_block_to_the_same_bits";
+        let test = "plain::map::avx2_and_the_baseline_map_a_block_to_the_same_bits";
         let Some(isas) = simd::avx2_against_baseline(test) else {
             return;
         };

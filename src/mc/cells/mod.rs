@@ -2,11 +2,13 @@
 //! each cell's histogram counts and batch sums; per block, the moments of
 //! the cells it reached, which the fold merges cell by cell in block order.
 
+pub mod grid;
+
 use std::sync::Mutex;
 
+use crate::mc::cells::grid::Grid;
 use crate::mc::counts::{CountWidth, lock};
 use crate::mc::kernel::Count;
-use crate::mc::map::grid::Grid;
 use crate::mc::plan::Plan;
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;

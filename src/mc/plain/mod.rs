@@ -4,12 +4,14 @@
 //! visit of a block `visit`, its pilot `pilot::plain`, its map block
 //! `map::plain`; here they are put together as a [`Model`].
 
+pub(crate) mod map;
+
 use std::sync::atomic::AtomicBool;
 
+use self::map::MapBlock;
 use crate::mc::block::BlockResult;
+use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping};
 use crate::mc::kernel::{self, Count, Scratch};
-use crate::mc::map::cells::{BlockCells, CellCounts, MapRows, Mapping};
-use crate::mc::map::plain::MapBlock;
 use crate::mc::model::Model;
 use crate::mc::plan::{Plain, Plan};
 use crate::mc::schedule::Block;
