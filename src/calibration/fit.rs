@@ -82,7 +82,9 @@ pub struct Calibration {
 
 impl Calibration {
     /// Sets up `method` with probe `pattern` at `probe_radius_mm` on the bed
-    /// plane `bed_z_mm` of the nominal machine.
+    /// plane `bed_z_mm` of the nominal machine. The radius also scales the
+    /// angle columns; for explicit points it should be theirs (see
+    /// `CalibrationSettings::probe_radius`).
     pub fn new(
         method: Method,
         nominal: Machine,
@@ -104,10 +106,17 @@ impl Calibration {
                 return Err(CalibrationError::Unreachable { x: p[0], y: p[1] });
             }
         }
+        // points all at the centre have no radius: unscaled (their angle
+        // columns are 0, and the fit singular)
+        let radius_mm = if probe_radius_mm > 0.0 {
+            probe_radius_mm
+        } else {
+            1.0
+        };
         let scales: Vec<f64> = params
             .iter()
             .map(|p| match p {
-                Fitted::TowerAngle(_) | Fitted::TiltX | Fitted::TiltY => probe_radius_mm,
+                Fitted::TowerAngle(_) | Fitted::TiltX | Fitted::TiltY => radius_mm,
                 _ => 1.0,
             })
             .collect();

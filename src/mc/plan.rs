@@ -11,7 +11,7 @@
 
 use crate::kinematics::Robot;
 use crate::mc::sampling::{key_of, mix64};
-use crate::study::{CHAINS, Distribution, Param, Response, Study, WRIST_JOINTS};
+use crate::study::{CHAINS, Distribution, Param, ProbeNoise, Response, Study, WRIST_JOINTS};
 
 /// Perturbed quantities, in kernel units (mm, rad).
 pub mod quantity {
@@ -192,15 +192,13 @@ impl Plan {
         }
         // A calibrated study's probe noise: `[calibration] probe_noise` is
         // the σ of a normal distribution (half-width 3σ), unless a factor
-        // or tolerance names `probe_noise`.
-        if let Some(c) = study.calibrated()
-            && !named(Param::ProbeNoise, &sources)
-        {
+        // or tolerance names `probe_noise` (added above).
+        if let Some(ProbeNoise::Setting { sigma_mm }) = study.probe_noise() {
             add(
                 &mut sources,
                 Param::ProbeNoise,
                 Distribution::Normal,
-                vec![3.0 * c.probe_noise_mm; configs],
+                vec![3.0 * sigma_mm; configs],
             );
         }
         // Sources that are exact everywhere draw nothing.

@@ -16,7 +16,7 @@ use crate::mc::calibrated::view::{CalibrationSummary, calibration_summary, uncal
 use crate::mc::{Snapshot, StatsTable};
 use crate::report::json::{ByResponse, StatsReport};
 use crate::report::number::{sig, sig_u};
-use crate::study::{Statistic, Study};
+use crate::study::{ProbeNoise, Statistic, Study};
 
 /// `"calibration"` at the top of a calibrated study's report.
 #[derive(Serialize)]
@@ -28,9 +28,15 @@ pub struct CalibrationReport {
     pub probe_points: Vec<[f64; 2]>,
     /// Radius of a named pattern, mm.
     pub probe_radius: f64,
-    /// `[calibration] probe_noise`: σ of one reading, mm (a factor or
-    /// tolerance naming `probe_noise` takes its place).
+    /// σ of one reading, mm, as simulated: `[calibration] probe_noise`, or
+    /// the tolerance naming `probe_noise` (its half-width times its
+    /// distribution's σ of a unit half-width); `null` when a factor varies
+    /// it (see `probe_noise_source`).
     pub probe_noise: f64,
+    /// The tolerance or factor naming `probe_noise`, which replaces
+    /// `[calibration] probe_noise` (absent: the setting is simulated).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe_noise_source: Option<ProbeNoiseSource>,
     pub probe_bias: f64,
     /// The bed plane's height, mm.
     pub bed_z: f64,
@@ -42,6 +48,94 @@ pub struct CalibrationReport {
     /// Robots per configuration and replicate, and targets per robot.
     pub robots: u32,
     pub targets_per_robot: u32,
+}
+
+/// `"probe_noise_source"`: the tolerance or factor that sets the probe noise.
+#[derive(Serialize)]
+pub struct ProbeNoiseSource {
+    /// `tolerance` or `factor`.
+    pub kind: &'static str,
+    /// The factor's name (a factor only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub factor: Option<String>,
+    pub distribution: &'static str,
+    /// The tolerance's half-width and σ, mm (a tolerance only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_width: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<f64>,
+    /// The factor's half-widths at its low and high level and their σ, mm
+    /// (a factor only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub low: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub high: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_low: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_high: Option<f64>,
+}
+
+impl ProbeNoiseSource {
+    fn of(noise: ProbeNoise) -> Option<ProbeNoiseSource> {
+        let (sigma_low, sigma_high) = noise.sigma_mm();
+        let none = ProbeNoiseSource {
+            kind: "",
+            factor: None,
+            distribution: "",
+            half_width: None,
+            sigma: None,
+            low: None,
+            high: None,
+            sigma_low: None,
+            sigma_high: None,
+        };
+        match noise {
+            ProbeNoise::Setting { .. } => None,
+            ProbeNoise::Tolerance(t) => Some(ProbeNoiseSource {
+                kind: "tolerance",
+                distribution: t.distribution.name(),
+                half_width: Some(t.half_width),
+                sigma: Some(sigma_low),
+                ..none
+            }),
+            ProbeNoise::Factor(f) => Some(ProbeNoiseSource {
+                kind: "factor",
+                factor: Some(f.name.clone()),
+                distribution: f.distribution.name(),
+                low: Some(f.low),
+                high: Some(f.high),
+                sigma_low: Some(sigma_low),
+                sigma_high: Some(sigma_high),
+                ..none
+            }),
+        }
+    }
+}
+
+/// The probe noise in words: `σ 0.005000 mm`, `σ 0.1732 mm (tolerance
+/// ±0.3 mm, uniform)`, `σ 0.001225–0.01225 mm (factor noise: ±0.003–0.03 mm,
+/// triangular)`.
+fn probe_noise_text(noise: ProbeNoise) -> String {
+    let (lo, hi) = noise.sigma_mm();
+    match noise {
+        ProbeNoise::Setting { .. } => format!("σ {} mm", sig(lo)),
+        ProbeNoise::Tolerance(t) => format!(
+            "σ {} mm (tolerance ±{} mm, {})",
+            sig(lo),
+            sig(t.half_width),
+            t.distribution.name()
+        ),
+        ProbeNoise::Factor(f) => format!(
+            "σ {}–{} mm (factor {}: ±{}–{} mm, {})",
+            sig(lo),
+            sig(hi),
+            f.name,
+            sig(f.low),
+            sig(f.high),
+            f.distribution.name()
+        ),
+    }
 }
 
 /// `"calibration"` of one configuration.
@@ -117,13 +211,18 @@ fn condition(study: &Study) -> f64 {
 pub fn calibration_report(study: &Study) -> Option<CalibrationReport> {
     let c = study.calibrated()?;
     let setup = study.calibration_setup()?.ok();
+    let noise = study.probe_noise()?;
     let params = c.method.parameters();
     Some(CalibrationReport {
         method: c.method.into(),
         pattern: pattern_name(&c.pattern),
         probe_points: setup.as_ref().map(|s| s.points.clone()).unwrap_or_default(),
         probe_radius: c.probe_radius(study),
-        probe_noise: c.probe_noise_mm,
+        probe_noise: match noise {
+            ProbeNoise::Factor(_) => f64::NAN,
+            _ => noise.sigma_mm().0,
+        },
+        probe_noise_source: ProbeNoiseSource::of(noise),
         probe_bias: c.bias_mm(),
         bed_z: study.bed_z_mm(),
         parameters: params.iter().map(|p| p.name()).collect(),
@@ -247,14 +346,16 @@ pub fn text_section(snapshot: &Snapshot, out: &mut String) {
     let _ = writeln!(
         out,
         "\nCalibration: {} fits {} from {} ({} points, radius {} mm, on the bed at z = {} mm), \
-         probe noise σ {} mm, bias {} mm; condition number {}",
+         probe noise {}, bias {} mm; condition number {}",
         report.method,
         report.parameters.join(", "),
         report.pattern,
         report.probe_points.len(),
         sig(report.probe_radius),
         sig(report.bed_z),
-        sig(report.probe_noise),
+        study
+            .probe_noise()
+            .map_or_else(String::new, probe_noise_text),
         sig(report.probe_bias),
         sig(report.condition),
     );

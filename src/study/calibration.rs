@@ -33,11 +33,12 @@ settings_table! {
         /// The probe points: `rrf10`, `klipper7`, or an array of [x, y] points (mm).
         Pattern => pattern: Pattern = Pattern::Rrf10,
             Def::optional("pattern").tui("pattern");
-        /// Radius of a named pattern (default: the workspace radius).
+        /// Radius of a named pattern (default: the workspace radius); refused with
+        /// explicit points, whose radius is their own.
         ProbeRadius => probe_radius_mm: Option<f64> = None,
             Def::optional("probe_radius").unit(Unit::Mm).rule(Rule::POSITIVE).tui("probe radius");
         /// Standard deviation of one probe reading (normal), unless a factor or
-        /// tolerance names `probe_noise`.
+        /// tolerance names `probe_noise`; 3σ is held to a `probe_noise` half-width's rule (≤ 1 mm).
         ProbeNoise => probe_noise_mm: f64 = 0.005,
             Def::optional("probe_noise").unit(Unit::Mm).rule(Rule::NON_NEGATIVE).tui("probe noise");
         /// A systematic error of every probe reading (the probe's trigger height).
@@ -47,9 +48,17 @@ settings_table! {
 }
 
 impl CalibrationSettings {
-    /// The probe pattern's radius for `study`.
+    /// The probe pattern's radius for `study`: a named pattern's
+    /// `probe_radius` (default: the workspace radius); for explicit points,
+    /// their largest distance from the centre (the fit's angle columns are
+    /// scaled by it, so its condition number is the points' own).
     pub fn probe_radius(&self, study: &Study) -> f64 {
-        self.probe_radius_mm.unwrap_or(study.workspace.radius_mm)
+        match &self.pattern {
+            Pattern::Points(points) => points.iter().fold(0.0, |m, p| m.max(p[0].hypot(p[1]))),
+            Pattern::Rrf10 | Pattern::Klipper7 => {
+                self.probe_radius_mm.unwrap_or(study.workspace.radius_mm)
+            }
+        }
     }
 
     /// The probe bias, mm (0 when not given).
@@ -58,7 +67,57 @@ impl CalibrationSettings {
     }
 }
 
+/// Where a calibrated study's probe noise comes from: what the Monte Carlo
+/// draws for every probe reading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ProbeNoise<'a> {
+    /// `[calibration] probe_noise`: normal with this σ, mm (half-width 3σ).
+    Setting { sigma_mm: f64 },
+    /// The fixed tolerance naming `probe_noise`, which replaces the setting.
+    Tolerance(&'a super::Tolerance),
+    /// The factor naming `probe_noise`: its level sets it per configuration.
+    Factor(&'a super::Factor),
+}
+
+impl ProbeNoise<'_> {
+    /// σ of one reading, mm: at the factor's low and high level (the same
+    /// twice for a setting or tolerance).
+    pub fn sigma_mm(&self) -> (f64, f64) {
+        match self {
+            ProbeNoise::Setting { sigma_mm } => (*sigma_mm, *sigma_mm),
+            ProbeNoise::Tolerance(t) => {
+                let s = t.half_width * t.distribution.unit_std();
+                (s, s)
+            }
+            ProbeNoise::Factor(f) => {
+                let unit = f.distribution.unit_std();
+                (f.low * unit, f.high * unit)
+            }
+        }
+    }
+}
+
 impl Study {
+    /// The probe noise a calibrated study simulates (`None` without
+    /// calibration): a factor or tolerance naming `probe_noise`, else
+    /// `[calibration] probe_noise`.
+    pub fn probe_noise(&self) -> Option<ProbeNoise<'_>> {
+        let c = self.calibrated()?;
+        if let Some(f) = self.factors.iter().find(|f| f.param == Param::ProbeNoise) {
+            return Some(ProbeNoise::Factor(f));
+        }
+        if let Some(t) = self
+            .tolerances
+            .iter()
+            .find(|t| t.param == Param::ProbeNoise)
+        {
+            return Some(ProbeNoise::Tolerance(t));
+        }
+        Some(ProbeNoise::Setting {
+            sigma_mm: c.probe_noise_mm,
+        })
+    }
+
     /// The calibration, when the study has one with a method (`none` is
     /// the study without calibration).
     pub fn calibrated(&self) -> Option<&CalibrationSettings> {
@@ -112,6 +171,13 @@ pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
     let radius = c.probe_radius(study);
     let limit = study.workspace.radius_mm;
     match &c.pattern {
+        Pattern::Points(_) if c.probe_radius_mm.is_some() => {
+            return Err(InvalidStudy::new(
+                at(K::ProbeRadius),
+                "is the radius of a named pattern (rrf10, klipper7); explicit probe points are \
+                 where they are written: remove `probe_radius`",
+            ));
+        }
         Pattern::Points(points) => {
             if points.len() > MAX_POINTS {
                 return Err(InvalidStudy::new(
@@ -149,6 +215,20 @@ pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
         }
         _ => {}
     }
+    // σ of a normal noise, whose half-width is 3σ: bounded by the rule of a
+    // factor or tolerance naming `probe_noise` (its half-width)
+    let sigma = c.probe_noise_mm;
+    super::validate::check_magnitude(study, &at(K::ProbeNoise), Param::ProbeNoise, 3.0 * sigma)
+        .map_err(|e| {
+            InvalidStudy::new(
+                e.key,
+                format!(
+                    "σ = {sigma:?} mm is a normal noise of half-width 3σ = {:?} mm; that half-width {}",
+                    3.0 * sigma,
+                    e.message
+                ),
+            )
+        })?;
     if let Some(Err(e)) = study.calibration_setup() {
         let key = match e {
             CalibrationError::TooFewPoints { .. }
@@ -218,6 +298,40 @@ fn no_calibration_parameters(study: &Study) -> Result<(), InvalidStudy> {
     Ok(())
 }
 
+/// One probe point, `[x, y]` (mm): exactly two numbers, so that a third
+/// coordinate (which the fit would not use) is refused, not dropped.
+struct Point([f64; 2]);
+
+impl<'de> de::Deserialize<'de> for Point {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct PointVisitor;
+        const EXPECTED: &str = "a probe point [x, y] of two numbers (mm)";
+        impl<'de> Visitor<'de> for PointVisitor {
+            type Value = Point;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(EXPECTED)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Point, A::Error> {
+                let mut xy = [0.0; 2];
+                for (i, v) in xy.iter_mut().enumerate() {
+                    *v = seq
+                        .next_element::<f64>()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &EXPECTED))?;
+                }
+                let mut n = 2;
+                while seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n > 2 {
+                    return Err(de::Error::invalid_length(n, &EXPECTED));
+                }
+                Ok(Point(xy))
+            }
+        }
+        d.deserialize_seq(PointVisitor)
+    }
+}
+
 /// A probe pattern by name, or its points.
 impl Value for Pattern {
     fn kind() -> String {
@@ -242,7 +356,7 @@ impl Value for Pattern {
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Pattern, A::Error> {
                 let mut points = Vec::new();
-                while let Some(p) = seq.next_element::<[f64; 2]>()? {
+                while let Some(Point(p)) = seq.next_element::<Point>()? {
                     points.push(p);
                 }
                 Ok(Pattern::Points(points))

@@ -199,6 +199,9 @@ pub(super) fn costs(
     study: &Study,
     check_magnitude: impl Fn(&KeyPath, Param, f64) -> Result<(), InvalidStudy>,
 ) -> Result<(), InvalidStudy> {
+    // Σ of the costs at the tightest half-widths, the dearest total the
+    // search can price: it must be a number, as each cost is
+    let mut dearest = 0.0f64;
     for (i, f) in study.factors.iter().enumerate() {
         let key = |k: FactorKey| {
             KeyPath::of::<Study>(StudyKey::Factors)
@@ -280,17 +283,43 @@ pub(super) fn costs(
                 ));
             }
         }
-        if let Some(c) = &f.cost {
-            let worst = c.at(lo);
-            if !worst.is_finite() {
-                return Err(InvalidStudy::new(
-                    key(FactorKey::Cost(ReciprocalKey::K)),
-                    format!(
-                        "the cost at the tightest half-width, {} + {}·{lo:?}^(−{}), is not a finite number",
-                        c.a, c.b, c.k
-                    ),
-                ));
+        let (worst, worst_key) = match (&f.cost, &f.grade_costs) {
+            (Some(c), _) => {
+                let worst = c.at(lo);
+                if !worst.is_finite() {
+                    return Err(InvalidStudy::new(
+                        key(FactorKey::Cost(ReciprocalKey::K)),
+                        format!(
+                            "the cost at the tightest half-width, {} + {}·{lo:?}^(−{}), is not a finite number",
+                            c.a, c.b, c.k
+                        ),
+                    ));
+                }
+                let part = if c.a >= worst - c.a {
+                    ReciprocalKey::A
+                } else {
+                    ReciprocalKey::B
+                };
+                (worst, FactorKey::Cost(part))
             }
+            // a looser grade never costs more: IT5's is the largest
+            (None, Some(table)) => (
+                table.0.iter().fold(0.0f64, |m, c| m.max(*c)),
+                FactorKey::GradeCosts,
+            ),
+            (None, None) => continue,
+        };
+        dearest += worst;
+        if !dearest.is_finite() {
+            return Err(InvalidStudy::new(
+                key(worst_key),
+                format!(
+                    "the costs at the tightest half-widths add up to more than the largest number \
+                     ({:e}) with this factor's {worst:e}: the total cost could not be compared; \
+                     give every cost in a smaller unit",
+                    f64::MAX
+                ),
+            ));
         }
     }
     Ok(())

@@ -21,7 +21,7 @@ pub mod schema;
 mod tests;
 mod validate;
 
-pub use calibration::{CalibrationKey, CalibrationSettings};
+pub use calibration::{CalibrationKey, CalibrationSettings, ProbeNoise};
 pub use choice::{Distribution, Response, Statistic};
 pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
 pub use lists::{Check, LimitMismatch, Spread, SpreadKey, Tolerance};

@@ -476,7 +476,7 @@ pub fn check_name(name: &str) -> Result<(), String> {
 
 /// A half-width of `param` must be a tolerance: at most 5 % of the
 /// dimension it perturbs, or 5° for angles.
-fn check_magnitude(
+pub(super) fn check_magnitude(
     study: &Study,
     key: &KeyPath,
     param: Param,
