@@ -1,30 +1,23 @@
-//! The allocation loop: the factorial run, the models, the search on them
-//! and the Monte Carlo verification of each candidate (see the module
-//! documentation of [`super`]).
+//! An allocation: the factorial run, the models, the passing runs of the
+//! factorial, the loop of [`super::iterate`] with the Monte Carlo
+//! verification of each candidate, and the answer assembled (see the
+//! module documentation of [`super`]).
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::cost::FactorCost;
+use super::iterate::{self, Verified};
 use super::model::{Kind, Model};
-use super::search::{self, Constraint};
+use super::search;
 use super::{
     Allocation, CheckAllocation, Corner, FactorAllocation, Factorial, ModelSummary, OptimizeError,
-    Progress, RangeEnd, Verdict, VerificationRun,
+    Progress, RangeEnd, VerificationRun,
 };
 use crate::mc::{Engine, RunState, Snapshot};
 use crate::report::evaluate_checks;
 use crate::study::{Study, Tolerance};
-
-/// At most this many verification runs.
-pub const MAX_RUNS: usize = 12;
-/// A passing point is final when every binding check is within this
-/// fraction of its limit.
-const CONVERGED: f64 = 0.01;
-/// How far inside the limit a candidate aims once a run has failed (then
-/// doubled at each failure).
-const FIRST_MARGIN: f64 = 0.002;
 
 /// The factor-less study of half-widths `t`: each factor becomes a fixed
 /// tolerance at its half-width (with its distribution), the design goes,
@@ -42,28 +35,6 @@ pub fn allocated_study(study: &Study, t: &[f64]) -> Study {
         });
     }
     out
-}
-
-/// A verified point.
-#[derive(Clone, Debug)]
-struct Verified {
-    t: Vec<f64>,
-    values: Vec<f64>,
-    u: Vec<f64>,
-    /// value + 2u ≤ limit, per check.
-    pass: Vec<bool>,
-    /// The checks that bound the point on the models that produced it.
-    binding: Vec<bool>,
-}
-
-impl Verified {
-    fn passes(&self) -> bool {
-        self.pass.iter().all(|p| *p)
-    }
-    /// value + 2u (u unknown: the value).
-    fn upper(&self, c: usize) -> f64 {
-        upper(self.values[c], self.u[c])
-    }
 }
 
 /// Finds the cheapest half-widths meeting every check of `study` (see
@@ -128,10 +99,10 @@ pub fn allocate(
         seconds: snapshot.elapsed.as_secs_f64(),
     };
 
-    // 2. the models: of each checked value (reported: contributions, the
-    // model's value) and of value + 2u, the criterion (searched on)
+    // 2. the models of each checked value (reported: contributions, the
+    // model's value); the loop fits its own, of value + 2u
     let mut models = Vec::new();
-    let mut criteria = Vec::new();
+    let mut values = Vec::new();
     for check in &study.checks {
         let (y, u) = check_values(&snapshot, check, levels.len());
         let no_data = || {
@@ -141,218 +112,38 @@ pub fn allocate(
             ))
         };
         models.push(Model::fit(Kind::of(check.statistic), &runs_t, &y).ok_or_else(no_data)?);
-        let upper: Vec<f64> = y.iter().zip(&u).map(|(y, u)| upper(*y, *u)).collect();
-        criteria.push(Criterion::new(check.statistic, runs_t.clone(), upper).ok_or_else(no_data)?);
+        values.push((y, u));
     }
-    let corner = cheapest_corner(study, &snapshot, &factors, &runs_t);
+    let corners = passing_corners(study, &values, &factors, &runs_t);
 
     // 3–5. search, verify, refit and calibrate
     let limits: Vec<f64> = study.checks.iter().map(|c| c.limit).collect();
-    let tight = search::tightest(&factors);
-    let mut margin = FIRST_MARGIN;
-    let mut targets: Vec<f64> = limits.iter().map(|l| l * (1.0 - margin)).collect();
-    let mut verified: Vec<Verified> = Vec::new();
-    let mut solves = 0;
-    while verified.len() < MAX_RUNS && solves < 4 * MAX_RUNS {
-        solves += 1;
-        let fitted: Vec<Model> = criteria.iter().map(|c| c.model.clone()).collect();
-        let cons = constraints(&fitted, &targets);
-        let candidate = search::solve(&factors, &cons)
-            .map_or_else(|| tight.clone(), |s| search::round_down(&factors, &s.t));
-        if let Some(seen) = verified.iter().find(|v| v.t == candidate) {
-            if seen.passes() {
-                break;
-            }
-            // a point that failed, again: aim further inside
-            margin = next_margin(margin);
-            targets = calibrate(&fitted, seen, &limits, margin, &targets);
-            continue;
-        }
-        progress(Progress::Verifying {
-            run: verified.len() + 1,
-        });
-        let binding = search::binding(&factors, &cons, &candidate);
-        let v = verify(study, engine, cancel, candidate, binding)?;
-        let passes = v.passes();
-        let at_tightest = v.t == tight;
-        // within 1 % of every limit that binds; without common random
-        // numbers every point has its own noise, and within 2u is as
-        // close as it gets
-        let converged = passes
-            && (0..limits.len()).all(|c| {
-                let noise = if study.monte_carlo.common_random_numbers {
-                    0.0
-                } else {
-                    v.upper(c) - v.values[c]
-                };
-                let room = (CONVERGED * limits[c]).max(noise);
-                !v.binding[c] || v.upper(c) >= limits[c] - room
-            });
-        if !passes {
-            margin = next_margin(margin);
-        }
-        for (c, criterion) in criteria.iter_mut().enumerate() {
-            criterion.add(v.t.clone(), v.upper(c));
-        }
-        let fitted: Vec<Model> = criteria.iter().map(|c| c.model.clone()).collect();
-        targets = calibrate(&fitted, &v, &limits, margin, &targets);
-        verified.push(v);
-        if converged || (at_tightest && !passes) {
-            break;
-        }
-    }
-    let best = verified
-        .iter()
-        .filter(|v| v.passes())
-        .min_by(|a, b| {
-            search::total_cost(&factors, &a.t).total_cmp(&search::total_cost(&factors, &b.t))
-        })
-        .cloned();
-    let (answer, verdict) = match best {
-        Some(v) => (v, Verdict::Found),
-        None => {
-            let v = match verified.iter().find(|v| v.t == tight) {
-                Some(v) => v.clone(),
-                None => {
-                    progress(Progress::Verifying {
-                        run: verified.len() + 1,
-                    });
-                    let fitted: Vec<Model> = criteria.iter().map(|c| c.model.clone()).collect();
-                    let binding =
-                        search::binding(&factors, &constraints(&fitted, &targets), &tight);
-                    let v = verify(study, engine, cancel, tight.clone(), binding)?;
-                    verified.push(v.clone());
-                    v
-                }
-            };
-            let verdict = if v.passes() {
-                Verdict::Found
-            } else {
-                Verdict::Infeasible
-            };
-            (v, verdict)
-        }
+    let start_at = iterate::Start {
+        factors: &factors,
+        statistics: study.checks.iter().map(|c| c.statistic).collect(),
+        limits: limits.clone(),
+        runs_t: &runs_t,
+        values: &values,
+        corners: &corners,
+        common_random_numbers: study.monte_carlo.common_random_numbers,
     };
+    let mut runs = 0;
+    let outcome = iterate::run(&start_at, &mut |t, binding| {
+        runs += 1;
+        progress(Progress::Verifying { run: runs });
+        verify(study, engine, cancel, t, binding)
+    })?;
     Ok(assemble(
-        study, &factors, &models, &limits, answer, verdict, corner, &verified, factorial, engine,
+        study,
+        &factors,
+        &models,
+        &limits,
+        outcome,
+        corners.into_iter().next(),
+        factorial,
+        engine,
         start,
     ))
-}
-
-/// value + 2u (u unknown: the value).
-fn upper(value: f64, u: f64) -> f64 {
-    value + 2.0 * if u.is_finite() { u } else { 0.0 }
-}
-
-/// Weight of a verified point against a factorial run in the fit of a
-/// criterion (on the residual): the verified points are where the answer
-/// is.
-const VERIFIED_EMPHASIS: f64 = 10.0;
-
-/// The model of one check's criterion, value + 2u, and the points it is
-/// fitted to: the factorial's runs, then every verified point.
-struct Criterion {
-    kinds: Vec<Kind>,
-    t: Vec<Vec<f64>>,
-    y: Vec<f64>,
-    emphasis: Vec<f64>,
-    model: Model,
-}
-
-impl Criterion {
-    /// A square model for std, rms, p95; for a mean, whose criterion is
-    /// mostly its uncertainty when the mean is near 0, the better fitting
-    /// of a linear and (where every value is positive) a square model.
-    fn new(statistic: crate::study::Statistic, t: Vec<Vec<f64>>, y: Vec<f64>) -> Option<Criterion> {
-        let kinds = match Kind::of(statistic) {
-            Kind::Linear if y.iter().all(|v| !v.is_finite() || *v > 0.0) => {
-                vec![Kind::Linear, Kind::Square]
-            }
-            kind => vec![kind],
-        };
-        let emphasis = vec![1.0; y.len()];
-        let model = Self::best(&kinds, &t, &y, &emphasis)?;
-        Some(Criterion {
-            kinds,
-            t,
-            y,
-            emphasis,
-            model,
-        })
-    }
-
-    fn best(kinds: &[Kind], t: &[Vec<f64>], y: &[f64], emphasis: &[f64]) -> Option<Model> {
-        let mut best: Option<Model> = None;
-        for &kind in kinds {
-            if let Some(m) = Model::fit_weighted(kind, t, y, emphasis)
-                // the first kind unless another fits clearly better
-                && best.as_ref().is_none_or(|b| m.fit_error < 0.5 * b.fit_error)
-            {
-                best = Some(m);
-            }
-        }
-        best
-    }
-
-    /// Adds a verified point and refits.
-    fn add(&mut self, t: Vec<f64>, y: f64) {
-        if !y.is_finite() {
-            return;
-        }
-        self.t.push(t);
-        self.y.push(y);
-        self.emphasis.push(VERIFIED_EMPHASIS);
-        if let Some(m) = Self::best(&self.kinds, &self.t, &self.y, &self.emphasis) {
-            self.model = m;
-        }
-    }
-}
-
-fn next_margin(margin: f64) -> f64 {
-    if margin == 0.0 {
-        FIRST_MARGIN
-    } else {
-        (2.0 * margin).min(0.5)
-    }
-}
-
-fn constraints<'a>(models: &'a [Model], targets: &[f64]) -> Vec<Constraint<'a>> {
-    models
-        .iter()
-        .zip(targets)
-        .map(|(model, &limit)| Constraint {
-            model,
-            bound: model.bound(limit),
-        })
-        .collect()
-}
-
-/// The limits on the models that would put each check's value + 2u at
-/// limit·(1 − margin), if the models' error at `v` held nearby: a ratio
-/// for a square model, an offset for a mean.
-fn calibrate(
-    models: &[Model],
-    v: &Verified,
-    limits: &[f64],
-    margin: f64,
-    current: &[f64],
-) -> Vec<f64> {
-    (0..limits.len())
-        .map(|c| {
-            let aim = limits[c] * (1.0 - margin);
-            let modelled = models[c].value(&v.t);
-            let actual = v.upper(c);
-            if !actual.is_finite() {
-                // no feasible trial: aim lower than before
-                return current[c] * (1.0 - margin.max(FIRST_MARGIN));
-            }
-            match models[c].kind {
-                Kind::Square if modelled > 0.0 && actual > 0.0 => aim * modelled / actual,
-                Kind::Square => aim,
-                Kind::Linear => aim - (actual - modelled),
-            }
-        })
-        .collect()
 }
 
 /// The statistic of `check` in every run (NaN without data) and its u.
@@ -372,36 +163,34 @@ fn check_values(
         .unzip()
 }
 
-/// The cheapest run of the factorial that passes every check with its
-/// uncertainty (`None`: none does, or none can be priced).
-fn cheapest_corner(
+/// The runs of the factorial that pass every check with their
+/// uncertainty (`values`: per check, the value and u of each run), the
+/// cheapest first (runs that cannot be priced are left out).
+fn passing_corners(
     study: &Study,
-    snapshot: &Snapshot,
+    values: &[(Vec<f64>, Vec<f64>)],
     factors: &[FactorCost],
     runs_t: &[Vec<f64>],
-) -> Option<Corner> {
-    let values: Vec<(Vec<f64>, Vec<f64>)> = study
-        .checks
-        .iter()
-        .map(|c| check_values(snapshot, c, runs_t.len()))
-        .collect();
+) -> Vec<Corner> {
     let labels = study.labels();
-    let mut best: Option<Corner> = None;
+    let mut out: Vec<Corner> = Vec::new();
     for (r, t) in runs_t.iter().enumerate() {
-        let pass = study.checks.iter().zip(&values).all(|(check, (v, u))| {
+        let pass = study.checks.iter().zip(values).all(|(check, (v, u))| {
             let u = if u[r].is_finite() { u[r] } else { 0.0 };
             v[r].is_finite() && v[r] + 2.0 * u <= check.limit
         });
         let cost = search::total_cost(factors, t);
-        if pass && cost.is_finite() && best.as_ref().is_none_or(|b| cost < b.cost) {
-            best = Some(Corner {
+        if pass && cost.is_finite() {
+            out.push(Corner {
                 label: labels.get(r).cloned().unwrap_or_default(),
                 cost,
                 half_widths: t.clone(),
             });
         }
     }
-    best
+    // stable: of runs as cheap, the first
+    out.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    out
 }
 
 /// Runs the factor-less study of `t` and evaluates the checks on it.
@@ -442,14 +231,18 @@ fn assemble(
     factors: &[FactorCost],
     models: &[Model],
     limits: &[f64],
-    answer: Verified,
-    verdict: Verdict,
+    outcome: iterate::Outcome,
     corner: Option<Corner>,
-    verified: &[Verified],
     factorial: Factorial,
     engine: &Engine,
     start: Instant,
 ) -> Allocation {
+    let iterate::Outcome {
+        answer,
+        verdict,
+        verified,
+        fallback,
+    } = outcome;
     let t = &answer.t;
     let contributions: Vec<(Vec<f64>, f64)> = models.iter().map(|m| m.contributions(t)).collect();
     let binding = &answer.binding;
@@ -512,6 +305,7 @@ fn assemble(
         checks,
         total_cost: search::total_cost(factors, t),
         corner,
+        fallback,
         runs,
         factorial,
         allocated: allocated_study(study, t),

@@ -15,27 +15,36 @@
 //! 5. The verified point joins the criteria's fits, their limits on the
 //!    models are calibrated at it (aiming a little inside), and 3–5 repeat
 //!    until the verified point is within 1 % of its binding limits, a
-//!    candidate repeats, or 12 runs are done. The answer is the cheapest
-//!    verified point that passed.
+//!    candidate repeats, or 12 runs are done ([`iterate`]). The answer is
+//!    the cheapest verified point that passed.
+//! 6. It never costs more than the cheapest run of the factorial that
+//!    passes: when the search verified nothing as cheap, that run is
+//!    verified and taken ([`Fallback`]), and 3–5 go on from it.
 //!
-//! With common random numbers each verification run draws the same numbers
-//! as the factorial's configurations, so a verified value is an exact
-//! function of the half-widths (no noise between iterations) and the runs
-//! of the factorial are verified points too: the cheapest passing one is
-//! reported beside the answer. When even the tightest allowed point fails
-//! (verified), there is no allocation: [`Verdict::Infeasible`] names the
-//! checks that fail there.
+//! A verification run draws the same numbers as the factorial's
+//! configuration of the same half-widths (with common random numbers
+//! because every configuration draws them, without because a
+//! configuration's streams are keyed by its sources and half-widths), so
+//! the runs of the factorial are verified points too: the cheapest passing
+//! one is reported beside the answer. With common random numbers a
+//! verified value is an exact function of the half-widths (no noise
+//! between iterations). When no verified point passes, no run of the
+//! factorial passes its verification and even the tightest allowed point
+//! fails (verified), there is no allocation: [`Verdict::Infeasible`] names
+//! the checks that fail there.
 
 mod allocate;
 pub mod command;
 pub mod cost;
 pub mod iso286;
+mod iterate;
 pub mod model;
 pub mod search;
 
 use std::sync::Arc;
 
-pub use allocate::{MAX_RUNS, allocate, allocated_study};
+pub use allocate::{allocate, allocated_study};
+pub use iterate::MAX_RUNS;
 
 use crate::mc::EngineError;
 use crate::study::{Check, Param, Study};
@@ -135,6 +144,19 @@ pub struct Corner {
     pub half_widths: Vec<f64>,
 }
 
+/// Why the answer is a run of the factorial rather than the search's
+/// point: the search verified nothing that passes as cheaply (its models
+/// assume a checked value that grows with every half-width), while that
+/// run passes its verification run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fallback {
+    /// The run's label.
+    pub corner: String,
+    /// The cost of the cheapest passing point the search had verified
+    /// (`None`: none passed).
+    pub searched_cost: Option<f64>,
+}
+
 /// One verification run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VerificationRun {
@@ -163,6 +185,9 @@ pub struct Allocation {
     pub checks: Vec<CheckAllocation>,
     pub total_cost: f64,
     pub corner: Option<Corner>,
+    /// Set when the answer fell back to a run of the factorial (the loop
+    /// then went on from it, so the answer may be cheaper still).
+    pub fallback: Option<Fallback>,
     pub runs: Vec<VerificationRun>,
     pub factorial: Factorial,
     /// The answer as a factor-less study: the factors are fixed

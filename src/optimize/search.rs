@@ -52,6 +52,18 @@ pub struct Solution {
 const ENUMERATE_DISCRETE: u128 = 1 << 20;
 /// … and when each needs a continuous solve.
 const ENUMERATE_MIXED: u128 = 2048;
+/// Points of the continuous factors' box scanned for starts, per solve,
+/// when a model is not monotone (shared by the grade combinations, at
+/// least [`SCAN_LEAST`] and at most [`SCAN_MOST`] each).
+const SCAN_POINTS: usize = 1 << 14;
+const SCAN_LEAST: usize = 64;
+const SCAN_MOST: usize = 4096;
+/// The cheapest strictly feasible scanned points the barrier starts from
+/// (one for each grade combination of a mixed problem).
+const SCAN_STARTS: usize = 4;
+/// Grade combinations scanned for a feasible start of the local search
+/// when the tightest grades break a check.
+const SCAN_CHOICES: usize = 256;
 
 /// Σ C_j(t_j) (NaN when a half-width has no price).
 pub fn total_cost(factors: &[FactorCost], t: &[f64]) -> f64 {
@@ -92,13 +104,25 @@ pub fn solve(factors: &[FactorCost], constraints: &[Constraint]) -> Option<Solut
     } else {
         ENUMERATE_MIXED
     };
+    let enumerated = combos <= limit;
+    let (scan, starts) = match (free.is_empty(), enumerated) {
+        (true, _) => (0, 0),
+        (false, true) if combos == 1 => (SCAN_MOST, SCAN_STARTS),
+        (false, true) => (
+            (SCAN_POINTS / combos as usize).clamp(SCAN_LEAST, SCAN_MOST),
+            1,
+        ),
+        (false, false) => (SCAN_LEAST, 1),
+    };
     let problem = Problem {
         factors,
         constraints,
         graded,
         free,
+        scan,
+        starts,
     };
-    if combos <= limit {
+    if enumerated {
         problem.enumerate(&choices)
     } else {
         problem.local_search(&choices)
@@ -178,6 +202,10 @@ struct Problem<'a> {
     graded: Vec<usize>,
     /// Continuous factors with a range (min < max).
     free: Vec<usize>,
+    /// Points scanned, and starts taken from them, when a model is not
+    /// monotone over the continuous factors (see [`Problem::evaluate`]).
+    scan: usize,
+    starts: usize,
 }
 
 impl Problem<'_> {
@@ -192,19 +220,82 @@ impl Problem<'_> {
     }
 
     /// The best point with the graded factors at `choice`.
+    ///
+    /// From the tightest point when every model grows with every
+    /// continuous half-width (then the tightest point is the most feasible
+    /// one and the problem is convex in the usual case). Where a model
+    /// falls as some half-width grows (calibration absorbing an error, or
+    /// a fit with negative cross terms), the tightest point may break a
+    /// check that looser points meet, and the barrier may stop in a local
+    /// minimum: then the box is also scanned (a Halton sequence in ln t)
+    /// and the barrier run from the cheapest strictly feasible points. A
+    /// point so found replaces the one from the tightest point only when
+    /// clearly cheaper.
     fn evaluate(&self, choice: &[usize]) -> Option<Solution> {
         let base = self.base(choice);
-        if !feasible(self.constraints, &base) {
+        let mut best = self.from_tightest(&base);
+        if self.scan == 0 || monotone(self.factors, self.constraints, &base, &self.free) {
+            return best;
+        }
+        for x in self.scanned_starts(&base) {
+            let Some(t) = descend_from(self.factors, self.constraints, &base, &self.free, x) else {
+                continue;
+            };
+            let t = loosen(self.factors, self.constraints, t, &self.free);
+            if !feasible(self.constraints, &t) {
+                continue;
+            }
+            let s = Solution {
+                cost: total_cost(self.factors, &t),
+                t,
+            };
+            if best
+                .as_ref()
+                .is_none_or(|b| s.cost < b.cost - 1e-6 * b.cost.abs())
+            {
+                best = Some(s);
+            }
+        }
+        best
+    }
+
+    /// The point from the tightest one (`None` when it breaks a check).
+    fn from_tightest(&self, base: &[f64]) -> Option<Solution> {
+        if !feasible(self.constraints, base) {
             return None;
         }
         let t = if self.free.is_empty() {
-            base
+            base.to_vec()
         } else {
-            continuous(self.factors, self.constraints, &base, &self.free)?
+            continuous(self.factors, self.constraints, base, &self.free)?
         };
         let t = loosen(self.factors, self.constraints, t, &self.free);
         let cost = total_cost(self.factors, &t);
         Some(Solution { t, cost })
+    }
+
+    /// The cheapest strictly feasible points of a scan of the continuous
+    /// factors' box (in x = ln t), the others at `base`.
+    fn scanned_starts(&self, base: &[f64]) -> Vec<Vec<f64>> {
+        let barrier = Barrier::new(self.factors, self.constraints, &self.free, base);
+        let mut found: Vec<(f64, Vec<f64>)> = Vec::new();
+        for i in 1..=self.scan {
+            let x: Vec<f64> = (0..self.free.len())
+                .map(|a| {
+                    let u = halton(i, a);
+                    barrier.lo[a] + u * (barrier.hi[a] - barrier.lo[a])
+                })
+                .collect();
+            if barrier.value(&x, 0.0).is_some() {
+                found.push((barrier.cost(&x), x));
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0));
+        found
+            .into_iter()
+            .take(self.starts)
+            .map(|(_, x)| x)
+            .collect()
     }
 
     /// Whether `a` is better than `b`: cheaper, or as cheap and looser.
@@ -278,7 +369,16 @@ impl Problem<'_> {
 
     fn local_search(&self, choices: &[usize]) -> Option<Solution> {
         let mut choice = vec![0usize; choices.len()];
-        let mut current = self.evaluate(&choice)?;
+        let mut current = match self.evaluate(&choice) {
+            Some(s) => s,
+            None => {
+                // the tightest grades break a check: a model falls as some
+                // half-width grows; start from the cheapest feasible scanned
+                let (c, s) = self.scanned_choice(choices)?;
+                choice = c;
+                s
+            }
+        };
         let n = choices.len();
         for _ in 0..10_000 {
             let mut best: Option<(Vec<usize>, Solution)> = None;
@@ -328,6 +428,85 @@ impl Problem<'_> {
             }
         }
         Some(current)
+    }
+}
+
+impl Problem<'_> {
+    /// The cheapest feasible grade combination of a Halton scan of
+    /// [`SCAN_CHOICES`] of them.
+    fn scanned_choice(&self, choices: &[usize]) -> Option<(Vec<usize>, Solution)> {
+        let mut best: Option<(Vec<usize>, Solution)> = None;
+        for i in 1..=SCAN_CHOICES {
+            let choice: Vec<usize> = choices
+                .iter()
+                .enumerate()
+                .map(|(g, &n)| ((halton(i, g) * n as f64) as usize).min(n - 1))
+                .collect();
+            if let Some(s) = self.evaluate(&choice)
+                && best.as_ref().is_none_or(|(_, b)| Self::better(&s, b))
+            {
+                best = Some((choice, s));
+            }
+        }
+        best
+    }
+}
+
+/// Whether every constraint's polynomial is non-decreasing in every
+/// variable of `vars` over the box of their ranges, the other factors at
+/// `base`. ∂P/∂t_i = l_i + Σ_j H_ij·t_j is linear in t, so its least value
+/// over the box is at a vertex: each term at whichever end makes it
+/// smaller.
+fn monotone(
+    factors: &[FactorCost],
+    constraints: &[Constraint],
+    base: &[f64],
+    vars: &[usize],
+) -> bool {
+    constraints.iter().all(|c| {
+        let poly = &c.model.poly;
+        let k = poly.dim();
+        vars.iter().all(|&i| {
+            let mut least = poly.lin[i];
+            for j in 0..k {
+                let h = poly.hess[i * k + j];
+                least += if vars.contains(&j) {
+                    let (lo, hi) = factors[j].range();
+                    (h * lo).min(h * hi)
+                } else {
+                    h * base[j]
+                };
+            }
+            least >= 0.0
+        })
+    })
+}
+
+/// The `i`-th point (i ≥ 1) of the Halton sequence in dimension `d`: the
+/// radical inverse of i in the d-th prime base, in (0, 1).
+fn halton(i: usize, d: usize) -> f64 {
+    let base = nth_prime(d) as f64;
+    let (mut f, mut r, mut n) = (1.0, 0.0, i as f64);
+    while n > 0.0 {
+        f /= base;
+        r += f * (n % base);
+        n = (n / base).floor();
+    }
+    r
+}
+
+/// The n-th prime (0-based: 2, 3, 5, …).
+fn nth_prime(n: usize) -> u64 {
+    let mut count = 0;
+    let mut p = 1u64;
+    loop {
+        p += 1;
+        if (2..p).take_while(|d| d * d <= p).all(|d| p % d != 0) {
+            if count == n {
+                return p;
+            }
+            count += 1;
+        }
     }
 }
 
@@ -385,7 +564,26 @@ struct Barrier<'a> {
     scale: f64,
 }
 
-impl Barrier<'_> {
+impl<'a> Barrier<'a> {
+    /// The barrier problem of `vars` in the box of their ranges (ln t),
+    /// the cost unscaled.
+    fn new(
+        factors: &'a [FactorCost],
+        constraints: &'a [Constraint<'a>],
+        vars: &'a [usize],
+        base: &'a [f64],
+    ) -> Barrier<'a> {
+        Barrier {
+            factors,
+            constraints,
+            vars,
+            base,
+            lo: vars.iter().map(|&j| factors[j].range().0.ln()).collect(),
+            hi: vars.iter().map(|&j| factors[j].range().1.ln()).collect(),
+            scale: 1.0,
+        }
+    }
+
     fn point(&self, x: &[f64]) -> Vec<f64> {
         let mut t = self.base.to_vec();
         for (a, &j) in self.vars.iter().enumerate() {
@@ -518,25 +716,37 @@ fn continuous(
     base: &[f64],
     vars: &[usize],
 ) -> Option<Vec<f64>> {
-    let lo: Vec<f64> = vars.iter().map(|&j| factors[j].range().0.ln()).collect();
-    let hi: Vec<f64> = vars.iter().map(|&j| factors[j].range().1.ln()).collect();
-    let mut barrier = Barrier {
-        factors,
-        constraints,
-        vars,
-        base,
-        lo: lo.clone(),
-        hi: hi.clone(),
-        scale: 1.0,
-    };
+    let barrier = Barrier::new(factors, constraints, vars, base);
     // a strictly feasible start near the tightest point
     let start = [1e-3, 1e-6, 1e-9].iter().find_map(|eps| {
-        let x: Vec<f64> = lo.iter().zip(&hi).map(|(l, h)| l + eps * (h - l)).collect();
+        let x: Vec<f64> = (barrier.lo.iter().zip(&barrier.hi))
+            .map(|(l, h)| l + eps * (h - l))
+            .collect();
         barrier.value(&x, 0.0).map(|_| x)
     });
-    let Some(mut x) = start else {
+    let Some(x) = start else {
         return feasible(constraints, base).then(|| base.to_vec());
     };
+    Some(descend(barrier, x))
+}
+
+/// The barrier's descent from the strictly feasible start `x` (ln t of
+/// `vars`, which must be feasible), the others at `base`.
+fn descend_from(
+    factors: &[FactorCost],
+    constraints: &[Constraint],
+    base: &[f64],
+    vars: &[usize],
+    x: Vec<f64>,
+) -> Option<Vec<f64>> {
+    let barrier = Barrier::new(factors, constraints, vars, base);
+    barrier.value(&x, 0.0)?;
+    Some(descend(barrier, x))
+}
+
+/// The central path from `x` to the barrier problem's solution.
+fn descend(mut barrier: Barrier, mut x: Vec<f64>) -> Vec<f64> {
+    let (constraints, vars) = (barrier.constraints, barrier.vars);
     let c0 = barrier.cost(&x);
     barrier.scale = if c0 > 0.0 && c0.is_finite() { c0 } else { 1.0 };
     let m = (constraints.len() + 2 * vars.len()) as f64;
@@ -545,157 +755,8 @@ fn continuous(
         x = barrier.center(x, tau);
         tau *= 8.0;
     }
-    Some(barrier.point(&x))
+    barrier.point(&x)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::optimize::model::{Kind, Poly};
-    use crate::study::{Param, Reciprocal};
-
-    fn factor(name: &str, min: f64, max: f64, a: f64, b: f64, k: f64) -> FactorCost {
-        FactorCost {
-            name: name.into(),
-            param: Param::WristOffset,
-            domain: Domain::Continuous {
-                min,
-                max,
-                model: Reciprocal { a, b, k },
-            },
-        }
-    }
-
-    /// y² = Σ c_j t_j² (pure RSS).
-    fn rss(c: &[f64]) -> Model {
-        let k = c.len();
-        let mut hess = vec![0.0; k * k];
-        for j in 0..k {
-            hess[j * k + j] = 2.0 * c[j];
-        }
-        Model {
-            kind: Kind::Square,
-            poly: Poly {
-                c0: 0.0,
-                lin: vec![0.0; k],
-                hess,
-            },
-            cross: false,
-            fit_error: 0.0,
-        }
-    }
-
-    #[test]
-    fn the_pure_rss_case_is_the_closed_lagrange_form() {
-        // minimise Σ b_j / t_j subject to Σ c_j t_j² ≤ L²: t_j³ = b_j / (2 λ c_j)
-        let b = [0.05, 0.2, 0.1];
-        let c = [900.0, 400.0, 2500.0];
-        let factors: Vec<FactorCost> = (0..3)
-            .map(|j| factor("f", 1e-4, 1.0, 1.0, b[j], 1.0))
-            .collect();
-        let model = rss(&c);
-        let limit: f64 = 3.0;
-        let cons = [Constraint {
-            model: &model,
-            bound: limit * limit,
-        }];
-        let s = solve(&factors, &cons).unwrap();
-        let shape: Vec<f64> = (0..3).map(|j| (b[j] / c[j]).cbrt()).collect();
-        let norm: f64 = (0..3)
-            .map(|j| c[j] * shape[j] * shape[j])
-            .sum::<f64>()
-            .sqrt();
-        for (j, sj) in shape.iter().enumerate() {
-            let exact = sj * limit / norm;
-            assert!(
-                (s.t[j] - exact).abs() < 1e-6 * exact,
-                "{j}: {} vs {exact}",
-                s.t[j]
-            );
-        }
-        assert!(model.value(&s.t) <= limit);
-    }
-
-    #[test]
-    fn bounds_and_free_factors() {
-        // f2's cost does not depend on it and it does not enter the check:
-        // it goes to its loosest; f1 hits its max
-        let factors = vec![
-            factor("f0", 0.001, 0.1, 0.0, 0.1, 1.0),
-            factor("f1", 0.001, 0.01, 0.0, 0.1, 1.0),
-            factor("f2", 0.001, 0.1, 2.0, 0.0, 1.0),
-        ];
-        let model = rss(&[100.0, 1.0, 0.0]);
-        let cons = [Constraint {
-            model: &model,
-            bound: 0.25,
-        }];
-        let s = solve(&factors, &cons).unwrap();
-        assert_eq!(s.t[1], 0.01);
-        assert_eq!(s.t[2], 0.1);
-        assert!((model.value(&s.t) - 0.5).abs() < 1e-9);
-        assert_eq!(binding(&factors, &cons, &s.t), vec![true]);
-        // a free factor that does enter the check is tightened: that is cheaper
-        let model = rss(&[100.0, 1.0, 50.0]);
-        let cons = [Constraint {
-            model: &model,
-            bound: 0.25,
-        }];
-        let s = solve(&factors, &cons).unwrap();
-        assert!(s.t[2] < 0.0011, "{}", s.t[2]);
-        // infeasible at the tightest point
-        let cons = [Constraint {
-            model: &model,
-            bound: 1e-6,
-        }];
-        assert!(solve(&factors, &cons).is_none());
-    }
-
-    #[test]
-    fn grades_are_enumerated_or_searched() {
-        use crate::optimize::cost::GradeOption;
-        use crate::optimize::iso286::grades;
-        let all: Vec<GradeOption> = grades(215.0)
-            .unwrap()
-            .iter()
-            .map(|g| GradeOption {
-                grade: *g,
-                half_width: g.half_width_mm,
-                cost: 0.1 / g.half_width_mm,
-            })
-            .collect();
-        let graded = |name: &str| FactorCost {
-            name: name.into(),
-            param: Param::LinkLength(Some(0)),
-            domain: Domain::Graded {
-                options: all.clone(),
-                all: all.clone(),
-            },
-        };
-        let factors = vec![
-            graded("a"),
-            graded("b"),
-            factor("c", 0.001, 0.2, 0.0, 0.1, 1.0),
-        ];
-        let model = rss(&[1.0, 4.0, 1.0]);
-        let cons = [Constraint {
-            model: &model,
-            bound: 0.03f64.powi(2),
-        }];
-        let s = solve(&factors, &cons).unwrap();
-        assert!(feasible(&cons, &s.t));
-        // brute force over the grades, the continuous factor at its best
-        let mut best = f64::INFINITY;
-        for ga in &all {
-            for gb in &all {
-                let room = 0.03f64.powi(2) - ga.half_width.powi(2) - 4.0 * gb.half_width.powi(2);
-                if room <= 1e-6 {
-                    continue;
-                }
-                let tc = room.sqrt().min(0.2);
-                best = best.min(ga.cost + gb.cost + 0.1 / tc);
-            }
-        }
-        assert!((s.cost - best).abs() < 1e-6 * best, "{} vs {best}", s.cost);
-    }
-}
+mod tests;

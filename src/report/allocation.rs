@@ -9,7 +9,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use crate::optimize::model::Kind;
-use crate::optimize::{Allocation, Verdict};
+use crate::optimize::{Allocation, Fallback, Verdict};
 use crate::report::number::{sig, sig_u};
 
 /// The JSON of an allocation.
@@ -25,6 +25,10 @@ pub struct AllocationReport<'a> {
     pub checks: Vec<CheckJson>,
     /// The cheapest run of the factorial that passes every check (`null`: none).
     pub corner: Option<CornerJson<'a>>,
+    /// Present when the search verified nothing as cheap as that run, so
+    /// the answer fell back to it (and the search went on from it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<FallbackJson<'a>>,
     /// Monte Carlo runs made to verify candidates.
     pub verification_runs: usize,
     pub runs: Vec<RunJson<'a>>,
@@ -90,6 +94,16 @@ pub struct CornerJson<'a> {
     pub half_widths: &'a [f64],
     /// (corner − total) / corner, percent.
     pub saving_percent: Option<f64>,
+}
+
+#[derive(Serialize)]
+pub struct FallbackJson<'a> {
+    /// The run of the factorial fallen back to.
+    pub corner: &'a str,
+    /// The cheapest passing point the search had verified before
+    /// (`null`: none passed).
+    pub searched_cost: Option<f64>,
+    pub reason: String,
 }
 
 #[derive(Serialize)]
@@ -173,6 +187,11 @@ impl<'a> AllocationReport<'a> {
                 half_widths: &c.half_widths,
                 saving_percent: a.saving_percent(),
             }),
+            fallback: a.fallback.as_ref().map(|f| FallbackJson {
+                corner: &f.corner,
+                searched_cost: f.searched_cost,
+                reason: fallback_reason(a, f),
+            }),
             verification_runs: a.runs.len(),
             runs: a
                 .runs
@@ -225,6 +244,24 @@ pub fn check_name(c: &crate::study::Check) -> String {
         c.statistic,
         sig(c.limit),
         c.response.unit()
+    )
+}
+
+/// Why the answer fell back to a run of the factorial, in one sentence.
+pub fn fallback_reason(a: &Allocation, f: &Fallback) -> String {
+    let searched = match f.searched_cost {
+        Some(c) => format!("its cheapest passing point cost {}", sig(c)),
+        None => "it verified no passing point".to_string(),
+    };
+    let corner = a
+        .corner
+        .as_ref()
+        .map_or(String::new(), |c| format!(" (cost {})", sig(c.cost)));
+    format!(
+        "the search's models assume checked values that grow with every half-width, which these \
+         do not: {searched}, while run {}{corner} of the factorial passes its verification run; \
+         the answer fell back to that run and the search went on from it",
+        f.corner
     )
 }
 
@@ -337,6 +374,18 @@ pub fn text(a: &Allocation, source: &str) -> String {
         (None, _) => {
             let _ = writeln!(out, "\nNo run of the factorial passes every check.");
         }
+    }
+    if let Some(f) = &a.fallback {
+        let _ = writeln!(out, "Fallback: {}.", fallback_reason(a, f));
+    }
+    if a.verdict == Verdict::Infeasible
+        && let Some(c) = &a.corner
+    {
+        let _ = writeln!(
+            out,
+            "Run {} passed in the factorial, but not in its own verification run.",
+            c.label
+        );
     }
     let _ = writeln!(out, "\nVerification runs:");
     for (i, r) in a.runs.iter().enumerate() {

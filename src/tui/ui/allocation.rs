@@ -104,8 +104,15 @@ fn answer(lines: &mut Vec<Line<'static>>, a: &Allocation, app: &App, theme: &The
                 ),
                 (None, _) => "; no run of the factorial passes every check".into(),
             };
+            let fallback = a.fallback.as_ref().map_or(String::new(), |f| {
+                format!(
+                    " · fell back to run {} of the factorial (the checked values do not grow \
+                     with every half-width, as the search's models assume)",
+                    f.corner
+                )
+            });
             format!(
-                "found: total cost {}{corner} · {} verification run{}",
+                "found: total cost {}{corner} · {} verification run{}{fallback}",
                 sig(a.total_cost),
                 a.runs.len(),
                 if a.runs.len() == 1 { "" } else { "s" }
