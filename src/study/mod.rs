@@ -24,7 +24,7 @@ mod validate;
 pub use crate::analysis::MAX_FACTORS;
 pub use crate::analysis::names::{RESERVED_NAMES, check_name};
 pub use crate::kinematics::{CHAINS, WRIST_JOINTS};
-pub use calibration::{CalibrationKey, CalibrationSettings};
+pub use calibration::{CalibrationKey, CalibrationSettings, ProbeNoise};
 pub use choice::{Distribution, Response, Statistic};
 pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
 pub use lists::{

@@ -435,7 +435,7 @@ fn costs(study: &Study) -> Result<(), InvalidStudy> {
 
 /// A half-width of `param` must be a tolerance: at most 5 % of the
 /// dimension it perturbs, or 5° for angles.
-fn check_magnitude(
+pub(super) fn check_magnitude(
     study: &Study,
     key: &KeyPath,
     param: Param,

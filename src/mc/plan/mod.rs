@@ -10,7 +10,9 @@ use crate::mc::plan::calibrated::CalibratedPlan;
 use crate::mc::sampling::mix64;
 pub use crate::mc::sources::{Source, quantity};
 use crate::mc::table::Layout;
-use crate::study::{CHAINS, Distribution, MonteCarlo, Param, Response, Study, WRIST_JOINTS};
+use crate::study::{
+    CHAINS, Distribution, MonteCarlo, Param, ProbeNoise, Response, Study, WRIST_JOINTS,
+};
 
 /// The model a study's trials are drawn from, decided when the study is
 /// compiled: every job reaches its kernel through it
@@ -134,10 +136,8 @@ impl Plan {
         // A calibrated study's probe noise: `[calibration] probe_noise` is
         // the σ of a normal distribution (half-width 3σ), unless a factor
         // or tolerance names `probe_noise`.
-        if let Some(c) = study.calibrated()
-            && !named(Param::ProbeNoise, &sources)
-        {
-            let scale = vec![3.0 * c.probe_noise_mm; configs];
+        if let Some(ProbeNoise::Setting { sigma_mm }) = study.probe_noise() {
+            let scale = vec![3.0 * sigma_mm; configs];
             sources.extend(Source::of(Param::ProbeNoise, Distribution::Normal, &scale));
         }
         // Sources that are exact everywhere draw nothing.
