@@ -103,6 +103,10 @@ pub enum Command {
     /// cylinder (rings, sectors, layers) for one configuration, as top and
     /// side views, JSON and CSV.
     Map(MapArgs),
+    /// Is B better than A, and by how much? Paired differences B − A of
+    /// every statistic with their Monte Carlo uncertainty: both sides see
+    /// the same targets and draws.
+    Compare(CompareArgs),
     /// Factorial analysis of external data (e.g. measurements of a prototype):
     /// a full 2^k design or a regular 2^(k−p) fraction, found from the rows.
     Analyze {
@@ -153,6 +157,44 @@ pub enum Command {
         #[arg(long)]
         scaling: bool,
     },
+}
+
+/// `deltatol compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Side A: an embedded preset name or a .toml file.
+    pub a: String,
+    /// Side B: another preset, or the same one again with two `--config`.
+    pub b: String,
+    /// The configurations compared: give it twice, A's label then B's
+    /// (default: each preset's all-high configuration, or its only one).
+    #[arg(long, value_name = "LABEL")]
+    pub config: Vec<String>,
+    /// Responses compared (repeat the flag; default: every response both simulate).
+    #[arg(long, value_name = "R", value_parser = parse_response)]
+    pub response: Vec<Response>,
+    /// Statistics compared (repeat the flag; default: mean, std, rms and p95).
+    #[arg(long, value_name = "S", value_parser = parse_statistic)]
+    pub statistic: Vec<Statistic>,
+    /// Compare sides that cannot be paired (other seeds, working volumes or
+    /// sizes) as two independent runs.
+    #[arg(long)]
+    pub unpaired: bool,
+    /// Write the JSON comparison to PATH, or `-` for standard output (instead of the text).
+    #[arg(long, value_name = "PATH|-")]
+    pub json: Option<String>,
+    /// Write one row per difference as CSV to PATH.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Override both presets' random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar and no text.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `deltatol map`.

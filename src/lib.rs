@@ -27,6 +27,7 @@ pub mod bench;
 pub mod calibration;
 pub mod cli;
 pub mod commands;
+pub mod compare;
 pub mod design;
 pub mod error;
 pub mod fsutil;

@@ -185,7 +185,7 @@ fn spec_error(e: &MapSpecError) -> Error {
 }
 
 /// The index of the configuration labelled `label`.
-fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
+pub(crate) fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
     labels.iter().position(|l| l == label).ok_or_else(|| {
         let shown: Vec<&str> = labels
             .iter()

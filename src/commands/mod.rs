@@ -2,6 +2,7 @@
 //! the preset with `--seed`, the progress bar), and the commands that live
 //! outside `main.rs`: [`map`].
 
+pub mod compare;
 pub mod map;
 
 use std::io::IsTerminal;

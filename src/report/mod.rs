@@ -4,6 +4,7 @@
 
 pub mod allocation;
 pub mod calibration;
+pub mod compare;
 pub mod csv;
 pub mod json;
 pub mod map;

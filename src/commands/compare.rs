@@ -1,0 +1,307 @@
+//! `deltatol compare A B`: is B better than A, and by how much?
+//!
+//! Each side is one configuration, run as a study without factors (its
+//! [`Study::configuration_study`], which reproduces that configuration's
+//! statistics in the factorial run exactly). With the same seed, working
+//! volume and sizes, both sides draw the same targets and the same unit
+//! draws, so their difference is paired (see [`crate::compare`]). The cost
+//! is two one-configuration runs.
+
+use std::path::Path;
+
+use crate::cli::CompareArgs;
+use crate::commands::map::find_config;
+use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
+use crate::compare::{self, Side, pairing::unpaired};
+use crate::error::{Error, exit};
+use crate::mc::calibrated::view::uncalibrated_table;
+use crate::mc::{Engine, Snapshot, StatsTable};
+use crate::optimize::cost::FactorCost;
+use crate::report::compare::{
+    CompareReport, DeltaReport, PairingReport, SideCheck, SideReport, ViewReport,
+};
+use crate::study::{Check, Response, Statistic, Study};
+use crate::{fsutil, report, signals};
+
+/// One side as given: the preset and its configuration.
+struct Given {
+    source: String,
+    study: Study,
+    config: usize,
+    label: String,
+}
+
+pub fn run(args: &CompareArgs) -> Result<u8, Error> {
+    let threads = args.threads.map(usize::from);
+    check_threads(threads)?;
+    let (la, lb) = match args.config.as_slice() {
+        [] => (None, None),
+        [a, b] => (Some(a.as_str()), Some(b.as_str())),
+        [one] => {
+            return Err(Error::input(format!(
+                "--config {one}: give --config twice, A's configuration then B's (or neither)"
+            )));
+        }
+        more => {
+            return Err(Error::input(format!(
+                "--config: given {} times; give it twice, A's configuration then B's",
+                more.len()
+            )));
+        }
+    };
+    let a = given(&args.a, la, args.seed, "A")?;
+    let b = given(&args.b, lb, args.seed, "B")?;
+    if args.a == args.b && a.config == b.config && args.config.is_empty() {
+        return Err(Error::input(format!(
+            "{}: the same preset twice compares a design with itself; give --config twice \
+             (A's label, then B's) to compare two of its configurations",
+            args.a
+        )));
+    }
+    let mut sa = a.study.configuration_study(a.config);
+    let mut sb = b.study.configuration_study(b.config);
+    // both sides run to their cap: an adaptive stop could stop them apart
+    let stopped = sa.monte_carlo.until.take().is_some() | sb.monte_carlo.until.take().is_some();
+    let why_not = unpaired(&sa, &sb);
+    if let (Some(why), false) = (&why_not, args.unpaired) {
+        return Err(Error::input(format!(
+            "{} and {} cannot be paired: {why}. The pairing needs the same targets and draws \
+             (the same seed, working volume, positions, samples and replicates, common random \
+             numbers on, and both calibrated or neither); compare them as independent runs \
+             with --unpaired",
+            args.a, args.b
+        )));
+    }
+    let responses = responses(args, &sa, &sb)?;
+    let statistics: Vec<Statistic> = if args.statistic.is_empty() {
+        Statistic::ALL.to_vec()
+    } else {
+        args.statistic.clone()
+    };
+    let json_file = args.json.as_deref().filter(|p| *p != "-").map(Path::new);
+    let outputs = resolve_outputs(
+        input_file(&args.a),
+        &[("--json", json_file), ("--csv", args.csv.as_deref())],
+    )?;
+    if let Some(input) = input_file(&args.b) {
+        let named: Vec<(&str, &fsutil::Output)> = outputs.iter().map(|(f, o)| (*f, o)).collect();
+        fsutil::refuse_clashes(Some(input), &named)?;
+    }
+    let signals = signals::Stop::install()?;
+    let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
+    let run_side = |study: &Study, name: &str| -> Result<Snapshot, Error> {
+        let bar = progress_bar(
+            study.total_samples(),
+            format!("{name}: {}", study.name),
+            args.quiet,
+        );
+        let snapshot = engine
+            .run(study, signals.flag(), &mut |s| {
+                if let Some(bar) = &bar {
+                    bar.set_position(s.samples_done);
+                }
+            })
+            .map_err(|e| Error::internal(e.to_string()))?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        Ok(snapshot)
+    };
+    let ra = run_side(&sa, "A")?;
+    let rb = if signals.exit_code().is_none() {
+        run_side(&sb, "B")?
+    } else {
+        eprintln!("deltatol: stopped by a signal during side A; nothing written");
+        return Ok(signals.exit_code().unwrap_or(exit::INTERNAL));
+    };
+    if let Some(code) = signals.exit_code() {
+        eprintln!("deltatol: stopped by a signal during side B; nothing written");
+        return Ok(code);
+    }
+    let paired = why_not.is_none() && !args.unpaired;
+    let views = views(&sa, &ra, &sb, &rb, &responses, &statistics, paired);
+    let checks: Vec<Check> = {
+        let mut all = a.study.checks.clone();
+        all.extend(
+            b.study
+                .checks
+                .iter()
+                .filter(|c| !a.study.checks.contains(c))
+                .cloned(),
+        );
+        all
+    };
+    let report = CompareReport {
+        a: side_report(&a, &ra, &checks),
+        b: side_report(&b, &rb, &checks),
+        seed: sa.monte_carlo.seed,
+        positions: sa.monte_carlo.positions,
+        samples: sa.monte_carlo.samples,
+        pairing: PairingReport::new(&compare::pairing(&sa, &sb), why_not.as_ref(), args.unpaired),
+        views,
+        beyond_2u: Vec::new(),
+        seconds: (ra.elapsed + rb.elapsed).as_secs_f64(),
+        threads: ra.threads,
+    }
+    .with_verdict();
+    let json_text = args.json.as_ref().map(|_| report::json::to_string(&report));
+    let csv_text = args.csv.as_ref().map(|_| report::compare::csv(&report));
+    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
+    for (flag, out) in &outputs {
+        let text = if *flag == "--json" {
+            &json_text
+        } else {
+            &csv_text
+        };
+        if let Some(text) = text {
+            files.push((out, text.as_bytes()));
+        }
+    }
+    fsutil::write_outputs(&files)?;
+    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
+        fsutil::write_stdout(text)?;
+    }
+    if !args.quiet && args.json.as_deref() != Some("-") {
+        let mut text = report::compare::text(&report);
+        if stopped {
+            text.push_str(
+                "(`monte_carlo.until` is not used by compare: both sides ran to `positions`)\n",
+            );
+        }
+        fsutil::write_stdout(&text)?;
+    }
+    Ok(exit::OK)
+}
+
+/// A side's preset, with `--seed`, and its configuration.
+fn given(source: &str, label: Option<&str>, seed: Option<u64>, side: &str) -> Result<Given, Error> {
+    let study = load_study(source, seed)?;
+    let labels = study.labels();
+    let config = match label {
+        Some(l) => {
+            find_config(&labels, l).map_err(|e| Error::input(format!("{side} ({source}): {e}")))?
+        }
+        // the loosest (all-high) configuration, or the only one
+        None => labels.len().saturating_sub(1),
+    };
+    Ok(Given {
+        source: source.to_string(),
+        label: labels.get(config).cloned().unwrap_or_default(),
+        study,
+        config,
+    })
+}
+
+/// The responses compared: those asked for (each must be on both sides),
+/// else every response both sides simulate.
+fn responses(args: &CompareArgs, a: &Study, b: &Study) -> Result<Vec<Response>, Error> {
+    let (ra, rb) = (a.responses(), b.responses());
+    if args.response.is_empty() {
+        return Ok(ra.into_iter().filter(|r| rb.contains(r)).collect());
+    }
+    for r in &args.response {
+        for (side, list, source) in [("A", &ra, &args.a), ("B", &rb, &args.b)] {
+            if !list.contains(r) {
+                let names: Vec<&str> = list.iter().map(|r| r.name()).collect();
+                return Err(Error::input(format!(
+                    "--response {r}: not simulated by {side} ({source}; its responses: {})",
+                    names.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(args.response.clone())
+}
+
+/// The views compared: the robots as run, and for two calibrated sides the
+/// same robots uncalibrated too.
+fn views(
+    sa: &Study,
+    ra: &Snapshot,
+    sb: &Study,
+    rb: &Snapshot,
+    responses: &[Response],
+    statistics: &[Statistic],
+    paired: bool,
+) -> Vec<ViewReport> {
+    let view = |robots: &'static str, ta: &StatsTable, tb: &StatsTable| ViewReport {
+        robots,
+        deltas: compare::deltas(
+            Side {
+                table: ta,
+                config: 0,
+            },
+            Side {
+                table: tb,
+                config: 0,
+            },
+            responses,
+            statistics,
+            paired,
+        )
+        .iter()
+        .map(DeltaReport::from)
+        .collect(),
+    };
+    match (sa.calibrated().is_some(), sb.calibrated().is_some()) {
+        (true, true) => {
+            let mut out = vec![view("calibrated", &ra.table, &rb.table)];
+            if let (Some(ua), Some(ub)) = (
+                uncalibrated_table(sa, &ra.table),
+                uncalibrated_table(sb, &rb.table),
+            ) {
+                out.push(view("uncalibrated", &ua, &ub));
+            }
+            out
+        }
+        (false, false) => vec![view("as built", &ra.table, &rb.table)],
+        _ => vec![view("as run", &ra.table, &rb.table)],
+    }
+}
+
+/// A side's report: its cost, and every check scored on its configuration
+/// (no data fails).
+fn side_report(g: &Given, s: &Snapshot, checks: &[Check]) -> SideReport {
+    let table = &s.table;
+    let checks = checks
+        .iter()
+        .map(|c| {
+            let summary = table
+                .response_index(c.response)
+                .map(|r| table.summary(0, r));
+            let value = summary.map_or(f64::NAN, |s| s.get(c.statistic));
+            SideCheck {
+                response: c.response.name(),
+                statistic: c.statistic.name(),
+                unit: c.response.unit(),
+                limit: c.limit,
+                value,
+                u: summary.map_or(f64::NAN, |s| s.u_of(c.statistic)),
+                pass: value.is_finite() && value <= c.limit,
+            }
+        })
+        .collect();
+    SideReport {
+        preset: g.study.name.clone(),
+        source: g.source.clone(),
+        config: g.label.clone(),
+        cost: cost(&g.study, g.config),
+        checks,
+        state: s.state.name(),
+        samples: s.samples_done,
+        infeasible: table.infeasible_total(),
+    }
+}
+
+/// The configuration's cost, when every factor has a cost model.
+fn cost(study: &Study, config: usize) -> Option<f64> {
+    if study.factors.is_empty() || !study.factors.iter().all(crate::study::cost::has_cost) {
+        return None;
+    }
+    let mut total = 0.0;
+    for (j, f) in study.factors.iter().enumerate() {
+        let c = FactorCost::of(f, &study.geometry).ok()?;
+        total += c.cost_at(study.factor_half_width(j, config))?;
+    }
+    total.is_finite().then_some(total)
+}
