@@ -180,6 +180,20 @@ pub struct CompareArgs {
     /// sizes) as two independent runs.
     #[arg(long)]
     pub unpaired: bool,
+    /// Also the difference per cell of the working volume (of the first
+    /// --response, default et, and the first --statistic, default the
+    /// preset's analysis.statistic), and the cells where |Δ| > 2u.
+    #[arg(long)]
+    pub map: bool,
+    /// With --map: equal-area rings (1..=64).
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "map")]
+    pub rings: u32,
+    /// With --map: angular sectors, counter-clockwise from +x (1..=64).
+    #[arg(long, value_name = "N", default_value_t = 12, requires = "map")]
+    pub sectors: u32,
+    /// With --map: layers of equal height (1..=64).
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "map")]
+    pub layers: u32,
     /// Write the JSON comparison to PATH, or `-` for standard output (instead of the text).
     #[arg(long, value_name = "PATH|-")]
     pub json: Option<String>,

@@ -377,3 +377,42 @@ fn bad_input_exits_2_naming_the_argument() {
             .is_some_and(|r| r.contains("monte_carlo.seed"))
     );
 }
+
+#[test]
+fn the_map_of_differences_names_the_cells_beyond_2u() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = write(
+        dir.path(),
+        "s.toml",
+        &small("", 1)
+            .replace("positions = 64", "positions = 1600")
+            .replace("samples = 48", "samples = 8"),
+    );
+    let cut = ["--map", "--rings", "2", "--sectors", "3", "--layers", "2"];
+    let mut args = vec![p.as_str(), p.as_str(), "--config", "(1)", "--config", "a"];
+    args.extend(["--response", "et", "--statistic", "std"]);
+    args.extend(cut);
+    let v = compare(&args);
+    let cells = v["map"]["cells"].as_array().expect("cells");
+    assert_eq!(cells.len(), 12);
+    let positions: u64 = cells.iter().filter_map(|c| c["positions"].as_u64()).sum();
+    assert_eq!(positions, 1600);
+    let beyond = cells.iter().filter(|c| c["significant"] == true).count();
+    assert_eq!(v["map"]["beyond_2u"].as_u64(), Some(beyond as u64));
+    // a looser link 1 raises the error spread everywhere
+    assert!(beyond >= 10, "{beyond} of 12 cells beyond 2u");
+    for c in cells {
+        assert!(
+            f(&c["u_delta"]) <= f(&c["u_a"]).hypot(f(&c["u_b"])) * 1.000001,
+            "{c}"
+        );
+    }
+    // against itself: no cell differs
+    let mut same = vec![p.as_str(), p.as_str(), "--config", "a", "--config", "a"];
+    same.extend(cut);
+    let v = compare(&same);
+    for c in v["map"]["cells"].as_array().expect("cells") {
+        assert_eq!(f(&c["delta"]), 0.0, "{c}");
+        assert_eq!(c["significant"], false);
+    }
+}

@@ -10,15 +10,17 @@
 use std::path::Path;
 
 use crate::cli::CompareArgs;
-use crate::commands::map::find_config;
+use crate::commands::map::{find_config, spec_error};
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
-use crate::compare::{self, Side, pairing::unpaired};
+use crate::compare::{self, Side, Stats, pairing::unpaired};
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
+use crate::mc::map::{MapSpec, WorkspaceMap};
 use crate::mc::{Engine, Snapshot, StatsTable};
 use crate::optimize::cost::FactorCost;
 use crate::report::compare::{
-    CompareReport, DeltaReport, PairingReport, SideCheck, SideReport, ViewReport,
+    CellDelta, CompareReport, DeltaReport, MapDeltaReport, PairingReport, SideCheck, SideReport,
+    ViewReport,
 };
 use crate::study::{Check, Response, Statistic, Study};
 use crate::{fsutil, report, signals};
@@ -73,6 +75,17 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         )));
     }
     let responses = responses(args, &sa, &sb)?;
+    let spec = if args.map {
+        let spec = MapSpec {
+            rings: args.rings,
+            sectors: args.sectors,
+            layers: args.layers,
+        };
+        spec.validate().map_err(|e| spec_error(&e))?;
+        Some(spec)
+    } else {
+        None
+    };
     let statistics: Vec<Statistic> = if args.statistic.is_empty() {
         Statistic::ALL.to_vec()
     } else {
@@ -120,6 +133,34 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     }
     let paired = why_not.is_none() && !args.unpaired;
     let views = views(&sa, &ra, &sb, &rb, &responses, &statistics, paired);
+    let map = match spec {
+        Some(spec) => {
+            let response = responses.first().copied().unwrap_or(Response::Et);
+            let statistic = args
+                .statistic
+                .first()
+                .copied()
+                .unwrap_or(a.study.analysis.statistic);
+            let map_of = |study: &Study| {
+                engine
+                    .map(study, 0, spec, signals.flag(), &mut |_| {})
+                    .map_err(|e| Error::internal(e.to_string()))
+            };
+            let (ma, mb) = (map_of(&sa)?, map_of(&sb)?);
+            if let Some(code) = signals.exit_code() {
+                eprintln!("deltatol: stopped by a signal during the maps; nothing written");
+                return Ok(code);
+            }
+            Some(map_deltas(
+                ma.shown(false),
+                mb.shown(false),
+                spec,
+                (response, statistic),
+                paired,
+            ))
+        }
+        None => None,
+    };
     let checks: Vec<Check> = {
         let mut all = a.study.checks.clone();
         all.extend(
@@ -140,6 +181,7 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         pairing: PairingReport::new(&compare::pairing(&sa, &sb), why_not.as_ref(), args.unpaired),
         views,
         beyond_2u: Vec::new(),
+        map,
         seconds: (ra.elapsed + rb.elapsed).as_secs_f64(),
         threads: ra.threads,
     }
@@ -304,4 +346,51 @@ fn cost(study: &Study, config: usize) -> Option<f64> {
         total += c.cost_at(study.factor_half_width(j, config))?;
     }
     total.is_finite().then_some(total)
+}
+
+/// B − A of one response and statistic per cell of the two maps (the same
+/// grid: the same working volume and cut).
+fn map_deltas(
+    a: &WorkspaceMap,
+    b: &WorkspaceMap,
+    spec: MapSpec,
+    (response, statistic): (Response, Statistic),
+    paired: bool,
+) -> MapDeltaReport {
+    let (ra, rb) = (a.response_index(response), b.response_index(response));
+    let cells: Vec<CellDelta> = (0..a.grid.cells())
+        .filter_map(|cell| {
+            let (ra, rb) = (ra?, rb?);
+            let stats = |m: &WorkspaceMap, r: usize| Stats {
+                summary: m.summary_of([cell], r),
+                batches: m.batch_sums_of([cell], r),
+            };
+            let d = compare::delta_of(&stats(a, ra), &stats(b, rb), response, statistic, paired);
+            let at = a.grid.cell(cell);
+            Some(CellDelta {
+                ring: at.ring,
+                sector: at.sector,
+                layer: at.layer,
+                positions: a.positions(cell),
+                a: d.a.value,
+                u_a: d.a.u,
+                b: d.b.value,
+                u_b: d.b.u,
+                delta: d.delta.value,
+                u_delta: d.delta.u,
+                significant: d.significant(),
+            })
+        })
+        .collect();
+    MapDeltaReport {
+        response: response.name(),
+        unit: response.unit(),
+        statistic: statistic.name(),
+        rings: spec.rings,
+        sectors: spec.sectors,
+        layers: spec.layers,
+        beyond_2u: cells.iter().filter(|c| c.significant).count(),
+        thin: cells.iter().filter(|c| !c.u_delta.is_finite()).count(),
+        cells,
+    }
 }

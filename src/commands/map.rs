@@ -165,7 +165,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
 }
 
 /// A refused cut, naming its flag.
-fn spec_error(e: &MapSpecError) -> Error {
+pub(crate) fn spec_error(e: &MapSpecError) -> Error {
     Error::input(match e {
         MapSpecError::Divisions { axis, value } => format!(
             "--{} {value}: must be in 1..={}",

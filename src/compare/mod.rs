@@ -25,8 +25,8 @@
 
 pub mod pairing;
 
-use crate::mc::StatsTable;
 use crate::mc::uncertainty::{BATCHES, Influence, from_influences};
+use crate::mc::{StatsTable, Summary};
 use crate::study::{Response, Statistic};
 
 pub use pairing::{Pairing, Unpaired, pairing};
@@ -91,22 +91,41 @@ impl Delta {
     }
 }
 
-/// The per-batch influences of a side's statistic (over its own N), and
-/// the number of batches holding trials.
-fn influences(side: Side<'_>, response: usize, statistic: Statistic) -> ([f64; BATCHES], usize) {
-    let inf = Influence::of(&side.table.batch_sums(side.config, response));
-    let s = side.table.summary(side.config, response);
-    let half = |d: &[f64; BATCHES], x: f64| -> [f64; BATCHES] {
-        std::array::from_fn(|b| if x > 0.0 { d[b] / (2.0 * x) } else { f64::NAN })
-    };
-    let d = match statistic {
-        Statistic::Mean => inf.mean,
-        Statistic::Rms => half(&inf.square, s.rms),
-        Statistic::Std => half(&inf.variance, s.std),
-        // the magnitude the percentile measures
-        Statistic::P95 => inf.square,
-    };
-    (d, inf.batches)
+/// What a difference is computed from: a summary with its uncertainties
+/// and the per-batch (n, Σx, Σx²) behind them (of a configuration in a
+/// table, or of a map's cell).
+#[derive(Clone, Copy, Debug)]
+pub struct Stats {
+    pub summary: Summary,
+    pub batches: [(f64, f64, f64); BATCHES],
+}
+
+impl Stats {
+    /// `response` (its row) of `side`'s configuration.
+    pub fn of(side: Side<'_>, response: usize) -> Stats {
+        Stats {
+            summary: side.table.summary(side.config, response),
+            batches: side.table.batch_sums(side.config, response),
+        }
+    }
+
+    /// The per-batch influences of `statistic` (over this side's N), and
+    /// the number of batches holding trials.
+    fn influences(&self, statistic: Statistic) -> ([f64; BATCHES], usize) {
+        let inf = Influence::of(&self.batches);
+        let s = &self.summary;
+        let half = |d: &[f64; BATCHES], x: f64| -> [f64; BATCHES] {
+            std::array::from_fn(|b| if x > 0.0 { d[b] / (2.0 * x) } else { f64::NAN })
+        };
+        let d = match statistic {
+            Statistic::Mean => inf.mean,
+            Statistic::Rms => half(&inf.square, s.rms),
+            Statistic::Std => half(&inf.variance, s.std),
+            // the magnitude the percentile measures
+            Statistic::P95 => inf.square,
+        };
+        (d, inf.batches)
+    }
 }
 
 /// Correlation of two influence vectors: Σab / √(Σa² Σb²), in [−1, 1]
@@ -123,29 +142,27 @@ fn correlation(a: &[f64; BATCHES], b: &[f64; BATCHES]) -> f64 {
     }
 }
 
-/// B − A of `statistic` of response `ra` of side A and `rb` of side B
-/// (their rows in each table), paired batch by batch when `paired`.
-pub fn delta(
-    a: Side<'_>,
-    b: Side<'_>,
-    (response, ra, rb): (Response, usize, usize),
+/// B − A of `statistic`, paired batch by batch when `paired` (and both
+/// sides hold trials in the same number of batches, at least 2).
+pub fn delta_of(
+    a: &Stats,
+    b: &Stats,
+    response: Response,
     statistic: Statistic,
     paired: bool,
 ) -> Delta {
-    let sa = a.table.summary(a.config, ra);
-    let sb = b.table.summary(b.config, rb);
     let va = Valued {
-        value: sa.get(statistic),
-        u: sa.u_of(statistic),
+        value: a.summary.get(statistic),
+        u: a.summary.u_of(statistic),
     };
     let vb = Valued {
-        value: sb.get(statistic),
-        u: sb.u_of(statistic),
+        value: b.summary.get(statistic),
+        u: b.summary.u_of(statistic),
     };
     let u_independent = va.u.hypot(vb.u);
-    let (da, na) = influences(a, ra, statistic);
-    let (db, nb) = influences(b, rb, statistic);
-    let paired = paired && na == nb && na >= 2;
+    let (da, na) = a.influences(statistic);
+    let (db, nb) = b.influences(statistic);
+    let paired = paired && na == nb && na >= 2 && va.u.is_finite() && vb.u.is_finite();
     let rho = if paired { correlation(&da, &db) } else { 0.0 };
     let u = if !paired {
         u_independent
@@ -170,6 +187,24 @@ pub fn delta(
         u_independent,
         correlation: rho,
     }
+}
+
+/// B − A of `statistic` of response `ra` of side A and `rb` of side B
+/// (their rows in each table).
+pub fn delta(
+    a: Side<'_>,
+    b: Side<'_>,
+    (response, ra, rb): (Response, usize, usize),
+    statistic: Statistic,
+    paired: bool,
+) -> Delta {
+    delta_of(
+        &Stats::of(a, ra),
+        &Stats::of(b, rb),
+        response,
+        statistic,
+        paired,
+    )
 }
 
 /// Every (response, statistic) asked for that both tables hold, in A's

@@ -128,6 +128,42 @@ impl PairingReport {
     }
 }
 
+/// The difference of one cell of the working volume.
+#[derive(Clone, Debug, Serialize)]
+pub struct CellDelta {
+    pub ring: u32,
+    pub sector: u32,
+    pub layer: u32,
+    /// Target positions (robots × targets in a calibrated study) in the
+    /// cell, on side A (the same positions as on side B when paired).
+    pub positions: u64,
+    pub a: f64,
+    pub u_a: f64,
+    pub b: f64,
+    pub u_b: f64,
+    pub delta: f64,
+    /// null when a side's trials are in fewer than 4 batches.
+    pub u_delta: f64,
+    pub significant: bool,
+}
+
+/// `--map`: B − A per cell.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapDeltaReport {
+    pub response: &'static str,
+    pub unit: &'static str,
+    pub statistic: &'static str,
+    pub rings: u32,
+    pub sectors: u32,
+    pub layers: u32,
+    /// Cells (in the map's ring, sector, layer order).
+    pub cells: Vec<CellDelta>,
+    /// Cells with |Δ| > 2u(Δ).
+    pub beyond_2u: usize,
+    /// Cells with no u(Δ) (too few positions).
+    pub thin: usize,
+}
+
 /// The report of `deltatol compare`.
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareReport {
@@ -141,6 +177,9 @@ pub struct CompareReport {
     /// The differences beyond 2u, as `view response statistic` (empty: no
     /// difference beyond the Monte Carlo uncertainty).
     pub beyond_2u: Vec<String>,
+    /// With `--map`: the difference per cell.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<MapDeltaReport>,
     pub seconds: f64,
     pub threads: usize,
 }
@@ -255,6 +294,9 @@ pub fn text(r: &CompareReport) -> String {
         out.push_str(&format!("\nChecks A: {}\n", checks(&r.a)));
         out.push_str(&format!("Checks B: {}\n", checks(&r.b)));
     }
+    if let Some(m) = &r.map {
+        out.push_str(&map_text(m));
+    }
     out.push('\n');
     out.push_str(&verdict_line(r));
     out.push('\n');
@@ -334,6 +376,44 @@ pub fn csv(r: &CompareReport) -> String {
             out.push_str(&cells.join(","));
             out.push('\n');
         }
+    }
+    out
+}
+
+/// Cells named in the text of `--map`.
+const CELLS_NAMED: usize = 5;
+
+/// The text of `--map`: how many cells differ, and the largest.
+fn map_text(m: &MapDeltaReport) -> String {
+    let mut out = format!(
+        "\nMap of {} {} ({} rings × {} sectors × {} layers): {} of {} cells differ beyond 2u",
+        m.response,
+        m.statistic,
+        m.rings,
+        m.sectors,
+        m.layers,
+        m.beyond_2u,
+        m.cells.len(),
+    );
+    if m.thin > 0 {
+        out.push_str(&format!(" ({} cells too thin for a u)", m.thin));
+    }
+    out.push('\n');
+    let mut beyond: Vec<&CellDelta> = m.cells.iter().filter(|c| c.significant).collect();
+    beyond.sort_by(|x, y| y.delta.abs().total_cmp(&x.delta.abs()));
+    for c in beyond.iter().take(CELLS_NAMED) {
+        out.push_str(&format!(
+            "  ring {} sector {} layer {}: {} {} ({} positions)\n",
+            c.ring,
+            c.sector,
+            c.layer,
+            signed_u(c.delta, c.u_delta),
+            m.unit,
+            c.positions
+        ));
+    }
+    if beyond.len() > CELLS_NAMED {
+        out.push_str(&format!("  … {} more\n", beyond.len() - CELLS_NAMED));
     }
     out
 }
