@@ -94,6 +94,7 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => analyze(&csv, factors.as_deref(), &output, pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
+        Some(Command::Compare(args)) => deltatol::commands::compare::run(&args),
         Some(Command::Bench {
             samples,
             repeat,

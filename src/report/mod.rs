@@ -5,6 +5,7 @@
 
 pub mod allocation;
 pub mod calibration;
+pub mod compare;
 pub mod csv;
 pub mod fields;
 pub mod infeasible;
