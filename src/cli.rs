@@ -173,21 +173,14 @@ pub struct CompareArgs {
     /// With --map: layers of equal height (1..=64).
     #[arg(long, value_name = "N", default_value_t = 4, requires = "map")]
     pub layers: u32,
-    /// Write the JSON comparison to PATH, or `-` for standard output (instead of the text).
-    #[arg(long, value_name = "PATH|-")]
-    pub json: Option<String>,
+    #[command(flatten)]
+    pub output: Output,
     /// Write one row per difference as CSV to PATH.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
-    /// Override both presets' random seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
-    pub threads: Option<u16>,
-    /// No progress bar and no text.
-    #[arg(long, short)]
-    pub quiet: bool,
+    /// The seed applies to both sides.
+    #[command(flatten)]
+    pub engine: EngineArgs,
 }
 
 /// `deltatol map`.

@@ -17,7 +17,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("study", &["study"]),
     ("preset", &["preset"]),
     ("mc", &["mc"]),
-    ("results", &["checks", "optimize", "state"]),
+    ("results", &["checks", "optimize", "compare", "state"]),
     ("report", &["report"]),
     ("front ends", &["cli", "commands", "tui", "bench"]),
 ];

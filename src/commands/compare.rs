@@ -7,8 +7,6 @@
 //! draws, so their difference is paired (see [`crate::compare`]). The cost
 //! is two one-configuration runs.
 
-use std::path::Path;
-
 use crate::cli::CompareArgs;
 use crate::commands::map::{find_config, spec_error};
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
@@ -22,7 +20,7 @@ use crate::report::compare::{
     CellDelta, CompareReport, DeltaReport, MapDeltaReport, PairingReport, SideCheck, SideReport,
     ViewReport,
 };
-use crate::study::{Check, Response, Statistic, Study};
+use crate::study::{Basis, Check, Response, Statistic, Study};
 use crate::{fsutil, report, signals};
 
 /// One side as given: the preset and its configuration.
@@ -34,7 +32,7 @@ struct Given {
 }
 
 pub fn run(args: &CompareArgs) -> Result<u8, Error> {
-    let threads = args.threads.map(usize::from);
+    let threads = args.engine.threads();
     check_threads(threads)?;
     let (la, lb) = match args.config.as_slice() {
         [] => (None, None),
@@ -51,8 +49,8 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
             )));
         }
     };
-    let a = given(&args.a, la, args.seed, "A")?;
-    let b = given(&args.b, lb, args.seed, "B")?;
+    let a = given(&args.a, la, args.engine.seed, "A")?;
+    let b = given(&args.b, lb, args.engine.seed, "B")?;
     if args.a == args.b && a.config == b.config && args.config.is_empty() {
         return Err(Error::input(format!(
             "{}: the same preset twice compares a design with itself; give --config twice \
@@ -91,7 +89,7 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     } else {
         args.statistic.clone()
     };
-    let json_file = args.json.as_deref().filter(|p| *p != "-").map(Path::new);
+    let json_file = args.output.json_file();
     let outputs = resolve_outputs(
         input_file(&args.a),
         &[("--json", json_file), ("--csv", args.csv.as_deref())],
@@ -104,14 +102,14 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
     let run_side = |study: &Study, name: &str| -> Result<Snapshot, Error> {
         let bar = progress_bar(
-            study.total_samples(),
+            study.total_trials(),
             format!("{name}: {}", study.name),
-            args.quiet,
+            args.output.quiet,
         );
         let snapshot = engine
             .run(study, signals.flag(), &mut |s| {
                 if let Some(bar) = &bar {
-                    bar.set_position(s.samples_done);
+                    bar.set_position(s.trials_done);
                 }
             })
             .map_err(|e| Error::internal(e.to_string()))?;
@@ -186,7 +184,11 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         threads: ra.threads,
     }
     .with_verdict();
-    let json_text = args.json.as_ref().map(|_| report::json::to_string(&report));
+    let json_text = args
+        .output
+        .json
+        .as_ref()
+        .map(|_| report::json::to_string(&report));
     let csv_text = args.csv.as_ref().map(|_| report::compare::csv(&report));
     let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
     for (flag, out) in &outputs {
@@ -200,10 +202,10 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         }
     }
     fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
+    if let (Some("-"), Some(text)) = (args.output.json.as_deref(), &json_text) {
         fsutil::write_stdout(text)?;
     }
-    if !args.quiet && args.json.as_deref() != Some("-") {
+    if !args.output.quiet && args.output.json.as_deref() != Some("-") {
         let mut text = report::compare::text(&report);
         if stopped {
             text.push_str(
@@ -312,14 +314,15 @@ fn side_report(g: &Given, s: &Snapshot, checks: &[Check]) -> SideReport {
                 .response_index(c.response)
                 .map(|r| table.summary(0, r));
             let value = summary.map_or(f64::NAN, |s| s.get(c.statistic));
+            let u = summary.map_or(f64::NAN, |s| s.u_of(c.statistic));
             SideCheck {
                 response: c.response.name(),
                 statistic: c.statistic.name(),
                 unit: c.response.unit(),
                 limit: c.limit,
                 value,
-                u: summary.map_or(f64::NAN, |s| s.u_of(c.statistic)),
-                pass: value.is_finite() && value <= c.limit,
+                u,
+                pass: c.verdict(Some(value), u, Basis::Value).passes(),
             }
         })
         .collect();
@@ -330,7 +333,7 @@ fn side_report(g: &Given, s: &Snapshot, checks: &[Check]) -> SideReport {
         cost: cost(&g.study, g.config),
         checks,
         state: s.state.name(),
-        samples: s.samples_done,
+        samples: s.trials_done,
         infeasible: table.infeasible_total(),
     }
 }

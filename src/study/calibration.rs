@@ -177,6 +177,11 @@ fn at(key: super::CalibrationKey) -> KeyPath {
 }
 
 /// The rules of `[calibration]` and of the calibration parameters.
+/// Largest half-width of the probe noise, mm (a factor's, a tolerance's,
+/// or 3σ of `[calibration] probe_noise`; Klipper calls more than 0.025 mm
+/// of scatter unusable).
+pub const MAX_PROBE_NOISE_MM: f64 = 1.0;
+
 pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
     let Some(c) = study.calibrated() else {
         return no_calibration_parameters(study);
@@ -233,17 +238,17 @@ pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
     // σ of a normal noise, whose half-width is 3σ: bounded by the rule of a
     // factor or tolerance naming `probe_noise` (its half-width)
     let sigma = c.probe_noise_mm;
-    super::validate::check_magnitude(study, &at(K::ProbeNoise), Param::ProbeNoise, 3.0 * sigma)
-        .map_err(|e| {
-            InvalidStudy::new(
-                e.key,
-                format!(
-                    "σ = {sigma:?} mm is a normal noise of half-width 3σ = {:?} mm; that half-width {}",
-                    3.0 * sigma,
-                    e.message
-                ),
-            )
-        })?;
+    let half_width = 3.0 * sigma;
+    if half_width > MAX_PROBE_NOISE_MM {
+        return Err(InvalidStudy::new(
+            at(K::ProbeNoise),
+            format!(
+                "σ = {sigma:?} mm is a normal noise of half-width 3σ = {half_width:?} mm; that \
+                 half-width must be in 0..={MAX_PROBE_NOISE_MM} mm: a probe that scatters more \
+                 cannot calibrate"
+            ),
+        ));
+    }
     if let Some(Err(e)) = study.calibration_setup() {
         let key = match e {
             CalibrationError::TooFewPoints { .. }

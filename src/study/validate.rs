@@ -3,6 +3,7 @@
 //! first, for the whole study; then these run in file order. Errors name
 //! the key through the typed keys, and a factor by its name.
 
+use super::calibration::MAX_PROBE_NOISE_MM;
 use super::schema::{Def, InvalidStudy, KeyPath, Value};
 use super::{
     CHAINS, Check, EncodersKey, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS,
@@ -16,9 +17,6 @@ use crate::study::UntilKey;
 const MAX_RELATIVE_TOLERANCE: f64 = 0.05;
 /// Largest half-width of an angle (rail angle, wrist encoder), deg.
 const MAX_ANGLE_DEG: f64 = 5.0;
-/// Largest half-width of the probe noise, mm (Klipper calls more than
-/// 0.025 mm of scatter unusable).
-const MAX_PROBE_NOISE_MM: f64 = 1.0;
 /// Smallest non-zero half-width of a length, mm (1 nm): the errors are
 /// differences of coordinates up to 10 m, resolved to about 10⁻¹² mm, so a
 /// smaller tolerance would drown in rounding.
