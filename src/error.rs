@@ -21,6 +21,8 @@ pub enum Error {
     Input(String),
     /// Exit code 3: something failed that is not the input's fault.
     Internal(String),
+    /// Exit code 128 + n: signal n stopped the command (the code).
+    Stopped(u8),
 }
 
 impl Error {
@@ -34,6 +36,7 @@ impl Error {
         match self {
             Error::Input(_) => exit::INVALID_INPUT,
             Error::Internal(_) => exit::INTERNAL,
+            Error::Stopped(code) => *code,
         }
     }
 }
@@ -42,6 +45,11 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Input(m) | Error::Internal(m) => f.write_str(m),
+            Error::Stopped(code) => write!(
+                f,
+                "stopped by signal {} as the outputs were written: they are all in place, or none is",
+                code.saturating_sub(128)
+            ),
         }
     }
 }
@@ -71,6 +79,21 @@ pub fn clip_lines(message: &str) -> String {
     out
 }
 
+/// Longest input a message quotes whole, in characters.
+pub const QUOTED_CHARS: usize = 64;
+
+/// `text` as a message quotes it: whole up to [`QUOTED_CHARS`], else its
+/// ends and its length, so what the message says after it is not cut.
+pub fn shorten(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= QUOTED_CHARS {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(40).collect();
+    let tail: String = text.chars().skip(n - 12).collect();
+    format!("{head}…{tail} ({n} characters)")
+}
+
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 #[cfg(test)]
@@ -89,5 +112,18 @@ mod tests {
         assert!(first.ends_with('…') && first.starts_with("a.toml:1:5: unknown key"));
         assert_eq!(clipped.lines().nth(1), Some("next line"));
         assert_eq!(clip_lines("short"), "short");
+    }
+
+    #[test]
+    fn long_quotes_keep_their_ends_and_length() {
+        assert_eq!(shorten("0/4"), "0/4");
+        let long = format!("{}/3", "7".repeat(5000));
+        let short = shorten(&long);
+        assert!(short.starts_with(&"7".repeat(40)), "{short}");
+        assert!(
+            short.ends_with("77777777777/3 (5002 characters)"),
+            "{short}"
+        );
+        assert!(short.chars().count() < 100);
     }
 }

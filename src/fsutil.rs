@@ -13,6 +13,7 @@
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::Error;
 
@@ -35,10 +36,11 @@ pub const PRESET_CAP_BYTES: u64 = 16 << 20;
 /// Largest CSV file `analyze` reads, in bytes.
 pub const CSV_CAP_BYTES: u64 = 256 << 20;
 
-/// Reads a UTF-8 text file of at most `cap` bytes. `what` names the file's
-/// role in messages ("preset file", "CSV file"). Directories, devices,
-/// FIFOs and sockets are refused, as is invalid UTF-8 (with its line:column).
-pub fn read_text(path: &Path, cap: u64, what: &str) -> Result<String, Error> {
+/// Opens a regular file of at most `cap` bytes for reading; the file and
+/// its length. `what` names the file's role in messages ("preset file",
+/// "state file"). Directories, devices, FIFOs and sockets are refused
+/// before they are opened (opening a FIFO waits for a writer).
+pub fn open_regular(path: &Path, cap: u64, what: &str) -> Result<(std::fs::File, u64), Error> {
     let shown = path.display();
     let meta = std::fs::metadata(path)
         .map_err(|e| Error::input(format!("{shown}: cannot read the {what}: {e}")))?;
@@ -52,21 +54,34 @@ pub fn read_text(path: &Path, cap: u64, what: &str) -> Result<String, Error> {
             "{shown}: is not a regular file (a device, FIFO or socket); the {what} must be a regular file"
         )));
     }
-    let too_large = || {
-        Error::input(format!(
-            "{shown}: the {what} is larger than the limit of {} MiB",
-            cap >> 20
-        ))
-    };
     if meta.len() > cap {
-        return Err(too_large());
+        return Err(too_large(path, cap, what));
     }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+    let file = std::fs::File::open(path)
+        .map_err(|e| Error::input(format!("{shown}: cannot read the {what}: {e}")))?;
+    Ok((file, meta.len()))
+}
+
+fn too_large(path: &Path, cap: u64, what: &str) -> Error {
+    Error::input(format!(
+        "{}: the {what} is larger than the limit of {} MiB",
+        path.display(),
+        cap >> 20
+    ))
+}
+
+/// Reads a UTF-8 text file of at most `cap` bytes. `what` names the file's
+/// role in messages ("preset file", "CSV file"). Directories, devices,
+/// FIFOs and sockets are refused, as is invalid UTF-8 (with its line:column).
+pub fn read_text(path: &Path, cap: u64, what: &str) -> Result<String, Error> {
+    let shown = path.display();
+    let (file, len) = open_regular(path, cap, what)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
         .map_err(|e| Error::input(format!("{shown}: cannot read the {what}: {e}")))?;
     if bytes.len() as u64 > cap {
-        return Err(too_large());
+        return Err(too_large(path, cap, what));
     }
     String::from_utf8(bytes).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
@@ -186,33 +201,65 @@ fn parent_dir(path: &Path) -> &Path {
 /// first; devices and FIFOs are written through; only then are the staged
 /// files renamed into place.
 pub fn write_outputs(files: &[(&Output, &[u8])]) -> Result<(), Error> {
-    let staged = files
-        .iter()
-        .filter_map(|(out, bytes)| match out {
-            Output::Replace(p) => Some(stage(p, bytes, true).map(|t| (p, t))),
-            Output::Through(_) => None,
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    write_outputs_until(files, &AtomicBool::new(false)).map(|_| ())
+}
+
+/// Bytes written between two looks at the stop flag.
+const WRITE_CHUNK: usize = 1 << 20;
+
+/// [`write_outputs`], stopped when `stop` is set (it is looked at between
+/// chunks of [`WRITE_CHUNK`] bytes and before the renames): then the staged
+/// files are removed, nothing is replaced, and the result is `Ok(false)`.
+pub fn write_outputs_until(files: &[(&Output, &[u8])], stop: &AtomicBool) -> Result<bool, Error> {
+    let mut staged = Vec::new();
+    for (out, bytes) in files {
+        if let Output::Replace(p) = out {
+            match stage(p, bytes, true, stop)? {
+                Some(t) => staged.push((p, t)),
+                // dropped: the staged files are removed
+                None => return Ok(false),
+            }
+        }
+    }
     for (out, bytes) in files {
         if let Output::Through(p) = out {
-            std::fs::OpenOptions::new()
+            let complete = std::fs::OpenOptions::new()
                 .write(true)
                 .open(p)
-                .and_then(|mut f| f.write_all(bytes))
+                .and_then(|mut f| write_chunks(&mut f, bytes, stop))
                 .map_err(|e| Error::internal(format!("{}: write failed: {e}", p.display())))?;
+            if !complete {
+                return Ok(false);
+            }
         }
+    }
+    if stop.load(Ordering::SeqCst) {
+        return Ok(false);
     }
     for (path, tmp) in staged {
         persist(path, tmp)?;
     }
-    Ok(())
+    Ok(true)
+}
+
+/// Writes `bytes` chunk by chunk; `Ok(false)` if `stop` was set first.
+fn write_chunks(w: &mut impl Write, bytes: &[u8], stop: &AtomicBool) -> std::io::Result<bool> {
+    for chunk in bytes.chunks(WRITE_CHUNK) {
+        if stop.load(Ordering::SeqCst) {
+            return Ok(false);
+        }
+        w.write_all(chunk)?;
+    }
+    Ok(true)
 }
 
 /// Writes `bytes` to `path` atomically. With `overwrite == false` an existing
 /// file is refused (exit code 2) and left untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Error> {
-    let staged = stage(path, bytes, overwrite)?;
-    persist(path, staged)
+    match stage(path, bytes, overwrite, &AtomicBool::new(false))? {
+        Some(staged) => persist(path, staged),
+        None => Ok(()),
+    }
 }
 
 fn persist(path: &Path, tmp: tempfile::NamedTempFile) -> Result<(), Error> {
@@ -227,8 +274,13 @@ fn persist(path: &Path, tmp: tempfile::NamedTempFile) -> Result<(), Error> {
 }
 
 /// `bytes` in a synced temporary file in `path`'s directory (removed when
-/// dropped unless persisted).
-fn stage(path: &Path, bytes: &[u8], overwrite: bool) -> Result<tempfile::NamedTempFile, Error> {
+/// dropped unless persisted); `None` (and no file) if `stop` was set.
+fn stage(
+    path: &Path,
+    bytes: &[u8],
+    overwrite: bool,
+    stop: &AtomicBool,
+) -> Result<Option<tempfile::NamedTempFile>, Error> {
     if !overwrite && path.exists() {
         return Err(Error::input(format!(
             "{}: file exists; refusing to overwrite it",
@@ -252,10 +304,15 @@ fn stage(path: &Path, bytes: &[u8], overwrite: bool) -> Result<tempfile::NamedTe
             dir.display()
         ))
     })?;
-    tmp.write_all(bytes)
-        .and_then(|_| tmp.as_file().sync_all())
+    let complete = write_chunks(&mut tmp, bytes, stop)
+        .and_then(|complete| {
+            if complete {
+                tmp.as_file().sync_all()?;
+            }
+            Ok(complete)
+        })
         .map_err(|e| Error::internal(format!("{}: write failed: {e}", path.display())))?;
-    Ok(tmp)
+    Ok(complete.then_some(tmp))
 }
 
 #[cfg(test)]

@@ -7,9 +7,13 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Parser;
+use clap::error::ContextValue;
 
 use deltatol::cli::{Cli, Command};
-use deltatol::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
+use deltatol::commands::{
+    check_threads, input_file, load_study, load_study_with, optimizable, progress_bar,
+    resolve_outputs,
+};
 use deltatol::error::{self, Error, exit};
 use deltatol::mc::shard::ShardSpec;
 use deltatol::study::schema::Unit;
@@ -18,14 +22,21 @@ use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, study, tui}
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() {
-                exit::INVALID_INPUT
-            } else {
-                exit::OK
-            };
+        // help and version go to stdout as they are; a usage error is cut
+        // like every other message (it may echo a huge argument)
+        Err(e) if !e.use_stderr() => {
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::from(exit::OK);
+        }
+        Err(e) => {
+            let mut text = e.render().to_string();
+            for (_, value) in e.context() {
+                if let ContextValue::String(v) = value {
+                    text = text.replace(v.as_str(), &error::shorten(v));
+                }
+            }
+            eprintln!("{}", error::clip_lines(&text));
+            return ExitCode::from(exit::INVALID_INPUT);
         }
     };
     match dispatch(cli) {
@@ -83,7 +94,7 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => {
             check_threads(threads.map(usize::from))?;
             deltatol::optimize::command::run(deltatol::optimize::command::Request {
-                study: load_study(&preset, seed)?,
+                study: load_study_with(&preset, seed, optimizable)?,
                 source: &preset,
                 json: json.as_deref(),
                 write: write.as_deref(),
@@ -205,6 +216,8 @@ fn run(
         outputs: &outputs,
         quiet,
         missing_shards: None,
+        state: None,
+        signals: &signals,
     };
     if let Some(code) = signals.exit_code() {
         let written = report.write(&snapshot)?;
@@ -221,7 +234,18 @@ fn run(
         return Ok(code);
     }
     report.write(&snapshot)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     Ok(report_checks(&snapshot))
+}
+
+/// The exit code of a signal that arrived while a finished command wrote
+/// its outputs (they are complete): it still ends the process.
+fn late_signal(signals: &signals::Stop) -> Option<u8> {
+    let code = signals.exit_code()?;
+    eprintln!("deltatol: stopped by a signal as the outputs were written; they are complete");
+    Some(code)
 }
 
 /// Where a finished run's reports go.
@@ -232,11 +256,15 @@ struct Report<'a> {
     quiet: bool,
     /// A partial merge's missing shards (indices, count).
     missing_shards: Option<(&'a [u32], u32)>,
+    /// The merged state, for `--state`.
+    state: Option<&'a [u8]>,
+    signals: &'a signals::Stop,
 }
 
 impl Report<'_> {
-    /// Writes the report files as a set (both, or neither), then the JSON
-    /// or text to standard output. Whether a file was written.
+    /// Writes the report files (and a merge's state) as a set: all, or
+    /// none; then the JSON or text to standard output. Whether a file was
+    /// written.
     fn write(&self, snapshot: &mc::Snapshot) -> Result<bool, Error> {
         let json_text = self.json.map(|_| {
             let mut r = report::json::RunReport::new(snapshot, self.source);
@@ -250,16 +278,16 @@ impl Report<'_> {
             .then(|| report::csv::configs_csv(snapshot));
         let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
         for (flag, out) in self.outputs {
-            let text = if *flag == "--json" {
-                &json_text
-            } else {
-                &csv_text
+            let bytes = match *flag {
+                "--json" => json_text.as_deref().map(str::as_bytes),
+                "--csv" => csv_text.as_deref().map(str::as_bytes),
+                _ => self.state,
             };
-            if let Some(text) = text {
-                files.push((out, text.as_bytes()));
+            if let Some(bytes) = bytes {
+                files.push((out, bytes));
             }
         }
-        fsutil::write_outputs(&files)?;
+        self.signals.write_outputs(&files)?;
         if let (Some("-"), Some(text)) = (self.json, &json_text) {
             print_stdout(text)?;
         }
@@ -312,14 +340,7 @@ fn run_shard(
     quiet: bool,
 ) -> Result<u8, Error> {
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
-    if study.monte_carlo.until.is_some() {
-        return Err(Error::input(format!(
-            "{source}: `monte_carlo.until` stops a run by its own results, and a shard is a \
-             fixed set of blocks that cannot know them: remove `until` to shard the run \
-             (`positions` then sets its size), or run it whole"
-        )));
-    }
+    let study = load_study_with(source, seed, mc::shard::shardable)?;
     let outputs = resolve_outputs(input_file(source), &[("--state", Some(state_path))])?;
     let signals = signals::Stop::install()?;
     let result = mc::Engine::new(threads)
@@ -336,7 +357,10 @@ fn run_shard(
     let bytes = deltatol::state::State::new(&study, source, spec, result).encode()?;
     let files: Vec<(&fsutil::Output, &[u8])> =
         outputs.iter().map(|(_, o)| (o, &bytes[..])).collect();
-    fsutil::write_outputs(&files)?;
+    signals.write_outputs(&files)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     if !quiet {
         eprintln!(
             "deltatol: shard {spec} of {source}: {blocks} blocks, {samples} samples in {seconds:.2} s; state in {} ({} bytes)",
@@ -370,24 +394,31 @@ fn merge(
     for path in paths {
         fsutil::refuse_clashes(Some(path), &named)?;
     }
+    let signals = signals::Stop::install()?;
     let merged = deltatol::state::merge(paths, partial)?;
-    let snapshot = &merged.folding.snapshot;
-    let (reports, states): (Vec<_>, Vec<_>) = outputs
-        .into_iter()
-        .partition(|(flag, _)| *flag != "--state");
-    if let Some((_, out)) = states.first() {
-        let bytes = merged.state.encode()?;
-        fsutil::write_outputs(&[(out, &bytes[..])])?;
+    if let Some(code) = signals.exit_code() {
+        eprintln!("deltatol: merge stopped by a signal; nothing written");
+        return Ok(code);
     }
+    let snapshot = &merged.folding.snapshot;
+    let state = match state_out {
+        Some(_) => Some(merged.state.encode()?),
+        None => None,
+    };
     let report = Report {
         source: &merged.source,
         json,
-        outputs: &reports,
+        outputs: &outputs,
         quiet,
         missing_shards: (!merged.missing.is_empty())
             .then_some((merged.missing.as_slice(), merged.shards)),
+        state: state.as_deref(),
+        signals: &signals,
     };
     report.write(snapshot)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     if !merged.missing.is_empty() {
         eprintln!(
             "deltatol: partial merge: {} of {} shards missing ({}), {} of {} blocks; the report is marked partial",

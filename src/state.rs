@@ -7,13 +7,15 @@
 //! payload, so a file of a newer format is refused by name, and the length
 //! and checksum catch a truncated or damaged file before it is decoded.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::Error;
-use crate::mc::shard::{Folding, ShardResult, ShardSpec, fold};
+use crate::fsutil;
+use crate::mc::shard::{Folding, MAX_SHARDS, ShardResult, ShardSpec, fold};
 use crate::mc::uncertainty::BatchSums;
 use crate::study::Study;
 
@@ -22,6 +24,13 @@ pub const FORMAT: u32 = 2;
 
 const MAGIC: &[u8; 16] = b"deltatol state\n\x00";
 const HEADER: usize = 16 + 4 + 8 + 32;
+
+/// Largest state file read, in bytes (a shard of the largest studies is
+/// tens of MB).
+pub const STATE_CAP_BYTES: u64 = 1 << 30;
+
+/// Longest text field (`deltatol`, `source`), in characters.
+const MAX_TEXT_CHARS: usize = 4096;
 
 /// One shard's (or several merged shards') mergeable result, and what it is
 /// of.
@@ -84,48 +93,12 @@ impl State {
     }
 
     /// Decodes a state file's bytes; errors name `path` (exit code 2).
+    /// What is decoded is checked before it is used ([`State::check`]).
     pub fn decode(bytes: &[u8], path: &Path) -> Result<State, Error> {
         let fail = |why: String| Error::input(format!("{}: {why}", path.display()));
-        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-            return Err(fail(
-                "not a deltatol state file (write one with `deltatol run PRESET --shard I/N --state PATH`)"
-                    .into(),
-            ));
-        }
-        if bytes.len() < HEADER {
-            return Err(fail(format!(
-                "truncated: {} bytes, shorter than the {HEADER}-byte header",
-                bytes.len()
-            )));
-        }
-        let word = |at: usize, len: usize| &bytes[at..at + len];
-        let mut four = [0u8; 4];
-        four.copy_from_slice(word(16, 4));
-        let format = u32::from_le_bytes(four);
-        if format != FORMAT {
-            let which = if format > FORMAT {
-                "a newer"
-            } else {
-                "an older"
-            };
-            return Err(fail(format!(
-                "state format {format} is {which} format than this deltatol {} reads ({FORMAT}); \
-                 merge with the deltatol that wrote it",
-                env!("CARGO_PKG_VERSION")
-            )));
-        }
-        let mut eight = [0u8; 8];
-        eight.copy_from_slice(word(20, 8));
-        let len = u64::from_le_bytes(eight);
+        check_header(bytes, bytes.len() as u64, path)?;
         let payload = &bytes[HEADER..];
-        if payload.len() as u64 != len {
-            return Err(fail(format!(
-                "truncated or padded: the header says {len} bytes of data, the file holds {} \
-                 (was the shard killed while it wrote?)",
-                payload.len()
-            )));
-        }
-        if Sha256::digest(payload).as_slice() != word(28, 32) {
+        if Sha256::digest(payload).as_slice() != &bytes[28..HEADER] {
             return Err(fail(
                 "corrupted: the checksum does not match its contents".into(),
             ));
@@ -136,20 +109,136 @@ impl State {
         if hash != state.preset_sha256 {
             return Err(fail("corrupted: the preset's hash does not match".into()));
         }
+        state.check().map_err(fail)?;
         Ok(state)
     }
 
-    /// Reads and decodes `path`.
+    /// The fields that need no study: the shards (1 ..= [`MAX_SHARDS`]),
+    /// the shards covered (ascending, each one of them) and the texts
+    /// reports show. [`State::study`] checks the rest against the study.
+    fn check(&self) -> Result<(), String> {
+        if !(1..=MAX_SHARDS).contains(&self.shards) {
+            return Err(format!(
+                "`shards` is {}, not in 1 ..= {MAX_SHARDS}",
+                self.shards
+            ));
+        }
+        if self.covers.is_empty() {
+            return Err("`covers` names no shard".into());
+        }
+        if let Some(w) = self.covers.windows(2).find(|w| w[0] >= w[1]) {
+            return Err(format!(
+                "`covers` is not ascending ({} before {})",
+                w[0], w[1]
+            ));
+        }
+        if let Some(i) = self.covers.iter().find(|&&i| i >= self.shards) {
+            return Err(format!(
+                "`covers` names shard {i}, of {} shards",
+                self.shards
+            ));
+        }
+        for (field, text) in [("deltatol", &self.deltatol), ("source", &self.source)] {
+            if text.chars().count() > MAX_TEXT_CHARS || text.chars().any(char::is_control) {
+                return Err(format!(
+                    "`{field}` is not a short line of text (at most {MAX_TEXT_CHARS} characters, no control characters)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads and decodes `path`: a regular file of at most
+    /// [`STATE_CAP_BYTES`], whose header is checked before the rest is read.
     pub fn read(path: &Path) -> Result<State, Error> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::input(format!("{}: cannot read: {e}", path.display())))?;
+        let (mut file, size) = fsutil::open_regular(path, STATE_CAP_BYTES, "state file")?;
+        let failed = |e: std::io::Error| {
+            Error::input(format!(
+                "{}: cannot read the state file: {e}",
+                path.display()
+            ))
+        };
+        let mut bytes = Vec::new();
+        (&mut file)
+            .take(HEADER as u64)
+            .read_to_end(&mut bytes)
+            .map_err(failed)?;
+        check_header(&bytes, size, path)?;
+        bytes.reserve_exact(usize::try_from(size).unwrap_or(0).saturating_sub(HEADER));
+        file.take(STATE_CAP_BYTES + 1 - HEADER as u64)
+            .read_to_end(&mut bytes)
+            .map_err(failed)?;
         State::decode(&bytes, path)
     }
 
-    /// The study it is of.
+    /// The study it is of, and every field of the result checked against
+    /// it: the seed, the shapes, the blocks of the shards covered and their
+    /// counts.
     pub fn study(&self, path: &Path) -> Result<Study, Error> {
-        crate::preset::parse(&self.preset_toml, &path.display().to_string())
+        let study = crate::preset::parse(&self.preset_toml, &path.display().to_string())?;
+        self.check_against(&study, path)?;
+        Ok(study)
     }
+
+    /// [`State::study`]'s checks, against the study of another file of the
+    /// same preset.
+    fn check_against(&self, study: &Study, path: &Path) -> Result<(), Error> {
+        let fail = |why: String| Error::input(format!("{}: {why}", path.display()));
+        if self.seed != study.monte_carlo.seed {
+            return Err(fail(format!(
+                "`seed` is {}, the preset's {}",
+                self.seed, study.monte_carlo.seed
+            )));
+        }
+        self.result
+            .check(study, &self.covers, self.shards)
+            .map_err(|e| fail(format!("`result`: {e}")))
+    }
+}
+
+/// Checks the magic, the format and the payload length of a state file of
+/// `size` bytes whose first bytes are `bytes` (the header at least).
+fn check_header(bytes: &[u8], size: u64, path: &Path) -> Result<(), Error> {
+    let fail = |why: String| Error::input(format!("{}: {why}", path.display()));
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(fail(
+            "not a deltatol state file (write one with `deltatol run PRESET --shard I/N --state PATH`)"
+                .into(),
+        ));
+    }
+    if bytes.len() < HEADER {
+        return Err(fail(format!(
+            "truncated: {} bytes, shorter than the {HEADER}-byte header",
+            bytes.len()
+        )));
+    }
+    let word = |at: usize, len: usize| &bytes[at..at + len];
+    let mut four = [0u8; 4];
+    four.copy_from_slice(word(16, 4));
+    let format = u32::from_le_bytes(four);
+    if format != FORMAT {
+        let which = if format > FORMAT {
+            "a newer"
+        } else {
+            "an older"
+        };
+        return Err(fail(format!(
+            "state format {format} is {which} format than this deltatol {} reads ({FORMAT}); \
+             merge with the deltatol that wrote it",
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
+    let mut eight = [0u8; 8];
+    eight.copy_from_slice(word(20, 8));
+    let len = u64::from_le_bytes(eight);
+    if size.checked_sub(HEADER as u64) != Some(len) {
+        return Err(fail(format!(
+            "truncated or padded: the header says {len} bytes of data, the file holds {} \
+             (was the shard killed while it wrote?)",
+            size.saturating_sub(HEADER as u64)
+        )));
+    }
+    Ok(())
 }
 
 /// The states of one run, checked against each other and folded.
@@ -238,17 +327,16 @@ pub fn merge(paths: &[PathBuf], partial: bool) -> Result<Merged, Error> {
         )));
     }
     let study = first.study(first_path)?;
+    for (path, s) in &states[1..] {
+        s.check_against(&study, path)?;
+    }
     let results: Vec<&ShardResult> = states.iter().map(|(_, s)| &s.result).collect();
     let seconds = results.iter().map(|r| r.seconds).fold(0.0, f64::max);
     let threads = results.iter().map(|r| r.threads).max().unwrap_or(1);
-    let folding = fold(
-        &study,
-        &results,
-        true,
-        std::time::Duration::from_secs_f64(seconds),
-        threads,
-    )
-    .map_err(|e| Error::input(format!("{}: {e}", name(first_path))))?;
+    // checked: a finite number of seconds within the limit
+    let elapsed = std::time::Duration::try_from_secs_f64(seconds).unwrap_or_default();
+    let folding = fold(&study, &results, true, elapsed, threads)
+        .map_err(|e| Error::input(format!("{}: {e}", name(first_path))))?;
     let mut covers: Vec<u32> = states.iter().flat_map(|(_, s)| s.covers.clone()).collect();
     covers.sort_unstable();
     let state = State {

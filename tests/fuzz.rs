@@ -9,58 +9,12 @@
 
 use proptest::prelude::*;
 
+mod support;
+use support::mutate::{Mutation, NASTY, apply};
+
 use deltatol::analysis::{self, AnalysisOptions};
 use deltatol::error::Error;
 use deltatol::preset;
-
-/// Values that have broken parsers and validators before.
-const NASTY: &[&str] = &[
-    "-1",
-    "0",
-    "-0.0",
-    "1e308",
-    "-1e308",
-    "1e-300",
-    "5e-324",
-    "1e20",
-    "1e17",
-    "nan",
-    "inf",
-    "-inf",
-    "18446744073709551615",
-    "9223372036854775808",
-    "-9223372036854775809",
-    "\"\"",
-    "\"x\"",
-    "[]",
-    "[1, 2]",
-    "[1, 2, 3, 4]",
-    "{}",
-    "true",
-    "0.5",
-    "10.75",
-    "20",
-    "65535",
-    "4294967295",
-    "\"Error\"",
-    "\"a*b\"",
-    "\"l\\t1\"",
-];
-
-/// A mutation of a preset's text.
-#[derive(Clone, Debug)]
-enum Mutation {
-    /// The n-th number of the text becomes a nasty value.
-    Number(usize, usize),
-    /// Line n is removed.
-    DeleteLine(usize),
-    /// Line n is written twice.
-    DuplicateLine(usize),
-    /// The text is cut at byte n (on a character boundary at or before it).
-    Truncate(usize),
-    /// Bytes are inserted at n.
-    Insert(usize, String),
-}
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
@@ -71,78 +25,6 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         1 => (any::<usize>(), "[\\[\\]{}=\",.#\\n a-z0-9\\\\]{1,6}")
             .prop_map(|(n, s)| Mutation::Insert(n, s)),
     ]
-}
-
-fn apply(text: &str, m: &Mutation) -> String {
-    let boundary = |n: usize| {
-        let mut n = n % (text.len() + 1);
-        while !text.is_char_boundary(n) {
-            n -= 1;
-        }
-        n
-    };
-    match m {
-        Mutation::Number(n, v) => {
-            let spans: Vec<(usize, usize)> = number_spans(text);
-            if spans.is_empty() {
-                return text.to_string();
-            }
-            let (a, b) = spans[n % spans.len()];
-            format!("{}{}{}", &text[..a], NASTY[*v], &text[b..])
-        }
-        Mutation::DeleteLine(n) | Mutation::DuplicateLine(n) => {
-            let lines: Vec<&str> = text.lines().collect();
-            let i = n % lines.len().max(1);
-            let mut out = Vec::new();
-            for (j, l) in lines.iter().enumerate() {
-                if j != i || matches!(m, Mutation::DuplicateLine(_)) {
-                    out.push(*l);
-                }
-                if j == i && matches!(m, Mutation::DuplicateLine(_)) {
-                    out.push(*l);
-                }
-            }
-            out.join("\n")
-        }
-        Mutation::Truncate(n) => text[..boundary(*n)].to_string(),
-        Mutation::Insert(n, s) => {
-            let at = boundary(*n);
-            format!("{}{s}{}", &text[..at], &text[at..])
-        }
-    }
-}
-
-/// Byte spans of the numbers written in `text` (outside comments).
-fn number_spans(text: &str) -> Vec<(usize, usize)> {
-    let bytes = text.as_bytes();
-    let mut spans = Vec::new();
-    let mut i = 0;
-    let mut in_comment = false;
-    while i < bytes.len() {
-        let c = bytes[i];
-        if c == b'#' {
-            in_comment = true;
-        } else if c == b'\n' {
-            in_comment = false;
-        }
-        let starts = !in_comment
-            && (c.is_ascii_digit() || c == b'-')
-            && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric() && bytes[i - 1] != b'_');
-        if starts {
-            let start = i;
-            while i < bytes.len()
-                && (bytes[i].is_ascii_digit() || matches!(bytes[i], b'.' | b'-' | b'e' | b'+'))
-            {
-                i += 1;
-            }
-            if i > start + usize::from(c == b'-') {
-                spans.push((start, i));
-            }
-            continue;
-        }
-        i += 1;
-    }
-    spans
 }
 
 /// An input error names the file and, after it, a line (`file:L:C:` or

@@ -30,7 +30,7 @@ pub mod table;
 
 pub use csv::{CsvExperiment, parse_csv, parse_experiment};
 
-use crate::design::{DesignSummary, FractionalDesign};
+use crate::design::FractionalDesign;
 use layout::Layout;
 
 /// Observations of a 2^k design.
@@ -73,9 +73,6 @@ pub struct Analysis {
     pub anova: Vec<AnovaRow>,
     pub pareto: Pareto,
     pub model: ReducedModel,
-    /// The fraction analysed; absent for a full design.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub design: Option<DesignSummary>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -231,9 +228,9 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
 /// [`analyze`] for the runs of a regular design: `data.y[r]` holds the
 /// observations of run `r` of `design` (see [`FractionalDesign`] for the
 /// order) and `data.factors` are its factor names. Effects are named by
-/// their lowest-order alias and list the others ([`Effect::aliases`]);
-/// `design` is filled in unless the design is a full factorial, whose
-/// analysis is that of [`analyze`].
+/// their lowest-order alias and list the others ([`Effect::aliases`]).
+/// A full factorial's analysis is that of [`analyze`]. The design itself is
+/// not repeated here: a report gives it once ([`FractionalDesign::summary`]).
 pub fn analyze_fraction(
     data: &FactorialData,
     design: &FractionalDesign,
@@ -243,9 +240,7 @@ pub fn analyze_fraction(
     if design.is_full() && !design.folded() {
         return analyze(data, options);
     }
-    let mut a = analyze_layout(data, &Layout::of_design(design), n, options)?;
-    a.design = Some(design.summary());
-    Ok(a)
+    analyze_layout(data, &Layout::of_design(design), n, options)
 }
 
 /// The effect estimates of one value per run of `design` (runs in the
@@ -352,7 +347,6 @@ fn analyze_layout(
         anova,
         pareto,
         model,
-        design: None,
     })
 }
 

@@ -8,6 +8,8 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 use crate::error::Error;
+use crate::optimize::cost::FactorCost;
+use crate::study::{InvalidStudy, KeyPath, StudyKey};
 use crate::{fsutil, preset, study};
 
 /// The input file behind a preset argument, if it names one.
@@ -49,7 +51,17 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), Error> {
 
 /// The preset, with `--seed` applied.
 pub fn load_study(source: &str, seed: Option<u64>) -> Result<study::Study, Error> {
-    let mut study = preset::load(source)?;
+    load_study_with(source, seed, |_| Ok(()))
+}
+
+/// [`load_study`] for a command with rules of its own beyond the study's
+/// (see [`preset::load_with`]): their errors are located in the preset.
+pub fn load_study_with(
+    source: &str,
+    seed: Option<u64>,
+    rules: impl FnOnce(&study::Study) -> Result<(), InvalidStudy>,
+) -> Result<study::Study, Error> {
+    let mut study = preset::load_with(source, rules)?;
     if let Some(seed) = seed {
         study.monte_carlo.seed = seed;
         study
@@ -57,6 +69,31 @@ pub fn load_study(source: &str, seed: Option<u64>) -> Result<study::Study, Error
             .map_err(|e| Error::input(format!("--seed {seed}: {e}")))?;
     }
     Ok(study)
+}
+
+/// What `optimize` needs of a study beyond its validation: factors, each
+/// with a cost it can search, and checks to meet. (The search refuses the
+/// same; here the error is found before anything runs, at its key.)
+pub fn optimizable(study: &study::Study) -> Result<(), InvalidStudy> {
+    let at = |key: StudyKey| KeyPath::of::<study::Study>(key);
+    if study.factors.is_empty() {
+        return Err(InvalidStudy::new(
+            at(StudyKey::Factors),
+            "the study has no factors: there is nothing to allocate",
+        ));
+    }
+    for (i, f) in study.factors.iter().enumerate() {
+        FactorCost::of(f, &study.geometry)
+            .map_err(|m| InvalidStudy::new(at(StudyKey::Factors).element(i, Some(&f.name)), m))?;
+    }
+    if study.checks.is_empty() {
+        return Err(InvalidStudy::new(
+            at(StudyKey::Checks),
+            "the study has no [[check]]: without a requirement every tolerance would go to its \
+             loosest; add the spec as checks",
+        ));
+    }
+    Ok(())
 }
 
 /// A progress bar of `total` samples on stderr, only when stderr is a

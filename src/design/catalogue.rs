@@ -389,16 +389,21 @@ pub fn by_runs(names: Vec<String>, runs: u64) -> Result<FractionalDesign, Design
     }
     match lookup(k, runs) {
         Some(entry) => entry.design(names),
-        None => Err(DesignError::NotInCatalogue {
-            runs,
-            factors: k,
-            max: CATALOGUE
+        None => {
+            let max = CATALOGUE
                 .iter()
                 .filter(|e| e.runs() == runs)
                 .map(|e| e.factors)
-                .max()
-                .unwrap_or(0),
-        }),
+                .max();
+            Err(match max {
+                Some(max) => DesignError::NotInCatalogue {
+                    runs,
+                    factors: k,
+                    max,
+                },
+                None => DesignError::RunsBeyondCatalogue { runs, factors: k },
+            })
+        }
     }
 }
 
@@ -469,10 +474,16 @@ mod tests {
             by_runs(names(21), 64).unwrap_err(),
             DesignError::NotInCatalogue { max: 20, .. }
         ));
-        assert!(matches!(
-            by_runs(names(10), 256).unwrap_err(),
-            DesignError::NotInCatalogue { max: 0, .. }
-        ));
+        // no design of that many runs at all: no "up to 0 factors"
+        let e = by_runs(names(20), 4096).unwrap_err();
+        assert_eq!(
+            e,
+            DesignError::RunsBeyondCatalogue {
+                runs: 4096,
+                factors: 20
+            }
+        );
+        assert!(!e.to_string().contains("up to 0"), "{e}");
     }
 
     #[test]

@@ -93,6 +93,11 @@ pub enum DesignError {
     FoldRepeatsRuns { relation: String },
 
     #[error(
+        "fold = true on the full design would repeat every run: it already holds the mirror image of each; fold a fraction (give `generators`, `runs` or `resolution`)"
+    )]
+    FoldOfFull,
+
+    #[error(
         "runs = {runs}: the number of runs of a two-level design is a power of two (4, 8, 16, …)"
     )]
     RunsNotPowerOfTwo { runs: u64 },
@@ -123,6 +128,11 @@ pub enum DesignError {
         factors: usize,
         max: usize,
     },
+
+    #[error(
+        "the built-in catalogue has no {runs}-run designs (it covers 4 to 128 runs); give generators for {factors} factors in {runs} runs instead"
+    )]
+    RunsBeyondCatalogue { runs: u64, factors: usize },
 
     #[error("resolution = {resolution}: it must be at least 3 (III)")]
     ResolutionTooLow { resolution: u32 },

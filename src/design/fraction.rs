@@ -25,6 +25,7 @@
 
 use super::alias::{Estimable, estimable};
 use super::error::DesignError;
+use super::relation::Relation;
 use super::term::{MAX_DESIGN_FACTORS, SignedTerm, Term};
 use super::{MAX_GENERATORS, MAX_RUN_BITS};
 
@@ -70,8 +71,8 @@ pub struct FractionalDesign {
     /// Per factor: its column (mask over base variables) and sign.
     columns: Vec<u32>,
     negated: Vec<bool>,
-    /// The defining relation without `I`, sorted by [`Term::alias_cmp`].
-    words: Vec<SignedTerm>,
+    /// The defining relation without `I`: counted, the shortest kept.
+    relation: Relation,
     estimable: Vec<Estimable>,
 }
 
@@ -280,31 +281,23 @@ impl FractionalDesign {
             columns[g.factor] = g.product.factors().fold(0, |c, j| c ^ columns[j]);
             negated[g.factor] = g.negative;
         }
-        // The defining relation: all products of generator words (Gray code).
+        // The defining relation: counted whole, the shortest words kept.
         let gen_words: Vec<SignedTerm> = generators.iter().map(|g| g.word()).collect();
-        let mut words = Vec::with_capacity((1usize << p) - 1);
-        let mut w = SignedTerm {
-            term: Term::IDENTITY,
-            negative: false,
-        };
-        for s in 1usize..1 << p {
-            w = w * gen_words[s.trailing_zeros() as usize];
-            words.push(w);
-        }
+        let relation = Relation::new(&gen_words, k, fold);
         if fold {
-            if words.iter().all(|w| w.term.order() % 2 == 0) {
-                let relation = Self::relation_text(&words, &names);
+            if generators.is_empty() {
+                return Err(DesignError::FoldOfFull);
+            }
+            if relation.odd == 0 {
+                let relation = relation.text(&names);
                 return Err(DesignError::FoldRepeatsRuns { relation });
             }
-            // The mirror image keeps exactly the even words (with their signs).
-            words.retain(|w| w.term.order() % 2 == 0);
             let half = 1u32 << base.len();
             for (c, n) in columns.iter_mut().zip(negated.iter_mut()) {
                 *c |= half;
                 *n = !*n;
             }
         }
-        words.sort_by(|a, b| a.term.alias_cmp(b.term));
         let estimable = estimable(&columns, &negated, run_bits);
         Ok(FractionalDesign {
             names,
@@ -314,20 +307,9 @@ impl FractionalDesign {
             run_bits,
             columns,
             negated,
-            words,
+            relation,
             estimable,
         })
-    }
-
-    fn relation_text(words: &[SignedTerm], names: &[String]) -> String {
-        let mut sorted = words.to_vec();
-        sorted.sort_by(|a, b| a.term.alias_cmp(b.term));
-        let mut out = String::from("I");
-        for w in sorted {
-            out.push_str(" = ");
-            out.push_str(&w.name(names));
-        }
-        out
     }
 
     pub fn factors(&self) -> &[String] {
@@ -364,33 +346,40 @@ impl FractionalDesign {
 
     /// No word in the defining relation: every combination of levels appears.
     pub fn is_full(&self) -> bool {
-        self.words.is_empty()
+        self.relation.words() == 0
     }
 
     /// The words `w` of the defining relation `I = w₁ = w₂ = …`, shortest
-    /// first (ties lexicographic); 2^p − 1 of them (2^(p−1) − 1 folded).
+    /// first (ties lexicographic): all 2^p − 1 of them (2^(p−1) − 1
+    /// folded), or the first [`super::LISTED_WORDS`] when there are more (see
+    /// [`Self::defining_relation_words`]).
     pub fn defining_relation(&self) -> &[SignedTerm] {
-        &self.words
+        &self.relation.listed
     }
 
-    /// `I = A*B*C*D = …`, or `I` for a full design.
+    /// How many words the defining relation has, listed or not.
+    pub fn defining_relation_words(&self) -> u64 {
+        self.relation.words()
+    }
+
+    /// `I = A*B*C*D = …`, or `I` for a full design (`= … (N words in all)`
+    /// after the words listed, when there are more).
     pub fn defining_relation_text(&self) -> String {
-        Self::relation_text(&self.words, &self.names)
+        self.relation.text(&self.names)
     }
 
     /// Length of the shortest word; `None` for a full design (no word).
     pub fn resolution(&self) -> Option<u32> {
-        self.words.iter().map(|w| w.term.order()).min()
+        let shortest = self.relation.by_length.iter().position(|&n| n > 0)?;
+        u32::try_from(shortest).ok()
     }
 
     /// `A_3, A_4, …, A_k`: the number of words of each length from 3 on (the
     /// convention of FrF2 and Wu & Hamada; shorter words never occur).
     pub fn word_length_pattern(&self) -> Vec<u64> {
-        let mut counts = vec![0u64; self.k().max(2) + 1];
-        for w in &self.words {
-            counts[w.term.order() as usize] += 1;
-        }
-        counts.split_off(3.min(counts.len()))
+        let mut counts = self.relation.by_length.clone();
+        counts.resize(self.k().max(2) + 1, 0);
+        counts.split_off(3)
     }
 
     /// One entry per non-empty base column (runs − 1 of them), in Yates
@@ -610,10 +599,12 @@ mod tests {
             err(4, &["D = A*B*C"], true),
             DesignError::FoldRepeatsRuns { .. }
         ));
-        assert!(matches!(
-            err(3, &[], true),
-            DesignError::FoldRepeatsRuns { .. }
-        ));
+        // the full design: no words to speak of
+        assert_eq!(err(3, &[], true), DesignError::FoldOfFull);
+        assert!(!DesignError::FoldOfFull.to_string().contains("(I)"));
+        // one odd word: the foldover is the full design, and that is fine
+        let f = design(3, &["C = A*B"], true);
+        assert!(f.is_full() && f.runs() == 8);
     }
 
     #[test]

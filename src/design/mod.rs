@@ -16,6 +16,7 @@ pub mod catalogue;
 mod detect;
 mod error;
 mod fraction;
+mod relation;
 mod summary;
 mod term;
 #[cfg(test)]
@@ -25,6 +26,7 @@ pub use alias::{ALIAS_ORDER, Estimable};
 pub use detect::{Detected, NotRegular, detect_fraction};
 pub use error::DesignError;
 pub use fraction::{FractionalDesign, Generator, parse_generator};
+pub use relation::LISTED_WORDS;
 pub use summary::{DesignSummary, roman};
 pub use term::{MAX_DESIGN_FACTORS, SignedTerm, Term, terms_of_order};
 

@@ -18,8 +18,13 @@ pub struct DesignSummary {
     /// The full foldover (mirror image) of the generated design was added.
     pub folded: bool,
     /// The words w of `I = w₁ = w₂ = …`, shortest first; `-A*B*C` for a
-    /// word that is −1 in every run.
+    /// word that is −1 in every run. At most [`super::LISTED_WORDS`]: the
+    /// shortest, when there are more.
     pub defining_relation: Vec<String>,
+    /// How many words the relation has, only when `defining_relation`
+    /// lists fewer.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub defining_relation_words: Option<u64>,
     /// Length of the shortest word (`null` for a full design).
     pub resolution: Option<u32>,
     /// Number of words of length 3, 4, …, k.
@@ -52,6 +57,9 @@ impl FractionalDesign {
                 .iter()
                 .map(|w| w.name(self.factors()))
                 .collect(),
+            defining_relation_words: (self.defining_relation_words()
+                > self.defining_relation().len() as u64)
+                .then(|| self.defining_relation_words()),
             resolution: self.resolution(),
             word_length_pattern: self.word_length_pattern(),
         }
@@ -92,8 +100,9 @@ impl FractionalDesign {
             relation.push_str(" = ");
             relation.push_str(&w.name(names));
         }
-        if words.len() > SHOWN {
-            relation.push_str(&format!(" = … ({} words in all)", words.len()));
+        let all = self.defining_relation_words();
+        if all > SHOWN as u64 {
+            relation.push_str(&format!(" = … ({all} words in all)"));
         }
         out.push_str(&format!("  Defining relation: {relation}\n"));
         let aliased: Vec<String> = self
@@ -146,6 +155,8 @@ mod tests {
         assert!(text.contains("    D + A*B*C\n"), "{text}");
         let json = serde_json::to_value(&s).unwrap_or_default();
         assert_eq!(json["resolution"], 4);
+        // all words listed: no count
+        assert!(json.get("defining_relation_words").is_none(), "{json}");
         assert_eq!(roman(3), "III");
         assert_eq!(roman(14), "14");
     }

@@ -20,6 +20,7 @@ pub mod plan;
 pub mod sampling;
 pub(crate) mod schedule;
 pub mod shard;
+mod shard_check;
 pub(crate) mod simd;
 pub mod stats;
 pub mod table;

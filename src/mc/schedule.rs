@@ -55,6 +55,18 @@ pub(crate) fn chunks_per_position(samples: u32) -> u64 {
     u64::from(samples).div_ceil(CHUNK as u64).max(1)
 }
 
+/// Trials of one configuration in the work units `units`, with `samples`
+/// trials per position: a chunk of [`CHUNK`] each, the last chunk of a
+/// position the rest.
+pub(crate) fn trials_in(units: &Range<u64>, samples: u32) -> u64 {
+    let chunks = chunks_per_position(samples);
+    let last = u64::from(samples).saturating_sub((chunks - 1) * CHUNK as u64);
+    let (a, b) = (units.start, units.end.max(units.start));
+    // units u in a..b with u mod chunks = chunks − 1
+    let lasts = b / chunks - a / chunks;
+    (b - a - lasts) * CHUNK as u64 + lasts * last
+}
+
 /// A block of work: a range of work units of one replicate in one round.
 /// Unit u is chunk u mod c of position u div c, with c chunks per position.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -111,6 +123,34 @@ fn blocks(range: &Range<u32>, chunks: u64, most: u32) -> Vec<Range<u64>> {
 mod tests {
     use super::*;
     use crate::mc::counts::CountWidth;
+
+    #[test]
+    fn trials_in_units_are_those_of_their_chunks() {
+        for samples in [
+            1u32,
+            7,
+            CHUNK as u32,
+            CHUNK as u32 + 1,
+            3 * CHUNK as u32 - 5,
+        ] {
+            let chunks = chunks_per_position(samples);
+            let of_unit = |u: u64| {
+                let start = (u % chunks) * CHUNK as u64;
+                (u64::from(samples) - start).min(CHUNK as u64)
+            };
+            for a in 0..2 * chunks + 1 {
+                for b in a..4 * chunks + 2 {
+                    let brute: u64 = (a..b).map(of_unit).sum();
+                    assert_eq!(trials_in(&(a..b), samples), brute, "{samples}: {a}..{b}");
+                }
+            }
+        }
+        // the whole run: positions × samples
+        assert_eq!(
+            trials_in(&(0..10 * chunks_per_position(1000)), 1000),
+            10_000
+        );
+    }
 
     #[test]
     fn schedule_covers_all_positions_and_starts_small() {

@@ -33,7 +33,7 @@ use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::BatchSums;
 use crate::mc::{RunState, Snapshot, StatsTable};
-use crate::study::Study;
+use crate::study::{InvalidStudy, KeyPath, MonteCarloKey, Study, StudyKey, UntilKey};
 
 /// Shard `index` of `count` (0-based: `0/4` … `3/4`, as Slurm array and
 /// Kubernetes Indexed Job indices are).
@@ -50,7 +50,8 @@ impl FromStr for ShardSpec {
     type Err = String;
 
     fn from_str(s: &str) -> Result<ShardSpec, String> {
-        let usage = || format!("`{s}`: expected I/N with 0 ≤ I < N ≤ {MAX_SHARDS}, e.g. 0/4");
+        // clap's message shows the value already
+        let usage = || format!("expected I/N with 0 ≤ I < N ≤ {MAX_SHARDS}, e.g. 0/4");
         let (i, n) = s.split_once('/').ok_or_else(usage)?;
         let index: u32 = i.trim().parse().map_err(|_| usage())?;
         let count: u32 = n.trim().parse().map_err(|_| usage())?;
@@ -65,6 +66,24 @@ impl fmt::Display for ShardSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
     }
+}
+
+/// A study a shard can run: a shard is a fixed set of blocks, so nothing
+/// may stop the run by its results.
+pub fn shardable(study: &Study) -> Result<(), InvalidStudy> {
+    if study.monte_carlo.until.is_none() {
+        return Ok(());
+    }
+    let until = KeyPath::of::<Study>(StudyKey::MonteCarlo(MonteCarloKey::Until(
+        UntilKey::Response,
+    )))
+    .parent();
+    Err(InvalidStudy::new(
+        until,
+        "stops a run by its own results, and a shard is a fixed set of blocks that cannot \
+         know them: remove `until` to shard the run (`positions` then sets its size), or run \
+         it whole",
+    ))
 }
 
 /// A round's blocks folded in block order.
@@ -128,32 +147,51 @@ impl ShardResult {
 }
 
 /// The blocks of `study`'s run: per round, in fold order.
-fn run_blocks(plan: &Plan) -> Vec<Vec<Block>> {
+pub(crate) fn run_blocks(plan: &Plan) -> Vec<Vec<Block>> {
     let rounds = schedule(plan.positions, plan.samples, plan.replicates);
     round_blocks(&rounds, plan.samples, plan.replicates)
 }
 
-/// The blocks `spec` owns: (round, range of block indices in the round), in
-/// round order.
-pub(crate) fn owned(blocks: &[Vec<Block>], spec: ShardSpec) -> Vec<(usize, Range<usize>)> {
+/// The shard that owns each block (per round, per block) when the run is
+/// cut into `count` shards: the one of the block's middle work unit,
+/// ⌊(start + len/2)·count / total⌋.
+pub(crate) fn owners(blocks: &[Vec<Block>], count: u32) -> Vec<Vec<u32>> {
     let total: u128 = blocks.iter().flatten().map(units).sum();
     let owner = |start: u128, len: u128| -> u32 {
         if total == 0 {
             return 0;
         }
-        // the shard of the block's middle unit: ⌊(start + len/2)·n / total⌋
-        let i = ((2 * start + len) * u128::from(spec.count)) / (2 * total);
-        u32::try_from(i).map_or(spec.count - 1, |i| i.min(spec.count - 1))
+        let i = ((2 * start + len) * u128::from(count)) / (2 * total);
+        let last = count.saturating_sub(1);
+        u32::try_from(i).map_or(last, |i| i.min(last))
     };
-    let mut out = Vec::new();
     let mut at = 0u128;
-    for (round, bs) in blocks.iter().enumerate() {
+    blocks
+        .iter()
+        .map(|bs| {
+            bs.iter()
+                .map(|b| {
+                    let o = owner(at, units(b));
+                    at += units(b);
+                    o
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The blocks `spec` owns: (round, range of block indices in the round), in
+/// round order.
+pub(crate) fn owned(blocks: &[Vec<Block>], spec: ShardSpec) -> Vec<(usize, Range<usize>)> {
+    let mut out = Vec::new();
+    for (round, of_round) in owners(blocks, spec.count).iter().enumerate() {
         let mut mine: Option<Range<usize>> = None;
-        for (i, b) in bs.iter().enumerate() {
-            if owner(at, units(b)) == spec.index {
-                mine = Some(mine.map_or(i..i + 1, |r| r.start..i + 1));
-            }
-            at += units(b);
+        for (i, _) in of_round
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| **o == spec.index)
+        {
+            mine = Some(mine.map_or(i..i + 1, |r| r.start..i + 1));
         }
         if let Some(r) = mine {
             out.push((round, r));
@@ -166,7 +204,7 @@ fn units(b: &Block) -> u128 {
     u128::from(b.units.end - b.units.start)
 }
 
-fn layout_of(plan: &Plan) -> Layout {
+pub(crate) fn layout_of(plan: &Plan) -> Layout {
     Layout {
         replicates: plan.replicates as usize,
         configs: plan.configs,

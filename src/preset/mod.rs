@@ -58,6 +58,34 @@ pub fn load(name_or_path: &str) -> Result<Study, Error> {
     parse(&text, &origin)
 }
 
+/// Like [`load`], then the rules of one command beyond the study's own
+/// (`optimize` needs costs, a shard no `until`): an error of `rules` is
+/// located in the preset text as a validation error is.
+pub fn load_with(
+    name_or_path: &str,
+    rules: impl FnOnce(&Study) -> Result<(), InvalidStudy>,
+) -> Result<Study, Error> {
+    let (text, origin) = read(name_or_path)?;
+    let study = parse(&text, &origin)?;
+    if let Err(e) = rules(&study) {
+        let root = DeTable::parse(&text).map_err(|_| Error::input(format!("{origin}: {e}")))?;
+        return Err(located(&root, &text, &origin, &e));
+    }
+    Ok(study)
+}
+
+/// A rule's error at its key in the text: `origin:line:col: key: message`.
+fn located(root: &toml::Spanned<DeTable<'_>>, text: &str, origin: &str, e: &InvalidStudy) -> Error {
+    let span = locate::locate(root.get_ref(), &e.key);
+    Error::input(locate::format_error(
+        origin,
+        text,
+        span,
+        Some(&e.key),
+        &e.message,
+    ))
+}
+
 /// Like [`load`], and keeps the document, to write an edited study back
 /// with the file's comments and key order ([`Source::to_toml`]).
 pub fn load_source(name_or_path: &str) -> Result<(Study, Source), Error> {
@@ -124,16 +152,7 @@ pub fn parse(text: &str, origin: &str) -> Result<Study, Error> {
             )));
         }
     };
-    let located = |e: InvalidStudy| {
-        let span = locate::locate(root.get_ref(), &e.key);
-        Error::input(locate::format_error(
-            origin,
-            text,
-            span,
-            Some(&e.key),
-            &e.message,
-        ))
-    };
+    let located = |e: InvalidStudy| located(&root, text, origin, &e);
     check_limit_keys(root.get_ref()).map_err(located)?;
     let study = Study::deserialize(toml::de::Deserializer::from(root.clone()))
         .map_err(|e| Error::input(schema_error(origin, text, &root, &e)))?;

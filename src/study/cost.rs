@@ -286,7 +286,7 @@ pub(super) fn costs(
                 return Err(InvalidStudy::new(
                     key(FactorKey::Cost(ReciprocalKey::K)),
                     format!(
-                        "the cost at the tightest half-width, {} + {}·{lo:?}^(−{}), is not a finite number",
+                        "the cost at the tightest half-width, {:?} + {:?}·{lo:?}^(−{:?}), is not a finite number",
                         c.a, c.b, c.k
                     ),
                 ));

@@ -38,6 +38,10 @@ pub const RESERVED_NAMES: [&str; 7] = [
     "block",
 ];
 
+/// The identity of a defining relation and of a term product (`I = A*B*C*D`):
+/// no factor may be named so.
+const IDENTITY_NAME: &str = "I";
+
 /// A validator of the rules between the settings of one section.
 type Validator = fn(&Study) -> Result<(), InvalidStudy>;
 
@@ -447,7 +451,7 @@ fn costs(study: &Study) -> Result<(), InvalidStudy> {
 
 /// A factor name (also a column name of `deltatol analyze`): a letter,
 /// then letters, digits, `_`, `-` or `.`, at most 32 characters, and none
-/// of [`RESERVED_NAMES`] or `N-Way Interactions`, so that every term and
+/// of [`RESERVED_NAMES`], `I` or `N-Way Interactions`, so that every term and
 /// ANOVA row is unambiguous.
 pub fn check_name(name: &str) -> Result<(), String> {
     let shown: String = name
@@ -469,6 +473,12 @@ pub fn check_name(name: &str) -> Result<(), String> {
         return Err(format!(
             "`{name}` is reserved (ANOVA rows and analyze columns use the names {})",
             RESERVED_NAMES.join(", ")
+        ));
+    }
+    if name == IDENTITY_NAME {
+        return Err(format!(
+            "`{IDENTITY_NAME}` is reserved: it is the identity of a defining relation \
+             (`I = A*B*C*D`), which a factor of that name would read as"
         ));
     }
     Ok(())

@@ -2,4 +2,5 @@
 //! builds only the files directly in `tests/`).
 
 pub mod map;
+pub mod mutate;
 pub mod tui;

@@ -243,7 +243,6 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                     fitted: Vec::new(),
                     residuals: Vec::new(),
                 },
-                design: None,
             }
         })
         .collect()

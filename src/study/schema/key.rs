@@ -76,6 +76,14 @@ impl KeyPath {
         out
     }
 
+    /// The path without its last segment (`monte_carlo.until` of
+    /// `monte_carlo.until.response`).
+    pub fn parent(&self) -> KeyPath {
+        let mut out = self.clone();
+        out.0.pop();
+        out
+    }
+
     pub fn segments(&self) -> &[Segment] {
         &self.0
     }
