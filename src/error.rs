@@ -79,6 +79,37 @@ pub fn clip_lines(message: &str) -> String {
     out
 }
 
+/// Most digits a number in a message is shown with: a longer one (serde
+/// and Rust print a float such as 1e308 with all its 309 digits) is
+/// written short.
+const NUMBER_DIGITS: usize = 20;
+
+/// `message` with every number of more than [`NUMBER_DIGITS`] digits
+/// written short (`1e308`), so that the reason after it is not cut.
+pub fn short_numbers(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        let len = from
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(from.len());
+        let (number, after) = from.split_at(len);
+        let digits = number.chars().filter(char::is_ascii_digit).count();
+        match number.trim_end_matches('.').parse::<f64>() {
+            Ok(x) if digits > NUMBER_DIGITS && x.is_finite() => {
+                out.push_str(&format!("{x:e}"));
+                out.push_str(&number[number.trim_end_matches('.').len()..]);
+            }
+            _ => out.push_str(number),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Longest input a message quotes whole, in characters.
 pub const QUOTED_CHARS: usize = 64;
 
@@ -115,13 +146,29 @@ mod tests {
     }
 
     #[test]
+    fn numbers_printed_in_full_are_written_short() {
+        let full = format!(
+            "invalid type: floating point `1{}`, expected u32",
+            "0".repeat(308)
+        );
+        assert_eq!(
+            short_numbers(&full),
+            "invalid type: floating point `1e308`, expected u32"
+        );
+        let keep = "a.toml:12:5: seed 18446744073709551615, 0.30000000000000004 and 1.5.";
+        assert_eq!(short_numbers(keep), keep);
+        let many = format!("{}.5 and -{}", "9".repeat(30), "1".repeat(25));
+        assert_eq!(short_numbers(&many), "1e30 and -1.1111111111111111e24");
+    }
+
+    #[test]
     fn long_quotes_keep_their_ends_and_length() {
         assert_eq!(shorten("0/4"), "0/4");
         let long = format!("{}/3", "7".repeat(5000));
         let short = shorten(&long);
         assert!(short.starts_with(&"7".repeat(40)), "{short}");
         assert!(
-            short.ends_with("77777777777/3 (5002 characters)"),
+            short.ends_with("…7777777777/3 (5002 characters)"),
             "{short}"
         );
         assert!(short.chars().count() < 100);

@@ -347,6 +347,24 @@ mod tests {
     }
 
     #[test]
+    fn a_stopped_write_replaces_nothing_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.json"), dir.path().join("b.csv"));
+        std::fs::write(&a, "old").unwrap();
+        let (out_a, out_b) = (Output::Replace(a.clone()), Output::Replace(b.clone()));
+        let big = vec![b'x'; 3 * WRITE_CHUNK];
+        let stop = AtomicBool::new(true);
+        let written = write_outputs_until(&[(&out_a, &big), (&out_b, b"y")], &stop).unwrap();
+        assert!(!written);
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old");
+        assert!(!b.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        stop.store(false, Ordering::SeqCst);
+        assert!(write_outputs_until(&[(&out_a, &big), (&out_b, b"y")], &stop).unwrap());
+        assert_eq!(std::fs::read(&a).unwrap(), big);
+    }
+
+    #[test]
     fn writes_and_refuses_to_overwrite() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.toml");

@@ -42,7 +42,11 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("deltatol: {}", error::clip_lines(&e.to_string()));
+            // the reason's line; a source line quoted below stays as written
+            let message = e.to_string();
+            let (reason, context) = message.split_at(message.find('\n').unwrap_or(message.len()));
+            let message = error::short_numbers(reason) + context;
+            eprintln!("deltatol: {}", error::clip_lines(&message));
             ExitCode::from(e.exit_code())
         }
     }

@@ -8,8 +8,9 @@
 use super::term::{SignedTerm, Term};
 
 /// Words of the defining relation a design keeps and reports list, at most:
-/// the shortest ones (every word of a design of up to 10 generators).
-pub const LISTED_WORDS: usize = 1023;
+/// the shortest ones (every word of a design of up to 12 generators, as
+/// the `chains` preset has).
+pub const LISTED_WORDS: usize = 4095;
 
 /// The words of a defining relation, counted and the shortest kept.
 #[derive(Clone, Debug, PartialEq)]
