@@ -93,7 +93,7 @@ fn montgomery_example_8_1_filtration_rate() {
         printed(e.effect, value, term);
         assert_eq!(e.aliases, aliases, "{term}");
     }
-    // Main effects agree with the effects; the design is reported.
+    // Main effects agree with the effects; the design's summary.
     let me: Vec<(String, f64)> = a
         .main_effects
         .iter()
@@ -101,7 +101,7 @@ fn montgomery_example_8_1_filtration_rate() {
         .collect();
     assert_eq!(me.len(), 4);
     printed(me[3].1, 16.50, "main effect D");
-    let s = a.design.as_ref().unwrap();
+    let s = d.summary();
     assert_eq!(
         (s.runs, s.resolution, s.fraction.as_str()),
         (8, Some(4), "2^(4-1)")
@@ -135,7 +135,7 @@ fn the_other_half_of_example_8_1_has_negative_aliases() {
     let high: f64 = [1.0, 4.0, 6.0, 7.0].iter().sum::<f64>() / 4.0;
     let low: f64 = [2.0, 3.0, 5.0, 9.0].iter().sum::<f64>() / 4.0;
     assert!((effect(&a, "D").effect - (high - low)).abs() < 1e-12);
-    assert_eq!(a.design.as_ref().unwrap().defining_relation, ["-A*B*C*D"]);
+    assert_eq!(d.summary().defining_relation, ["-A*B*C*D"]);
 }
 
 #[test]
@@ -290,7 +290,7 @@ fn montgomery_example_8_5_full_foldover() {
     let bd = effect(&a, "B*D");
     printed(bd.effect, 19.15, "BD + CE + FG");
     assert_eq!(bd.aliases, ["C*E", "F*G"]);
-    let s = a.design.as_ref().unwrap();
+    let s = d.summary();
     assert!(s.folded);
     assert_eq!(s.fraction, "2^(7-3)");
     assert_eq!(s.generators, EYE_GENERATORS);
@@ -309,7 +309,6 @@ fn a_full_design_through_the_fraction_path_is_unchanged() {
     let a = analyze_fraction(&data, &f, &options(3)).unwrap();
     let b = analyze(&data, &options(3)).unwrap();
     assert_eq!(a, b);
-    assert!(a.design.is_none());
     let json = serde_json::to_value(&a).unwrap();
     assert!(json.get("design").is_none());
     assert!(json["effects"][0].get("aliases").is_none());
@@ -450,7 +449,8 @@ fn analyze_reports_the_fraction_in_text_and_json() {
     assert_eq!(v["design"]["generators"][0], "D = A*B*C");
     assert_eq!(v["design"]["defining_relation"][0], "A*B*C*D");
     let rate = &v["analysis"]["rate"];
-    assert_eq!(rate["design"]["fraction"], "2^(4-1)");
+    // the design is written once, at the top
+    assert!(rate.get("design").is_none());
     let ac = rate["effects"]
         .as_array()
         .unwrap()
