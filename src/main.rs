@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use clap::error::ContextValue;
 
-use deltatol::cli::{Cli, Command};
+use deltatol::cli::{Cli, Command, EngineArgs, Output};
 use deltatol::commands::{
     check_threads, input_file, load_study, load_study_with, optimizable, progress_bar,
     resolve_outputs,
@@ -68,66 +68,45 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => explore(&preset, no_color || tui_no_color),
         Some(Command::Run {
             preset,
-            json,
+            output,
             csv,
-            seed,
-            threads,
-            quiet,
+            engine,
             shard,
             state,
         }) => match (shard, state) {
-            (Some(spec), Some(state)) => {
-                run_shard(&preset, spec, &state, seed, threads.map(usize::from), quiet)
-            }
-            _ => run(
-                &preset,
-                json.as_deref(),
-                csv.as_deref(),
-                seed,
-                threads.map(usize::from),
-                quiet,
-            ),
+            (Some(spec), Some(state)) => run_shard(&preset, spec, &state, &engine, output.quiet),
+            _ => run(&preset, &output, csv.as_deref(), &engine),
         },
         Some(Command::Optimize {
             preset,
-            json,
+            output,
             write,
-            seed,
-            threads,
-            quiet,
+            engine,
         }) => {
-            check_threads(threads.map(usize::from))?;
-            deltatol::optimize::command::run(deltatol::optimize::command::Request {
-                study: load_study_with(&preset, seed, optimizable)?,
+            check_threads(engine.threads())?;
+            deltatol::commands::optimize::run(deltatol::commands::optimize::Request {
+                study: load_study_with(&preset, engine.seed, optimizable)?,
                 source: &preset,
-                json: json.as_deref(),
+                json: output.json.as_deref(),
                 write: write.as_deref(),
-                threads: threads.map(usize::from),
-                quiet,
+                threads: engine.threads(),
+                quiet: output.quiet,
             })
         }
         Some(Command::Merge {
             states,
-            json,
+            output,
             csv,
             partial,
             state,
-            quiet,
-        }) => merge(
-            &states,
-            json.as_deref(),
-            csv.as_deref(),
-            partial,
-            state.as_deref(),
-            quiet,
-        ),
+        }) => merge(&states, &output, csv.as_deref(), partial, state.as_deref()),
         Some(Command::Analyze {
             csv,
             factors,
-            json,
+            output,
             pool_order,
             alpha,
-        }) => analyze(&csv, factors.as_deref(), json.as_deref(), pool_order, alpha),
+        }) => analyze(&csv, factors.as_deref(), &output, pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
         Some(Command::Bench {
@@ -188,25 +167,26 @@ fn print_stdout(text: &str) -> Result<(), Error> {
 
 fn run(
     source: &str,
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
-    seed: Option<u64>,
-    threads: Option<usize>,
-    quiet: bool,
+    engine: &EngineArgs,
 ) -> Result<u8, Error> {
+    let (json, quiet, threads) = (output.json.as_deref(), output.quiet, engine.threads());
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
-    let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
+    let study = load_study(source, engine.seed)?;
+    let outputs = resolve_outputs(
+        input_file(source),
+        &[("--json", output.json_file()), ("--csv", csv)],
+    )?;
     let signals = signals::Stop::install()?;
-    let progress = progress_bar(study.total_samples(), study.name.clone(), quiet);
+    let progress = progress_bar(study.total_trials(), study.name.clone(), quiet);
     // The engine, its threads and buffers go with the run: nothing is kept
     // while the reports are made.
     let snapshot = mc::Engine::new(threads)
         .and_then(|engine| {
             engine.run(&study, signals.flag(), &mut |s| {
                 if let Some(bar) = &progress {
-                    bar.set_position(s.samples_done);
+                    bar.set_position(s.trials_done);
                 }
             })
         })
@@ -227,8 +207,8 @@ fn run(
         let written = report.write(&snapshot)?;
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples{}",
-            snapshot.samples_done,
-            snapshot.samples_total,
+            snapshot.trials_done,
+            snapshot.trials_total,
             if written {
                 "; the report is marked cancelled"
             } else {
@@ -311,20 +291,29 @@ impl Report<'_> {
 
 /// Reports the failed checks on stderr; the exit code.
 fn report_checks(snapshot: &mc::Snapshot) -> u8 {
-    let failed: Vec<_> = report::evaluate_checks(snapshot)
+    let failed: Vec<_> = deltatol::checks::evaluate_checks(snapshot)
         .into_iter()
-        .filter(|c| !c.pass)
+        .filter(|c| !c.pass())
         .collect();
     for c in &failed {
-        eprintln!(
-            "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
-            c.response,
-            c.statistic,
-            report::text::sig(c.value),
-            c.config,
-            report::text::sig(c.limit),
-            unit = c.response.unit()
-        );
+        let unit = c.response.unit();
+        match (c.verdict, c.verdict.reason()) {
+            (study::CheckVerdict::NoData, Some(why)) => eprintln!(
+                "deltatol: check failed: {} {} in configuration {}: {why} (limit {} {unit})",
+                c.response,
+                c.statistic,
+                c.config,
+                report::text::sig(c.limit),
+            ),
+            _ => eprintln!(
+                "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
+                c.response,
+                c.statistic,
+                report::text::sig(c.value),
+                c.config,
+                report::text::sig(c.limit),
+            ),
+        }
     }
     if failed.is_empty() {
         exit::OK
@@ -339,12 +328,12 @@ fn run_shard(
     source: &str,
     spec: ShardSpec,
     state_path: &Path,
-    seed: Option<u64>,
-    threads: Option<usize>,
+    engine: &EngineArgs,
     quiet: bool,
 ) -> Result<u8, Error> {
+    let threads = engine.threads();
     check_threads(threads)?;
-    let study = load_study_with(source, seed, mc::shard::shardable)?;
+    let study = load_study_with(source, engine.seed, mc::shard::shardable)?;
     let outputs = resolve_outputs(input_file(source), &[("--state", Some(state_path))])?;
     let signals = signals::Stop::install()?;
     let result = mc::Engine::new(threads)
@@ -357,7 +346,7 @@ fn run_shard(
         );
         return Ok(signals.exit_code().unwrap_or(exit::INTERNAL));
     };
-    let (samples, blocks, seconds) = (result.samples(), result.blocks(&study), result.seconds);
+    let (trials, blocks, seconds) = (result.trials(), result.blocks(&study), result.seconds);
     let bytes = deltatol::state::State::new(&study, source, spec, result).encode()?;
     let files: Vec<(&fsutil::Output, &[u8])> =
         outputs.iter().map(|(_, o)| (o, &bytes[..])).collect();
@@ -367,7 +356,7 @@ fn run_shard(
     }
     if !quiet {
         eprintln!(
-            "deltatol: shard {spec} of {source}: {blocks} blocks, {samples} samples in {seconds:.2} s; state in {} ({} bytes)",
+            "deltatol: shard {spec} of {source}: {blocks} blocks, {trials} samples in {seconds:.2} s; state in {} ({} bytes)",
             state_path.display(),
             bytes.len()
         );
@@ -378,13 +367,13 @@ fn run_shard(
 /// `merge STATE...`: the shards folded and reported as `run` reports.
 fn merge(
     paths: &[std::path::PathBuf],
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
     partial: bool,
     state_out: Option<&Path>,
-    quiet: bool,
 ) -> Result<u8, Error> {
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
+    let (json, quiet) = (output.json.as_deref(), output.quiet);
+    let json_file = output.json_file();
     let outputs = resolve_outputs(
         None,
         &[
@@ -439,20 +428,18 @@ fn merge(
 fn analyze(
     path: &Path,
     factors: Option<&[String]>,
-    json: Option<&str>,
+    output: &Output,
     pool_order: u32,
     alpha: f64,
 ) -> Result<u8, Error> {
+    let json = output.json.as_deref();
     study::ALPHA
         .check_float(alpha, "alpha", Unit::None)
         .map_err(|e| Error::input(format!("--alpha {e}")))?;
     study::POOL_ORDER
         .check_integer(u64::from(pool_order), "pool_order")
         .map_err(|e| Error::input(format!("--pool-order {e}")))?;
-    let outputs = resolve_outputs(
-        Some(path),
-        &[("--json", json.filter(|p| *p != "-").map(Path::new))],
-    )?;
+    let outputs = resolve_outputs(Some(path), &[("--json", output.json_file())])?;
     let text = fsutil::read_text(path, fsutil::CSV_CAP_BYTES, "CSV file")?;
     let origin = path.display().to_string();
     let experiment = analysis::parse_experiment(&text, &origin, factors)?;
@@ -476,6 +463,9 @@ fn analyze(
         let files: Vec<(&fsutil::Output, &[u8])> =
             outputs.iter().map(|(_, o)| (o, text.as_bytes())).collect();
         fsutil::write_outputs(&files)?;
+    }
+    if output.quiet {
+        return Ok(exit::OK);
     }
     let mut out = String::new();
     if !design.is_full() {

@@ -26,7 +26,7 @@ use serde_json::Value;
 use sha2::{Digest, Sha256};
 use support::mutate::{NASTY, Rng, apply};
 
-/// Samples (all configurations) above which a mutated preset is not run:
+/// Trials (all configurations) above which a mutated preset is not run:
 /// it would cost more than the fuzzing's budget (it is still parsed).
 const RUN_BUDGET: u64 = 400_000;
 
@@ -223,7 +223,7 @@ fn mutated_presets_keep_the_exit_code_contract() {
         }
         // what would run long is only parsed (in the fuzz target of issue 16)
         if let Ok(study) = deltatol::preset::parse(&text, "p.toml")
-            && study.total_samples() > RUN_BUDGET
+            && study.total_trials() > RUN_BUDGET
         {
             return None;
         }

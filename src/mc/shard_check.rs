@@ -7,7 +7,7 @@
 
 use crate::mc::plan::Plan;
 use crate::mc::schedule::{Block, trials_in};
-use crate::mc::shard::{Folded, Part, ShardResult, layout_of, owners, run_blocks};
+use crate::mc::shard::{Folded, Part, ShardResult, owners, run_blocks};
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 use crate::study::Study;
@@ -41,7 +41,7 @@ impl ShardResult {
             ));
         }
         let plan = Plan::new(study);
-        let layout = layout_of(&plan);
+        let layout = plan.layout();
         let cells = layout.configs * layout.responses;
         if self.ranges.len() != cells {
             return Err(format!(
@@ -68,19 +68,19 @@ impl ShardResult {
         if !self.batches.has_shape(layout.configs, layout.responses) {
             return Err("`batches` does not have the study's shape".into());
         }
-        let samples = self.check_rounds(&plan, layout, covers, count)?;
+        let trials = self.check_rounds(&plan, layout, covers, count)?;
         // each trial is counted once per response, in a bin or out of range
-        let most = u128::from(samples) * layout.responses as u128;
+        let most = u128::from(trials) * layout.responses as u128;
         let counted: u128 = self.counts.iter().map(|&c| u128::from(c)).sum();
         if counted > most {
             return Err(format!(
-                "`counts` holds {counted} values; its {samples} trials have at most {most}"
+                "`counts` holds {counted} values; its {trials} trials have at most {most}"
             ));
         }
         let batched: u128 = self.batches.n.iter().map(|&n| u128::from(n)).sum();
-        if batched > u128::from(samples) {
+        if batched > u128::from(trials) {
             return Err(format!(
-                "`batches` counts {batched} trials; it holds {samples}"
+                "`batches` counts {batched} trials; it holds {trials}"
             ));
         }
         Ok(())
@@ -99,7 +99,7 @@ impl ShardResult {
         let owner = owners(&blocks, count);
         let covered = |o: u32| covers.binary_search(&o).is_ok();
         let mut held: Vec<Vec<bool>> = blocks.iter().map(|b| vec![false; b.len()]).collect();
-        let mut samples = 0u64;
+        let mut trials = 0u64;
         let mut previous = 0u32;
         for (k, (round, part)) in self.rounds.iter().enumerate() {
             let what = format!("`rounds[{k}]` (round {round})");
@@ -133,14 +133,14 @@ impl ShardResult {
                     ));
                 }
             }
-            samples += match part {
+            trials += match part {
                 Part::Whole(folded) => check_whole(folded, of_round, plan, layout)
                     .map_err(|e| format!("{what}: {e}"))?,
                 Part::Blocks(list) => {
                     let mut sum = 0u64;
                     for (i, res) in list {
                         let block = &of_round[*i as usize];
-                        let trials = trials_in(&block.units, plan.samples);
+                        let in_block = trials_in(&block.units, plan.trials_per_cluster);
                         if res.rep != block.rep as usize {
                             return Err(format!(
                                 "{what}: block {i} is of replicate {}, not {}",
@@ -150,8 +150,8 @@ impl ShardResult {
                         sum += check_cells(
                             &res.moments,
                             &res.infeasible,
-                            res.samples,
-                            &[trials],
+                            res.trials,
+                            &[in_block],
                             layout,
                         )
                         .map_err(|e| format!("{what}, block {i}: {e}"))?;
@@ -168,7 +168,7 @@ impl ShardResult {
                 ));
             }
         }
-        Ok(samples)
+        Ok(trials)
     }
 }
 
@@ -179,33 +179,33 @@ fn check_whole(
     plan: &Plan,
     layout: Layout,
 ) -> Result<u64, String> {
-    let mut trials = vec![0u64; layout.replicates];
+    let mut per_rep = vec![0u64; layout.replicates];
     for b in blocks {
-        if let Some(t) = trials.get_mut(b.rep as usize) {
-            *t += trials_in(&b.units, plan.samples);
+        if let Some(t) = per_rep.get_mut(b.rep as usize) {
+            *t += trials_in(&b.units, plan.trials_per_cluster);
         }
     }
     check_cells(
         &folded.moments,
         &folded.infeasible,
-        folded.samples,
-        &trials,
+        folded.trials,
+        &per_rep,
         layout,
     )
 }
 
 /// Moments `[rep][config][response]` and infeasible counts `[rep][config]`
-/// of `trials[rep]` trials per configuration: the shapes, `samples` (all
-/// configurations), and every count within the trials. The samples.
+/// of `per_rep[rep]` trials per configuration: the shapes, `trials` (all
+/// configurations), and every count within the trials. The trials.
 fn check_cells(
     moments: &[Moments],
     infeasible: &[u64],
-    samples: u64,
-    trials: &[u64],
+    trials: u64,
+    per_rep: &[u64],
     layout: Layout,
 ) -> Result<u64, String> {
     let own = Layout {
-        replicates: trials.len(),
+        replicates: per_rep.len(),
         ..layout
     };
     if moments.len() != own.slots() || infeasible.len() != own.replicates * own.configs {
@@ -217,13 +217,11 @@ fn check_cells(
             own.replicates * own.configs
         ));
     }
-    let expected: u64 = trials.iter().sum::<u64>() * layout.configs as u64;
-    if samples != expected {
-        return Err(format!(
-            "`samples` is {samples}; its blocks have {expected} trials"
-        ));
+    let expected: u64 = per_rep.iter().sum::<u64>() * layout.configs as u64;
+    if trials != expected {
+        return Err(format!("`trials` is {trials}; its blocks have {expected}"));
     }
-    for (rep, &t) in trials.iter().enumerate() {
+    for (rep, &t) in per_rep.iter().enumerate() {
         for config in 0..own.configs {
             let cell = own.cell(rep, config);
             if infeasible[cell] > t {
@@ -237,7 +235,7 @@ fn check_cells(
             }
         }
     }
-    Ok(samples)
+    Ok(trials)
 }
 
 /// At most `trials` values, and finite moments when there are any.

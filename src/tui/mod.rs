@@ -15,6 +15,7 @@
 //! with `TestBackend`.
 
 pub mod app;
+mod command;
 pub mod digest;
 pub mod event;
 mod export;
@@ -22,7 +23,6 @@ mod keymap;
 pub mod plain;
 pub mod runtime;
 mod session;
-pub mod settings;
 pub mod setup_fields;
 mod terminal;
 mod ui;

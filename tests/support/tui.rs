@@ -131,9 +131,9 @@ pub fn snapshot(study: &Study, n: usize, round: usize, rounds: usize) -> Snapsho
         },
         round,
         rounds,
-        positions_done: round as u32,
-        samples_done: per_round * round as u64,
-        samples_total: per_round * rounds as u64,
+        clusters_done: round as u32,
+        trials_done: per_round * round as u64,
+        trials_total: per_round * rounds as u64,
         elapsed: Duration::from_millis(500 * round as u64),
         threads: 2,
         table: Arc::new(table),
@@ -208,6 +208,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
             bars.sort_by(|a, b| b.value.total_cmp(&a.value));
             Analysis {
                 statistic: statistic.name().into(),
+                alpha: study.analysis.alpha,
                 error_term: "pooled interactions of order ≥ 3".into(),
                 error_df: 1,
                 lenth_pse: Some(me / 2.57),

@@ -6,7 +6,8 @@ use serde::Serialize;
 use super::{Chosen, MapSubject};
 use crate::mc::Summary;
 use crate::mc::map::{Grid, MapSummaries, WorkspaceMap};
-use crate::report::json::{ByResponse, MonteCarloReport, StatsReport};
+use crate::report::fields::{ByResponse, StatsReport};
+use crate::report::json::MonteCarloReport;
 
 /// The JSON report of `deltatol map`.
 #[derive(Serialize)]
@@ -198,11 +199,11 @@ impl MapReport<'_> {
             cells,
             worst,
             overall: by_response(&|r| sums.overall[r]),
-            samples: map.samples_done,
+            samples: map.trials_done,
             infeasible: map.infeasible.iter().sum(),
             seconds,
             samples_per_second: if seconds > 0.0 {
-                map.samples_done as f64 / seconds
+                map.trials_done as f64 / seconds
             } else {
                 0.0
             },
