@@ -28,6 +28,7 @@ pub mod calibration;
 pub mod checks;
 pub mod cli;
 pub mod commands;
+pub mod compare;
 pub mod design;
 pub mod error;
 pub mod fsutil;

@@ -164,7 +164,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
 }
 
 /// A refused cut, naming its flag.
-fn spec_error(e: &MapSpecError) -> Error {
+pub(crate) fn spec_error(e: &MapSpecError) -> Error {
     Error::input(match e {
         MapSpecError::Divisions { axis, value } => format!(
             "--{} {value}: must be in 1..={}",
@@ -184,7 +184,7 @@ fn spec_error(e: &MapSpecError) -> Error {
 }
 
 /// The index of the configuration labelled `label`.
-fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
+pub(crate) fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
     labels.iter().position(|l| l == label).ok_or_else(|| {
         let shown: Vec<&str> = labels
             .iter()
