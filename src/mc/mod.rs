@@ -29,6 +29,7 @@ pub mod plan;
 pub mod sampling;
 pub(crate) mod schedule;
 pub mod shard;
+mod shard_check;
 pub(crate) mod simd;
 pub(crate) mod sources;
 pub mod stats;
