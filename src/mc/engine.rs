@@ -12,7 +12,7 @@ use crate::mc::kernel::Count;
 use crate::mc::model::{Model, WithModel};
 use crate::mc::pilot::default_ranges;
 use crate::mc::plan::Plan;
-use crate::mc::schedule::{Block, round_blocks, schedule};
+use crate::mc::schedule::{Block, Cut};
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 use crate::mc::{RunState, Snapshot, StatsTable};
@@ -38,7 +38,7 @@ pub enum EngineError {
     #[error("the run failed: {0}")]
     Panicked(String),
     /// A block's result never reached the fold loop (it cannot: an error
-    /// rather than a panic, see [`Lost`]).
+    /// rather than a panic).
     #[error("a block's result was lost")]
     LostBlock,
 }
@@ -184,11 +184,10 @@ impl WithModel for RunStudy<'_> {
             publish,
             start,
         } = self;
-        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
+        let Cut { rounds, blocks } = Cut::of(plan);
         let layout = plan.layout();
         let width = engine.count_width(&rounds, plan.trials_per_cluster);
         let buffers = engine.buffers(width, layout);
-        let blocks = round_blocks(&rounds, plan.trials_per_cluster, plan.replicates);
         let threads = engine.threads;
         let pilot = engine.pool.install(|| model.pilot(plan, threads, cancel));
         let mut run = Run {

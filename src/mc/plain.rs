@@ -151,37 +151,43 @@ impl<C: Count> Kernel for RunBlock<'_, C> {
     }
 }
 
+/// A study whose trials take every path of the plain kernel: a
+/// common-mode and a per-chain source, a rail angle (the rail directions
+/// per trial), encoders (the wrist responses), the three distributions, and
+/// a partial last chunk.
+#[cfg(test)]
+pub(crate) fn every_path_study() -> crate::study::Study {
+    use crate::study::{Distribution, Param, Study, Tolerance};
+    let tolerance = |param, half_width, distribution| Tolerance {
+        param,
+        half_width,
+        distribution,
+    };
+    let mut study = Study {
+        tolerances: vec![
+            tolerance(Param::LinkLength(None), 0.05, Distribution::Normal),
+            tolerance(Param::LinkLength(Some(1)), 0.05, Distribution::Triangular),
+            tolerance(Param::RailAngle(1), 0.01, Distribution::Uniform),
+        ],
+        ..Study::default()
+    };
+    study.encoders.slider_mm = 0.005;
+    study.encoders.wrist_deg = 5.0 / 3600.0;
+    study.monte_carlo.samples = 300;
+    study
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::{Distribution, Param, Study, Tolerance};
 
     #[test]
     fn avx2_and_the_baseline_give_the_same_bits() {
-        let Some(isas) =
-            simd::avx2_against_baseline("plain::avx2_and_the_baseline_give_the_same_bits")
-        else {
+        let test = "plain::tests::avx2_and_the_baseline_give_the_same_bits";
+        let Some(isas) = simd::avx2_against_baseline(test) else {
             return;
         };
-        let mut study = Study {
-            tolerances: vec![
-                Tolerance {
-                    param: Param::LinkLength(None),
-                    half_width: 0.05,
-                    distribution: Distribution::Normal,
-                },
-                Tolerance {
-                    param: Param::RailAngle(1),
-                    half_width: 0.01,
-                    distribution: Distribution::Uniform,
-                },
-            ],
-            ..Study::default()
-        };
-        study.encoders.slider_mm = 0.005;
-        study.encoders.wrist_deg = 5.0 / 3600.0;
-        study.monte_carlo.samples = 300; // a partial last chunk
-        let plan = Plan::new(&study);
+        let plan = Plan::new(&every_path_study());
         let layout = plan.layout();
         let ranges = crate::mc::pilot_ranges(&plan);
         let block = Block {

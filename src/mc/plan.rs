@@ -1,5 +1,5 @@
 //! Compiles a [`Study`] into what the kernels evaluate: the nominal robot,
-//! the independent sources of random error ([`crate::mc::sources`]), for
+//! the independent sources of random error (`mc::sources`), for
 //! every configuration the half-width (scale) of every source, and the
 //! model a trial is ([`ModelPlan`]), chosen here once.
 
@@ -12,11 +12,11 @@ use crate::study::{CHAINS, Distribution, MonteCarlo, Param, Response, Study, WRI
 
 /// The model a study's trials are drawn from, decided when the study is
 /// compiled: every job reaches its kernel through it
-/// ([`crate::mc::model::Model`], [`Plan::with_model`]).
+/// (the `Model` trait of `mc::model`, dispatched by `Plan::with_model`).
 #[derive(Clone, Debug)]
 pub enum ModelPlan {
     /// Position-major: a trial is a draw of every source at a target
-    /// position ([`crate::mc::plain`]).
+    /// position (`mc::plain`).
     Plain(Plain),
     /// Robot-major: a trial is a robot, probed, fitted and commanded to its
     /// targets ([`crate::mc::calibrated`]).

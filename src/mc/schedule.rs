@@ -7,6 +7,7 @@
 use std::ops::Range;
 
 use crate::mc::kernel::CHUNK;
+use crate::mc::plan::Plan;
 
 /// Blocks per round and replicate.
 const BLOCKS_PER_ROUND: u32 = 16;
@@ -48,6 +49,22 @@ pub fn schedule(positions: u32, samples: u32, replicates: u32) -> Vec<Range<u32>
         size = size.saturating_mul(2).clamp(least, cap);
     }
     out
+}
+
+/// A plan's run cut: its rounds (ranges of clusters) and every round's
+/// blocks, in fold order.
+pub(crate) struct Cut {
+    pub rounds: Vec<Range<u32>>,
+    pub blocks: Vec<Vec<Block>>,
+}
+
+impl Cut {
+    pub(crate) fn of(plan: &Plan) -> Cut {
+        let (clusters, trials) = (plan.clusters, plan.trials_per_cluster);
+        let rounds = schedule(clusters, trials, plan.replicates);
+        let blocks = round_blocks(&rounds, trials, plan.replicates);
+        Cut { rounds, blocks }
+    }
 }
 
 /// Chunks of [`CHUNK`] trials per position (the last one may be partial).

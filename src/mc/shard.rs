@@ -27,7 +27,7 @@ use crate::mc::engine::{Engine, EngineError, RunBlocks, result_bytes};
 use crate::mc::executor::{Ended, Flow, Job, execute};
 use crate::mc::model::{Model, WithModel};
 use crate::mc::plan::Plan;
-use crate::mc::schedule::{Block, round_blocks, schedule};
+use crate::mc::schedule::{Block, Cut};
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::BatchSums;
 use crate::mc::{RunState, Snapshot, StatsTable};
@@ -117,8 +117,7 @@ impl ShardResult {
 
 /// The blocks of `study`'s run: per round, in fold order.
 fn run_blocks(plan: &Plan) -> Vec<Vec<Block>> {
-    let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
-    round_blocks(&rounds, plan.trials_per_cluster, plan.replicates)
+    Cut::of(plan).blocks
 }
 
 /// The blocks `spec` owns: (round, range of block indices in the round), in
@@ -193,8 +192,10 @@ impl WithModel for RunShard<'_> {
             cancel,
             start,
         } = self;
-        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
-        let all = round_blocks(&rounds, plan.trials_per_cluster, plan.replicates);
+        let Cut {
+            rounds,
+            blocks: all,
+        } = Cut::of(plan);
         let layout = plan.layout();
         let threads = engine.threads();
         // this shard's blocks of every round of the run (none of most)
@@ -341,7 +342,7 @@ pub fn fold(
 ) -> Result<Folding, FoldError> {
     let plan = Plan::new(study);
     let layout = plan.layout();
-    let blocks = run_blocks(&plan);
+    let Cut { rounds, blocks } = Cut::of(&plan);
     let first_ranges = shards.first().map(|s| &s.ranges);
     let ranges = match first_ranges {
         Some(r) => r.clone(),
@@ -373,7 +374,6 @@ pub fn fold(
     let mut missing = 0usize;
     let mut clusters_done = 0u32;
     let mut complete_so_far = true;
-    let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
     for (k, round_blocks) in blocks.iter().enumerate() {
         let parts: Vec<&Part> = shards
             .iter()

@@ -67,7 +67,6 @@ mod tests {
     use crate::mc::model::Model;
     use crate::mc::plan::{Plain, Plan};
     use crate::mc::simd;
-    use crate::study::{Distribution, Param, Study, Tolerance};
 
     #[test]
     fn avx2_and_the_baseline_map_a_block_to_the_same_bits() {
@@ -75,24 +74,7 @@ mod tests {
         let Some(isas) = simd::avx2_against_baseline(test) else {
             return;
         };
-        let mut study = Study {
-            tolerances: vec![
-                Tolerance {
-                    param: Param::LinkLength(Some(1)),
-                    half_width: 0.05,
-                    distribution: Distribution::Triangular,
-                },
-                Tolerance {
-                    param: Param::RailAngle(2),
-                    half_width: 0.01,
-                    distribution: Distribution::Normal,
-                },
-            ],
-            ..Study::default()
-        };
-        study.encoders.slider_mm = 0.005;
-        study.encoders.wrist_deg = 5.0 / 3600.0;
-        study.monte_carlo.samples = 300; // a partial last chunk
+        let study = crate::mc::plain::every_path_study();
         let plan = Plan::new(&study);
         let grid = Grid::of(&study, MapSpec::default());
         let shape = Plain.map_rows(&plan);

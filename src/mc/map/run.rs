@@ -12,7 +12,7 @@ use crate::mc::engine::Engine;
 use crate::mc::executor::{Ended, Flow, Job, execute};
 use crate::mc::model::{Model, WithModel};
 use crate::mc::plan::Plan;
-use crate::mc::schedule::{Block, round_blocks, schedule};
+use crate::mc::schedule::{Block, Cut};
 use crate::mc::stats::Moments;
 use crate::mc::table::Layout;
 use crate::study::Study;
@@ -70,8 +70,7 @@ impl WithModel for MapRun<'_> {
             publish,
             start,
         } = self;
-        let rounds = schedule(plan.clusters, plan.trials_per_cluster, plan.replicates);
-        let blocks = round_blocks(&rounds, plan.trials_per_cluster, plan.replicates);
+        let Cut { rounds, blocks } = Cut::of(plan);
         let shape = model.map_rows(plan);
         let width = CountWidth::of(&rounds, plan.trials_per_cluster);
         let threads = engine.threads();
