@@ -1,7 +1,7 @@
 //! State files: what `deltatol run --shard I/N --state PATH` writes and
 //! `deltatol merge` reads.
 //!
-//! Layout (README, "State files"): a 16-byte magic, the format version
+//! Layout (docs/REFERENCE.md, "State files"): a 16-byte magic, the format version
 //! (u32, little-endian), the payload's length (u64) and SHA-256, then the
 //! payload: a [`State`] in postcard. The version is read before the
 //! payload, so a file of a newer format is refused by name, and the length

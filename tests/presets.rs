@@ -760,21 +760,30 @@ fn load_names_and_paths() {
     assert_eq!(e.exit_code(), 2);
 }
 
-fn readme() -> (String, std::path::PathBuf) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
-    (std::fs::read_to_string(&path).unwrap(), path)
+/// A file of the documentation (`docs/NAME`), and its path.
+fn doc(name: &str) -> (String, std::path::PathBuf) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("docs")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (text, path)
 }
 
 const KEYS_BEGIN: &str = "<!-- preset-keys:begin -->\n";
 const KEYS_END: &str = "<!-- preset-keys:end -->";
 
-/// The README's key table is `preset::key_table()`, generated from the
+/// The reference's key table is `preset::key_table()`, generated from the
 /// definitions. `DELTATOL_BLESS=1` writes the current table into it.
 #[test]
-fn readme_key_table_is_generated_from_the_definitions() {
-    let (text, path) = readme();
-    let begin = text.find(KEYS_BEGIN).expect("README has the begin marker") + KEYS_BEGIN.len();
-    let end = text.find(KEYS_END).expect("README has the end marker");
+fn reference_key_table_is_generated_from_the_definitions() {
+    let (text, path) = doc("REFERENCE.md");
+    let begin = text
+        .find(KEYS_BEGIN)
+        .expect("docs/REFERENCE.md has the begin marker")
+        + KEYS_BEGIN.len();
+    let end = text
+        .find(KEYS_END)
+        .expect("docs/REFERENCE.md has the end marker");
     let table = key_table();
     if std::env::var_os("DELTATOL_BLESS").is_some() {
         std::fs::write(&path, format!("{}{table}{}", &text[..begin], &text[end..])).unwrap();
@@ -783,23 +792,25 @@ fn readme_key_table_is_generated_from_the_definitions() {
     assert_eq!(
         &text[begin..end],
         table,
-        "README.md's key table is out of date: run `DELTATOL_BLESS=1 cargo test --test presets readme`"
+        "docs/REFERENCE.md's key table is out of date: run `DELTATOL_BLESS=1 cargo test --test presets key_table`"
     );
 }
 
-/// The example of the Preset format section is a valid preset, and the
-/// section lists every parameter form.
+/// The guide's example preset is a valid preset, and the reference's
+/// Parameters section lists every parameter form.
 #[test]
-fn readme_preset_example_parses() {
-    let (text, _) = readme();
-    let section = &text[text.find("## Preset format").unwrap()..];
+fn guide_preset_example_parses() {
+    let (guide, _) = doc("GUIDE.md");
+    let section = &guide[guide.find("## Presets").unwrap()..];
     let start = section.find("```toml\n").unwrap() + "```toml\n".len();
     let example = &section[start..start + section[start..].find("```").unwrap()];
-    let s = parse(example, "README.md").unwrap_or_else(|e| panic!("{e}"));
+    let s = parse(example, "docs/GUIDE.md").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.name, "thesis");
     let forms = parameter_names();
     let forms = forms.split(" (").next().unwrap();
-    let parameters = &section[section.find("**Parameters**").unwrap()..];
+    let (reference, _) = doc("REFERENCE.md");
+    let parameters = &reference[reference.find("### Parameters").unwrap()..];
+    let parameters = &parameters[..parameters.find("### Rules").unwrap_or(parameters.len())];
     for form in forms.split(", ") {
         assert!(parameters.contains(&format!("`{form}`")), "{form} missing");
     }

@@ -1,8 +1,12 @@
-//! The README's cluster recipes (`recipes/`), run as far as this machine
-//! allows: GNU parallel on this machine (`-S :`), the Kubernetes Indexed
-//! Job's command once per index, and the Slurm array on a single-node
-//! Slurm (opt-in: `ci/slurm-single-node.sh` starts one, then
+//! The cluster recipes (`recipes/`, shown in docs/GUIDE.md), run as far as
+//! this machine allows: GNU parallel on this machine (`-S :`), the
+//! Kubernetes Indexed Job's command once per index, and the Slurm array on
+//! a single-node Slurm (opt-in: `.ci/slurm-single-node.sh` starts one, then
 //! `cargo test --test recipes -- --ignored`). Each merge must equal one run.
+//!
+//! Without GNU parallel its test is skipped and says so on the terminal;
+//! under CI (`DELTATOL_CI` set, as `.ci/run` sets it, which installs GNU
+//! parallel or stops) a missing tool fails it instead.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -31,6 +35,41 @@ fn has(tool: &str) -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
+/// Whether `tool` is there to run test `test`. Without it: under CI a
+/// failure; elsewhere `false`, and a line on the terminal saying the test
+/// was skipped (written to stderr directly: the test harness captures only
+/// the print macros, so the line shows in `cargo test`'s output).
+fn needs(tool: &str, test: &str, install: &str) -> bool {
+    match missing(
+        tool,
+        test,
+        install,
+        std::env::var_os("DELTATOL_CI").is_some(),
+    ) {
+        None => true,
+        Some(skipped) => {
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "{skipped}");
+            false
+        }
+    }
+}
+
+/// `None` when `tool` is installed; else, outside CI (`ci` false), the line
+/// saying test `test` was skipped. In CI a missing tool fails the test.
+fn missing(tool: &str, test: &str, install: &str, ci: bool) -> Option<String> {
+    if has(tool) {
+        return None;
+    }
+    assert!(
+        !ci,
+        "{test}: {tool} is not installed, and CI must run this test ({install})"
+    );
+    Some(format!(
+        "SKIPPED {test}: {tool} is not installed ({install}); the test did not run"
+    ))
+}
+
 fn report(path: &Path) -> Value {
     let mut v: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
     for k in ["seconds", "samples_per_second", "threads"] {
@@ -52,9 +91,10 @@ fn single_run(dir: &Path) -> Value {
 }
 
 #[test]
-fn the_readme_shows_each_recipe_as_it_is() {
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+fn the_guide_shows_each_recipe_as_it_is() {
+    let guide =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/GUIDE.md"))
+            .unwrap();
     for name in [
         "slurm-array.sbatch",
         "parallel-ssh.sh",
@@ -62,16 +102,35 @@ fn the_readme_shows_each_recipe_as_it_is() {
     ] {
         let text = std::fs::read_to_string(recipe(name)).unwrap();
         assert!(
-            readme.contains(text.trim_end()),
-            "README.md does not show recipes/{name} as it is"
+            guide.contains(text.trim_end()),
+            "docs/GUIDE.md does not show recipes/{name} as it is"
         );
     }
 }
 
+/// A missing tool skips a test (saying so) outside CI, and fails it in CI.
+#[test]
+fn a_missing_tool_skips_outside_ci_and_fails_in_ci() {
+    let tool = "deltatol-no-such-tool";
+    let skipped = missing(tool, "t", "apt-get install x", false).expect("skipped");
+    assert!(skipped.starts_with("SKIPPED t: "), "{skipped}");
+    assert_eq!(missing("sh", "t", "nothing", true), None);
+    let ci = std::panic::catch_unwind(|| missing(tool, "t", "apt-get install x", true));
+    let message = ci.expect_err("CI without the tool fails");
+    let message = message
+        .downcast_ref::<String>()
+        .cloned()
+        .unwrap_or_default();
+    assert!(message.contains("CI must run this test"), "{message}");
+}
+
 #[test]
 fn gnu_parallel_recipe_on_this_machine() {
-    if !has("parallel") {
-        eprintln!("GNU parallel is not installed: recipe not run (`apt-get install parallel`)");
+    if !needs(
+        "parallel",
+        "gnu_parallel_recipe_on_this_machine",
+        "apt-get install parallel",
+    ) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -227,7 +227,8 @@ pub fn to_toml(study: &Study, header: &str) -> String {
     write::to_toml(study, header)
 }
 
-/// The README's table of preset keys, generated from the definitions.
+/// The table of preset keys in docs/REFERENCE.md, generated from the
+/// definitions.
 pub fn key_table() -> String {
     crate::study::schema::key_table::<Study>()
 }

@@ -1,4 +1,4 @@
-//! The answer of `deltatol optimize` as text, as JSON (the README's schema
+//! The answer of `deltatol optimize` as text, as JSON (the schema of docs/REFERENCE.md
 //! is [`AllocationReport`]) and as the header of the written preset.
 //!
 //! Everything except `seconds` and `threads` is the same for any thread

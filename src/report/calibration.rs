@@ -2,7 +2,7 @@
 //! (method, pattern, condition number), and per configuration the same
 //! robots uncalibrated, the post-fit probe residual, the unconverged fits
 //! and the fitted − true scatter of every fitted parameter. The JSON types
-//! are the README's schema; the text section compares calibrated and
+//! are the schema of docs/REFERENCE.md; the text section compares calibrated and
 //! uncalibrated response by response.
 
 use std::fmt::Write;

@@ -3,7 +3,7 @@
 //! A [`Study`] is what a preset file means once it has been parsed and
 //! checked. Every setting of the file is defined once, below, with
 //! `schema::settings_table!`: its field, default, key, rule and explorer
-//! label; reading, writing, the explorer's setup rows and the README's key
+//! label; reading, writing, the explorer's setup rows and the reference's key
 //! table come from those lines (see [`schema`]). `crate::preset` owns the
 //! text (spans, file errors); `validate` holds the rules between settings,
 //! one function per section, so the explorer validates an edit with the very

@@ -86,7 +86,7 @@ impl Base {
     }
 }
 
-/// Every parameter form, for messages and the README:
+/// Every parameter form, for messages and the reference:
 /// `link_length[i], link_length, …, wrist_encoder (i = 1..3, j = 1..2)`.
 pub fn parameter_names() -> String {
     let forms: Vec<String> = Base::VARIANTS

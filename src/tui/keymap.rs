@@ -1,8 +1,8 @@
 //! Every key of the explorer, in one table: [`KEYMAP`] binds keys to
 //! [`Action`]s per [`Context`]. The app dispatches through [`action`]; the
 //! help overlay draws the same rows, the status line's hints name their
-//! keys through [`hints`], and the README's key table is
-//! `markdown_table` (a test checks the README holds exactly that).
+//! keys through [`hints`], and the key table of docs/REFERENCE.md is
+//! `markdown_table` (a test checks the reference holds exactly that).
 //!
 //! A [`Row`] is one line of the help: a label, what it does, and its
 //! bindings. A new key is a binding in a row, or a new row; a new pane is a
@@ -159,7 +159,7 @@ pub struct Binding {
     pub action: Action,
 }
 
-/// One line of the help and of the README's key table.
+/// One line of the help and of the reference's key table.
 #[derive(Clone, Copy, Debug)]
 pub struct Row {
     /// The keys as the help names them.
@@ -506,8 +506,8 @@ pub fn normal(pane: Pane) -> [Context; 2] {
     [Context::Pane(pane), Normal]
 }
 
-/// The README's key table (Markdown): one line per [`Row`], single
-/// characters and ranges such as `1-9` in backticks. Only the README test
+/// The reference's key table (Markdown): one line per [`Row`], single
+/// characters and ranges such as `1-9` in backticks. Only the reference's test
 /// needs it; its failure prints the table to paste.
 #[cfg(test)]
 pub fn markdown_table() -> String {
@@ -636,16 +636,16 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_key_table_is_the_keymap() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
-        let readme = std::fs::read_to_string(path).expect("README.md");
+    fn the_reference_key_table_is_the_keymap() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/REFERENCE.md");
+        let reference = std::fs::read_to_string(path).expect("docs/REFERENCE.md");
         let table = markdown_table();
         assert!(
-            readme.contains(&table),
-            "README.md's key table is not the keymap's; replace it with:\n\n{table}"
+            reference.contains(&table),
+            "docs/REFERENCE.md's key table is not the keymap's; replace it with:\n\n{table}"
         );
         assert_eq!(
-            readme.matches("| key | action |").count(),
+            reference.matches("| key | action |").count(),
             1,
             "one key table"
         );

@@ -4,7 +4,7 @@
 //!
 //! [`app`] holds the state and the pure `update`: a session (study, runs,
 //! results), the per-pane view state and the modal state; keys reach it
-//! through one keymap, which also makes the help overlay and the README's
+//! through one keymap, which also makes the help overlay and the reference's
 //! key table.
 //!
 //! [`event`] is the event channel and the input thread; [`runtime`]

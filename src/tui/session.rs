@@ -54,7 +54,7 @@ pub enum StudyChange {
 }
 
 /// Samples per second assumed before a run of this session was measured:
-/// two threads on the `thesis` preset (the README's performance table).
+/// two threads on the `thesis` preset (docs/PERFORMANCE.md).
 pub const ASSUMED_SAMPLES_PER_SECOND: f64 = 1e8;
 
 /// A run expected to take longer than this is started only when confirmed.

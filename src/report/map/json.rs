@@ -1,4 +1,4 @@
-//! The JSON report of `deltatol map`, as types: the README's schema is
+//! The JSON report of `deltatol map`, as types: the schema of docs/REFERENCE.md is
 //! these structs.
 
 use serde::Serialize;

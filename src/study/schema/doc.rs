@@ -1,5 +1,5 @@
 //! The key table: every setting of a [`Value`] type with its type, default,
-//! rule and description, generated from the definitions (the README's
+//! rule and description, generated from the definitions (docs/REFERENCE.md's
 //! "Preset keys" table is this text, checked by a test).
 
 use toml_edit::Item;
@@ -15,7 +15,7 @@ pub struct KeyRow {
     pub kind: String,
     /// `required`, the default as TOML, or `none`.
     pub default: String,
-    /// The key's own rule: `≥ 1` (rules between keys are in the README's
+    /// The key's own rule: `≥ 1` (rules between keys are in the reference's
     /// Rules paragraph).
     pub rule: String,
     pub doc: String,

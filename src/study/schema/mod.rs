@@ -13,7 +13,7 @@
 //!   order of what did not change ([`Value::write`]);
 //! * the per-key rule checked by `Study::validate` ([`Value::check`]);
 //! * the explorer's setup rows and cells ([`Table::leaves`], [`Cell`]);
-//! * the key table of the README ([`key_table`]).
+//! * the key table of docs/REFERENCE.md ([`key_table`]).
 //!
 //! What a setting's *type* means (how a number, a per-chain value, a choice
 //! or a nested table is read, written, checked and edited) is the [`Value`]
@@ -29,8 +29,8 @@
 //! MaxSamples => max_samples: Option<u64> = None, Def::optional("max_samples").tui("max samples");
 //! ```
 //!
-//! Then the README's key table is regenerated (`DELTATOL_BLESS=1 cargo test
-//! --test presets`), and struct literals that list every field of the table
+//! Then the reference's key table is regenerated (`DELTATOL_BLESS=1 cargo
+//! test --test presets key_table`), and struct literals that list every field of the table
 //! (not `..Default::default()`) name the new one; with `.tui`, the explorer
 //! shows a new row.
 //!

@@ -1,5 +1,5 @@
 //! The help overlay: the rows of the keymap, the keys and what they do
-//! (word-wrapped), in the keymap's order (the README's key table is made
+//! (word-wrapped), in the keymap's order (the reference's key table is made
 //! from the same rows). When the lines do not fit it scrolls, and the
 //! bottom border says which are shown.
 
