@@ -11,17 +11,14 @@ use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
 use support::tui::{
-    app_with_results, app_with_snapshot, buffer_text, chars, key, snapshot, study, with_infeasible,
+    app_with_results, app_with_snapshot, chars, key, pane_words, screen, snapshot, study,
+    with_infeasible,
 };
 
 fn terminal(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| deltatol::tui::draw(f, app)).unwrap();
     t
-}
-
-fn screen(app: &App, w: u16, h: u16) -> String {
-    buffer_text(terminal(app, w, h).backend().buffer())
 }
 
 fn results_app() -> App {
@@ -359,37 +356,6 @@ fn below_one_percent_significance_is_drawn_and_the_report_warns() {
     assert!(pareto.iter().all(|l| !l.ends_with('*')), "{pareto:?}");
 }
 
-/// The JSON applies the 1 % rule as the text report and the explorer do:
-/// above it no `pareto.bars[].significant` is true; below it the bars keep
-/// their significance.
-#[test]
-fn the_json_withholds_significance_as_the_text_does() {
-    let s = study(4);
-    let significant = |snap: &deltatol::mc::Snapshot| -> usize {
-        let json = deltatol::report::json::to_string(&deltatol::report::json::RunReport::new(
-            snap, "fixture",
-        ));
-        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-        v["analysis"]
-            .as_object()
-            .unwrap()
-            .values()
-            .flat_map(|a| a["pareto"]["bars"].as_array().unwrap().clone())
-            .filter(|b| b["significant"] == serde_json::Value::Bool(true))
-            .count()
-    };
-    let below = with_infeasible(snapshot(&s, 200, 4, 4), &[(1, 1)]);
-    assert!(significant(&below) > 0);
-    let above = with_infeasible(snapshot(&s, 200, 4, 4), &[(3, 11), (1, 1)]);
-    assert!(
-        above
-            .analysis
-            .iter()
-            .any(|a| a.pareto.bars.iter().any(|b| b.significant))
-    );
-    assert_eq!(significant(&above), 0);
-}
-
 /// Opens the editor on `field`, types `text` and presses Enter.
 fn refuse(app: &mut App, field: deltatol::tui::setup_fields::Field, text: &str) {
     let rows = app.setup_rows();
@@ -545,28 +511,6 @@ fn the_help_overlay_scrolls_at_60x16() {
     assert!(!screen(&app, 60, 16).contains("x stops)"));
     app.update(key(KeyCode::Esc));
     assert!(!app.help);
-}
-
-/// The words of the pane whose top border holds `title`.
-fn pane_words(s: &str, title: &str) -> Vec<String> {
-    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
-    let text: Vec<String> = s.lines().map(str::to_string).collect();
-    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
-        return Vec::new();
-    };
-    let byte = line.find(title).unwrap();
-    let col = line[..byte].chars().count();
-    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
-    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
-    let mut words = Vec::new();
-    for l in &lines[top + 1..] {
-        if l.get(left) == Some(&'└') {
-            break;
-        }
-        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
-        words.extend(inner.split_whitespace().map(str::to_string));
-    }
-    words
 }
 
 #[test]
@@ -770,60 +714,6 @@ fn the_check_column_names_the_failed_checks_and_the_view_shows_them() {
     assert!(text.contains("of 16"), "{text}");
     insta::assert_snapshot!("checks_view_100x32", text);
     let _ = screen(&app, 60, 16);
-}
-
-/// A configuration without a feasible trial fails its checks everywhere,
-/// by the one verdict, with the reason: the configurations pane, the
-/// histogram, the checks view, the text report and the JSON.
-#[test]
-fn a_configuration_without_data_fails_and_says_why() {
-    use deltatol::study::CheckVerdict;
-    let s = study(4);
-    let mut snap = snapshot(&s, 200, 4, 4);
-    // configuration a (1): every trial infeasible
-    let mut table = (*snap.table).clone();
-    let bins = deltatol::mc::BINS + 2;
-    for r in 0..table.responses.len() {
-        let idx = table.slot(0, 1, r);
-        table.moments[idx] = deltatol::mc::Moments::default();
-        table.counts[idx * bins..(idx + 1) * bins].fill(0);
-    }
-    table.infeasible[1] = 200;
-    snap.table = std::sync::Arc::new(table);
-    let report = deltatol::report::text::run_report(&snap, "fixture");
-    assert!(
-        report.contains("FAIL et std ≤ 7.000 um: no feasible trial in configuration a"),
-        "{report}"
-    );
-    let json = deltatol::report::json::to_string(&deltatol::report::json::RunReport::new(
-        &snap, "fixture",
-    ));
-    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["checks"][0]["pass"], serde_json::Value::Bool(false));
-    assert_eq!(v["checks"][0]["config"], "a");
-
-    let mut app = app_with_snapshot(s, snap);
-    let r = app.session.results.as_ref().unwrap();
-    assert_eq!(r.digest.pass[1], Some(CheckVerdict::NoData));
-    assert_eq!(r.digest.failed_checks(1), vec![(0, CheckVerdict::NoData)]);
-    app.view.focus = Pane::Configs;
-    let text = screen(&app, 100, 32);
-    let configs = pane_words(&text, "Configurations:").join(" ");
-    assert!(configs.contains("a +--- — FAIL 1 no data"), "{text}");
-    // the histogram of a: the check fails, and why
-    app.update(key(KeyCode::Down));
-    let text = screen(&app, 100, 32);
-    assert!(text.contains("Histogram: et a"), "{text}");
-    let histogram = pane_words(&text, "Histogram:").join(" ");
-    assert!(
-        histogram.contains("check 1 std ≤ 7.000 um: FAIL (no feasible trial)"),
-        "{text}"
-    );
-    // the checks view: the worst is the configuration without data
-    app.update(key(KeyCode::Char('C')));
-    let text = screen(&app, 100, 32);
-    assert!(text.contains("no feasible trial (a)"), "{text}");
-    assert!(text.contains("of 16"), "{text}");
 }
 
 #[test]

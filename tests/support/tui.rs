@@ -315,3 +315,32 @@ pub fn app_with_snapshot(study: Study, snap: Snapshot) -> App {
     let _ = app.update(snapshot_event(app.session.generation, snap));
     app
 }
+
+/// The screen of `app` drawn at `w`×`h`, as text.
+pub fn screen(app: &App, w: u16, h: u16) -> String {
+    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).unwrap();
+    t.draw(|f| deltatol::tui::draw(f, app)).unwrap();
+    buffer_text(t.backend().buffer())
+}
+
+/// The words of the pane whose top border holds `title`.
+pub fn pane_words(s: &str, title: &str) -> Vec<String> {
+    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let text: Vec<String> = s.lines().map(str::to_string).collect();
+    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
+        return Vec::new();
+    };
+    let byte = line.find(title).unwrap();
+    let col = line[..byte].chars().count();
+    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
+    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
+    let mut words = Vec::new();
+    for l in &lines[top + 1..] {
+        if l.get(left) == Some(&'└') {
+            break;
+        }
+        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
+        words.extend(inner.split_whitespace().map(str::to_string));
+    }
+    words
+}
