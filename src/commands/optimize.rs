@@ -13,7 +13,7 @@ use crate::mc::Engine;
 use crate::report::allocation::{AllocationReport, preset_header, text};
 use crate::report::json;
 use crate::signals;
-use crate::study::Study;
+use crate::study::{Basis, Study};
 
 use crate::optimize::{OptimizeError, Progress, Verdict, allocate};
 
@@ -117,7 +117,7 @@ pub fn run(req: Request) -> Result<u8, Error> {
             c.check.response,
             c.check.statistic,
             crate::report::number::sig_u(c.value, c.u),
-            crate::report::number::sig(c.value + 2.0 * if c.u.is_finite() { c.u } else { 0.0 }),
+            crate::report::number::sig(Basis::ValuePlus2u.of(c.value, c.u)),
             crate::report::number::sig(c.check.limit),
             unit = c.check.response.unit()
         );

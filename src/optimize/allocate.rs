@@ -241,7 +241,7 @@ pub fn allocate(
 
 /// value + 2u (u unknown: the value).
 fn upper(value: f64, u: f64) -> f64 {
-    value + 2.0 * if u.is_finite() { u } else { 0.0 }
+    Basis::ValuePlus2u.of(value, u)
 }
 
 /// Weight of a verified point against a factorial run in the fit of a

@@ -258,6 +258,17 @@ pub enum Basis {
     ValuePlus2u,
 }
 
+impl Basis {
+    /// What is compared with the limit: the value, or value + 2u (an
+    /// unknown u counting 0).
+    pub fn of(self, value: f64, u: f64) -> f64 {
+        match self {
+            Basis::Value => value,
+            Basis::ValuePlus2u => value + 2.0 * if u.is_finite() { u } else { 0.0 },
+        }
+    }
+}
+
 /// What a check says of one configuration (or one verified point).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum CheckVerdict {
@@ -292,14 +303,7 @@ impl Check {
         let Some(value) = value.filter(|v| v.is_finite()) else {
             return CheckVerdict::NoData;
         };
-        let passes = match basis {
-            Basis::Value => value <= self.limit,
-            Basis::ValuePlus2u => {
-                let u = if u.is_finite() { u } else { 0.0 };
-                value + 2.0 * u <= self.limit
-            }
-        };
-        if passes {
+        if basis.of(value, u) <= self.limit {
             CheckVerdict::Pass
         } else {
             CheckVerdict::Exceeds
