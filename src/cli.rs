@@ -103,6 +103,10 @@ pub enum Command {
     /// cylinder (rings, sectors, layers) for one configuration, as top and
     /// side views, JSON and CSV.
     Map(MapArgs),
+    /// A design report: one self-contained HTML page with the study's
+    /// figures (Pareto, half-normal, main-effect and interaction plots,
+    /// ANOVA, histograms, the workspace map, calibration, allocation).
+    Report(ReportArgs),
     /// Factorial analysis of external data (e.g. measurements of a prototype):
     /// a full 2^k design or a regular 2^(k−p) fraction, found from the rows.
     Analyze {
@@ -196,6 +200,42 @@ pub struct MapArgs {
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
     /// No progress bar and no text.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `deltatol report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A preset (embedded name or .toml path; it is run first), a run's
+    /// JSON report (`run --json`), or the state files of a sharded run.
+    #[arg(required = true, value_name = "INPUT")]
+    pub input: Vec<String>,
+    /// Write the HTML page to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub html: PathBuf,
+    /// Also write each figure as its own SVG file into DIR (which must exist).
+    #[arg(long, value_name = "DIR")]
+    pub svg: Option<PathBuf>,
+    /// A configuration whose histograms join the worst and the best (repeatable).
+    #[arg(long = "config", value_name = "LABEL")]
+    pub configs: Vec<String>,
+    /// A response to draw (repeatable; default: every response).
+    #[arg(long = "response", value_name = "R", value_parser = parse_response)]
+    pub responses: Vec<Response>,
+    /// Add `optimize`'s answer (the preset needs costs and checks).
+    #[arg(long)]
+    pub allocation: bool,
+    /// State files: report a merge with shards missing (marked partial).
+    #[arg(long)]
+    pub partial: bool,
+    /// Override the preset's random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar and no note of what was written.
     #[arg(long, short)]
     pub quiet: bool,
 }

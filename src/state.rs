@@ -44,6 +44,11 @@ pub struct State {
     pub result: ShardResult,
 }
 
+/// Whether `bytes` (a file's first 16 or more) start as a state file does.
+pub fn is_state(bytes: &[u8]) -> bool {
+    bytes.starts_with(MAGIC)
+}
+
 /// The preset text of `study` a state records, and its hash.
 pub fn preset_identity(study: &Study) -> (String, String) {
     let text = crate::preset::to_toml(study, "");

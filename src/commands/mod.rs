@@ -1,8 +1,9 @@
 //! What the headless commands share (the output flags, the thread limit,
 //! the preset with `--seed`, the progress bar), and the commands that live
-//! outside `main.rs`: [`map`].
+//! outside `main.rs`: [`map`], [`report`].
 
 pub mod map;
+pub mod report;
 
 use std::io::IsTerminal;
 use std::path::Path;

@@ -19,6 +19,12 @@ use crate::report::evaluate_checks;
 /// The report of `deltatol run`.
 #[derive(Serialize)]
 pub struct RunReport<'a> {
+    /// The deltatol version that made the run (`deltatol report` reads
+    /// only its own version's reports).
+    pub deltatol: &'static str,
+    /// SHA-256 of the study as preset TOML (hex): the same study gives the
+    /// same hash, whatever file or name it was read from.
+    pub preset_sha256: String,
     pub preset: &'a str,
     pub source: &'a str,
     pub description: &'a str,
@@ -242,6 +248,8 @@ impl<'a> RunReport<'a> {
             .collect();
         let mc = &study.monte_carlo;
         RunReport {
+            deltatol: env!("CARGO_PKG_VERSION"),
+            preset_sha256: crate::state::preset_identity(study).1,
             preset: &study.name,
             source,
             description: &study.description,

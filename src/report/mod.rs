@@ -1,10 +1,12 @@
 //! Reports of a finished (or cancelled) run: the plain-text report, JSON,
-//! the per-configuration CSV, and the evaluation of the study's checks.
+//! the per-configuration CSV, the HTML design report, and the evaluation
+//! of the study's checks.
 //! Everything here reads a [`Snapshot`]; nothing is computed twice.
 
 pub mod allocation;
 pub mod calibration;
 pub mod csv;
+pub mod html;
 pub mod json;
 pub mod map;
 pub mod number;
