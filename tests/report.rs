@@ -365,7 +365,8 @@ fn a_twelve_factor_design_shows_its_largest_terms_without_overlapping_labels() {
         "-q",
     ]);
     let page = std::fs::read_to_string(&html).unwrap();
-    assert!(Html::parse_document(&page).errors.is_empty());
+    let errors = Html::parse_document(&page).errors;
+    assert!(errors.is_empty(), "HTML parse errors: {errors:?}");
     assert!(page.contains("4096 configurations"));
     // the Pareto chart: the 30 largest of the model's terms, said so
     let files = svgs(&figures);
@@ -493,7 +494,8 @@ fn a_json_report_draws_the_same_effects_and_says_how_to_get_the_rest() {
     }
     assert!(b.contains_key("et-pareto.svg") && !b.contains_key("workspace-map.svg"));
     let page = std::fs::read_to_string(&html).unwrap();
-    assert!(Html::parse_document(&page).errors.is_empty());
+    let errors = Html::parse_document(&page).errors;
+    assert!(errors.is_empty(), "HTML parse errors: {errors:?}");
     assert!(page.contains("A JSON report holds no map."), "map note");
     assert!(page.contains("deltatol map"), "how to make the map");
     assert!(
@@ -728,5 +730,6 @@ fn the_allocation_is_drawn_with_its_contributions_and_cost() {
     );
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("Tolerance allocation"));
-    assert!(Html::parse_document(&page).errors.is_empty());
+    let errors = Html::parse_document(&page).errors;
+    assert!(errors.is_empty(), "HTML parse errors: {errors:?}");
 }

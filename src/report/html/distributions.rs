@@ -87,14 +87,19 @@ pub fn histograms(
 ) -> Figure {
     let unit = unit_label(run.unit(response));
     let magnitude = is_magnitude(response);
+    // a magnitude's first bin may start below 0 (the pilot's range): the
+    // axis starts at 0, and so does the bin
+    let floor = if magnitude { 0.0 } else { f64::NEG_INFINITY };
     let drawn: Vec<(Vec<(f64, f64, f64)>, Style)> = series
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            (
-                densities(&s.histogram, merge_of(&s.histogram)),
-                LINES[i % LINES.len()],
-            )
+            let d = densities(&s.histogram, merge_of(&s.histogram))
+                .into_iter()
+                .filter(|&(_, x1, _)| x1 > floor)
+                .map(|(x0, x1, v)| (x0.max(floor), x1, v))
+                .collect();
+            (d, LINES[i % LINES.len()])
         })
         .collect();
     let (mut lo, mut hi, mut top_d) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
@@ -347,7 +352,7 @@ pub fn fit_scatter(run: &RunJson, configs: &[(usize, &str)]) -> Option<Figure> {
             .collect();
         let h = params.len() as f64 * (rows_per_param as f64 * row + 8.0);
         panels.push((*unit, params, height, h));
-        height += h + 52.0;
+        height += h + 46.0;
     }
     let mut s = Svg::new(WIDTH, height, "Calibration: fitted − true per parameter");
     for (unit, params, y0, h) in &panels {

@@ -138,9 +138,12 @@ pub fn pareto(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
             .attr("stroke-dasharray", "5 3")
             .data("reference", r)
             .title("line", &reference_label);
+        // centred on the line, but kept inside the figure
+        let w = text_width(&reference_label, axis::TICK_SIZE);
+        let lx = (rx - w / 2.0).clamp(4.0, (WIDTH - 4.0 - w).max(4.0));
         s.text(
-            (rx, top - 8.0),
-            Anchor::Middle,
+            (lx, top - 8.0),
+            Anchor::Start,
             axis::TICK_SIZE,
             &reference_label,
         );
@@ -302,8 +305,18 @@ pub fn half_normal(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
             .attr("stroke-linecap", "round")
             .close();
     }
-    // labels: the significant effects, largest first, where they fit
-    let mut placed: Vec<Boxed> = Vec::new();
+    // labels: the significant effects, largest first, where they touch
+    // neither another label nor a point
+    let mut placed: Vec<Boxed> = points
+        .iter()
+        .zip(&scores)
+        .map(|(&(v, _), &q)| Boxed {
+            x0: x.at(v) - 3.5,
+            x1: x.at(v) + 3.5,
+            y0: y.at(q) - 3.5,
+            y1: y.at(q) + 3.5,
+        })
+        .collect();
     let mut labelled = 0;
     let candidates: Vec<(f64, f64, &str)> = points
         .iter()
@@ -318,10 +331,12 @@ pub fn half_normal(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
         let spots = [
             (px - 6.0 - w, py + 3.5),
             (px + 6.0, py + 3.5),
-            (px - 6.0 - w, py + 14.0),
-            (px - 6.0 - w, py - 8.0),
-            (px + 6.0, py + 14.0),
-            (px + 6.0, py - 8.0),
+            (px - 6.0 - w, py - 6.0),
+            (px + 6.0, py - 6.0),
+            (px - 6.0 - w, py + 13.0),
+            (px + 6.0, py + 13.0),
+            (px - w / 2.0, py - 7.0),
+            (px - w / 2.0, py + 15.0),
         ];
         let spot = spots.iter().find(|(lx, ly)| {
             let b = Boxed {
@@ -370,7 +385,8 @@ pub fn half_normal(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
 fn grid(count: usize, left: f64, min_width: f64) -> (usize, f64) {
     let usable = WIDTH - left - 8.0;
     let per_row = ((usable / min_width).floor() as usize).clamp(1, count.max(1));
-    (per_row, usable / per_row as f64)
+    // a few panels keep their width rather than stretch across the figure
+    (per_row, (usable / per_row as f64).min(2.0 * min_width))
 }
 
 /// The main-effect plots of `response`: the statistic's mean at each
@@ -392,7 +408,7 @@ pub fn main_effects(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
     };
     let mains = &a.main_effects;
     let left = 58.0;
-    let (cols, pw) = grid(mains.len(), left, 104.0);
+    let (cols, pw) = grid(mains.len(), left, 96.0);
     let rows = mains.len().div_ceil(cols).max(1);
     let ph = 150.0;
     let plot_top = 22.0;
@@ -488,17 +504,25 @@ pub fn main_effects(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
                         sig(u / 2.0)
                     ),
                 );
-            let half_width = if level == 0 { unit_f.1 } else { unit_f.2 };
+            // the levels' half-widths; the high one a line lower when the
+            // two would touch
+            let labels = [short(unit_f.1), short(unit_f.2)];
+            let both = labels.iter().map(|l| text_width(l, 9.0)).sum::<f64>() / 2.0 + 6.0;
+            let stagger = if level == 1 && both > xs[1] - xs[0] {
+                10.0
+            } else {
+                0.0
+            };
             s.text(
-                (px, y0 + plot_h + 13.0),
+                (px, y0 + plot_h + 13.0 + stagger),
                 Anchor::Middle,
                 9.0,
-                &fit(&short(half_width), 9.0, pw * 0.44),
+                &fit(&labels[level], 9.0, pw * 0.5),
             );
         }
         let name = format!("{} ({})", m.factor, unit_f.0);
         s.text(
-            (x0 + pw / 2.0, y0 + plot_h + 28.0),
+            (x0 + pw / 2.0, y0 + plot_h + 36.0),
             Anchor::Middle,
             11.0,
             &fit(&name, 11.0, pw - 6.0),
@@ -584,7 +608,7 @@ pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<F
             .close();
         let xs = [x0 + pw * 0.25, x0 + pw * 0.75];
         for j in 0..2 {
-            let style = LINES[1 - j];
+            let style = LINES[j];
             let pts: Vec<(f64, f64)> = (0..2)
                 .map(|i| (xs[i], y.at(inter.means[i][j].nan())))
                 .collect();
@@ -630,7 +654,7 @@ pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<F
         // key: the second factor's levels
         let key_y = y0 - 8.0;
         for j in 0..2 {
-            let style = LINES[1 - j];
+            let style = LINES[j];
             let kx = x0 + 8.0 + j as f64 * (pw - 8.0) / 2.0;
             s.tag("line")
                 .num("x1", kx)

@@ -8,6 +8,7 @@ use std::fmt::Write;
 use super::model::{AnalysisJson, Nan, RunJson};
 use super::svg::escape;
 use super::{Report, unit_label};
+use crate::report::map::short;
 use crate::report::number::{p_value, sig, sig_u};
 
 /// Aliases listed per effect in the design's table, at most.
@@ -130,9 +131,9 @@ pub fn study(run: &RunJson, out: &mut String) {
                 c.method,
                 c.pattern,
                 c.probe_points.len(),
-                sig(c.probe_radius),
-                sig(c.probe_noise),
-                sig(c.probe_bias),
+                short(c.probe_radius),
+                short(c.probe_noise),
+                short(c.probe_bias),
                 sig(c.condition.nan()),
                 c.robots,
                 c.targets_per_robot
@@ -307,7 +308,7 @@ pub fn anova(a: &AnalysisJson, out: &mut String) {
             sig(row.ss.nan()),
             sig(row.ms.nan()),
             sig(row.f.nan()),
-            p_value(row.p, 4)
+            escape(&p_value(row.p, 4))
         );
     }
     out.push_str("</tbody></table>");

@@ -26,7 +26,8 @@ pub struct MapFigure {
     pub chosen: String,
     pub response: Response,
     pub statistic: Statistic,
-    /// The towers: angle (deg) and rail radius (mm).
+    /// The towers: angle (deg) and rail radius (mm; drawn just outside
+    /// the cylinder, in their directions).
     pub towers: Vec<(f64, f64)>,
 }
 
@@ -122,7 +123,7 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let ticks = Ticks::new(lo, hi, 6);
     let side = 280.0;
-    let height = 30.0 + side + 120.0;
+    let height = 30.0 + side + 76.0;
     let title = format!(
         "Workspace map of {}: {} {}",
         m.label,
@@ -131,13 +132,9 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
     );
     let mut s = Svg::new(WIDTH, height, &title);
     // the top view
-    let reach = m
-        .towers
-        .iter()
-        .map(|t| t.1)
-        .fold(grid.radius_mm, f64::max)
-        .min(grid.radius_mm * 1.7);
-    let scale = (side / 2.0 - 18.0) / reach;
+    // the towers just outside the cylinder, in their directions
+    let reach = grid.radius_mm * 1.18;
+    let scale = (side / 2.0 - 12.0) / reach;
     let c = (20.0 + side / 2.0, 30.0 + side / 2.0);
     s.bold((c.0, 16.0), Anchor::Middle, 11.0, "top view (all heights)");
     let worst = m.sums.worst(ri, stat).map(|(cell, _)| grid.cell(cell));
@@ -177,8 +174,8 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
         .attr("fill", "none")
         .attr("stroke", "#333")
         .close();
-    for (i, &(angle, radius)) in m.towers.iter().enumerate() {
-        let at = polar(c.0, c.1, scale, radius.min(reach), angle);
+    for (i, &(angle, _)) in m.towers.iter().enumerate() {
+        let at = polar(c.0, c.1, scale, reach, angle);
         s.tag("circle")
             .num("cx", at.0)
             .num("cy", at.1)
@@ -198,12 +195,6 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
         let (t0, t1) = grid.sector_deg(w.sector);
         outline(&mut s, &sector_path(c, scale, (r0, r1), (t0, t1)));
     }
-    s.text(
-        (c.0 + scale * grid.radius_mm + 4.0, c.1 + 4.0),
-        Anchor::Start,
-        9.0,
-        "+x",
-    );
     // the side view
     let (sx0, sx1) = (20.0 + side + 70.0, WIDTH - 20.0);
     let (sy0, sy1) = (30.0, 30.0 + side - 30.0);
@@ -274,7 +265,7 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
     legend(
         &mut s,
         &ticks,
-        30.0 + side + 40.0,
+        30.0 + side + 14.0,
         &format!("{} ({unit})", stat.name()),
     );
     let mut caption = format!(
