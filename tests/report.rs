@@ -446,6 +446,32 @@ fn the_report_of_merged_shards_is_the_report_of_the_run_and_any_thread_count_giv
     let a = std::fs::read_to_string(&single).unwrap();
     let b = std::fs::read_to_string(&merged).unwrap();
     assert!(a == b, "the merged report differs from the run's");
+    // two of the three: refused, unless --partial, which says so
+    let two = [states[0].to_str().unwrap(), states[2].to_str().unwrap()];
+    let partial = dir.path().join("partial.html");
+    let out = deltatol()
+        .arg("report")
+        .args(two)
+        .arg("--html")
+        .arg(&partial)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(!partial.exists());
+    report_ok(&[
+        two[0],
+        two[1],
+        "--partial",
+        "--html",
+        partial.to_str().unwrap(),
+        "-q",
+    ]);
+    let page = std::fs::read_to_string(&partial).unwrap();
+    assert!(
+        page.contains("<strong>partial</strong>: shards 1 missing"),
+        "manifest"
+    );
+    assert!(page.contains("The merge is partial"), "map note");
     // one thread: the same page but for the manifest's thread count
     let one = dir.path().join("one.html");
     report_ok(&[p, "--html", one.to_str().unwrap(), "--threads", "1", "-q"]);

@@ -19,6 +19,9 @@ const DRAWN_BINS: usize = 64;
 /// Trials per drawn bin, on average over the data's span, at least.
 const PER_BIN: f64 = 20.0;
 
+/// A histogram's drawn bins, `(x_lo, x_hi, density)`.
+type Bins = Vec<(f64, f64, f64)>;
+
 /// One histogram drawn.
 pub struct Series {
     /// The legend's text (`worst abcde`).
@@ -38,7 +41,7 @@ pub fn is_magnitude(response: &str) -> bool {
 
 /// The densities of `h` (per unit of x), merged `merge` bins at a time,
 /// over the bins that hold data: `(x_lo, x_hi, density)`.
-fn densities(h: &Histogram, merge: usize) -> Vec<(f64, f64, f64)> {
+fn densities(h: &Histogram, merge: usize) -> Bins {
     let n = h.total() as f64;
     let w = h.bin_width();
     if n == 0.0 || !(w > 0.0 && w.is_finite()) {
@@ -90,7 +93,7 @@ pub fn histograms(
     // a magnitude's first bin may start below 0 (the pilot's range): the
     // axis starts at 0, and so does the bin
     let floor = if magnitude { 0.0 } else { f64::NEG_INFINITY };
-    let drawn: Vec<(Vec<(f64, f64, f64)>, Style)> = series
+    let drawn: Vec<(Bins, Style)> = series
         .iter()
         .enumerate()
         .map(|(i, s)| {

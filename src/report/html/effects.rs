@@ -607,8 +607,7 @@ pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<F
             .attr("stroke", axis::GRID)
             .close();
         let xs = [x0 + pw * 0.25, x0 + pw * 0.75];
-        for j in 0..2 {
-            let style = LINES[j];
+        for (j, &style) in LINES.iter().take(2).enumerate() {
             let pts: Vec<(f64, f64)> = (0..2)
                 .map(|i| (xs[i], y.at(inter.means[i][j].nan())))
                 .collect();
@@ -653,8 +652,7 @@ pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<F
         );
         // key: the second factor's levels
         let key_y = y0 - 8.0;
-        for j in 0..2 {
-            let style = LINES[j];
+        for (j, &style) in LINES.iter().take(2).enumerate() {
             let kx = x0 + 8.0 + j as f64 * (pw - 8.0) / 2.0;
             s.tag("line")
                 .num("x1", kx)

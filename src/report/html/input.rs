@@ -367,7 +367,13 @@ fn of_snapshot(
         table: Arc::clone(&snapshot.table),
         uncalibrated: uncalibrated_table(study, &snapshot.table),
     };
-    let map = if snapshot.state == RunState::Done {
+    let map = if missing.is_some() {
+        Err(
+            "The merge is partial (shards are missing), so no map was made: which \
+             configuration is the worst is not known yet."
+                .into(),
+        )
+    } else if snapshot.state == RunState::Done {
         map_of(&run, &options, study, engine, cancel)?
     } else {
         Err("The run was stopped before its end, so no map was made.".into())

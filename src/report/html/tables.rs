@@ -70,7 +70,7 @@ pub fn group(n: u64) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
             out.push(' ');
         }
         out.push(c);
@@ -176,8 +176,8 @@ pub fn study(run: &RunJson, out: &mut String) {
              <td class=\"n\">{}</td><td>{}</td><td>{}</td></tr>",
             escape(&f.name),
             escape(&f.parameter),
-            f.low,
-            f.high,
+            short(f.low),
+            short(f.high),
             escape(&f.unit),
             escape(&f.distribution)
         );
@@ -219,7 +219,7 @@ fn design(run: &RunJson, d: &super::model::DesignJson, out: &mut String) {
         return;
     };
     out.push_str(
-        "<details><summary>Aliases of each estimate (up to order 3; the estimate is their sum)\
+        "<details open><summary>Aliases of each estimate (up to order 3; the estimate is their sum)\
          </summary><table><thead><tr><th>estimate</th><th>aliases</th></tr></thead><tbody>",
     );
     for e in a.effects.iter().filter(|e| e.order <= 2) {
