@@ -110,6 +110,7 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
         Some(Command::Compare(args)) => deltatol::commands::compare::run(&args),
+        Some(Command::Report(args)) => deltatol::commands::report::run(&args),
         Some(Command::Bench {
             samples,
             repeat,

@@ -1,10 +1,11 @@
 //! What the headless commands share (the output flags, the thread limit,
 //! the preset with `--seed`, the progress bar), and the commands that live
-//! outside `main.rs`: [`map`], [`optimize`].
+//! outside `main.rs`: [`map`], [`optimize`], [`report`], [`compare`].
 
 pub mod compare;
 pub mod map;
 pub mod optimize;
+pub mod report;
 
 use std::io::IsTerminal;
 use std::path::Path;

@@ -23,6 +23,12 @@ use crate::report::infeasible::{as_reported, significance_withheld};
 /// The report of `deltatol run`.
 #[derive(Serialize)]
 pub struct RunReport<'a> {
+    /// The deltatol version that made the run (`deltatol report` reads
+    /// only its own version's reports).
+    pub deltatol: &'static str,
+    /// SHA-256 of the study as preset TOML (hex): the same study gives the
+    /// same hash, whatever file or name it was read from.
+    pub preset_sha256: String,
     pub preset: &'a str,
     pub source: &'a str,
     pub description: &'a str,
@@ -191,6 +197,8 @@ impl<'a> RunReport<'a> {
         let mc = &study.monte_carlo;
         let withheld = significance_withheld(table).is_some();
         RunReport {
+            deltatol: env!("CARGO_PKG_VERSION"),
+            preset_sha256: crate::state::preset_identity(study).1,
             preset: &study.name,
             source,
             description: &study.description,

@@ -1,6 +1,6 @@
-//! Reports of a finished (or cancelled) run: the plain-text report, JSON
-//! and the per-configuration CSV, with the study's checks as
-//! [`crate::checks`] evaluates them. Everything here reads a
+//! Reports of a finished (or cancelled) run: the plain-text report, JSON,
+//! the per-configuration CSV and the HTML design report, with the study's
+//! checks as [`crate::checks`] evaluates them. Everything here reads a
 //! [`crate::mc::Snapshot`]; nothing is computed twice.
 
 pub mod allocation;
@@ -9,6 +9,7 @@ pub mod compare;
 pub mod csv;
 pub mod fields;
 pub mod infeasible;
+pub mod html;
 pub mod json;
 pub mod map;
 pub mod number;
