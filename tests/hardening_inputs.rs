@@ -20,8 +20,8 @@ fn calibrated() -> String {
         .find(|(n, _)| *n == "calibrated")
         .map(|(_, t)| t.to_string())
         .unwrap()
-        .replace("positions = 20", "positions = 4")
-        .replace("samples = 100", "samples = 50");
+        .replace("positions = 100", "positions = 4")
+        .replace("samples = 1000", "samples = 50");
     let (first, last) = (
         text.find("[[factor]]").unwrap(),
         text.find("[calibration]").unwrap(),

@@ -423,3 +423,38 @@ fn a_calibrated_runs_map_shows_whichever_robots_the_panes_show() {
     assert_eq!(view(&screen(&app, 100, 32)), view(&s), "and back");
     assert!(screen(&app, 100, 32).contains("showing the robots calibrated"));
 }
+
+#[test]
+fn with_until_the_map_waits_for_the_run_and_follows_its_stop() {
+    use deltatol::study::{Statistic, Until};
+    let mut s = map_study();
+    s.monte_carlo.until = Some(Until {
+        response: Response::Et,
+        statistic: Statistic::Mean,
+        tolerance_um: Some(5.0),
+        tolerance_arcsec: None,
+    });
+    // round 2 of 4 of a run that `until` may stop anywhere: no map yet
+    let mut app = app_with_snapshot(s.clone(), snapshot(&s, 200, 2, 4));
+    app.view.focus = Pane::Configs;
+    let cmds = press(&mut app, chars("M"));
+    assert!(starts(&cmds).is_empty(), "{cmds:?}");
+    let text = screen(&app, 80, 24);
+    assert!(text.contains("waiting for the run"), "{text}");
+    // `until` stops it after round 3: the map is of the positions done
+    let mut stopped = snapshot(&s, 300, 3, 4);
+    stopped.state = deltatol::mc::RunState::Done;
+    let generation = app.session.generation;
+    let cmds = press(&mut app, vec![snapshot_event(generation, stopped)]);
+    let started = starts(&cmds);
+    assert_eq!(started.len(), 1, "{cmds:?}");
+    let mapped = &started[0].1;
+    assert_eq!(mapped.monte_carlo.positions, 3, "the positions done");
+    assert_eq!(mapped.monte_carlo.samples, s.monte_carlo.samples);
+    assert!(mapped.monte_carlo.until.is_none());
+    // another snapshot of the same stop asks for no new map
+    let mut again = snapshot(&s, 300, 3, 4);
+    again.state = deltatol::mc::RunState::Done;
+    let cmds = press(&mut app, vec![snapshot_event(generation, again)]);
+    assert!(starts(&cmds).is_empty(), "{cmds:?}");
+}

@@ -12,8 +12,9 @@ use crate::commands::{check_threads, input_file, load_study, progress_bar, resol
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapError, MapSpec, MapSpecError};
+use crate::mc::until::{schedule_positions, stopped_study};
 use crate::mc::{Engine, StatsTable};
-use crate::report::map::{Chosen, MapReport, MapSubject};
+use crate::report::map::{Chosen, MapReport, MapSubject, UntilStop};
 use crate::study::{Response, Statistic};
 use crate::{fsutil, report, signals};
 
@@ -60,31 +61,36 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     )?;
     let signals = signals::Stop::install()?;
     let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
-    let (config, chosen) = match given {
-        Some(c) => (c, Chosen::Given),
-        None if labels.len() == 1 => (0, Chosen::Only),
-        None => {
-            let bar = progress_bar(
-                study.total_samples(),
-                format!("{}: the whole design", study.name),
-                args.quiet,
-            );
-            let snapshot = engine
-                .run(&study, signals.flag(), &mut |s| {
-                    if let Some(bar) = &bar {
-                        bar.set_position(s.samples_done);
-                    }
-                })
-                .map_err(|e| Error::internal(e.to_string()))?;
-            if let Some(bar) = bar {
-                bar.finish_and_clear();
-            }
-            if let Some(code) = signals.exit_code() {
-                eprintln!(
-                    "deltatol: stopped by a signal during the run of the whole design; no map"
-                );
-                return Ok(code);
-            }
+    // The whole design runs first to find the worst configuration, and with
+    // `until` to find where the run stops: the map follows the same stop.
+    let until = study.monte_carlo.until.is_some();
+    let run = if until || (given.is_none() && labels.len() > 1) {
+        let bar = progress_bar(
+            study.total_samples(),
+            format!("{}: the whole design", study.name),
+            args.quiet,
+        );
+        let snapshot = engine
+            .run(&study, signals.flag(), &mut |s| {
+                if let Some(bar) = &bar {
+                    bar.set_position(s.samples_done);
+                }
+            })
+            .map_err(|e| Error::internal(e.to_string()))?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        if let Some(code) = signals.exit_code() {
+            eprintln!("deltatol: stopped by a signal during the run of the whole design; no map");
+            return Ok(code);
+        }
+        Some(snapshot)
+    } else {
+        None
+    };
+    let (config, chosen) = match (given, &run) {
+        (Some(c), _) => (c, Chosen::Given),
+        (None, Some(snapshot)) if labels.len() > 1 => {
             let uncalibrated = args
                 .uncalibrated
                 .then(|| uncalibrated_table(&study, &snapshot.table))
@@ -95,14 +101,26 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
                 statistic,
             )
         }
+        (None, _) => (0, Chosen::Only),
+    };
+    let (mapped, stopped) = match &run {
+        Some(snapshot) if until => {
+            let mapped = stopped_study(snapshot);
+            let stopped = (snapshot.samples_done < study.total_samples()).then(|| UntilStop {
+                positions_done: snapshot.positions_done,
+                positions: schedule_positions(&study),
+            });
+            (mapped, stopped)
+        }
+        _ => (study.clone(), None),
     };
     let bar = progress_bar(
-        study.total_samples() / labels.len().max(1) as u64,
+        mapped.total_samples() / labels.len().max(1) as u64,
         format!("{}: map of {}", study.name, labels[config]),
         args.quiet,
     );
     let map = engine
-        .map(&study, config, spec, signals.flag(), &mut |m| {
+        .map(&mapped, config, spec, signals.flag(), &mut |m| {
             if let Some(bar) = &bar {
                 bar.set_position(m.samples_done);
             }
@@ -117,7 +135,8 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let map = map.shown(args.uncalibrated);
     let sums = map.summaries();
     let subject = MapSubject {
-        study: &study,
+        study: &mapped,
+        until: stopped,
         source: &args.preset,
         label: labels[config].clone(),
         chosen,

@@ -5,7 +5,7 @@
 //! round at which all are within it. The decision reads only merged rounds,
 //! so it is the same for any thread count.
 
-use crate::mc::StatsTable;
+use crate::mc::{Snapshot, StatsTable};
 use crate::study::{Response, Statistic, Study};
 
 /// The coverage factor of the half-width (GUM S1 7.9.4: two standard
@@ -52,4 +52,34 @@ pub fn status(study: &Study, table: &StatsTable) -> Option<UntilStatus> {
         tolerance,
         reached: worst.0 <= tolerance,
     })
+}
+
+/// The study whose run draws exactly the trials `snapshot` holds: the
+/// first `positions_done` positions of the schedule (robots in a calibrated
+/// study, whose schedule is robot-major; targets otherwise), each with all
+/// its trials, and no `until`. Streams are keyed by position, so its map
+/// pools back to the snapshot's statistics. With every position done, it is
+/// the study without `until`.
+pub fn stopped_study(snapshot: &Snapshot) -> Study {
+    let mut study = (*snapshot.study).clone();
+    study.monte_carlo.until = None;
+    let done = snapshot.positions_done;
+    if done > 0 && done < schedule_positions(&study) {
+        if study.calibrated().is_some() {
+            study.monte_carlo.samples = done;
+        } else {
+            study.monte_carlo.positions = done;
+        }
+    }
+    study
+}
+
+/// The positions of `study`'s schedule per replicate: its robots in a
+/// calibrated study, else its targets.
+pub fn schedule_positions(study: &Study) -> u32 {
+    if study.calibrated().is_some() {
+        study.monte_carlo.samples
+    } else {
+        study.monte_carlo.positions
+    }
 }

@@ -30,6 +30,10 @@ pub struct MapReport<'a> {
     pub grid: GridReport,
     pub towers: Vec<TowerReport>,
     pub monte_carlo: MonteCarloReport,
+    /// Present when `[monte_carlo] until` stopped the run early: the map
+    /// (and `monte_carlo`) follow it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until: Option<UntilReport>,
     pub cells: Vec<CellReport>,
     /// The cell with the largest |statistic| of `response`.
     pub worst: Option<WorstReport>,
@@ -40,6 +44,14 @@ pub struct MapReport<'a> {
     pub seconds: f64,
     pub samples_per_second: f64,
     pub threads: usize,
+}
+
+/// Where `until` stopped the run the map follows: positions of the
+/// schedule per replicate (robots in a calibrated study) done and planned.
+#[derive(Serialize)]
+pub struct UntilReport {
+    pub positions_done: u32,
+    pub positions: u32,
 }
 
 #[derive(Serialize)]
@@ -195,6 +207,10 @@ impl MapReport<'_> {
                 replicates: mc.replicates,
                 common_random_numbers: mc.common_random_numbers,
             },
+            until: subject.until.map(|u| UntilReport {
+                positions_done: u.positions_done,
+                positions: u.positions,
+            }),
             cells,
             worst,
             overall: by_response(&|r| sums.overall[r]),

@@ -12,7 +12,8 @@ mod json;
 mod views;
 
 pub use json::{
-    CellBounds, CellReport, ConfigChoice, GridReport, MapReport, TowerReport, WorstReport,
+    CellBounds, CellReport, ConfigChoice, GridReport, MapReport, TowerReport, UntilReport,
+    WorstReport,
 };
 pub use views::{Scale, TopMark, side_view, top_view};
 
@@ -108,6 +109,18 @@ pub struct MapSubject<'a> {
     pub chosen: Chosen,
     pub response: Response,
     pub statistic: Statistic,
+    /// Where `[monte_carlo] until` stopped the run the map follows (`None`:
+    /// no `until`, or it ran every position).
+    pub until: Option<UntilStop>,
+}
+
+/// Where `until` stopped a run: the positions of its schedule done and
+/// planned per replicate (robots in a calibrated study). `study` of the
+/// [`MapSubject`] is then the study of the positions done.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UntilStop {
+    pub positions_done: u32,
+    pub positions: u32,
 }
 
 /// How the configuration was chosen.
@@ -177,6 +190,19 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
         ),
     };
     let _ = writeln!(out, "Configuration {}: {why}", subject.label);
+    if let Some(stop) = subject.until {
+        let _ = writeln!(
+            out,
+            "`until` stopped the run after {} of {} {}: the map is of those",
+            stop.positions_done,
+            stop.positions,
+            if study.calibrated().is_some() {
+                "robots"
+            } else {
+                "positions"
+            }
+        );
+    }
     let mc = &study.monte_carlo;
     // a calibrated study's trials are robots, each at its own targets
     let (sizes, per) = match (study.calibrated(), map.robots) {

@@ -14,6 +14,7 @@ use std::sync::Arc;
 use super::{App, Command, Overlay};
 use crate::mc::RunState;
 use crate::mc::map::{MapSpec, MapSummaries, WorkspaceMap};
+use crate::mc::until::stopped_study;
 use crate::study::Study;
 use crate::tui::keymap::Action;
 
@@ -42,11 +43,26 @@ impl MapJob {
 
 impl App {
     /// The map the view wants: of the results' study, the configuration
-    /// under the cursor.
+    /// under the cursor. With `until`, of the positions the run did (as
+    /// `deltatol map` does), so none while the run goes on: where it stops
+    /// is not known yet.
     fn wanted_map(&self) -> Option<(Arc<Study>, usize)> {
         let r = self.session.results.as_ref()?;
         let config = self.view.configs.selected()?;
-        Some((Arc::clone(&r.snapshot.study), config))
+        if r.snapshot.study.monte_carlo.until.is_none() {
+            return Some((Arc::clone(&r.snapshot.study), config));
+        }
+        if r.snapshot.state == RunState::Running {
+            return None;
+        }
+        Some((Arc::new(stopped_study(&r.snapshot)), config))
+    }
+
+    /// The map view waits for the run: its study has `until`.
+    pub fn map_waits_for_the_run(&self) -> bool {
+        self.session.results.as_ref().is_some_and(|r| {
+            r.snapshot.study.monte_carlo.until.is_some() && r.snapshot.state == RunState::Running
+        })
     }
 
     /// Starts the map job the open view needs, unless it has it.
@@ -55,6 +71,10 @@ impl App {
             return;
         }
         let Some((study, config)) = self.wanted_map() else {
+            if self.map_waits_for_the_run() && self.map.take().is_some_and(|j| !j.finished()) {
+                // a map of earlier results: it would not follow this run's stop
+                out.push(Command::CancelMap);
+            }
             return;
         };
         if let Some(j) = &self.map

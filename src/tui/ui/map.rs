@@ -110,6 +110,11 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
                 (Some(_), Some(j)) if j.error.is_some() => {
                     format!("the map failed: {}", j.error.as_deref().unwrap_or(""))
                 }
+                (Some(_), None) if app.map_waits_for_the_run() => {
+                    "waiting for the run: `until` decides where it stops, and the map \
+                     follows the same stop"
+                        .to_string()
+                }
                 (Some(_), _) => "mapping the configuration…".to_string(),
             };
             frame.render_widget(Paragraph::new(lines_of(&what, theme.dim())), inner);
