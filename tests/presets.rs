@@ -368,7 +368,8 @@ fn calibrated_everything() -> Study {
             [-10.0, 30.000000000000004],
             [1e-3, -40.0],
         ]),
-        probe_radius_mm: Some(75.5),
+        // explicit points are where they are: no probe_radius with them
+        probe_radius_mm: None,
         probe_noise_mm: 0.0025,
         probe_bias_mm: Some(-0.0125),
     });
