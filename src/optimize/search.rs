@@ -233,7 +233,7 @@ impl Problem<'_> {
     /// clearly cheaper.
     fn evaluate(&self, choice: &[usize]) -> Option<Solution> {
         let base = self.base(choice);
-        let mut best = self.from_tightest(&base);
+        let mut best = self.tightest_descent(&base);
         if self.scan == 0 || monotone(self.factors, self.constraints, &base, &self.free) {
             return best;
         }
@@ -260,7 +260,7 @@ impl Problem<'_> {
     }
 
     /// The point from the tightest one (`None` when it breaks a check).
-    fn from_tightest(&self, base: &[f64]) -> Option<Solution> {
+    fn tightest_descent(&self, base: &[f64]) -> Option<Solution> {
         if !feasible(self.constraints, base) {
             return None;
         }
@@ -501,7 +501,10 @@ fn nth_prime(n: usize) -> u64 {
     let mut p = 1u64;
     loop {
         p += 1;
-        if (2..p).take_while(|d| d * d <= p).all(|d| p % d != 0) {
+        if (2..p)
+            .take_while(|d| d * d <= p)
+            .all(|d| !p.is_multiple_of(d))
+        {
             if count == n {
                 return p;
             }
