@@ -6,6 +6,7 @@ pub mod compare;
 pub mod map;
 pub mod optimize;
 pub mod report;
+pub mod report_input;
 
 use std::io::IsTerminal;
 use std::path::Path;

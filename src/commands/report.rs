@@ -5,8 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::cli::ReportArgs;
+use crate::commands::report_input as input;
 use crate::error::{Error, exit};
-use crate::report::html::{self, input};
+use crate::report::html;
 use crate::{fsutil, signals};
 
 pub fn run(args: &ReportArgs) -> Result<u8, Error> {

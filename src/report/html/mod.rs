@@ -20,7 +20,6 @@ pub mod axis;
 pub mod colour;
 pub mod distributions;
 pub mod effects;
-pub mod input;
 pub mod model;
 pub mod svg;
 pub mod tables;

@@ -18,9 +18,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use super::model::{AllocationJson, RunJson};
-use super::workspace::MapFigure;
-use super::{Options, Report, Tables, map_subject};
 use crate::commands::{check_threads, load_study, progress_bar};
 use crate::error::Error;
 use crate::fsutil;
@@ -28,6 +25,9 @@ use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::MapSpec;
 use crate::mc::{Engine, RunState, Snapshot};
 use crate::report::allocation::AllocationReport;
+use crate::report::html::model::{AllocationJson, RunJson};
+use crate::report::html::workspace::MapFigure;
+use crate::report::html::{Options, Report, Tables, map_subject};
 use crate::report::json::RunReport;
 use crate::study::{Response, Statistic, Study};
 
