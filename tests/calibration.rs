@@ -423,7 +423,9 @@ fn method_none_is_the_study_without_calibration_bit_for_bit() {
             String::from_utf8_lossy(&out.stderr)
         );
         let mut v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        // the two presets' text differs: so do their source and hash
         v.as_object_mut().unwrap().remove("source");
+        v.as_object_mut().unwrap().remove("preset_sha256");
         without_timing(v)
     };
     let (a, b) = (json(&plain), json(&none));
