@@ -573,8 +573,10 @@ fn usage_errors_are_cut_like_every_message() {
 #[test]
 fn the_documented_state_format_is_the_one_written() {
     let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
-    let at = readme.find("**State files** (format ").unwrap() + "**State files** (format ".len();
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/REFERENCE.md"))
+            .unwrap();
+    let at = readme.find("`merge --state` write (format ").unwrap()
+        + "`merge --state` write (format ".len();
     let documented: u32 = readme[at..]
         .split(|c: char| !c.is_ascii_digit())
         .next()
