@@ -572,10 +572,12 @@ fn usage_errors_are_cut_like_every_message() {
 
 #[test]
 fn the_documented_state_format_is_the_one_written() {
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
-    let at = readme.find("**State files** (format ").unwrap() + "**State files** (format ".len();
-    let documented: u32 = readme[at..]
+    let reference =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/REFERENCE.md"))
+            .unwrap();
+    let lead = "`merge --state` write (format ";
+    let at = reference.find(lead).unwrap() + lead.len();
+    let documented: u32 = reference[at..]
         .split(|c: char| !c.is_ascii_digit())
         .next()
         .unwrap()

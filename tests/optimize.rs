@@ -523,7 +523,9 @@ fn invalid_cost_models_are_refused_with_exit_2_naming_the_key() {
     let o = run(&["optimize", path.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no [[check]]"), "{}", stderr(&o));
-    // an output may not replace the input
+    // an output may not replace the input (of a study optimize could run:
+    // its own rules are checked as the preset is read, before the outputs)
+    let path = preset(dir.path(), "clash", 4, 16, FREE);
     let o = run(&[
         "optimize",
         path.to_str().unwrap(),
