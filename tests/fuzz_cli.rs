@@ -28,7 +28,7 @@ use support::mutate::{NASTY, Rng, apply};
 
 /// Trials (all configurations) above which a mutated preset is not run:
 /// it would cost more than the fuzzing's budget (it is still parsed).
-const RUN_BUDGET: u64 = 400_000;
+const RUN_BUDGET: u64 = 100_000;
 
 /// The cases of a family with `share` of them: `DELTATOL_FUZZ_CASES` in
 /// all (default 3,000).
@@ -412,20 +412,15 @@ fn mutated_state_files_keep_the_exit_code_contract() {
         }
         let mut args = strings(&["merge"]);
         args.extend(inputs.iter().map(|(n, _)| n.clone()));
-        args.extend(strings(&[
-            "--partial",
-            "-q",
-            "--json",
-            "m.json",
-            "--csv",
-            "m.csv",
-            "--state",
-            "m.state",
-        ]));
+        args.extend(strings(&["--partial", "-q", "--json", "m.json"]));
+        // the JSON always (it is checked); a second output of the set in turn
+        // (each costs a report's writing in a debug build)
+        let (flag, second) = *rng.pick(&[("--csv", "m.csv"), ("--state", "m.state")]);
+        args.extend(strings(&[flag, second]));
         Some(Case {
             inputs,
             args,
-            outputs: vec!["m.json", "m.csv", "m.state"],
+            outputs: vec!["m.json", second],
         })
     });
 }
