@@ -286,6 +286,9 @@ fn a_state_must_be_a_regular_file_under_the_cap() {
     refused(&[&sparse], &["sparse.state", "not a deltatol state file"]);
 }
 
+/// An edit of a decoded state.
+type Forgery = dyn Fn(&mut State);
+
 #[test]
 fn every_decoded_field_of_a_state_is_checked_before_use() {
     let dir = tempfile::tempdir().unwrap();
@@ -301,7 +304,7 @@ fn every_decoded_field_of_a_state_is_checked_before_use() {
         std::fs::write(&path, state.encode().unwrap()).unwrap();
         path
     };
-    let cases: [(&str, &dyn Fn(&mut State), &[&str]); 9] = [
+    let cases: [(&str, &Forgery, &[&str]); 9] = [
         (
             "seconds",
             &|s| s.result.seconds = 1e300,

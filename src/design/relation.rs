@@ -29,7 +29,7 @@ impl Relation {
     /// generator, independent), of `k` factors; with `fold`, only the even
     /// ones (the mirror image keeps exactly those, with their signs).
     pub fn new(generator_words: &[SignedTerm], k: usize, fold: bool) -> Relation {
-        let keep = |w: SignedTerm| !fold || w.term.order() % 2 == 0;
+        let keep = |w: SignedTerm| !fold || w.term.order().is_multiple_of(2);
         let mut by_length = vec![0u64; k + 1];
         let mut odd = 0u64;
         walk(generator_words, |w| {
@@ -133,7 +133,7 @@ mod tests {
             let w = (0..generators.len())
                 .filter(|i| s >> i & 1 == 1)
                 .fold(word(0), |w, i| w * generators[i]);
-            if !fold || w.term.order() % 2 == 0 {
+            if !fold || w.term.order().is_multiple_of(2) {
                 all.push(w);
             }
         }
