@@ -423,7 +423,10 @@ fn method_none_is_the_study_without_calibration_bit_for_bit() {
             String::from_utf8_lossy(&out.stderr)
         );
         let mut v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        // the preset's name and the hash of its text differ (the second has
+        // a [calibration] table); the results may not
         v.as_object_mut().unwrap().remove("source");
+        v.as_object_mut().unwrap().remove("preset_sha256");
         without_timing(v)
     };
     let (a, b) = (json(&plain), json(&none));

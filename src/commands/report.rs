@@ -17,9 +17,7 @@ pub fn run(args: &ReportArgs) -> Result<u8, Error> {
         svg_dir(dir)?;
     }
     let inputs = input::input_files(&kind);
-    for file in &inputs {
-        fsutil::refuse_clashes(Some(file), &[("--html", &html_out)])?;
-    }
+    refuse_clashes(&inputs, &[("--html", &html_out)])?;
     let signals = signals::Stop::install()?;
     let request = input::Request {
         seed: args.seed,
@@ -39,9 +37,7 @@ pub fn run(args: &ReportArgs) -> Result<u8, Error> {
             let path = dir.join(format!("{}.svg", f.id));
             let out =
                 fsutil::resolve_output(&path).map_err(|e| Error::input(format!("--svg {e}")))?;
-            for file in &inputs {
-                fsutil::refuse_clashes(Some(file), &[("--svg", &out), ("--html", &html_out)])?;
-            }
+            refuse_clashes(&inputs, &[("--html", &html_out), ("--svg", &out)])?;
             svg_outs.push((out, f.svg.as_bytes()));
         }
     }
@@ -65,6 +61,17 @@ pub fn run(args: &ReportArgs) -> Result<u8, Error> {
         return Ok(code);
     }
     Ok(exit::OK)
+}
+
+/// Refuses outputs that name an input file or each other.
+fn refuse_clashes(inputs: &[PathBuf], outputs: &[(&str, &fsutil::Output)]) -> Result<(), Error> {
+    if inputs.is_empty() {
+        return fsutil::refuse_clashes(None, outputs);
+    }
+    for file in inputs {
+        fsutil::refuse_clashes(Some(file), outputs)?;
+    }
+    Ok(())
 }
 
 /// `--svg DIR` must be a directory that exists (it is not created).

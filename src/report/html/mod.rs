@@ -167,11 +167,7 @@ fn responses(report: &Report, options: &Options) -> Vec<String> {
 /// shows: the first asked-for response, else the first check's, else `et`
 /// (or the first response); the check's statistic, else the analysis'.
 pub fn map_subject(run: &RunJson, options: &Options) -> (String, String) {
-    let analysed = run
-        .analysis
-        .values()
-        .next()
-        .map_or("std".to_string(), |a| a.statistic.clone());
+    let analysed = run.statistic().to_string();
     if let Some(r) = options.responses.first() {
         return (r.clone(), analysed);
     }
@@ -284,13 +280,12 @@ fn response_sections(r: &Report, options: &Options, doc: &mut Doc) {
 /// The configurations whose histograms are drawn for `response`: the
 /// worst, the best and those asked for (each once), with their names.
 fn chosen(run: &RunJson, response: &str, options: &Options) -> Vec<(usize, String)> {
-    let stat = run
-        .analysis
-        .values()
-        .next()
-        .map_or("std", |a| a.statistic.as_str());
+    let stat = run.statistic();
     let worst = run.worst_config(response, stat);
     let best = run.best_config(response, stat);
+    if run.configs.len() == 1 {
+        return vec![(0, format!("configuration {}", run.configs[0].label))];
+    }
     let mut out = vec![(worst, format!("worst {}", run.configs[worst].label))];
     if best != worst {
         out.push((best, format!("best {}", run.configs[best].label)));
@@ -336,15 +331,12 @@ fn histogram_series(
 fn configurations_section(r: &Report, options: &Options, doc: &mut Doc) {
     let run = &r.run;
     doc.section("configurations", "Configurations");
-    let stat = run
-        .analysis
-        .values()
-        .next()
-        .map_or("std", |a| a.statistic.as_str());
+    let stat = run.statistic();
     doc.p(&format!(
-        "{} configurations, each response's {stat} ± u (click a column's header to sort; the \
+        "{} configuration{}, each response's {stat} ± u (click a column's header to sort; the \
          order is the design's).",
-        run.configs.len()
+        run.configs.len(),
+        if run.configs.len() == 1 { "" } else { "s" }
     ));
     doc.body.push_str("<div class=\"scroll\">");
     tables::configurations(run, &responses(r, options), &mut doc.body);
@@ -362,8 +354,13 @@ fn configurations_section(r: &Report, options: &Options, doc: &mut Doc) {
         if series.is_empty() {
             continue;
         }
+        let which = if run.configs.len() == 1 {
+            "of the one configuration".to_string()
+        } else {
+            format!("of the worst and the best configuration by {stat}")
+        };
         let caption = format!(
-            "The error {response} of the worst and the best configuration by {stat}{}, as \
+            "The error {response} {which}{}, as \
              densities (trials per {} per trial) on one axis; dashed verticals mark each one's \
              95th percentile of |{response}|{}.",
             if options.configs.is_empty() {

@@ -348,6 +348,15 @@ impl RunJson {
         best.map_or(0, |(c, _)| c)
     }
 
+    /// The statistic the analysis is of (`std` when there is no analysis:
+    /// a study without factors).
+    pub fn statistic(&self) -> &str {
+        self.analysis
+            .values()
+            .next()
+            .map_or("std", |a| a.statistic.as_str())
+    }
+
     /// The index of the configuration labelled `label`.
     pub fn config_index(&self, label: &str) -> Option<usize> {
         self.configs.iter().position(|c| c.label == label)

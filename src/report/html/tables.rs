@@ -101,12 +101,11 @@ pub fn study(run: &RunJson, out: &mut String) {
             }
         ),
     );
-    let statistic = run
-        .analysis
-        .values()
-        .next()
-        .map_or("—", |a| a.statistic.as_str());
-    row("statistic analysed", escape(statistic));
+    let analysed = match run.analysis.values().next() {
+        Some(a) => escape(&a.statistic),
+        None => "none (no factors)".into(),
+    };
+    row("statistic analysed", analysed);
     if let Some(u) = &run.until {
         row(
             "adaptive stop",
@@ -151,6 +150,7 @@ pub fn study(run: &RunJson, out: &mut String) {
                     .map_or(String::new(), |r| format!(", resolution {r}")),
                 if d.folded { ", folded over" } else { "" }
             )),
+            None if run.factors.is_empty() => "no factors: one configuration".into(),
             None => escape(&format!(
                 "full 2^{} factorial, {} configurations",
                 run.factors.len(),
@@ -160,7 +160,6 @@ pub fn study(run: &RunJson, out: &mut String) {
     );
     out.push_str("</tbody></table>");
     if run.factors.is_empty() {
-        out.push_str("<p>No factors: one configuration.</p>");
         return;
     }
     out.push_str(
@@ -317,11 +316,7 @@ pub fn anova(a: &AnalysisJson, out: &mut String) {
 /// The configurations: per response the analysed statistic ± u, and the
 /// checks each fails. `responses` are the columns.
 pub fn configurations(run: &RunJson, responses: &[String], out: &mut String) {
-    let statistic = run
-        .analysis
-        .values()
-        .next()
-        .map_or("std", |a| a.statistic.as_str());
+    let statistic = run.statistic();
     let any_infeasible = run.configs.iter().any(|c| c.infeasible > 0);
     out.push_str("<table class=\"configs sortable\"><thead><tr><th data-sort=\"n\">#</th><th>label</th><th>levels</th>");
     if any_infeasible {
