@@ -570,6 +570,7 @@ fn bad_input_exits_2_naming_the_file_and_leaves_nothing() {
         "notes.txt",
         "blob.bin",
         "map.json",
+        "figs",
     ];
     // a JSON report of another version, and of one before versions were written
     let mut v = json_of(&json);
@@ -673,7 +674,7 @@ fn bad_input_exits_2_naming_the_file_and_leaves_nothing() {
             figs.to_str().unwrap(),
         ],
         &["--html and --svg both name", "et-pareto.svg"],
-        &[&keep[..], &["figs"]].concat(),
+        &keep,
     );
     assert_eq!(
         std::fs::read_dir(&figs).unwrap().count(),
@@ -784,12 +785,12 @@ fn the_allocation_is_drawn_with_its_contributions_and_cost() {
 #[test]
 fn a_calibrated_studys_scatter_and_fits_are_the_jsons() {
     let dir = tempfile::tempdir().unwrap();
-    let text = TINY
+    let calibrated = TINY
         .replace("positions = 48", "positions = 12")
         .replace("samples = 64", "samples = 40")
         + "\n[calibration]\nmethod = \"standard6\"\n";
     let preset = dir.path().join("cal.toml");
-    std::fs::write(&preset, text).unwrap();
+    std::fs::write(&preset, calibrated).unwrap();
     let figures = dir.path().join("svg");
     std::fs::create_dir(&figures).unwrap();
     let (html, json) = (dir.path().join("c.html"), dir.path().join("c.json"));
