@@ -43,15 +43,20 @@ run_browser() {
 # A probe put first in <head>: it records errors (also of resources that
 # fail to load, which reach a capturing listener), console.error and
 # console.warn, every resource the page requested, and each figure's box
-# and number of marks, into a <pre id="probe"> that --dump-dom prints.
+# and number of marks, and whether clicking a column of the configurations
+# table sorts it (up, then down), into a <pre id="probe"> that --dump-dom
+# prints.
 probe='<script>(function(){var errs=[];
 window.addEventListener("error",function(e){errs.push("error: "+(e.message||(e.target&&(e.target.src||e.target.href))||"?"));},true);
 ["error","warn"].forEach(function(k){var f=console[k];console[k]=function(){errs.push(k+": "+Array.prototype.join.call(arguments," "));return f.apply(console,arguments);};});
 window.addEventListener("load",function(){var bad=[],figs=document.querySelectorAll("figure svg");
 Array.prototype.forEach.call(figs,function(s){var r=s.getBoundingClientRect();var marks=s.querySelectorAll("rect,path,circle,line,polyline").length;
 if(!(r.width>=100&&r.height>=40&&marks>0)){bad.push((s.parentNode.id||"?")+" "+Math.round(r.width)+"x"+Math.round(r.height)+" marks "+marks);}});
+var sorted=null,t=document.querySelector("table.configs");
+if(t&&t.tHead&&t.tBodies[0].rows.length>1){var ths=t.tHead.rows[0].cells,col=3;var key=function(){return Array.prototype.map.call(t.tBodies[0].rows,function(r){var v=r.cells[col].getAttribute("data-v");return v===null||v===""?Infinity:parseFloat(v);});};
+ths[col].click();var up=key();ths[col].click();var down=key();sorted=up.every(function(v,i){return i===0||up[i-1]<=v;})&&down.every(function(v,i){return i===0||down[i-1]>=v;});}
 var res=performance.getEntriesByType("resource").map(function(e){return e.name;});
-var p=document.createElement("pre");p.id="probe";p.textContent="PROBE "+JSON.stringify({figures:figs.length,bad:bad,errors:errs,resources:res});document.body.appendChild(p);});})();</script>'
+var p=document.createElement("pre");p.id="probe";p.textContent="PROBE "+JSON.stringify({figures:figs.length,bad:bad,errors:errs,resources:res,sorted:sorted});document.body.appendChild(p);});})();</script>'
 
 status=0
 for preset in thesis calibrated chains; do
@@ -85,6 +90,8 @@ else:
     problems += ["empty figure: " + b for b in r["bad"]]
     problems += ["console: " + e for e in r["errors"]]
     problems += ["request: " + u for u in r["resources"]]
+    if r.get("sorted") is not True:
+        problems.append("the configurations table does not sort by a clicked column")
 # the browser's own log: messages the page sent to the console, and
 # failed loads (its dbus and GPU chatter is not about the page)
 for line in open(log, encoding="utf-8", errors="replace"):
@@ -97,7 +104,7 @@ if problems:
     for p in problems:
         print("  " + p, file=sys.stderr)
     sys.exit(1)
-print(f"   {preset}: {r['figures']} figures with boxes, no console message, no request; screenshot {png}")
+print(f"   {preset}: {r['figures']} figures with boxes, no console message, no request, the table sorts; screenshot {png}")
 PY
   then
     status=1
