@@ -3,125 +3,15 @@
 //! are as snapshotted, the report of merged shards is the run's, and bad
 //! input is refused naming the file with nothing left behind.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Output;
+use std::path::Path;
 
-use assert_cmd::Command;
 use deltatol::report::html::svg::text_width;
-use scraper::{Html, Selector};
+use scraper::Html;
 use serde_json::Value;
 
-fn deltatol() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_deltatol"))
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-/// A 2^3 study small enough to run in a test, with a check.
-const TINY: &str = r#"
-name = "tiny"
-description = "three tolerances, a few trials"
-
-[geometry]
-link_length = 215.0
-rail_radius = 125.5
-platform_radius = 19.9
-wrist_offset = 50.0
-
-[workspace]
-radius = 80.0
-z_min = 200.0
-z_max = 400.0
-wrist_tilt = 30.0
-
-[monte_carlo]
-positions = 48
-samples = 64
-seed = 7
-
-[[factor]]
-name = "l1"
-parameter = "link_length[1]"
-low = 0.01
-high = 0.1
-
-[[factor]]
-name = "s"
-parameter = "rail_radius"
-low = 0.02
-high = 0.2
-
-[[factor]]
-name = "Rp"
-parameter = "platform_radius"
-low = 0.015
-high = 0.15
-
-[[check]]
-response = "et"
-statistic = "p95"
-max_um = 300.0
-"#;
-
-fn write_tiny(dir: &Path) -> PathBuf {
-    let path = dir.join("tiny.toml");
-    std::fs::write(&path, TINY).unwrap();
-    path
-}
-
-/// `report` with `args`, expecting success.
-fn report_ok(args: &[&str]) -> Output {
-    let out = deltatol().arg("report").args(args).output().unwrap();
-    assert!(out.status.success(), "{}", text(&out));
-    out
-}
-
-fn json_of(path: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or(f64::NAN)
-}
-
-/// The `data-NAME` of every element matching `selector` in `svg`.
-fn data_of<'a>(doc: &'a Html, selector: &str) -> Vec<scraper::ElementRef<'a>> {
-    let s = Selector::parse(selector).unwrap();
-    doc.select(&s).collect()
-}
-
-fn attr(e: &scraper::ElementRef, name: &str) -> String {
-    e.value().attr(name).unwrap_or_default().to_string()
-}
-
-fn same(a: f64, b: f64, what: &str) {
-    assert!(
-        a == b || (a - b).abs() <= 1e-12 * a.abs().max(b.abs()),
-        "{what}: figure {a} vs JSON {b}"
-    );
-}
-
-/// Every figure file of `dir`, by name.
-fn svgs(dir: &Path) -> BTreeMap<String, String> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read_to_string(&p).unwrap(),
-            )
-        })
-        .collect()
-}
+#[path = "support/report.rs"]
+mod support;
+use support::*;
 
 #[test]
 fn the_page_is_valid_html_its_figures_are_xml_and_their_numbers_are_the_jsons() {
@@ -570,6 +460,7 @@ fn bad_input_exits_2_naming_the_file_and_leaves_nothing() {
         "notes.txt",
         "blob.bin",
         "map.json",
+        "figs",
     ];
     // a JSON report of another version, and of one before versions were written
     let mut v = json_of(&json);
@@ -659,6 +550,27 @@ fn bad_input_exits_2_naming_the_file_and_leaves_nothing() {
         &["--svg", "figures", "does not exist"],
         &keep,
     );
+    // the page and a figure may not be one file
+    let figs = d.join("figs");
+    std::fs::create_dir(&figs).unwrap();
+    let clash = figs.join("et-pareto.svg");
+    refused(
+        d,
+        &[
+            preset.to_str().unwrap(),
+            "--html",
+            clash.to_str().unwrap(),
+            "--svg",
+            figs.to_str().unwrap(),
+        ],
+        &["--html and --svg both name", "et-pareto.svg"],
+        &keep,
+    );
+    assert_eq!(
+        std::fs::read_dir(&figs).unwrap().count(),
+        0,
+        "a figure was written"
+    );
     // the report may not replace its input
     refused(
         d,
@@ -691,71 +603,4 @@ fn bad_input_exits_2_naming_the_file_and_leaves_nothing() {
         &["--response wrist_roll", "not simulated"],
         &keep,
     );
-}
-
-#[test]
-fn the_allocation_is_drawn_with_its_contributions_and_cost() {
-    let dir = tempfile::tempdir().unwrap();
-    let costs = TINY
-        .replace(
-            "high = 0.1\n",
-            "high = 0.1\ncost = { a = 1.0, b = 0.05, k = 1.0 }\n",
-        )
-        .replace(
-            "high = 0.2\n",
-            "high = 0.2\ncost = { a = 1.0, b = 0.05, k = 1.0 }\n",
-        )
-        .replace(
-            "high = 0.15\n",
-            "high = 0.15\ncost = { a = 1.0, b = 0.05, k = 1.0 }\n",
-        )
-        .replace("max_um = 300.0", "max_um = 150.0");
-    let preset = dir.path().join("costs.toml");
-    std::fs::write(&preset, costs).unwrap();
-    let figures = dir.path().join("svg");
-    std::fs::create_dir(&figures).unwrap();
-    let html = dir.path().join("a.html");
-    let answer = dir.path().join("a.json");
-    report_ok(&[
-        preset.to_str().unwrap(),
-        "--html",
-        html.to_str().unwrap(),
-        "--svg",
-        figures.to_str().unwrap(),
-        "--allocation",
-        "--response",
-        "et",
-        "-q",
-    ]);
-    let out = deltatol()
-        .arg("optimize")
-        .arg(&preset)
-        .args(["-q", "--json"])
-        .arg(&answer)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", text(&out));
-    let a = json_of(&answer);
-    let files = svgs(&figures);
-    let bars = Html::parse_fragment(&files["allocation-c1.svg"]);
-    for f in a["factors"].as_array().unwrap() {
-        let name = f["name"].as_str().unwrap();
-        let bar = &data_of(&bars, &format!("rect[data-factor=\"{name}\"]"))[0];
-        same(
-            attr(bar, "data-percent").parse().unwrap(),
-            num(&f["contributions"][0]),
-            "contribution",
-        );
-    }
-    let cost = Html::parse_fragment(&files["allocation-cost.svg"]);
-    let total = &data_of(&cost, "rect[data-bar=\"allocation\"]")[0];
-    same(
-        attr(total, "data-cost").parse().unwrap(),
-        num(&a["total_cost"]),
-        "cost",
-    );
-    let page = std::fs::read_to_string(&html).unwrap();
-    assert!(page.contains("Tolerance allocation"));
-    let errors = Html::parse_document(&page).errors;
-    assert!(errors.is_empty(), "HTML parse errors: {errors:?}");
 }
