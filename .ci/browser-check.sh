@@ -16,10 +16,12 @@ out=target/browser-check
 mkdir -p "$out"
 
 browser=$(command -v chromium || command -v chromium-browser || true)
-if [ -z "$browser" ] && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+if [ -z "$browser" ] && command -v apt-get >/dev/null 2>&1; then
   echo "-- installing chromium (Debian's package)"
-  timeout 600 apt-get update -qq >/dev/null 2>&1 || true
-  DEBIAN_FRONTEND=noninteractive timeout 900 apt-get install -y -qq chromium >/dev/null 2>&1 || true
+  sudo=""
+  [ "$(id -u)" = 0 ] || sudo="sudo -n"
+  timeout 600 $sudo apt-get update -qq >/dev/null 2>&1 || true
+  DEBIAN_FRONTEND=noninteractive timeout 900 $sudo apt-get install -y -qq chromium >/dev/null 2>&1 || true
   browser=$(command -v chromium || true)
 fi
 if [ -z "$browser" ]; then
