@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use assert_cmd::Command;
 use deltatol::calibration::Method;
 use deltatol::kinematics::six_rod::solve::POSITION_TOL_MM;
-use deltatol::mc::plan::{Plan, quantity};
+use deltatol::mc::plan::{ModelPlan, Plan, quantity};
 use deltatol::mc::{Engine, Snapshot, pose};
 use deltatol::report::json::{RunReport, to_string};
 use deltatol::study::{
@@ -135,7 +135,7 @@ fn every_trial_of_the_kernel_satisfies_all_six_rods() {
     );
     study.validate().unwrap();
     let plan = Plan::new(&study);
-    let pose_plan = plan.pose.as_ref().unwrap();
+    let pose_plan = plan.model.pose().unwrap();
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
     let nominal = deltatol::kinematics::Robot::nominal(&study.geometry);
     for _ in 0..3000 {
@@ -314,12 +314,14 @@ fn a_leaning_parallelogram_takes_the_pose_kernel_and_moves() {
     s.monte_carlo.samples = 200;
     let plan = Plan::new(&s);
     assert!(
-        plan.pose
-            .as_ref()
+        plan.model
+            .pose()
             .is_some_and(|p| p.model == Model::Parallelogram)
     );
-    // without a lean: the batched kernel
-    assert!(Plan::new(&Study::default()).pose.is_none());
+    assert!(matches!(plan.model, ModelPlan::Posed(_)));
+    // without a lean: the plain model
+    let plain = Plan::new(&Study::default());
+    assert!(matches!(plain.model, ModelPlan::Plain(_)));
     let t = run(&s, 2).table;
     // 0.1° at 200..400 mm moves the carriage 0.35..0.7 mm out
     let ex = t.moments_pooled(0, t.response_index(Response::Et).unwrap());

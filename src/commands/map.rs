@@ -5,15 +5,14 @@
 //! the one a check would name); with it, only that configuration is
 //! simulated. The map then costs about one configuration's share of a run.
 
-use std::path::Path;
-
 use crate::cli::MapArgs;
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapError, MapSpec, MapSpecError};
+use crate::mc::until::{schedule_positions, stopped_study};
 use crate::mc::{Engine, StatsTable};
-use crate::report::map::{Chosen, MapReport, MapSubject};
+use crate::report::map::{Chosen, MapReport, MapSubject, UntilStop};
 use crate::study::{Response, Statistic};
 use crate::{fsutil, report, signals};
 
@@ -21,7 +20,7 @@ use crate::{fsutil, report, signals};
 const LABELS_LISTED: usize = 8;
 
 pub fn run(args: &MapArgs) -> Result<u8, Error> {
-    let threads = args.threads.map(usize::from);
+    let threads = args.engine.threads();
     check_threads(threads)?;
     let spec = MapSpec {
         rings: args.rings,
@@ -29,7 +28,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         layers: args.layers,
     };
     spec.validate().map_err(|e| spec_error(&e))?;
-    let study = load_study(&args.preset, args.seed)?;
+    let study = load_study(&args.preset, args.engine.seed)?;
     if args.uncalibrated && study.calibrated().is_none() {
         return Err(Error::input(format!(
             "--uncalibrated: {} is not a calibrated study (its [calibration] has no method), \
@@ -53,38 +52,43 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         Some(label) => Some(find_config(&labels, label)?),
         None => None,
     };
-    let json_file = args.json.as_deref().filter(|p| *p != "-").map(Path::new);
+    let json_file = args.output.json_file();
     let outputs = resolve_outputs(
         input_file(&args.preset),
         &[("--json", json_file), ("--csv", args.csv.as_deref())],
     )?;
     let signals = signals::Stop::install()?;
     let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
-    let (config, chosen) = match given {
-        Some(c) => (c, Chosen::Given),
-        None if labels.len() == 1 => (0, Chosen::Only),
-        None => {
-            let bar = progress_bar(
-                study.total_samples(),
-                format!("{}: the whole design", study.name),
-                args.quiet,
-            );
-            let snapshot = engine
-                .run(&study, signals.flag(), &mut |s| {
-                    if let Some(bar) = &bar {
-                        bar.set_position(s.samples_done);
-                    }
-                })
-                .map_err(|e| Error::internal(e.to_string()))?;
-            if let Some(bar) = bar {
-                bar.finish_and_clear();
-            }
-            if let Some(code) = signals.exit_code() {
-                eprintln!(
-                    "deltatol: stopped by a signal during the run of the whole design; no map"
-                );
-                return Ok(code);
-            }
+    // The whole design runs first to find the worst configuration, and with
+    // `until` to find where the run stops: the map follows the same stop.
+    let until = study.monte_carlo.until.is_some();
+    let run = if until || (given.is_none() && labels.len() > 1) {
+        let bar = progress_bar(
+            study.total_trials(),
+            format!("{}: the whole design", study.name),
+            args.output.quiet,
+        );
+        let snapshot = engine
+            .run(&study, signals.flag(), &mut |s| {
+                if let Some(bar) = &bar {
+                    bar.set_position(s.trials_done);
+                }
+            })
+            .map_err(|e| Error::internal(e.to_string()))?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        if let Some(code) = signals.exit_code() {
+            eprintln!("deltatol: stopped by a signal during the run of the whole design; no map");
+            return Ok(code);
+        }
+        Some(snapshot)
+    } else {
+        None
+    };
+    let (config, chosen) = match (given, &run) {
+        (Some(c), _) => (c, Chosen::Given),
+        (None, Some(snapshot)) if labels.len() > 1 => {
             let uncalibrated = args
                 .uncalibrated
                 .then(|| uncalibrated_table(&study, &snapshot.table))
@@ -95,16 +99,28 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
                 statistic,
             )
         }
+        (None, _) => (0, Chosen::Only),
+    };
+    let (mapped, stopped) = match &run {
+        Some(snapshot) if until => {
+            let mapped = stopped_study(snapshot);
+            let stopped = (snapshot.trials_done < study.total_trials()).then(|| UntilStop {
+                positions_done: snapshot.clusters_done,
+                positions: schedule_positions(&study),
+            });
+            (mapped, stopped)
+        }
+        _ => (study.clone(), None),
     };
     let bar = progress_bar(
-        study.total_samples() / labels.len().max(1) as u64,
+        mapped.total_trials() / labels.len().max(1) as u64,
         format!("{}: map of {}", study.name, labels[config]),
-        args.quiet,
+        args.output.quiet,
     );
     let map = engine
-        .map(&study, config, spec, signals.flag(), &mut |m| {
+        .map(&mapped, config, spec, signals.flag(), &mut |m| {
             if let Some(bar) = &bar {
-                bar.set_position(m.samples_done);
+                bar.set_position(m.trials_done);
             }
         })
         .map_err(|e| match e {
@@ -117,7 +133,8 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let map = map.shown(args.uncalibrated);
     let sums = map.summaries();
     let subject = MapSubject {
-        study: &study,
+        study: &mapped,
+        until: stopped,
         source: &args.preset,
         label: labels[config].clone(),
         chosen,
@@ -125,6 +142,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         statistic,
     };
     let json_text = args
+        .output
         .json
         .as_ref()
         .map(|_| report::json::to_string(&MapReport::new(map, &sums, &subject)));
@@ -141,18 +159,18 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         }
     }
     fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
+    if let (Some("-"), Some(text)) = (args.output.json.as_deref(), &json_text) {
         fsutil::write_stdout(text)?;
     }
-    if !args.quiet && args.json.as_deref() != Some("-") {
+    if !args.output.quiet && args.output.json.as_deref() != Some("-") {
         let text = report::map::text(map, &sums, &subject, !utf8_locale());
         fsutil::write_stdout(&text)?;
     }
     if let Some(code) = signals.exit_code() {
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples of the map{}",
-            map.samples_done,
-            map.samples_total,
+            map.trials_done,
+            map.trials_total,
             if files.is_empty() {
                 ""
             } else {
@@ -165,7 +183,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
 }
 
 /// A refused cut, naming its flag.
-fn spec_error(e: &MapSpecError) -> Error {
+pub(crate) fn spec_error(e: &MapSpecError) -> Error {
     Error::input(match e {
         MapSpecError::Divisions { axis, value } => format!(
             "--{} {value}: must be in 1..={}",
@@ -185,7 +203,7 @@ fn spec_error(e: &MapSpecError) -> Error {
 }
 
 /// The index of the configuration labelled `label`.
-fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
+pub(crate) fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
     labels.iter().position(|l| l == label).ok_or_else(|| {
         let shown: Vec<&str> = labels
             .iter()

@@ -69,6 +69,24 @@ impl Nominal {
     }
 }
 
+/// How a position-major model evaluates a chunk of trials of one target
+/// position: the plain model's batched kernel ([`evaluate`]), or the pose
+/// model's (`crate::mc::pose`). Trials `0..n` of the chunk whose unit draws
+/// are in `scratch.draws`, for configuration `config`: responses into
+/// `scratch.out`, feasibility into `scratch.ok`; returns the infeasible
+/// count. Implementations are `#[inline(always)]`: the instruction set's
+/// [`Isa::evaluate`] compiles them.
+pub(crate) trait Trials: Sync {
+    fn evaluate(
+        &self,
+        plan: &Plan,
+        config: usize,
+        nominal: &Nominal,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize;
+}
+
 /// Per-worker buffers, allocated once per work item.
 pub struct Scratch {
     /// Unit draws, `[source][CHUNK]`.
@@ -213,9 +231,6 @@ pub(crate) fn evaluate(
     n: usize,
 ) -> usize {
     debug_assert!(n <= CHUNK);
-    if let Some(pose) = &plan.pose {
-        return crate::mc::pose::chunk(plan, pose, config, nominal, scratch, n);
-    }
     let feeds = scratch.feeds(plan, config, n);
     if plan.angles {
         trials::<true>(plan, nominal, scratch, &feeds, n)
@@ -489,36 +504,68 @@ pub(crate) fn accumulate_all<C: Count, I: Isa>(
         total.merge(m);
     }
     batch.add_chunk(len, &chunk[..rows.len()], ranges);
-    let width = BINS + 2;
-    let counts = &mut counts[..rows.len() * width];
-    match rows.len() {
-        // the presets' response counts, unrolled
-        7 => scatter::<7, C>(&scratch.slots, len, counts),
-        9 => scatter::<9, C>(&scratch.slots, len, counts),
+    // SAFETY: the chunk pass wrote every slot of the `rows.len()` rows.
+    unsafe { scatter(&scratch.slots, rows.len(), len, counts) };
+    refused
+}
+
+/// Counts per histogram: under, bins, over.
+const WIDTH: usize = BINS + 2;
+
+/// The histogram increments of a chunk of `len` trials and `rows` rows:
+/// one count in `counts[ri · (BINS + 2) + slots[ri · CHUNK + t]]` for every
+/// row `ri < rows` and trial `t < len` (every row's `[under, BINS, over]`).
+/// They go row by row within each trial, not trial by trial within each
+/// row: neighbouring trials of one row often fall in the same bin, and
+/// back-to-back increments of one counter wait on each other's store.
+/// Integer counts do not depend on the order.
+///
+/// # Safety
+///
+/// Every slot `slots[ri · CHUNK + t]` read (`ri < rows`, `t < len`) must be
+/// in `0..=BINS + 1`. A chunk pass writes such slots for every value, NaN
+/// and ±∞ included (both paths: [`crate::mc::stats::slot`], and the AVX2
+/// clamp before `cvttpd`). The lengths are checked: it panics unless
+/// `len ≤ CHUNK`, `slots` holds `rows` rows of [`CHUNK`] and `counts`
+/// `rows` histograms.
+#[inline(always)]
+pub(crate) unsafe fn scatter<C: Count>(slots: &[i32], rows: usize, len: usize, counts: &mut [C]) {
+    assert!(len <= CHUNK && slots.len() >= rows * CHUNK && counts.len() >= rows * WIDTH);
+    // SAFETY (of each call): the caller's slots, and the lengths just checked
+    match rows {
+        // the presets' row counts, unrolled: 7 or 9 responses; both sides of
+        // a calibrated study's 8 or 10
+        7 => unsafe { scatter_rows::<7, C>(slots, len, counts) },
+        9 => unsafe { scatter_rows::<9, C>(slots, len, counts) },
+        16 => unsafe { scatter_rows::<16, C>(slots, len, counts) },
+        20 => unsafe { scatter_rows::<20, C>(slots, len, counts) },
         _ => {
             for t in 0..len {
-                for ri in 0..rows.len() {
-                    counts[ri * width + scratch.slots[ri * CHUNK + t] as usize].bump();
+                for ri in 0..rows {
+                    let k = ri * WIDTH + slots[ri * CHUNK + t] as usize;
+                    debug_assert!(k < (ri + 1) * WIDTH);
+                    // SAFETY: the slot is in 0..WIDTH, so k < rows·WIDTH ≤ counts.len()
+                    unsafe { counts.get_unchecked_mut(k).bump() };
                 }
             }
         }
     }
-    refused
 }
 
-/// The increments of [`accumulate_all`] for `R` responses.
+/// [`scatter`] of `R` rows.
+///
+/// # Safety
+///
+/// As [`scatter`], with `rows = R` and its lengths checked.
 #[inline(always)]
-fn scatter<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
-    let width = BINS + 2;
+unsafe fn scatter_rows<const R: usize, C: Count>(slots: &[i32], len: usize, counts: &mut [C]) {
     let rows: [&[i32]; R] = std::array::from_fn(|ri| &slots[ri * CHUNK..ri * CHUNK + len]);
-    assert!(counts.len() >= R * width);
     for t in 0..len {
         for (ri, row) in rows.iter().enumerate() {
-            let k = ri * width + row[t] as usize;
-            debug_assert!(row[t] >= 0 && (row[t] as usize) < width);
-            // SAFETY: the chunk pass (both paths: `slot`, and the AVX2 clamp
-            // before `cvttpd`) gives 0..=BINS + 1 for every value, NaN and ±∞
-            // included, so k < R·width ≤ counts.len(), asserted above.
+            let k = ri * WIDTH + row[t] as usize;
+            debug_assert!(row[t] >= 0 && (row[t] as usize) < WIDTH);
+            // SAFETY: the slot is in 0..WIDTH (the caller's), so
+            // k < R·WIDTH ≤ counts.len() (checked by `scatter`)
             unsafe { counts.get_unchecked_mut(k).bump() };
         }
     }

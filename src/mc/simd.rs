@@ -12,7 +12,7 @@
 //! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
 //! which is what makes its paths safe to call.
 
-use crate::mc::kernel::{self, Nominal, Scratch};
+use crate::mc::kernel::{Nominal, Scratch, Trials};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
 
@@ -29,9 +29,11 @@ pub(crate) trait Isa: Copy {
     /// [`crate::mc::stats::chunk_pass_portable`]: the same bits on every path).
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments;
 
-    /// [`kernel::evaluate`] compiled for this instruction set.
-    fn evaluate(
+    /// `trials`' evaluation of a chunk ([`Trials::evaluate`]) compiled for
+    /// this instruction set.
+    fn evaluate<T: Trials>(
         self,
+        trials: &T,
         plan: &Plan,
         config: usize,
         nominal: &Nominal,
@@ -51,40 +53,43 @@ impl Isa for Portable {
     }
 
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<T: Trials>(
         self,
+        trials: &T,
         plan: &Plan,
         config: usize,
         nominal: &Nominal,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        evaluate_portable(plan, config, nominal, scratch, n)
+        evaluate_portable(trials, plan, config, nominal, scratch, n)
     }
 }
 
 #[inline(never)]
-fn evaluate_portable(
+fn evaluate_portable<T: Trials>(
+    trials: &T,
     plan: &Plan,
     config: usize,
     nominal: &Nominal,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    kernel::evaluate(plan, config, nominal, scratch, n)
+    trials.evaluate(plan, config, nominal, scratch, n)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-fn evaluate_avx2(
+fn evaluate_avx2<T: Trials>(
+    trials: &T,
     plan: &Plan,
     config: usize,
     nominal: &Nominal,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    kernel::evaluate(plan, config, nominal, scratch, n)
+    trials.evaluate(plan, config, nominal, scratch, n)
 }
 
 /// Proof that the CPU has AVX2: made only by [`Avx2::detect`].
@@ -108,8 +113,9 @@ impl Isa for Avx2 {
     }
 
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<T: Trials>(
         self,
+        trials: &T,
         plan: &Plan,
         config: usize,
         nominal: &Nominal,
@@ -117,7 +123,7 @@ impl Isa for Avx2 {
         n: usize,
     ) -> usize {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
-        unsafe { evaluate_avx2(plan, config, nominal, scratch, n) }
+        unsafe { evaluate_avx2(trials, plan, config, nominal, scratch, n) }
     }
 }
 
@@ -135,4 +141,49 @@ pub(crate) fn dispatch<K: Kernel>(kernel: K) -> K::Output {
 #[target_feature(enable = "avx2")]
 fn run_avx2<K: Kernel>(kernel: K, isa: Avx2) -> K::Output {
     kernel.run(isa)
+}
+
+/// An instruction set a test runs a kernel on (the tests compare AVX2 with
+/// the baseline, bit for bit).
+#[cfg(test)]
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum TestIsa {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2(Avx2),
+}
+
+#[cfg(test)]
+impl TestIsa {
+    pub(crate) fn run<K: Kernel>(self, kernel: K) -> K::Output {
+        match self {
+            TestIsa::Baseline => kernel.run(Portable),
+            // SAFETY: an `Avx2` proves the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            TestIsa::Avx2(avx2) => unsafe { run_avx2(kernel, avx2) },
+        }
+    }
+}
+
+/// The baseline and AVX2, for `test` to compare. `None` where this CPU has
+/// no AVX2, after saying on standard error (written past the test
+/// harness's capture, so that it shows) that `test` is skipped: the
+/// baseline against itself would prove nothing. With
+/// `DELTATOL_REQUIRE_AVX2` set, no AVX2 fails the test instead.
+#[cfg(test)]
+pub(crate) fn avx2_against_baseline(test: &str) -> Option<[TestIsa; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx2) = Avx2::detect() {
+        return Some([TestIsa::Baseline, TestIsa::Avx2(avx2)]);
+    }
+    assert!(
+        std::env::var_os("DELTATOL_REQUIRE_AVX2").is_none(),
+        "{test}: this CPU has no AVX2 (DELTATOL_REQUIRE_AVX2 is set)"
+    );
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "test {test} ... SKIPPED: this CPU has no AVX2, and the baseline against itself proves nothing"
+    );
+    None
 }

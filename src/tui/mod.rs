@@ -4,7 +4,7 @@
 //!
 //! [`app`] holds the state and the pure `update`: a session (study, runs,
 //! results), the per-pane view state and the modal state; keys reach it
-//! through one keymap, which also makes the help overlay and the README's
+//! through one keymap, which also makes the help overlay and the reference's
 //! key table.
 //!
 //! [`event`] is the event channel and the input thread; [`runtime`]
@@ -15,6 +15,7 @@
 //! with `TestBackend`.
 
 pub mod app;
+mod command;
 pub mod digest;
 pub mod event;
 mod export;
@@ -22,7 +23,6 @@ mod keymap;
 pub mod plain;
 pub mod runtime;
 mod session;
-pub mod settings;
 pub mod setup_fields;
 mod terminal;
 mod ui;

@@ -28,9 +28,9 @@
 
 use super::Pose;
 use super::solve::POSITION_TOL_MM;
+use crate::kinematics::CHAINS;
 use crate::kinematics::delta::intersect_spheres_squared;
 use crate::kinematics::rotation::{self, Mat3};
-use crate::study::CHAINS;
 
 /// Chord steps of the fast solve at the most (a tolerance-sized robot
 /// takes two to four).

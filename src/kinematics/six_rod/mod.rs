@@ -29,7 +29,7 @@ use super::Robot;
 use super::delta::intersect_spheres;
 use super::rail::{Lean, RailFrame};
 use super::rotation::{self, Mat3};
-use crate::study::CHAINS;
+use crate::kinematics::CHAINS;
 
 /// Rods of the platform: a and b of each chain.
 pub const RODS: usize = 2 * CHAINS;

@@ -5,20 +5,19 @@ use super::solve::{self, POSITION_TOL_MM, solve6, system};
 use super::*;
 use crate::kinematics::delta;
 use crate::kinematics::rotation::{Angles, angles, apply, exp, from_angles, rot_z, tilt};
-use crate::study::Geometry;
 use rand::{RngExt, SeedableRng};
 
 /// The robot of the centre check: carriages at 130 mm, effector
 /// joints at 25 mm, rods 215 mm, pairs 50 mm apart.
 fn check_robot() -> SixRod {
-    let g = Geometry {
-        link_length_mm: [215.0; 3],
-        rail_radius_mm: [130.0; 3],
-        platform_radius_mm: [25.0; 3],
-        ..Geometry::default()
-    };
     SixRod {
-        robot: Robot::nominal(&g),
+        robot: Robot::from_mm_deg(
+            [215.0; 3],
+            [130.0; 3],
+            [25.0; 3],
+            crate::kinematics::thesis::RAIL_ANGLE_DEG,
+            crate::kinematics::thesis::WRIST_OFFSET_MM,
+        ),
         leans: [Lean::default(); 3],
         pairs: Pairs {
             spacing_mm: [50.0; 3],
@@ -29,7 +28,7 @@ fn check_robot() -> SixRod {
 
 fn thesis() -> SixRod {
     SixRod {
-        robot: Robot::nominal(&Geometry::default()),
+        robot: Robot::thesis(),
         leans: [Lean::default(); 3],
         pairs: Pairs {
             spacing_mm: [50.0; 3],

@@ -5,25 +5,23 @@
 
 use std::ops::Range;
 
-use super::{CalibratedPlan, Role};
 use crate::calibration::Machine;
-use crate::calibration::fast::{MAX_POINTS, Spheres};
+use crate::calibration::fast::{FastFit, MAX_POINTS, Spheres};
 use crate::calibration::fit::MAX_FITTED;
 use crate::calibration::planar::PlanarSums;
 use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
 use crate::mc::kernel::{
     CHUNK, ROWS, SERIES_LIMIT, atan_series, one_minus_nz_exact, one_minus_nz_series,
 };
+use crate::mc::plan::calibrated::{CalibratedPlan, Role, SIDE};
 use crate::mc::plan::{Plan, quantity};
-use crate::mc::pose;
 use crate::mc::sampling::{self, mix64};
+use crate::mc::schedule::{Block, chunks_per_position};
 use crate::study::CHAINS;
 
-/// Output rows per side (calibrated, uncalibrated): `Response::index()`
-/// order, `ed` last.
-pub(crate) const SIDE: usize = ROWS + 1;
-/// Row of `ed` within a side.
+/// Row of `ed` within a side (a side is the kernel's rows and `ed`).
 const ED: usize = ROWS;
+const _: () = assert!(SIDE == ROWS + 1);
 
 /// Key of a robot's target streams (with the target's index).
 const TARGETS: u64 = 0x726f_626f_7474_0001;
@@ -53,6 +51,84 @@ impl Outcome {
             residual_um: f64::NAN,
             errors: [f64::NAN; MAX_FITTED],
         }
+    }
+}
+
+/// The platform of a calibrated robot: how its real machine is built from
+/// the robot's errors, what the firmware's probe reads on it, and where its
+/// platform goes at the robot's targets. The fit is the firmware's
+/// single-link model whatever the platform ([`FastFit`]).
+pub(crate) trait Platform: Sync {
+    /// What the platform's kinematics need of the real machine beyond its
+    /// spheres.
+    type Machine;
+
+    /// The real machine of a robot with perturbations `deltas`.
+    fn machine(&self, deltas: &[f64; quantity::ALL]) -> Self::Machine;
+
+    /// What the probe reads at every point of `fit`'s pattern on the real
+    /// machine (`real`, `machine`), noise-free, into `out`; `carriage[k]`,
+    /// where given, is the carriages' reading error at point k. `false`
+    /// when a point is not reached.
+    fn read(
+        &self,
+        fit: &FastFit,
+        machine: &Self::Machine,
+        real: &Spheres,
+        carriage: &[[f64; CHAINS]],
+        out: &mut [f64],
+    ) -> bool;
+
+    /// Every target of the robot in `work` (its reading errors set), into
+    /// `work.out` and `work.ok`, commanded with the `belief` (calibrated)
+    /// and the nominal geometry (uncalibrated); `hr` is the real wrist
+    /// offset.
+    #[allow(clippy::too_many_arguments)] // the robot's pieces, all needed
+    fn targets(
+        &self,
+        plan: &Plan,
+        work: &mut Work,
+        machine: &Self::Machine,
+        real: &Spheres,
+        belief: &Spheres,
+        hr: f64,
+    );
+}
+
+/// The parallelogram on vertical rails: the platform only translates, to
+/// the intersection of the real machine's spheres.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Translating;
+
+impl Platform for Translating {
+    type Machine = ();
+
+    #[inline(always)]
+    fn machine(&self, _: &[f64; quantity::ALL]) {}
+
+    #[inline(always)]
+    fn read(
+        &self,
+        fit: &FastFit,
+        _: &(),
+        real: &Spheres,
+        carriage: &[[f64; CHAINS]],
+        out: &mut [f64],
+    ) -> bool {
+        fit.read(real, carriage, out)
+    }
+
+    #[inline(always)]
+    fn targets(
+        &self,
+        plan: &Plan,
+        work: &mut Work,
+        _: &(),
+        real: &Spheres,
+        belief: &Spheres,
+        hr: f64,
+    ) {
+        targets(plan, work, real, belief, hr);
     }
 }
 
@@ -204,6 +280,20 @@ impl Work {
     }
 }
 
+/// Robots of a block: those whose first work unit it holds (see the
+/// module's documentation).
+pub(crate) fn robots_of(plan: &Plan, block: &Block) -> Range<u32> {
+    let chunks = chunks_per_position(plan.trials_per_cluster);
+    let first = block.units.start.div_ceil(chunks);
+    let end = block
+        .units
+        .end
+        .div_ceil(chunks)
+        .min(u64::from(plan.clusters));
+    // robots are u32 (the study's samples)
+    first as u32..end.max(first) as u32
+}
+
 /// The real machine of `config` from the per-robot unit draws, and its
 /// wrist offset.
 pub(crate) fn real_machine(plan: &Plan, deltas: &[f64; quantity::ALL]) -> (Machine, f64) {
@@ -258,13 +348,15 @@ pub(crate) fn robot_deltas(
 }
 
 /// Visits every (robot, configuration) of `robots` of replicate `rep`,
-/// `targets` targets each, in a fixed order (robot by robot, then the
-/// configurations), handing each to `sink(config, robot, work, outcome)`.
+/// `targets` targets each, on `platform`, in a fixed order (robot by
+/// robot, then the configurations), handing each to
+/// `sink(config, robot, work, outcome)`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // the visit's pieces, all needed
-pub(crate) fn visit(
+pub(crate) fn visit<P: Platform>(
     plan: &Plan,
     cal: &CalibratedPlan,
+    platform: &P,
     rep: u32,
     robots: Range<u32>,
     targets: u32,
@@ -289,7 +381,7 @@ pub(crate) fn visit(
                     Some(plan.config_keys[config]),
                 );
             }
-            let outcome = evaluate(plan, cal, work, config);
+            let outcome = evaluate(plan, cal, platform, work, config);
             sink(config, robot, work, &outcome);
         }
     }
@@ -298,7 +390,13 @@ pub(crate) fn visit(
 /// The robot in `work` in `config`: built, probed, fitted, and (when the
 /// fit converged) evaluated at its targets into `work.out` and `work.ok`.
 #[inline(always)]
-fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -> Outcome {
+fn evaluate<P: Platform>(
+    plan: &Plan,
+    cal: &CalibratedPlan,
+    platform: &P,
+    work: &mut Work,
+    config: usize,
+) -> Outcome {
     let deltas = robot_deltas(plan, cal, work, config);
     let (machine, wrist_offset) = real_machine(plan, &deltas);
     let real = Spheres::of(&machine);
@@ -332,17 +430,8 @@ fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -
     } else {
         &[]
     };
-    // a pose plan's machine: six rods or leaning rails (`mc::pose`)
-    let posed = plan
-        .pose
-        .as_ref()
-        .map(|p| (p, crate::mc::pose::machine(p, &deltas)));
-    let read = match &posed {
-        None => fit.read(&real, carriage, &mut readings[..points]),
-        Some((p, six)) => {
-            pose::calibrated::read(p, fit, six, &real, carriage, &mut readings[..points])
-        }
-    };
+    let built = platform.machine(&deltas);
+    let read = platform.read(fit, &built, &real, carriage, &mut readings[..points]);
     if !read {
         return Outcome::failed(0);
     }
@@ -356,19 +445,7 @@ fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -
     let belief = fit.believed(&result.theta);
     let errors = fit.errors(&real, &result.theta);
     reading_errors(plan, cal, work, config);
-    match &posed {
-        None => targets(plan, work, &real, &belief, wrist_offset),
-        Some((p, six)) => pose::calibrated::targets(
-            p,
-            plan.wrist,
-            work,
-            six,
-            &real,
-            &belief,
-            plan.robot.wrist_offset_mm,
-            wrist_offset,
-        ),
-    }
+    platform.targets(plan, work, &built, &real, &belief, wrist_offset);
     dimensional(work);
     Outcome {
         converged: true,

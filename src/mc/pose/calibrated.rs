@@ -16,13 +16,51 @@
 //! to the rails' lean and the tilt's change: from Δ = 0 it converges in
 //! two or three pose solves.
 
-use super::{PosePlan, WristTrial, pose, responses};
+use super::{WristTrial, machine, pose, responses};
 use crate::calibration::fast::{FastFit, Spheres};
+use crate::kinematics::CHAINS;
 use crate::kinematics::rotation;
 use crate::kinematics::six_rod::SixRod;
-use crate::mc::calibrated::robot::{SIDE, Work};
+use crate::mc::calibrated::robot::{Platform, Work};
 use crate::mc::kernel::ROWS;
-use crate::study::CHAINS;
+use crate::mc::plan::calibrated::SIDE;
+use crate::mc::plan::{Plan, PosePlan, quantity};
+
+impl Platform for PosePlan {
+    /// The as-built robot on six rods (or a parallelogram on leaning rails).
+    type Machine = SixRod;
+
+    #[inline(always)]
+    fn machine(&self, deltas: &[f64; quantity::ALL]) -> SixRod {
+        machine(self, deltas)
+    }
+
+    #[inline(always)]
+    fn read(
+        &self,
+        fit: &FastFit,
+        machine: &SixRod,
+        real: &Spheres,
+        carriage: &[[f64; CHAINS]],
+        out: &mut [f64],
+    ) -> bool {
+        read(self, fit, machine, real, carriage, out)
+    }
+
+    #[inline(always)]
+    fn targets(
+        &self,
+        plan: &Plan,
+        work: &mut Work,
+        machine: &SixRod,
+        real: &Spheres,
+        belief: &Spheres,
+        hr: f64,
+    ) {
+        let h = plan.robot.wrist_offset_mm;
+        targets(self, plan.wrist, work, machine, real, belief, h, hr);
+    }
+}
 
 /// The descent has found the bed when a secant step is below this, mm.
 const DESCENT_TOL_MM: f64 = 1e-10;

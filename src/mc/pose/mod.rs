@@ -1,11 +1,12 @@
-//! The pose kernel: the trials of a study whose platform's pose needs the
+//! The pose model: the trials of a study whose platform's pose needs the
 //! kinematics of `crate::kinematics::six_rod` (docs/six-rod.md), a
-//! `six_rod` study or a parallelogram on leaning rails. The study's plan
-//! holds a [`PosePlan`] exactly then (decided once, in `Plan::new`); the
-//! batched parallelogram kernel (`mc::kernel`) hands every chunk of such a
-//! plan to [`chunk`], and the calibrated robot (`mc::calibrated::robot`)
-//! its probing and targets to [`calibrated`]. Everything else (streams,
-//! draws, accumulation, the fit) is the other kernels'.
+//! `six_rod` study or a parallelogram on leaning rails. `Plan::new`
+//! decides it once: the plan's model is then `ModelPlan::Posed` (a
+//! [`PosePlan`], position-major: its chunk evaluation is [`chunk`], the
+//! [`Trials`] of the position-major models) or `ModelPlan::CalibratedPosed`
+//! (robot-major: the calibrated robot's [`crate::mc::calibrated::Platform`]
+//! is [`calibrated`]'s). Everything else (streams, draws, accumulation, the
+//! fit, the pilot, the map) is the other models'.
 //!
 //! A trial: the as-built machine from the trial's perturbation of every
 //! quantity ([`machine`]), the carriages at the firmware's commands, the
@@ -16,84 +17,23 @@ pub(crate) mod calibrated;
 
 use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::rotation::{self, IDENTITY};
-use crate::kinematics::six_rod::{Joints, Pairs, Pose, SixRod, forward_on_rails};
-use crate::kinematics::{ARCSEC_PER_RAD, Robot, UM_PER_MM, tilt, wrist};
-use crate::mc::kernel::{CHUNK, Nominal, ROWS, SERIES_LIMIT, Scratch, atan_series};
-use crate::mc::plan::{Plan, Source, quantity};
-use crate::study::{CHAINS, Model, Response, Study};
+use crate::kinematics::six_rod::{Joints, Pose, SixRod, forward_on_rails};
+use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
+use crate::mc::kernel::{CHUNK, Nominal, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
+use crate::mc::plan::{Plan, PosePlan, quantity};
+use crate::study::{Model, Response};
 
-/// What a plan holds of a study that takes the pose kernel.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PosePlan {
-    pub model: Model,
-    /// The nominal robot on six rods: the pairs' spacing, no errors, no
-    /// lean (for a parallelogram, spacing 0: it is not read).
-    pub nominal: SixRod,
-    /// A calibrated study's probe tip from the reference point, platform frame, mm.
-    pub probe_offset_mm: [f64; 3],
-    /// The nominal rails and platform joints, and whether any source moves
-    /// a rail (its angle, lean or tower) or turns the joints (a tower): the
-    /// trials then build their own.
-    rails: [RailFrame; CHAINS],
-    joints: Joints,
-    rails_move: bool,
-    joints_turn: bool,
-}
-
-impl PosePlan {
-    /// The pose plan of `study` with the plan's `sources`: `Some` for a
-    /// `six_rod` study, and for a parallelogram one where any source
-    /// leans a rail; `None` takes the batched parallelogram kernel.
-    pub fn new(study: &Study, sources: &[Source]) -> Option<PosePlan> {
-        let model = study.geometry.model();
-        let leans = sources.iter().any(|s| s.param.is_lean());
-        if model == Model::Parallelogram && !leans {
-            return None;
-        }
-        let nominal = SixRod {
-            robot: Robot::nominal(&study.geometry),
-            leans: [Lean::default(); CHAINS],
-            pairs: Pairs {
-                spacing_mm: study.geometry.rod_spacing_mm.unwrap_or([0.0; CHAINS]),
-                ..Pairs::default()
-            },
-        };
-        let moves = |range: std::ops::Range<usize>| {
-            sources
-                .iter()
-                .any(|s| s.quantities.iter().any(|q| range.contains(q)))
-        };
-        use quantity::*;
-        let joints_turn = moves(TOWER_ANGLE..TOWER_ANGLE + CHAINS);
-        let rails_move = joints_turn
-            || moves(RAIL_ANGLE..RAIL_ANGLE + CHAINS)
-            || moves(LEAN_RADIAL..LEAN_TANGENTIAL + CHAINS);
-        Some(PosePlan {
-            model,
-            rails: nominal.rails(),
-            joints: nominal.joints(),
-            nominal,
-            probe_offset_mm: study.calibrated().map_or([0.0; 3], |c| c.probe_offset()),
-            rails_move,
-            joints_turn,
-        })
-    }
-
-    /// The rails and joints of `machine`, one of this plan's: the nominal
-    /// ones unless a source moves them.
+impl Trials for PosePlan {
     #[inline(always)]
-    pub fn frames(&self, machine: &SixRod) -> ([RailFrame; CHAINS], Joints) {
-        let rails = if self.rails_move {
-            machine.rails()
-        } else {
-            self.rails
-        };
-        let joints = if self.joints_turn {
-            machine.joints()
-        } else {
-            self.joints
-        };
-        (rails, joints)
+    fn evaluate(
+        &self,
+        plan: &Plan,
+        config: usize,
+        nominal: &Nominal,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize {
+        chunk(plan, self, config, nominal, scratch, n)
     }
 }
 

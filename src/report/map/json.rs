@@ -1,4 +1,4 @@
-//! The JSON report of `deltatol map`, as types: the README's schema is
+//! The JSON report of `deltatol map`, as types: the schema of docs/REFERENCE.md is
 //! these structs.
 
 use serde::Serialize;
@@ -6,7 +6,8 @@ use serde::Serialize;
 use super::{Chosen, MapSubject};
 use crate::mc::Summary;
 use crate::mc::map::{Grid, MapSummaries, WorkspaceMap};
-use crate::report::json::{ByResponse, MonteCarloReport, StatsReport};
+use crate::report::fields::{ByResponse, StatsReport};
+use crate::report::json::MonteCarloReport;
 
 /// The JSON report of `deltatol map`.
 #[derive(Serialize)]
@@ -30,6 +31,10 @@ pub struct MapReport<'a> {
     pub grid: GridReport,
     pub towers: Vec<TowerReport>,
     pub monte_carlo: MonteCarloReport,
+    /// Present when `[monte_carlo] until` stopped the run early: the map
+    /// (and `monte_carlo`) follow it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until: Option<UntilReport>,
     pub cells: Vec<CellReport>,
     /// The cell with the largest |statistic| of `response`.
     pub worst: Option<WorstReport>,
@@ -40,6 +45,14 @@ pub struct MapReport<'a> {
     pub seconds: f64,
     pub samples_per_second: f64,
     pub threads: usize,
+}
+
+/// Where `until` stopped the run the map follows: positions of the
+/// schedule per replicate (robots in a calibrated study) done and planned.
+#[derive(Serialize)]
+pub struct UntilReport {
+    pub positions_done: u32,
+    pub positions: u32,
 }
 
 #[derive(Serialize)]
@@ -195,14 +208,18 @@ impl MapReport<'_> {
                 replicates: mc.replicates,
                 common_random_numbers: mc.common_random_numbers,
             },
+            until: subject.until.map(|u| UntilReport {
+                positions_done: u.positions_done,
+                positions: u.positions,
+            }),
             cells,
             worst,
             overall: by_response(&|r| sums.overall[r]),
-            samples: map.samples_done,
+            samples: map.trials_done,
             infeasible: map.infeasible.iter().sum(),
             seconds,
             samples_per_second: if seconds > 0.0 {
-                map.samples_done as f64 / seconds
+                map.trials_done as f64 / seconds
             } else {
                 0.0
             },
