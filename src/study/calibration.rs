@@ -66,7 +66,7 @@ settings_table! {
         /// (absent: at it). The firmware compensates it as if the platform did not rotate, so a
         /// tilt of a `six_rod` platform enters the readings as it does on a real effector.
         ProbeOffset => probe_offset_mm: Option<[f64; 3]> = None,
-            Def::optional("probe_offset").unit(Unit::Mm).rule(Rule::between(-MAX_PROBE_OFFSET_MM, MAX_PROBE_OFFSET_MM));
+            Def::optional("probe_offset").unit(Unit::Mm).rule(Rule::between(-MAX_PROBE_OFFSET_MM, MAX_PROBE_OFFSET_MM)).tui("probe offset");
     }
 }
 

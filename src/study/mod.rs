@@ -134,11 +134,11 @@ settings_table! {
         /// `six_rod`: two rods per chain, the platform can tilt and twist (docs/six-rod.md).
         /// (Absent: `parallelogram`, today's model bit for bit.)
         Model => model: Option<Model> = None,
-            Def::optional("model");
+            Def::optional("model").tui("model");
         /// d_i, the centre-to-centre distance of the two rods of a pair, at the carriage and
         /// at the platform (required for `six_rod`; neighbouring pairs must not collide).
         RodSpacing => rod_spacing_mm: Option<[f64; CHAINS]> = None,
-            Def::optional("rod_spacing").unit(Unit::Mm).rule(LENGTH);
+            Def::optional("rod_spacing").unit(Unit::Mm).rule(LENGTH).tui("rod_spacing");
     }
 }
 

@@ -347,24 +347,37 @@ impl<T: Value + Default> Value for Option<T> {
     fn cells(&self) -> Vec<String> {
         self.as_ref().map(Value::cells).unwrap_or_default()
     }
-    /// An empty text unsets the value; a text typed into an unset one sets it.
+    /// An empty text unsets the value; a text typed into an unset one sets
+    /// it, every cell of it (an unset per-chain value shows as one cell).
     fn set_cell(&mut self, cell: usize, text: &str) -> Result<(), String> {
         if text.trim().is_empty() && T::cells(&T::default()).len() <= 1 {
             *self = None;
             return Ok(());
         }
-        let mut value = self.clone().unwrap_or_default();
-        value.set_cell(cell, text)?;
+        let value = match self {
+            Some(v) => {
+                let mut v = v.clone();
+                v.set_cell(cell, text)?;
+                v
+            }
+            None => {
+                let mut v = T::default();
+                for c in 0..v.cells().len().max(1) {
+                    v.set_cell(c, text)?;
+                }
+                v
+            }
+        };
         *self = Some(value);
         Ok(())
     }
     fn is_choice() -> bool {
         T::is_choice()
     }
+    /// An unset choice (its default, absent) goes on to the choice after
+    /// the default.
     fn cycle(&mut self) {
-        if let Some(v) = self {
-            v.cycle();
-        }
+        self.get_or_insert_with(T::default).cycle();
     }
 }
 
