@@ -66,10 +66,11 @@ pub fn exp(w: [f64; 3]) -> Mat3 {
 #[inline(always)]
 pub fn exp_series(w: [f64; 3]) -> Mat3 {
     let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    // the coefficients' reciprocals: multiplications, not divisions
     rodrigues(
         w,
-        1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)),
-        0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)),
+        1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0) * (1.0 - t2 * (1.0 / 42.0))),
+        0.5 - t2 * (1.0 / 24.0) * (1.0 - t2 * (1.0 / 30.0) * (1.0 - t2 * (1.0 / 56.0))),
     )
 }
 

@@ -101,6 +101,9 @@ pub struct Scratch {
     outside: Vec<bool>,
     /// Histogram slots, `[response][CHUNK]`.
     slots: Vec<i32>,
+    /// The pose model's perturbation of every quantity, `[quantity][CHUNK]`
+    /// (empty for the plain model; rows no source touches stay 0).
+    pub quantities: Vec<f64>,
 }
 
 impl Scratch {
@@ -114,6 +117,10 @@ impl Scratch {
             compact: vec![0.0; CHUNK],
             outside: vec![false; CHUNK],
             slots: vec![0; ROWS * CHUNK],
+            quantities: match plan.model.pose() {
+                Some(_) => vec![0.0; quantity::ALL * CHUNK],
+                None => Vec::new(),
+            },
         }
     }
 

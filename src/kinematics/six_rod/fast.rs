@@ -75,9 +75,9 @@ struct Eval {
     solved: bool,
 }
 
+/// The pairs at the rotation `r`.
 #[inline(always)]
-fn evaluate(pairs: &[Pair; CHAINS], w: [f64; 3]) -> Eval {
-    let r = rotation::exp_series(w);
+fn evaluate(pairs: &[Pair; CHAINS], r: Mat3) -> Eval {
     let mut centres = [[0.0; 3]; CHAINS];
     let mut r2 = [0.0; CHAINS];
     let mut delta = [[0.0; 3]; CHAINS];
@@ -159,7 +159,8 @@ pub fn solve(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
 /// `STEPS` steps.
 #[inline(always)]
 fn solve_steps<const EARLY: bool, const STEPS: usize>(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
-    let mut e = evaluate(pairs, [0.0; 3]);
+    // R = I at ω = 0 (exp_series(0) is I exactly)
+    let mut e = evaluate(pairs, rotation::IDENTITY);
     let mut solved = e.solved;
     // M's rows (R = I) and M⁻¹'s columns, the adjugate over the determinant
     let half = |i: usize| [pairs[i].joint_half[0], pairs[i].joint_half[1], 0.0];
@@ -193,7 +194,7 @@ fn solve_steps<const EARLY: bool, const STEPS: usize>(pairs: &[Pair; CHAINS]) ->
             break;
         }
         w = [w[0] - s[0], w[1] - s[1], w[2] - s[2]];
-        e = evaluate(pairs, w);
+        e = evaluate(pairs, rotation::exp_series(w));
         solved &= e.solved;
     }
     let mut ok = converged & solved & det.is_finite() & (det != 0.0);

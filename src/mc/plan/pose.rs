@@ -67,6 +67,13 @@ impl PosePlan {
         })
     }
 
+    /// The nominal rails and joints when no source moves a rail or turns
+    /// the joints (every trial's are then these).
+    #[inline(always)]
+    pub fn fixed_frames(&self) -> Option<(&[RailFrame; CHAINS], &Joints)> {
+        (!self.rails_move && !self.joints_turn).then_some((&self.rails, &self.joints))
+    }
+
     /// The rails and joints of `machine`, one of this plan's: the nominal
     /// ones unless a source moves them.
     #[inline(always)]

@@ -17,7 +17,7 @@ pub(crate) mod calibrated;
 
 use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::rotation::{self, IDENTITY};
-use crate::kinematics::six_rod::{Joints, Pose, SixRod, forward_on_rails};
+use crate::kinematics::six_rod::{Joints, Pose, SixRod, fast, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
 use crate::mc::kernel::{CHUNK, Nominal, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
 use crate::mc::plan::{Plan, PosePlan, quantity};
@@ -169,18 +169,86 @@ pub fn responses(
     }
 }
 
-/// The perturbation of every quantity in trial `t` of the chunk whose
-/// unit draws are `draws` (`[source][CHUNK]`), in `config`.
+/// The perturbation of every quantity in trials `0..n` of the chunk whose
+/// unit draws are `draws` (`[source][CHUNK]`), in `config`, into `rows`
+/// (`[quantity][CHUNK]`): each quantity's sum over its sources in the
+/// plan's order, from 0 (the rows of quantities no source touches are
+/// left as they are, 0).
 #[inline(always)]
-fn deltas(plan: &Plan, config: usize, draws: &[f64], t: usize) -> [f64; quantity::ALL] {
-    let mut d = [0.0; quantity::ALL];
+fn quantities(plan: &Plan, config: usize, draws: &[f64], rows: &mut [f64], n: usize) {
+    let mut begun = [false; quantity::ALL];
     for (s, source) in plan.sources.iter().enumerate() {
-        let v = source.scale[config] * draws[s * CHUNK + t];
+        let scale = source.scale[config];
+        let draw = &draws[s * CHUNK..s * CHUNK + n];
         for &q in &source.quantities {
-            d[q] += v;
+            let row = &mut rows[q * CHUNK..q * CHUNK + n];
+            if begun[q] {
+                for (d, u) in row.iter_mut().zip(draw) {
+                    *d += scale * u;
+                }
+            } else {
+                for (d, u) in row.iter_mut().zip(draw) {
+                    *d = 0.0 + scale * u;
+                }
+                begun[q] = true;
+            }
         }
     }
-    d
+}
+
+/// Trial `t`'s perturbations, read from the chunk's rows.
+#[derive(Clone, Copy)]
+struct Trial<'a> {
+    rows: &'a [f64],
+    t: usize,
+}
+
+impl Trial<'_> {
+    /// The perturbation of quantity `q`, mm or rad.
+    #[inline(always)]
+    fn d(&self, q: usize) -> f64 {
+        self.rows[q * CHUNK + self.t]
+    }
+
+    /// Every quantity's.
+    #[inline(always)]
+    fn all(&self) -> [f64; quantity::ALL] {
+        std::array::from_fn(|q| self.d(q))
+    }
+}
+
+/// The pairs of the as-built six-rod robot with perturbations `d` at
+/// travels `q_mm` on the nominal `rails` and `joints`: what [`machine`]
+/// and then `SixRod::pairs_on` give, operation for operation, without
+/// building the machine (the trial's hot path when no source moves a rail).
+#[inline(always)]
+fn pairs_on_nominal_frames(
+    pose_plan: &PosePlan,
+    rails: &[RailFrame; CHAINS],
+    joints: &Joints,
+    trial: Trial<'_>,
+    q_mm: [f64; CHAINS],
+) -> [fast::Pair; CHAINS] {
+    use quantity::*;
+    let d = |q: usize| trial.d(q);
+    let r = &pose_plan.nominal.robot;
+    let spacing = pose_plan.nominal.pairs.spacing_mm;
+    std::array::from_fn(|i| {
+        let rail = &rails[i];
+        let (sj, cj) = joints[i];
+        let half_c = 0.5 * (spacing[i] + d(CARRIAGE_SPACING + i));
+        let half_p = 0.5 * (spacing[i] + d(PLATFORM_SPACING + i));
+        let w = rail.cross;
+        let rp = r.platform_radius_mm[i] + d(PLATFORM_RADIUS + i);
+        fast::Pair {
+            carriage: rail.carriage(r.rail_radius_mm[i] + d(RAIL_RADIUS + i), q_mm[i]),
+            carriage_half: [half_c * w[0], half_c * w[1], half_c * w[2]],
+            joint: [rp * cj, rp * sj],
+            joint_half: [-half_p * sj, half_p * cj],
+            length: r.link_mm[i] + d(LINK + i),
+            mismatch: d(ROD_MISMATCH + i),
+        }
+    })
 }
 
 /// Trials `0..n` of a chunk of an uncalibrated plan with a pose plan:
@@ -200,25 +268,43 @@ pub(crate) fn chunk(
     let target = nominal.target;
     let h = plan.robot.wrist_offset_mm;
     let model = pose_plan.model;
+    // six rods on the nominal rails: the fast solve straight from the
+    // perturbations, the machine built only for a trial it does not accept
+    let fixed = pose_plan.fixed_frames().filter(|_| model == Model::SixRod);
+    quantities(plan, config, &scratch.draws, &mut scratch.quantities, n);
     for t in 0..n {
-        let d = deltas(plan, config, &scratch.draws, t);
-        let real = machine(pose_plan, &d);
-        let (rails, joints) = pose_plan.frames(&real);
+        let trial = Trial {
+            rows: &scratch.quantities,
+            t,
+        };
+        let d = |q: usize| trial.d(q);
         let mut q = nominal.q_mm;
         for (i, qi) in q.iter_mut().enumerate() {
-            *qi += d[SLIDER + i];
+            *qi += d(SLIDER + i);
         }
         let wrist = plan.wrist.then(|| WristTrial {
             target: (target.alpha_rad, target.beta_rad),
             theta: (
-                nominal.theta_rad.0 + d[WRIST_JOINT],
-                nominal.theta_rad.1 + d[WRIST_JOINT + 1],
+                nominal.theta_rad.0 + d(WRIST_JOINT),
+                nominal.theta_rad.1 + d(WRIST_JOINT + 1),
             ),
         });
+        let mut solved = None;
+        if let Some((rails, joints)) = fixed {
+            let pairs = pairs_on_nominal_frames(pose_plan, rails, joints, trial, q);
+            let (pose, ok) = fast::solve(&pairs);
+            if ok {
+                solved = Some(pose);
+            }
+        }
+        if solved.is_none() {
+            let real = machine(pose_plan, &trial.all());
+            let (rails, joints) = pose_plan.frames(&real);
+            solved = pose(model, &real, &rails, &joints, q);
+        }
         let mut out = [f64::NAN; ROWS];
-        let solved = pose(model, &real, &rails, &joints, q);
         if let Some(p) = &solved {
-            let hr = real.robot.wrist_offset_mm;
+            let hr = h + d(WRIST_OFFSET);
             responses(model, p, target.p_mm, h, hr, wrist, &mut out);
         }
         for (r, v) in out.iter().enumerate() {
@@ -229,3 +315,6 @@ pub(crate) fn chunk(
     }
     infeasible
 }
+
+#[cfg(test)]
+mod tests;
