@@ -148,17 +148,19 @@ pub(crate) fn targets(
     for t in 0..n {
         let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
         let ideal = pz + real.bed(px, py);
-        let dq: [f64; CHAINS] = std::array::from_fn(|i| work.dq[i][t]);
-        let qu: [f64; CHAINS] = std::array::from_fn(|i| work.q0[i][t] + real.endstop_mm[i] + dq[i]);
         let command = pz + belief.bed(px, py);
         let mut reach = true;
-        let qc: [f64; CHAINS] = std::array::from_fn(|i| {
+        // loops, not `array::from_fn` (which is not inlined)
+        let (mut qu, mut qc) = ([0.0; CHAINS], [0.0; CHAINS]);
+        for i in 0..CHAINS {
+            let dq = work.dq[i][t];
+            qu[i] = work.q0[i][t] + real.endstop_mm[i] + dq;
             let dx = px - belief.centre[i][0];
             let dy = py - belief.centre[i][1];
             let h2 = belief.link_mm[i] * belief.link_mm[i] - dx * dx - dy * dy;
             reach &= h2 > 0.0;
-            (command - h2.max(0.0).sqrt()) - belief.endstop_mm[i] + real.endstop_mm[i] + dq[i]
-        });
+            qc[i] = (command - h2.max(0.0).sqrt()) - belief.endstop_mm[i] + real.endstop_mm[i] + dq;
+        }
         let w = wrist.then(|| WristTrial {
             target: (work.alpha[t], work.beta[t]),
             theta: (

@@ -233,22 +233,25 @@ fn pairs_on_nominal_frames(
     let d = |q: usize| trial.d(q);
     let r = &pose_plan.nominal.robot;
     let spacing = pose_plan.nominal.pairs.spacing_mm;
-    std::array::from_fn(|i| {
+    // a loop, not `array::from_fn`: that one is not inlined
+    let mut pairs = [fast::Pair::default(); CHAINS];
+    for (i, pair) in pairs.iter_mut().enumerate() {
         let rail = &rails[i];
         let (sj, cj) = joints[i];
         let half_c = 0.5 * (spacing[i] + d(CARRIAGE_SPACING + i));
         let half_p = 0.5 * (spacing[i] + d(PLATFORM_SPACING + i));
         let w = rail.cross;
         let rp = r.platform_radius_mm[i] + d(PLATFORM_RADIUS + i);
-        fast::Pair {
+        *pair = fast::Pair {
             carriage: rail.carriage(r.rail_radius_mm[i] + d(RAIL_RADIUS + i), q_mm[i]),
             carriage_half: [half_c * w[0], half_c * w[1], half_c * w[2]],
             joint: [rp * cj, rp * sj],
             joint_half: [-half_p * sj, half_p * cj],
             length: r.link_mm[i] + d(LINK + i),
             mismatch: d(ROD_MISMATCH + i),
-        }
-    })
+        };
+    }
+    pairs
 }
 
 /// Trials `0..n` of a chunk of an uncalibrated plan with a pose plan:
