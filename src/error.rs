@@ -84,7 +84,7 @@ pub fn clip_lines(message: &str) -> String {
 /// written short.
 const NUMBER_DIGITS: usize = 20;
 
-/// `message` with every number of more than [`NUMBER_DIGITS`] digits
+/// `message` with every number of more than `NUMBER_DIGITS` digits
 /// written short (`1e308`), so that the reason after it is not cut.
 pub fn short_numbers(message: &str) -> String {
     let mut out = String::with_capacity(message.len());

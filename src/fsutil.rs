@@ -208,7 +208,7 @@ pub fn write_outputs(files: &[(&Output, &[u8])]) -> Result<(), Error> {
 const WRITE_CHUNK: usize = 1 << 20;
 
 /// [`write_outputs`], stopped when `stop` is set (it is looked at between
-/// chunks of [`WRITE_CHUNK`] bytes and before the renames): then the staged
+/// chunks of `WRITE_CHUNK` bytes and before the renames): then the staged
 /// files are removed, nothing is replaced, and the result is `Ok(false)`.
 pub fn write_outputs_until(files: &[(&Output, &[u8])], stop: &AtomicBool) -> Result<bool, Error> {
     let mut staged = Vec::new();

@@ -98,7 +98,7 @@ impl State {
     }
 
     /// Decodes a state file's bytes; errors name `path` (exit code 2).
-    /// What is decoded is checked before it is used ([`State::check`]).
+    /// What is decoded is checked before it is used (`State::check`).
     pub fn decode(bytes: &[u8], path: &Path) -> Result<State, Error> {
         let fail = |why: String| Error::input(format!("{}: {why}", path.display()));
         check_header(bytes, bytes.len() as u64, path)?;

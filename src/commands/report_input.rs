@@ -15,20 +15,17 @@
 //! holds; the page says how to get the rest.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use crate::commands::{check_threads, load_study, progress_bar};
 use crate::error::Error;
 use crate::fsutil;
-use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::MapSpec;
 use crate::mc::{Engine, RunState, Snapshot};
 use crate::report::allocation::AllocationReport;
 use crate::report::html::model::{AllocationJson, RunJson};
 use crate::report::html::workspace::MapFigure;
-use crate::report::html::{Options, Report, Tables, map_subject};
-use crate::report::json::RunReport;
+use crate::report::html::{Options, Report, map_subject};
 use crate::study::{Response, Statistic, Study};
 
 /// The three kinds of input.
@@ -356,41 +353,23 @@ fn of_snapshot(
     req: &Request,
     cancel: &AtomicBool,
 ) -> Result<(Report, Options), Error> {
-    let mut json = RunReport::new(snapshot, source);
-    json.missing_shards = missing.map(<[u32]>::to_vec);
-    let value =
-        serde_json::to_value(&json).map_err(|e| Error::internal(format!("the report: {e}")))?;
-    let run: RunJson = serde_json::from_value(value)
-        .map_err(|e| Error::internal(format!("the report read back: {e}")))?;
-    let options = options_of(&run, req)?;
-    let tables = Tables {
-        table: Arc::clone(&snapshot.table),
-        uncalibrated: uncalibrated_table(study, &snapshot.table),
-    };
-    let map = if missing.is_some() {
+    let mut report =
+        Report::of_snapshot(snapshot, source, missing, String::new()).map_err(Error::internal)?;
+    let options = options_of(&report.run, req)?;
+    report.map = if missing.is_some() {
         Err(
             "The merge is partial (shards are missing), so no map was made: which \
              configuration is the worst is not known yet."
                 .into(),
         )
     } else if snapshot.state == RunState::Done {
-        map_of(&run, &options, study, engine, cancel)?
+        map_of(&report.run, &options, study, engine, cancel)?
     } else {
         Err("The run was stopped before its end, so no map was made.".into())
     };
-    let allocation = if req.allocation {
-        Some(allocation_of(study, source, engine, cancel)?)
-    } else {
-        None
-    };
-    let report = Report {
-        version: run.deltatol.clone().unwrap_or_default(),
-        preset_sha256: run.preset_sha256.clone().unwrap_or_default(),
-        run,
-        tables: Some(tables),
-        map,
-        allocation,
-    };
+    if req.allocation {
+        report.allocation = Some(allocation_of(study, source, engine, cancel)?);
+    }
     Ok((report, options))
 }
 

@@ -15,7 +15,7 @@
 //! 5. The verified point joins the criteria's fits, their limits on the
 //!    models are calibrated at it (aiming a little inside), and 3–5 repeat
 //!    until the verified point is within 1 % of its binding limits, a
-//!    candidate repeats, or 12 runs are done ([`iterate`]). The answer is
+//!    candidate repeats, or 12 runs are done (`iterate`). The answer is
 //!    the cheapest verified point that passed.
 //! 6. It never costs more than the cheapest run of the factorial that
 //!    passes: when the search verified nothing as cheap, that run is

@@ -24,6 +24,8 @@ pub enum WriteKind {
     Export,
     /// `w`: the whole edited study.
     Preset,
+    /// `H`: the HTML design report of the results on screen.
+    Report,
 }
 
 /// How a write ended.

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use crate::preset;
+use crate::report::html;
 use crate::study::Response;
 
 use super::session::Session;
@@ -47,6 +48,31 @@ pub fn label_for_file(label: &str) -> String {
 /// The default path of the export of configuration `label`.
 pub fn export_name(source: &str, label: &str) -> String {
     format!("{}-{}.toml", preset_stem(source), label_for_file(label))
+}
+
+/// The default path of the HTML design report.
+pub fn report_name(source: &str) -> String {
+    format!("{}-report.html", preset_stem(source))
+}
+
+/// The HTML design report of the results on screen (those so far, when
+/// the run is still going or was stopped), without the workspace map,
+/// which needs a run of its own: the page says how to make it.
+pub fn report(session: &Session, chosen: Option<usize>) -> Result<String, String> {
+    let Some(r) = session.results.as_ref() else {
+        return Err("no results yet: run first".into());
+    };
+    let note = format!(
+        "The explorer's report has no workspace map (it needs a run of its own): \
+         `deltatol report {} --html FILE` makes the page with the map of the worst configuration.",
+        session.source
+    );
+    let report = html::Report::of_snapshot(&r.snapshot, &session.source, None, note)?;
+    let options = html::Options {
+        configs: chosen.into_iter().collect(),
+        responses: Vec::new(),
+    };
+    Ok(html::render(&report, &options).html)
 }
 
 /// The default path of the edited study.

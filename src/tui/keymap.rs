@@ -47,6 +47,8 @@ pub enum Action {
     Choose,
     Export,
     WritePreset,
+    /// Write the HTML design report of the results on screen.
+    Report,
     ToggleInteractions,
     TogglePooled,
     /// A calibrated run: calibrated / uncalibrated statistics.
@@ -363,6 +365,11 @@ pub const KEYMAP: &[Row] = &[
         keys: "e",
         what: "export the chosen configuration to TOML",
         bindings: &[bind(Normal, Char('e'), A::Export)],
+    },
+    Row {
+        keys: "H",
+        what: "write the HTML design report of the results on screen",
+        bindings: &[bind(Normal, Char('H'), A::Report)],
     },
     Row {
         keys: "w",

@@ -6,7 +6,7 @@
 //! into types ([`model`]), whatever the input was (a preset run now, state
 //! files merged, or a JSON file), plus what only a run's tables hold (the
 //! histograms, [`Tables`]), the workspace map of the worst configuration
-//! and `optimize`'s answer. [`input`] makes a `Report` from the command's
+//! and `optimize`'s answer. `commands::report_input` makes a `Report` from the command's
 //! input; [`render`] writes the page. Nothing in it depends on the time,
 //! the machine or its fonts: the same input gives the same bytes.
 //!
@@ -52,6 +52,39 @@ pub struct Report {
     /// `optimize`'s answer (`--allocation`), or why there is none (`None`:
     /// not asked for).
     pub allocation: Option<Result<AllocationJson, String>>,
+}
+
+impl Report {
+    /// The report of a run's snapshot: its JSON report read back and its
+    /// tables; `map` says why there is no map until one is made (the
+    /// caller may make it), and there is no allocation.
+    pub fn of_snapshot(
+        snapshot: &crate::mc::Snapshot,
+        source: &str,
+        missing_shards: Option<&[u32]>,
+        map: String,
+    ) -> Result<Report, String> {
+        let mut json = crate::report::json::RunReport::new(snapshot, source);
+        json.missing_shards = missing_shards.map(<[u32]>::to_vec);
+        let value = serde_json::to_value(&json).map_err(|e| format!("the report: {e}"))?;
+        let run: RunJson =
+            serde_json::from_value(value).map_err(|e| format!("the report read back: {e}"))?;
+        let tables = Tables {
+            table: Arc::clone(&snapshot.table),
+            uncalibrated: crate::mc::calibrated::view::uncalibrated_table(
+                &snapshot.study,
+                &snapshot.table,
+            ),
+        };
+        Ok(Report {
+            version: run.deltatol.clone().unwrap_or_default(),
+            preset_sha256: run.preset_sha256.clone().unwrap_or_default(),
+            run,
+            tables: Some(tables),
+            map: Err(map),
+            allocation: None,
+        })
+    }
 }
 
 /// The statistics tables of a run: histogram counts per configuration.

@@ -362,13 +362,16 @@ impl RunJson {
         self.configs.iter().position(|c| c.label == label)
     }
 
-    /// The run's state as the manifest says it: finished, cancelled or
-    /// partial (a merge with shards missing).
+    /// The run's state as the manifest says it: finished, cancelled,
+    /// partial (a merge with shards missing) or in progress (the
+    /// explorer's report of a run still going).
     pub fn completion(&self) -> &'static str {
         if self.missing_shards.as_ref().is_some_and(|m| !m.is_empty()) {
             "partial"
         } else if self.state == "done" && !self.partial {
             "finished"
+        } else if self.state == "running" {
+            "in progress"
         } else {
             "cancelled"
         }

@@ -49,8 +49,15 @@ pub fn manifest(r: &Report, out: &mut String) {
         let list: Vec<String> = missing.iter().map(u32::to_string).collect();
         let _ = write!(state, ": shards {} missing", list.join(", "));
     }
-    if completion == "cancelled" {
-        state.push_str(": the run was stopped; the numbers are those of the trials made");
+    match completion {
+        "cancelled" => {
+            state.push_str(": the run was stopped; the numbers are those of the trials made")
+        }
+        "in progress" => state.push_str(
+            ": written by the explorer while the run went on; the numbers are those of \
+             the trials made so far",
+        ),
+        _ => {}
     }
     row("run", &state);
     row("threads", &run.threads.to_string());

@@ -30,6 +30,20 @@ impl App {
         };
     }
 
+    pub(super) fn start_report(&mut self) {
+        if self.session.results.is_none() {
+            self.set_error(format!(
+                "no results to report yet: run first ({})",
+                keymap::normal_key(Action::Run)
+            ));
+            return;
+        }
+        self.mode = Mode::Prompt {
+            kind: WriteKind::Report,
+            buffer: export::report_name(&self.session.source),
+        };
+    }
+
     pub(super) fn on_prompt_key(
         &mut self,
         key: KeyEvent,
@@ -107,6 +121,13 @@ impl App {
                 export::edited_study(&self.session),
                 Some(self.session.study.clone()),
             ),
+            WriteKind::Report => match export::report(&self.session, self.view.configs.chosen) {
+                Ok(html) => (html, None),
+                Err(e) => {
+                    self.set_error(format!("no report: {e}"));
+                    return;
+                }
+            },
         };
         if contents.trim().is_empty() {
             self.set_error("the preset writer returned nothing (preset::to_toml not available)");
@@ -145,11 +166,16 @@ impl App {
                     WriteKind::Preset => {
                         format!("wrote the edited preset to {}", path.display())
                     }
+                    WriteKind::Report => format!(
+                        "wrote the HTML report to {} (open it in a browser)",
+                        path.display()
+                    ),
                 };
-                if kind == WriteKind::Export && partial {
+                let of_results = matches!(kind, WriteKind::Export | WriteKind::Report);
+                if of_results && partial {
                     text.push_str(" (from partial results: a full run may differ)");
                 }
-                if kind == WriteKind::Export && self.session.stale() {
+                if of_results && self.session.stale() {
                     text.push_str(" (the settings of the results on screen, not the newer edits)");
                 }
                 self.set_info(text);

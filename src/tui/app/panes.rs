@@ -67,6 +67,7 @@ impl App {
                     buffer: export::preset_name(&self.session.source),
                 };
             }
+            Action::Report => self.start_report(),
             Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
             Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::OpenMap => self.open_map(out),

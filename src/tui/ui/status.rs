@@ -234,6 +234,7 @@ pub fn bottom_lines(
             let what = match kind {
                 WriteKind::Export => "export to",
                 WriteKind::Preset => "write preset to",
+                WriteKind::Report => "write the HTML report to",
             };
             let label = format!(" {what}: ");
             let hints = format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS));
