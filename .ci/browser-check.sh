@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The HTML design reports of `thesis`, `calibrated` and `chains` in a real
+# The HTML design reports of `thesis`, `calibrated` and `chains`, and the
+# page of a comparison (`deltatol compare … --html`), in a real
 # browser (Debian's headless Chromium): each page must load with no console
 # message, no failed request and no request at all beyond the page itself,
 # every figure must have a box of some size with marks in it, and a
@@ -61,9 +62,14 @@ var res=performance.getEntriesByType("resource").map(function(e){return e.name;}
 var p=document.createElement("pre");p.id="probe";p.textContent="PROBE "+JSON.stringify({figures:figs.length,bad:bad,errors:errs,resources:res,sorted:sorted});document.body.appendChild(p);});})();</script>'
 
 status=0
-for preset in thesis calibrated chains; do
+for preset in thesis calibrated chains compare; do
   page="$out/$preset.html"
-  "$bin" report "$preset" --html "$page" --quiet
+  if [ "$preset" = compare ]; then
+    # the page of `deltatol compare` (two configurations of thesis, with the map)
+    "$bin" compare thesis thesis --config '(1)' --config a --map --html "$page" --quiet
+  else
+    "$bin" report "$preset" --html "$page" --quiet
+  fi
   probed="$out/$preset.probed.html"
   python3 - "$page" "$probed" "$probe" <<'PY'
 import sys
@@ -92,7 +98,8 @@ else:
     problems += ["empty figure: " + b for b in r["bad"]]
     problems += ["console: " + e for e in r["errors"]]
     problems += ["request: " + u for u in r["resources"]]
-    if r.get("sorted") is not True:
+    # the comparison's page has no configurations table to sort
+    if preset != "compare" and r.get("sorted") is not True:
         problems.append("the configurations table does not sort by a clicked column")
 # the browser's own log: messages the page sent to the console, and
 # failed loads (its dbus and GPU chatter is not about the page)
@@ -106,7 +113,8 @@ if problems:
     for p in problems:
         print("  " + p, file=sys.stderr)
     sys.exit(1)
-print(f"   {preset}: {r['figures']} figures with boxes, no console message, no request, the table sorts; screenshot {png}")
+sorts = "" if preset == "compare" else ", the table sorts"
+print(f"   {preset}: {r['figures']} figures with boxes, no console message, no request{sorts}; screenshot {png}")
 PY
   then
     status=1

@@ -182,6 +182,11 @@ pub struct CompareArgs {
     /// Write one row per difference as CSV to PATH.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Write the comparison as one self-contained HTML page to PATH: the
+    /// differences as bars with 2u whiskers, the two histograms overlaid,
+    /// and with --map the difference per cell.
+    #[arg(long, value_name = "PATH")]
+    pub html: Option<PathBuf>,
     /// The seed applies to both sides.
     #[command(flatten)]
     pub engine: EngineArgs,

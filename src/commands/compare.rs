@@ -20,6 +20,8 @@ use crate::report::compare::{
     CellDelta, CompareReport, DeltaReport, MapDeltaReport, PairingReport, SideCheck, SideReport,
     ViewReport,
 };
+use crate::report::html::compare::ComparePage;
+use crate::report::html::distributions::Series;
 use crate::study::{Basis, Check, Response, Statistic, Study};
 use crate::{fsutil, report, signals};
 
@@ -92,7 +94,11 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     let json_file = args.output.json_file();
     let outputs = resolve_outputs(
         input_file(&args.a),
-        &[("--json", json_file), ("--csv", args.csv.as_deref())],
+        &[
+            ("--json", json_file),
+            ("--csv", args.csv.as_deref()),
+            ("--html", args.html.as_deref()),
+        ],
     )?;
     if let Some(input) = input_file(&args.b) {
         let named: Vec<(&str, &fsutil::Output)> = outputs.iter().map(|(f, o)| (*f, o)).collect();
@@ -131,9 +137,10 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     }
     let paired = why_not.is_none() && !args.unpaired;
     let views = views(&sa, &ra, &sb, &rb, &responses, &statistics, paired);
+    let mut grid = None;
     let map = match spec {
         Some(spec) => {
-            let response = responses.first().copied().unwrap_or(Response::Et);
+            let response = args.response.first().copied().unwrap_or(Response::Et);
             let statistic = args
                 .statistic
                 .first()
@@ -145,6 +152,7 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
                     .map_err(|e| Error::internal(e.to_string()))
             };
             let (ma, mb) = (map_of(&sa)?, map_of(&sb)?);
+            grid = Some(ma.grid);
             if let Some(code) = signals.exit_code() {
                 eprintln!("deltatol: stopped by a signal during the maps; nothing written");
                 return Ok(code);
@@ -190,12 +198,20 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         .as_ref()
         .map(|_| report::json::to_string(&report));
     let csv_text = args.csv.as_ref().map(|_| report::compare::csv(&report));
+    let html_text = args.html.as_ref().map(|_| {
+        let page = ComparePage {
+            report: &report,
+            histograms: histograms(&responses, (&ra, &a.label), (&rb, &b.label)),
+            grid,
+        };
+        report::html::compare::render(&page).html
+    });
     let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
     for (flag, out) in &outputs {
-        let text = if *flag == "--json" {
-            &json_text
-        } else {
-            &csv_text
+        let text = match *flag {
+            "--json" => &json_text,
+            "--csv" => &csv_text,
+            _ => &html_text,
         };
         if let Some(text) = text {
             files.push((out, text.as_bytes()));
@@ -215,6 +231,37 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         fsutil::write_stdout(&text)?;
     }
     Ok(exit::OK)
+}
+
+/// Each response's histograms of side A and side B (their only
+/// configuration), with their p95 ± u.
+fn histograms(
+    responses: &[Response],
+    (ra, la): (&Snapshot, &str),
+    (rb, lb): (&Snapshot, &str),
+) -> Vec<(String, String, Series, Series)> {
+    let series = |snap: &Snapshot, side: &str, label: &str, response: Response| {
+        let ri = snap.table.response_index(response)?;
+        let sum = snap.table.summary(0, ri);
+        Some(Series {
+            name: format!("{side} {label}"),
+            config: label.to_string(),
+            histogram: snap.table.histogram(0, ri),
+            p95: sum.get(Statistic::P95),
+            p95_u: sum.u_of(Statistic::P95),
+        })
+    };
+    responses
+        .iter()
+        .filter_map(|&r| {
+            Some((
+                r.name().to_string(),
+                r.unit().to_string(),
+                series(ra, "A", la, r)?,
+                series(rb, "B", lb, r)?,
+            ))
+        })
+        .collect()
 }
 
 /// A side's preset, with `--seed`, and its configuration.

@@ -78,17 +78,18 @@ fn merge_of(h: &Histogram) -> usize {
     merge
 }
 
-/// Overlaid histograms of `series` of `response`, each with its p95
-/// (±p95 for a signed response). `what` names the figure in its title.
+/// Overlaid histograms of `series` of `response` (in `unit`, as the JSON
+/// names it: `um`, `arcsec`), each with its p95 (±p95 for a signed
+/// response). `what` names the figure in its title.
 pub fn histograms(
-    run: &RunJson,
+    unit: &str,
     response: &str,
     series: &[Series],
     id: String,
     what: &str,
     caption: String,
 ) -> Figure {
-    let unit = unit_label(run.unit(response));
+    let unit = unit_label(unit);
     let magnitude = is_magnitude(response);
     // a magnitude's first bin may start below 0 (the pilot's range): the
     // axis starts at 0, and so does the bin

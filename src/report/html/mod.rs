@@ -18,6 +18,7 @@
 pub mod allocation;
 pub mod axis;
 pub mod colour;
+pub mod compare;
 pub mod distributions;
 pub mod effects;
 pub mod model;
@@ -219,47 +220,74 @@ pub fn map_subject(run: &RunJson, options: &Options) -> (String, String) {
 
 /// Writes the page of `report`.
 pub fn render(report: &Report, options: &Options) -> Rendered {
-    let mut doc = Doc {
-        body: String::with_capacity(1 << 20),
-        toc: Vec::new(),
-        figures: Vec::new(),
-    };
+    let mut doc = Doc::new();
     for section in SECTIONS {
         section(report, options, &mut doc);
     }
-    if !doc.toc.is_empty() {
-        doc.body.push_str("</section>\n");
-    }
     let run = &report.run;
-    let mut html = String::with_capacity(doc.body.len() + 8192);
-    let _ = write!(
-        html,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
-         <meta name=\"generator\" content=\"deltatol {}\">\
-         <title>deltatol report: {}</title><style>{STYLE}</style></head>\n<body>\
-         <header><h1>Tolerance study {}</h1><p class=\"desc\">{}</p></header>\n<nav><ol>",
-        escape(&report.version),
-        escape(&run.preset),
-        escape(&run.preset),
-        escape(&run.description)
-    );
-    for (id, title) in &doc.toc {
-        let _ = write!(html, "<li><a href=\"#{id}\">{}</a></li>", escape(title));
+    doc.page(
+        &report.version,
+        &format!("Tolerance study {}", run.preset),
+        &run.description,
+        "deltatol report",
+    )
+}
+
+impl Doc {
+    /// An empty page.
+    pub(crate) fn new() -> Doc {
+        Doc {
+            body: String::with_capacity(1 << 20),
+            toc: Vec::new(),
+            figures: Vec::new(),
+        }
     }
-    html.push_str("</ol></nav>\n");
-    html.push_str(&doc.body);
-    html.push_str(
-        "<footer><p>u is the Monte Carlo standard uncertainty (the spread of a value over \
-         seeds, by batch means); a value is written with u to two significant digits. Made by \
-         <code>deltatol report</code>: every number in a figure is also in its elements' \
-         <code>data-</code> attributes and tooltips.</p></footer>\n<script>",
-    );
-    html.push_str(SCRIPT);
-    html.push_str("</script></body></html>\n");
-    Rendered {
-        html,
-        figures: doc.figures,
+
+    /// The whole page: `heading` and `description` above the table of
+    /// contents and the sections; `command` made it.
+    pub(crate) fn page(
+        mut self,
+        version: &str,
+        heading: &str,
+        description: &str,
+        command: &str,
+    ) -> Rendered {
+        // the last section's end
+        if !self.toc.is_empty() {
+            self.body.push_str("</section>\n");
+        }
+        let mut html = String::with_capacity(self.body.len() + 8192);
+        let _ = write!(
+            html,
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+             <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
+             <meta name=\"generator\" content=\"deltatol {}\">\
+             <title>deltatol report: {}</title><style>{STYLE}</style></head>\n<body>\
+             <header><h1>{}</h1><p class=\"desc\">{}</p></header>\n<nav><ol>",
+            escape(version),
+            escape(heading),
+            escape(heading),
+            escape(description)
+        );
+        for (id, title) in &self.toc {
+            let _ = write!(html, "<li><a href=\"#{id}\">{}</a></li>", escape(title));
+        }
+        html.push_str("</ol></nav>\n");
+        html.push_str(&self.body);
+        let _ = write!(
+            html,
+            "<footer><p>u is the Monte Carlo standard uncertainty (the spread of a value over \
+             seeds, by batch means); a value is written with u to two significant digits. Made by \
+             <code>{}</code>: every number in a figure is also in its elements' \
+             <code>data-</code> attributes and tooltips.</p></footer>\n<script>",
+            escape(command)
+        );
+        html.push_str(SCRIPT);
+        html.push_str("</script></body></html>\n");
+        Rendered {
+            html,
+            figures: self.figures,
+        }
     }
 }
 
@@ -408,7 +436,7 @@ fn configurations_section(r: &Report, options: &Options, doc: &mut Doc) {
             }
         );
         doc.figure(distributions::histograms(
-            run,
+            run.unit(&response),
             &response,
             &series,
             format!("{response}-histogram"),
@@ -466,7 +494,7 @@ fn calibration_section(r: &Report, options: &Options, doc: &mut Doc) {
                 run.configs[worst].label
             );
             doc.figure(distributions::histograms(
-                run,
+                run.unit(&resp),
                 &resp,
                 &series,
                 format!("{resp}-calibrated-histogram"),

@@ -38,7 +38,7 @@ fn polar(cx: f64, cy: f64, scale: f64, r: f64, theta_deg: f64) -> (f64, f64) {
 }
 
 /// The path of an annular sector (r0..r1, t0..t1 degrees).
-fn sector_path(c: (f64, f64), scale: f64, r: (f64, f64), t: (f64, f64)) -> String {
+pub(super) fn sector_path(c: (f64, f64), scale: f64, r: (f64, f64), t: (f64, f64)) -> String {
     let (cx, cy) = c;
     let p = |rr: f64, tt: f64| polar(cx, cy, scale, rr, tt);
     let large = if t.1 - t.0 > 180.0 { 1 } else { 0 };
