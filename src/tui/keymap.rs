@@ -45,6 +45,9 @@ pub enum Action {
     CycleStatistic,
     CycleSort,
     Choose,
+    /// Mark the configuration under the cursor to compare the others with
+    /// (again on it: unmark).
+    Mark,
     Export,
     WritePreset,
     /// Write the HTML design report of the results on screen.
@@ -351,6 +354,11 @@ pub const KEYMAP: &[Row] = &[
         keys: "c",
         what: "choose the selected configuration",
         bindings: &[bind(Normal, Char('c'), A::Choose)],
+    },
+    Row {
+        keys: "m",
+        what: "mark the selected configuration: the others show Δ = it − marked ± u, paired, and the histogram overlays the marked one (m on it again unmarks)",
+        bindings: &[bind(Normal, Char('m'), A::Mark)],
     },
     Row {
         keys: "M",

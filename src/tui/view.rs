@@ -285,6 +285,9 @@ pub struct ConfigsView {
     /// Position of the cursor in `order`.
     pub cursor: usize,
     pub chosen: Option<usize>,
+    /// The configuration the others are compared with (`m`): the pane
+    /// shows each one's B − A ± u against it, the histogram overlays it.
+    pub marked: Option<usize>,
 }
 
 impl Default for ConfigsView {
@@ -294,6 +297,7 @@ impl Default for ConfigsView {
             order: Vec::new(),
             cursor: 0,
             chosen: None,
+            marked: None,
         }
     }
 }
@@ -304,9 +308,10 @@ impl ConfigsView {
         self.order.get(self.cursor).copied()
     }
 
-    /// Forgets the cursor and the choice (the design changed).
+    /// Forgets the cursor, the choice and the mark (the design changed).
     pub fn reset(&mut self) {
         self.chosen = None;
+        self.marked = None;
         self.cursor = 0;
     }
 

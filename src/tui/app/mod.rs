@@ -184,6 +184,27 @@ impl App {
             .map_or(f64::NAN, |s| s.get(self.session.statistic))
     }
 
+    /// `config` − the marked configuration, of the selected response and
+    /// statistic, with u(Δ) paired when the run's configurations share
+    /// their random numbers (`None` without a mark or results).
+    pub fn config_delta(&self, config: usize) -> Option<crate::compare::Delta> {
+        let marked = self.view.configs.marked?;
+        let r = self.session.results.as_ref()?;
+        let table = &r.snapshot.table;
+        let ri = self.response_index();
+        if ri >= table.responses.len() || config >= r.digest.configs || marked >= r.digest.configs {
+            return None;
+        }
+        let side = |config| crate::compare::Side { table, config };
+        Some(crate::compare::delta(
+            side(marked),
+            side(config),
+            (self.view.response, ri, ri),
+            self.session.statistic,
+            r.snapshot.study.monte_carlo.common_random_numbers,
+        ))
+    }
+
     /// The Monte Carlo standard uncertainty of [`App::config_value`].
     pub fn config_u(&self, config: usize) -> f64 {
         self.session

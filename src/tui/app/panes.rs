@@ -60,6 +60,7 @@ impl App {
                 self.reorder_configs();
             }
             Action::Choose => self.choose(),
+            Action::Mark => self.mark(),
             Action::Export => self.start_export(),
             Action::WritePreset => {
                 self.mode = Mode::Prompt {
@@ -188,6 +189,32 @@ impl App {
             Ok(generation) => self.set_info(format!("run {generation} started")),
             Err(e) => self.set_error(format!("cannot run: {e}")),
         }
+    }
+
+    /// `m`: marks the configuration under the cursor, or unmarks it.
+    pub(super) fn mark(&mut self) {
+        let (Some(c), Some(r)) = (self.view.configs.selected(), &self.session.results) else {
+            return self.set_error(format!(
+                "no configurations yet: press {} to run",
+                keymap::normal_key(Action::Run)
+            ));
+        };
+        let label = r.digest.label(c).to_string();
+        let key = keymap::normal_key(Action::Mark);
+        if self.view.configs.marked == Some(c) {
+            self.view.configs.marked = None;
+            return self.set_info(format!("unmarked {label}"));
+        }
+        self.view.configs.marked = Some(c);
+        let pairing = if r.snapshot.study.monte_carlo.common_random_numbers {
+            "paired: the configurations share their targets and draws"
+        } else {
+            "not paired: common random numbers are off, so u(Δ) is that of independent runs"
+        };
+        self.set_info(format!(
+            "marked {label}: Δ = each configuration − {label} ± u(Δ), {pairing}; \
+             {key} on {label} unmarks"
+        ));
     }
 
     pub(super) fn choose(&mut self) {

@@ -106,6 +106,15 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         Some(_) => (fixed + other_w, gaps + 1),
         None => (fixed, gaps),
     };
+    // a marked configuration (`m`): each row's Δ ± u against it
+    let delta_w = 15;
+    let marked = view
+        .marked
+        .filter(|_| fixed + value_w + gaps + delta_w + 1 < width);
+    let (fixed, gaps) = match marked {
+        Some(_) => (fixed + delta_w, gaps + 1),
+        None => (fixed, gaps),
+    };
     let levels = fixed + levels_w + value_w + gaps < width;
     if !levels {
         value_w = width.saturating_sub(fixed + gaps).clamp(6, value_w);
@@ -128,6 +137,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             "uncal"
         };
         titles.push(Cell::from(Line::from(name).right_aligned()));
+    }
+    if let Some(m) = marked {
+        widths.push(Constraint::Length(delta_w as u16));
+        let title = format!("Δ vs {}", res.digest.label(m));
+        titles.push(Cell::from(Line::from(cut(&title, delta_w)).right_aligned()));
     }
     widths.push(Constraint::Length(check_w as u16));
     titles.push(Cell::from("check"));
@@ -153,7 +167,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 None => ("—".to_string(), theme.dim()),
             };
             let mut cells = vec![
-                Cell::from(if chosen { "✓" } else { "" }),
+                Cell::from(if chosen {
+                    "✓"
+                } else if view.marked == Some(c) {
+                    "m"
+                } else {
+                    ""
+                }),
                 Cell::from(res.digest.label(c).to_string()),
             ];
             if levels {
@@ -173,6 +193,30 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 cells.push(
                     Cell::from(Line::from(num_fit(v, other_w)).right_aligned()).style(theme.dim()),
                 );
+            }
+            if let Some(m) = marked {
+                cells.push(if c == m {
+                    Cell::from(Line::from("marked").right_aligned()).style(theme.title())
+                } else {
+                    match app.config_delta(c) {
+                        Some(d) => {
+                            let text = num_u_fit(d.delta.value, d.delta.u, delta_w - 1);
+                            let text = if d.delta.value > 0.0 {
+                                format!("+{text}")
+                            } else {
+                                text
+                            };
+                            // beyond 2u stands out; within it is dim
+                            let style = if d.significant() {
+                                theme.title()
+                            } else {
+                                theme.dim()
+                            };
+                            Cell::from(Line::from(cut(&text, delta_w)).right_aligned()).style(style)
+                        }
+                        None => Cell::from(""),
+                    }
+                });
             }
             cells.push(Cell::from(check).style(check_style));
             if infeasible {

@@ -84,6 +84,17 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let Some((s, h)) = data else {
         return notice(frame, inner, "no data for this selection", theme);
     };
+    // the marked configuration (`m`), overlaid on the selected one
+    let marked: Option<(usize, Summary, Histogram)> = app
+        .view
+        .configs
+        .marked
+        .filter(|&m| !app.view.histogram.pooled && Some(m) != selected)
+        .and_then(|m| {
+            let sm = *res.digest.summary(m, r)?;
+            (sm.n > 0 && r < res.snapshot.table.responses.len())
+                .then(|| (m, sm, res.snapshot.table.histogram(m, r)))
+        });
     let response = app.view.response;
     let magnitude = is_magnitude(response);
     let unit = response.unit();
@@ -138,6 +149,27 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             &mut lines,
         );
     }
+    if let Some((m, sm, _)) = &marked {
+        let stat = app.session.statistic;
+        let delta = selected.and_then(|c| app.config_delta(c));
+        let d = delta.map_or(String::new(), |d| {
+            format!(
+                " · Δ {stat} {}{}{}",
+                if d.delta.value > 0.0 { "+" } else { "" },
+                sig_u(d.delta.value, d.delta.u),
+                if d.significant() { " (beyond 2u)" } else { "" }
+            )
+        });
+        text(
+            format!(
+                "x: marked {} p95 {} {unit}{d}",
+                res.digest.label(*m),
+                sig_u(sm.p95, sm.u.p95)
+            ),
+            theme.reference(),
+            &mut lines,
+        );
+    }
     // The checks on this response, with the value of this configuration.
     let checks: Vec<(usize, &Check)> = res
         .snapshot
@@ -189,6 +221,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // limit just beyond it.
     let mut lo = if magnitude { h.min.min(0.0) } else { h.min };
     let mut hi = h.max;
+    if let Some((_, _, hm)) = marked.as_ref().filter(|(_, _, hm)| hm.min.is_finite()) {
+        lo = lo.min(hm.min);
+        hi = hi.max(hm.max);
+    }
     let limits: Vec<f64> = checks
         .iter()
         .flat_map(|(_, c)| limit_positions(c, magnitude))
@@ -212,7 +248,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         Some(d) if app.view.histogram.pooled => d.rebin(lo, hi, w),
         _ => Density::of(&h, lo, hi, w),
     };
-    lines.extend(chart(&cols.counts, chart_h, theme));
+    match &marked {
+        Some((_, _, hm)) => {
+            let other = Density::of(hm, lo, hi, w).counts;
+            lines.extend(overlay(&cols.counts, &other, chart_h, theme));
+        }
+        None => lines.extend(chart(&cols.counts, chart_h, theme)),
+    }
     // The axis row: the end labels, then the marks over them.
     let mut marks: Vec<(f64, char)> = vec![(s.mean, 'm'), (s.p95, 'p')];
     if !magnitude {
@@ -304,6 +346,63 @@ fn chart(cols: &[f64], height: usize, theme: &Theme) -> Vec<Line<'static>> {
         .collect()
 }
 
+/// The columns `cols` drawn as [`chart`] draws them, with `other` (the
+/// marked configuration) as an `x` at the top of each of its columns;
+/// both as fractions of their own trials, on one scale.
+fn overlay(cols: &[f64], other: &[f64], height: usize, theme: &Theme) -> Vec<Line<'static>> {
+    let share = |c: &[f64]| -> Vec<f64> {
+        let total: f64 = c.iter().sum();
+        c.iter()
+            .map(|x| if total > 0.0 { x / total } else { 0.0 })
+            .collect()
+    };
+    let (a, b) = (share(cols), share(other));
+    let max = a
+        .iter()
+        .chain(&b)
+        .copied()
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let level = |x: f64| ((x / max) * (height * 8) as f64).round() as usize;
+    (0..height)
+        .map(|row| {
+            let base = (height - 1 - row) * 8;
+            let mut spans: Vec<Span<'static>> = Vec::new();
+            let mut run = String::new();
+            let mut run_marked = false;
+            for (i, x) in a.iter().enumerate() {
+                let lb = b.get(i).map_or(0, |y| level(*y));
+                // the row holding the top of the marked column
+                let top = lb > base && lb <= base + 8;
+                let glyph = if top {
+                    "x"
+                } else {
+                    EIGHTHS[level(*x).saturating_sub(base).min(8)]
+                };
+                if top != run_marked && !run.is_empty() {
+                    let style = if run_marked {
+                        theme.reference()
+                    } else {
+                        theme.bar()
+                    };
+                    spans.push(Span::styled(std::mem::take(&mut run), style));
+                }
+                run_marked = top;
+                run.push_str(glyph);
+            }
+            if !run.is_empty() {
+                let style = if run_marked {
+                    theme.reference()
+                } else {
+                    theme.bar()
+                };
+                spans.push(Span::styled(run, style));
+            }
+            Line::from(spans)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,6 +453,20 @@ mod tests {
         h.bins[50] = 10;
         let top = &text(&chart(&Density::of(&h, 0.0, 1.0, 25).counts, 2, &theme))[0];
         assert_eq!(top.chars().filter(|c| *c != ' ').count(), 1, "{top:?}");
+    }
+
+    #[test]
+    fn the_marked_histogram_is_an_x_at_the_top_of_its_columns() {
+        let theme = Theme { color: false };
+        // the selected: all in column 0; the marked: half its trials in
+        // column 1 and half in column 2 (shares on one scale)
+        let lines = overlay(&[10.0, 0.0, 0.0], &[0.0, 5.0, 5.0], 4, &theme);
+        let rows = text(&lines);
+        assert_eq!(rows, ["█  ", "█  ", "█xx", "█  "], "{rows:?}");
+        // shares, not counts: the marked column of all 8 trials is twice
+        // as tall as the selected ones of half of theirs each
+        let rows = text(&overlay(&[4.0, 4.0], &[0.0, 8.0], 2, &theme));
+        assert_eq!(rows, [" x", "██"], "{rows:?}");
     }
 
     #[test]
