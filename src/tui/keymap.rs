@@ -45,8 +45,13 @@ pub enum Action {
     CycleStatistic,
     CycleSort,
     Choose,
+    /// Mark the configuration under the cursor to compare the others with
+    /// (again on it: unmark).
+    Mark,
     Export,
     WritePreset,
+    /// Write the HTML design report of the results on screen.
+    Report,
     ToggleInteractions,
     TogglePooled,
     /// A calibrated run: calibrated / uncalibrated statistics.
@@ -351,6 +356,11 @@ pub const KEYMAP: &[Row] = &[
         bindings: &[bind(Normal, Char('c'), A::Choose)],
     },
     Row {
+        keys: "m",
+        what: "mark the selected configuration: the others show Δ = it − marked ± u, paired, and the histogram overlays the marked one (m on it again unmarks)",
+        bindings: &[bind(Normal, Char('m'), A::Mark)],
+    },
+    Row {
         keys: "M",
         what: "map: where in the working volume the error is, for the selected configuration",
         bindings: &[
@@ -363,6 +373,11 @@ pub const KEYMAP: &[Row] = &[
         keys: "e",
         what: "export the chosen configuration to TOML",
         bindings: &[bind(Normal, Char('e'), A::Export)],
+    },
+    Row {
+        keys: "H",
+        what: "write the HTML design report of the results on screen",
+        bindings: &[bind(Normal, Char('H'), A::Report)],
     },
     Row {
         keys: "w",

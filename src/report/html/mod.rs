@@ -6,7 +6,7 @@
 //! into types ([`model`]), whatever the input was (a preset run now, state
 //! files merged, or a JSON file), plus what only a run's tables hold (the
 //! histograms, [`Tables`]), the workspace map of the worst configuration
-//! and `optimize`'s answer. [`input`] makes a `Report` from the command's
+//! and `optimize`'s answer. `commands::report_input` makes a `Report` from the command's
 //! input; [`render`] writes the page. Nothing in it depends on the time,
 //! the machine or its fonts: the same input gives the same bytes.
 //!
@@ -18,6 +18,7 @@
 pub mod allocation;
 pub mod axis;
 pub mod colour;
+pub mod compare;
 pub mod distributions;
 pub mod effects;
 pub mod model;
@@ -52,6 +53,39 @@ pub struct Report {
     /// `optimize`'s answer (`--allocation`), or why there is none (`None`:
     /// not asked for).
     pub allocation: Option<Result<AllocationJson, String>>,
+}
+
+impl Report {
+    /// The report of a run's snapshot: its JSON report read back and its
+    /// tables; `map` says why there is no map until one is made (the
+    /// caller may make it), and there is no allocation.
+    pub fn of_snapshot(
+        snapshot: &crate::mc::Snapshot,
+        source: &str,
+        missing_shards: Option<&[u32]>,
+        map: String,
+    ) -> Result<Report, String> {
+        let mut json = crate::report::json::RunReport::new(snapshot, source);
+        json.missing_shards = missing_shards.map(<[u32]>::to_vec);
+        let value = serde_json::to_value(&json).map_err(|e| format!("the report: {e}"))?;
+        let run: RunJson =
+            serde_json::from_value(value).map_err(|e| format!("the report read back: {e}"))?;
+        let tables = Tables {
+            table: Arc::clone(&snapshot.table),
+            uncalibrated: crate::mc::calibrated::view::uncalibrated_table(
+                &snapshot.study,
+                &snapshot.table,
+            ),
+        };
+        Ok(Report {
+            version: run.deltatol.clone().unwrap_or_default(),
+            preset_sha256: run.preset_sha256.clone().unwrap_or_default(),
+            run,
+            tables: Some(tables),
+            map: Err(map),
+            allocation: None,
+        })
+    }
 }
 
 /// The statistics tables of a run: histogram counts per configuration.
@@ -186,47 +220,74 @@ pub fn map_subject(run: &RunJson, options: &Options) -> (String, String) {
 
 /// Writes the page of `report`.
 pub fn render(report: &Report, options: &Options) -> Rendered {
-    let mut doc = Doc {
-        body: String::with_capacity(1 << 20),
-        toc: Vec::new(),
-        figures: Vec::new(),
-    };
+    let mut doc = Doc::new();
     for section in SECTIONS {
         section(report, options, &mut doc);
     }
-    if !doc.toc.is_empty() {
-        doc.body.push_str("</section>\n");
-    }
     let run = &report.run;
-    let mut html = String::with_capacity(doc.body.len() + 8192);
-    let _ = write!(
-        html,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
-         <meta name=\"generator\" content=\"deltatol {}\">\
-         <title>deltatol report: {}</title><style>{STYLE}</style></head>\n<body>\
-         <header><h1>Tolerance study {}</h1><p class=\"desc\">{}</p></header>\n<nav><ol>",
-        escape(&report.version),
-        escape(&run.preset),
-        escape(&run.preset),
-        escape(&run.description)
-    );
-    for (id, title) in &doc.toc {
-        let _ = write!(html, "<li><a href=\"#{id}\">{}</a></li>", escape(title));
+    doc.page(
+        &report.version,
+        &format!("Tolerance study {}", run.preset),
+        &run.description,
+        "deltatol report",
+    )
+}
+
+impl Doc {
+    /// An empty page.
+    pub(crate) fn new() -> Doc {
+        Doc {
+            body: String::with_capacity(1 << 20),
+            toc: Vec::new(),
+            figures: Vec::new(),
+        }
     }
-    html.push_str("</ol></nav>\n");
-    html.push_str(&doc.body);
-    html.push_str(
-        "<footer><p>u is the Monte Carlo standard uncertainty (the spread of a value over \
-         seeds, by batch means); a value is written with u to two significant digits. Made by \
-         <code>deltatol report</code>: every number in a figure is also in its elements' \
-         <code>data-</code> attributes and tooltips.</p></footer>\n<script>",
-    );
-    html.push_str(SCRIPT);
-    html.push_str("</script></body></html>\n");
-    Rendered {
-        html,
-        figures: doc.figures,
+
+    /// The whole page: `heading` and `description` above the table of
+    /// contents and the sections; `command` made it.
+    pub(crate) fn page(
+        mut self,
+        version: &str,
+        heading: &str,
+        description: &str,
+        command: &str,
+    ) -> Rendered {
+        // the last section's end
+        if !self.toc.is_empty() {
+            self.body.push_str("</section>\n");
+        }
+        let mut html = String::with_capacity(self.body.len() + 8192);
+        let _ = write!(
+            html,
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+             <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
+             <meta name=\"generator\" content=\"deltatol {}\">\
+             <title>deltatol report: {}</title><style>{STYLE}</style></head>\n<body>\
+             <header><h1>{}</h1><p class=\"desc\">{}</p></header>\n<nav><ol>",
+            escape(version),
+            escape(heading),
+            escape(heading),
+            escape(description)
+        );
+        for (id, title) in &self.toc {
+            let _ = write!(html, "<li><a href=\"#{id}\">{}</a></li>", escape(title));
+        }
+        html.push_str("</ol></nav>\n");
+        html.push_str(&self.body);
+        let _ = write!(
+            html,
+            "<footer><p>u is the Monte Carlo standard uncertainty (the spread of a value over \
+             seeds, by batch means); a value is written with u to two significant digits. Made by \
+             <code>{}</code>: every number in a figure is also in its elements' \
+             <code>data-</code> attributes and tooltips.</p></footer>\n<script>",
+            escape(command)
+        );
+        html.push_str(SCRIPT);
+        html.push_str("</script></body></html>\n");
+        Rendered {
+            html,
+            figures: self.figures,
+        }
     }
 }
 
@@ -375,7 +436,7 @@ fn configurations_section(r: &Report, options: &Options, doc: &mut Doc) {
             }
         );
         doc.figure(distributions::histograms(
-            run,
+            run.unit(&response),
             &response,
             &series,
             format!("{response}-histogram"),
@@ -433,7 +494,7 @@ fn calibration_section(r: &Report, options: &Options, doc: &mut Doc) {
                 run.configs[worst].label
             );
             doc.figure(distributions::histograms(
-                run,
+                run.unit(&resp),
                 &resp,
                 &series,
                 format!("{resp}-calibrated-histogram"),
