@@ -26,6 +26,7 @@ pub mod effects;
 pub mod layout;
 pub mod lenth;
 pub mod model;
+pub mod sobol;
 pub mod table;
 
 pub use csv::{CsvExperiment, parse_csv, parse_experiment};
