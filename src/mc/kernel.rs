@@ -8,6 +8,7 @@
 //! tests hold the two to 1e-12.
 
 use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};
+use crate::mc::aim::Aim;
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::Target;
 use crate::mc::simd::Isa;
@@ -203,25 +204,28 @@ pub(crate) fn one_minus_nz_exact(u: f64) -> f64 {
 /// `scratch.out`, feasibility in `scratch.ok`; returns the infeasible count.
 /// Inlined into the caller's [`crate::mc::simd::Kernel`], so it is compiled
 /// for the instruction set the kernel runs on.
+/// `aim` says where the trials aim: a run's chunk shares one position's
+/// [`Nominal`], a Sobol chunk has one per trial ([`crate::mc::aim::Aims`]).
 #[inline(always)]
-pub(crate) fn evaluate(
+pub(crate) fn evaluate<A: Aim>(
     plan: &Plan,
     config: usize,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    debug_assert!(n <= CHUNK);
+    // also tells the trial loop its index is below CHUNK (an `Aims` row's length)
+    assert!(n <= CHUNK);
     let feeds = scratch.feeds(plan, config, n);
     if plan.angles {
-        trials::<true>(plan, nominal, scratch, &feeds, n)
+        trials::<true, A>(plan, aim, scratch, &feeds, n)
     } else {
-        trials::<false>(plan, nominal, scratch, &feeds, n)
+        trials::<false, A>(plan, aim, scratch, &feeds, n)
     }
 }
 
-/// What one trial reads: the perturbation rows and the position's nominal values.
-struct Inputs<'a> {
+/// What one trial reads: the perturbation rows and where it aims.
+struct Inputs<'a, A> {
     dl: [(&'a [f64], f64); 3],
     ds: [(&'a [f64], f64); 3],
     dr: [(&'a [f64], f64); 3],
@@ -229,7 +233,7 @@ struct Inputs<'a> {
     dq: [(&'a [f64], f64); 3],
     dh: (&'a [f64], f64),
     joint_cs: [(f64, f64); 3],
-    nominal: &'a Nominal,
+    aim: &'a A,
 }
 
 /// The platform responses of one trial.
@@ -254,14 +258,14 @@ struct Platform {
 /// `kinematics::tilt` written in the tilt ratios (equal to its
 /// e²/(N(N + p′z)) for p′z > 0, which validation guarantees).
 #[inline(always)]
-fn platform<const ANGLES: bool, const SERIES: bool>(
+fn platform<const ANGLES: bool, const SERIES: bool, A: Aim>(
     robot: &crate::kinematics::Robot,
-    x: &Inputs<'_>,
+    x: &Inputs<'_, A>,
     t: usize,
 ) -> Platform {
     let mut c = [[0.0f64; 3]; 3];
     let mut l = [0.0f64; 3];
-    let q = x.nominal.q_mm;
+    let q = x.aim.q_mm(t);
     for i in 0..3 {
         l[i] = robot.link_mm[i] + x.dl[i].1 * x.dl[i].0[t];
         let rail = robot.rail_radius_mm[i] + x.ds[i].1 * x.ds[i].0[t];
@@ -285,7 +289,7 @@ fn platform<const ANGLES: bool, const SERIES: bool>(
     }
     let (p, solved) = delta::intersect_spheres_unchecked(c, l);
     let feasible = solved & (p[2] > c[0][2]) & (p[2] > c[1][2]) & (p[2] > c[2][2]);
-    let target = x.nominal.target.p_mm;
+    let target = x.aim.p_mm(t);
     let e0 = p[0] - target[0];
     let e1 = p[1] - target[1];
     let e2 = p[2] - target[2];
@@ -329,9 +333,9 @@ fn platform<const ANGLES: bool, const SERIES: bool>(
 }
 
 #[inline(always)]
-fn trials<const ANGLES: bool>(
+fn trials<const ANGLES: bool, A: Aim>(
     plan: &Plan,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     feeds: &[Feed; quantity::COUNT],
     n: usize,
@@ -352,7 +356,7 @@ fn trials<const ANGLES: bool>(
         dq: [row(SLIDER), row(SLIDER + 1), row(SLIDER + 2)],
         dh: row(WRIST_OFFSET),
         joint_cs: plan.joint_sin_cos,
-        nominal,
+        aim,
     };
     let (out, rest) = scratch.out.split_at_mut(4 * CHUNK);
     let (ex, rest_a) = out.split_at_mut(CHUNK);
@@ -368,7 +372,7 @@ fn trials<const ANGLES: bool>(
     let mut infeasible = 0usize;
     let mut redo = 0usize;
     for t in 0..n {
-        let v = platform::<ANGLES, true>(robot, &inputs, t);
+        let v = platform::<ANGLES, true, A>(robot, &inputs, t);
         (ex[t], ey[t], ez[t], et[t]) = (v.ex, v.ey, v.ez, v.et);
         (roll[t], pitch[t], shift[t]) = (v.roll, v.pitch, v.shift);
         ok[t] = v.feasible;
@@ -379,7 +383,7 @@ fn trials<const ANGLES: bool>(
     if redo > 0 {
         for t in 0..n {
             if outside[t] {
-                let v = platform::<ANGLES, false>(robot, &inputs, t);
+                let v = platform::<ANGLES, false, A>(robot, &inputs, t);
                 (ex[t], ey[t], ez[t], et[t]) = (v.ex, v.ey, v.ez, v.et);
                 (roll[t], pitch[t], shift[t]) = (v.roll, v.pitch, v.shift);
             }
@@ -388,10 +392,10 @@ fn trials<const ANGLES: bool>(
     if plan.wrist {
         let d1 = row(WRIST_JOINT);
         let d2 = row(WRIST_JOINT + 1);
-        let (t1, t2) = nominal.theta_rad;
-        let (alpha, beta) = (nominal.target.alpha_rad, nominal.target.beta_rad);
         let (wr, wp) = scratch.out[7 * CHUNK..9 * CHUNK].split_at_mut(CHUNK);
         for t in 0..n {
+            let (t1, t2) = aim.theta_rad(t);
+            let (alpha, beta) = aim.alpha_beta_rad(t);
             let (a, b) = wrist::forward(t1 + d1.1 * d1.0[t], t2 + d2.1 * d2.0[t]);
             wr[t] = (a - alpha) * ARCSEC_PER_RAD;
             wp[t] = (b - beta) * ARCSEC_PER_RAD;

@@ -9,6 +9,7 @@
 //! [`Engine`] runs the rounds on its rayon pool and publishes a [`Snapshot`]
 //! after each; `table` holds the statistics and their flat [`Layout`].
 
+pub(crate) mod aim;
 pub(crate) mod block;
 pub mod calibrated;
 pub(crate) mod counts;
@@ -21,6 +22,7 @@ pub mod sampling;
 pub(crate) mod schedule;
 pub mod shard;
 pub(crate) mod simd;
+pub mod sobol;
 pub mod stats;
 pub mod table;
 pub mod uncertainty;

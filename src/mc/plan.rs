@@ -107,7 +107,7 @@ fn quantities_of(param: Param) -> Vec<usize> {
 }
 
 /// Expands an encoder class into single encoders; geometric params stay.
-fn atomic(param: Param) -> Vec<Param> {
+pub(crate) fn atomic(param: Param) -> Vec<Param> {
     match param {
         Param::SliderEncoder(None) => (0..CHAINS as u8)
             .map(|i| Param::SliderEncoder(Some(i)))

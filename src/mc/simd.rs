@@ -12,6 +12,7 @@
 //! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
 //! which is what makes its paths safe to call.
 
+use crate::mc::aim::Aims;
 use crate::mc::kernel::{self, Nominal, Scratch};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
@@ -38,6 +39,16 @@ pub(crate) trait Isa: Copy {
         scratch: &mut Scratch,
         n: usize,
     ) -> usize;
+
+    /// The same with a target per trial (a Sobol chunk).
+    fn evaluate_aimed(
+        self,
+        plan: &Plan,
+        config: usize,
+        aims: &Aims,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize;
 }
 
 /// The build's baseline instruction set.
@@ -61,6 +72,18 @@ impl Isa for Portable {
     ) -> usize {
         evaluate_portable(plan, config, nominal, scratch, n)
     }
+
+    #[inline(always)]
+    fn evaluate_aimed(
+        self,
+        plan: &Plan,
+        config: usize,
+        aims: &Aims,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize {
+        evaluate_aimed_portable(plan, config, aims, scratch, n)
+    }
 }
 
 #[inline(never)]
@@ -72,6 +95,30 @@ fn evaluate_portable(
     n: usize,
 ) -> usize {
     kernel::evaluate(plan, config, nominal, scratch, n)
+}
+
+#[inline(never)]
+fn evaluate_aimed_portable(
+    plan: &Plan,
+    config: usize,
+    aims: &Aims,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    kernel::evaluate(plan, config, aims, scratch, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn evaluate_aimed_avx2(
+    plan: &Plan,
+    config: usize,
+    aims: &Aims,
+    scratch: &mut Scratch,
+    n: usize,
+) -> usize {
+    kernel::evaluate(plan, config, aims, scratch, n)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -118,6 +165,19 @@ impl Isa for Avx2 {
     ) -> usize {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
         unsafe { evaluate_avx2(plan, config, nominal, scratch, n) }
+    }
+
+    #[inline(always)]
+    fn evaluate_aimed(
+        self,
+        plan: &Plan,
+        config: usize,
+        aims: &Aims,
+        scratch: &mut Scratch,
+        n: usize,
+    ) -> usize {
+        // SAFETY: an `Avx2` exists only if the CPU has AVX2.
+        unsafe { evaluate_aimed_avx2(plan, config, aims, scratch, n) }
     }
 }
 

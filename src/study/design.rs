@@ -3,10 +3,7 @@
 //! resolution from the built-in minimum-aberration catalogue
 //! ([`crate::design::catalogue`]).
 
-use serde::Deserializer;
-use toml_edit::Item;
-
-use super::schema::{Def, InvalidStudy, KeyPath, Rule, Value, settings_table};
+use super::schema::{Def, Rule, StringList, settings_table};
 use crate::design::{DesignError, FractionalDesign, catalogue};
 
 settings_table! {
@@ -29,46 +26,7 @@ settings_table! {
 }
 
 /// The generators of a design: a list of strings.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Generators(pub Vec<String>);
-
-impl Value for Generators {
-    fn kind() -> String {
-        "array of strings".to_owned()
-    }
-    fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        <Vec<String> as serde::Deserialize>::deserialize(d).map(Generators)
-    }
-    fn write(&self, _def: &Def, item: &mut Item) {
-        let array: toml_edit::Array = self.0.iter().map(String::as_str).collect();
-        let same = item.as_array().is_some_and(|a| {
-            a.iter()
-                .map(|v| v.as_str())
-                .eq(self.0.iter().map(|s| Some(s.as_str())))
-        });
-        if !same {
-            *item = Item::Value(toml_edit::Value::Array(array));
-        }
-    }
-    fn is_absent(&self) -> bool {
-        self.0.is_empty()
-    }
-    fn check(&self, _def: &Def, _at: &KeyPath) -> Result<(), InvalidStudy> {
-        Ok(())
-    }
-    fn cells(&self) -> Vec<String> {
-        vec![self.0.join("; ")]
-    }
-    fn set_cell(&mut self, _cell: usize, text: &str) -> Result<(), String> {
-        self.0 = text
-            .split(';')
-            .map(str::trim)
-            .filter(|g| !g.is_empty())
-            .map(str::to_owned)
-            .collect();
-        Ok(())
-    }
-}
+pub type Generators = StringList;
 
 impl DesignSettings {
     /// The design for the factors `names`, and which key it came from (for

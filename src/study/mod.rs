@@ -17,6 +17,7 @@ pub mod design;
 mod lists;
 mod param;
 pub mod schema;
+pub mod sobol;
 #[cfg(test)]
 mod tests;
 mod validate;
@@ -110,6 +111,9 @@ settings_table! {
         /// The firmware's delta calibration of every robot (absent: none).
         Calibration(CalibrationKey) => calibration: Option<CalibrationSettings> = None,
             Def::optional("calibration").section("Calibration (method none: uncalibrated)", 7);
+        /// Groups of inputs for `deltatol sobol` (absent: only the built-in ones).
+        Sobol(sobol::SobolKey) => sobol: Option<sobol::SobolSettings> = None,
+            Def::optional("sobol");
     }
 }
 

@@ -219,6 +219,22 @@ impl Param {
         matches!(self, Param::SliderEncoder(_) | Param::WristEncoder(_))
     }
 
+    /// The chain (0-based) a per-chain parameter belongs to; `None` for a
+    /// common-mode parameter and for those of no chain.
+    pub fn chain(self) -> Option<usize> {
+        match self {
+            Param::LinkLength(i)
+            | Param::RailRadius(i)
+            | Param::PlatformRadius(i)
+            | Param::SliderEncoder(i)
+            | Param::Endstop(i) => i.map(usize::from),
+            Param::RailAngle(i) | Param::TowerAngle(i) => Some(usize::from(i)),
+            Param::WristOffset | Param::WristEncoder(_) | Param::BedTilt(_) | Param::ProbeNoise => {
+                None
+            }
+        }
+    }
+
     /// Whether the parameter exists only in a calibrated study (endstops,
     /// tower angles, bed tilt, probe noise).
     pub fn is_calibration(self) -> bool {

@@ -55,6 +55,7 @@ const SECTIONS: &[Validator] = &[
     super::calibration::validate,
     checks,
     costs,
+    super::sobol::validate,
 ];
 
 /// Most factors of a fractional design: one letter each in the labels.

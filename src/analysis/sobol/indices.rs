@@ -73,13 +73,21 @@ impl ResponseIndices {
             .iter()
             .chain(&self.total)
             .map(|i| 2.0 * i.u)
-            .fold(0.0, |w, x| {
-                if x.is_nan() || w.is_nan() {
-                    f64::NAN
-                } else {
-                    w.max(x)
-                }
-            })
+            .fold(0.0, nan_max)
+    }
+}
+
+/// The largest 2u of any index of any response (NaN if some u is unknown).
+pub fn widest(all: &[ResponseIndices]) -> f64 {
+    all.iter().map(ResponseIndices::widest).fold(0.0, nan_max)
+}
+
+/// The larger of two, NaN if either is.
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }
 

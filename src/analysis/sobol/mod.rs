@@ -50,9 +50,9 @@ mod sums;
 #[cfg(test)]
 mod tests;
 
-pub use indices::{Index, ResponseIndices, Sign, estimate};
+pub use indices::{Index, ResponseIndices, Sign, estimate, widest};
 pub use model::{Model, estimate_model};
-pub use sums::{ChunkSums, Pilot, SobolSums};
+pub use sums::{ChunkSums, Pilot, SobolSums, Z_LIMIT, keeps};
 
 /// Samples per chunk: the unit of the f64 sums and of the batches.
 pub const CHUNK: usize = 256;

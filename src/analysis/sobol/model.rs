@@ -6,7 +6,7 @@
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::sums::{ChunkSums, Pilot, SobolSums, Z_LIMIT};
+use super::sums::{ChunkSums, Pilot, SobolSums, keeps};
 use super::{CHUNK, Columns, ResponseIndices, Subjects, estimate};
 
 /// A model: x of `dims` coordinates, drawn by mapping unit uniforms, to
@@ -66,10 +66,12 @@ pub fn estimate_model<M: Model>(
     let mut u = vec![0.0; d];
     let mut ya = vec![0.0; r * CHUNK];
     let mut yb = vec![0.0; r * CHUNK];
-    let mut yc = vec![0.0; r * CHUNK];
+    // every matrix AB's values, `[column][response][sample]`
+    let mut yc = vec![0.0; columns.len() * r * CHUNK];
     let mut za = vec![0.0; r * CHUNK];
     let mut zb = vec![0.0; r * CHUNK];
     let mut y = vec![0.0; r];
+    let mut keep = vec![true; CHUNK];
     let mut chunk_sums = ChunkSums::new(r, columns.len());
     let mut sums = SobolSums::new(r, columns.len());
     let mut pilot = None;
@@ -92,17 +94,6 @@ pub fn estimate_model<M: Model>(
                 }
             }
         }
-        let pilot = pilot.get_or_insert_with(|| Pilot::of(&ya, CHUNK, n, r));
-        let mut keep = vec![true; n];
-        for k in 0..r {
-            let (c, inv) = pilot.of_response(k);
-            for t in 0..n {
-                za[k * CHUNK + t] = (ya[k * CHUNK + t] - c) * inv;
-                zb[k * CHUNK + t] = (yb[k * CHUNK + t] - c) * inv;
-                keep[t] &= za[k * CHUNK + t].abs() <= Z_LIMIT && zb[k * CHUNK + t].abs() <= Z_LIMIT;
-            }
-        }
-        chunk_sums.clear(n);
         for (c, coords_b) in from_b.iter().enumerate() {
             for t in 0..n {
                 x.copy_from_slice(&xa[t * d..(t + 1) * d]);
@@ -111,22 +102,37 @@ pub fn estimate_model<M: Model>(
                 }
                 model.eval(&x, &mut y);
                 for k in 0..r {
-                    yc[k * CHUNK + t] = y[k];
-                    let (centre, inv) = pilot.of_response(k);
-                    keep[t] &= ((y[k] - centre) * inv).abs() <= Z_LIMIT;
+                    yc[(c * r + k) * CHUNK + t] = y[k];
                 }
             }
-            for k in 0..r {
-                let row = k * CHUNK..(k + 1) * CHUNK;
-                let z = (&za[row.clone()], &zb[row.clone()]);
-                chunk_sums.column_kept(k, c, z, &yc[row], pilot.of_response(k), &keep);
+        }
+        let pilot = pilot.get_or_insert_with(|| Pilot::of(&ya, CHUNK, n, r));
+        // a sample is summed only if every value of it is kept
+        keep[..n].fill(true);
+        for k in 0..r {
+            let (centre, inv) = pilot.of_response(k);
+            for t in 0..n {
+                let at = k * CHUNK + t;
+                za[at] = (ya[at] - centre) * inv;
+                zb[at] = (yb[at] - centre) * inv;
+                keep[t] &= keeps(za[at]) && keeps(zb[at]);
+                for c in 0..columns.len() {
+                    let d = (yc[(c * r + k) * CHUNK + t] - centre) * inv - za[at];
+                    keep[t] &= keeps(d);
+                }
             }
         }
+        chunk_sums.clear(n);
         for k in 0..r {
             let row = k * CHUNK..(k + 1) * CHUNK;
-            chunk_sums.base_kept(k, &za[row.clone()], &zb[row], &keep);
+            let z = (&za[row.clone()], &zb[row.clone()]);
+            chunk_sums.base_kept(k, z.0, z.1, &keep);
+            for c in 0..columns.len() {
+                let yc = &yc[(c * r + k) * CHUNK..(c * r + k + 1) * CHUNK];
+                chunk_sums.column_kept(k, c, z, yc, pilot.of_response(k), &keep);
+            }
         }
-        let kept = keep.iter().filter(|&&k| k).count();
+        let kept = keep[..n].iter().filter(|&&k| k).count();
         chunk_sums.n = kept;
         sums.left_out += (n - kept) as u64;
         sums.add_chunk(chunk, &chunk_sums);

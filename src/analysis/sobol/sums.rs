@@ -15,9 +15,17 @@ use super::{BATCHES, CHUNK};
 /// below any index's uncertainty.
 const FIXED: f64 = (1u64 << 48) as f64;
 
-/// Largest |z| a sample may have: beyond it (10⁸ pilot scales) the sample
-/// is left out, as a non-finite one is.
+/// Largest |z| of A and B and |d| of a matrix AB a sample may have:
+/// beyond it (10⁸ pilot scales) the sample is left out, as a non-finite
+/// one is ([`keeps`]).
 pub const Z_LIMIT: f64 = 1e8;
+
+/// Whether a centred, scaled value (z of A or B, or d = z_C − z_A) lets its
+/// sample be summed: finite and within [`Z_LIMIT`].
+#[inline(always)]
+pub fn keeps(z: f64) -> bool {
+    z.abs() <= Z_LIMIT
+}
 
 /// Base sums per response: Σz_A, Σz_B, Σz_A², Σz_B².
 const BASE: usize = 4;
@@ -97,10 +105,18 @@ impl ChunkSums {
         self.f.fill(0.0);
     }
 
-    /// Whether every sum is finite (a sample with a value that is not
-    /// shows in them).
-    pub fn finite(&self) -> bool {
-        self.f.iter().all(|x| x.is_finite())
+    /// Whether every sample of the chunk is kept by [`keeps`], as the sums
+    /// show: every Σz_A², Σz_B² and Σd² at most [`Z_LIMIT`]² (each term is
+    /// at most its sum; a value that is not finite makes its sums fail too).
+    pub fn in_range(&self) -> bool {
+        let limit = Z_LIMIT * Z_LIMIT;
+        self.f.chunks_exact(self.slots()).all(|slots| {
+            let (base, columns) = slots.split_at(BASE);
+            base[2] <= limit
+                && base[3] <= limit
+                && columns.chunks_exact(PER_COLUMN).all(|c| c[2] <= limit)
+                && slots.iter().all(|x| x.is_finite())
+        })
     }
 
     /// The sums of A and B of response `r` (their centred, scaled values,

@@ -60,7 +60,9 @@ use toml_edit::{Item, TableLike};
 pub use doc::{KeyRow, key_table};
 pub use key::{InvalidStudy, KeyPath, Segment};
 pub(crate) use macros::settings_table;
-pub use values::{Choice, MAX_TOML_INTEGER, choice_names, float_value, number_text, parse_choice};
+pub use values::{
+    Choice, MAX_TOML_INTEGER, StringList, choice_names, float_value, number_text, parse_choice,
+};
 
 /// The unit of a setting, as files and messages write it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

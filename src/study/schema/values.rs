@@ -486,3 +486,46 @@ impl<T: Entry> Value for Vec<T> {
         T::describe(at, rows);
     }
 }
+
+/// A list of strings (a design's generators, a Sobol group's inputs);
+/// the explorer edits it as one text, `;` between the strings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StringList(pub Vec<String>);
+
+impl Value for StringList {
+    fn kind() -> String {
+        "array of strings".to_owned()
+    }
+    fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        <Vec<String> as Deserialize>::deserialize(d).map(StringList)
+    }
+    fn write(&self, _def: &Def, item: &mut Item) {
+        let array: toml_edit::Array = self.0.iter().map(String::as_str).collect();
+        let same = item.as_array().is_some_and(|a| {
+            a.iter()
+                .map(|v| v.as_str())
+                .eq(self.0.iter().map(|s| Some(s.as_str())))
+        });
+        if !same {
+            *item = Item::Value(toml_edit::Value::Array(array));
+        }
+    }
+    fn is_absent(&self) -> bool {
+        self.0.is_empty()
+    }
+    fn check(&self, _def: &Def, _at: &KeyPath) -> Result<(), InvalidStudy> {
+        Ok(())
+    }
+    fn cells(&self) -> Vec<String> {
+        vec![self.0.join("; ")]
+    }
+    fn set_cell(&mut self, _cell: usize, text: &str) -> Result<(), String> {
+        self.0 = text
+            .split(';')
+            .map(str::trim)
+            .filter(|g| !g.is_empty())
+            .map(str::to_owned)
+            .collect();
+        Ok(())
+    }
+}

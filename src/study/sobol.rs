@@ -1,0 +1,128 @@
+//! `[sobol]`: the groups of inputs `deltatol sobol` reports beside its
+//! inputs and built-in groups, the names of those, and their rules.
+//!
+//! An input is named by its parameter (`link_length[2]`, `slider_encoder[1]`;
+//! the class form `slider_encoder` names all three), by the factor that
+//! varies it, or `position` (the target). Whether a parameter named here is
+//! toleranced in the study is checked when the inputs are known
+//! (`crate::mc::sobol`), against the key of the group.
+
+use super::schema::{Def, InvalidStudy, KeyPath, Rule, StringList, settings_table};
+use super::validate::check_name;
+use super::{CHAINS, Param, Study, StudyKey};
+
+/// The input of the target position (and wrist target).
+pub const POSITION: &str = "position";
+/// The built-in group of every encoder reading.
+pub const ENCODERS: &str = "encoders";
+
+/// The built-in group of chain `i` (0-based): `chain1` …
+pub fn chain_group(i: usize) -> String {
+    format!("chain{}", i + 1)
+}
+
+settings_table! {
+    /// `[sobol]`: groups of inputs for `deltatol sobol`.
+    pub struct SobolSettings / SobolKey {
+        /// `[[sobol.group]]`: a named set of inputs whose closed indices are reported.
+        Groups => groups: Vec<SobolGroup> = Vec::new(), Def::optional("group");
+    }
+}
+
+settings_table! {
+    /// A group of inputs: its first-order and total indices are those of
+    /// its inputs taken together.
+    pub struct SobolGroup / SobolGroupKey, label = name {
+        /// Unique; a name like a factor's, not `position`, `encoders` or `chain1` … `chain3`.
+        Name => name: String = String::new(),
+            Def::required("name").rule(Rule::NotBlank);
+        /// At least one: parameter names (`link_length[2]`), factor names or `position`.
+        Inputs => inputs: StringList = StringList::default(),
+            Def::required("inputs");
+    }
+}
+
+/// What an input name in a group stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputName {
+    Position,
+    /// A parameter, or the one a factor varies.
+    Param(Param),
+}
+
+impl InputName {
+    /// `text` as an input name of `study`, or why not.
+    pub fn parse(study: &Study, text: &str) -> Result<InputName, String> {
+        if text == POSITION {
+            return Ok(InputName::Position);
+        }
+        if let Some(f) = study.factors.iter().find(|f| f.name == text) {
+            return Ok(InputName::Param(f.param));
+        }
+        Param::parse(text).map(InputName::Param).map_err(|_| {
+            format!(
+                "unknown input `{text}`: an input is a parameter name (`link_length[2]`, \
+                 `slider_encoder`, …), a factor name or `{POSITION}`"
+            )
+        })
+    }
+}
+
+/// The key of group `g`'s setting `key`.
+pub fn group_key(study: &Study, g: usize, key: SobolGroupKey) -> KeyPath {
+    let label = study
+        .sobol
+        .as_ref()
+        .and_then(|s| s.groups.get(g))
+        .map(|group| group.name.as_str());
+    KeyPath::of::<Study>(StudyKey::Sobol(SobolKey::Groups))
+        .element(g, label)
+        .then::<SobolGroup>(key)
+}
+
+/// The names no group may take: the built-in ones and `position`.
+fn reserved(name: &str) -> bool {
+    name == POSITION || name == ENCODERS || (0..CHAINS).any(|i| chain_group(i) == name)
+}
+
+/// Every group named once, not a reserved name, with at least one input,
+/// each a known name, none twice.
+pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
+    let Some(settings) = &study.sobol else {
+        return Ok(());
+    };
+    for (g, group) in settings.groups.iter().enumerate() {
+        let key = |k| group_key(study, g, k);
+        check_name(&group.name).map_err(|m| InvalidStudy::new(key(SobolGroupKey::Name), m))?;
+        if reserved(&group.name) {
+            return Err(InvalidStudy::new(
+                key(SobolGroupKey::Name),
+                format!("`{}` is a built-in name; choose another", group.name),
+            ));
+        }
+        if settings.groups[..g].iter().any(|o| o.name == group.name) {
+            return Err(InvalidStudy::new(
+                key(SobolGroupKey::Name),
+                format!("duplicate group name `{}`", group.name),
+            ));
+        }
+        let inputs = &group.inputs.0;
+        if inputs.is_empty() {
+            return Err(InvalidStudy::new(
+                key(SobolGroupKey::Inputs),
+                "the group is empty; name at least one input",
+            ));
+        }
+        for (i, text) in inputs.iter().enumerate() {
+            InputName::parse(study, text)
+                .map_err(|m| InvalidStudy::new(key(SobolGroupKey::Inputs), m))?;
+            if inputs[..i].contains(text) {
+                return Err(InvalidStudy::new(
+                    key(SobolGroupKey::Inputs),
+                    format!("`{text}` is named twice"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
