@@ -103,6 +103,11 @@ pub enum Command {
     /// cylinder (rings, sectors, layers) for one configuration, as top and
     /// side views, JSON and CSV.
     Map(MapArgs),
+    /// Variance-based (Sobol) indices of one configuration: the share of
+    /// each response's variance that every part, encoder and the target
+    /// position cause, alone (S) and with their interactions (ST), with
+    /// their Monte Carlo uncertainty.
+    Sobol(SobolArgs),
     /// Factorial analysis of external data (e.g. measurements of a prototype):
     /// a full 2^k design or a regular 2^(k−p) fraction, found from the rows.
     Analyze {
@@ -198,6 +203,53 @@ pub struct MapArgs {
     /// No progress bar and no text.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `deltatol sobol`.
+#[derive(Debug, Args)]
+pub struct SobolArgs {
+    /// Embedded preset name or path to a .toml file.
+    pub preset: String,
+    /// The configuration's label (`(1)`, `a`, `abc`, … as `deltatol run`
+    /// lists them); default: every factor high (or the study's only one).
+    #[arg(long, value_name = "LABEL")]
+    pub config: Option<String>,
+    /// A response to estimate, repeatable [default: every response the study
+    /// simulates but `ed`].
+    #[arg(long = "response", value_name = "R", value_parser = parse_response)]
+    pub responses: Vec<Response>,
+    /// Samples N, rows of each of the matrices A and B: N·(k + 2) model
+    /// evaluations for k inputs, plus N per group; with --until, the cap.
+    #[arg(long, value_name = "N", default_value_t = 65536,
+          value_parser = clap::value_parser!(u64).range(1..=crate::mc::sobol::MAX_SAMPLES))]
+    pub samples: u64,
+    /// Stop after the first round at which every index's 2u is at most W
+    /// (e.g. 0.01); --samples is the cap.
+    #[arg(long, value_name = "W", value_parser = parse_width)]
+    pub until: Option<f64>,
+    /// Write the JSON report to PATH, or `-` for standard output (instead of the text).
+    #[arg(long, value_name = "PATH|-")]
+    pub json: Option<String>,
+    /// Write one row per response and index as CSV to PATH.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Override the preset's random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar and no text.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// A width of an index's interval: a number in (0, 1].
+fn parse_width(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(w) if w > 0.0 && w <= 1.0 => Ok(w),
+        _ => Err(format!("`{text}` is not a number in (0, 1]")),
+    }
 }
 
 fn parse_response(text: &str) -> Result<Response, String> {

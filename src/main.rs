@@ -115,6 +115,7 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => analyze(&csv, factors.as_deref(), json.as_deref(), pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
+        Some(Command::Sobol(args)) => deltatol::commands::sobol::run(&args),
         Some(Command::Bench {
             samples,
             repeat,

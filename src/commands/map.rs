@@ -8,7 +8,9 @@
 use std::path::Path;
 
 use crate::cli::MapArgs;
-use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
+use crate::commands::{
+    check_threads, find_config, input_file, load_study, progress_bar, resolve_outputs,
+};
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapError, MapSpec, MapSpecError};
@@ -16,9 +18,6 @@ use crate::mc::{Engine, StatsTable};
 use crate::report::map::{Chosen, MapReport, MapSubject};
 use crate::study::{Response, Statistic};
 use crate::{fsutil, report, signals};
-
-/// Configuration labels named in the refusal of an unknown one.
-const LABELS_LISTED: usize = 8;
 
 pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let threads = args.threads.map(usize::from);
@@ -181,26 +180,6 @@ fn spec_error(e: &MapSpecError) -> Error {
             "--rings {rings} --sectors {sectors} --layers {layers}: {cells} cells, at most {}",
             crate::mc::map::MAX_CELLS
         ),
-    })
-}
-
-/// The index of the configuration labelled `label`.
-fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
-    labels.iter().position(|l| l == label).ok_or_else(|| {
-        let shown: Vec<&str> = labels
-            .iter()
-            .take(LABELS_LISTED)
-            .map(String::as_str)
-            .collect();
-        let more = if labels.len() > LABELS_LISTED {
-            format!(", … ({} in all)", labels.len())
-        } else {
-            String::new()
-        };
-        Error::input(format!(
-            "--config {label}: no such configuration; the labels are {}{more}",
-            shown.join(", ")
-        ))
     })
 }
 

@@ -1,8 +1,9 @@
 //! What the headless commands share (the output flags, the thread limit,
 //! the preset with `--seed`, the progress bar), and the commands that live
-//! outside `main.rs`: [`map`].
+//! outside `main.rs`: [`map`], [`sobol`].
 
 pub mod map;
+pub mod sobol;
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -73,5 +74,28 @@ pub fn progress_bar(total: u64, message: String, quiet: bool) -> Option<indicati
         );
         bar.set_message(message);
         bar
+    })
+}
+
+/// Configuration labels named in the refusal of an unknown one.
+const LABELS_LISTED: usize = 8;
+
+/// The index of the configuration labelled `label`.
+pub fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
+    labels.iter().position(|l| l == label).ok_or_else(|| {
+        let shown: Vec<&str> = labels
+            .iter()
+            .take(LABELS_LISTED)
+            .map(String::as_str)
+            .collect();
+        let more = if labels.len() > LABELS_LISTED {
+            format!(", … ({} in all)", labels.len())
+        } else {
+            String::new()
+        };
+        Error::input(format!(
+            "--config {label}: no such configuration; the labels are {}{more}",
+            shown.join(", ")
+        ))
     })
 }

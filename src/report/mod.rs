@@ -8,6 +8,7 @@ pub mod csv;
 pub mod json;
 pub mod map;
 pub mod number;
+pub mod sobol;
 pub mod text;
 
 use crate::mc::Snapshot;
