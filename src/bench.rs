@@ -3,7 +3,9 @@
 //! run with one thread and with all threads, full statistics (every
 //! response, histograms, the analysis after each round). Also times the
 //! first snapshot of the unscaled preset and one analysis of a 2^12 design,
-//! and a run of the `calibrated` preset against one of `thesis`.
+//! a run of the `calibrated` preset against one of `thesis`, and the Sobol
+//! indices of `chains` against a run of it (time per model evaluation
+//! against time per sample).
 //! With `--scaling`, the per-sample time at three sizes a decade apart,
 //! measured interleaved so that all three see the same machine.
 
@@ -234,6 +236,47 @@ fn calibrated_against_uncalibrated(
     Ok(())
 }
 
+/// Samples of the Sobol run of `sobol_against_run`: 2^18, whose 25
+/// evaluations per sample on `chains` are about a run of `chains`.
+const SOBOL_SAMPLES: u64 = 1 << 18;
+
+/// `deltatol sobol chains` (the all-high configuration, 2^18 samples)
+/// against `deltatol run chains` on each engine, interleaved: the time per
+/// model evaluation against the time per sample of a run.
+fn sobol_against_run(engines: &[Engine], thread_counts: &[usize], repeat: u32) -> Result<(), Stop> {
+    let study = preset::load("chains")?;
+    let responses: Vec<_> = study
+        .responses()
+        .into_iter()
+        .filter(|r| *r != crate::study::Response::Ed)
+        .collect();
+    let (config, _) = crate::study::sobol::default_config(&study);
+    let spec = crate::mc::sobol::SobolSpec::new(config, responses, SOBOL_SAMPLES, None);
+    let cancel = AtomicBool::new(false);
+    for (engine, &threads) in engines.iter().zip(thread_counts) {
+        let (mut run, mut sobol, mut evaluations) = (Vec::new(), Vec::new(), 0);
+        for _ in 0..repeat.max(1) {
+            run.push(time_run(engine, &study)? * 1e9 / study.total_samples() as f64);
+            let start = Instant::now();
+            let s = engine
+                .sobol(&study, &spec, &cancel, &mut |_| {})
+                .map_err(|e| Error::internal(e.to_string()))?;
+            evaluations = s.evaluations;
+            sobol.push(start.elapsed().as_secs_f64() * 1e9 / s.evaluations.max(1) as f64);
+        }
+        let (run, sobol) = (median(run), median(sobol));
+        line(format_args!(
+            "  Sobol of `chains` (all-high, {SOBOL_SAMPLES} samples, {evaluations} evaluations) vs a run of \
+             `chains` ({} samples), {}: {sobol:.2} ns per evaluation vs {run:.2} ns per sample, {:.2}× (median of {})",
+            study.total_samples(),
+            threads_label(threads).trim_end(),
+            sobol / run,
+            repeat.max(1)
+        ))?;
+    }
+    Ok(())
+}
+
 fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let base = preset::load("thesis")?;
     let configs = base.configurations() as u64;
@@ -277,6 +320,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
         ))?;
     }
     calibrated_against_uncalibrated(&engines, &thread_counts, samples, repeat)?;
+    sobol_against_run(&engines, &thread_counts, repeat)?;
     let all = engines.last().ok_or_else(|| Error::internal("no engine"))?;
     let firsts: Vec<f64> = (0..repeat.max(5))
         .map(|_| first_snapshot(all, &base).map(|d| d.as_secs_f64() * 1e3))

@@ -345,6 +345,23 @@ fn everything() -> Study {
             limit: [0.1, 1e-300, 1e300, 60.0, 20.0, 1.5, 3.0, 0.3, 7.0][i],
         })
         .collect();
+    // groups of `deltatol sobol`: a factor, a parameter, a class, the position
+    s.sobol = Some(sobol::SobolSettings {
+        groups: vec![
+            sobol::SobolGroup {
+                name: "near".into(),
+                inputs: schema::StringList(vec![
+                    "f0_x-y".into(),
+                    "link_length".into(),
+                    "position".into(),
+                ]),
+            },
+            sobol::SobolGroup {
+                name: "wrist".into(),
+                inputs: schema::StringList(vec!["wrist_encoder".into()]),
+            },
+        ],
+    });
     s
 }
 
@@ -437,6 +454,7 @@ fn every_kind_of_study_round_trips() {
     assert!(text.contains("[[factor]]") && text.contains("max_arcsec"));
     assert!(text.contains("distribution = \"normal\""));
     assert!(text.contains("radius = 0.1\n"), "{text}");
+    assert!(text.contains("[[sobol.group]]\nname = \"near\""), "{text}");
 }
 
 #[test]

@@ -12,6 +12,7 @@ use crate::error::{Error, exit};
 use crate::mc::Engine;
 use crate::mc::sobol::{SobolError, SobolSpec};
 use crate::report::sobol::{Chosen, SobolReport, SobolSubject, csv, text};
+use crate::study::sobol::default_config;
 use crate::study::{Response, Study};
 use crate::{fsutil, report, signals};
 
@@ -119,30 +120,10 @@ fn responses(study: &Study, asked: &[Response]) -> Result<Vec<Response>, Error> 
     Ok(out)
 }
 
-/// Every factor high; in a fraction without that run, the run with the
-/// most factors high (the first in design order); a study's only one.
-fn default_config(study: &Study) -> (usize, Chosen) {
-    if study.factors.is_empty() {
-        return (0, Chosen::Only);
-    }
-    let levels = study.run_levels();
-    let all = (1u64 << study.factors.len()) - 1;
-    if let Some(c) = levels.iter().position(|&m| m == all) {
-        return (c, Chosen::AllHigh);
-    }
-    let most = levels.iter().map(|m| m.count_ones()).max().unwrap_or(0);
-    let c = levels
-        .iter()
-        .position(|m| m.count_ones() == most)
-        .unwrap_or(0);
-    (c, Chosen::MostHigh)
-}
-
 /// A refusal of the run as the user's error (exit 2), naming the preset.
 fn sobol_error(preset: &str, e: SobolError) -> Error {
     match e {
         SobolError::Group(_)
-        | SobolError::Calibrated
         | SobolError::Response(_)
         | SobolError::Samples(_)
         | SobolError::Subjects(_)

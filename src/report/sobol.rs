@@ -8,31 +8,7 @@ use crate::mc::sobol::{InputKind, SobolSetup, SobolSnapshot};
 use crate::report::json::ByResponse;
 use crate::report::number::{sig, sig_u};
 use crate::study::Study;
-
-/// How the configuration was chosen.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Chosen {
-    /// `--config`.
-    Given,
-    /// Every factor at its high level (the default).
-    AllHigh,
-    /// The default, in a fraction without the all-high run: the run with
-    /// the most factors high.
-    MostHigh,
-    /// The study has no factors.
-    Only,
-}
-
-impl Chosen {
-    pub fn name(self) -> &'static str {
-        match self {
-            Chosen::Given => "given",
-            Chosen::AllHigh => "all-high",
-            Chosen::MostHigh => "most-high",
-            Chosen::Only => "only",
-        }
-    }
-}
+pub use crate::study::sobol::Chosen;
 
 /// What the report is of, besides the snapshot.
 pub struct SobolSubject<'a> {

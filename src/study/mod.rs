@@ -430,6 +430,22 @@ impl Study {
                 distribution: f.distribution,
             });
         }
+        // a Sobol group naming a factor names its parameter now
+        if let Some(groups) = out.sobol.as_mut().map(|s| &mut s.groups) {
+            for g in groups {
+                let mut names: Vec<String> = Vec::with_capacity(g.inputs.0.len());
+                for name in &g.inputs.0 {
+                    let name = match self.factors.iter().find(|f| f.name == *name) {
+                        Some(f) => f.param.to_string(),
+                        None => name.clone(),
+                    };
+                    if !names.contains(&name) {
+                        names.push(name);
+                    }
+                }
+                g.inputs.0 = names;
+            }
+        }
         out
     }
 }

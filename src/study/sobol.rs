@@ -68,6 +68,50 @@ impl InputName {
     }
 }
 
+/// How the configuration was chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Chosen {
+    /// `--config`.
+    Given,
+    /// Every factor at its high level (the default).
+    AllHigh,
+    /// The default, in a fraction without the all-high run: the run with
+    /// the most factors high.
+    MostHigh,
+    /// The study has no factors.
+    Only,
+}
+
+impl Chosen {
+    pub fn name(self) -> &'static str {
+        match self {
+            Chosen::Given => "given",
+            Chosen::AllHigh => "all-high",
+            Chosen::MostHigh => "most-high",
+            Chosen::Only => "only",
+        }
+    }
+}
+
+/// Every factor high; in a fraction without that run, the run with the
+/// most factors high (the first in design order); a study's only one.
+pub fn default_config(study: &Study) -> (usize, Chosen) {
+    if study.factors.is_empty() {
+        return (0, Chosen::Only);
+    }
+    let levels = study.run_levels();
+    let all = (1u64 << study.factors.len()) - 1;
+    if let Some(c) = levels.iter().position(|&m| m == all) {
+        return (c, Chosen::AllHigh);
+    }
+    let most = levels.iter().map(|m| m.count_ones()).max().unwrap_or(0);
+    let c = levels
+        .iter()
+        .position(|m| m.count_ones() == most)
+        .unwrap_or(0);
+    (c, Chosen::MostHigh)
+}
+
 /// The key of group `g`'s setting `key`.
 pub fn group_key(study: &Study, g: usize, key: SobolGroupKey) -> KeyPath {
     let label = study
@@ -125,4 +169,50 @@ pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::design::DesignSettings;
+    use crate::study::{Distribution, Factor};
+
+    fn factor(name: &str, param: Param) -> Factor {
+        Factor {
+            name: name.into(),
+            param,
+            low: 0.01,
+            high: 0.1,
+            distribution: Distribution::Uniform,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_default_configuration_has_every_factor_high_or_the_most() {
+        let mut study = Study {
+            name: "t".into(),
+            ..Study::default()
+        };
+        assert_eq!(default_config(&study), (0, Chosen::Only));
+        study.factors = vec![
+            factor("a", Param::LinkLength(Some(0))),
+            factor("b", Param::LinkLength(Some(1))),
+            factor("c", Param::LinkLength(Some(2))),
+        ];
+        let (c, chosen) = default_config(&study);
+        assert_eq!(
+            (study.labels()[c].as_str(), chosen),
+            ("abc", Chosen::AllHigh)
+        );
+        // the half with c = −ab has no run with all three high
+        study.design = Some(DesignSettings {
+            generators: StringList(vec!["c = -a*b".into()]),
+            ..Default::default()
+        });
+        study.validate().unwrap();
+        let (c, chosen) = default_config(&study);
+        assert_eq!(chosen, Chosen::MostHigh);
+        assert_eq!(study.labels()[c].len(), 2, "{}", study.labels()[c]);
+    }
 }

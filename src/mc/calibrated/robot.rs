@@ -71,9 +71,9 @@ pub(crate) struct Work {
     /// Unit draw of each source (its per-robot draw; unused for others).
     pub unit_robot: Vec<f64>,
     /// Per-target unit draws of the reading sources, `[reading][target]`.
-    unit_reading: Vec<f64>,
+    pub unit_reading: Vec<f64>,
     /// Unit draws at the probe points, `[source][MAX_POINTS]`.
-    unit_probe: Vec<f64>,
+    pub unit_probe: Vec<f64>,
     /// This configuration's carriage and wrist reading errors per target.
     dq: [Vec<f64>; CHAINS],
     dw: [Vec<f64>; 2],
@@ -119,6 +119,27 @@ impl Work {
         &self.out[start..start + self.n]
     }
 
+    /// Target `i` is `t`, with its nominal commands.
+    #[inline(always)]
+    pub fn set_target(&mut self, plan: &Plan, i: usize, t: &sampling::Target) {
+        self.tx[i] = t.p_mm[0];
+        self.ty[i] = t.p_mm[1];
+        self.tz[i] = t.p_mm[2];
+        self.alpha[i] = t.alpha_rad;
+        self.beta[i] = t.beta_rad;
+        // a target the nominal robot cannot reach (none in a valid
+        // study) evaluates to NaN and is counted infeasible
+        let q = delta::inverse(&plan.robot, t.p_mm).unwrap_or([f64::NAN; CHAINS]);
+        for (row, qi) in self.q0.iter_mut().zip(q) {
+            row[i] = qi;
+        }
+        if plan.wrist {
+            let (t1, t2) = wrist::inverse(t.alpha_rad, t.beta_rad);
+            self.theta[0][i] = t1;
+            self.theta[1][i] = t2;
+        }
+    }
+
     /// Draws robot `robot` of replicate `rep`: its targets `0..targets`
     /// and the unit draws of every source; `key` is the configuration's
     /// own key without common random numbers.
@@ -144,22 +165,7 @@ impl Work {
                 plan.z_max_mm,
                 plan.wrist_tilt_rad,
             );
-            self.tx[i] = t.p_mm[0];
-            self.ty[i] = t.p_mm[1];
-            self.tz[i] = t.p_mm[2];
-            self.alpha[i] = t.alpha_rad;
-            self.beta[i] = t.beta_rad;
-            // a target the nominal robot cannot reach (none in a valid
-            // study) evaluates to NaN and is counted infeasible
-            let q = delta::inverse(&plan.robot, t.p_mm).unwrap_or([f64::NAN; CHAINS]);
-            for (row, qi) in self.q0.iter_mut().zip(q) {
-                row[i] = qi;
-            }
-            if plan.wrist {
-                let (t1, t2) = wrist::inverse(t.alpha_rad, t.beta_rad);
-                self.theta[0][i] = t1;
-                self.theta[1][i] = t2;
-            }
+            self.set_target(plan, i, &t);
         }
         let points = cal.fit.as_ref().map_or(0, |f| f.points());
         let stride = self.tx.len();
@@ -286,7 +292,12 @@ pub(crate) fn visit(
 /// The robot in `work` in `config`: built, probed, fitted, and (when the
 /// fit converged) evaluated at its targets into `work.out` and `work.ok`.
 #[inline(always)]
-fn evaluate(plan: &Plan, cal: &CalibratedPlan, work: &mut Work, config: usize) -> Outcome {
+pub(crate) fn evaluate(
+    plan: &Plan,
+    cal: &CalibratedPlan,
+    work: &mut Work,
+    config: usize,
+) -> Outcome {
     let deltas = robot_deltas(plan, cal, work, config);
     let (machine, wrist_offset) = real_machine(plan, &deltas);
     let real = Spheres::of(&machine);

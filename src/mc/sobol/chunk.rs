@@ -16,9 +16,17 @@ use crate::mc::simd::{Isa, Kernel};
 /// Key mixed into every Sobol stream (its draws are not a run's).
 const SOBOL: u64 = 0x736f_626f_6c00_0001;
 
+/// The Sobol stream key of a source (or of the targets, [`TARGET`]).
+pub(super) fn sobol_key(key: u64) -> u64 {
+    mix64(key ^ SOBOL)
+}
+
 /// What every block of a Sobol run shares.
 pub(super) struct Job<'a> {
     pub plan: &'a Plan,
+    /// The plan without the wrist, for the matrices whose wrist responses
+    /// are A's ([`super::Swap::wrist`]); `None` when the plan has no wrist.
+    pub platform: Option<&'a Plan>,
     pub setup: &'a SobolSetup,
     /// Samples in all (the last chunk may be partial).
     pub samples: u64,
@@ -89,7 +97,7 @@ impl Job<'_> {
                 if source.scale[config] == 0.0 {
                     continue;
                 }
-                let key = mix64(source.key ^ SOBOL);
+                let key = sobol_key(source.key);
                 let mut rng =
                     sampling::chunk_stream(plan.seed, 0, m as u32, chunk as u32, key, None);
                 sampling::fill_unit(
@@ -103,7 +111,7 @@ impl Job<'_> {
             return;
         }
         for (m, aims) in b.aims.iter_mut().enumerate() {
-            let key = mix64(TARGET ^ SOBOL);
+            let key = sobol_key(TARGET);
             let mut rng = sampling::chunk_stream(plan.seed, 0, m as u32, chunk as u32, key, None);
             for t in 0..n {
                 let target = sampling::target(
@@ -204,11 +212,18 @@ impl Job<'_> {
             }
             Self::load(b, 1, swap.sources.iter().copied(), n);
             let aims = &b.aims[usize::from(swap.position)];
-            let bad = isa.evaluate_aimed(plan, config, aims, &mut b.scratch, n);
+            let kernel_plan = match self.platform {
+                Some(platform) if !swap.wrist => platform,
+                _ => plan,
+            };
+            let bad = isa.evaluate_aimed(kernel_plan, config, aims, &mut b.scratch, n);
             all_ok &= bad == 0;
             Self::load(b, 0, swap.sources.iter().copied(), n);
             let (za, zb, out) = (&b.z[0], &b.z[1], &b.scratch.out);
             for (r, &row) in rows.iter().enumerate() {
+                if setup.wrist_rows[r] && !swap.wrist {
+                    continue; // A's values: d = 0, the sums stay 0
+                }
                 let z = (&za[r * CHUNK..r * CHUNK + n], &zb[r * CHUNK..r * CHUNK + n]);
                 let y = &out[row * CHUNK..row * CHUNK + n];
                 let scale = pilot.of_response(r);

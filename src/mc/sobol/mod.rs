@@ -22,9 +22,16 @@
 //! **Evaluation** (`chunk`): per chunk of 256 samples, A's and B's draws and
 //! targets once, then A, B and every matrix AB through the run's own kernel
 //! (one target per trial, [`crate::mc::aim::Aims`]); an AB differs from A in
-//! the rows of its sources (swapped in from B and back) or in its targets.
-//! A sample at which any evaluation is infeasible or not finite is left out
-//! of every sum (and counted).
+//! the rows of its sources (swapped in from B and back) or in its targets,
+//! and one that swaps neither a wrist encoder nor the target skips the
+//! wrist (its wrist responses are A's). A sample at which any evaluation
+//! is infeasible or not finite is left out of every sum (and counted).
+//!
+//! **A calibrated study** (`calibrated`): a sample is a robot and one target;
+//! every evaluation builds its robot, probes it (with its probe noise and
+//! carriage reading errors at the probe points), fits it and commands the
+//! target with the fitted geometry: the indices are of the calibrated
+//! errors. The kind of evaluation is chosen once, from the plan (`run`).
 //!
 //! **Rounds** (`run`): the chunks are cut into rounds (16 chunks, doubling,
 //! at most a 16th of the samples), each into blocks; a block's sums are
@@ -32,6 +39,7 @@
 //! after each the indices are estimated and published. `until` stops after
 //! the first round at which every index's 2u is at most its width.
 
+mod calibrated;
 mod chunk;
 mod run;
 #[cfg(test)]
@@ -42,7 +50,7 @@ use std::time::Duration;
 
 use crate::analysis::sobol::{Columns, Group, ResponseIndices, Subjects, SubjectsError};
 use crate::mc::RunState;
-use crate::mc::plan::{Plan, atomic};
+use crate::mc::plan::{Plan, atomic, quantity};
 use crate::mc::sampling::Target;
 use crate::study::sobol::{ENCODERS, InputName, POSITION, SobolGroupKey, chain_group, group_key};
 use crate::study::{CHAINS, Distribution, InvalidStudy, Param, Response, Study};
@@ -123,11 +131,6 @@ pub enum SobolError {
     NoResponses,
     #[error("samples must be in 1..={MAX_SAMPLES}, got {0}")]
     Samples(u64),
-    #[error(
-        "a calibrated study's Sobol indices are not available yet (its robots are fitted \
-         as a whole); run its configuration without [calibration]"
-    )]
-    Calibrated,
     /// No inputs at all (every source exact, the target fixed).
     #[error(transparent)]
     Subjects(#[from] SubjectsError),
@@ -142,6 +145,10 @@ pub(crate) struct Swap {
     pub position: bool,
     /// Every input of the set is exact here: AB is A, nothing to evaluate.
     pub skip: bool,
+    /// The wrist's responses can differ from A's (a wrist encoder or the
+    /// target is swapped); if not, the plain kernel skips the wrist and
+    /// their sums stay 0, as they would be.
+    pub wrist: bool,
 }
 
 /// A configuration's Sobol problem: its inputs and groups, the matrices
@@ -156,15 +163,14 @@ pub struct SobolSetup {
     pub(crate) swaps: Vec<Swap>,
     /// Kernel rows of the responses.
     pub(crate) rows: Vec<usize>,
+    /// Whether each response is the wrist's.
+    pub(crate) wrist_rows: Vec<bool>,
     pub(crate) fixed_target: Option<Target>,
 }
 
 impl SobolSetup {
     /// The setup of `spec` for `study` (validated) and its plan.
     pub fn new(study: &Study, plan: &Plan, spec: &SobolSpec) -> Result<SobolSetup, SobolError> {
-        if plan.calibration.is_some() {
-            return Err(SobolError::Calibrated);
-        }
         if spec.config >= plan.configs {
             return Err(SobolError::NoSuchConfig {
                 config: spec.config,
@@ -203,12 +209,24 @@ impl SobolSetup {
                     .collect(),
                 position: set.iter().any(|&i| inputs[i].kind == InputKind::Position),
                 skip: set.iter().all(|&i| inputs[i].exact()),
+                wrist: set.iter().any(|&i| match inputs[i].kind {
+                    InputKind::Position => true,
+                    InputKind::Source(s) => plan.sources[s]
+                        .quantities
+                        .iter()
+                        .any(|q| (quantity::WRIST_JOINT..quantity::COUNT).contains(q)),
+                }),
             })
             .collect();
         Ok(SobolSetup {
             config: spec.config,
             responses: spec.responses.clone(),
             rows: spec.responses.iter().map(|r| r.index()).collect(),
+            wrist_rows: spec
+                .responses
+                .iter()
+                .map(|r| matches!(r, Response::WristRoll | Response::WristPitch))
+                .collect(),
             inputs,
             subjects,
             columns,

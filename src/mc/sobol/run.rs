@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::calibrated::{CalibratedBuffers, CalibratedJob};
 use super::chunk::{Buffers, Job, PilotChunk, SobolBlock};
 use super::{SobolError, SobolSetup, SobolSnapshot, SobolSpec, SobolUntil};
 use crate::analysis::sobol::{CHUNK, Pilot, SobolSums, estimate, widest};
@@ -69,6 +70,55 @@ pub(crate) fn rounds(samples: u64) -> Vec<Vec<Range<u64>>> {
 /// Blocks started together, per thread.
 const BLOCKS_PER_THREAD: usize = 4;
 
+/// How a kind of model evaluates Sobol chunks: the plain robot (the run's
+/// vectorized kernel) or a calibrated one (a fit per evaluation), chosen
+/// once per run from the plan.
+trait Evaluator: Sync {
+    type Buffers: Send;
+    /// A worker's buffers, made once per run.
+    fn buffers(&self) -> Self::Buffers;
+    /// The pilot's centres and scales.
+    fn pilot(&self, buffers: &mut Self::Buffers) -> Pilot;
+    /// The sums of a block of chunks.
+    fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Self::Buffers) -> SobolSums;
+}
+
+impl Evaluator for Job<'_> {
+    type Buffers = Buffers;
+    fn buffers(&self) -> Buffers {
+        Buffers::new(self)
+    }
+    fn pilot(&self, buffers: &mut Buffers) -> Pilot {
+        simd::dispatch(PilotChunk { job: self, buffers })
+    }
+    fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Buffers) -> SobolSums {
+        simd::dispatch(SobolBlock {
+            job: self,
+            pilot,
+            chunks,
+            buffers,
+        })
+    }
+}
+
+impl Evaluator for CalibratedJob<'_> {
+    type Buffers = CalibratedBuffers;
+    fn buffers(&self) -> CalibratedBuffers {
+        CalibratedJob::buffers(self)
+    }
+    fn pilot(&self, buffers: &mut CalibratedBuffers) -> Pilot {
+        CalibratedJob::pilot(self, buffers)
+    }
+    fn block(
+        &self,
+        chunks: Range<u64>,
+        pilot: &Pilot,
+        buffers: &mut CalibratedBuffers,
+    ) -> SobolSums {
+        CalibratedJob::block(self, chunks, pilot, buffers)
+    }
+}
+
 impl Engine {
     /// The Sobol indices of `spec` for `study`: `publish` gets a snapshot
     /// after every round. Stops between blocks when `cancel` is set; the
@@ -84,40 +134,64 @@ impl Engine {
         let start = Instant::now();
         let plan = Plan::new(study);
         let setup = Arc::new(SobolSetup::new(study, &plan, spec)?);
-        let job = Job {
-            plan: &plan,
-            setup: &setup,
-            samples: spec.samples,
-        };
+        Ok(match plan.calibration.as_deref() {
+            None => {
+                let platform = plan.wrist.then(|| Plan {
+                    wrist: false,
+                    ..plan.clone()
+                });
+                let job = Job {
+                    plan: &plan,
+                    platform: platform.as_ref(),
+                    setup: &setup,
+                    samples: spec.samples,
+                };
+                self.sobol_rounds(&job, &setup, spec, start, cancel, publish)
+            }
+            Some(cal) => {
+                let job = CalibratedJob::new(&plan, cal, &setup, spec.samples);
+                self.sobol_rounds(&job, &setup, spec, start, cancel, publish)
+            }
+        })
+    }
+
+    /// The pilot and the rounds of `evaluator` on this engine's pool.
+    fn sobol_rounds<E: Evaluator>(
+        &self,
+        evaluator: &E,
+        setup: &Arc<SobolSetup>,
+        spec: &SobolSpec,
+        start: Instant,
+        cancel: &AtomicBool,
+        publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
+    ) -> SobolSnapshot {
         let threads = self.threads();
-        let buffers: Vec<Mutex<Buffers>> = (0..threads)
-            .map(|_| Mutex::new(Buffers::new(&job)))
+        let buffers: Vec<Mutex<E::Buffers>> = (0..threads)
+            .map(|_| Mutex::new(evaluator.buffers()))
             .collect();
-        let pilot = simd::dispatch(PilotChunk {
-            job: &job,
-            buffers: &mut lock(&buffers[0]),
-        });
+        let pilot = evaluator.pilot(&mut lock(&buffers[0]));
         let mut run = SobolJob {
-            job: &job,
-            setup: Arc::clone(&setup),
+            evaluator,
+            setup: Arc::clone(setup),
             pilot,
             until: spec.until,
+            samples: spec.samples,
             total: SobolSums::new(setup.rows.len(), setup.columns.len()),
             rounds: rounds(spec.samples),
             start,
             threads,
         };
-        let snapshot = self.pool().install(|| run.go(&buffers, cancel, publish));
-        Ok(snapshot)
+        self.pool().install(|| run.go(&buffers, cancel, publish))
     }
 }
 
 /// A Sobol run's state between rounds.
-struct SobolJob<'a> {
-    job: &'a Job<'a>,
+struct SobolJob<'a, E> {
+    evaluator: &'a E,
     setup: Arc<SobolSetup>,
     pilot: Pilot,
     until: Option<f64>,
+    samples: u64,
     /// The rounds merged so far.
     total: SobolSums,
     rounds: Vec<Vec<Range<u64>>>,
@@ -125,12 +199,12 @@ struct SobolJob<'a> {
     threads: usize,
 }
 
-impl SobolJob<'_> {
+impl<E: Evaluator> SobolJob<'_, E> {
     /// Every round, until the last is merged, `until` is reached or
     /// `cancel` is set.
     fn go(
         &mut self,
-        buffers: &[Mutex<Buffers>],
+        buffers: &[Mutex<E::Buffers>],
         cancel: &AtomicBool,
         publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
     ) -> SobolSnapshot {
@@ -171,13 +245,8 @@ impl SobolJob<'_> {
     }
 
     /// Evaluates the chunks of `block`.
-    fn run_block(&self, block: &Range<u64>, buffers: &mut Buffers) -> SobolSums {
-        simd::dispatch(SobolBlock {
-            job: self.job,
-            pilot: &self.pilot,
-            chunks: block.clone(),
-            buffers,
-        })
+    fn run_block(&self, block: &Range<u64>, buffers: &mut E::Buffers) -> SobolSums {
+        self.evaluator.block(block.clone(), &self.pilot, buffers)
     }
 
     /// Adds a block's sums to its round's: exact, in any order.
@@ -219,7 +288,7 @@ impl SobolJob<'_> {
             round,
             rounds: self.rounds.len(),
             samples_done: done,
-            samples_total: self.job.samples,
+            samples_total: self.samples,
             evaluations: done * self.setup.evaluations_per_sample(),
             left_out: self.total.left_out,
             elapsed: self.start.elapsed(),

@@ -287,3 +287,89 @@ fn rounds_cover_every_chunk_once_and_start_small() {
     }
     assert_eq!(rounds(1 << 20).len(), 20);
 }
+
+#[test]
+fn the_wrist_responses_follow_the_wrist_inputs_only() {
+    // `wrist`: the platform parts and the wrist encoders; the matrices that
+    // swap a platform part skip the wrist (its responses are A's). The
+    // agile eye's roll is θ2 itself (roll error = θ2's reading error, at any
+    // target); its pitch depends on both motors and the target.
+    let study = crate::preset::load("wrist").unwrap();
+    let responses = vec![Response::Ez, Response::WristRoll, Response::WristPitch];
+    let spec = SobolSpec::new(all_high(&study), responses, 4096, None);
+    let snapshot = run(&study, &spec, 2);
+    let setup = &snapshot.setup;
+    let [ez, roll, pitch] = &snapshot.indices[..] else {
+        panic!("three responses")
+    };
+    let at = |name: &str| setup.inputs.iter().position(|i| i.name == name).unwrap();
+    let (t1, t2, position) = (
+        at("wrist_encoder[1]"),
+        at("wrist_encoder[2]"),
+        at("position"),
+    );
+    for (i, input) in setup.inputs.iter().enumerate() {
+        if ![t1, t2, position].contains(&i) {
+            for ix in [roll, pitch] {
+                assert_eq!(
+                    (ix.first[i].value, ix.total[i].value),
+                    (0.0, 0.0),
+                    "{}",
+                    input.name
+                );
+            }
+        }
+    }
+    for t in [t1, t2] {
+        assert_eq!(ez.total[t].value, 0.0);
+        let st = pitch.total[t];
+        assert!(st.value > 10.0 * st.u && st.u > 0.0, "{st:?}");
+    }
+    let s = roll.first[t2];
+    assert!((s.value - 1.0).abs() <= 3.0 * s.u, "{s:?}");
+    assert_eq!(roll.total[t1].value, 0.0);
+}
+
+#[test]
+fn a_calibrated_study_fits_every_robot_and_keeps_the_bits() {
+    // `calibrated`: standard6 fits the endstops, the delta radius and two
+    // tower angles; the link lengths it does not fit
+    let study = crate::preset::load("calibrated").unwrap();
+    let spec = SobolSpec::new(
+        all_high(&study),
+        vec![Response::Et, Response::Ez],
+        1024,
+        None,
+    );
+    let one = run(&study, &spec, 1);
+    let two = run(&study, &spec, 2);
+    assert_eq!(format!("{:?}", one.indices), format!("{:?}", two.indices));
+    let setup = &one.setup;
+    let at = |name: &str| setup.inputs.iter().position(|i| i.name == name).unwrap();
+    assert_eq!(one.left_out, 0);
+    let et = &one.indices[0];
+    // the common-mode radii are calibrated away; the links are not
+    for fitted in ["rail_radius", "platform_radius"] {
+        assert!(
+            et.total[at(fitted)].value < 0.01,
+            "{fitted}: {:?}",
+            et.total[at(fitted)]
+        );
+    }
+    for link in ["link_length[1]", "link_length[2]", "link_length[3]"] {
+        assert!(
+            et.total[at(link)].value > 0.1,
+            "{link}: {:?}",
+            et.total[at(link)]
+        );
+    }
+    // the probe's noise moves the fitted geometry, and so every target
+    let ez = &one.indices[1];
+    assert!(ez.total[at("probe_noise")].value > 0.3);
+    for ix in &one.indices {
+        for row in 0..setup.subjects.rows() {
+            let (s, st) = (ix.first[row], ix.total[row]);
+            assert!(s.value <= st.value + 3.0 * (s.u.powi(2) + st.u.powi(2)).sqrt());
+        }
+    }
+}
