@@ -10,6 +10,7 @@ use std::path::Path;
 use crate::cli::MapArgs;
 use crate::commands::{
     check_threads, find_config, input_file, load_study, progress_bar, resolve_outputs,
+    write_reports,
 };
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
@@ -17,7 +18,7 @@ use crate::mc::map::{MapError, MapSpec, MapSpecError};
 use crate::mc::{Engine, StatsTable};
 use crate::report::map::{Chosen, MapReport, MapSubject};
 use crate::study::{Response, Statistic};
-use crate::{fsutil, report, signals};
+use crate::{report, signals};
 
 pub fn run(args: &MapArgs) -> Result<u8, Error> {
     let threads = args.threads.map(usize::from);
@@ -128,31 +129,20 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         .as_ref()
         .map(|_| report::json::to_string(&MapReport::new(map, &sums, &subject)));
     let csv_text = args.csv.as_ref().map(|_| report::map::csv(map, &sums));
-    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
-    for (flag, out) in &outputs {
-        let text = if *flag == "--json" {
-            &json_text
-        } else {
-            &csv_text
-        };
-        if let Some(text) = text {
-            files.push((out, text.as_bytes()));
-        }
-    }
-    fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
-        fsutil::write_stdout(text)?;
-    }
-    if !args.quiet && args.json.as_deref() != Some("-") {
-        let text = report::map::text(map, &sums, &subject, !utf8_locale());
-        fsutil::write_stdout(&text)?;
-    }
+    let written = write_reports(
+        &outputs,
+        args.json.as_deref(),
+        json_text.as_deref(),
+        csv_text.as_deref(),
+        args.quiet,
+        || report::map::text(map, &sums, &subject, !utf8_locale()),
+    )?;
     if let Some(code) = signals.exit_code() {
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples of the map{}",
             map.samples_done,
             map.samples_total,
-            if files.is_empty() {
+            if written == 0 {
                 ""
             } else {
                 "; the map is marked cancelled"

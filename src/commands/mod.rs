@@ -99,3 +99,31 @@ pub fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
         ))
     })
 }
+
+/// Writes a command's reports: the resolved `outputs` (`--json`, `--csv`)
+/// as a set, the JSON to standard output with `--json -` (`json_flag`), and
+/// otherwise, unless `quiet`, the text. Returns the number of files written.
+pub fn write_reports(
+    outputs: &[(&str, fsutil::Output)],
+    json_flag: Option<&str>,
+    json: Option<&str>,
+    csv: Option<&str>,
+    quiet: bool,
+    text: impl FnOnce() -> String,
+) -> Result<usize, Error> {
+    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
+    for (flag, out) in outputs {
+        let content = if *flag == "--json" { json } else { csv };
+        if let Some(content) = content {
+            files.push((out, content.as_bytes()));
+        }
+    }
+    fsutil::write_outputs(&files)?;
+    if let (Some("-"), Some(json)) = (json_flag, json) {
+        fsutil::write_stdout(json)?;
+    }
+    if !quiet && json_flag != Some("-") {
+        fsutil::write_stdout(&text())?;
+    }
+    Ok(files.len())
+}

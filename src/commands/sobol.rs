@@ -7,6 +7,7 @@ use std::path::Path;
 use crate::cli::SobolArgs;
 use crate::commands::{
     check_threads, find_config, input_file, load_study, progress_bar, resolve_outputs,
+    write_reports,
 };
 use crate::error::{Error, exit};
 use crate::mc::Engine;
@@ -14,7 +15,7 @@ use crate::mc::sobol::{SobolError, SobolSpec};
 use crate::report::sobol::{Chosen, SobolReport, SobolSubject, csv, text};
 use crate::study::sobol::default_config;
 use crate::study::{Response, Study};
-use crate::{fsutil, report, signals};
+use crate::{report, signals};
 
 pub fn run(args: &SobolArgs) -> Result<u8, Error> {
     let threads = args.threads.map(usize::from);
@@ -60,30 +61,20 @@ pub fn run(args: &SobolArgs) -> Result<u8, Error> {
         .as_ref()
         .map(|_| report::json::to_string(&SobolReport::new(&snapshot, &subject)));
     let csv_text = args.csv.as_ref().map(|_| csv(&snapshot));
-    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
-    for (flag, out) in &outputs {
-        let text = if *flag == "--json" {
-            &json_text
-        } else {
-            &csv_text
-        };
-        if let Some(text) = text {
-            files.push((out, text.as_bytes()));
-        }
-    }
-    fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.json.as_deref(), &json_text) {
-        fsutil::write_stdout(text)?;
-    }
-    if !args.quiet && args.json.as_deref() != Some("-") {
-        fsutil::write_stdout(&text(&snapshot, &subject))?;
-    }
+    let written = write_reports(
+        &outputs,
+        args.json.as_deref(),
+        json_text.as_deref(),
+        csv_text.as_deref(),
+        args.quiet,
+        || text(&snapshot, &subject),
+    )?;
     if let Some(code) = signals.exit_code() {
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples{}",
             snapshot.samples_done,
             snapshot.samples_total,
-            if files.is_empty() {
+            if written == 0 {
                 ""
             } else {
                 "; the report is marked cancelled"

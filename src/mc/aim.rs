@@ -67,9 +67,9 @@ impl Aims {
     /// not finite, and the sample is left out.
     pub fn set(&mut self, plan: &Plan, t: usize, target: &Target) {
         let q = delta::inverse(&plan.robot, target.p_mm).unwrap_or([f64::NAN; 3]);
-        for i in 0..3 {
-            self.q_mm[i][t] = q[i];
-            self.p_mm[i][t] = target.p_mm[i];
+        for (i, (q, p)) in q.iter().zip(target.p_mm).enumerate() {
+            self.q_mm[i][t] = *q;
+            self.p_mm[i][t] = p;
         }
         let (t1, t2) = if plan.wrist {
             wrist::inverse(target.alpha_rad, target.beta_rad)

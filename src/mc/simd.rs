@@ -12,8 +12,8 @@
 //! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
 //! which is what makes its paths safe to call.
 
-use crate::mc::aim::Aims;
-use crate::mc::kernel::{self, Nominal, Scratch};
+use crate::mc::aim::Aim;
+use crate::mc::kernel::{self, Scratch};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
 
@@ -30,22 +30,14 @@ pub(crate) trait Isa: Copy {
     /// [`crate::mc::stats::chunk_pass_portable`]: the same bits on every path).
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments;
 
-    /// [`kernel::evaluate`] compiled for this instruction set.
-    fn evaluate(
+    /// [`kernel::evaluate`] compiled for this instruction set: for a run's
+    /// chunk at one position ([`crate::mc::kernel::Nominal`]), or a Sobol chunk's target per
+    /// trial ([`crate::mc::aim::Aims`]).
+    fn evaluate<A: Aim>(
         self,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
-        scratch: &mut Scratch,
-        n: usize,
-    ) -> usize;
-
-    /// The same with a target per trial (a Sobol chunk).
-    fn evaluate_aimed(
-        self,
-        plan: &Plan,
-        config: usize,
-        aims: &Aims,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize;
@@ -62,76 +54,40 @@ impl Isa for Portable {
     }
 
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<A: Aim>(
         self,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        evaluate_portable(plan, config, nominal, scratch, n)
-    }
-
-    #[inline(always)]
-    fn evaluate_aimed(
-        self,
-        plan: &Plan,
-        config: usize,
-        aims: &Aims,
-        scratch: &mut Scratch,
-        n: usize,
-    ) -> usize {
-        evaluate_aimed_portable(plan, config, aims, scratch, n)
+        evaluate_portable(plan, config, aim, scratch, n)
     }
 }
 
 #[inline(never)]
-fn evaluate_portable(
+fn evaluate_portable<A: Aim>(
     plan: &Plan,
     config: usize,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    kernel::evaluate(plan, config, nominal, scratch, n)
-}
-
-#[inline(never)]
-fn evaluate_aimed_portable(
-    plan: &Plan,
-    config: usize,
-    aims: &Aims,
-    scratch: &mut Scratch,
-    n: usize,
-) -> usize {
-    kernel::evaluate(plan, config, aims, scratch, n)
+    kernel::evaluate(plan, config, aim, scratch, n)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-fn evaluate_aimed_avx2(
+fn evaluate_avx2<A: Aim>(
     plan: &Plan,
     config: usize,
-    aims: &Aims,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    kernel::evaluate(plan, config, aims, scratch, n)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-fn evaluate_avx2(
-    plan: &Plan,
-    config: usize,
-    nominal: &Nominal,
-    scratch: &mut Scratch,
-    n: usize,
-) -> usize {
-    kernel::evaluate(plan, config, nominal, scratch, n)
+    kernel::evaluate(plan, config, aim, scratch, n)
 }
 
 /// Proof that the CPU has AVX2: made only by [`Avx2::detect`].
@@ -155,29 +111,16 @@ impl Isa for Avx2 {
     }
 
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<A: Aim>(
         self,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
-        unsafe { evaluate_avx2(plan, config, nominal, scratch, n) }
-    }
-
-    #[inline(always)]
-    fn evaluate_aimed(
-        self,
-        plan: &Plan,
-        config: usize,
-        aims: &Aims,
-        scratch: &mut Scratch,
-        n: usize,
-    ) -> usize {
-        // SAFETY: an `Avx2` exists only if the CPU has AVX2.
-        unsafe { evaluate_aimed_avx2(plan, config, aims, scratch, n) }
+        unsafe { evaluate_avx2(plan, config, aim, scratch, n) }
     }
 }
 

@@ -337,13 +337,10 @@ pub fn text(snapshot: &SobolSnapshot, subject: &SobolSubject<'_>) -> String {
             sig(ix.variance),
             r.unit()
         ));
-        out.push_str(&format!(
-            "  {:width$}  {:<20}  {:<20}\n",
-            "input", "S", "ST"
-        ));
+        out.push_str(&format!("  {:width$}  {:<20}  ST\n", "input", "S"));
         for row in 0..setup.subjects.rows() {
             if row == setup.inputs.len() {
-                out.push_str(&format!("  {:width$}\n", "groups"));
+                out.push_str("  groups\n");
             }
             let (s, flag) = shown(ix.first[row]);
             let (st, _) = shown(ix.total[row]);

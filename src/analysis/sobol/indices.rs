@@ -38,7 +38,7 @@ impl Sign {
 
 impl Index {
     pub fn sign(&self) -> Sign {
-        if !(self.value < 0.0) {
+        if self.value >= 0.0 || self.value.is_nan() {
             Sign::NotNegative
         } else if self.value >= -self.u {
             Sign::WithinU
@@ -95,7 +95,7 @@ fn nan_max(a: f64, b: f64) -> f64 {
 /// linearised batch uncertainty.
 fn ratio(x: f64, y: f64, parts: &[(f64, f64)], batches: usize) -> Index {
     let value = x / y;
-    if batches < 2 || !(y > 0.0) {
+    if batches < 2 || y.is_nan() || y <= 0.0 {
         return Index { value, u: f64::NAN };
     }
     let spread: f64 = parts.iter().map(|(xb, yb)| (xb - value * yb).powi(2)).sum();

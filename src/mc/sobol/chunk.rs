@@ -141,7 +141,7 @@ impl Job<'_> {
         self.draw(b, 0, n);
         let all = 0..self.plan.sources.len();
         Self::load(b, 0, all, n);
-        isa.evaluate_aimed(self.plan, self.setup.config, &b.aims[0], &mut b.scratch, n);
+        isa.evaluate(self.plan, self.setup.config, &*b.aims[0], &mut b.scratch, n);
         let rows = &self.setup.rows;
         for (r, &row) in rows.iter().enumerate() {
             for t in 0..n {
@@ -188,7 +188,7 @@ impl Job<'_> {
         // A and B: their values centred and scaled, kept for every AB
         for m in [1, 0] {
             Self::load(b, m, 0..sources, n);
-            let bad = isa.evaluate_aimed(plan, config, &b.aims[m], &mut b.scratch, n);
+            let bad = isa.evaluate(plan, config, &*b.aims[m], &mut b.scratch, n);
             all_ok &= bad == 0;
             for (r, &row) in rows.iter().enumerate() {
                 let (centre, inv) = pilot.of_response(r);
@@ -198,8 +198,8 @@ impl Job<'_> {
                     *z = (y - centre) * inv;
                 }
                 if pass == Pass::Mark {
-                    for t in 0..n {
-                        b.keep[t] &= b.scratch.ok[t] && keeps(z[t]);
+                    for ((keep, ok), z) in b.keep.iter_mut().zip(&b.scratch.ok).zip(z.iter()) {
+                        *keep &= *ok && keeps(*z);
                     }
                 }
             }
@@ -211,12 +211,12 @@ impl Job<'_> {
                 continue;
             }
             Self::load(b, 1, swap.sources.iter().copied(), n);
-            let aims = &b.aims[usize::from(swap.position)];
+            let aims = &*b.aims[usize::from(swap.position)];
             let kernel_plan = match self.platform {
                 Some(platform) if !swap.wrist => platform,
                 _ => plan,
             };
-            let bad = isa.evaluate_aimed(kernel_plan, config, aims, &mut b.scratch, n);
+            let bad = isa.evaluate(kernel_plan, config, aims, &mut b.scratch, n);
             all_ok &= bad == 0;
             Self::load(b, 0, swap.sources.iter().copied(), n);
             let (za, zb, out) = (&b.z[0], &b.z[1], &b.scratch.out);
@@ -231,9 +231,9 @@ impl Job<'_> {
                     Pass::All => b.sums.column(r, c, z, y, scale),
                     Pass::Kept => b.sums.column_kept(r, c, z, y, scale, &b.keep),
                     Pass::Mark => {
-                        for t in 0..n {
-                            let d = (y[t] - scale.0) * scale.1 - z.0[t];
-                            b.keep[t] &= b.scratch.ok[t] && keeps(d);
+                        let ok = &b.scratch.ok[..n];
+                        for (((keep, ok), y), za) in b.keep.iter_mut().zip(ok).zip(y).zip(z.0) {
+                            *keep &= *ok && keeps((y - scale.0) * scale.1 - za);
                         }
                     }
                 }

@@ -170,10 +170,10 @@ fn first_order_below_total_and_groups_contain_their_members() {
     assert_eq!(setup.inputs.len(), 19, "18 sources and the position");
     let k = setup.inputs.len();
     for ix in &snapshot.indices {
-        for row in 0..setup.subjects.rows() {
+        for (row, name) in names.iter().enumerate() {
             let (s, st) = (ix.first[row], ix.total[row]);
             let within = 3.0 * (s.u.powi(2) + st.u.powi(2)).sqrt();
-            assert!(s.value <= st.value + within, "{}: {s:?} {st:?}", names[row]);
+            assert!(s.value <= st.value + within, "{name}: {s:?} {st:?}");
         }
         for (g, group) in setup.subjects.groups.iter().enumerate() {
             let (sg, stg) = (ix.first[k + g], ix.total[k + g]);
