@@ -77,9 +77,14 @@ impl ResponseIndices {
     }
 }
 
-/// The largest 2u of any index of any response (NaN if some u is unknown).
+/// The largest 2u of any index of any response that varies (NaN if some u
+/// is unknown). A response without variance has no indices, and is passed
+/// over.
 pub fn widest(all: &[ResponseIndices]) -> f64 {
-    all.iter().map(ResponseIndices::widest).fold(0.0, nan_max)
+    all.iter()
+        .filter(|r| r.variance != 0.0)
+        .map(ResponseIndices::widest)
+        .fold(0.0, nan_max)
 }
 
 /// The larger of two, NaN if either is.

@@ -324,3 +324,41 @@ fn sums_add_exactly_in_any_order() {
         assert!((x - y).abs() < 1 << 12, "{x} vs {y}");
     }
 }
+
+/// Ishigami beside a constant response.
+struct WithConstant(Ishigami);
+
+impl Model for WithConstant {
+    fn dims(&self) -> usize {
+        3
+    }
+    fn responses(&self) -> usize {
+        2
+    }
+    fn transform(&self, u: &[f64], x: &mut [f64]) {
+        self.0.transform(u, x);
+    }
+    fn eval(&self, x: &[f64], y: &mut [f64]) {
+        self.0.eval(x, &mut y[..1]);
+        y[1] = 4.25;
+    }
+}
+
+#[test]
+fn a_response_without_variance_has_no_indices_and_no_say_in_the_width() {
+    let f = WithConstant(Ishigami { a: 7.0, b: 0.1 });
+    let run = estimate_model(&f, &subjects(3, &[]), &singles(3), 4096, 5);
+    let (varies, constant) = (&run.indices[0], &run.indices[1]);
+    assert_eq!(constant.variance, 0.0);
+    assert_eq!(constant.mean, 4.25);
+    assert!(
+        constant
+            .first
+            .iter()
+            .chain(&constant.total)
+            .all(|i| i.value.is_nan())
+    );
+    assert!(constant.widest().is_nan());
+    assert_eq!(widest(&run.indices), varies.widest());
+    assert!(varies.widest() > 0.0);
+}
