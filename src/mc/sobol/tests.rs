@@ -373,3 +373,43 @@ fn a_calibrated_study_fits_every_robot_and_keeps_the_bits() {
         }
     }
 }
+
+#[test]
+fn chunk_ranges_evaluated_apart_add_up_to_the_whole() {
+    // what a shard would hold: the sums of its chunks, exact integers
+    use super::chunk::{Buffers, Job, PilotChunk, SobolBlock};
+    let study = crate::preset::load("wrist").unwrap();
+    let plan = Plan::new(&study);
+    let spec = SobolSpec::new(
+        all_high(&study),
+        study.responses(),
+        10 * CHUNK as u64 - 7,
+        None,
+    );
+    let setup = SobolSetup::new(&study, &plan, &spec).unwrap();
+    let job = Job {
+        plan: &plan,
+        platform: None,
+        setup: &setup,
+        samples: spec.samples,
+    };
+    let mut buffers = Buffers::new(&job);
+    let pilot = crate::mc::simd::dispatch(PilotChunk {
+        job: &job,
+        buffers: &mut buffers,
+    });
+    let mut sums = |chunks: std::ops::Range<u64>| {
+        crate::mc::simd::dispatch(SobolBlock {
+            job: &job,
+            pilot: &pilot,
+            chunks,
+            buffers: &mut buffers,
+        })
+    };
+    let whole = sums(0..10);
+    let mut parts = sums(7..10);
+    parts.add(&sums(0..3));
+    parts.add(&sums(3..7));
+    assert_eq!(parts, whole);
+    assert_eq!(whole.samples(), spec.samples);
+}
