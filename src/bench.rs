@@ -135,7 +135,7 @@ fn time_run(engine: &Engine, study: &crate::study::Study) -> Result<f64, Stop> {
         .run(study, &cancel, &mut |_| {})
         .map_err(engine_error)?;
     let secs = start.elapsed().as_secs_f64();
-    if snap.samples_done != study.total_samples() {
+    if snap.trials_done != study.total_trials() {
         return Err(Error::internal("benchmark run ended early").into());
     }
     Ok(secs)
@@ -155,7 +155,7 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
     let engines = engines(&threads)?;
     let sizes: Vec<String> = studies
         .iter()
-        .map(|s| s.total_samples().to_string())
+        .map(|s| s.total_trials().to_string())
         .collect();
     line(format_args!(
         "deltatol bench --scaling: thesis preset at {} samples; {repeat} interleaved rounds, \
@@ -163,16 +163,16 @@ fn measure_scaling(samples: u64, repeat: u32) -> Result<(), Stop> {
         sizes.join(", "),
         threads.last().copied().unwrap_or(1)
     ))?;
-    let largest = studies.last().map_or(1, |s| s.total_samples());
+    let largest = studies.last().map_or(1, |s| s.total_trials());
     // ns per sample, [thread count][size]
     let mut ns: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); studies.len()]; threads.len()];
     for _ in 0..repeat {
         for (j, study) in studies.iter().enumerate() {
-            let runs = (largest / study.total_samples().max(1)).clamp(1, 10);
+            let runs = (largest / study.total_trials().max(1)).clamp(1, 10);
             for _ in 0..runs {
                 for (k, engine) in engines.iter().enumerate() {
                     let secs = time_run(engine, study)?;
-                    ns[k][j].push(secs * 1e9 / study.total_samples() as f64);
+                    ns[k][j].push(secs * 1e9 / study.total_trials() as f64);
                 }
             }
         }
@@ -206,7 +206,7 @@ fn calibrated_against_uncalibrated(
     repeat: u32,
 ) -> Result<(), Stop> {
     let (plain, mut calibrated) = (preset::load("thesis")?, preset::load("calibrated")?);
-    let size = samples.min(calibrated.total_samples());
+    let size = samples.min(calibrated.total_trials());
     let plain = scaled(&plain, size);
     let per_robot = u64::from(calibrated.monte_carlo.positions).max(1);
     let robots = size / calibrated.configurations() as u64 / per_robot;
@@ -224,8 +224,8 @@ fn calibrated_against_uncalibrated(
         line(format_args!(
             "  calibrated vs uncalibrated, `calibrated` ({} samples, {fits} robots fitted) vs `thesis` \
              ({} samples), {}: {:.3} s vs {:.3} s, {:.2}× (median of {})",
-            calibrated.total_samples(),
-            plain.total_samples(),
+            calibrated.total_trials(),
+            plain.total_trials(),
             threads_label(threads).trim_end(),
             b,
             a,
@@ -256,7 +256,7 @@ fn sobol_against_run(engines: &[Engine], thread_counts: &[usize], repeat: u32) -
     for (engine, &threads) in engines.iter().zip(thread_counts) {
         let (mut run, mut sobol, mut evaluations) = (Vec::new(), Vec::new(), 0);
         for _ in 0..repeat.max(1) {
-            run.push(time_run(engine, &study)? * 1e9 / study.total_samples() as f64);
+            run.push(time_run(engine, &study)? * 1e9 / study.total_trials() as f64);
             let start = Instant::now();
             let s = engine
                 .sobol(&study, &spec, &cancel, &mut |_| {})
@@ -268,7 +268,7 @@ fn sobol_against_run(engines: &[Engine], thread_counts: &[usize], repeat: u32) -
         line(format_args!(
             "  Sobol of `chains` (all-high, {SOBOL_SAMPLES} samples, {evaluations} evaluations) vs a run of \
              `chains` ({} samples), {}: {sobol:.2} ns per evaluation vs {run:.2} ns per sample, {:.2}× (median of {})",
-            study.total_samples(),
+            study.total_trials(),
             threads_label(threads).trim_end(),
             sobol / run,
             repeat.max(1)
@@ -283,7 +283,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     let study = scaled(&base, samples);
     let positions = study.monte_carlo.positions;
     let trials = study.monte_carlo.samples;
-    let total = study.total_samples();
+    let total = study.total_trials();
     let thread_counts = thread_counts();
     let engines = engines(&thread_counts)?;
     let cores = thread_counts.last().copied().unwrap_or(1);

@@ -292,3 +292,67 @@ fn bad_input_is_refused_with_exit_2_naming_the_key_or_flag() {
     refused(&["sobol", "thesis", "--samples", "0"], "--samples");
     refused(&["sobol", "no-such-preset"], "no-such-preset");
 }
+
+#[test]
+fn merged_shards_give_the_bits_of_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    // a calibrated evaluation fits its robot: fewer samples (still 5 chunks)
+    for (preset, samples) in [("chains", "9000"), ("calibrated", "1100")] {
+        let base = ["--samples", samples, "--response", "ey", "--response", "ez"];
+        let run = |preset: &str, extra: &[&str]| {
+            let mut args = vec!["sobol", preset];
+            args.extend(base);
+            args.extend(extra);
+            ok(&args)
+        };
+        let whole = stripped(&run(preset, &["--json", "-", "--threads", "2"]).stdout);
+        let states: Vec<String> = (0..3)
+            .map(|i| {
+                let path = dir.path().join(format!("{preset}-{i}.state"));
+                let (shard, state) = (format!("{i}/3"), path.to_str().unwrap().to_string());
+                run(
+                    preset,
+                    &["--shard", &shard, "--state", &state, "--threads", "1"],
+                );
+                state
+            })
+            .collect();
+        // any order of the files
+        let mut args = vec!["--json", "-", "--merge"];
+        args.extend(states.iter().rev().map(String::as_str));
+        let merged = stripped(&run(preset, &args).stdout);
+        assert_eq!(merged, whole, "{preset}");
+        // a shard missing, twice, or of another run: exit 2 naming it
+        let refused = |args: &[&str], want: &str| {
+            let mut all = vec!["sobol", preset];
+            all.extend(base);
+            all.extend(args);
+            let out = deltatol().args(&all).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{all:?}: {err}");
+            assert!(err.contains(want), "{all:?}: {err}");
+        };
+        refused(
+            &["--merge", &states[0], &states[2]],
+            "shards 1 of 3 are missing",
+        );
+        refused(
+            &["--merge", &states[0], &states[1], &states[1], &states[2]],
+            "shard 1/3 twice",
+        );
+        refused(
+            &["--seed", "7", "--merge", &states[0], &states[1], &states[2]],
+            "of another study",
+        );
+    }
+    // a shard cannot stop by `until`
+    let out = deltatol()
+        .args([
+            "sobol", "chains", "--until", "0.1", "--shard", "0/2", "--state",
+        ])
+        .arg(dir.path().join("x.state"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!dir.path().join("x.state").exists());
+}

@@ -11,17 +11,14 @@ use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
 use support::tui::{
-    app_with_results, app_with_snapshot, buffer_text, chars, key, snapshot, study, with_infeasible,
+    app_with_results, app_with_snapshot, chars, key, pane_words, screen, snapshot, study,
+    with_infeasible,
 };
 
 fn terminal(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| deltatol::tui::draw(f, app)).unwrap();
     t
-}
-
-fn screen(app: &App, w: u16, h: u16) -> String {
-    buffer_text(terminal(app, w, h).backend().buffer())
 }
 
 fn results_app() -> App {
@@ -516,28 +513,6 @@ fn the_help_overlay_scrolls_at_60x16() {
     assert!(!app.help);
 }
 
-/// The words of the pane whose top border holds `title`.
-fn pane_words(s: &str, title: &str) -> Vec<String> {
-    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
-    let text: Vec<String> = s.lines().map(str::to_string).collect();
-    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
-        return Vec::new();
-    };
-    let byte = line.find(title).unwrap();
-    let col = line[..byte].chars().count();
-    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
-    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
-    let mut words = Vec::new();
-    for l in &lines[top + 1..] {
-        if l.get(left) == Some(&'└') {
-            break;
-        }
-        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
-        words.extend(inner.split_whitespace().map(str::to_string));
-    }
-    words
-}
-
 #[test]
 fn numbers_are_never_cut_at_60_to_66_columns() {
     let mut s = study(4);
@@ -746,15 +721,15 @@ fn the_analysis_view_shows_anova_lenth_contributions_and_the_model() {
     let s = study(4);
     let mut snap = snapshot(&s, 2000, 4, 4);
     snap.analysis =
-        deltatol::analysis::table::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
+        deltatol::mc::analyze::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
             .unwrap();
     let mut app = app_with_snapshot(s, snap);
     app.update(key(KeyCode::Char('A')));
     let text = screen(&app, 100, 32);
     for part in [
         "Analysis: et std, um",
-        "analysis.alpha 0.05",
-        "analysis.pool_order 3",
+        "alpha 0.05",
+        "pool_order 3",
         "error term: pooled interactions of order ≥ 3",
         "Lenth PSE",
         "reduced model: ",
@@ -807,7 +782,7 @@ fn a_fraction_is_labelled_by_its_runs_and_shows_its_aliases() {
     assert_ne!(labels[0], "(1)", "{labels:?}");
     let mut snap = snapshot(&s, 2000, 4, 4);
     snap.analysis =
-        deltatol::analysis::table::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
+        deltatol::mc::analyze::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
             .unwrap();
     assert!(
         snap.analysis[0]

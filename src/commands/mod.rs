@@ -1,14 +1,21 @@
 //! What the headless commands share (the output flags, the thread limit,
 //! the preset with `--seed`, the progress bar), and the commands that live
-//! outside `main.rs`: [`map`], [`sobol`].
+//! outside `main.rs`: [`map`], [`optimize`], [`report`], [`compare`], [`sobol`].
 
+pub mod compare;
 pub mod map;
+pub mod optimize;
+pub mod report;
+pub mod report_input;
 pub mod sobol;
+pub mod sobol_state;
 
 use std::io::IsTerminal;
 use std::path::Path;
 
 use crate::error::Error;
+use crate::optimize::cost::FactorCost;
+use crate::study::{InvalidStudy, KeyPath, StudyKey};
 use crate::{fsutil, preset, study};
 
 /// The input file behind a preset argument, if it names one.
@@ -50,7 +57,17 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), Error> {
 
 /// The preset, with `--seed` applied.
 pub fn load_study(source: &str, seed: Option<u64>) -> Result<study::Study, Error> {
-    let mut study = preset::load(source)?;
+    load_study_with(source, seed, |_| Ok(()))
+}
+
+/// [`load_study`] for a command with rules of its own beyond the study's
+/// (see [`preset::load_with`]): their errors are located in the preset.
+pub fn load_study_with(
+    source: &str,
+    seed: Option<u64>,
+    rules: impl FnOnce(&study::Study) -> Result<(), InvalidStudy>,
+) -> Result<study::Study, Error> {
+    let mut study = preset::load_with(source, rules)?;
     if let Some(seed) = seed {
         study.monte_carlo.seed = seed;
         study
@@ -58,6 +75,31 @@ pub fn load_study(source: &str, seed: Option<u64>) -> Result<study::Study, Error
             .map_err(|e| Error::input(format!("--seed {seed}: {e}")))?;
     }
     Ok(study)
+}
+
+/// What `optimize` needs of a study beyond its validation: factors, each
+/// with a cost it can search, and checks to meet. (The search refuses the
+/// same; here the error is found before anything runs, at its key.)
+pub fn optimizable(study: &study::Study) -> Result<(), InvalidStudy> {
+    let at = |key: StudyKey| KeyPath::of::<study::Study>(key);
+    if study.factors.is_empty() {
+        return Err(InvalidStudy::new(
+            at(StudyKey::Factors),
+            "the study has no factors: there is nothing to allocate",
+        ));
+    }
+    for (i, f) in study.factors.iter().enumerate() {
+        FactorCost::of(f, &study.geometry)
+            .map_err(|m| InvalidStudy::new(at(StudyKey::Factors).element(i, Some(&f.name)), m))?;
+    }
+    if study.checks.is_empty() {
+        return Err(InvalidStudy::new(
+            at(StudyKey::Checks),
+            "the study has no [[check]]: without a requirement every tolerance would go to its \
+             loosest; add the spec as checks",
+        ));
+    }
+    Ok(())
 }
 
 /// A progress bar of `total` samples on stderr, only when stderr is a
@@ -77,38 +119,14 @@ pub fn progress_bar(total: u64, message: String, quiet: bool) -> Option<indicati
     })
 }
 
-/// Configuration labels named in the refusal of an unknown one.
-const LABELS_LISTED: usize = 8;
-
-/// The index of the configuration labelled `label`.
-pub fn find_config(labels: &[String], label: &str) -> Result<usize, Error> {
-    labels.iter().position(|l| l == label).ok_or_else(|| {
-        let shown: Vec<&str> = labels
-            .iter()
-            .take(LABELS_LISTED)
-            .map(String::as_str)
-            .collect();
-        let more = if labels.len() > LABELS_LISTED {
-            format!(", … ({} in all)", labels.len())
-        } else {
-            String::new()
-        };
-        Error::input(format!(
-            "--config {label}: no such configuration; the labels are {}{more}",
-            shown.join(", ")
-        ))
-    })
-}
-
 /// Writes a command's reports: the resolved `outputs` (`--json`, `--csv`)
-/// as a set, the JSON to standard output with `--json -` (`json_flag`), and
-/// otherwise, unless `quiet`, the text. Returns the number of files written.
+/// as a set, the JSON to standard output with `--json -`, and otherwise,
+/// unless `--quiet`, the text. Returns the number of files written.
 pub fn write_reports(
     outputs: &[(&str, fsutil::Output)],
-    json_flag: Option<&str>,
+    output: &crate::cli::Output,
     json: Option<&str>,
     csv: Option<&str>,
-    quiet: bool,
     text: impl FnOnce() -> String,
 ) -> Result<usize, Error> {
     let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
@@ -119,10 +137,10 @@ pub fn write_reports(
         }
     }
     fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(json)) = (json_flag, json) {
+    if let (Some("-"), Some(json)) = (output.json.as_deref(), json) {
         fsutil::write_stdout(json)?;
     }
-    if !quiet && json_flag != Some("-") {
+    if !output.quiet && output.json.as_deref() != Some("-") {
         fsutil::write_stdout(&text())?;
     }
     Ok(files.len())

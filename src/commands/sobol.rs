@@ -5,48 +5,60 @@
 use std::path::Path;
 
 use crate::cli::SobolArgs;
+use crate::commands::map::find_config;
+use crate::commands::sobol_state::{self, SobolState};
 use crate::commands::{
-    check_threads, find_config, input_file, load_study, progress_bar, resolve_outputs,
-    write_reports,
+    check_threads, input_file, load_study, progress_bar, resolve_outputs, write_reports,
 };
 use crate::error::{Error, exit};
-use crate::mc::Engine;
+use crate::mc::shard::ShardSpec;
 use crate::mc::sobol::{SobolError, SobolSpec};
+use crate::mc::{Engine, RunState};
 use crate::report::sobol::{Chosen, SobolReport, SobolSubject, csv, text};
 use crate::study::sobol::default_config;
 use crate::study::{Response, Study};
-use crate::{report, signals};
+use crate::{fsutil, report, signals};
 
 pub fn run(args: &SobolArgs) -> Result<u8, Error> {
-    let threads = args.threads.map(usize::from);
+    let threads = args.engine.threads();
     check_threads(threads)?;
-    let study = load_study(&args.preset, args.seed)?;
+    let study = load_study(&args.preset, args.engine.seed)?;
     let responses = responses(&study, &args.responses)?;
     let labels = study.labels();
     let (config, chosen) = match &args.config {
         Some(label) => (find_config(&labels, label)?, Chosen::Given),
         None => default_config(&study),
     };
-    let json_file = args.json.as_deref().filter(|p| *p != "-").map(Path::new);
+    let json_file = args.output.json_file();
     let outputs = resolve_outputs(
         input_file(&args.preset),
         &[("--json", json_file), ("--csv", args.csv.as_deref())],
     )?;
     let spec = SobolSpec::new(config, responses, args.samples, args.until);
+    if let (Some(shard), Some(state)) = (args.shard, &args.state) {
+        return run_shard(args, &study, &spec, shard, state);
+    }
+    let merged = if args.merge.is_empty() {
+        None
+    } else {
+        Some(sobol_state::merge(&args.merge, &study, &spec)?)
+    };
     let signals = signals::Stop::install()?;
     let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
     let bar = progress_bar(
         args.samples,
         format!("{}: Sobol indices of {}", study.name, labels[config]),
-        args.quiet,
+        args.output.quiet,
     );
-    let snapshot = engine
-        .sobol(&study, &spec, signals.flag(), &mut |s| {
+    let snapshot = match merged {
+        Some(sums) => engine.sobol_merged(&study, &spec, sums),
+        None => engine.sobol(&study, &spec, signals.flag(), &mut |s| {
             if let Some(bar) = &bar {
                 bar.set_position(s.samples_done);
             }
-        })
-        .map_err(|e| sobol_error(&args.preset, e))?;
+        }),
+    }
+    .map_err(|e| sobol_error(&args.preset, e))?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -57,16 +69,16 @@ pub fn run(args: &SobolArgs) -> Result<u8, Error> {
         chosen,
     };
     let json_text = args
+        .output
         .json
         .as_ref()
         .map(|_| report::json::to_string(&SobolReport::new(&snapshot, &subject)));
     let csv_text = args.csv.as_ref().map(|_| csv(&snapshot));
     let written = write_reports(
         &outputs,
-        args.json.as_deref(),
+        &args.output,
         json_text.as_deref(),
         csv_text.as_deref(),
-        args.quiet,
         || text(&snapshot, &subject),
     )?;
     if let Some(code) = signals.exit_code() {
@@ -81,6 +93,46 @@ pub fn run(args: &SobolArgs) -> Result<u8, Error> {
             }
         );
         return Ok(code);
+    }
+    Ok(exit::OK)
+}
+
+/// `sobol --shard I/N --state PATH`: the shard's blocks, their sums written
+/// as a state file (atomically: a shard stopped midway writes nothing).
+fn run_shard(
+    args: &SobolArgs,
+    study: &Study,
+    spec: &SobolSpec,
+    shard: ShardSpec,
+    state: &Path,
+) -> Result<u8, Error> {
+    let outputs = resolve_outputs(input_file(&args.preset), &[("--state", Some(state))])?;
+    let signals = signals::Stop::install()?;
+    let engine = Engine::new(args.engine.threads()).map_err(|e| Error::internal(e.to_string()))?;
+    let snapshot = engine
+        .sobol_shard(study, spec, shard, signals.flag(), &mut |_| {})
+        .map_err(|e| sobol_error(&args.preset, e))?;
+    if snapshot.state != RunState::Done || signals.exit_code().is_some() {
+        eprintln!(
+            "deltatol: shard {shard} stopped by a signal; no state written to {}",
+            state.display()
+        );
+        return Ok(signals.exit_code().unwrap_or(exit::INTERNAL));
+    }
+    let bytes = SobolState::new(study, spec, shard, (*snapshot.sums).clone()).encode()?;
+    let files: Vec<(&fsutil::Output, &[u8])> =
+        outputs.iter().map(|(_, o)| (o, &bytes[..])).collect();
+    signals.write_outputs(&files)?;
+    if !args.output.quiet {
+        eprintln!(
+            "deltatol: Sobol shard {shard} of {}: {} samples, {} evaluations in {:.2} s; state in {} ({} bytes)",
+            args.preset,
+            snapshot.samples_done,
+            snapshot.evaluations,
+            snapshot.elapsed.as_secs_f64(),
+            state.display(),
+            bytes.len()
+        );
     }
     Ok(exit::OK)
 }
@@ -118,7 +170,11 @@ fn sobol_error(preset: &str, e: SobolError) -> Error {
         | SobolError::Response(_)
         | SobolError::Samples(_)
         | SobolError::Subjects(_)
-        | SobolError::InvalidStudy(_) => Error::input(format!("{preset}: {e}")),
-        SobolError::NoSuchConfig { .. } | SobolError::NoResponses => Error::internal(e.to_string()),
+        | SobolError::InvalidStudy(_)
+        | SobolError::ShardUntil
+        | SobolError::Shape => Error::input(format!("{preset}: {e}")),
+        SobolError::NoSuchConfig { .. } | SobolError::NoResponses | SobolError::Lost => {
+            Error::internal(e.to_string())
+        }
     }
 }

@@ -1,47 +1,17 @@
 //! Where the trials of a chunk aim: the target and the commands the
 //! controller sends for it (nominal inverse kinematics of delta and wrist).
 //!
-//! A run's chunk shares one position, its [`Nominal`]; a Sobol chunk has a
+//! A run's chunk shares one position, its [`crate::mc::kernel::Nominal`]; a Sobol chunk has a
 //! target per trial ([`Aims`], structure-of-arrays), since the position is
-//! one of its inputs. The kernel is generic over [`Aim`], so both evaluate
+//! one of its inputs. The kernel is generic over [`Aim`] (defined beside
+//! it), so both evaluate
 //! the same formulas, and a run's loop, where every trial reads the same
 //! values, compiles as it did.
 
 use crate::kinematics::{delta, wrist};
-use crate::mc::kernel::{CHUNK, Nominal};
+use crate::mc::kernel::{Aim, CHUNK};
 use crate::mc::plan::Plan;
 use crate::mc::sampling::Target;
-
-/// The target and commands of trial `t` of a chunk.
-pub(crate) trait Aim {
-    /// Slider commands, mm.
-    fn q_mm(&self, t: usize) -> [f64; 3];
-    /// The platform target, mm.
-    fn p_mm(&self, t: usize) -> [f64; 3];
-    /// Wrist motor commands, rad.
-    fn theta_rad(&self, t: usize) -> (f64, f64);
-    /// The wrist target (roll, pitch), rad.
-    fn alpha_beta_rad(&self, t: usize) -> (f64, f64);
-}
-
-impl Aim for Nominal {
-    #[inline(always)]
-    fn q_mm(&self, _t: usize) -> [f64; 3] {
-        self.q_mm
-    }
-    #[inline(always)]
-    fn p_mm(&self, _t: usize) -> [f64; 3] {
-        self.target.p_mm
-    }
-    #[inline(always)]
-    fn theta_rad(&self, _t: usize) -> (f64, f64) {
-        self.theta_rad
-    }
-    #[inline(always)]
-    fn alpha_beta_rad(&self, _t: usize) -> (f64, f64) {
-        (self.target.alpha_rad, self.target.beta_rad)
-    }
-}
 
 /// A target per trial of a chunk, `[coordinate][trial]`.
 #[derive(Clone, Debug)]

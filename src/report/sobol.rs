@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::analysis::sobol::{Index, ResponseIndices, Sign};
 use crate::mc::sobol::{InputKind, SobolSetup, SobolSnapshot};
-use crate::report::json::ByResponse;
+use crate::report::fields::ByResponse;
 use crate::report::number::{sig, sig_u};
 use crate::study::Study;
 pub use crate::study::sobol::Chosen;

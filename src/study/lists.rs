@@ -10,8 +10,8 @@ use toml_edit::{InlineTable, Item};
 
 use super::param::Param;
 use super::schema::{
-    Def, Entry, InvalidStudy, KeyPath, KeyRow, KeySeed, Rule, Unit, Value, ValueSeed, retain_keys,
-    settings_table, write_field, write_table,
+    Cell, Def, Entry, InvalidStudy, KeyPath, KeyRow, KeySeed, Rule, Unit, Value, ValueSeed,
+    retain_keys, settings_table, write_field, write_table,
 };
 use super::{Distribution, Response, Statistic};
 
@@ -235,7 +235,81 @@ pub struct LimitMismatch {
     pub message: String,
 }
 
+/// The settings of a `[[check]]`, in the order of its keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckKey {
+    Response,
+    Statistic,
+    /// `max_um` or `max_arcsec`, by the response.
+    Limit,
+}
+
+impl CheckKey {
+    pub const ALL: [CheckKey; 3] = [CheckKey::Response, CheckKey::Statistic, CheckKey::Limit];
+}
+
+/// What a check compares with its limit: the basis of its verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Basis {
+    /// The statistic itself: the report, `run`'s exit code, the explorer.
+    Value,
+    /// The statistic plus twice its Monte Carlo standard uncertainty (an
+    /// unknown u counts as 0): what `deltatol optimize` verifies.
+    ValuePlus2u,
+}
+
+impl Basis {
+    /// What is compared with the limit: the value, or value + 2u (an
+    /// unknown u counting 0).
+    pub fn of(self, value: f64, u: f64) -> f64 {
+        match self {
+            Basis::Value => value,
+            Basis::ValuePlus2u => value + 2.0 * if u.is_finite() { u } else { 0.0 },
+        }
+    }
+}
+
+/// What a check says of one configuration (or one verified point).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum CheckVerdict {
+    Pass,
+    /// The value (on the basis asked for) is above the limit.
+    Exceeds,
+    /// There is no value to compare: the configuration has no feasible
+    /// trial (or its statistic is not a number). It fails.
+    NoData,
+}
+
+impl CheckVerdict {
+    pub fn passes(self) -> bool {
+        self == CheckVerdict::Pass
+    }
+
+    /// Why it fails, in words (`None` when it passes).
+    pub fn reason(self) -> Option<&'static str> {
+        match self {
+            CheckVerdict::Pass => None,
+            CheckVerdict::Exceeds => Some("above the limit"),
+            CheckVerdict::NoData => Some("no feasible trial"),
+        }
+    }
+}
+
 impl Check {
+    /// The verdict of this check on `value` (`None`: there is none) with
+    /// its standard uncertainty `u`: the one rule the report, the explorer
+    /// and `optimize` apply. A value that is missing or not finite fails.
+    pub fn verdict(&self, value: Option<f64>, u: f64, basis: Basis) -> CheckVerdict {
+        let Some(value) = value.filter(|v| v.is_finite()) else {
+            return CheckVerdict::NoData;
+        };
+        if basis.of(value, u) <= self.limit {
+            CheckVerdict::Pass
+        } else {
+            CheckVerdict::Exceeds
+        }
+    }
+
     /// The definition of `response`, for error paths.
     pub fn response_def() -> &'static Def {
         &CHECK_DEFS[0]
@@ -245,6 +319,42 @@ impl Check {
     /// `max_arcsec` for angles, `max_um` for lengths.
     pub fn limit_def(response: Response) -> &'static Def {
         &CHECK_DEFS[if response.is_angle() { 3 } else { 2 }]
+    }
+
+    /// The definition of setting `key` of this check (the limit's key
+    /// follows the response).
+    pub fn def(&self, key: CheckKey) -> &'static Def {
+        match key {
+            CheckKey::Response => &CHECK_DEFS[0],
+            CheckKey::Statistic => &CHECK_DEFS[1],
+            CheckKey::Limit => Check::limit_def(self.response),
+        }
+    }
+
+    /// Where setting `key` of check `index` (0-based) is in a preset:
+    /// `check[2].max_um`.
+    pub fn key_path(&self, index: usize, key: CheckKey) -> KeyPath {
+        KeyPath::of::<super::Study>(super::StudyKey::Checks)
+            .element(index, None)
+            .key(self.def(key).key)
+    }
+
+    /// Setting `key` as the explorer reads and edits it.
+    pub fn cell(&self, key: CheckKey) -> &dyn Cell {
+        match key {
+            CheckKey::Response => &self.response,
+            CheckKey::Statistic => &self.statistic,
+            CheckKey::Limit => &self.limit,
+        }
+    }
+
+    /// Setting `key`, to be edited.
+    pub fn cell_mut(&mut self, key: CheckKey) -> &mut dyn Cell {
+        match key {
+            CheckKey::Response => &mut self.response,
+            CheckKey::Statistic => &mut self.statistic,
+            CheckKey::Limit => &mut self.limit,
+        }
     }
 
     /// The one rule between a check's response and its limit keys: exactly

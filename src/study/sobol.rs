@@ -7,8 +7,8 @@
 //! toleranced in the study is checked when the inputs are known
 //! (`crate::mc::sobol`), against the key of the group.
 
+use super::check_name;
 use super::schema::{Def, InvalidStudy, KeyPath, Rule, StringList, settings_table};
-use super::validate::check_name;
 use super::{CHAINS, Param, Study, StudyKey};
 
 /// The input of the target position (and wrist target).

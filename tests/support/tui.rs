@@ -131,9 +131,9 @@ pub fn snapshot(study: &Study, n: usize, round: usize, rounds: usize) -> Snapsho
         },
         round,
         rounds,
-        positions_done: round as u32,
-        samples_done: per_round * round as u64,
-        samples_total: per_round * rounds as u64,
+        clusters_done: round as u32,
+        trials_done: per_round * round as u64,
+        trials_total: per_round * rounds as u64,
         elapsed: Duration::from_millis(500 * round as u64),
         threads: 2,
         table: Arc::new(table),
@@ -208,6 +208,7 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
             bars.sort_by(|a, b| b.value.total_cmp(&a.value));
             Analysis {
                 statistic: statistic.name().into(),
+                alpha: study.analysis.alpha,
                 error_term: "pooled interactions of order ≥ 3".into(),
                 error_df: 1,
                 lenth_pse: Some(me / 2.57),
@@ -243,7 +244,6 @@ pub fn analysis_of(study: &Study, table: &StatsTable, statistic: Statistic) -> V
                     fitted: Vec::new(),
                     residuals: Vec::new(),
                 },
-                design: None,
             }
         })
         .collect()
@@ -313,4 +313,33 @@ pub fn app_with_snapshot(study: Study, snap: Snapshot) -> App {
     let _ = app.update(key(KeyCode::Char('r')));
     let _ = app.update(snapshot_event(app.session.generation, snap));
     app
+}
+
+/// The screen of `app` drawn at `w`×`h`, as text.
+pub fn screen(app: &App, w: u16, h: u16) -> String {
+    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).unwrap();
+    t.draw(|f| deltatol::tui::draw(f, app)).unwrap();
+    buffer_text(t.backend().buffer())
+}
+
+/// The words of the pane whose top border holds `title`.
+pub fn pane_words(s: &str, title: &str) -> Vec<String> {
+    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let text: Vec<String> = s.lines().map(str::to_string).collect();
+    let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
+        return Vec::new();
+    };
+    let byte = line.find(title).unwrap();
+    let col = line[..byte].chars().count();
+    let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
+    let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
+    let mut words = Vec::new();
+    for l in &lines[top + 1..] {
+        if l.get(left) == Some(&'└') {
+            break;
+        }
+        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
+        words.extend(inner.split_whitespace().map(str::to_string));
+    }
+    words
 }

@@ -1,28 +1,24 @@
-//! The Sobol run: a pilot, then rounds of blocks of chunks on the engine's
-//! pool, each round's block sums folded (integers: exact in any order),
-//! merged, estimated and published.
-//!
-//! The job is cut as the round executor wants it: [`SobolJob::run_block`]
-//! evaluates a block, [`SobolJob::fold`] adds its sums to the round's,
-//! [`SobolJob::merge_round`] adds the round to the run and makes the
-//! snapshot. The loop here runs one round at a time, its blocks in batches
-//! on the pool.
+//! The Sobol run: a pilot, then rounds of blocks of chunks as a [`Job`] of
+//! the round executor (`mc::executor`, the one that runs a run, a shard
+//! and a map): a block's sums are integers, so a round's fold is exact,
+//! and each merged round is estimated and published. The model's
+//! evaluation is chosen once, by [`Plan::with_model`].
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use rayon::prelude::*;
-
-use super::calibrated::{CalibratedBuffers, CalibratedJob};
-use super::chunk::{Buffers, Job, PilotChunk, SobolBlock};
 use super::{SobolError, SobolSetup, SobolSnapshot, SobolSpec, SobolUntil};
 use crate::analysis::sobol::{CHUNK, Pilot, SobolSums, estimate, widest};
-use crate::mc::counts::lock;
+use crate::mc::RunState;
 use crate::mc::engine::Engine;
+use crate::mc::executor::{Ended, Flow, Job, execute};
+use crate::mc::model::{Model, WithModel};
+use crate::mc::pickfreeze::SobolEval;
 use crate::mc::plan::Plan;
-use crate::mc::{RunState, simd};
+use crate::mc::schedule::Block;
+use crate::mc::shard::ShardSpec;
 use crate::study::Study;
 
 /// Chunks of the first round (4096 samples: every batch gets one).
@@ -67,62 +63,10 @@ pub(crate) fn rounds(samples: u64) -> Vec<Vec<Range<u64>>> {
         .collect()
 }
 
-/// Blocks started together, per thread.
-const BLOCKS_PER_THREAD: usize = 4;
-
-/// How a kind of model evaluates Sobol chunks: the plain robot (the run's
-/// vectorized kernel) or a calibrated one (a fit per evaluation), chosen
-/// once per run from the plan.
-trait Evaluator: Sync {
-    type Buffers: Send;
-    /// A worker's buffers, made once per run.
-    fn buffers(&self) -> Self::Buffers;
-    /// The pilot's centres and scales.
-    fn pilot(&self, buffers: &mut Self::Buffers) -> Pilot;
-    /// The sums of a block of chunks.
-    fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Self::Buffers) -> SobolSums;
-}
-
-impl Evaluator for Job<'_> {
-    type Buffers = Buffers;
-    fn buffers(&self) -> Buffers {
-        Buffers::new(self)
-    }
-    fn pilot(&self, buffers: &mut Buffers) -> Pilot {
-        simd::dispatch(PilotChunk { job: self, buffers })
-    }
-    fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Buffers) -> SobolSums {
-        simd::dispatch(SobolBlock {
-            job: self,
-            pilot,
-            chunks,
-            buffers,
-        })
-    }
-}
-
-impl Evaluator for CalibratedJob<'_> {
-    type Buffers = CalibratedBuffers;
-    fn buffers(&self) -> CalibratedBuffers {
-        CalibratedJob::buffers(self)
-    }
-    fn pilot(&self, buffers: &mut CalibratedBuffers) -> Pilot {
-        CalibratedJob::pilot(self, buffers)
-    }
-    fn block(
-        &self,
-        chunks: Range<u64>,
-        pilot: &Pilot,
-        buffers: &mut CalibratedBuffers,
-    ) -> SobolSums {
-        CalibratedJob::block(self, chunks, pilot, buffers)
-    }
-}
-
 impl Engine {
     /// The Sobol indices of `spec` for `study`: `publish` gets a snapshot
     /// after every round. Stops between blocks when `cancel` is set; the
-    /// result is then the last published snapshot, state `Cancelled`.
+    /// result is then the rounds merged so far, state `Cancelled`.
     pub fn sobol(
         &self,
         study: &Study,
@@ -130,149 +74,205 @@ impl Engine {
         cancel: &AtomicBool,
         publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
     ) -> Result<SobolSnapshot, SobolError> {
+        self.sobol_part(study, spec, Part::Whole, cancel, publish)
+    }
+
+    /// Shard `shard` of the Sobol run of `spec`: the blocks it owns (every
+    /// block whose number, counted through the rounds, is `shard.index`
+    /// mod `shard.count`), published as the run's. Its
+    /// [`SobolSnapshot::sums`] added to the other shards' are the whole
+    /// run's, bit for bit ([`Engine::sobol_merged`]). `spec.until` is
+    /// refused: a shard cannot stop by the others' results.
+    pub fn sobol_shard(
+        &self,
+        study: &Study,
+        spec: &SobolSpec,
+        shard: ShardSpec,
+        cancel: &AtomicBool,
+        publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
+    ) -> Result<SobolSnapshot, SobolError> {
+        if spec.until.is_some() {
+            return Err(SobolError::ShardUntil);
+        }
+        self.sobol_part(study, spec, Part::Shard(shard), cancel, publish)
+    }
+
+    /// The indices of `spec` from `sums`, the shards' sums added: the
+    /// snapshot of the whole run (but its timing).
+    pub fn sobol_merged(
+        &self,
+        study: &Study,
+        spec: &SobolSpec,
+        sums: SobolSums,
+    ) -> Result<SobolSnapshot, SobolError> {
+        let cancel = AtomicBool::new(false);
+        self.sobol_part(study, spec, Part::Merged(sums), &cancel, &mut |_| {})
+    }
+
+    fn sobol_part(
+        &self,
+        study: &Study,
+        spec: &SobolSpec,
+        part: Part,
+        cancel: &AtomicBool,
+        publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
+    ) -> Result<SobolSnapshot, SobolError> {
         study.validate()?;
         let start = Instant::now();
         let plan = Plan::new(study);
         let setup = Arc::new(SobolSetup::new(study, &plan, spec)?);
-        Ok(match plan.calibration.as_deref() {
-            None => {
-                let platform = plan.wrist.then(|| Plan {
-                    wrist: false,
-                    ..plan.clone()
-                });
-                let job = Job {
-                    plan: &plan,
-                    platform: platform.as_ref(),
-                    setup: &setup,
-                    samples: spec.samples,
-                };
-                self.sobol_rounds(&job, &setup, spec, start, cancel, publish)
-            }
-            Some(cal) => {
-                let job = CalibratedJob::new(&plan, cal, &setup, spec.samples);
-                self.sobol_rounds(&job, &setup, spec, start, cancel, publish)
-            }
+        plan.with_model(SobolRun {
+            engine: self,
+            setup,
+            spec,
+            part,
+            start,
+            cancel,
+            publish,
         })
     }
+}
 
-    /// The pilot and the rounds of `evaluator` on this engine's pool.
-    fn sobol_rounds<E: Evaluator>(
-        &self,
-        evaluator: &E,
-        setup: &Arc<SobolSetup>,
-        spec: &SobolSpec,
-        start: Instant,
-        cancel: &AtomicBool,
-        publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
-    ) -> SobolSnapshot {
-        let threads = self.threads();
-        let buffers: Vec<Mutex<E::Buffers>> = (0..threads)
-            .map(|_| Mutex::new(evaluator.buffers()))
+/// What of a run is evaluated.
+enum Part {
+    Whole,
+    /// The blocks of one shard.
+    Shard(ShardSpec),
+    /// Nothing: the shards' sums, merged.
+    Merged(SobolSums),
+}
+
+/// A Sobol run, for [`Plan::with_model`].
+struct SobolRun<'a> {
+    engine: &'a Engine,
+    setup: Arc<SobolSetup>,
+    spec: &'a SobolSpec,
+    part: Part,
+    start: Instant,
+    cancel: &'a AtomicBool,
+    publish: &'a mut (dyn FnMut(&SobolSnapshot) + Send),
+}
+
+impl WithModel for SobolRun<'_> {
+    type Output = Result<SobolSnapshot, SobolError>;
+
+    fn run<M: Model>(self, plan: &Plan, model: &M) -> Self::Output {
+        let SobolRun {
+            engine,
+            setup,
+            spec,
+            part,
+            start,
+            cancel,
+            publish,
+        } = self;
+        let eval = model.sobol(plan, &setup, spec.samples);
+        let pilot = eval.pilot(&mut eval.buffers());
+        let mut number = 0u64;
+        let mut blocks: Vec<Vec<Block>> = rounds(spec.samples)
+            .into_iter()
+            .map(|round| {
+                round
+                    .into_iter()
+                    .filter(|_| {
+                        number += 1;
+                        match &part {
+                            Part::Whole => true,
+                            Part::Shard(shard) => {
+                                (number - 1) % u64::from(shard.count) == u64::from(shard.index)
+                            }
+                            Part::Merged(_) => false,
+                        }
+                    })
+                    .map(|units| Block { rep: 0, units })
+                    .collect()
+            })
             .collect();
-        let pilot = evaluator.pilot(&mut lock(&buffers[0]));
-        let mut run = SobolJob {
-            evaluator,
-            setup: Arc::clone(setup),
+        let job = SobolJob {
+            eval: &eval,
             pilot,
+            responses: setup.rows.len(),
+            columns: setup.columns.len(),
+        };
+        let planned = blocks.len();
+        let merged = match part {
+            Part::Merged(sums) => {
+                let shape = SobolSums::new(job.responses, job.columns);
+                if (sums.responses, sums.columns, sums.n.len(), sums.sums.len())
+                    != (
+                        shape.responses,
+                        shape.columns,
+                        shape.n.len(),
+                        shape.sums.len(),
+                    )
+                {
+                    return Err(SobolError::Shape);
+                }
+                blocks.clear();
+                Some(sums)
+            }
+            _ => None,
+        };
+        let mut state = SobolState {
+            total: merged.unwrap_or_else(|| SobolSums::new(job.responses, job.columns)),
+            last: None,
+            setup: Arc::clone(&setup),
             until: spec.until,
             samples: spec.samples,
-            total: SobolSums::new(setup.rows.len(), setup.columns.len()),
-            rounds: rounds(spec.samples),
+            rounds: planned,
             start,
-            threads,
+            threads: engine.threads(),
+            publish,
         };
-        self.pool().install(|| run.go(&buffers, cancel, publish))
+        let ended = execute(engine.pool(), &job, &mut state, &blocks, cancel)?;
+        let mut last = match state.last.take() {
+            Some(last) => last,
+            // merged sums are every round's; else none was merged
+            None if blocks.is_empty() => state.snapshot(&job.pilot, planned, RunState::Done),
+            None => state.snapshot(&job.pilot, 0, RunState::Running),
+        };
+        match ended {
+            Ended::Done | Ended::Stopped => {
+                last.state = RunState::Done;
+                Ok(last)
+            }
+            Ended::Cancelled => {
+                last.state = RunState::Cancelled;
+                last.elapsed = state.start.elapsed();
+                (state.publish)(&last);
+                Ok(last)
+            }
+        }
     }
 }
 
-/// A Sobol run's state between rounds.
+/// The blocks of a Sobol run.
 struct SobolJob<'a, E> {
-    evaluator: &'a E,
-    setup: Arc<SobolSetup>,
+    eval: &'a E,
     pilot: Pilot,
-    until: Option<f64>,
-    samples: u64,
+    responses: usize,
+    columns: usize,
+}
+
+/// What a Sobol run's merges build.
+struct SobolState<'a> {
     /// The rounds merged so far.
     total: SobolSums,
-    rounds: Vec<Vec<Range<u64>>>,
+    /// The snapshot of the last merged round.
+    last: Option<SobolSnapshot>,
+    setup: Arc<SobolSetup>,
+    until: Option<f64>,
+    samples: u64,
+    rounds: usize,
     start: Instant,
     threads: usize,
+    publish: &'a mut (dyn FnMut(&SobolSnapshot) + Send),
 }
 
-impl<E: Evaluator> SobolJob<'_, E> {
-    /// Every round, until the last is merged, `until` is reached or
-    /// `cancel` is set.
-    fn go(
-        &mut self,
-        buffers: &[Mutex<E::Buffers>],
-        cancel: &AtomicBool,
-        publish: &mut (dyn FnMut(&SobolSnapshot) + Send),
-    ) -> SobolSnapshot {
-        let mut last = self.snapshot(0, RunState::Running);
-        let batch = BLOCKS_PER_THREAD * self.threads;
-        for k in 0..self.rounds.len() {
-            let mut pending = SobolSums::new(self.total.responses, self.total.columns);
-            for blocks in self.rounds[k].chunks(batch) {
-                let results: Vec<Option<SobolSums>> = blocks
-                    .par_iter()
-                    .with_max_len(1)
-                    .map(|block| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return None;
-                        }
-                        // one buffer per pool thread: never contended
-                        let me = rayon::current_thread_index().unwrap_or(0) % buffers.len();
-                        Some(self.run_block(block, &mut lock(&buffers[me])))
-                    })
-                    .collect();
-                for result in results {
-                    let Some(result) = result else {
-                        last.state = RunState::Cancelled;
-                        last.elapsed = self.start.elapsed();
-                        publish(&last);
-                        return last;
-                    };
-                    Self::fold(&mut pending, &result);
-                }
-            }
-            last = self.merge_round(k, pending);
-            publish(&last);
-            if last.state == RunState::Done {
-                break;
-            }
-        }
-        last
-    }
-
-    /// Evaluates the chunks of `block`.
-    fn run_block(&self, block: &Range<u64>, buffers: &mut E::Buffers) -> SobolSums {
-        self.evaluator.block(block.clone(), &self.pilot, buffers)
-    }
-
-    /// Adds a block's sums to its round's: exact, in any order.
-    fn fold(pending: &mut SobolSums, block: &SobolSums) {
-        pending.add(block);
-    }
-
-    /// Adds round `k` to the run and makes its snapshot.
-    fn merge_round(&mut self, k: usize, pending: SobolSums) -> SobolSnapshot {
-        self.total.add(&pending);
-        let state = if k + 1 == self.rounds.len() {
-            RunState::Done
-        } else {
-            RunState::Running
-        };
-        let mut s = self.snapshot(k + 1, state);
-        if s.until.is_some_and(|u| u.reached) {
-            s.state = RunState::Done;
-            s.samples_total = s.samples_done;
-        }
-        s
-    }
-
-    /// The snapshot of the rounds merged so far.
-    fn snapshot(&self, round: usize, state: RunState) -> SobolSnapshot {
-        let indices = estimate(&self.total, &self.setup.columns, &self.pilot);
+impl SobolState<'_> {
+    /// The snapshot of the rounds merged so far (`round` of them).
+    fn snapshot(&self, pilot: &Pilot, round: usize, state: RunState) -> SobolSnapshot {
+        let indices = estimate(&self.total, &self.setup.columns, pilot);
         let done = self.total.samples() + self.total.left_out;
         let until = self.until.map(|width| {
             let widest = widest(&indices);
@@ -286,7 +286,7 @@ impl<E: Evaluator> SobolJob<'_, E> {
             setup: Arc::clone(&self.setup),
             state,
             round,
-            rounds: self.rounds.len(),
+            rounds: self.rounds,
             samples_done: done,
             samples_total: self.samples,
             evaluations: done * self.setup.evaluations_per_sample(),
@@ -295,6 +295,68 @@ impl<E: Evaluator> SobolJob<'_, E> {
             threads: self.threads,
             indices,
             until,
+            sums: Arc::new(self.total.clone()),
+        }
+    }
+}
+
+impl<'a, E: SobolEval> Job for SobolJob<'a, E> {
+    type Scratch = E::Buffers;
+    type Output = SobolSums;
+    type Round = SobolSums;
+    type State = SobolState<'a>;
+    type Error = SobolError;
+
+    fn scratch(&self) -> E::Buffers {
+        self.eval.buffers()
+    }
+
+    fn output_bytes(&self) -> usize {
+        SobolSums::new(self.responses, self.columns).sums.len() * std::mem::size_of::<i128>()
+    }
+
+    fn run(&self, buffers: &mut E::Buffers, _: usize, block: &Block) -> SobolSums {
+        self.eval.block(block.units.clone(), &self.pilot, buffers)
+    }
+
+    fn round(&self, _: usize) -> SobolSums {
+        SobolSums::new(self.responses, self.columns)
+    }
+
+    /// Adds a block's sums to its round's: exact, in any order.
+    fn fold(&self, round: &mut SobolSums, _: usize, output: SobolSums) {
+        round.add(&output);
+    }
+
+    fn merge(
+        &self,
+        state: &mut SobolState<'a>,
+        round: usize,
+        folded: SobolSums,
+    ) -> Result<Flow, SobolError> {
+        state.total.add(&folded);
+        let last = round + 1 == state.rounds;
+        let mut s = state.snapshot(
+            &self.pilot,
+            round + 1,
+            if last {
+                RunState::Done
+            } else {
+                RunState::Running
+            },
+        );
+        let reached = s.until.is_some_and(|u| u.reached);
+        if reached {
+            s.state = RunState::Done;
+            s.samples_total = s.samples_done;
+        }
+        state.last = Some(s);
+        Ok(if reached { Flow::Stop } else { Flow::Go })
+    }
+
+    fn publish(&self, state: &mut SobolState<'a>, _: usize) {
+        if let Some(s) = &state.last {
+            (state.publish)(s);
         }
     }
 }

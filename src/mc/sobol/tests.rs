@@ -9,9 +9,12 @@ use super::*;
 use crate::analysis::sobol::CHUNK;
 use crate::kinematics::{UM_PER_MM, delta};
 use crate::mc::Engine;
+use crate::mc::plan::Plan;
 use crate::mc::plan::quantity;
+use crate::mc::sampling::Target;
 use crate::study::schema::StringList;
 use crate::study::sobol::{SobolGroup, SobolSettings};
+use crate::study::{Response, Study};
 
 fn chains() -> Study {
     crate::preset::load("chains").unwrap()
@@ -377,7 +380,7 @@ fn a_calibrated_study_fits_every_robot_and_keeps_the_bits() {
 #[test]
 fn chunk_ranges_evaluated_apart_add_up_to_the_whole() {
     // what a shard would hold: the sums of its chunks, exact integers
-    use super::chunk::{Buffers, Job, PilotChunk, SobolBlock};
+    use crate::mc::pickfreeze::SobolEval;
     let study = crate::preset::load("wrist").unwrap();
     let plan = Plan::new(&study);
     let spec = SobolSpec::new(
@@ -387,25 +390,10 @@ fn chunk_ranges_evaluated_apart_add_up_to_the_whole() {
         None,
     );
     let setup = SobolSetup::new(&study, &plan, &spec).unwrap();
-    let job = Job {
-        plan: &plan,
-        platform: None,
-        setup: &setup,
-        samples: spec.samples,
-    };
-    let mut buffers = Buffers::new(&job);
-    let pilot = crate::mc::simd::dispatch(PilotChunk {
-        job: &job,
-        buffers: &mut buffers,
-    });
-    let mut sums = |chunks: std::ops::Range<u64>| {
-        crate::mc::simd::dispatch(SobolBlock {
-            job: &job,
-            pilot: &pilot,
-            chunks,
-            buffers: &mut buffers,
-        })
-    };
+    let job = crate::mc::plain::sobol::Job::new(&plan, &setup, spec.samples);
+    let mut buffers = job.buffers();
+    let pilot = job.pilot(&mut buffers);
+    let mut sums = |chunks: std::ops::Range<u64>| job.block(chunks, &pilot, &mut buffers);
     let whole = sums(0..10);
     let mut parts = sums(7..10);
     parts.add(&sums(0..3));

@@ -15,17 +15,16 @@
 
 use std::ops::Range;
 
-use super::SobolSetup;
-use super::chunk::sobol_key;
+use super::robot::{self, Work};
 use crate::analysis::sobol::{CHUNK, ChunkSums, Pilot, SobolSums, keeps};
 use crate::calibration::fast::MAX_POINTS;
-use crate::mc::calibrated::robot::{self, Work};
-use crate::mc::calibrated::{CalibratedPlan, Role};
+use crate::mc::pickfreeze::{SobolEval, SobolSetup, sobol_key};
 use crate::mc::plan::Plan;
+use crate::mc::plan::calibrated::{CalibratedPlan, Role};
 use crate::mc::sampling::{self, TARGET, Target};
 
 /// What every block of a calibrated Sobol run shares.
-pub(super) struct CalibratedJob<'a> {
+pub(crate) struct CalibratedJob<'a> {
     pub plan: &'a Plan,
     pub cal: &'a CalibratedPlan,
     pub setup: &'a SobolSetup,
@@ -41,7 +40,7 @@ pub(super) struct CalibratedJob<'a> {
 }
 
 /// A worker's buffers.
-pub(super) struct CalibratedBuffers {
+pub(crate) struct CalibratedBuffers {
     /// One robot with one target.
     work: Work,
     /// Unit draws of A and B.
@@ -101,7 +100,7 @@ impl<'a> CalibratedJob<'a> {
         }
     }
 
-    pub fn buffers(&self) -> CalibratedBuffers {
+    fn make_buffers(&self) -> CalibratedBuffers {
         let rows = self.setup.rows.len() * CHUNK;
         let units = self.widths.iter().sum::<usize>() * CHUNK;
         let target = Target {
@@ -218,7 +217,7 @@ impl<'a> CalibratedJob<'a> {
     }
 
     /// The pilot: chunk 0's A, its converged and feasible samples.
-    pub fn pilot(&self, b: &mut CalibratedBuffers) -> Pilot {
+    fn pilot_of(&self, b: &mut CalibratedBuffers) -> Pilot {
         let n = self.len_of(0);
         self.draw(b, 0, n);
         let r = self.setup.rows.len();
@@ -233,7 +232,7 @@ impl<'a> CalibratedJob<'a> {
     }
 
     /// The sums of `chunks`.
-    pub fn block(&self, chunks: Range<u64>, pilot: &Pilot, b: &mut CalibratedBuffers) -> SobolSums {
+    fn block_of(&self, chunks: Range<u64>, pilot: &Pilot, b: &mut CalibratedBuffers) -> SobolSums {
         let r = self.setup.rows.len();
         let mut out = SobolSums::new(r, self.setup.columns.len());
         for chunk in chunks {
@@ -298,4 +297,22 @@ enum Dest {
     /// A (0) or B (1).
     Matrix(usize),
     Column(usize),
+}
+
+impl SobolEval for CalibratedJob<'_> {
+    type Buffers = CalibratedBuffers;
+    fn buffers(&self) -> CalibratedBuffers {
+        self.make_buffers()
+    }
+    fn pilot(&self, buffers: &mut CalibratedBuffers) -> Pilot {
+        self.pilot_of(buffers)
+    }
+    fn block(
+        &self,
+        chunks: Range<u64>,
+        pilot: &Pilot,
+        buffers: &mut CalibratedBuffers,
+    ) -> SobolSums {
+        self.block_of(chunks, pilot, buffers)
+    }
 }

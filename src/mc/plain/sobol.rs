@@ -1,39 +1,66 @@
-//! A block of Sobol chunks: per chunk of 256 samples, the draws of A and B,
-//! then A, B and every matrix AB through the run's kernel, summed into the
-//! block's batch sums. No allocation per chunk or evaluation: a worker's
-//! [`Buffers`] are made once per run.
+//! The plain model's Sobol samples: per chunk of 256 samples, the draws of
+//! A and B, then A, B and every matrix AB through the run's kernel, summed
+//! into the block's batch sums. No allocation per chunk or evaluation: a
+//! worker's [`Buffers`] are made once per pool thread.
 
 use std::ops::Range;
 
-use super::SobolSetup;
 use crate::analysis::sobol::{CHUNK, ChunkSums, Pilot, SobolSums, keeps};
 use crate::mc::aim::Aims;
 use crate::mc::kernel::Scratch;
+use crate::mc::pickfreeze::{SobolEval, SobolSetup, sobol_key};
 use crate::mc::plan::Plan;
-use crate::mc::sampling::{self, TARGET, mix64};
-use crate::mc::simd::{Isa, Kernel};
+use crate::mc::sampling::{self, TARGET};
+use crate::mc::simd::{self, Isa, Kernel};
 
-/// Key mixed into every Sobol stream (its draws are not a run's).
-const SOBOL: u64 = 0x736f_626f_6c00_0001;
-
-/// The Sobol stream key of a source (or of the targets, [`TARGET`]).
-pub(super) fn sobol_key(key: u64) -> u64 {
-    mix64(key ^ SOBOL)
-}
-
-/// What every block of a Sobol run shares.
-pub(super) struct Job<'a> {
+/// What every block of a plain Sobol run shares.
+pub(crate) struct Job<'a> {
     pub plan: &'a Plan,
     /// The plan without the wrist, for the matrices whose wrist responses
-    /// are A's ([`super::Swap::wrist`]); `None` when the plan has no wrist.
-    pub platform: Option<&'a Plan>,
+    /// are A's ([`crate::mc::pickfreeze::Swap::wrist`]); `None` when the
+    /// plan has no wrist.
+    pub platform: Option<Plan>,
     pub setup: &'a SobolSetup,
     /// Samples in all (the last chunk may be partial).
     pub samples: u64,
 }
 
+impl<'a> Job<'a> {
+    pub fn new(plan: &'a Plan, setup: &'a SobolSetup, samples: u64) -> Self {
+        let platform = plan.wrist.then(|| {
+            let mut platform = plan.clone();
+            platform.wrist = false;
+            platform
+        });
+        Job {
+            plan,
+            platform,
+            setup,
+            samples,
+        }
+    }
+}
+
+impl SobolEval for Job<'_> {
+    type Buffers = Buffers;
+    fn buffers(&self) -> Buffers {
+        Buffers::new(self)
+    }
+    fn pilot(&self, buffers: &mut Buffers) -> Pilot {
+        simd::dispatch(PilotChunk { job: self, buffers })
+    }
+    fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Buffers) -> SobolSums {
+        simd::dispatch(SobolBlock {
+            job: self,
+            pilot,
+            chunks,
+            buffers,
+        })
+    }
+}
+
 /// A worker's buffers.
-pub(super) struct Buffers {
+pub(crate) struct Buffers {
     scratch: Scratch,
     /// Unit draws of A and B, `[source][CHUNK]` each.
     draws: [Vec<f64>; 2],
@@ -136,7 +163,7 @@ impl Job<'_> {
 
     /// The pilot: the centre and scale of every response from chunk 0's A
     /// (its feasible trials).
-    pub fn pilot<I: Isa>(&self, isa: I, b: &mut Buffers) -> Pilot {
+    fn pilot_of<I: Isa>(&self, isa: I, b: &mut Buffers) -> Pilot {
         let n = self.len_of(0);
         self.draw(b, 0, n);
         let all = 0..self.plan.sources.len();
@@ -212,7 +239,7 @@ impl Job<'_> {
             }
             Self::load(b, 1, swap.sources.iter().copied(), n);
             let aims = &*b.aims[usize::from(swap.position)];
-            let kernel_plan = match self.platform {
+            let kernel_plan = match &self.platform {
                 Some(platform) if !swap.wrist => platform,
                 _ => plan,
             };
@@ -252,7 +279,7 @@ impl Job<'_> {
 }
 
 /// A block of chunks, compiled per instruction set.
-pub(super) struct SobolBlock<'a> {
+pub(crate) struct SobolBlock<'a> {
     pub job: &'a Job<'a>,
     pub pilot: &'a Pilot,
     pub chunks: Range<u64>,
@@ -275,7 +302,7 @@ impl Kernel for SobolBlock<'_> {
 }
 
 /// The pilot of a run, compiled per instruction set.
-pub(super) struct PilotChunk<'a> {
+pub(crate) struct PilotChunk<'a> {
     pub job: &'a Job<'a>,
     pub buffers: &'a mut Buffers,
 }
@@ -285,6 +312,6 @@ impl Kernel for PilotChunk<'_> {
 
     #[inline(always)]
     fn run<I: Isa>(self, isa: I) -> Pilot {
-        self.job.pilot(isa, self.buffers)
+        self.job.pilot_of(isa, self.buffers)
     }
 }
