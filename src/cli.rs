@@ -321,7 +321,7 @@ pub struct SobolArgs {
     pub responses: Vec<Response>,
     /// Samples N, rows of each of the matrices A and B: N·(k + 2) model
     /// evaluations for k inputs, plus N per group; with --until, the cap.
-    #[arg(long, value_name = "N", default_value_t = 65536,
+    #[arg(long, value_name = "N", default_value_t = crate::mc::sobol::DEFAULT_SAMPLES,
           value_parser = clap::value_parser!(u64).range(1..=crate::mc::sobol::MAX_SAMPLES))]
     pub samples: u64,
     /// Stop after the first round at which every index's 2u is at most W

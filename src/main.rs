@@ -16,6 +16,7 @@ use deltatol::commands::{
 };
 use deltatol::error::{self, Error, exit};
 use deltatol::mc::shard::ShardSpec;
+use deltatol::mc::sobol::SobolSnapshot;
 use deltatol::study::schema::Unit;
 use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, study, tui};
 
@@ -197,6 +198,21 @@ fn run(
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
+    // `[analysis] sobol = true`: the indices beside the factorial analysis
+    let sobol = match (study.analysis.sobol, signals.exit_code()) {
+        (Some(true), None) => {
+            deltatol::commands::sobol::beside_run(&study, source, threads, signals.flag())?
+        }
+        _ => None,
+    };
+    let subject = sobol
+        .as_ref()
+        .map(|(_, chosen, label)| report::sobol::SobolSubject {
+            study: &study,
+            source,
+            label: label.clone(),
+            chosen: *chosen,
+        });
     let report = Report {
         source,
         json,
@@ -205,6 +221,7 @@ fn run(
         missing_shards: None,
         state: None,
         signals: &signals,
+        sobol: sobol.as_ref().map(|(s, _, _)| s).zip(subject.as_ref()),
     };
     if let Some(code) = signals.exit_code() {
         let written = report.write(&snapshot)?;
@@ -246,6 +263,8 @@ struct Report<'a> {
     /// The merged state, for `--state`.
     state: Option<&'a [u8]>,
     signals: &'a signals::Stop,
+    /// The Sobol indices of `[analysis] sobol = true`.
+    sobol: Option<(&'a SobolSnapshot, &'a report::sobol::SobolSubject<'a>)>,
 }
 
 impl Report<'_> {
@@ -256,6 +275,9 @@ impl Report<'_> {
         let json_text = self.json.map(|_| {
             let mut r = report::json::RunReport::new(snapshot, self.source);
             r.missing_shards = self.missing_shards.map(|(m, _)| m.to_vec());
+            r.sobol = self
+                .sobol
+                .map(|(s, subject)| report::sobol::SobolReport::new(s, subject));
             report::json::to_string(&r)
         });
         let csv_text = self
@@ -285,6 +307,10 @@ impl Report<'_> {
                     "\nPartial merge: missing shards {}\n",
                     deltatol::state::list_shards(missing, count)
                 ));
+            }
+            if let Some((s, subject)) = self.sobol {
+                text.push('\n');
+                text.push_str(&report::sobol::text(s, subject));
             }
             print_stdout(&text)?;
         }
@@ -410,6 +436,7 @@ fn merge(
             .then_some((merged.missing.as_slice(), merged.shards)),
         state: state.as_deref(),
         signals: &signals,
+        sobol: None,
     };
     report.write(snapshot)?;
     if let Some(code) = late_signal(&signals) {

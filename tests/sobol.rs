@@ -356,3 +356,35 @@ fn merged_shards_give_the_bits_of_the_single_run() {
     assert_eq!(out.status.code(), Some(2));
     assert!(!dir.path().join("x.state").exists());
 }
+
+#[test]
+fn analysis_sobol_puts_the_indices_beside_the_factorial_analysis() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == "wrist")
+        .map(|(_, t)| t.to_string())
+        .unwrap();
+    assert!(text.contains("[analysis]\n"));
+    let path = dir.path().join("wrist-sobol.toml");
+    std::fs::write(
+        &path,
+        text.replace("[analysis]\n", "[analysis]\nsobol = true\n"),
+    )
+    .unwrap();
+    let preset = path.to_str().unwrap();
+    let run: Value = serde_json::from_slice(&ok(&["run", preset, "--json", "-"]).stdout).unwrap();
+    let direct = stripped(&ok(&["sobol", preset, "--json", "-"]).stdout);
+    let mut beside = run["sobol"].clone();
+    for k in ["seconds", "evaluations_per_second", "threads"] {
+        beside.as_object_mut().unwrap().remove(k);
+    }
+    assert_eq!(beside, direct);
+    assert!(run["analysis"].is_object(), "the factorial analysis stays");
+    let shown = String::from_utf8(ok(&["run", preset]).stdout).unwrap();
+    assert!(shown.contains("Sobol indices of configuration"), "{shown}");
+    // without the key: no indices
+    let plain: Value =
+        serde_json::from_slice(&ok(&["run", "wrist", "--json", "-"]).stdout).unwrap();
+    assert!(plain.get("sobol").is_none());
+}

@@ -12,7 +12,7 @@ use crate::commands::{
 };
 use crate::error::{Error, exit};
 use crate::mc::shard::ShardSpec;
-use crate::mc::sobol::{SobolError, SobolSpec};
+use crate::mc::sobol::{DEFAULT_SAMPLES, SobolError, SobolSnapshot, SobolSpec};
 use crate::mc::{Engine, RunState};
 use crate::report::sobol::{Chosen, SobolReport, SobolSubject, csv, text};
 use crate::study::sobol::default_config;
@@ -177,4 +177,23 @@ fn sobol_error(preset: &str, e: SobolError) -> Error {
             Error::internal(e.to_string())
         }
     }
+}
+
+/// The Sobol indices `[analysis] sobol = true` asks for beside a run's
+/// factorial analysis: the default configuration, every response but `ed`,
+/// [`DEFAULT_SAMPLES`] samples (`None` when stopped by `cancel`).
+pub fn beside_run(
+    study: &Study,
+    source: &str,
+    threads: Option<usize>,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Option<(SobolSnapshot, Chosen, String)>, Error> {
+    let (config, chosen) = default_config(study);
+    let spec = SobolSpec::new(config, responses(study, &[])?, DEFAULT_SAMPLES, None);
+    let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
+    let snapshot = engine
+        .sobol(study, &spec, cancel, &mut |_| {})
+        .map_err(|e| sobol_error(source, e))?;
+    let label = study.labels().get(config).cloned().unwrap_or_default();
+    Ok((snapshot.state == RunState::Done).then_some((snapshot, chosen, label)))
 }

@@ -53,6 +53,9 @@ pub struct RunReport<'a> {
     pub seconds: f64,
     pub samples_per_second: f64,
     pub threads: usize,
+    /// The Sobol indices of `[analysis] sobol = true` (absent without).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sobol: Option<crate::report::sobol::SobolReport<'a>>,
     /// A partial merge (`deltatol merge --partial`): the shards missing.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub missing_shards: Option<Vec<u32>>,
@@ -238,6 +241,7 @@ impl<'a> RunReport<'a> {
             seconds: snapshot.elapsed.as_secs_f64(),
             samples_per_second: snapshot.trials_per_second(),
             threads: snapshot.threads,
+            sobol: None,
             missing_shards: None,
             until: snapshot.until.map(|u| UntilReport {
                 response: u.response.name(),

@@ -38,6 +38,10 @@ pub(crate) trait SobolEval: Sync {
     fn block(&self, chunks: Range<u64>, pilot: &Pilot, buffers: &mut Self::Buffers) -> SobolSums;
 }
 
+/// Samples of a Sobol run unless asked otherwise (`--samples`, and the
+/// indices of `[analysis] sobol = true`).
+pub const DEFAULT_SAMPLES: u64 = 1 << 16;
+
 /// Most samples of a Sobol run: 2⁴⁰ (chunks are numbered in u32).
 pub const MAX_SAMPLES: u64 = 1 << 40;
 

@@ -48,7 +48,9 @@ use std::time::Duration;
 
 use crate::analysis::sobol::{ResponseIndices, SobolSums};
 use crate::mc::RunState;
-pub use crate::mc::pickfreeze::{Input, InputKind, MAX_SAMPLES, SobolError, SobolSetup, SobolSpec};
+pub use crate::mc::pickfreeze::{
+    DEFAULT_SAMPLES, Input, InputKind, MAX_SAMPLES, SobolError, SobolSetup, SobolSpec,
+};
 
 /// The adaptive stop's status.
 #[derive(Clone, Copy, Debug, PartialEq)]

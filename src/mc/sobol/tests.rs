@@ -401,3 +401,43 @@ fn chunk_ranges_evaluated_apart_add_up_to_the_whole() {
     assert_eq!(parts, whole);
     assert_eq!(whole.samples(), spec.samples);
 }
+
+#[test]
+fn a_snapshot_per_round_and_cancel_keeps_the_rounds_merged() {
+    use std::sync::atomic::Ordering;
+    let study = chains();
+    let spec = SobolSpec::new(all_high(&study), vec![Response::Ey], 1 << 16, None);
+    let engine = Engine::new(Some(2)).unwrap();
+    // live: one snapshot per round, samples growing, the last the result
+    let mut seen = Vec::new();
+    let done = engine
+        .sobol(&study, &spec, &AtomicBool::new(false), &mut |s| {
+            seen.push((s.round, s.samples_done, s.state));
+        })
+        .unwrap();
+    assert_eq!(done.state, RunState::Done);
+    assert_eq!(seen.len(), done.rounds);
+    assert!(seen.len() > 2, "{seen:?}");
+    assert!(
+        seen.windows(2)
+            .all(|w| w[0].0 + 1 == w[1].0 && w[0].1 < w[1].1)
+    );
+    assert_eq!(seen.last().map(|s| s.1), Some(spec.samples));
+    // cancelled after the first snapshot: the rounds merged by then, marked so
+    let cancel = AtomicBool::new(false);
+    let mut first = None;
+    let cancelled = engine
+        .sobol(&study, &spec, &cancel, &mut |s| {
+            first.get_or_insert(s.samples_done);
+            cancel.store(true, Ordering::Relaxed);
+        })
+        .unwrap();
+    assert_eq!(cancelled.state, RunState::Cancelled);
+    assert!(cancelled.samples_done < spec.samples);
+    assert!(cancelled.samples_done >= first.unwrap_or(u64::MAX));
+    // its sums are exactly those of the rounds it merged
+    assert_eq!(
+        cancelled.sums.samples() + cancelled.sums.left_out,
+        cancelled.samples_done
+    );
+}
