@@ -290,6 +290,7 @@ fn everything() -> Study {
         statistic: Statistic::P95,
         pool_order: 2,
         alpha: 0.1,
+        sobol: Some(true),
     };
     s.encoders = Encoders {
         slider_mm: 1.5e-6,
