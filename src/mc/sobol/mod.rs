@@ -19,7 +19,8 @@
 //! target): keyed by what they are for, never by thread or order, so any
 //! chunk can be evaluated alone and a run can be cut anywhere.
 //!
-//! **Evaluation** (`chunk`): per chunk of 256 samples, A's and B's draws and
+//! **Evaluation** (`mc::plain::sobol`; the setup, its inputs, groups and
+//! matrices, is `mc::pickfreeze`): per chunk of 256 samples, A's and B's draws and
 //! targets once, then A, B and every matrix AB through the run's own kernel
 //! (one target per trial, [`crate::mc::aim::Aims`]); an AB differs from A in
 //! the rows of its sources (swapped in from B and back) or in its targets,
@@ -27,17 +28,20 @@
 //! wrist (its wrist responses are A's). A sample at which any evaluation
 //! is infeasible or not finite is left out of every sum (and counted).
 //!
-//! **A calibrated study** (`calibrated`): a sample is a robot and one target;
+//! **A calibrated study** (`mc::calibrated::sobol`): a sample is a robot and one target;
 //! every evaluation builds its robot, probes it (with its probe noise and
 //! carriage reading errors at the probe points), fits it and commands the
 //! target with the fitted geometry: the indices are of the calibrated
-//! errors. The kind of evaluation is chosen once, from the plan (`run`).
+//! errors. The model is chosen once, by `Plan::with_model`
+//! (`Model::sobol`).
 //!
 //! **Rounds** (`run`): the chunks are cut into rounds (16 chunks, doubling,
 //! at most a 16th of the samples), each into blocks; a block's sums are
 //! integers ([`SobolSums`]), so a round's fold is exact in any order, and
-//! after each the indices are estimated and published. `until` stops after
-//! the first round at which every index's 2u is at most its width.
+//! after each the indices are estimated and published: a job of the round
+//! executor (`mc::executor`), live and cancellable. `until` stops after the
+//! first round at which every index's 2u is at most its width. A shard
+//! evaluates every N-th block; the shards' sums add up to the run's.
 
 mod run;
 #[cfg(test)]
