@@ -201,7 +201,8 @@ fn run(
     // `[analysis] sobol = true`: the indices beside the factorial analysis
     let sobol = match (study.analysis.sobol, signals.exit_code()) {
         (Some(true), None) => {
-            deltatol::commands::sobol::beside_run(&study, source, threads, signals.flag())?
+            let engine = mc::Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
+            deltatol::commands::sobol::beside_run(&study, source, &engine, signals.flag())?
         }
         _ => None,
     };

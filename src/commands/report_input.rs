@@ -370,6 +370,9 @@ fn of_snapshot(
     if req.allocation {
         report.allocation = Some(allocation_of(study, source, engine, cancel)?);
     }
+    if missing.is_none() && snapshot.state == RunState::Done {
+        report.run.sobol = crate::commands::sobol::beside_report(study, source, engine, cancel)?;
+    }
     Ok((report, options))
 }
 

@@ -185,15 +185,42 @@ fn sobol_error(preset: &str, e: SobolError) -> Error {
 pub fn beside_run(
     study: &Study,
     source: &str,
-    threads: Option<usize>,
+    engine: &Engine,
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<Option<(SobolSnapshot, Chosen, String)>, Error> {
     let (config, chosen) = default_config(study);
     let spec = SobolSpec::new(config, responses(study, &[])?, DEFAULT_SAMPLES, None);
-    let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
     let snapshot = engine
         .sobol(study, &spec, cancel, &mut |_| {})
         .map_err(|e| sobol_error(source, e))?;
     let label = study.labels().get(config).cloned().unwrap_or_default();
     Ok((snapshot.state == RunState::Done).then_some((snapshot, chosen, label)))
+}
+
+/// The run's JSON key `sobol` of `[analysis] sobol = true`, for the HTML
+/// report: the indices of [`beside_run`] as their JSON reads back (`None`
+/// without the key, or when stopped).
+pub fn beside_report(
+    study: &Study,
+    source: &str,
+    engine: &Engine,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Option<crate::report::html::model::SobolJson>, Error> {
+    if study.analysis.sobol != Some(true) {
+        return Ok(None);
+    }
+    let Some((snapshot, chosen, label)) = beside_run(study, source, engine, cancel)? else {
+        return Ok(None);
+    };
+    let subject = SobolSubject {
+        study,
+        source,
+        label,
+        chosen,
+    };
+    let value = serde_json::to_value(SobolReport::new(&snapshot, &subject))
+        .map_err(|e| Error::internal(format!("the Sobol report: {e}")))?;
+    serde_json::from_value(value)
+        .map(Some)
+        .map_err(|e| Error::internal(format!("the Sobol report read back: {e}")))
 }

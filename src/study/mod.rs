@@ -226,7 +226,7 @@ settings_table! {
         /// Unreplicated designs: interactions of this order and up form the error term.
         PoolOrder => pool_order: u32 = 3,
             Def::optional("pool_order").rule(POOL_ORDER).tui("pool_order");
-        /// `true`: `deltatol run` also gives the Sobol indices of the default configuration (text and JSON `sobol`; docs/sobol.md).
+        /// `true`: `deltatol run` and `deltatol report` also give the Sobol indices of the default configuration (docs/sobol.md).
         Sobol => sobol: Option<bool> = None,
             Def::optional("sobol");
     }

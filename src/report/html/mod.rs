@@ -21,6 +21,7 @@ pub mod colour;
 pub mod distributions;
 pub mod effects;
 pub mod model;
+pub mod sobol;
 pub mod svg;
 pub mod tables;
 pub mod workspace;
@@ -180,6 +181,7 @@ pub const SECTIONS: &[Section] = &[
     study_section,
     checks_section,
     response_sections,
+    sobol_section,
     configurations_section,
     map_section,
     calibration_section,
@@ -507,5 +509,18 @@ fn allocation_section(r: &Report, _: &Options, doc: &mut Doc) {
             doc.figure(allocation::cost(a));
         }
         Err(why) => doc.note(why),
+    }
+}
+
+/// `[analysis] sobol = true`: the Sobol indices beside the factorial analysis.
+fn sobol_section(r: &Report, options: &Options, doc: &mut Doc) {
+    let Some(s) = &r.run.sobol else { return };
+    doc.section("sobol", "Sobol indices");
+    let shown = responses(r, options);
+    sobol::table(s, &shown, &mut doc.body);
+    for response in &shown {
+        if let Some(f) = sobol::bars(s, response) {
+            doc.figure(f);
+        }
     }
 }

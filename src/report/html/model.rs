@@ -61,6 +61,9 @@ pub struct RunJson {
     pub until: Option<UntilJson>,
     #[serde(default)]
     pub calibration: Option<CalibrationJson>,
+    /// `[analysis] sobol = true`: the Sobol indices.
+    #[serde(default)]
+    pub sobol: Option<SobolJson>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -376,4 +379,53 @@ impl RunJson {
             "cancelled"
         }
     }
+}
+
+/// The Sobol indices of `[analysis] sobol = true`: the run's JSON key
+/// `sobol`, the object `deltatol sobol --json` writes (docs/sobol.md).
+#[derive(Clone, Debug, Deserialize)]
+pub struct SobolJson {
+    pub config: SobolConfigJson,
+    pub samples: u64,
+    pub evaluations: u64,
+    pub responses: BTreeMap<String, SobolResponseJson>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+pub struct SobolConfigJson {
+    pub label: String,
+    pub chosen: String,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+pub struct SobolResponseJson {
+    pub unit: String,
+    pub variance: Num,
+    /// Every input, then every group.
+    pub indices: Vec<SobolIndexJson>,
+    pub sum_first: SobolValueJson,
+    pub interaction: SobolValueJson,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+pub struct SobolIndexJson {
+    pub name: String,
+    /// `input` or `group`.
+    pub kind: String,
+    #[serde(rename = "S")]
+    pub first: Num,
+    #[serde(rename = "S_u")]
+    pub first_u: Num,
+    #[serde(rename = "ST")]
+    pub total: Num,
+    #[serde(rename = "ST_u")]
+    pub total_u: Num,
+    #[serde(default)]
+    pub flag: Option<String>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+pub struct SobolValueJson {
+    pub value: Num,
+    pub u: Num,
 }
