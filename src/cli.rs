@@ -83,6 +83,11 @@ pub enum Command {
     /// cylinder (rings, sectors, layers) for one configuration, as top and
     /// side views, JSON and CSV.
     Map(MapArgs),
+    /// Variance-based (Sobol) indices of one configuration: the share of
+    /// each response's variance that every part, encoder and the target
+    /// position cause, alone (S) and with their interactions (ST), with
+    /// their Monte Carlo uncertainty.
+    Sobol(SobolArgs),
     /// Is B better than A, and by how much? Paired differences B − A of
     /// every statistic with their Monte Carlo uncertainty: both sides see
     /// the same targets and draws.
@@ -304,6 +309,57 @@ pub struct ReportArgs {
     /// No progress bar and no note of what was written.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `deltatol sobol`.
+#[derive(Debug, Args)]
+pub struct SobolArgs {
+    /// Embedded preset name or path to a .toml file.
+    pub preset: String,
+    /// The configuration's label (`(1)`, `a`, `abc`, … as `deltatol run`
+    /// lists them); default: every factor high (or the study's only one).
+    #[arg(long, value_name = "LABEL")]
+    pub config: Option<String>,
+    /// A response to estimate, repeatable [default: every response the study
+    /// simulates but `ed`].
+    #[arg(long = "response", value_name = "R", value_parser = parse_response)]
+    pub responses: Vec<Response>,
+    /// Samples N, rows of each of the matrices A and B: N·(k + 2) model
+    /// evaluations for k inputs, plus N per group; with --until, the cap.
+    #[arg(long, value_name = "N", default_value_t = crate::mc::sobol::DEFAULT_SAMPLES,
+          value_parser = clap::value_parser!(u64).range(1..=crate::mc::sobol::MAX_SAMPLES))]
+    pub samples: u64,
+    /// Stop after the first round at which every index's 2u is at most W
+    /// (e.g. 0.01); --samples is the cap.
+    #[arg(long, value_name = "W", value_parser = parse_width)]
+    pub until: Option<f64>,
+    #[command(flatten)]
+    pub output: Output,
+    /// Write one row per response and index as CSV to PATH.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
+    /// Evaluate only shard I of N (0 ≤ I < N) and write its sums with
+    /// --state; `--merge` folds the states into the report of the whole run.
+    #[arg(long, value_name = "I/N", requires = "state",
+          conflicts_with_all = ["json", "csv", "until", "merge"])]
+    pub shard: Option<ShardSpec>,
+    /// Where the shard's state goes (with --shard).
+    #[arg(long, value_name = "PATH", requires = "shard")]
+    pub state: Option<PathBuf>,
+    /// The states of every shard of this run (same preset and flags), folded
+    /// into its report: the same bits as the run on one machine.
+    #[arg(long, value_name = "STATE", num_args = 1.., conflicts_with = "until")]
+    pub merge: Vec<PathBuf>,
+}
+
+/// A width of an index's interval: a number in (0, 1].
+fn parse_width(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(w) if w > 0.0 && w <= 1.0 => Ok(w),
+        _ => Err(format!("`{text}` is not a number in (0, 1]")),
+    }
 }
 
 fn parse_response(text: &str) -> Result<Response, String> {

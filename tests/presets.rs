@@ -304,6 +304,7 @@ fn everything() -> Study {
         statistic: Statistic::P95,
         pool_order: 2,
         alpha: 0.1,
+        sobol: Some(true),
     };
     s.encoders = Encoders {
         slider_mm: 1.5e-6,
@@ -368,6 +369,23 @@ fn everything() -> Study {
             ][i],
         })
         .collect();
+    // groups of `deltatol sobol`: a factor, a parameter, a class, the position
+    s.sobol = Some(sobol::SobolSettings {
+        groups: vec![
+            sobol::SobolGroup {
+                name: "near".into(),
+                inputs: schema::StringList(vec![
+                    "f0_x-y".into(),
+                    "link_length".into(),
+                    "position".into(),
+                ]),
+            },
+            sobol::SobolGroup {
+                name: "wrist".into(),
+                inputs: schema::StringList(vec!["wrist_encoder".into()]),
+            },
+        ],
+    });
     s
 }
 
@@ -462,6 +480,7 @@ fn every_kind_of_study_round_trips() {
     assert!(text.contains("[[factor]]") && text.contains("max_arcsec"));
     assert!(text.contains("distribution = \"normal\""));
     assert!(text.contains("radius = 0.1\n"), "{text}");
+    assert!(text.contains("[[sobol.group]]\nname = \"near\""), "{text}");
 }
 
 #[test]

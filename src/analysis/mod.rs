@@ -27,6 +27,7 @@ pub mod layout;
 pub mod lenth;
 pub mod model;
 pub mod names;
+pub mod sobol;
 
 pub use csv::{CsvExperiment, parse_csv, parse_experiment};
 

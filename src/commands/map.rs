@@ -6,7 +6,9 @@
 //! simulated. The map then costs about one configuration's share of a run.
 
 use crate::cli::MapArgs;
-use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
+use crate::commands::{
+    check_threads, input_file, load_study, progress_bar, resolve_outputs, write_reports,
+};
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapError, MapSpec, MapSpecError};
@@ -14,7 +16,7 @@ use crate::mc::until::{schedule_positions, stopped_study};
 use crate::mc::{Engine, StatsTable};
 use crate::report::map::{Chosen, MapReport, MapSubject, UntilStop};
 use crate::study::{Response, Statistic};
-use crate::{fsutil, report, signals};
+use crate::{report, signals};
 
 /// Configuration labels named in the refusal of an unknown one.
 const LABELS_LISTED: usize = 8;
@@ -147,31 +149,19 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
         .as_ref()
         .map(|_| report::json::to_string(&MapReport::new(map, &sums, &subject)));
     let csv_text = args.csv.as_ref().map(|_| report::map::csv(map, &sums));
-    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
-    for (flag, out) in &outputs {
-        let text = if *flag == "--json" {
-            &json_text
-        } else {
-            &csv_text
-        };
-        if let Some(text) = text {
-            files.push((out, text.as_bytes()));
-        }
-    }
-    fsutil::write_outputs(&files)?;
-    if let (Some("-"), Some(text)) = (args.output.json.as_deref(), &json_text) {
-        fsutil::write_stdout(text)?;
-    }
-    if !args.output.quiet && args.output.json.as_deref() != Some("-") {
-        let text = report::map::text(map, &sums, &subject, !utf8_locale());
-        fsutil::write_stdout(&text)?;
-    }
+    let written = write_reports(
+        &outputs,
+        &args.output,
+        json_text.as_deref(),
+        csv_text.as_deref(),
+        || report::map::text(map, &sums, &subject, !utf8_locale()),
+    )?;
     if let Some(code) = signals.exit_code() {
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples of the map{}",
             map.trials_done,
             map.trials_total,
-            if files.is_empty() {
+            if written == 0 {
                 ""
             } else {
                 "; the map is marked cancelled"

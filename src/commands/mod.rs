@@ -1,12 +1,14 @@
 //! What the headless commands share (the output flags, the thread limit,
 //! the preset with `--seed`, the progress bar), and the commands that live
-//! outside `main.rs`: [`map`], [`optimize`], [`report`], [`compare`].
+//! outside `main.rs`: [`map`], [`optimize`], [`report`], [`compare`], [`sobol`].
 
 pub mod compare;
 pub mod map;
 pub mod optimize;
 pub mod report;
 pub mod report_input;
+pub mod sobol;
+pub mod sobol_state;
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -115,4 +117,31 @@ pub fn progress_bar(total: u64, message: String, quiet: bool) -> Option<indicati
         bar.set_message(message);
         bar
     })
+}
+
+/// Writes a command's reports: the resolved `outputs` (`--json`, `--csv`)
+/// as a set, the JSON to standard output with `--json -`, and otherwise,
+/// unless `--quiet`, the text. Returns the number of files written.
+pub fn write_reports(
+    outputs: &[(&str, fsutil::Output)],
+    output: &crate::cli::Output,
+    json: Option<&str>,
+    csv: Option<&str>,
+    text: impl FnOnce() -> String,
+) -> Result<usize, Error> {
+    let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
+    for (flag, out) in outputs {
+        let content = if *flag == "--json" { json } else { csv };
+        if let Some(content) = content {
+            files.push((out, content.as_bytes()));
+        }
+    }
+    fsutil::write_outputs(&files)?;
+    if let (Some("-"), Some(json)) = (output.json.as_deref(), json) {
+        fsutil::write_stdout(json)?;
+    }
+    if !output.quiet && output.json.as_deref() != Some("-") {
+        fsutil::write_stdout(&text())?;
+    }
+    Ok(files.len())
 }

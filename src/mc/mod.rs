@@ -13,6 +13,7 @@
 //! after each; `table` holds the statistics and their flat [`Layout`], and
 //! `analyze` their factorial analysis, attached to every snapshot.
 
+pub(crate) mod aim;
 pub mod analyze;
 pub(crate) mod block;
 pub mod calibrated;
@@ -23,6 +24,7 @@ pub(crate) mod executor;
 pub(crate) mod kernel;
 pub mod map;
 pub(crate) mod model;
+pub(crate) mod pickfreeze;
 pub(crate) mod pilot;
 pub(crate) mod plain;
 pub mod plan;
@@ -32,6 +34,7 @@ pub(crate) mod schedule;
 pub mod shard;
 mod shard_check;
 pub(crate) mod simd;
+pub mod sobol;
 pub(crate) mod sources;
 pub mod stats;
 pub mod table;

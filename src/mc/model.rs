@@ -14,6 +14,7 @@ use std::sync::atomic::AtomicBool;
 use crate::mc::block::BlockResult;
 use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping};
 use crate::mc::kernel::Count;
+use crate::mc::pickfreeze::{SobolEval, SobolSetup};
 use crate::mc::plan::{ModelPlan, Plan};
 use crate::mc::schedule::Block;
 use crate::mc::uncertainty::BatchSums;
@@ -61,6 +62,14 @@ pub(crate) trait Model: Sync {
         scratch: &mut Self::Scratch,
         slots: &mut [u32],
     ) -> BlockCells;
+
+    /// How a Sobol run (`mc::sobol`) evaluates this model's samples of
+    /// `setup`, `samples` of them.
+    type Sobol<'a>: SobolEval
+    where
+        Self: 'a;
+
+    fn sobol<'a>(&'a self, plan: &'a Plan, setup: &'a SobolSetup, samples: u64) -> Self::Sobol<'a>;
 }
 
 /// Work generic over the model: [`Plan::with_model`] runs it with the

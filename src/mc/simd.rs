@@ -12,7 +12,7 @@
 //! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
 //! which is what makes its paths safe to call.
 
-use crate::mc::kernel::{Nominal, Scratch, Trials};
+use crate::mc::kernel::{Aim, Scratch, Trials};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
 
@@ -31,12 +31,12 @@ pub(crate) trait Isa: Copy {
 
     /// `trials`' evaluation of a chunk ([`Trials::evaluate`]) compiled for
     /// this instruction set.
-    fn evaluate<T: Trials>(
+    fn evaluate<T: Trials, A: Aim>(
         self,
         trials: &T,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize;
@@ -53,43 +53,43 @@ impl Isa for Portable {
     }
 
     #[inline(always)]
-    fn evaluate<T: Trials>(
+    fn evaluate<T: Trials, A: Aim>(
         self,
         trials: &T,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        evaluate_portable(trials, plan, config, nominal, scratch, n)
+        evaluate_portable(trials, plan, config, aim, scratch, n)
     }
 }
 
 #[inline(never)]
-fn evaluate_portable<T: Trials>(
+fn evaluate_portable<T: Trials, A: Aim>(
     trials: &T,
     plan: &Plan,
     config: usize,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    trials.evaluate(plan, config, nominal, scratch, n)
+    trials.evaluate(plan, config, aim, scratch, n)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-fn evaluate_avx2<T: Trials>(
+fn evaluate_avx2<T: Trials, A: Aim>(
     trials: &T,
     plan: &Plan,
     config: usize,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    trials.evaluate(plan, config, nominal, scratch, n)
+    trials.evaluate(plan, config, aim, scratch, n)
 }
 
 /// Proof that the CPU has AVX2: made only by [`Avx2::detect`].
@@ -113,17 +113,17 @@ impl Isa for Avx2 {
     }
 
     #[inline(always)]
-    fn evaluate<T: Trials>(
+    fn evaluate<T: Trials, A: Aim>(
         self,
         trials: &T,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
-        unsafe { evaluate_avx2(trials, plan, config, nominal, scratch, n) }
+        unsafe { evaluate_avx2(trials, plan, config, aim, scratch, n) }
     }
 }
 

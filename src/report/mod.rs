@@ -13,4 +13,5 @@ pub mod infeasible;
 pub mod json;
 pub mod map;
 pub mod number;
+pub mod sobol;
 pub mod text;

@@ -18,6 +18,7 @@ mod lists;
 mod param;
 pub mod schema;
 mod six_rod;
+pub mod sobol;
 #[cfg(test)]
 mod tests;
 mod validate;
@@ -109,6 +110,9 @@ settings_table! {
         /// The firmware's delta calibration of every robot (absent: none).
         Calibration(CalibrationKey) => calibration: Option<CalibrationSettings> = None,
             Def::optional("calibration").section("Calibration (method none: uncalibrated)", 7);
+        /// Groups of inputs for `deltatol sobol` (absent: only the built-in ones).
+        Sobol(sobol::SobolKey) => sobol: Option<sobol::SobolSettings> = None,
+            Def::optional("sobol");
     }
 }
 
@@ -232,6 +236,9 @@ settings_table! {
         /// Unreplicated designs: interactions of this order and up form the error term.
         PoolOrder => pool_order: u32 = 3,
             Def::optional("pool_order").rule(POOL_ORDER).tui("pool_order");
+        /// `true`: `deltatol run` and `deltatol report` also give the Sobol indices of the default configuration (docs/sobol.md).
+        Sobol => sobol: Option<bool> = None,
+            Def::optional("sobol");
     }
 }
 
@@ -454,6 +461,22 @@ impl Study {
                 half_width: f.half_width(mask >> j & 1 == 1),
                 distribution: f.distribution,
             });
+        }
+        // a Sobol group naming a factor names its parameter now
+        if let Some(groups) = out.sobol.as_mut().map(|s| &mut s.groups) {
+            for g in groups {
+                let mut names: Vec<String> = Vec::with_capacity(g.inputs.0.len());
+                for name in &g.inputs.0 {
+                    let name = match self.factors.iter().find(|f| f.name == *name) {
+                        Some(f) => f.param.to_string(),
+                        None => name.clone(),
+                    };
+                    if !names.contains(&name) {
+                        names.push(name);
+                    }
+                }
+                g.inputs.0 = names;
+            }
         }
         out
     }

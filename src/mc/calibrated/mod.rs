@@ -55,6 +55,7 @@ pub(crate) mod accumulate;
 pub(crate) mod map;
 mod pilot;
 pub(crate) mod robot;
+pub(crate) mod sobol;
 #[cfg(test)]
 mod tests;
 pub mod view;
@@ -65,6 +66,7 @@ use crate::mc::block::BlockResult;
 use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping, Robots};
 use crate::mc::kernel::Count;
 use crate::mc::model::Model;
+use crate::mc::pickfreeze::SobolSetup;
 use crate::mc::plan::{CalibratedPosed, Plan, PosePlan};
 use crate::mc::schedule::Block;
 use crate::mc::simd::{self, Isa, Kernel};
@@ -169,6 +171,17 @@ macro_rules! robot_major_model {
             ) -> BlockCells {
                 let (cal, platform) = (self.cal(), self.platform());
                 map::block(cal, platform, map, block, ranges, counts, work, slots)
+            }
+
+            type Sobol<'a> = sobol::CalibratedJob<'a, <$model as RobotMajor>::Platform>;
+
+            fn sobol<'a>(
+                &'a self,
+                plan: &'a Plan,
+                setup: &'a SobolSetup,
+                samples: u64,
+            ) -> Self::Sobol<'a> {
+                sobol::CalibratedJob::new(plan, self.cal(), self.platform(), setup, samples)
             }
         }
     };

@@ -7,6 +7,7 @@
 //! together as a [`Model`], once for both.
 
 pub(crate) mod map;
+pub(crate) mod sobol;
 
 use std::sync::atomic::AtomicBool;
 
@@ -15,6 +16,7 @@ use crate::mc::block::BlockResult;
 use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping};
 use crate::mc::kernel::{self, Count, Nominal, Scratch, Trials};
 use crate::mc::model::Model;
+use crate::mc::pickfreeze::SobolSetup;
 use crate::mc::plan::{Plain, Plan};
 use crate::mc::schedule::Block;
 use crate::mc::simd::{self, Isa, Kernel};
@@ -25,15 +27,15 @@ use crate::mc::visit::visit;
 
 impl Trials for Plain {
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<A: Aim>(
         &self,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        kernel::evaluate(plan, config, nominal, scratch, n)
+        kernel::evaluate(plan, config, aim, scratch, n)
     }
 }
 
@@ -97,6 +99,20 @@ impl<T: Trials> Model for T {
             scratch,
             slots,
         })
+    }
+
+    type Sobol<'a>
+        = sobol::Job<'a, T>
+    where
+        T: 'a;
+
+    fn sobol<'a>(
+        &'a self,
+        plan: &'a Plan,
+        setup: &'a SobolSetup,
+        samples: u64,
+    ) -> sobol::Job<'a, T> {
+        sobol::Job::new(self, plan, setup, samples)
     }
 }
 

@@ -19,21 +19,21 @@ use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::rotation::{self, IDENTITY};
 use crate::kinematics::six_rod::{Joints, Pose, SixRod, fast, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
-use crate::mc::kernel::{CHUNK, Nominal, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
+use crate::mc::kernel::{Aim, CHUNK, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
 use crate::mc::plan::{Plan, PosePlan, quantity};
 use crate::study::{Model, Response};
 
 impl Trials for PosePlan {
     #[inline(always)]
-    fn evaluate(
+    fn evaluate<A: Aim>(
         &self,
         plan: &Plan,
         config: usize,
-        nominal: &Nominal,
+        aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        chunk(plan, self, config, nominal, scratch, n)
+        chunk(plan, self, config, aim, scratch, n)
     }
 }
 
@@ -258,17 +258,16 @@ fn pairs_on_nominal_frames(
 /// responses into `scratch.out`, feasibility into `scratch.ok`; returns
 /// the infeasible count (what `mc::kernel::evaluate` returns).
 #[inline(always)]
-pub(crate) fn chunk(
+pub(crate) fn chunk<A: Aim>(
     plan: &Plan,
     pose_plan: &PosePlan,
     config: usize,
-    nominal: &Nominal,
+    aim: &A,
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
     use quantity::*;
     let mut infeasible = 0;
-    let target = nominal.target;
     let h = plan.robot.wrist_offset_mm;
     let model = pose_plan.model;
     // six rods on the nominal rails: the fast solve straight from the
@@ -281,15 +280,17 @@ pub(crate) fn chunk(
             t,
         };
         let d = |q: usize| trial.d(q);
-        let mut q = nominal.q_mm;
+        let mut q = aim.q_mm(t);
+        let (alpha_rad, beta_rad) = aim.alpha_beta_rad(t);
+        let theta_rad = aim.theta_rad(t);
         for (i, qi) in q.iter_mut().enumerate() {
             *qi += d(SLIDER + i);
         }
         let wrist = plan.wrist.then(|| WristTrial {
-            target: (target.alpha_rad, target.beta_rad),
+            target: (alpha_rad, beta_rad),
             theta: (
-                nominal.theta_rad.0 + d(WRIST_JOINT),
-                nominal.theta_rad.1 + d(WRIST_JOINT + 1),
+                theta_rad.0 + d(WRIST_JOINT),
+                theta_rad.1 + d(WRIST_JOINT + 1),
             ),
         });
         let mut solved = None;
@@ -308,7 +309,7 @@ pub(crate) fn chunk(
         let mut out = [f64::NAN; ROWS];
         if let Some(p) = &solved {
             let hr = h + d(WRIST_OFFSET);
-            responses(model, p, target.p_mm, h, hr, wrist, &mut out);
+            responses(model, p, aim.p_mm(t), h, hr, wrist, &mut out);
         }
         for (r, v) in out.iter().enumerate() {
             scratch.out[r * CHUNK + t] = *v;
