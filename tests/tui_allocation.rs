@@ -214,6 +214,9 @@ fn the_view_renders_an_infeasible_answer_in_ascii_too() {
     assert!(text.contains("NO ALLOCATION"), "{text}");
     assert!(text.contains("FAIL"), "{text}");
     assert!(text.is_ascii(), "{text}");
+    insta::assert_snapshot!("allocation_infeasible_ascii_80x24", text);
+    app.ascii = false;
+    insta::assert_snapshot!("allocation_infeasible_utf8_80x24", screen(&app, 80, 24));
     // nothing to apply
     assert!(app.update(key(KeyCode::Enter)).is_empty());
 }

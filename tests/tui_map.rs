@@ -276,6 +276,15 @@ fn map_view_80x24() {
     }
     assert!(s.contains('█') && s.contains('░'), "{s}");
     insta::assert_snapshot!("map_view_80x24", s);
+    // a plain terminal: the same view, its meaning kept in ASCII
+    let mut app = app;
+    app.ascii = true;
+    let a = screen(&app, 80, 24);
+    assert!(a.is_ascii(), "{a}");
+    for want in ["top: x-> y^, all z", "side: r 0-80 mm ->", " ; "] {
+        assert!(a.contains(want), "{want:?} in\n{a}");
+    }
+    insta::assert_snapshot!("map_view_ascii_80x24", a);
 }
 
 #[test]

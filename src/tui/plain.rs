@@ -8,6 +8,8 @@
 
 use std::io::{self, Write};
 
+use ratatui::buffer::{Buffer, Cell};
+
 /// Terminal types that draw neither box characters nor 256 colours.
 const PLAIN_TERMS: [&str; 9] = [
     "dumb", "vt52", "vt100", "vt102", "vt220", "linux", "ansi", "cons25", "sun",
@@ -44,37 +46,171 @@ pub fn from_env() -> bool {
     )
 }
 
-/// The ASCII stand-in of a symbol drawn on a plain terminal (one column,
-/// as the symbol it replaces).
+/// One symbol the explorer draws and its ASCII stand-in on a plain
+/// terminal. A stand-in keeps the meaning (`±` is `+/-`, never `+`; `≥` is
+/// `>=`; `·`, which separates items, is `;`, never `/`), so it may be wider
+/// than the symbol: [`asciify`] makes room for it in the spaces of its line.
+#[derive(Clone, Copy, Debug)]
+pub struct Glyph {
+    pub symbol: &'static str,
+    pub ascii: &'static str,
+    /// What the symbol means where the explorer draws it.
+    pub meaning: &'static str,
+}
+
+const fn g(symbol: &'static str, ascii: &'static str, meaning: &'static str) -> Glyph {
+    Glyph {
+        symbol,
+        ascii,
+        meaning,
+    }
+}
+
+/// Every non-ASCII symbol the explorer draws, with its ASCII stand-in.
+pub const GLYPHS: &[Glyph] = &[
+    g("±", "+/-", "plus or minus (a half-width, an uncertainty)"),
+    g("≥", ">=", "at least"),
+    g("≤", "<=", "at most"),
+    g("→", "->", "gives, leads to; an arrow to the right"),
+    g("←", "<-", "an arrow to the left"),
+    g("↑", "^", "up; ascending"),
+    g("↓", "v", "down; descending"),
+    g("·", ";", "separates the items of a line"),
+    g("—", "--", "no value"),
+    g("–", "-", "a range (1–6 of 10)"),
+    g("−", "-", "minus"),
+    g("…", "..", "cut here; more follows"),
+    g("×", "x", "times; the pair of an interaction"),
+    g("✓", "*", "the chosen configuration"),
+    g("✗", "x", "an error"),
+    g("●", "!", "significant"),
+    g("▏", "_", "the editor's cursor"),
+    g("µ", "u", "micro"),
+    g("α", "alpha", "the significance level"),
+    g("θ", "theta", "the angle around the z axis"),
+    g("°", " deg", "degrees"),
+    g("σ", "sigma", "a standard deviation"),
+    g("é", "e", "e acute"),
+    g("─", "-", "a box's horizontal line"),
+    g("━", "-", "a box's horizontal line"),
+    g("│", "|", "a box's vertical line; the Pareto's reference"),
+    g("┃", "|", "the Pareto's reference over a bar"),
+    g("┌", "+", "a box's corner"),
+    g("┐", "+", "a box's corner"),
+    g("└", "+", "a box's corner"),
+    g("┘", "+", "a box's corner"),
+    g("├", "+", "a box's joint"),
+    g("┤", "+", "a box's joint"),
+    g("┬", "+", "a box's joint"),
+    g("┴", "+", "a box's joint"),
+    g("┼", "+", "a box's joint"),
+    g("▁", ".", "a bar an eighth high"),
+    g("▂", ".", "a bar two eighths high"),
+    g("▃", ".", "a bar three eighths high"),
+    g("▄", ":", "a bar half high"),
+    g("▅", ":", "a bar five eighths high"),
+    g("▆", ":", "a bar six eighths high"),
+    g("▇", "#", "a bar seven eighths high"),
+    g("█", "#", "a full bar"),
+];
+
+/// The ASCII stand-in of a symbol drawn on a plain terminal ([`GLYPHS`];
+/// `?` for one it does not know); `None` for ASCII.
 pub fn ascii(symbol: &str) -> Option<&'static str> {
     if symbol.is_ascii() {
         return None;
     }
-    Some(match symbol {
-        "─" | "━" | "—" | "–" => "-",
-        "│" | "┃" => "|",
-        "┌" | "┐" | "└" | "┘" | "├" | "┤" | "┬" | "┴" | "┼" => "+",
-        "▁" | "▂" | "▃" => ".",
-        "▄" | "▅" | "▆" => ":",
-        "▇" | "█" => "#",
-        "…" => "~",
-        "✓" => ">",
-        "✗" => "x",
-        "●" => "!",
-        "▏" => "_",
-        "±" => "+",
-        "→" => ">",
-        "←" => "<",
-        "↑" => "^",
-        "↓" => "v",
-        "≤" => "<",
-        "≥" => ">",
-        "×" => "x",
-        "·" => "/",
-        "µ" => "u",
-        "α" => "a",
-        _ => "?",
-    })
+    Some(
+        GLYPHS
+            .iter()
+            .find(|g| g.symbol == symbol)
+            .map_or("?", |g| g.ascii),
+    )
+}
+
+/// `text` with every symbol replaced by its ASCII stand-in.
+pub fn to_ascii(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut buf = [0u8; 4];
+    for c in text.chars() {
+        let s: &str = c.encode_utf8(&mut buf);
+        out.push_str(ascii(s).unwrap_or(s));
+    }
+    out
+}
+
+/// Whether a symbol is a box's vertical line, corner or joint: the edges
+/// between which [`asciify`] fits a line's stand-ins.
+fn is_edge(symbol: &str) -> bool {
+    matches!(
+        symbol,
+        "│" | "┃" | "┌" | "┐" | "└" | "┘" | "├" | "┤" | "┬" | "┴" | "┼"
+    )
+}
+
+/// Replaces every symbol of a finished frame by its ASCII stand-in. A wider
+/// stand-in takes its room from the blanks (spaces, a border's line) of the
+/// same stretch of the line between two box edges, from the right; only a
+/// stretch without blanks to give is cut at its edge.
+pub fn asciify(buffer: &mut Buffer) {
+    let width = usize::from(buffer.area.width);
+    if width == 0 {
+        return;
+    }
+    for row in buffer.content.chunks_mut(width) {
+        let mut start = 0;
+        for x in 0..=row.len() {
+            if x == row.len() || is_edge(row[x].symbol()) {
+                fit(&mut row[start..x]);
+                if let Some(edge) = row.get_mut(x)
+                    && let Some(a) = ascii(edge.symbol())
+                {
+                    edge.set_symbol(a);
+                }
+                start = x + 1;
+            }
+        }
+    }
+}
+
+/// One stretch of a line: its stand-ins, fitted into its width.
+fn fit(stretch: &mut [Cell]) {
+    if stretch.iter().all(|c| c.symbol().is_ascii()) {
+        return;
+    }
+    // each cell with whether it is a blank that can give its room
+    let mut cells: Vec<(Cell, bool)> = Vec::with_capacity(stretch.len() + 8);
+    for c in stretch.iter() {
+        let blank = matches!(c.symbol(), " " | "─" | "━");
+        match ascii(c.symbol()) {
+            None => cells.push((c.clone(), blank)),
+            Some(a) => {
+                for ch in a.chars() {
+                    let mut n = c.clone();
+                    n.set_char(ch);
+                    cells.push((n, blank));
+                }
+            }
+        }
+    }
+    while cells.len() > stretch.len() {
+        // the rightmost blank that is last or follows a blank like it:
+        // runs of blanks shrink, a single space between words stays
+        let give = (0..cells.len()).rev().find(|&i| {
+            cells[i].1
+                && (i + 1 == cells.len()
+                    || (i > 0 && cells[i - 1].1 && cells[i - 1].0.symbol() == cells[i].0.symbol()))
+        });
+        match give {
+            Some(i) => {
+                cells.remove(i);
+            }
+            None => cells.truncate(stretch.len()),
+        }
+    }
+    for (slot, (cell, _)) in stretch.iter_mut().zip(cells) {
+        *slot = cell;
+    }
 }
 
 /// A writer that turns crossterm's 256-colour codes for the 16 named
@@ -236,11 +372,60 @@ mod tests {
     }
 
     #[test]
-    fn every_symbol_has_one_ascii_column() {
-        for s in ["─", "█", "…", "●", "≤", "漢"] {
-            let a = ascii(s).unwrap();
-            assert!(a.is_ascii() && a.len() == 1, "{s} -> {a}");
+    fn every_stand_in_is_ascii_and_keeps_the_meaning() {
+        for g in GLYPHS {
+            assert!(!g.symbol.is_ascii(), "{}", g.symbol);
+            assert!(g.ascii.is_ascii() && !g.ascii.is_empty(), "{}", g.symbol);
         }
+        let symbols: Vec<&str> = GLYPHS.iter().map(|g| g.symbol).collect();
+        for (i, s) in symbols.iter().enumerate() {
+            assert!(!symbols[..i].contains(s), "{s} twice");
+        }
+        for (s, a) in [
+            ("±", "+/-"),
+            ("≥", ">="),
+            ("≤", "<="),
+            ("→", "->"),
+            ("·", ";"),
+            ("—", "--"),
+        ] {
+            assert_eq!(ascii(s), Some(a), "{s}");
+        }
+        assert_eq!(ascii("漢"), Some("?"));
         assert_eq!(ascii("a"), None);
+        assert_eq!(
+            to_ascii("6.676 ± 0.062 · order ≥ 3"),
+            "6.676 +/- 0.062 ; order >= 3"
+        );
+    }
+
+    fn line(text: &str, width: u16) -> Buffer {
+        let mut b = Buffer::empty(ratatui::layout::Rect::new(0, 0, width, 1));
+        b.set_string(0, 0, text, ratatui::style::Style::default());
+        b
+    }
+
+    fn row(b: &Buffer) -> String {
+        b.content.iter().map(|c| c.symbol()).collect()
+    }
+
+    #[test]
+    fn wider_stand_ins_take_their_room_from_blanks_between_edges() {
+        // the trailing spaces of the pane give way; the edge stays put
+        let mut b = line("│6.6 ± 0.1   │x ≥ 3  │", 22);
+        asciify(&mut b);
+        assert_eq!(row(&b), "|6.6 +/- 0.1 |x >= 3 |");
+        // then the longest runs of blanks, from the right; single spaces stay
+        let mut b = line("│a  b  ±│", 9);
+        asciify(&mut b);
+        assert_eq!(row(&b), "|a b +/-|");
+        // a border's line gives its room to a title
+        let mut b = line("┌ 1 → 2 ─────┐", 14);
+        asciify(&mut b);
+        assert_eq!(row(&b), "+ 1 -> 2 ----+");
+        // no blank left: cut at the edge
+        let mut b = line("│a±b│", 5);
+        asciify(&mut b);
+        assert_eq!(row(&b), "|a+/|");
     }
 }

@@ -40,7 +40,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // above the table, at most three lines and half the pane (the last
     // ends in `…` when cut), none when only a few rows fit.
     let mut legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
-    legend.extend(check_legend(&res.snapshot.study, usize::from(inner.width)));
+    legend.extend(check_legend(
+        &res.snapshot.study,
+        usize::from(inner.width),
+        app.ascii,
+    ));
     let legend_h = legend
         .len()
         .min(usize::from(inner.height.saturating_sub(3)) / 2)
@@ -229,7 +233,7 @@ fn letter_legend(study: &Study, width: usize) -> Vec<String> {
 }
 
 /// `checks: 1 et p95 ≤ 300 um, 2 …` (C opens them), wrapped to `width`.
-fn check_legend(study: &Study, width: usize) -> Vec<String> {
+fn check_legend(study: &Study, width: usize, ascii: bool) -> Vec<String> {
     if study.checks.is_empty() {
         return Vec::new();
     }
@@ -244,6 +248,12 @@ fn check_legend(study: &Study, width: usize) -> Vec<String> {
         checks.join(", "),
         normal_key(Action::OpenChecks)
     );
+    // on a plain terminal the stand-ins before the line is wrapped
+    let text = if ascii {
+        crate::tui::plain::to_ascii(&text)
+    } else {
+        text
+    };
     wrap(&text, width)
 }
 

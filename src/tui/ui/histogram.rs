@@ -170,6 +170,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             ));
             style = if pass { theme.ok() } else { theme.error() };
         }
+        if app.ascii {
+            t = crate::tui::plain::to_ascii(&t);
+        }
         text(t, style, &mut lines);
     }
     // the chart between the lines above and the two axis rows

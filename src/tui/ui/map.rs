@@ -52,11 +52,11 @@ fn bounds(grid: &Grid, cell: Cell) -> String {
     )
 }
 
-/// Text for the screen: on a plain terminal the two symbols the ASCII
-/// pass has no stand-in for are spelled out.
+/// Text for the screen: on a plain terminal in ASCII before it is laid
+/// out (`theta`, `deg` are much wider than the symbols).
 fn text(app: &App, s: &str) -> String {
     if app.ascii {
-        s.replace('θ', "theta").replace('°', " deg")
+        crate::tui::plain::to_ascii(s)
     } else {
         s.to_string()
     }

@@ -391,12 +391,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         help::render(frame, area, app, &theme);
     }
     if app.ascii {
-        let buffer = frame.buffer_mut();
-        for cell in buffer.content.iter_mut() {
-            if let Some(a) = super::plain::ascii(cell.symbol()) {
-                cell.set_symbol(a);
-            }
-        }
+        super::plain::asciify(frame.buffer_mut());
     }
 }
 
