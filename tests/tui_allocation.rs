@@ -131,8 +131,18 @@ fn o_requests_the_allocation_and_the_view_shows_the_answer_and_enter_applies_it(
     assert!(press(&mut app, "O").is_empty());
     assert_eq!(app.view.overlay, Some(Overlay::Allocation));
 
-    // Enter: the edited study becomes the allocation and runs
-    let cmds = app.update(key(KeyCode::Enter));
+    // Enter asks first: n keeps every factor
+    assert!(app.update(key(KeyCode::Enter)).is_empty());
+    let q = app.question().unwrap_or_default();
+    assert!(
+        q.contains("replace the 2 factor(s)") && q.contains("z undoes"),
+        "{q}"
+    );
+    assert!(press(&mut app, "n").is_empty());
+    assert_eq!(app.session.study, s, "nothing applied");
+    // Enter, y: the edited study becomes the allocation and runs
+    app.update(key(KeyCode::Enter));
+    let cmds = app.update(key(KeyCode::Char('y')));
     assert!(
         cmds.iter().any(|c| matches!(c, Command::StartRun { .. })),
         "{cmds:?}"
@@ -147,6 +157,13 @@ fn o_requests_the_allocation_and_the_view_shows_the_answer_and_enter_applies_it(
     );
     assert_eq!(app.view.overlay, None);
     assert!(app.session.unsaved());
+    // z: the study before, bit for bit; Z: the allocation again
+    let applied = app.session.study.clone();
+    press(&mut app, "z");
+    assert_eq!(app.session.study, s);
+    assert_eq!(format!("{:?}", app.session.study), format!("{s:?}"));
+    press(&mut app, "Z");
+    assert_eq!(app.session.study, applied);
 }
 
 #[test]

@@ -342,7 +342,7 @@ fn encoder_becomes_a_factor_and_factors_can_be_deleted() {
     assert_eq!(f.param.to_string(), "slider_encoder");
     assert_eq!((f.low, f.high), (0.01, 0.02));
     assert_eq!(app.setup_field(), Some(Field::FactorName(2)));
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert_eq!(app.session.study.factors.len(), 2);
     assert_eq!(app.session.study, study(2));
     // d elsewhere explains itself.
@@ -559,13 +559,13 @@ fn checks_are_edited_in_their_view_through_validate() {
     assert_eq!(app.session.study.checks.len(), 2);
     assert_eq!(app.check_cell(), Some(Setting::CheckLimit(1)));
     assert_eq!(app.session.study.checks[1].statistic, Statistic::P95);
-    feed(&mut app, chars("kd"));
+    feed(&mut app, chars("kdy"));
     assert_eq!(app.session.study.checks.len(), 1);
     assert_eq!(
         app.session.study.checks[0].limit, 100.0,
         "the second one is left"
     );
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert!(app.session.study.checks.is_empty());
     feed(&mut app, chars("d"));
     assert!(
@@ -659,9 +659,9 @@ fn a_fixed_tolerance_becomes_a_factor_or_is_deleted() {
         (0.002, 0.004, Distribution::Normal)
     );
     assert_eq!(app.setup_field(), Some(Field::FactorName(1)));
-    // d on a tolerance row deletes it
+    // d on a tolerance row deletes it (after y)
     goto(&mut app, Field::ToleranceDist(0));
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert!(app.session.study.tolerances.is_empty());
     assert_eq!(app.session.study.factors.len(), 2, "no factor deleted");
     assert!(app.setup_field().is_some());

@@ -162,10 +162,13 @@ fn help_overlay_80x24() {
     app.update(key(KeyCode::Char('?')));
     let s = screen(&app, 80, 24);
     assert!(s.contains("Keys"), "{s}");
-    assert!(s.contains("export the chosen configuration"), "{s}");
+    assert!(
+        s.contains("run, or restart with the edited settings"),
+        "{s}"
+    );
     insta::assert_snapshot!("help_80x24", s);
     app.update(key(KeyCode::Esc));
-    assert!(!screen(&app, 80, 24).contains("export the chosen configuration"));
+    assert!(!screen(&app, 80, 24).contains("run, or restart with the edited settings"));
 }
 
 #[test]

@@ -67,6 +67,14 @@ pub enum Action {
     ApplyAllocation,
     /// Stop the allocation that is going.
     CancelOptimize,
+    /// Undo the last edit of the study.
+    Undo,
+    /// Redo the edit undone last.
+    Redo,
+    /// Open the message log.
+    OpenLog,
+    /// Close the message log.
+    CloseLog,
     /// Repaint the whole screen.
     Redraw,
     /// Suspend to the shell (job control); `fg` resumes.
@@ -107,6 +115,8 @@ pub enum Context {
     Map,
     /// The allocation view (its keys first, then `Normal`'s).
     Allocation,
+    /// The message log (its keys first, then the help's).
+    Log,
 }
 
 /// A key as bound. Shift is part of the character (`G`, `?`).
@@ -177,7 +187,7 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Allocation, Analysis, Anywhere, Checks, Confirm, Help, Map, Normal, Prompt};
+use Context::{Allocation, Analysis, Anywhere, Checks, Confirm, Help, Log, Map, Normal, Prompt};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -295,12 +305,30 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "a / d",
-        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row; checks: add / delete a check",
+        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row (asks y/n); checks: add / delete a check (asks y/n)",
         bindings: &[
             bind(SETUP, Char('a'), A::AddFactor),
             bind(SETUP, Char('d'), A::DeleteFactor),
             bind(Checks, Char('a'), A::AddCheck),
             bind(Checks, Char('d'), A::DeleteCheck),
+        ],
+    },
+    Row {
+        keys: "z / Z",
+        what: "undo / redo an edit of the study (cells, factors, checks, an applied allocation)",
+        bindings: &[
+            bind(Normal, Char('z'), A::Undo),
+            bind(Normal, Char('Z'), A::Redo),
+        ],
+    },
+    Row {
+        keys: "L",
+        what: "the message log: what each key did (scrolls; Esc or L closes it)",
+        bindings: &[
+            bind(Normal, Char('L'), A::OpenLog),
+            bind(Log, Char('L'), A::CloseLog),
+            bind(Log, Code(KeyCode::Esc), A::CloseLog),
+            bind(Log, Char('q'), A::CloseLog),
         ],
     },
     Row {
@@ -407,7 +435,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "O",
-        what: "tolerance allocation: cheapest tolerances meeting the checks (Enter applies, x stops)",
+        what: "tolerance allocation: cheapest tolerances meeting the checks (Enter applies, asking y/n; x stops)",
         bindings: &[
             bind(Normal, Char('O'), A::Optimize),
             bind(Allocation, Char('O'), A::CloseView),
@@ -543,7 +571,7 @@ mod tests {
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
         all.extend([
-            Prompt, Confirm, Help, Anywhere, Checks, Analysis, Map, Allocation,
+            Prompt, Confirm, Help, Anywhere, Checks, Analysis, Map, Allocation, Log,
         ]);
         all
     }
@@ -579,7 +607,7 @@ mod tests {
             assert_eq!(action(&contexts, &event(b.key)), Some(b.action), "{b:?}");
         }
         for c in all_contexts() {
-            assert_eq!(action(&[c], &event(Char('Z'))), None);
+            assert_eq!(action(&[c], &event(Char('Q'))), None);
         }
     }
 

@@ -61,6 +61,8 @@ pub struct View {
     pub pareto: Scroll,
     /// The help overlay's first row shown.
     pub help: Scroll,
+    /// The message log's scroll.
+    pub log: Scroll,
     /// The checks, analysis or map view, when one is open over the panes.
     pub overlay: Option<Overlay>,
     pub checks: ChecksView,
@@ -153,6 +155,7 @@ impl Default for View {
             histogram: HistogramView::default(),
             pareto: Scroll::default(),
             help: Scroll::default(),
+            log: Scroll::default(),
             overlay: None,
             checks: ChecksView::default(),
             analysis: AnalysisView::default(),
@@ -378,6 +381,11 @@ impl Scroll {
 
     pub fn reset(&mut self) {
         self.offset = 0;
+    }
+
+    /// Shows the last lines, however many there are at the next draw.
+    pub fn to_end(&mut self) {
+        self.offset = usize::MAX;
     }
 }
 

@@ -178,7 +178,7 @@ impl App {
 
     /// Enter in the view: the edited study becomes the allocation (one
     /// configuration) and runs.
-    pub(super) fn apply_allocation(&mut self, out: &mut Vec<Command>) {
+    pub(super) fn apply_allocation(&mut self, confirmed: bool, out: &mut Vec<Command>) {
         if self.refuse_read_only() {
             return;
         }
@@ -200,7 +200,24 @@ impl App {
         if let Err(e) = study.validate() {
             return self.set_error(format!("cannot apply the allocation: {e}"));
         }
-        self.set_study(study, out);
+        let what = format!(
+            "applied the allocation: its {} factor(s) replace the {} of the study (total cost {})",
+            study.factors.len(),
+            self.session.study.factors.len(),
+            crate::report::number::sig(a.total_cost)
+        );
+        if !confirmed {
+            return self.confirm(
+                super::Destructive::ApplyAllocation,
+                format!(
+                    "replace the {} factor(s) and costs of the study by the allocation (total cost {})? (y/n; {} undoes)",
+                    self.session.study.factors.len(),
+                    crate::report::number::sig(a.total_cost),
+                    keymap::normal_key(Action::Undo)
+                ),
+            );
+        }
+        self.record_edit(study, what, out);
         self.view.overlay = None;
         if !self.session.running() {
             self.start_run(out);

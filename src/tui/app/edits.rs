@@ -3,7 +3,7 @@
 
 use crossterm::event::KeyEvent;
 
-use super::{App, Command, EditField, Mode};
+use super::{App, Command, Destructive, EditField, Mode};
 use crate::study::{Factor, Param, Study};
 use crate::tui::keymap::{self, Action, Context};
 use crate::tui::session::StudyChange;
@@ -93,13 +93,24 @@ impl App {
             self.set_error(format!("refused, old value kept: {e}"));
             return Some(e);
         }
-        self.set_study(candidate, out);
+        let what = match field {
+            EditField::Setup(f) => format!(
+                "{}: {}",
+                describe(&self.session.study, f),
+                fields::text(&candidate, f)
+            ),
+            EditField::Setting(s) => {
+                format!("{} = {}", settings::key(s), settings::text(&candidate, s))
+            }
+        };
+        self.record_edit(candidate, what, out);
         None
     }
 
     /// Takes a validated edit: results become stale and a running run restarts.
-    pub(super) fn set_study(&mut self, study: Study, out: &mut Vec<Command>) {
-        match self.session.set_study(study, out) {
+    pub(super) fn set_study(&mut self, study: Study, out: &mut Vec<Command>) -> StudyChange {
+        let change = self.session.set_study(study, out);
+        match change {
             StudyChange::Unchanged => {}
             StudyChange::Changed => self.message = None,
             StudyChange::Restarted => self.set_info("settings changed: run restarted"),
@@ -108,6 +119,7 @@ impl App {
                 self.message = None;
             }
         }
+        change
     }
 
     pub(super) fn on_edit_key(
@@ -165,7 +177,11 @@ impl App {
             return;
         }
         let n = candidate.factors.len();
-        self.set_study(candidate, out);
+        let what = match candidate.factors.last() {
+            Some(f) => format!("added factor {} on {}", f.name, f.param),
+            None => "added a factor".into(),
+        };
+        self.record_edit(candidate, what, out);
         // Cursor onto the new factor row (row 0 is the section title).
         self.view.setup = SetupView { row: n, col: 0 };
     }
@@ -197,29 +213,42 @@ impl App {
             return;
         }
         let n = candidate.factors.len();
-        self.set_study(candidate, out);
+        self.record_edit(
+            candidate,
+            format!("made the tolerance on {} a factor", t.param),
+            out,
+        );
         self.view.setup = SetupView { row: n, col: 0 };
     }
 
-    /// `d` on a fixed tolerance: the parameter becomes exact.
-    fn delete_tolerance(&mut self, i: usize, out: &mut Vec<Command>) {
+    /// `d` on a fixed tolerance: the parameter becomes exact (after y).
+    fn delete_tolerance(&mut self, i: usize, confirmed: bool, out: &mut Vec<Command>) {
         let mut candidate = self.session.study.clone();
         if i >= candidate.tolerances.len() {
             return;
         }
-        candidate.tolerances.remove(i);
+        let t = candidate.tolerances.remove(i);
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot delete the tolerance: {e}"));
             return;
         }
-        self.set_study(candidate, out);
+        let what = format!(
+            "deleted the tolerance on {} (+/-{})",
+            t.param,
+            fields::num(t.half_width)
+        );
+        if !confirmed {
+            return self.confirm(Destructive::DeleteRow, ask(&what));
+        }
+        self.record_edit(candidate, what, out);
         let rows = self.setup_rows();
         self.view.setup.clamp(&rows, false);
     }
 
-    pub(super) fn delete_factor(&mut self, out: &mut Vec<Command>) {
+    /// `d` on a factor or tolerance row: asks, then (`confirmed`) deletes it.
+    pub(super) fn delete_factor(&mut self, confirmed: bool, out: &mut Vec<Command>) {
         if let Some(Field::ToleranceWidth(i) | Field::ToleranceDist(i)) = self.setup_field() {
-            return self.delete_tolerance(i, out);
+            return self.delete_tolerance(i, confirmed, out);
         }
         let Some(
             Field::FactorName(i)
@@ -236,14 +265,59 @@ impl App {
             return;
         };
         let mut candidate = self.session.study.clone();
-        candidate.factors.remove(i);
+        if i >= candidate.factors.len() {
+            return;
+        }
+        let f = candidate.factors.remove(i);
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot delete the factor: {e}"));
             return;
         }
-        self.set_study(candidate, out);
+        let what = format!(
+            "deleted factor {} on {} (levels {} and {})",
+            f.name,
+            f.param,
+            fields::num(f.low),
+            fields::num(f.high)
+        );
+        if !confirmed {
+            return self.confirm(Destructive::DeleteRow, ask(&what));
+        }
+        self.record_edit(candidate, what, out);
         let rows = self.setup_rows();
         self.view.setup.clamp(&rows, false);
+    }
+}
+
+/// The y/n question before the destructive `what` ("deleted factor l1 …").
+pub(super) fn ask(what: &str) -> String {
+    let what = what
+        .strip_prefix("deleted ")
+        .map_or_else(|| what.to_string(), |rest| format!("delete {rest}"));
+    format!("{what}? (y/n; {} undoes)", keymap::normal_key(Action::Undo))
+}
+
+/// A setup cell as the log names it: `factor l1 low`, `slider mm`.
+fn describe(study: &Study, field: Field) -> String {
+    let factor = |i: usize| study.factors.get(i).map_or("?", |f| f.name.as_str());
+    let tolerance = |i: usize| {
+        study
+            .tolerances
+            .get(i)
+            .map_or_else(|| "?".to_string(), |t| t.param.to_string())
+    };
+    match field {
+        Field::FactorName(i) => format!("factor {} name", factor(i)),
+        Field::FactorParam(i) => format!("factor {} parameter", factor(i)),
+        Field::FactorLow(i) => format!("factor {} low", factor(i)),
+        Field::FactorHigh(i) => format!("factor {} high", factor(i)),
+        Field::FactorDist(i) => format!("factor {} distribution", factor(i)),
+        Field::ToleranceWidth(i) => format!("tolerance on {} half-width", tolerance(i)),
+        Field::ToleranceDist(i) => format!("tolerance on {} distribution", tolerance(i)),
+        Field::Setting(..) => fields::rows(study)
+            .into_iter()
+            .find(|r| r.cells.contains(&field))
+            .map_or_else(|| format!("{field:?}"), |r| r.label.trim().to_string()),
     }
 }
 

@@ -33,10 +33,12 @@ use super::setup_fields::{self as fields, Field};
 mod allocation;
 mod edits;
 mod files;
+mod history;
 mod map;
 mod panes;
 mod views;
 
+pub use history::{Destructive, History};
 pub use map::MapJob;
 
 pub use super::session::{Reanalysis, Results, RunStatus, Session};
@@ -129,6 +131,11 @@ pub enum Mode {
     ConfirmRun {
         restart: bool,
     },
+    /// A key that throws work away: do it (y/n)?
+    ConfirmDestructive {
+        what: Destructive,
+        question: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -170,6 +177,12 @@ pub struct App {
     pub map: Option<MapJob>,
     /// Map jobs started so far (the last one's number).
     map_jobs: u64,
+    /// The edits of the study, for undo and redo.
+    pub history: History,
+    /// Every message so far, oldest first (`L` shows them).
+    pub log: Vec<(Level, String)>,
+    /// The message log is open (over whatever mode).
+    pub log_open: bool,
 }
 
 impl App {
@@ -189,6 +202,9 @@ impl App {
             exit_code: None,
             map: None,
             map_jobs: 0,
+            history: History::default(),
+            log: Vec::new(),
+            log_open: false,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);
@@ -263,7 +279,8 @@ impl App {
 
     /// The y/n question of a confirmation mode.
     pub fn question(&self) -> Option<String> {
-        match self.mode {
+        match &self.mode {
+            Mode::ConfirmDestructive { question, .. } => Some(question.clone()),
             Mode::ConfirmOverwrite => Some(match &self.pending_write {
                 Some(p) => format!("{} exists: overwrite it? (y/n)", p.path.display()),
                 None => "the file exists: overwrite it? (y/n)".into(),
@@ -272,7 +289,7 @@ impl App {
                 "unsaved edits ({} writes them): quit anyway? (y/n)",
                 keymap::normal_key(Action::WritePreset)
             )),
-            Mode::ConfirmRun { restart } => {
+            &Mode::ConfirmRun { restart } => {
                 let e = self.session.estimate();
                 let what = if restart {
                     "settings changed: a run of them"
@@ -382,11 +399,11 @@ impl App {
     }
 
     fn set_info(&mut self, m: impl Into<String>) {
-        self.message = Some((Level::Info, m.into()));
+        self.say(Level::Info, m.into());
     }
 
     fn set_error(&mut self, m: impl Into<String>) {
-        self.message = Some((Level::Error, m.into()));
+        self.say(Level::Error, m.into());
     }
 
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
@@ -405,6 +422,20 @@ impl App {
                 Some(Action::PageDown) => help.by(10),
                 Some(Action::First) => help.by(-1_000_000),
                 Some(Action::Last) => help.by(1_000_000),
+                _ => {}
+            }
+            return;
+        }
+        if self.log_open {
+            let log = &mut self.view.log;
+            match keymap::action(&[Context::Log, Context::Help], &key) {
+                Some(Action::CloseLog | Action::CloseHelp) => self.log_open = false,
+                Some(Action::Up) => log.by(-1),
+                Some(Action::Down) => log.by(1),
+                Some(Action::PageUp) => log.by(-10),
+                Some(Action::PageDown) => log.by(10),
+                Some(Action::First) => log.by(-1_000_000),
+                Some(Action::Last) => log.by(1_000_000),
                 _ => {}
             }
             return;
@@ -451,6 +482,13 @@ impl App {
                     });
                     }
                     Some(Action::Quit) => self.ask_quit(out),
+                    _ => {}
+                }
+            }
+            Mode::ConfirmDestructive { what, .. } => {
+                match keymap::action(&[Context::Confirm], &key) {
+                    Some(Action::Yes) => self.on_confirmed(what, true, out),
+                    Some(Action::No | Action::Interrupt) => self.on_confirmed(what, false, out),
                     _ => {}
                 }
             }

@@ -34,7 +34,14 @@ impl App {
             Action::Dismiss => self.message = None,
             Action::Edit => self.start_edit(out),
             Action::AddFactor => self.add_factor(out),
-            Action::DeleteFactor => self.delete_factor(out),
+            Action::DeleteFactor => self.delete_factor(false, out),
+            Action::Undo => self.undo(out),
+            Action::Redo => self.redo(out),
+            Action::OpenLog => {
+                self.log_open = true;
+                // the newest messages first in view
+                self.view.log.to_end();
+            }
             Action::Run => self.start_run(out),
             Action::CancelRun => {
                 if self.session.cancel_run(out) {
@@ -89,6 +96,7 @@ impl App {
             }
             // Keys of the editors, questions and the help overlay.
             Action::CloseHelp
+            | Action::CloseLog
             | Action::Submit
             | Action::Cancel
             | Action::DeleteChar

@@ -72,7 +72,7 @@ impl App {
                 )),
             },
             (Overlay::Checks, Action::AddCheck) => self.add_check(out),
-            (Overlay::Checks, Action::DeleteCheck) => self.delete_check(out),
+            (Overlay::Checks, Action::DeleteCheck) => self.delete_check(false, out),
             (Overlay::Analysis, Action::Left | Action::Right) => {
                 let d = if action == Action::Left { -1 } else { 1 };
                 let n = ANALYSIS.len() as isize;
@@ -83,7 +83,7 @@ impl App {
                 let (_, dy) = step(a).unwrap_or_default();
                 self.view.analysis.scroll.by(dy);
             }
-            (Overlay::Allocation, Action::ApplyAllocation) => self.apply_allocation(out),
+            (Overlay::Allocation, Action::ApplyAllocation) => self.apply_allocation(false, out),
             (Overlay::Allocation, Action::CancelOptimize) => self.cancel_optimize(out),
             (Overlay::Allocation, Action::Left | Action::Right) => {
                 self.step_allocation_check(if action == Action::Left { -1 } else { 1 })
@@ -115,26 +115,35 @@ impl App {
             return;
         }
         let n = candidate.checks.len();
-        self.set_study(candidate, out);
+        let what = match candidate.checks.last() {
+            Some(c) => format!("added check {}", crate::tui::ui::check_name(n - 1, c)),
+            None => "added a check".into(),
+        };
+        self.record_edit(candidate, what, out);
         // the cursor onto the new check's limit
         self.view.checks.row = n - 1;
         self.view.checks.col = 2;
     }
 
-    fn delete_check(&mut self, out: &mut Vec<Command>) {
+    /// `d` in the checks view: asks, then (`confirmed`) deletes the check.
+    pub(super) fn delete_check(&mut self, confirmed: bool, out: &mut Vec<Command>) {
         let i = self.view.checks.row;
         if i >= self.session.study.checks.len() {
             self.set_error("no check to delete");
             return;
         }
         let mut candidate = self.session.study.clone();
-        candidate.checks.remove(i);
+        let c = candidate.checks.remove(i);
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot delete the check: {e}"));
             return;
         }
+        let what = format!("deleted check {}", crate::tui::ui::check_name(i, &c));
+        if !confirmed {
+            return self.confirm(super::Destructive::DeleteCheck, super::edits::ask(&what));
+        }
         let n = candidate.checks.len();
-        self.set_study(candidate, out);
+        self.record_edit(candidate, what, out);
         self.view.checks.move_by(0, 0, n);
     }
 }

@@ -14,9 +14,12 @@ mod configs;
 mod effects;
 mod help;
 mod histogram;
+mod log;
 mod map;
 mod pareto;
 mod setup;
+
+pub(crate) use configs::check_name;
 mod status;
 
 use ratatui::Frame;
@@ -387,6 +390,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
         None => {}
     }
     status::render(frame, a.status, app, &theme, bottom);
+    if app.log_open {
+        log::render(frame, area, app, &theme);
+    }
     if app.help {
         help::render(frame, area, app, &theme);
     }

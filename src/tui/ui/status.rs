@@ -263,7 +263,10 @@ pub fn bottom_lines(
             ]));
             lines
         }
-        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => {
+        Mode::ConfirmOverwrite
+        | Mode::ConfirmQuit
+        | Mode::ConfirmRun { .. }
+        | Mode::ConfirmDestructive { .. } => {
             wrapped(&app.question().unwrap_or_default(), theme.stale())
         }
         Mode::Edit { error, .. } => {
