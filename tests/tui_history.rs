@@ -171,3 +171,31 @@ fn the_log_keeps_what_each_key_did_and_scrolls() {
     feed(&mut app, vec![key(KeyCode::Esc)]);
     assert!(!app.log_open);
 }
+
+/// The configuration rows on screen: lines whose second word is a levels
+/// pattern of `k` marks.
+fn config_rows(s: &str, k: usize) -> usize {
+    s.lines()
+        .filter(|l| {
+            let left: String = l.chars().take(40).collect();
+            left.split_whitespace()
+                .any(|w| w.len() == k && w.chars().all(|c| c == '+' || c == '-'))
+        })
+        .count()
+}
+
+#[test]
+fn g_and_end_fill_the_configurations_pane_and_missing_responses_say_so() {
+    for k in [5, 6, 7] {
+        let mut app = support::tui::app_with_results(study(k), 2, 4);
+        app.view.focus = Pane::Configs;
+        let first = config_rows(&screen(&app, 80, 24), k);
+        assert!(first > 2, "{first}");
+        feed(&mut app, chars("G"));
+        let s = screen(&app, 80, 24);
+        assert_eq!(config_rows(&s, k), first, "2^{k}: a full last page\n{s}");
+        feed(&mut app, chars("9"));
+        let m = app.message.clone().unwrap().1;
+        assert!(m.starts_with("no response 9: the study has"), "{m}");
+    }
+}

@@ -384,7 +384,7 @@ impl Scroll {
     }
 
     /// Shows the last lines, however many there are at the next draw.
-    pub fn to_end(&mut self) {
+    pub fn scroll_to_end(&mut self) {
         self.offset = usize::MAX;
     }
 }

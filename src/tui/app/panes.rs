@@ -40,7 +40,7 @@ impl App {
             Action::OpenLog => {
                 self.log_open = true;
                 // the newest messages first in view
-                self.view.log.to_end();
+                self.view.log.scroll_to_end();
             }
             Action::Run => self.start_run(out),
             Action::CancelRun => {
@@ -53,9 +53,23 @@ impl App {
             Action::PrevResponse => self.step_response(-1),
             Action::NextResponse => self.step_response(1),
             Action::Response(i) => {
-                if let Some(r) = self.session.responses().get(usize::from(i)) {
-                    self.view.response = *r;
-                    self.reorder_configs();
+                let responses = self.session.responses();
+                match responses.get(usize::from(i)) {
+                    Some(r) => {
+                        self.view.response = *r;
+                        self.reorder_configs();
+                    }
+                    None => self.set_error(format!(
+                        "no response {}: the study has {} ({})",
+                        i + 1,
+                        responses.len(),
+                        responses
+                            .iter()
+                            .enumerate()
+                            .map(|(n, r)| format!("{} {r}", n + 1))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
                 }
             }
             Action::CycleStatistic => {

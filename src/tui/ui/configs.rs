@@ -137,8 +137,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let header = Row::new(titles).style(theme.header());
     let rows = (inner.height as usize).saturating_sub(1);
-    // whole pages: the first row of the cursor's page
-    let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
+    // whole pages: the first row of the cursor's page; the last page ends
+    // at the pane's bottom (`G` shows a full page, not one row at the top)
+    let offset = view
+        .cursor
+        .checked_div(rows)
+        .map_or(0, |page| page * rows)
+        .min(view.order.len().saturating_sub(rows));
     let has_checks = !res.snapshot.study.checks.is_empty();
     let body = view
         .order
