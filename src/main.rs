@@ -7,9 +7,13 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Parser;
+use clap::error::ContextValue;
 
-use deltatol::cli::{Cli, Command};
-use deltatol::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
+use deltatol::cli::{Cli, Command, EngineArgs, Output};
+use deltatol::commands::{
+    check_threads, input_file, load_study, load_study_with, optimizable, progress_bar,
+    resolve_outputs,
+};
 use deltatol::error::{self, Error, exit};
 use deltatol::mc::shard::ShardSpec;
 use deltatol::study::schema::Unit;
@@ -18,20 +22,31 @@ use deltatol::{analysis, bench, fsutil, mc, preset, report, signals, study, tui}
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() {
-                exit::INVALID_INPUT
-            } else {
-                exit::OK
-            };
+        // help and version go to stdout as they are; a usage error is cut
+        // like every other message (it may echo a huge argument)
+        Err(e) if !e.use_stderr() => {
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::from(exit::OK);
+        }
+        Err(e) => {
+            let mut text = e.render().to_string();
+            for (_, value) in e.context() {
+                if let ContextValue::String(v) = value {
+                    text = text.replace(v.as_str(), &error::shorten(v));
+                }
+            }
+            eprintln!("{}", error::clip_lines(&text));
+            return ExitCode::from(exit::INVALID_INPUT);
         }
     };
     match dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("deltatol: {}", error::clip_lines(&e.to_string()));
+            // the reason's line; a source line quoted below stays as written
+            let message = e.to_string();
+            let (reason, context) = message.split_at(message.find('\n').unwrap_or(message.len()));
+            let message = error::short_numbers(reason) + context;
+            eprintln!("deltatol: {}", error::clip_lines(&message));
             ExitCode::from(e.exit_code())
         }
     }
@@ -53,68 +68,49 @@ fn dispatch(cli: Cli) -> Result<u8, Error> {
         }) => explore(&preset, no_color || tui_no_color),
         Some(Command::Run {
             preset,
-            json,
+            output,
             csv,
-            seed,
-            threads,
-            quiet,
+            engine,
             shard,
             state,
         }) => match (shard, state) {
-            (Some(spec), Some(state)) => {
-                run_shard(&preset, spec, &state, seed, threads.map(usize::from), quiet)
-            }
-            _ => run(
-                &preset,
-                json.as_deref(),
-                csv.as_deref(),
-                seed,
-                threads.map(usize::from),
-                quiet,
-            ),
+            (Some(spec), Some(state)) => run_shard(&preset, spec, &state, &engine, output.quiet),
+            _ => run(&preset, &output, csv.as_deref(), &engine),
         },
         Some(Command::Optimize {
             preset,
-            json,
+            output,
             write,
-            seed,
-            threads,
-            quiet,
+            engine,
         }) => {
-            check_threads(threads.map(usize::from))?;
-            deltatol::optimize::command::run(deltatol::optimize::command::Request {
-                study: load_study(&preset, seed)?,
+            check_threads(engine.threads())?;
+            deltatol::commands::optimize::run(deltatol::commands::optimize::Request {
+                study: load_study_with(&preset, engine.seed, optimizable)?,
                 source: &preset,
-                json: json.as_deref(),
+                json: output.json.as_deref(),
                 write: write.as_deref(),
-                threads: threads.map(usize::from),
-                quiet,
+                threads: engine.threads(),
+                quiet: output.quiet,
             })
         }
         Some(Command::Merge {
             states,
-            json,
+            output,
             csv,
             partial,
             state,
-            quiet,
-        }) => merge(
-            &states,
-            json.as_deref(),
-            csv.as_deref(),
-            partial,
-            state.as_deref(),
-            quiet,
-        ),
+        }) => merge(&states, &output, csv.as_deref(), partial, state.as_deref()),
         Some(Command::Analyze {
             csv,
             factors,
-            json,
+            output,
             pool_order,
             alpha,
-        }) => analyze(&csv, factors.as_deref(), json.as_deref(), pool_order, alpha),
+        }) => analyze(&csv, factors.as_deref(), &output, pool_order, alpha),
         Some(Command::Presets { name }) => presets(name.as_deref()),
         Some(Command::Map(args)) => deltatol::commands::map::run(&args),
+        Some(Command::Compare(args)) => deltatol::commands::compare::run(&args),
+        Some(Command::Report(args)) => deltatol::commands::report::run(&args),
         Some(Command::Bench {
             samples,
             repeat,
@@ -173,25 +169,26 @@ fn print_stdout(text: &str) -> Result<(), Error> {
 
 fn run(
     source: &str,
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
-    seed: Option<u64>,
-    threads: Option<usize>,
-    quiet: bool,
+    engine: &EngineArgs,
 ) -> Result<u8, Error> {
+    let (json, quiet, threads) = (output.json.as_deref(), output.quiet, engine.threads());
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
-    let outputs = resolve_outputs(input_file(source), &[("--json", json_file), ("--csv", csv)])?;
+    let study = load_study(source, engine.seed)?;
+    let outputs = resolve_outputs(
+        input_file(source),
+        &[("--json", output.json_file()), ("--csv", csv)],
+    )?;
     let signals = signals::Stop::install()?;
-    let progress = progress_bar(study.total_samples(), study.name.clone(), quiet);
+    let progress = progress_bar(study.total_trials(), study.name.clone(), quiet);
     // The engine, its threads and buffers go with the run: nothing is kept
     // while the reports are made.
     let snapshot = mc::Engine::new(threads)
         .and_then(|engine| {
             engine.run(&study, signals.flag(), &mut |s| {
                 if let Some(bar) = &progress {
-                    bar.set_position(s.samples_done);
+                    bar.set_position(s.trials_done);
                 }
             })
         })
@@ -205,13 +202,15 @@ fn run(
         outputs: &outputs,
         quiet,
         missing_shards: None,
+        state: None,
+        signals: &signals,
     };
     if let Some(code) = signals.exit_code() {
         let written = report.write(&snapshot)?;
         eprintln!(
             "deltatol: stopped by a signal after {} of {} samples{}",
-            snapshot.samples_done,
-            snapshot.samples_total,
+            snapshot.trials_done,
+            snapshot.trials_total,
             if written {
                 "; the report is marked cancelled"
             } else {
@@ -221,7 +220,18 @@ fn run(
         return Ok(code);
     }
     report.write(&snapshot)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     Ok(report_checks(&snapshot))
+}
+
+/// The exit code of a signal that arrived while a finished command wrote
+/// its outputs (they are complete): it still ends the process.
+fn late_signal(signals: &signals::Stop) -> Option<u8> {
+    let code = signals.exit_code()?;
+    eprintln!("deltatol: stopped by a signal as the outputs were written; they are complete");
+    Some(code)
 }
 
 /// Where a finished run's reports go.
@@ -232,11 +242,15 @@ struct Report<'a> {
     quiet: bool,
     /// A partial merge's missing shards (indices, count).
     missing_shards: Option<(&'a [u32], u32)>,
+    /// The merged state, for `--state`.
+    state: Option<&'a [u8]>,
+    signals: &'a signals::Stop,
 }
 
 impl Report<'_> {
-    /// Writes the report files as a set (both, or neither), then the JSON
-    /// or text to standard output. Whether a file was written.
+    /// Writes the report files (and a merge's state) as a set: all, or
+    /// none; then the JSON or text to standard output. Whether a file was
+    /// written.
     fn write(&self, snapshot: &mc::Snapshot) -> Result<bool, Error> {
         let json_text = self.json.map(|_| {
             let mut r = report::json::RunReport::new(snapshot, self.source);
@@ -250,16 +264,16 @@ impl Report<'_> {
             .then(|| report::csv::configs_csv(snapshot));
         let mut files: Vec<(&fsutil::Output, &[u8])> = Vec::new();
         for (flag, out) in self.outputs {
-            let text = if *flag == "--json" {
-                &json_text
-            } else {
-                &csv_text
+            let bytes = match *flag {
+                "--json" => json_text.as_deref().map(str::as_bytes),
+                "--csv" => csv_text.as_deref().map(str::as_bytes),
+                _ => self.state,
             };
-            if let Some(text) = text {
-                files.push((out, text.as_bytes()));
+            if let Some(bytes) = bytes {
+                files.push((out, bytes));
             }
         }
-        fsutil::write_outputs(&files)?;
+        self.signals.write_outputs(&files)?;
         if let (Some("-"), Some(text)) = (self.json, &json_text) {
             print_stdout(text)?;
         }
@@ -279,20 +293,29 @@ impl Report<'_> {
 
 /// Reports the failed checks on stderr; the exit code.
 fn report_checks(snapshot: &mc::Snapshot) -> u8 {
-    let failed: Vec<_> = report::evaluate_checks(snapshot)
+    let failed: Vec<_> = deltatol::checks::evaluate_checks(snapshot)
         .into_iter()
-        .filter(|c| !c.pass)
+        .filter(|c| !c.pass())
         .collect();
     for c in &failed {
-        eprintln!(
-            "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
-            c.response,
-            c.statistic,
-            report::text::sig(c.value),
-            c.config,
-            report::text::sig(c.limit),
-            unit = c.response.unit()
-        );
+        let unit = c.response.unit();
+        match (c.verdict, c.verdict.reason()) {
+            (study::CheckVerdict::NoData, Some(why)) => eprintln!(
+                "deltatol: check failed: {} {} in configuration {}: {why} (limit {} {unit})",
+                c.response,
+                c.statistic,
+                c.config,
+                report::text::sig(c.limit),
+            ),
+            _ => eprintln!(
+                "deltatol: check failed: {} {} = {} {unit} in configuration {} exceeds the limit {} {unit}",
+                c.response,
+                c.statistic,
+                report::text::sig(c.value),
+                c.config,
+                report::text::sig(c.limit),
+            ),
+        }
     }
     if failed.is_empty() {
         exit::OK
@@ -307,19 +330,12 @@ fn run_shard(
     source: &str,
     spec: ShardSpec,
     state_path: &Path,
-    seed: Option<u64>,
-    threads: Option<usize>,
+    engine: &EngineArgs,
     quiet: bool,
 ) -> Result<u8, Error> {
+    let threads = engine.threads();
     check_threads(threads)?;
-    let study = load_study(source, seed)?;
-    if study.monte_carlo.until.is_some() {
-        return Err(Error::input(format!(
-            "{source}: `monte_carlo.until` stops a run by its own results, and a shard is a \
-             fixed set of blocks that cannot know them: remove `until` to shard the run \
-             (`positions` then sets its size), or run it whole"
-        )));
-    }
+    let study = load_study_with(source, engine.seed, mc::shard::shardable)?;
     let outputs = resolve_outputs(input_file(source), &[("--state", Some(state_path))])?;
     let signals = signals::Stop::install()?;
     let result = mc::Engine::new(threads)
@@ -332,14 +348,17 @@ fn run_shard(
         );
         return Ok(signals.exit_code().unwrap_or(exit::INTERNAL));
     };
-    let (samples, blocks, seconds) = (result.samples(), result.blocks(&study), result.seconds);
+    let (trials, blocks, seconds) = (result.trials(), result.blocks(&study), result.seconds);
     let bytes = deltatol::state::State::new(&study, source, spec, result).encode()?;
     let files: Vec<(&fsutil::Output, &[u8])> =
         outputs.iter().map(|(_, o)| (o, &bytes[..])).collect();
-    fsutil::write_outputs(&files)?;
+    signals.write_outputs(&files)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     if !quiet {
         eprintln!(
-            "deltatol: shard {spec} of {source}: {blocks} blocks, {samples} samples in {seconds:.2} s; state in {} ({} bytes)",
+            "deltatol: shard {spec} of {source}: {blocks} blocks, {trials} samples in {seconds:.2} s; state in {} ({} bytes)",
             state_path.display(),
             bytes.len()
         );
@@ -350,13 +369,13 @@ fn run_shard(
 /// `merge STATE...`: the shards folded and reported as `run` reports.
 fn merge(
     paths: &[std::path::PathBuf],
-    json: Option<&str>,
+    output: &Output,
     csv: Option<&Path>,
     partial: bool,
     state_out: Option<&Path>,
-    quiet: bool,
 ) -> Result<u8, Error> {
-    let json_file = json.filter(|p| *p != "-").map(Path::new);
+    let (json, quiet) = (output.json.as_deref(), output.quiet);
+    let json_file = output.json_file();
     let outputs = resolve_outputs(
         None,
         &[
@@ -370,24 +389,31 @@ fn merge(
     for path in paths {
         fsutil::refuse_clashes(Some(path), &named)?;
     }
+    let signals = signals::Stop::install()?;
     let merged = deltatol::state::merge(paths, partial)?;
-    let snapshot = &merged.folding.snapshot;
-    let (reports, states): (Vec<_>, Vec<_>) = outputs
-        .into_iter()
-        .partition(|(flag, _)| *flag != "--state");
-    if let Some((_, out)) = states.first() {
-        let bytes = merged.state.encode()?;
-        fsutil::write_outputs(&[(out, &bytes[..])])?;
+    if let Some(code) = signals.exit_code() {
+        eprintln!("deltatol: merge stopped by a signal; nothing written");
+        return Ok(code);
     }
+    let snapshot = &merged.folding.snapshot;
+    let state = match state_out {
+        Some(_) => Some(merged.state.encode()?),
+        None => None,
+    };
     let report = Report {
         source: &merged.source,
         json,
-        outputs: &reports,
+        outputs: &outputs,
         quiet,
         missing_shards: (!merged.missing.is_empty())
             .then_some((merged.missing.as_slice(), merged.shards)),
+        state: state.as_deref(),
+        signals: &signals,
     };
     report.write(snapshot)?;
+    if let Some(code) = late_signal(&signals) {
+        return Ok(code);
+    }
     if !merged.missing.is_empty() {
         eprintln!(
             "deltatol: partial merge: {} of {} shards missing ({}), {} of {} blocks; the report is marked partial",
@@ -404,20 +430,18 @@ fn merge(
 fn analyze(
     path: &Path,
     factors: Option<&[String]>,
-    json: Option<&str>,
+    output: &Output,
     pool_order: u32,
     alpha: f64,
 ) -> Result<u8, Error> {
+    let json = output.json.as_deref();
     study::ALPHA
         .check_float(alpha, "alpha", Unit::None)
         .map_err(|e| Error::input(format!("--alpha {e}")))?;
     study::POOL_ORDER
         .check_integer(u64::from(pool_order), "pool_order")
         .map_err(|e| Error::input(format!("--pool-order {e}")))?;
-    let outputs = resolve_outputs(
-        Some(path),
-        &[("--json", json.filter(|p| *p != "-").map(Path::new))],
-    )?;
+    let outputs = resolve_outputs(Some(path), &[("--json", output.json_file())])?;
     let text = fsutil::read_text(path, fsutil::CSV_CAP_BYTES, "CSV file")?;
     let origin = path.display().to_string();
     let experiment = analysis::parse_experiment(&text, &origin, factors)?;
@@ -441,6 +465,9 @@ fn analyze(
         let files: Vec<(&fsutil::Output, &[u8])> =
             outputs.iter().map(|(_, o)| (o, text.as_bytes())).collect();
         fsutil::write_outputs(&files)?;
+    }
+    if output.quiet {
+        return Ok(exit::OK);
     }
     let mut out = String::new();
     if !design.is_full() {

@@ -26,12 +26,21 @@ pub mod effects;
 pub mod layout;
 pub mod lenth;
 pub mod model;
-pub mod table;
+pub mod names;
 
 pub use csv::{CsvExperiment, parse_csv, parse_experiment};
 
-use crate::design::{DesignSummary, FractionalDesign};
+use crate::design::FractionalDesign;
 use layout::Layout;
+
+/// Largest number of factors of a full 2^k design (the analysis and the
+/// engine's tables are sized by it).
+pub const MAX_FACTORS: usize = 12;
+/// The significance level `alpha` lies in `ALPHA_MIN..=ALPHA_MAX`. Below
+/// 10⁻⁴ the reference quantiles lose their meaning (and in the extreme
+/// overflow); above 0.5 nothing is "significant" in any sense.
+pub const ALPHA_MIN: f64 = 1e-4;
+pub const ALPHA_MAX: f64 = 0.5;
 
 /// Observations of a 2^k design.
 #[derive(Clone, Debug)]
@@ -58,6 +67,10 @@ pub struct AnalysisOptions {
 pub struct Analysis {
     /// Filled by the caller: `std`, `mean`, ... or the CSV column name.
     pub statistic: String,
+    /// The significance level the analysis was made at (the reports show
+    /// the terms with p < alpha; not in the JSON, which has the p values).
+    #[serde(skip)]
+    pub alpha: f64,
     /// Human-readable: "pure error (n replicates)", "pooled interactions of
     /// order ≥ 3", or "none".
     pub error_term: String,
@@ -73,9 +86,6 @@ pub struct Analysis {
     pub anova: Vec<AnovaRow>,
     pub pareto: Pareto,
     pub model: ReducedModel,
-    /// The fraction analysed; absent for a full design.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub design: Option<DesignSummary>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -176,7 +186,7 @@ pub struct ReducedModel {
 /// message names the configuration and replicate).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum AnalysisError {
-    #[error("{k} factors: at most {max} are supported (2^{max} configurations) in a full design", max = crate::study::MAX_FACTORS)]
+    #[error("{k} factors: at most {max} are supported (2^{max} configurations) in a full design", max = MAX_FACTORS)]
     TooManyFactors { k: usize },
     #[error("{got} configurations of observations: a {design} design needs {runs}")]
     WrongRunCount {
@@ -231,9 +241,9 @@ pub fn analyze(data: &FactorialData, options: &AnalysisOptions) -> Result<Analys
 /// [`analyze`] for the runs of a regular design: `data.y[r]` holds the
 /// observations of run `r` of `design` (see [`FractionalDesign`] for the
 /// order) and `data.factors` are its factor names. Effects are named by
-/// their lowest-order alias and list the others ([`Effect::aliases`]);
-/// `design` is filled in unless the design is a full factorial, whose
-/// analysis is that of [`analyze`].
+/// their lowest-order alias and list the others ([`Effect::aliases`]).
+/// A full factorial's analysis is that of [`analyze`]. The design itself is
+/// not repeated here: a report gives it once ([`FractionalDesign::summary`]).
 pub fn analyze_fraction(
     data: &FactorialData,
     design: &FractionalDesign,
@@ -243,9 +253,7 @@ pub fn analyze_fraction(
     if design.is_full() && !design.folded() {
         return analyze(data, options);
     }
-    let mut a = analyze_layout(data, &Layout::of_design(design), n, options)?;
-    a.design = Some(design.summary());
-    Ok(a)
+    analyze_layout(data, &Layout::of_design(design), n, options)
 }
 
 /// The effect estimates of one value per run of `design` (runs in the
@@ -284,9 +292,11 @@ fn analyze_layout(
     options: &AnalysisOptions,
 ) -> Result<Analysis, AnalysisError> {
     let alpha = options.alpha;
-    crate::study::ALPHA
-        .check_float(alpha, "alpha", crate::study::schema::Unit::None)
-        .map_err(AnalysisError::Alpha)?;
+    if !(ALPHA_MIN..=ALPHA_MAX).contains(&alpha) {
+        return Err(AnalysisError::Alpha(format!(
+            "must be a finite number in {ALPHA_MIN}..={ALPHA_MAX} (got {alpha:?})"
+        )));
+    }
     let configs = layout.runs();
     let total_n = (n * configs) as f64;
     let dec = effects::decompose(data, layout, n);
@@ -341,6 +351,7 @@ fn analyze_layout(
 
     Ok(Analysis {
         statistic: String::new(),
+        alpha,
         error_term: err.label,
         error_df: err.df,
         lenth_pse: lenth.map(|l| l.0),
@@ -352,7 +363,6 @@ fn analyze_layout(
         anova,
         pareto,
         model,
-        design: None,
     })
 }
 

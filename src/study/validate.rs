@@ -3,11 +3,13 @@
 //! first, for the whole study; then these run in file order. Errors name
 //! the key through the typed keys, and a factor by its name.
 
+use super::calibration::MAX_PROBE_NOISE_MM;
 use super::schema::{Def, InvalidStudy, KeyPath, Value};
 use super::{
     CHAINS, Check, EncodersKey, Factor, FactorKey, GeometryKey, MAX_FACTORS, MAX_HISTOGRAM_SETS,
     MAX_SAMPLES, MonteCarloKey, Param, Study, StudyKey, WorkspaceKey,
 };
+use crate::analysis::names::check_name;
 use crate::study::UntilKey;
 
 /// Half-widths above this fraction of the dimension they perturb are refused:
@@ -15,28 +17,12 @@ use crate::study::UntilKey;
 const MAX_RELATIVE_TOLERANCE: f64 = 0.05;
 /// Largest half-width of an angle (rail angle, wrist encoder), deg.
 const MAX_ANGLE_DEG: f64 = 5.0;
-/// Largest half-width of the probe noise, mm (Klipper calls more than
-/// 0.025 mm of scatter unusable).
-const MAX_PROBE_NOISE_MM: f64 = 1.0;
 /// Smallest non-zero half-width of a length, mm (1 nm): the errors are
 /// differences of coordinates up to 10 m, resolved to about 10⁻¹² mm, so a
 /// smaller tolerance would drown in rounding.
 const MIN_HALF_WIDTH_MM: f64 = 1e-6;
 /// Smallest non-zero half-width of an angle, deg (0.4 milliarcseconds).
 const MIN_HALF_WIDTH_DEG: f64 = 1e-7;
-/// Longest factor name.
-const MAX_NAME_CHARS: usize = 32;
-/// Names the ANOVA table gives its group rows (compared without case), and
-/// the column names `deltatol analyze` reads as replicates or blocks.
-pub const RESERVED_NAMES: [&str; 7] = [
-    "Model",
-    "Linear",
-    "Blocks",
-    "Error",
-    "Total",
-    "replicate",
-    "block",
-];
 
 /// A validator of the rules between the settings of one section.
 type Validator = fn(&Study) -> Result<(), InvalidStudy>;
@@ -445,38 +431,9 @@ fn costs(study: &Study) -> Result<(), InvalidStudy> {
     })
 }
 
-/// A factor name (also a column name of `deltatol analyze`): a letter,
-/// then letters, digits, `_`, `-` or `.`, at most 32 characters, and none
-/// of [`RESERVED_NAMES`] or `N-Way Interactions`, so that every term and
-/// ANOVA row is unambiguous.
-pub fn check_name(name: &str) -> Result<(), String> {
-    let shown: String = name
-        .chars()
-        .take(MAX_NAME_CHARS + 1)
-        .collect::<String>()
-        .escape_debug()
-        .to_string();
-    let mut chars = name.chars();
-    let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic());
-    let rest_ok = chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
-    if !first_ok || !rest_ok || name.chars().count() > MAX_NAME_CHARS {
-        return Err(format!(
-            "`{shown}`: a name is a letter, then letters, digits, `_`, `-` or `.`, \
-             at most {MAX_NAME_CHARS} characters"
-        ));
-    }
-    if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
-        return Err(format!(
-            "`{name}` is reserved (ANOVA rows and analyze columns use the names {})",
-            RESERVED_NAMES.join(", ")
-        ));
-    }
-    Ok(())
-}
-
 /// A half-width of `param` must be a tolerance: at most 5 % of the
 /// dimension it perturbs, or 5° for angles.
-fn check_magnitude(
+pub(super) fn check_magnitude(
     study: &Study,
     key: &KeyPath,
     param: Param,

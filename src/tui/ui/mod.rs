@@ -19,7 +19,6 @@ mod map;
 mod pareto;
 mod setup;
 
-pub(crate) use configs::check_name;
 mod status;
 
 use ratatui::Frame;

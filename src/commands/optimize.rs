@@ -13,9 +13,9 @@ use crate::mc::Engine;
 use crate::report::allocation::{AllocationReport, preset_header, text};
 use crate::report::json;
 use crate::signals;
-use crate::study::Study;
+use crate::study::{Basis, Study};
 
-use super::{OptimizeError, Progress, Verdict, allocate};
+use crate::optimize::{OptimizeError, Progress, Verdict, allocate};
 
 /// What `deltatol optimize` was asked.
 pub struct Request<'a> {
@@ -54,11 +54,11 @@ pub fn run(req: Request) -> Result<u8, Error> {
         }
         match p {
             Progress::Factorial {
-                samples_done,
-                samples_total,
+                trials_done,
+                trials_total,
             } => eprint!(
                 "\rdeltatol optimize: factorial {:>3.0} %   ",
-                100.0 * samples_done as f64 / samples_total.max(1) as f64
+                100.0 * trials_done as f64 / trials_total.max(1) as f64
             ),
             Progress::Verifying { run } => {
                 eprint!("\rdeltatol optimize: verification run {run}   ")
@@ -117,7 +117,7 @@ pub fn run(req: Request) -> Result<u8, Error> {
             c.check.response,
             c.check.statistic,
             crate::report::number::sig_u(c.value, c.u),
-            crate::report::number::sig(c.value + 2.0 * if c.u.is_finite() { c.u } else { 0.0 }),
+            crate::report::number::sig(Basis::ValuePlus2u.of(c.value, c.u)),
             crate::report::number::sig(c.check.limit),
             unit = c.check.response.unit()
         );
