@@ -530,7 +530,8 @@ fn checks_are_edited_in_their_view_through_validate() {
     let next = app.session.study.checks[0].response;
     assert_ne!(next, Response::Et);
     assert!(app.session.study.responses().contains(&next));
-    assert!(app.session.stale());
+    // only the verdicts read it: the results are re-analysed, not stale
+    assert!(!app.session.stale());
     // the statistic
     feed(&mut app, vec![key(KeyCode::Right), key(KeyCode::Enter)]);
     assert_eq!(app.session.study.checks[0].statistic, Statistic::Mean);
@@ -624,7 +625,8 @@ fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
     feed(&mut app, chars("0.01"));
     feed(&mut app, vec![key(KeyCode::Enter)]);
     assert_eq!(app.session.study.analysis.alpha, 0.01);
-    assert!(app.session.stale());
+    // only the analysis reads it: the results are re-analysed, not stale
+    assert!(!app.session.stale());
     // pool_order: below 2 is refused, 2 is taken
     feed(
         &mut app,

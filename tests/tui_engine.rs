@@ -191,3 +191,69 @@ fn main_loop_draws_runs_and_quits_on_a_test_backend() {
     assert!(s.contains("Pareto: et std"), "{s}");
     assert!(s.contains('█'), "bars drawn: {s}");
 }
+
+/// Issue 26 item 6: alpha and a check's limit edited after a run re-analyse
+/// the results in memory (no new run), and what the explorer then shows is
+/// what a run of the edited study gives: the same analysis and verdicts.
+#[test]
+fn alpha_and_a_limit_edited_after_a_run_read_as_a_run_of_the_edited_study() {
+    let (tx, rx) = mpsc::channel();
+    let mut rt = Runtime::with_threads(tx, Some(2));
+    let mut app = App::new(small_study(), "fixture", true);
+    press(&mut app, &mut rt, chars("r"));
+    until(&mut app, &mut rt, &rx, |a| {
+        a.session.run == RunStatus::Finished
+    });
+    let generation = app.session.generation;
+    let before = app.session.results.clone().unwrap();
+    // alpha 0.2 in the analysis view, check 1's limit at the median et std
+    let mut ev = chars("A");
+    ev.extend([key(KeyCode::Enter), ctrl('u')]);
+    ev.extend(chars("0.2"));
+    ev.extend([key(KeyCode::Enter), key(KeyCode::Esc)]);
+    press(&mut app, &mut rt, ev);
+    let et = before
+        .snapshot
+        .table
+        .response_index(deltatol::study::Response::Et)
+        .unwrap();
+    let mut stds: Vec<f64> = (0..before.digest.configs)
+        .map(|c| before.digest.summary(c, et).unwrap().std)
+        .collect();
+    stds.sort_by(f64::total_cmp);
+    let limit = deltatol::report::number::sig(stds[stds.len() / 2]);
+    let mut ev = chars("C");
+    ev.extend([key(KeyCode::Right), key(KeyCode::Right)]);
+    ev.extend([key(KeyCode::Enter), ctrl('u')]);
+    ev.extend(chars(&limit));
+    ev.extend([key(KeyCode::Enter), key(KeyCode::Esc)]);
+    press(&mut app, &mut rt, ev);
+    assert_eq!(app.session.generation, generation, "no new run");
+    assert_eq!(app.session.run, RunStatus::Finished);
+    assert!(!app.session.stale());
+    let shown = app.session.results.clone().unwrap();
+    assert!(std::sync::Arc::ptr_eq(
+        &shown.snapshot.table,
+        &before.snapshot.table
+    ));
+
+    let edited = app.session.study.clone();
+    assert_eq!(edited.analysis.alpha, 0.2);
+    let cancel = AtomicBool::new(false);
+    let run = Engine::new(None)
+        .unwrap()
+        .run(&edited, &cancel, &mut |_| {})
+        .unwrap();
+    assert_eq!(
+        shown.snapshot.analysis, run.analysis,
+        "the edited run's analysis"
+    );
+    let digest = deltatol::tui::digest::Digest::of(&run);
+    assert_eq!(shown.digest.pass, digest.pass, "the edited run's verdicts");
+    assert_eq!(shown.digest.check_pass, digest.check_pass);
+    let fails = digest
+        .pass
+        .iter()
+        .filter(|v| v.is_some_and(|v| !v.passes()));
+    assert!(fails.count() > 0, "the new limit fails some configurations");
+}

@@ -80,30 +80,8 @@ impl Digest {
                 summaries.push(table.summary(c, r));
             }
         }
-        let checks: Vec<(&Check, Option<usize>)> = snapshot
-            .study
-            .checks
-            .iter()
-            .map(|ch| (ch, table.response_index(ch.response)))
-            .collect();
-        // per configuration and check: the one verdict (no data fails)
-        let check_pass: Vec<CheckVerdict> = (0..table.configs)
-            .flat_map(|c| {
-                let summaries = &summaries;
-                checks.iter().map(move |(check, r)| {
-                    let s = r.map(|r| &summaries[c * nr + r]);
-                    check.verdict(
-                        s.map(|s| s.get(check.statistic)),
-                        s.map_or(f64::NAN, |s| s.u_of(check.statistic)),
-                        Basis::Value,
-                    )
-                })
-            })
-            .collect();
-        let nc = checks.len();
-        let pass = (0..table.configs)
-            .map(|c| check_pass[c * nc..(c + 1) * nc].iter().copied().max())
-            .collect();
+        let (check_pass, pass) = verdicts(snapshot, &summaries);
+        let nc = snapshot.study.checks.len();
         let mut pooled_density = Vec::with_capacity(nr);
         let pooled = (0..nr)
             .map(|r| {
@@ -146,6 +124,18 @@ impl Digest {
         }
     }
 
+    /// This digest with the verdicts of `snapshot`'s checks (the same
+    /// table, other checks): the statistics are not computed again.
+    pub fn with_checks_of(&self, snapshot: &Snapshot) -> Digest {
+        let (check_pass, pass) = verdicts(snapshot, &self.summaries);
+        Digest {
+            check_pass,
+            pass,
+            checks: snapshot.study.checks.len(),
+            ..self.clone()
+        }
+    }
+
     /// The checks configuration `config` fails (0-based), with their
     /// verdicts.
     pub fn failed_checks(&self, config: usize) -> Vec<(usize, CheckVerdict)> {
@@ -180,6 +170,40 @@ impl Digest {
         }
         self.summaries.get(config * self.responses + response)
     }
+}
+
+/// Per configuration and check the one verdict ([`Check::verdict`]; no
+/// data fails), `[config * checks + check]`, and per configuration the
+/// worst of them (`None` without checks).
+fn verdicts(
+    snapshot: &Snapshot,
+    summaries: &[Summary],
+) -> (Vec<CheckVerdict>, Vec<Option<CheckVerdict>>) {
+    let table = &snapshot.table;
+    let nr = table.responses.len();
+    let checks: Vec<(&Check, Option<usize>)> = snapshot
+        .study
+        .checks
+        .iter()
+        .map(|ch| (ch, table.response_index(ch.response)))
+        .collect();
+    let check_pass: Vec<CheckVerdict> = (0..table.configs)
+        .flat_map(|c| {
+            checks.iter().map(move |(check, r)| {
+                let s = r.and_then(|r| summaries.get(c * nr + r));
+                check.verdict(
+                    s.map(|s| s.get(check.statistic)),
+                    s.map_or(f64::NAN, |s| s.u_of(check.statistic)),
+                    Basis::Value,
+                )
+            })
+        })
+        .collect();
+    let nc = checks.len();
+    let pass = (0..table.configs)
+        .map(|c| check_pass[c * nc..(c + 1) * nc].iter().copied().max())
+        .collect();
+    (check_pass, pass)
 }
 
 /// Counts over equal bins of [lo, hi], fractional once re-binned: a

@@ -21,6 +21,7 @@ pub mod event;
 mod export;
 mod keymap;
 pub mod plain;
+mod reanalyse;
 pub mod runtime;
 mod session;
 pub mod setup_fields;

@@ -14,6 +14,7 @@ use crate::study::{Response, Statistic, Study};
 
 use super::command::Command;
 use super::digest::Digest;
+use super::reanalyse;
 
 /// Where the engine is, as far as the UI knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +52,13 @@ pub enum StudyChange {
     /// Changed while a run was going, but a run of the new settings is
     /// expected to take long: it waits to be confirmed (the old run goes on).
     RestartNeedsConfirmation,
+    /// Only what reads the results changed (analysis settings, checks):
+    /// the results on screen were re-analysed in memory, a run going on
+    /// goes on.
+    Reanalysed,
+    /// As `Reanalysed`, but the analysis failed: the results are kept as
+    /// they were (stale).
+    ReanalysisFailed,
 }
 
 /// Samples per second assumed before a run of this session was measured:
@@ -124,9 +132,14 @@ pub struct Session {
     /// The run's own (calibrated) results while `results` shows their
     /// uncalibrated view.
     calibrated_results: Option<Results>,
-    /// The view (uncalibrated or not) of the re-analysis in flight: a
-    /// toggle can change the table on screen before it arrives.
-    analysis_view: Option<bool>,
+    /// The view (uncalibrated or not) and the study of the re-analysis in
+    /// flight: a toggle or an edit of the analysis settings can change the
+    /// results on screen before it arrives.
+    analysis_view: Option<(bool, Arc<Study>)>,
+    /// The study of the run going on (or last started).
+    run_study: Option<Study>,
+    /// Why the last re-analysis in memory failed.
+    pub reanalysis_error: Option<String>,
 }
 
 impl Session {
@@ -150,6 +163,8 @@ impl Session {
             uncalibrated: false,
             calibrated_results: None,
             analysis_view: None,
+            run_study: None,
+            reanalysis_error: None,
         }
     }
 
@@ -287,6 +302,7 @@ impl Session {
         self.reanalysis = None;
         self.analysis_in_flight = false;
         self.analysis_wanted = false;
+        self.run_study = Some(self.study.clone());
         out.push(Command::StartRun {
             generation: self.generation,
             study: Box::new(self.study.clone()),
@@ -309,7 +325,27 @@ impl Session {
         if study == self.study {
             return StudyChange::Unchanged;
         }
+        let reads_only = self.own_results().map_or_else(
+            || self.running(),
+            |r| reanalyse::same_run(&r.snapshot.study, &self.study),
+        ) && self.run_study_is(&study);
         self.study = study;
+        let adopted = self.adopt_analysis();
+        self.request_analysis(out);
+        if reads_only {
+            return if adopted {
+                StudyChange::Reanalysed
+            } else {
+                StudyChange::ReanalysisFailed
+            };
+        }
+        let run_goes_on = self
+            .run_study
+            .as_ref()
+            .is_some_and(|s| reanalyse::same_run(s, &self.study));
+        if self.running() && run_goes_on {
+            return StudyChange::Reanalysed;
+        }
         if self.running() && self.estimate().is_long() {
             return StudyChange::RestartNeedsConfirmation;
         }
@@ -317,6 +353,47 @@ impl Session {
             StudyChange::Restarted
         } else {
             StudyChange::Changed
+        }
+    }
+
+    /// Whether `study` is a run of the study of the run going on (when one
+    /// is going).
+    fn run_study_is(&self, study: &Study) -> bool {
+        !self.running()
+            || self
+                .run_study
+                .as_ref()
+                .is_some_and(|s| reanalyse::same_run(s, study))
+    }
+
+    /// The results of the run: a calibrated run's own (calibrated) ones
+    /// while their uncalibrated view is on screen.
+    fn own_results(&self) -> Option<&Results> {
+        self.calibrated_results.as_ref().or(self.results.as_ref())
+    }
+
+    /// The results on screen re-analysed in memory under the edited
+    /// study's analysis settings and checks, when they differ; false when
+    /// that failed (then they are kept and the reason is in
+    /// `reanalysis_error`).
+    fn adopt_analysis(&mut self) -> bool {
+        let Some(own) = self.own_results() else {
+            return true;
+        };
+        if !reanalyse::differs(&own.snapshot.study, &self.study) {
+            return true;
+        }
+        match reanalyse::reanalysed(own, &self.study) {
+            Ok(results) => {
+                self.reanalysis_error = None;
+                self.show(results);
+                self.reanalysis = None;
+                true
+            }
+            Err(e) => {
+                self.reanalysis_error = Some(e.to_string());
+                false
+            }
         }
     }
 
@@ -351,6 +428,8 @@ impl Session {
         }
         self.show(Results { snapshot, digest });
         self.results_generation = generation;
+        // the run's analysis settings and checks may be older than the edited
+        self.adopt_analysis();
         self.request_analysis(out);
         Some(Arrival {
             new_design,
@@ -381,8 +460,14 @@ impl Session {
             return Ok(());
         }
         self.analysis_in_flight = false;
-        // it must be of the view on screen (calibrated or not)
-        if self.analysis_view.take() != Some(self.uncalibrated) {
+        // it must be of the view on screen (calibrated or not) and of its
+        // analysis settings
+        let current = self.results.as_ref().map(|r| &r.snapshot.study);
+        let of_screen = self
+            .analysis_view
+            .take()
+            .is_some_and(|(view, study)| view == self.uncalibrated && Some(&study) == current);
+        if !of_screen {
             self.analysis_wanted = false;
             self.request_analysis(out);
             return Ok(());
@@ -427,7 +512,7 @@ impl Session {
             return;
         }
         self.analysis_in_flight = true;
-        self.analysis_view = Some(self.uncalibrated);
+        self.analysis_view = Some((self.uncalibrated, Arc::clone(&snap.study)));
         out.push(Command::Analyze {
             generation: self.generation,
             round: snap.round,

@@ -114,6 +114,15 @@ impl App {
                 self.mode = Mode::ConfirmRun { restart: true };
                 self.message = None;
             }
+            StudyChange::Reanalysed => {
+                self.message = None;
+                self.reorder_configs();
+                self.refresh_map(out);
+            }
+            StudyChange::ReanalysisFailed => {
+                let why = self.session.reanalysis_error.clone().unwrap_or_default();
+                self.set_error(format!("re-analysis failed, the results are stale: {why}"));
+            }
         }
         change
     }

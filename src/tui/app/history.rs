@@ -67,11 +67,14 @@ impl App {
         self.history.record(before, what.clone());
         let change = self.set_study(study, out);
         // a question (restart?) keeps the status line; else the edit is said
-        if self.mode == Mode::Normal || matches!(self.mode, Mode::Edit { .. }) {
-            let restarted = if change == StudyChange::Restarted {
-                "; run restarted"
-            } else {
-                ""
+        let said = change == StudyChange::ReanalysisFailed;
+        if !said && (self.mode == Mode::Normal || matches!(self.mode, Mode::Edit { .. })) {
+            let restarted = match change {
+                StudyChange::Restarted => "; run restarted",
+                StudyChange::Reanalysed if self.session.results.is_some() => {
+                    "; results re-analysed, no new run"
+                }
+                _ => "",
             };
             self.set_info(format!(
                 "{what}{restarted} ({} undoes)",

@@ -3,7 +3,8 @@
 //! that makes it and its latest snapshot, and the view's keys.
 //!
 //! The job runs in the background and publishes a map after every round;
-//! a new job starts whenever the results come from another study or the
+//! a new job starts whenever the results come from another run (not a mere
+//! re-analysis: alpha, pool_order, checks) or the
 //! cursor is on another configuration. All responses are mapped at once,
 //! so another response or statistic needs no new job; so are a calibrated
 //! study's robots calibrated and uncalibrated, so the view shows whichever
@@ -17,6 +18,7 @@ use crate::mc::map::{MapSpec, MapSummaries, WorkspaceMap};
 use crate::mc::until::stopped_study;
 use crate::study::Study;
 use crate::tui::keymap::Action;
+use crate::tui::reanalyse::same_run;
 
 /// A map job of the view and what it has published.
 #[derive(Clone, Debug)]
@@ -79,7 +81,7 @@ impl App {
         };
         if let Some(j) = &self.map
             && j.config == config
-            && (Arc::ptr_eq(&j.study, &study) || *j.study == *study)
+            && (Arc::ptr_eq(&j.study, &study) || same_run(&j.study, &study))
         {
             return;
         }

@@ -11,23 +11,28 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, wrap};
 use crate::report::number::sig;
-use crate::study::{Basis, Check, CheckKey, CheckVerdict};
+use crate::study::{Check, CheckKey, CheckVerdict};
 use crate::tui::app::{App, EditField, Mode};
 use crate::tui::keymap::{Action, Context, key_name};
 use crate::tui::setup_fields::{self as fields, Field};
 
-/// The worst value of `check` over the configurations on screen (not
+/// The worst value of check `i` over the configurations on screen (not
 /// finite: a configuration without data, which fails), its configuration,
-/// and how many configurations pass (of how many), by [`Check::verdict`].
-fn against_results(app: &App, check: &Check) -> Option<(f64, usize, usize, usize)> {
+/// and how many configurations pass (of how many): the verdicts of the
+/// digest, the ones the configurations pane shows. `None` when the results
+/// were not analysed under this check (the re-analysis failed).
+fn against_results(app: &App, i: usize, check: &Check) -> Option<(f64, usize, usize, usize)> {
     let r = app.session.results.as_ref()?;
+    if r.snapshot.study.checks.get(i) != Some(check) {
+        return None;
+    }
     let ri = r.snapshot.table.response_index(check.response)?;
     let mut worst: Option<(f64, usize)> = None;
     let mut passing = 0;
     for c in 0..r.digest.configs {
         let s = r.digest.summary(c, ri)?;
         let v = s.get(check.statistic);
-        let verdict = check.verdict(Some(v), s.u_of(check.statistic), Basis::Value);
+        let verdict = *r.digest.check_pass.get(c * r.digest.checks + i)?;
         // no data: fails, and is the worst
         let key = if verdict == CheckVerdict::NoData {
             f64::INFINITY
@@ -152,7 +157,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
             ));
             spans.push(Span::raw(" "));
         }
-        let (worst, passing, style) = match against_results(app, check) {
+        let (worst, passing, style) = match against_results(app, i, check) {
             Some((v, c, passing, n)) => (
                 format!(
                     "{} ({})",
