@@ -116,7 +116,7 @@ impl ProbeNoiseSource {
 /// The probe noise in words: `σ 0.005000 mm`, `σ 0.1732 mm (tolerance
 /// ±0.3 mm, uniform)`, `σ 0.001225–0.01225 mm (factor noise: ±0.003–0.03 mm,
 /// triangular)`.
-fn probe_noise_text(noise: ProbeNoise) -> String {
+pub fn probe_noise_text(noise: ProbeNoise) -> String {
     let (lo, hi) = noise.sigma_mm();
     match noise {
         ProbeNoise::Setting { .. } => format!("σ {} mm", sig(lo)),

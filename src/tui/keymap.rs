@@ -57,6 +57,8 @@ pub enum Action {
     OpenAnalysis,
     /// Open the workspace map view.
     OpenMap,
+    /// Open the calibration view (a calibrated study's fit).
+    OpenCalibration,
     /// Close the checks, analysis or map view.
     CloseView,
     AddCheck,
@@ -115,6 +117,8 @@ pub enum Context {
     Map,
     /// The allocation view (its keys first, then `Normal`'s).
     Allocation,
+    /// The calibration view (its keys first, then `Normal`'s).
+    Calibration,
     /// The message log (its keys first, then the help's).
     Log,
 }
@@ -187,7 +191,9 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Allocation, Analysis, Anywhere, Checks, Confirm, Help, Log, Map, Normal, Prompt};
+use Context::{
+    Allocation, Analysis, Anywhere, Calibration, Checks, Confirm, Help, Log, Map, Normal, Prompt,
+};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -283,6 +289,7 @@ pub const KEYMAP: &[Row] = &[
             bind(Analysis, Code(KeyCode::Esc), A::CloseView),
             bind(Map, Code(KeyCode::Esc), A::CloseView),
             bind(Allocation, Code(KeyCode::Esc), A::CloseView),
+            bind(Calibration, Code(KeyCode::Esc), A::CloseView),
         ],
     },
     Row {
@@ -367,6 +374,15 @@ pub const KEYMAP: &[Row] = &[
         keys: "u",
         what: "calibrated study: the panes show the robots calibrated / uncalibrated",
         bindings: &[bind(Normal, Char('u'), A::ToggleCalibration)],
+    },
+    Row {
+        keys: "F",
+        what: "calibrated study: the fit (condition, convergence, probe residual, fitted − true)",
+        bindings: &[
+            bind(Normal, Char('F'), A::OpenCalibration),
+            bind(Calibration, Char('F'), A::CloseView),
+            bind(Calibration, Char('q'), A::CloseView),
+        ],
     },
     Row {
         keys: "o",
@@ -571,7 +587,16 @@ mod tests {
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
         all.extend([
-            Prompt, Confirm, Help, Anywhere, Checks, Analysis, Map, Allocation, Log,
+            Prompt,
+            Confirm,
+            Help,
+            Anywhere,
+            Checks,
+            Analysis,
+            Map,
+            Allocation,
+            Calibration,
+            Log,
         ]);
         all
     }

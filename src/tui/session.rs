@@ -325,7 +325,7 @@ impl Session {
         if study == self.study {
             return StudyChange::Unchanged;
         }
-        let reads_only = self.own_results().map_or_else(
+        let reads_only = self.run_results().map_or_else(
             || self.running(),
             |r| reanalyse::same_run(&r.snapshot.study, &self.study),
         ) && self.run_study_is(&study);
@@ -368,7 +368,7 @@ impl Session {
 
     /// The results of the run: a calibrated run's own (calibrated) ones
     /// while their uncalibrated view is on screen.
-    fn own_results(&self) -> Option<&Results> {
+    pub fn run_results(&self) -> Option<&Results> {
         self.calibrated_results.as_ref().or(self.results.as_ref())
     }
 
@@ -377,7 +377,7 @@ impl Session {
     /// that failed (then they are kept and the reason is in
     /// `reanalysis_error`).
     fn adopt_analysis(&mut self) -> bool {
-        let Some(own) = self.own_results() else {
+        let Some(own) = self.run_results() else {
             return true;
         };
         if !reanalyse::differs(&own.snapshot.study, &self.study) {

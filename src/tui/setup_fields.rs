@@ -172,6 +172,8 @@ pub fn rows(study: &Study) -> Vec<Row> {
                     out.push(section(format!("{title} ({})", encoder_note(study))));
                 } else if matches!(leaves.first(), Some(StudyKey::Design(_))) {
                     out.push(section(design_title(study)));
+                } else if matches!(leaves.first(), Some(StudyKey::Calibration(_))) {
+                    out.push(section(calibration_title(study)));
                 } else {
                     out.push(section(title));
                 }
@@ -187,6 +189,21 @@ pub fn rows(study: &Study) -> Vec<Row> {
         }
     }
     out
+}
+
+/// The calibration section's title: the method the study runs now, its
+/// probe pattern and the fit's condition number.
+fn calibration_title(study: &Study) -> String {
+    match crate::report::calibration::calibration_report(study) {
+        Some(r) => format!(
+            "Calibration: method {} ({} parameters) from {}, condition number {}",
+            r.method,
+            r.parameters.len(),
+            r.pattern,
+            crate::report::number::sig(r.condition)
+        ),
+        None => "Calibration: method none, the robots uncalibrated".into(),
+    }
 }
 
 /// The design section's title: what the study runs now.

@@ -69,6 +69,8 @@ pub struct View {
     pub analysis: AnalysisView,
     pub map: MapView,
     pub allocation: AllocationView,
+    /// The calibration view's scroll.
+    pub calibration: Scroll,
 }
 
 /// A view opened over the panes.
@@ -79,6 +81,8 @@ pub enum Overlay {
     Map,
     /// The tolerance allocation (`O`).
     Allocation,
+    /// A calibrated study's fit (`F`).
+    Calibration,
 }
 
 /// The checks view: the cell under the cursor (row = check, col = cell).
@@ -161,6 +165,7 @@ impl Default for View {
             analysis: AnalysisView::default(),
             map: MapView::default(),
             allocation: AllocationView::default(),
+            calibration: Scroll::default(),
         }
     }
 }

@@ -91,6 +91,7 @@ impl App {
             Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
             Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::OpenMap => self.open_map(out),
+            Action::OpenCalibration => self.view.overlay = Some(Overlay::Calibration),
             Action::Optimize => self.optimize(out),
             Action::ToggleInteractions => self.view.toggle_interactions(),
             Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,

@@ -16,6 +16,7 @@ impl App {
             Overlay::Analysis => Context::Analysis,
             Overlay::Map => Context::Map,
             Overlay::Allocation => Context::Allocation,
+            Overlay::Calibration => Context::Calibration,
         };
         let Some(action) = keymap::action(&[context, Context::Normal], &key) else {
             return;
@@ -91,6 +92,10 @@ impl App {
             (Overlay::Allocation, a) if step(a).is_some() => {
                 let (_, dy) = step(a).unwrap_or_default();
                 self.view.allocation.scroll.by(dy);
+            }
+            (Overlay::Calibration, a) if step(a).is_some() => {
+                let (_, dy) = step(a).unwrap_or_default();
+                self.view.calibration.by(dy);
             }
             (Overlay::Analysis, Action::Edit) => {
                 let settings = fields::analysis_fields();

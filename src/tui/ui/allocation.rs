@@ -26,8 +26,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         keys(Action::CancelOptimize),
         keys(Action::CloseView)
     );
-    let title = " Tolerance allocation: the cheapest tolerances meeting every check ";
-    let Some(inner) = view_frame(frame, panes, theme, title, &bottom) else {
+    // the allocation verifies its answer on the run's own (calibrated) robots
+    let robots = if app.session.study.calibrated().is_some() {
+        " (calibrated robots)"
+    } else {
+        ""
+    };
+    let title =
+        format!(" Tolerance allocation{robots}: the cheapest tolerances meeting every check ");
+    let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
         return;
     };
     let w = usize::from(inner.width);

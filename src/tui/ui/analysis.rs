@@ -30,15 +30,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         .and_then(|(a, _)| a.get(app.response_index()));
     let title = match a {
         Some(a) => format!(
-            " Analysis: {response} {}, {} ",
+            " Analysis: {response} {}, {}{} ",
             a.statistic,
-            response.unit()
+            response.unit(),
+            super::side(app)
         ),
-        None => format!(" Analysis: {response} "),
+        None => format!(" Analysis: {response}{} ", super::side(app)),
     };
     let bottom = format!(
-        " ←→ setting · Enter edit · ↑↓ PgUp PgDn scroll · {} reruns · {} close ",
-        normal_key(Action::Run),
+        " ←→ setting · Enter edit (applied at once) · ↑↓ scroll · {} close ",
         key_name(&[Context::Analysis], Action::CloseView)
     );
     let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {

@@ -91,13 +91,11 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         keys(Action::DeleteCheck),
         keys(Action::CloseView)
     );
-    let Some(inner) = view_frame(
-        frame,
-        panes,
-        theme,
-        " Checks: every configuration must meet each ",
-        &bottom,
-    ) else {
+    let title = format!(
+        " Checks{}: every configuration must meet each ",
+        super::side(app)
+    );
+    let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
         return;
     };
     let w = usize::from(inner.width);

@@ -9,6 +9,7 @@
 
 mod allocation;
 mod analysis;
+mod calibration;
 mod checks;
 mod configs;
 mod effects;
@@ -237,6 +238,17 @@ pub fn fit_spans(spans: Vec<Span<'static>>, width: usize) -> Vec<Span<'static>> 
     out
 }
 
+/// Which robots a view of a calibrated run scores, for its title:
+/// ` (calibrated robots)` or ` (UNCALIBRATED robots)` as the panes show
+/// them (`u`); empty for other runs.
+pub fn side(app: &App) -> &'static str {
+    match (app.session.has_views(), app.session.uncalibrated) {
+        (false, _) => "",
+        (true, false) => " (calibrated robots)",
+        (true, true) => " (UNCALIBRATED robots)",
+    }
+}
+
 /// The bordered block of a pane `width` wide; the title says `stale` when
 /// the results on screen came from other settings than the edited ones,
 /// and is cut to fit with a `…`.
@@ -386,6 +398,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Some(Overlay::Analysis) => analysis::render(frame, panes, app, &theme),
         Some(Overlay::Map) => map::render(frame, panes, app, &theme),
         Some(Overlay::Allocation) => allocation::render(frame, panes, app, &theme),
+        Some(Overlay::Calibration) => calibration::render(frame, panes, app, &theme),
         None => {}
     }
     status::render(frame, a.status, app, &theme, bottom);
