@@ -90,11 +90,12 @@ fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
         "{:?}",
         app.mode
     );
-    // A semantic rule of Study::validate (low == high).
+    // low == high: refused naming the level typed (the study's rule would
+    // name `high`)
     feed(&mut app, vec![key(KeyCode::Esc)]);
     edit(&mut app, Field::FactorLow(0), "0.05");
     assert!(
-        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor l1: `high`")),
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor l1 low 0.05 is its high level too")),
         "{:?}",
         app.mode
     );
@@ -365,6 +366,8 @@ fn choices_cycle_on_enter() {
 #[test]
 fn responses_sort_and_cancel() {
     let mut app = app_with_results(study(3), 1, 4);
+    // (digits on a setup cell edit it: response keys from another pane)
+    app.view.focus = Pane::Configs;
     assert_eq!(app.view.response.name(), "et");
     feed(&mut app, chars("]"));
     assert_eq!(app.view.response.name(), "roll");

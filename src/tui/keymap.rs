@@ -42,6 +42,8 @@ pub enum Action {
     NextResponse,
     /// Select response `n` (0-based) of the results.
     Response(u8),
+    /// Setup pane: open the cell's editor with the character typed.
+    TypeIntoCell,
     CycleStatistic,
     CycleSort,
     Choose,
@@ -86,6 +88,13 @@ pub enum Action {
     /// Line editor: leave without taking it.
     Cancel,
     DeleteChar,
+    /// Line editor: delete the character at the cursor (Del).
+    DeleteForward,
+    /// Line editor: move the cursor.
+    CursorLeft,
+    CursorRight,
+    CursorHome,
+    CursorEnd,
     ClearLine,
     /// A y/n question: yes, no, or Ctrl-C (no to an overwrite, yes to quitting).
     Yes,
@@ -293,11 +302,22 @@ pub const KEYMAP: &[Row] = &[
         ],
     },
     Row {
-        keys: "Backspace Ctrl-U",
-        what: "while editing: delete a character / clear the line",
+        keys: "Backspace Del",
+        what: "while editing: delete the character before / at the cursor",
         bindings: &[
             bind(Prompt, Code(KeyCode::Backspace), A::DeleteChar),
+            bind(Prompt, Code(KeyCode::Delete), A::DeleteForward),
+        ],
+    },
+    Row {
+        keys: "Ctrl-U",
+        what: "while editing: clear the line; ← → Home End move the cursor",
+        bindings: &[
             bind(Prompt, Ctrl('u'), A::ClearLine),
+            bind(Prompt, Code(KeyCode::Left), A::CursorLeft),
+            bind(Prompt, Code(KeyCode::Right), A::CursorRight),
+            bind(Prompt, Code(KeyCode::Home), A::CursorHome),
+            bind(Prompt, Code(KeyCode::End), A::CursorEnd),
         ],
     },
     Row {
@@ -336,6 +356,24 @@ pub const KEYMAP: &[Row] = &[
             bind(Log, Char('L'), A::CloseLog),
             bind(Log, Code(KeyCode::Esc), A::CloseLog),
             bind(Log, Char('q'), A::CloseLog),
+        ],
+    },
+    Row {
+        keys: "0-9 . -",
+        what: "setup pane: edit the cell, starting with that character (a number is typed, never a response key)",
+        bindings: &[
+            bind(SETUP, Char('0'), A::TypeIntoCell),
+            bind(SETUP, Char('1'), A::TypeIntoCell),
+            bind(SETUP, Char('2'), A::TypeIntoCell),
+            bind(SETUP, Char('3'), A::TypeIntoCell),
+            bind(SETUP, Char('4'), A::TypeIntoCell),
+            bind(SETUP, Char('5'), A::TypeIntoCell),
+            bind(SETUP, Char('6'), A::TypeIntoCell),
+            bind(SETUP, Char('7'), A::TypeIntoCell),
+            bind(SETUP, Char('8'), A::TypeIntoCell),
+            bind(SETUP, Char('9'), A::TypeIntoCell),
+            bind(SETUP, Char('.'), A::TypeIntoCell),
+            bind(SETUP, Char('-'), A::TypeIntoCell),
         ],
     },
     Row {

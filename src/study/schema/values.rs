@@ -31,8 +31,18 @@ pub fn number_text(x: f64) -> String {
 
 fn parse_f64(text: &str) -> Result<f64, String> {
     let t = text.trim();
-    t.parse::<f64>()
-        .map_err(|_| format!("`{t}` is not a number"))
+    let x = t
+        .parse::<f64>()
+        .map_err(|_| format!("`{t}` is not a number"))?;
+    // a number a double cannot hold is refused, not rounded to 0 or ∞
+    let mantissa = t.split(['e', 'E']).next().unwrap_or(t);
+    if x == 0.0 && mantissa.chars().any(|c| ('1'..='9').contains(&c)) {
+        return Err(format!("`{t}` is too small to hold: it would read as 0"));
+    }
+    if x.is_infinite() && mantissa.chars().any(|c| c.is_ascii_digit()) {
+        return Err(format!("`{t}` is too large to hold"));
+    }
+    Ok(x)
 }
 
 fn parse_integer<T: std::str::FromStr + fmt::Display>(text: &str, max: T) -> Result<T, String> {

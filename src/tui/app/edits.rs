@@ -20,27 +20,63 @@ pub(super) enum Line {
     Interrupt,
 }
 
-pub(super) fn edit_line(key: &KeyEvent, buffer: &mut String) -> Line {
+/// A key of a one-line editor on `buffer`, whose cursor is before the
+/// character `cursor` (`None`: at the end).
+pub(super) fn edit_line(key: &KeyEvent, buffer: &mut String, cursor: &mut Option<usize>) -> Line {
+    let n = buffer.chars().count();
+    let at = cursor.unwrap_or(n).min(n);
+    // the byte offset of character `i`
+    let byte = |b: &String, i: usize| b.char_indices().nth(i).map_or(b.len(), |(o, _)| o);
+    let mut moved = |to: usize| {
+        *cursor = (to < n).then_some(to);
+        Line::Changed
+    };
     match keymap::action(&[Context::Prompt], key) {
         Some(Action::Cancel) => Line::Cancel,
         Some(Action::Submit) => Line::Submit,
         Some(Action::Quit) => Line::Interrupt,
-        Some(Action::DeleteChar) => {
-            buffer.pop();
+        Some(Action::DeleteChar) if at > 0 => {
+            buffer.remove(byte(buffer, at - 1));
+            *cursor = cursor.map(|_| at - 1);
             Line::Changed
         }
+        Some(Action::DeleteForward) if at < n => {
+            buffer.remove(byte(buffer, at));
+            *cursor = (at + 1 < n).then_some(at);
+            Line::Changed
+        }
+        Some(Action::CursorLeft) => moved(at.saturating_sub(1)),
+        Some(Action::CursorRight) => moved((at + 1).min(n)),
+        Some(Action::CursorHome) => moved(0),
+        Some(Action::CursorEnd) => moved(n),
         Some(Action::ClearLine) => {
             buffer.clear();
+            *cursor = None;
             Line::Changed
         }
         Some(_) => Line::Unchanged,
         None => match keymap::typed(key) {
             Some(c) => {
-                buffer.push(c);
+                buffer.insert(byte(buffer, at), c);
+                *cursor = cursor.map(|_| at + 1);
                 Line::Changed
             }
             None => Line::Unchanged,
         },
+    }
+}
+
+/// `buffer` with the editor's cursor `▏` before character `cursor`
+/// (`None`: at the end).
+pub fn with_cursor(buffer: &str, cursor: Option<usize>) -> String {
+    match cursor {
+        Some(i) if i < buffer.chars().count() => {
+            let mut out: String = buffer.chars().take(i).collect();
+            out.push('▏');
+            out.extend(buffer.chars().skip(i));
+            out
+        }
+        _ => format!("{buffer}▏"),
     }
 }
 
@@ -50,6 +86,33 @@ impl App {
             return;
         };
         self.start_editing(EditField::Setup(field), out);
+    }
+
+    /// A digit, `.` or `-` typed on a setup cell: its editor opens with
+    /// that character (a choice cannot be typed into: said so).
+    pub(super) fn type_into_cell(&mut self, key: &KeyEvent) {
+        if self.refuse_read_only() {
+            return;
+        }
+        let Some(c) = keymap::typed(key) else {
+            return;
+        };
+        let Some(field) = self.setup_field() else {
+            return self.set_error(format!("no value on this row to type {c} into"));
+        };
+        if fields::is_choice(field) {
+            return self.set_error(format!(
+                "{} is a choice: {} cycles it",
+                describe(&self.session.study, field),
+                keymap::key_name(&[Context::Pane(super::Pane::Setup)], Action::Edit)
+            ));
+        }
+        self.line_cursor = None;
+        self.mode = Mode::Edit {
+            field: EditField::Setup(field),
+            buffer: c.to_string(),
+            error: None,
+        };
     }
 
     /// Opens the cell editor on `field` (a choice is cycled at once).
@@ -64,6 +127,7 @@ impl App {
             self.commit(field, "", out);
             return;
         }
+        self.line_cursor = None;
         self.mode = Mode::Edit {
             field,
             buffer: text,
@@ -86,7 +150,8 @@ impl App {
         };
         let refused = match applied {
             Err(e) => Some(e),
-            Ok(()) => candidate.validate().err().map(|e| e.to_string()),
+            Ok(()) => levels_in_order(&candidate, field)
+                .or_else(|| candidate.validate().err().map(|e| e.to_string())),
         };
         if let Some(e) = refused {
             self.set_error(format!("refused, old value kept: {e}"));
@@ -134,7 +199,7 @@ impl App {
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {
-        match edit_line(&key, &mut buffer) {
+        match edit_line(&key, &mut buffer, &mut self.line_cursor) {
             Line::Cancel => {
                 self.mode = Mode::Normal;
                 self.message = None;
@@ -303,6 +368,40 @@ pub(super) fn ask(what: &str) -> String {
 }
 
 /// A setup cell as the log names it: `factor l1 low`, `slider mm`.
+/// A factor's low or high level edited: refused when the low level is not
+/// below the high one, naming the level edited (the study's own rule names
+/// `high` whichever was typed, and takes low > high).
+fn levels_in_order(study: &Study, field: EditField) -> Option<String> {
+    let (EditField::Setup(f) | EditField::View(f)) = field;
+    let (i, edited, other) = match f {
+        Field::FactorLow(i) => (i, "low", "high"),
+        Field::FactorHigh(i) => (i, "high", "low"),
+        _ => return None,
+    };
+    let factor = study.factors.get(i)?;
+    let (value, against) = if edited == "low" {
+        (factor.low, factor.high)
+    } else {
+        (factor.high, factor.low)
+    };
+    if factor.low == factor.high {
+        Some(format!(
+            "factor {} {edited} {} is its {other} level too: a factor needs two different levels",
+            factor.name, value
+        ))
+    } else if factor.low > factor.high {
+        Some(format!(
+            "factor {} {edited} {} would be {} its {other} level {}: low is the smaller half-width",
+            factor.name,
+            value,
+            if edited == "low" { "above" } else { "below" },
+            against
+        ))
+    } else {
+        None
+    }
+}
+
 fn describe(study: &Study, field: Field) -> String {
     let factor = |i: usize| study.factors.get(i).map_or("?", |f| f.name.as_str());
     let tolerance = |i: usize| {

@@ -24,6 +24,7 @@ impl App {
             ));
             return;
         };
+        self.line_cursor = None;
         self.mode = Mode::Prompt {
             kind: WriteKind::Export,
             buffer: export::export_name(&self.session.source, &label),
@@ -37,7 +38,7 @@ impl App {
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {
-        match edit_line(&key, &mut buffer) {
+        match edit_line(&key, &mut buffer, &mut self.line_cursor) {
             Line::Cancel => {
                 self.mode = Mode::Normal;
                 self.set_info("not written");
@@ -165,6 +166,7 @@ impl App {
                     .pending_write
                     .take()
                     .map_or_else(|| path.display().to_string(), |p| p.typed);
+                self.line_cursor = None;
                 self.mode = Mode::Prompt {
                     kind,
                     buffer: typed,

@@ -36,6 +36,7 @@ mod map;
 mod panes;
 mod views;
 
+pub use edits::with_cursor;
 pub use history::{Destructive, History};
 pub use map::MapJob;
 
@@ -132,6 +133,9 @@ pub struct App {
     pub log: Vec<(Level, String)>,
     /// The message log is open (over whatever mode).
     pub log_open: bool,
+    /// The one-line editor's cursor: before this character (`None`: at
+    /// the end of the line).
+    pub line_cursor: Option<usize>,
 }
 
 impl App {
@@ -154,6 +158,7 @@ impl App {
             history: History::default(),
             log: Vec::new(),
             log_open: false,
+            line_cursor: None,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);
@@ -392,11 +397,11 @@ impl App {
         match self.mode.clone() {
             Mode::Normal => match self.view.overlay {
                 Some(overlay) => self.on_view_key(overlay, key, out),
-                None => {
-                    if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
-                        self.act(action, out);
-                    }
-                }
+                None => match keymap::action(&keymap::normal(self.view.focus), &key) {
+                    Some(Action::TypeIntoCell) => self.type_into_cell(&key),
+                    Some(action) => self.act(action, out),
+                    None => {}
+                },
             },
             Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
             Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),

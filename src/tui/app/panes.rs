@@ -83,6 +83,7 @@ impl App {
             Action::Choose => self.choose(),
             Action::Export => self.start_export(),
             Action::WritePreset => {
+                self.line_cursor = None;
                 self.mode = Mode::Prompt {
                     kind: WriteKind::Preset,
                     buffer: export::preset_name(&self.session.source),
@@ -115,6 +116,12 @@ impl App {
             | Action::Submit
             | Action::Cancel
             | Action::DeleteChar
+            | Action::TypeIntoCell
+            | Action::DeleteForward
+            | Action::CursorLeft
+            | Action::CursorRight
+            | Action::CursorHome
+            | Action::CursorEnd
             | Action::ClearLine
             | Action::Yes
             | Action::No

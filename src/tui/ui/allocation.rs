@@ -100,12 +100,12 @@ fn answer(lines: &mut Vec<Line<'static>>, a: &Allocation, app: &App, theme: &The
         Verdict::Found => {
             let corner = match (&a.corner, a.saving_percent()) {
                 (Some(c), Some(s)) => format!(
-                    ", {s:.1} % less than the cheapest passing run of the factorial ({}, {})",
+                    ", {s:.1} % less than the cheapest passing run of the factorial (configuration {}, cost {})",
                     c.label,
                     sig(c.cost)
                 ),
                 (Some(c), None) => format!(
-                    "; the cheapest passing run of the factorial ({}) costs {}",
+                    "; the cheapest passing run of the factorial (configuration {}) costs {}",
                     c.label,
                     sig(c.cost)
                 ),

@@ -14,7 +14,7 @@ use super::checks::view_frame;
 use super::{Theme, cut, fit_spans, num_fit, pad, pval, rpad, wrap};
 use crate::analysis::Analysis;
 use crate::report::number::sig;
-use crate::tui::app::{App, EditField, Mode};
+use crate::tui::app::{App, EditField, Mode, with_cursor};
 use crate::tui::keymap::{Action, Context, key_name, normal_key};
 use crate::tui::setup_fields as fields;
 
@@ -60,7 +60,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     for (i, setting) in settings.iter().copied().enumerate() {
         let name = fields::label(&app.session.study, setting);
         let value = match editing {
-            Some((s, buffer, _)) if s == setting => format!("{buffer}▏"),
+            Some((s, buffer, _)) if s == setting => with_cursor(buffer, app.line_cursor),
             _ => fields::text(&app.session.study, setting),
         };
         spans.push(Span::raw(format!("{name} ")));

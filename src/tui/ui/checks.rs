@@ -12,7 +12,7 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph};
 use super::{Theme, cut, fit_spans, pad, wrap};
 use crate::report::number::sig;
 use crate::study::{Check, CheckKey, CheckVerdict};
-use crate::tui::app::{App, EditField, Mode};
+use crate::tui::app::{App, EditField, Mode, with_cursor};
 use crate::tui::keymap::{Action, Context, key_name};
 use crate::tui::setup_fields::{self as fields, Field};
 
@@ -138,7 +138,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         for (j, cell) in fields::check_cells(i).into_iter().enumerate() {
             let width = [12, 9, 12][j];
             let text = match editing {
-                Some((s, buffer, _)) if s == cell => format!("{buffer}▏"),
+                Some((s, buffer, _)) if s == cell => with_cursor(buffer, app.line_cursor),
                 _ if cell == Field::Check(i, CheckKey::Limit) => {
                     format!("{} {}", fields::text(study, cell), check.response.unit())
                 }

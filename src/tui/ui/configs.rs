@@ -23,7 +23,14 @@ use crate::tui::setup_fields::check_name;
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let view = &app.view.configs;
     let n = view.order.len();
-    let title = format!("Configurations: {n}, sort {}", view.sort.name());
+    // before a run: the edited study's, as the setup pane counts them
+    let title = match &app.session.results {
+        Some(_) => format!("Configurations: {n}, sort {}", view.sort.name()),
+        None => format!(
+            "Configurations: {} (not run yet)",
+            app.session.study.configurations()
+        ),
+    };
     let block = pane_block(title, Pane::Configs, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);

@@ -15,7 +15,7 @@ use ratatui::widgets::{Block, Borders, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, pane_block, wrap};
 use crate::study::{Param, Study};
-use crate::tui::app::{App, EditField, Mode, Pane};
+use crate::tui::app::{App, EditField, Mode, Pane, with_cursor};
 use crate::tui::setup_fields::{self as fields, Field, Row};
 
 /// The factor columns' widths for a pane `width` wide.
@@ -238,7 +238,7 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
             let cell = match editing {
                 Some((_, buffer)) if edited => {
                     // The editor may grow past the column.
-                    let text = format!("{buffer}▏");
+                    let text = with_cursor(buffer, app.line_cursor);
                     let room = width.saturating_sub(spans.iter().map(|s| s.width()).sum());
                     pad(&text, w.max(text.chars().count()).min(room))
                 }
@@ -249,7 +249,7 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
                             pad(&t.chars().take(w).collect::<String>(), w)
                         }
                         Field::FactorParam(_) => pad(&cut_keeping_index(&t, w), w),
-                        _ => pad(&t, w),
+                        _ => pad(&short_number(&t), w),
                     }
                 }
             };
@@ -305,5 +305,15 @@ pub fn error_fits(app: &App, area: Rect) -> bool {
             ..
         } => wrap(&format!("✗ {e}"), usize::from(inner.width)).len() < usize::from(inner.height),
         _ => true,
+    }
+}
+
+/// A number's text as a cell shows it: a long one (a wrist level of 5
+/// arcsec is 0.001388888888888889 deg) to four significant digits; the
+/// editor shows it in full.
+fn short_number(text: &str) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if text.chars().count() > 9 && x.is_finite() => crate::report::number::sig(x),
+        _ => text.to_string(),
     }
 }

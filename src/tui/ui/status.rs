@@ -13,7 +13,7 @@ use ratatui::widgets::Paragraph;
 
 use super::{Theme, cut, pad, wrap};
 use crate::report::number::sig;
-use crate::tui::app::{App, Level, Mode, RunStatus, Session};
+use crate::tui::app::{App, Level, Mode, RunStatus, Session, with_cursor};
 use crate::tui::event::WriteKind;
 use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
 
@@ -241,12 +241,16 @@ pub fn bottom_lines(
             let room = w
                 .saturating_sub(label.chars().count() + hints.chars().count() + 1)
                 .max(8);
-            let n = buffer.chars().count();
+            let line = with_cursor(buffer, app.line_cursor);
+            let n = line.chars().count();
+            // the part around the cursor
+            let at = line.chars().position(|c| c == '▏').unwrap_or(n);
             let shown: String = if n > room {
-                let tail: String = buffer.chars().skip(n - room + 1).collect();
+                let skip = (at + 2).saturating_sub(room).min(n - room + 1);
+                let tail: String = line.chars().skip(skip).take(room - 1).collect();
                 format!("…{tail}")
             } else {
-                buffer.clone()
+                line
             };
             // why the last path was refused, above the prompt
             let mut lines = match &app.message {
@@ -255,7 +259,7 @@ pub fn bottom_lines(
             };
             lines.push(Line::from(vec![
                 Span::styled(label, theme.title()),
-                Span::raw(format!("{shown}▏")),
+                Span::raw(shown),
                 Span::styled(hints, theme.hint()),
             ]));
             lines
