@@ -46,6 +46,10 @@ pub enum Action {
     TypeIntoCell,
     CycleStatistic,
     CycleSort,
+    /// Filter the configurations pane (`/`).
+    Filter,
+    /// The configurations pane's cursor onto the worst one listed.
+    JumpWorst,
     Choose,
     Export,
     WritePreset,
@@ -428,6 +432,16 @@ pub const KEYMAP: &[Row] = &[
         bindings: &[bind(Normal, Char('o'), A::CycleSort)],
     },
     Row {
+        keys: "/",
+        what: "filter the configurations: labels (abc), levels (l1+ s-), pass, fail; words all hold; empty clears",
+        bindings: &[bind(Normal, Char('/'), A::Filter)],
+    },
+    Row {
+        keys: "W",
+        what: "the cursor onto the worst configuration listed (largest value shown)",
+        bindings: &[bind(Normal, Char('W'), A::JumpWorst)],
+    },
+    Row {
         keys: "c",
         what: "choose the selected configuration",
         bindings: &[bind(Normal, Char('c'), A::Choose)],
@@ -582,6 +596,12 @@ pub const EDIT_HINTS: &[(&[Action], &str)] = &[
 
 /// The hints of the path prompt.
 pub const PROMPT_HINTS: &[(&[Action], &str)] = &[(&[A::Submit], "write"), (&[A::Cancel], "cancel")];
+
+/// The filter editor's hint line.
+pub const FILTER_HINTS: &[(&[Action], &str)] = &[
+    (&[A::Submit], "filter (empty: all)"),
+    (&[A::Cancel], "cancel"),
+];
 
 /// The contexts of normal mode with `pane` focused, in lookup order.
 pub fn normal(pane: Pane) -> [Context; 2] {

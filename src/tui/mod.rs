@@ -19,6 +19,7 @@ mod command;
 pub mod digest;
 pub mod event;
 mod export;
+mod filter;
 mod keymap;
 pub mod plain;
 mod reanalyse;

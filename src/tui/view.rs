@@ -293,6 +293,10 @@ pub struct ConfigsView {
     /// Position of the cursor in `order`.
     pub cursor: usize,
     pub chosen: Option<usize>,
+    /// The filter (`/`) the pane lists the configurations through.
+    pub filter: Option<super::filter::Filter>,
+    /// Configurations of the results, listed or not.
+    pub total: usize,
 }
 
 impl Default for ConfigsView {
@@ -302,6 +306,8 @@ impl Default for ConfigsView {
             order: Vec::new(),
             cursor: 0,
             chosen: None,
+            filter: None,
+            total: 0,
         }
     }
 }
@@ -312,10 +318,11 @@ impl ConfigsView {
         self.order.get(self.cursor).copied()
     }
 
-    /// Forgets the cursor and the choice (the design changed).
+    /// Forgets the cursor, the choice and the filter (the design changed).
     pub fn reset(&mut self) {
         self.chosen = None;
         self.cursor = 0;
+        self.filter = None;
     }
 
     pub fn move_by(&mut self, dy: isize) {
@@ -327,10 +334,17 @@ impl ConfigsView {
 
     /// Sorts the configurations by `value` (per configuration; NaN, nothing
     /// counted yet, last) and `pass`, keeping the cursor on the same one.
-    pub fn reorder(&mut self, value: &[f64], pass: &[Option<CheckVerdict>]) {
+    /// Only the configurations `listed` are kept (the filter's).
+    pub fn reorder(
+        &mut self,
+        value: &[f64],
+        pass: &[Option<CheckVerdict>],
+        listed: &dyn Fn(usize) -> bool,
+    ) {
         let keep = self.selected();
-        let n = value.len();
-        let mut order: Vec<usize> = (0..n).collect();
+        self.total = value.len();
+        let mut order: Vec<usize> = (0..value.len()).filter(|c| listed(*c)).collect();
+        let n = order.len();
         let ascending = |a: &usize, b: &usize| {
             let (x, y) = (value[*a], value[*b]);
             x.is_nan().cmp(&y.is_nan()).then(x.total_cmp(&y))

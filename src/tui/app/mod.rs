@@ -31,6 +31,7 @@ use super::setup_fields::{self as fields, Field};
 mod allocation;
 mod edits;
 mod files;
+mod filter;
 mod history;
 mod map;
 mod panes;
@@ -66,6 +67,10 @@ pub enum Mode {
         field: EditField,
         buffer: String,
         error: Option<String>,
+    },
+    /// The configurations filter's one-line editor (`/`).
+    Filter {
+        buffer: String,
     },
     /// The one-line path prompt of `e` / `w`.
     Prompt {
@@ -405,6 +410,7 @@ impl App {
             },
             Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
             Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),
+            Mode::Filter { buffer } => self.on_filter_key(key, buffer, out),
             Mode::ConfirmOverwrite => match keymap::action(&[Context::Confirm], &key) {
                 Some(Action::Yes) => {
                     if let Some(p) = &self.pending_write {

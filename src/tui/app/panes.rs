@@ -81,6 +81,17 @@ impl App {
                 self.reorder_configs();
             }
             Action::Choose => self.choose(),
+            Action::Filter => {
+                let text = self
+                    .view
+                    .configs
+                    .filter
+                    .as_ref()
+                    .map_or_else(String::new, |f| f.text.clone());
+                self.line_cursor = None;
+                self.mode = Mode::Filter { buffer: text };
+            }
+            Action::JumpWorst => self.jump_to_worst(),
             Action::Export => self.start_export(),
             Action::WritePreset => {
                 self.line_cursor = None;
@@ -156,12 +167,14 @@ impl App {
             .as_ref()
             .map_or(0, |r| r.digest.configs);
         let value: Vec<f64> = (0..n).map(|c| self.config_value(c)).collect();
-        let pass = self
-            .session
-            .results
-            .as_ref()
-            .map_or(&[][..], |r| &r.digest.pass);
-        self.view.configs.reorder(&value, pass);
+        let results = self.session.results.as_ref();
+        let pass = results.map_or(&[][..], |r| &r.digest.pass);
+        let filter = self.view.configs.filter.clone();
+        let listed = |c: usize| match (&filter, results) {
+            (Some(f), Some(r)) => f.keeps(&r.digest, c),
+            _ => true,
+        };
+        self.view.configs.reorder(&value, pass, &listed);
     }
 
     pub(super) fn step_response(&mut self, d: isize) {

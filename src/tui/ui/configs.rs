@@ -25,7 +25,22 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let n = view.order.len();
     // before a run: the edited study's, as the setup pane counts them
     let title = match &app.session.results {
-        Some(_) => format!("Configurations: {n}, sort {}", view.sort.name()),
+        Some(_) => {
+            let row = if n > 0 {
+                format!(", row {}", view.cursor.min(n - 1) + 1)
+            } else {
+                String::new()
+            };
+            match &view.filter {
+                Some(f) => format!(
+                    "Configurations: {n} of {} (/{}){row}, sort {}",
+                    view.total,
+                    f.text,
+                    view.sort.name()
+                ),
+                None => format!("Configurations: {n}{row}, sort {}", view.sort.name()),
+            }
+        }
         None => format!(
             "Configurations: {} (not run yet)",
             app.session.study.configurations()
@@ -174,9 +189,17 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 Cell::from(res.digest.label(c).to_string()),
             ];
             if levels {
-                let levels: String = (0..k)
-                    .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
-                    .collect();
+                // more factors than the column holds: the last place is `…`
+                let levels: String = if k > levels_w {
+                    (0..levels_w - 1)
+                        .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
+                        .chain(std::iter::once('…'))
+                        .collect()
+                } else {
+                    (0..k)
+                        .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
+                        .collect()
+                };
                 cells.push(Cell::from(levels));
             }
             cells.push(Cell::from(

@@ -15,7 +15,7 @@ use super::{Theme, cut, pad, wrap};
 use crate::report::number::sig;
 use crate::tui::app::{App, Level, Mode, RunStatus, Session, with_cursor};
 use crate::tui::event::WriteKind;
-use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
+use crate::tui::keymap::{self, Context, EDIT_HINTS, FILTER_HINTS, NORMAL_HINTS, PROMPT_HINTS};
 
 /// The key hints of normal mode (the keymap does not change).
 static NORMAL: LazyLock<String> =
@@ -230,13 +230,25 @@ pub fn bottom_lines(
             .collect()
     };
     let mut lines = match &app.mode {
-        Mode::Prompt { kind, buffer } => {
-            let what = match kind {
-                WriteKind::Export => "export to",
-                WriteKind::Preset => "write preset to",
+        Mode::Prompt { .. } | Mode::Filter { .. } => {
+            let (label, buffer, hints) = match &app.mode {
+                Mode::Prompt { kind, buffer } => (
+                    match kind {
+                        WriteKind::Export => " export to: ",
+                        WriteKind::Preset => " write preset to: ",
+                    },
+                    buffer,
+                    keymap::hints(&[Context::Prompt], PROMPT_HINTS),
+                ),
+                Mode::Filter { buffer } => (
+                    " filter (abc, l1+ s-, pass, fail): ",
+                    buffer,
+                    keymap::hints(&[Context::Prompt], FILTER_HINTS),
+                ),
+                _ => return Vec::new(),
             };
-            let label = format!(" {what}: ");
-            let hints = format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS));
+            let label = label.to_string();
+            let hints = format!("  {hints}");
             // the end of a long path, so the cursor stays in sight
             let room = w
                 .saturating_sub(label.chars().count() + hints.chars().count() + 1)
@@ -294,7 +306,10 @@ pub fn bottom_lines(
         },
     };
     if lines.len() > max.max(1) {
-        let keep_last = matches!(app.mode, Mode::Edit { .. } | Mode::Prompt { .. });
+        let keep_last = matches!(
+            app.mode,
+            Mode::Edit { .. } | Mode::Prompt { .. } | Mode::Filter { .. }
+        );
         let last = keep_last.then(|| lines.pop()).flatten();
         lines.truncate(max.max(1) - usize::from(last.is_some()));
         if let Some(l) = lines.last_mut() {
