@@ -83,6 +83,8 @@ pub enum Action {
     OpenLog,
     /// Close the message log.
     CloseLog,
+    /// Colours for a light / dark terminal background.
+    ToggleTheme,
     /// Repaint the whole screen.
     Redraw,
     /// Suspend to the shell (job control); `fg` resumes.
@@ -425,6 +427,11 @@ pub const KEYMAP: &[Row] = &[
             bind(Calibration, Char('F'), A::CloseView),
             bind(Calibration, Char('q'), A::CloseView),
         ],
+    },
+    Row {
+        keys: "T",
+        what: "colours for a light / dark terminal background (also DELTATOL_THEME=light or dark)",
+        bindings: &[bind(Normal, Char('T'), A::ToggleTheme)],
     },
     Row {
         keys: "o",

@@ -65,11 +65,26 @@ pub fn colors_off(no_color: bool) -> bool {
     no_color || std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty())
 }
 
+/// The background `DELTATOL_THEME` names: `light` (true), `dark` or unset
+/// (false); another value is refused, naming the variable.
+pub fn light_theme(value: Option<&str>) -> Result<bool, Error> {
+    match value.map(str::trim) {
+        None | Some("") | Some("dark") => Ok(false),
+        Some("light") => Ok(true),
+        Some(other) => Err(Error::input(format!(
+            "DELTATOL_THEME={other}: must be `light` or `dark`"
+        ))),
+    }
+}
+
 /// Runs the explorer on the terminal until the user quits; the exit code:
 /// 0, or 128 + the number of the signal (SIGINT, SIGTERM, SIGHUP) that
 /// ended it, after the terminal was restored.
 pub fn run(study: Study, options: TuiOptions) -> Result<u8, Error> {
+    let theme = std::env::var("DELTATOL_THEME").ok();
+    let light = light_theme(theme.as_deref())?;
     let mut app = App::new(study, options.source, colors_off(options.no_color));
+    app.light = light;
     app.session.origin = options.origin;
     app.home = std::env::var_os("HOME")
         .filter(|h| !h.is_empty())

@@ -141,6 +141,8 @@ pub struct App {
     /// The one-line editor's cursor: before this character (`None`: at
     /// the end of the line).
     pub line_cursor: Option<usize>,
+    /// Colours for a light terminal background (`T`, `DELTATOL_THEME`).
+    pub light: bool,
 }
 
 impl App {
@@ -164,6 +166,7 @@ impl App {
             log: Vec::new(),
             log_open: false,
             line_cursor: None,
+            light: false,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);

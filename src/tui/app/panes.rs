@@ -92,6 +92,14 @@ impl App {
                 self.mode = Mode::Filter { buffer: text };
             }
             Action::JumpWorst => self.jump_to_worst(),
+            Action::ToggleTheme => {
+                self.light = !self.light;
+                self.set_info(if self.light {
+                    "colours for a light background (T: dark)"
+                } else {
+                    "colours for a dark background (T: light)"
+                });
+            }
             Action::Export => self.start_export(),
             Action::WritePreset => {
                 self.line_cursor = None;

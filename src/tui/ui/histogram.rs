@@ -332,7 +332,10 @@ mod tests {
 
     #[test]
     fn a_flat_histogram_draws_flat_columns_at_any_width() {
-        let theme = Theme { color: false };
+        let theme = Theme {
+            color: false,
+            light: false,
+        };
         for (bins, width) in [
             (144, 43),
             (256, 70),
@@ -361,7 +364,10 @@ mod tests {
 
     #[test]
     fn the_axis_rows_mark_and_label() {
-        let theme = Theme { color: false };
+        let theme = Theme {
+            color: false,
+            light: false,
+        };
         let [marks, labels] = axis_lines(
             0.0,
             100.0,

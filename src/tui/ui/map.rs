@@ -23,16 +23,6 @@ use crate::study::Statistic;
 use crate::tui::app::App;
 use crate::tui::keymap::{Action, Context, key_name, normal_key};
 
-/// The colour of each step of the ramp (colour mode only; the characters
-/// carry the step in every mode).
-const LEVEL_COLORS: [Color; 5] = [
-    Color::Blue,
-    Color::Cyan,
-    Color::Green,
-    Color::Yellow,
-    Color::Red,
-];
-
 /// The views' least rows before the optional lines are shown.
 const MIN_ROWS: usize = 8;
 
@@ -304,7 +294,7 @@ fn draw_views(
         let (symbol, mut style) = match (v, scale) {
             (Some(v), Some(s)) => {
                 let l = s.level(v);
-                (ramp[l], theme.fg(LEVEL_COLORS[l]))
+                (ramp[l], theme.level(l))
             }
             _ => (" ", Style::default()),
         };

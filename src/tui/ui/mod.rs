@@ -37,12 +37,42 @@ pub const MIN_HEIGHT: u16 = 16;
 
 /// Styles; without colour, bold and reverse carry the meaning. Only the
 /// eight basic colours are used, so an 8-colour terminal shows them all.
+/// The colours: none (`NO_COLOR`), or the eight basic ones for a dark or
+/// a light terminal background. Each colour carries one meaning: on a
+/// dark background yellow is only `stale` (and the map's fourth step),
+/// magenta the reference line and the histogram's markers; on a light one
+/// neither yellow nor cyan is used (both fade on white).
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub color: bool,
+    /// A light terminal background (`T`, `DELTATOL_THEME=light`).
+    pub light: bool,
 }
 
 impl Theme {
+    /// The accent of borders and key hints: cyan on dark, blue on light.
+    fn accent(&self) -> Color {
+        if self.light { Color::Blue } else { Color::Cyan }
+    }
+    /// The colour of step `l` (0–4) of the map's ramp.
+    pub fn level(&self, l: usize) -> Style {
+        let dark = [
+            Color::Blue,
+            Color::Cyan,
+            Color::Green,
+            Color::Yellow,
+            Color::Red,
+        ];
+        let light = [
+            Color::Blue,
+            Color::Green,
+            Color::Magenta,
+            Color::Red,
+            Color::Black,
+        ];
+        let ramp = if self.light { light } else { dark };
+        self.fg(ramp[l.min(4)])
+    }
     pub fn fg(&self, c: Color) -> Style {
         if self.color {
             Style::default().fg(c)
@@ -53,7 +83,7 @@ impl Theme {
     pub fn border(&self, focused: bool) -> Style {
         match (focused, self.color) {
             (true, true) => Style::default()
-                .fg(Color::Cyan)
+                .fg(self.accent())
                 .add_modifier(Modifier::BOLD),
             (true, false) => Style::default().add_modifier(Modifier::BOLD),
             (false, _) => Style::default(),
@@ -69,7 +99,7 @@ impl Theme {
         self.fg(Color::Blue)
     }
     pub fn reference(&self) -> Style {
-        self.fg(Color::Yellow).add_modifier(Modifier::BOLD)
+        self.fg(Color::Magenta).add_modifier(Modifier::BOLD)
     }
     pub fn selected(&self) -> Style {
         Style::default().add_modifier(Modifier::REVERSED)
@@ -83,7 +113,11 @@ impl Theme {
     pub fn stale(&self) -> Style {
         if self.color {
             Style::default()
-                .fg(Color::Yellow)
+                .fg(if self.light {
+                    Color::Red
+                } else {
+                    Color::Yellow
+                })
                 .add_modifier(Modifier::BOLD)
         } else {
             Style::default().add_modifier(Modifier::REVERSED)
@@ -96,7 +130,7 @@ impl Theme {
     }
     /// The key hints.
     pub fn hint(&self) -> Style {
-        self.fg(Color::Cyan)
+        self.fg(self.accent())
     }
     pub fn header(&self) -> Style {
         Style::default().add_modifier(Modifier::UNDERLINED)
@@ -356,6 +390,7 @@ pub fn layout(area: Rect, app: &App, status_height: u16) -> Areas {
 pub fn draw(frame: &mut Frame, app: &App) {
     let theme = Theme {
         color: !app.no_color,
+        light: app.light,
     };
     let area = frame.area();
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
