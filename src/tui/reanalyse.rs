@@ -12,8 +12,7 @@ use crate::mc::Snapshot;
 use crate::mc::analyze::{TableAnalysisError, analyze_table};
 use crate::study::Study;
 
-use super::digest::Alternate;
-use super::session::Results;
+use super::digest::{Alternate, Digest};
 
 /// `run` with the analysis settings and the checks of `edited`: what a run
 /// of `run` reads as when analysed under the edited settings.
@@ -37,27 +36,28 @@ pub fn differs(run: &Study, edited: &Study) -> bool {
     run.analysis != edited.analysis || run.checks != edited.checks
 }
 
-/// `results` analysed under the analysis settings and checks of `edited`:
+/// A run's snapshot and digest analysed under the analysis settings and checks of `edited`:
 /// the analysis again (only when an analysis setting changed) and the
 /// checks' verdicts, of both views of a calibrated run. The statistics,
 /// histograms and the rest of the digest are kept.
-pub fn reanalysed(results: &Results, edited: &Study) -> Result<Results, TableAnalysisError> {
-    let run = &results.snapshot.study;
+pub fn reanalysed(
+    snapshot: &Snapshot,
+    digest: &Digest,
+    edited: &Study,
+) -> Result<(Arc<Snapshot>, Arc<Digest>), TableAnalysisError> {
+    let run = &snapshot.study;
     let study = Arc::new(with_analysis_of(run, edited));
     let again = run.analysis != study.analysis;
-    let snapshot = under(&results.snapshot, &study, again)?;
-    let mut digest = results.digest.with_checks_of(&snapshot);
-    if let Some(alt) = &results.digest.uncalibrated {
+    let new_snapshot = under(snapshot, &study, again)?;
+    let mut new_digest = digest.with_checks_of(&new_snapshot);
+    if let Some(alt) = &digest.uncalibrated {
         let s = under(&alt.snapshot, &study, again)?;
-        digest.uncalibrated = Some(Alternate {
+        new_digest.uncalibrated = Some(Alternate {
             digest: Arc::new(alt.digest.with_checks_of(&s)),
             snapshot: Arc::new(s),
         });
     }
-    Ok(Results {
-        snapshot: Arc::new(snapshot),
-        digest: Arc::new(digest),
-    })
+    Ok((Arc::new(new_snapshot), Arc::new(new_digest)))
 }
 
 /// `snapshot` of `study` (the same table); its analysis made again when

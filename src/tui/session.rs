@@ -383,10 +383,10 @@ impl Session {
         if !reanalyse::differs(&own.snapshot.study, &self.study) {
             return true;
         }
-        match reanalyse::reanalysed(own, &self.study) {
-            Ok(results) => {
+        match reanalyse::reanalysed(&own.snapshot, &own.digest, &self.study) {
+            Ok((snapshot, digest)) => {
                 self.reanalysis_error = None;
-                self.show(results);
+                self.show(Results { snapshot, digest });
                 self.reanalysis = None;
                 true
             }
