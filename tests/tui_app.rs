@@ -90,11 +90,12 @@ fn invalid_value_is_refused_with_the_key_and_the_old_value_kept() {
         "{:?}",
         app.mode
     );
-    // A semantic rule of Study::validate (low == high).
+    // low == high: refused naming the level typed (the study's rule would
+    // name `high`)
     feed(&mut app, vec![key(KeyCode::Esc)]);
     edit(&mut app, Field::FactorLow(0), "0.05");
     assert!(
-        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor l1: `high`")),
+        matches!(&app.mode, Mode::Edit { error: Some(e), .. } if e.contains("factor l1 low 0.05 is its high level too")),
         "{:?}",
         app.mode
     );
@@ -342,7 +343,7 @@ fn encoder_becomes_a_factor_and_factors_can_be_deleted() {
     assert_eq!(f.param.to_string(), "slider_encoder");
     assert_eq!((f.low, f.high), (0.01, 0.02));
     assert_eq!(app.setup_field(), Some(Field::FactorName(2)));
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert_eq!(app.session.study.factors.len(), 2);
     assert_eq!(app.session.study, study(2));
     // d elsewhere explains itself.
@@ -365,6 +366,8 @@ fn choices_cycle_on_enter() {
 #[test]
 fn responses_sort_and_cancel() {
     let mut app = app_with_results(study(3), 1, 4);
+    // (digits on a setup cell edit it: response keys from another pane)
+    app.view.focus = Pane::Configs;
     assert_eq!(app.view.response.name(), "et");
     feed(&mut app, chars("]"));
     assert_eq!(app.view.response.name(), "roll");
@@ -530,7 +533,8 @@ fn checks_are_edited_in_their_view_through_validate() {
     let next = app.session.study.checks[0].response;
     assert_ne!(next, Response::Et);
     assert!(app.session.study.responses().contains(&next));
-    assert!(app.session.stale());
+    // only the verdicts read it: the results are re-analysed, not stale
+    assert!(!app.session.stale());
     // the statistic
     feed(&mut app, vec![key(KeyCode::Right), key(KeyCode::Enter)]);
     assert_eq!(app.session.study.checks[0].statistic, Statistic::Mean);
@@ -566,13 +570,13 @@ fn checks_are_edited_in_their_view_through_validate() {
     assert_eq!(app.session.study.checks.len(), 2);
     assert_eq!(app.check_cell(), Some(Field::Check(1, CheckKey::Limit)));
     assert_eq!(app.session.study.checks[1].statistic, Statistic::P95);
-    feed(&mut app, chars("kd"));
+    feed(&mut app, chars("kdy"));
     assert_eq!(app.session.study.checks.len(), 1);
     assert_eq!(
         app.session.study.checks[0].limit, 100.0,
         "the second one is left"
     );
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert!(app.session.study.checks.is_empty());
     feed(&mut app, chars("d"));
     assert!(
@@ -624,7 +628,8 @@ fn alpha_and_pool_order_are_edited_in_the_analysis_view() {
     feed(&mut app, chars("0.01"));
     feed(&mut app, vec![key(KeyCode::Enter)]);
     assert_eq!(app.session.study.analysis.alpha, 0.01);
-    assert!(app.session.stale());
+    // only the analysis reads it: the results are re-analysed, not stale
+    assert!(!app.session.stale());
     // pool_order: below 2 is refused, 2 is taken
     feed(
         &mut app,
@@ -675,9 +680,9 @@ fn a_fixed_tolerance_becomes_a_factor_or_is_deleted() {
         (0.002, 0.004, Distribution::Normal)
     );
     assert_eq!(app.setup_field(), Some(Field::FactorName(1)));
-    // d on a tolerance row deletes it
+    // d on a tolerance row deletes it (after y)
     goto(&mut app, Field::ToleranceDist(0));
-    feed(&mut app, chars("d"));
+    feed(&mut app, chars("dy"));
     assert!(app.session.study.tolerances.is_empty());
     assert_eq!(app.session.study.factors.len(), 2, "no factor deleted");
     assert!(app.setup_field().is_some());

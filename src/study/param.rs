@@ -291,7 +291,12 @@ impl Param {
             | Param::RailRadius(i)
             | Param::PlatformRadius(i)
             | Param::SliderEncoder(i)
-            | Param::Endstop(i) => i.map(usize::from),
+            | Param::Endstop(i)
+            | Param::RailLeanRadial(i)
+            | Param::RailLeanTangential(i)
+            | Param::RodMismatch(i)
+            | Param::CarriageSpacing(i)
+            | Param::PlatformSpacing(i) => i.map(usize::from),
             Param::RailAngle(i) | Param::TowerAngle(i) => Some(usize::from(i)),
             Param::WristOffset | Param::WristEncoder(_) | Param::BedTilt(_) | Param::ProbeNoise => {
                 None

@@ -42,8 +42,14 @@ pub enum Action {
     NextResponse,
     /// Select response `n` (0-based) of the results.
     Response(u8),
+    /// Setup pane: open the cell's editor with the character typed.
+    TypeIntoCell,
     CycleStatistic,
     CycleSort,
+    /// Filter the configurations pane (`/`).
+    Filter,
+    /// The configurations pane's cursor onto the worst one listed.
+    JumpWorst,
     Choose,
     /// Mark the configuration under the cursor to compare the others with
     /// (again on it: unmark).
@@ -62,6 +68,8 @@ pub enum Action {
     OpenAnalysis,
     /// Open the workspace map view.
     OpenMap,
+    /// Open the calibration view (a calibrated study's fit).
+    OpenCalibration,
     /// Close the checks, analysis or map view.
     CloseView,
     AddCheck,
@@ -72,6 +80,16 @@ pub enum Action {
     ApplyAllocation,
     /// Stop the allocation that is going.
     CancelOptimize,
+    /// Undo the last edit of the study.
+    Undo,
+    /// Redo the edit undone last.
+    Redo,
+    /// Open the message log.
+    OpenLog,
+    /// Close the message log.
+    CloseLog,
+    /// Colours for a light / dark terminal background.
+    ToggleTheme,
     /// Repaint the whole screen.
     Redraw,
     /// Suspend to the shell (job control); `fg` resumes.
@@ -81,6 +99,13 @@ pub enum Action {
     /// Line editor: leave without taking it.
     Cancel,
     DeleteChar,
+    /// Line editor: delete the character at the cursor (Del).
+    DeleteForward,
+    /// Line editor: move the cursor.
+    CursorLeft,
+    CursorRight,
+    CursorHome,
+    CursorEnd,
     ClearLine,
     /// A y/n question: yes, no, or Ctrl-C (no to an overwrite, yes to quitting).
     Yes,
@@ -112,6 +137,10 @@ pub enum Context {
     Map,
     /// The allocation view (its keys first, then `Normal`'s).
     Allocation,
+    /// The calibration view (its keys first, then `Normal`'s).
+    Calibration,
+    /// The message log (its keys first, then the help's).
+    Log,
 }
 
 /// A key as bound. Shift is part of the character (`G`, `?`).
@@ -182,7 +211,9 @@ const fn bind(context: Context, key: Key, action: Action) -> Binding {
 }
 
 use Action as A;
-use Context::{Allocation, Analysis, Anywhere, Checks, Confirm, Help, Map, Normal, Prompt};
+use Context::{
+    Allocation, Analysis, Anywhere, Calibration, Checks, Confirm, Help, Log, Map, Normal, Prompt,
+};
 use Key::{Char, Code, Ctrl};
 
 const SETUP: Context = Context::Pane(Pane::Setup);
@@ -278,14 +309,26 @@ pub const KEYMAP: &[Row] = &[
             bind(Analysis, Code(KeyCode::Esc), A::CloseView),
             bind(Map, Code(KeyCode::Esc), A::CloseView),
             bind(Allocation, Code(KeyCode::Esc), A::CloseView),
+            bind(Calibration, Code(KeyCode::Esc), A::CloseView),
         ],
     },
     Row {
-        keys: "Backspace Ctrl-U",
-        what: "while editing: delete a character / clear the line",
+        keys: "Backspace Del",
+        what: "while editing: delete the character before / at the cursor",
         bindings: &[
             bind(Prompt, Code(KeyCode::Backspace), A::DeleteChar),
+            bind(Prompt, Code(KeyCode::Delete), A::DeleteForward),
+        ],
+    },
+    Row {
+        keys: "Ctrl-U",
+        what: "while editing: clear the line; ← → Home End move the cursor",
+        bindings: &[
             bind(Prompt, Ctrl('u'), A::ClearLine),
+            bind(Prompt, Code(KeyCode::Left), A::CursorLeft),
+            bind(Prompt, Code(KeyCode::Right), A::CursorRight),
+            bind(Prompt, Code(KeyCode::Home), A::CursorHome),
+            bind(Prompt, Code(KeyCode::End), A::CursorEnd),
         ],
     },
     Row {
@@ -300,12 +343,48 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "a / d",
-        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row; checks: add / delete a check",
+        what: "setup: add a factor (encoder or tolerance row: make it one) / delete the row (asks y/n); checks: add / delete a check (asks y/n)",
         bindings: &[
             bind(SETUP, Char('a'), A::AddFactor),
             bind(SETUP, Char('d'), A::DeleteFactor),
             bind(Checks, Char('a'), A::AddCheck),
             bind(Checks, Char('d'), A::DeleteCheck),
+        ],
+    },
+    Row {
+        keys: "z / Z",
+        what: "undo / redo an edit of the study (cells, factors, checks, an applied allocation)",
+        bindings: &[
+            bind(Normal, Char('z'), A::Undo),
+            bind(Normal, Char('Z'), A::Redo),
+        ],
+    },
+    Row {
+        keys: "L",
+        what: "the message log: what each key did (scrolls; Esc or L closes it)",
+        bindings: &[
+            bind(Normal, Char('L'), A::OpenLog),
+            bind(Log, Char('L'), A::CloseLog),
+            bind(Log, Code(KeyCode::Esc), A::CloseLog),
+            bind(Log, Char('q'), A::CloseLog),
+        ],
+    },
+    Row {
+        keys: "0-9 . -",
+        what: "setup pane: edit the cell, starting with that character (a number is typed, never a response key)",
+        bindings: &[
+            bind(SETUP, Char('0'), A::TypeIntoCell),
+            bind(SETUP, Char('1'), A::TypeIntoCell),
+            bind(SETUP, Char('2'), A::TypeIntoCell),
+            bind(SETUP, Char('3'), A::TypeIntoCell),
+            bind(SETUP, Char('4'), A::TypeIntoCell),
+            bind(SETUP, Char('5'), A::TypeIntoCell),
+            bind(SETUP, Char('6'), A::TypeIntoCell),
+            bind(SETUP, Char('7'), A::TypeIntoCell),
+            bind(SETUP, Char('8'), A::TypeIntoCell),
+            bind(SETUP, Char('9'), A::TypeIntoCell),
+            bind(SETUP, Char('.'), A::TypeIntoCell),
+            bind(SETUP, Char('-'), A::TypeIntoCell),
         ],
     },
     Row {
@@ -346,9 +425,33 @@ pub const KEYMAP: &[Row] = &[
         bindings: &[bind(Normal, Char('u'), A::ToggleCalibration)],
     },
     Row {
+        keys: "F",
+        what: "calibrated study: the fit (condition, convergence, probe residual, fitted − true)",
+        bindings: &[
+            bind(Normal, Char('F'), A::OpenCalibration),
+            bind(Calibration, Char('F'), A::CloseView),
+            bind(Calibration, Char('q'), A::CloseView),
+        ],
+    },
+    Row {
+        keys: "T",
+        what: "colours for a light / dark terminal background (also DELTATOL_THEME=light or dark)",
+        bindings: &[bind(Normal, Char('T'), A::ToggleTheme)],
+    },
+    Row {
         keys: "o",
         what: "cycle the configurations' sort order",
         bindings: &[bind(Normal, Char('o'), A::CycleSort)],
+    },
+    Row {
+        keys: "/",
+        what: "filter the configurations: labels (abc), levels (l1+ s-), pass, fail; words all hold; empty clears",
+        bindings: &[bind(Normal, Char('/'), A::Filter)],
+    },
+    Row {
+        keys: "W",
+        what: "the cursor onto the worst configuration listed (largest value shown)",
+        bindings: &[bind(Normal, Char('W'), A::JumpWorst)],
     },
     Row {
         keys: "c",
@@ -422,7 +525,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "O",
-        what: "tolerance allocation: cheapest tolerances meeting the checks (Enter applies, x stops)",
+        what: "tolerance allocation: cheapest tolerances meeting the checks (Enter applies, asking y/n; x stops)",
         bindings: &[
             bind(Normal, Char('O'), A::Optimize),
             bind(Allocation, Char('O'), A::CloseView),
@@ -516,6 +619,12 @@ pub const EDIT_HINTS: &[(&[Action], &str)] = &[
 /// The hints of the path prompt.
 pub const PROMPT_HINTS: &[(&[Action], &str)] = &[(&[A::Submit], "write"), (&[A::Cancel], "cancel")];
 
+/// The filter editor's hint line.
+pub const FILTER_HINTS: &[(&[Action], &str)] = &[
+    (&[A::Submit], "filter (empty: all)"),
+    (&[A::Cancel], "cancel"),
+];
+
 /// The contexts of normal mode with `pane` focused, in lookup order.
 pub fn normal(pane: Pane) -> [Context; 2] {
     [Context::Pane(pane), Normal]
@@ -558,7 +667,16 @@ mod tests {
     fn all_contexts() -> Vec<Context> {
         let mut all = anywhere();
         all.extend([
-            Prompt, Confirm, Help, Anywhere, Checks, Analysis, Map, Allocation,
+            Prompt,
+            Confirm,
+            Help,
+            Anywhere,
+            Checks,
+            Analysis,
+            Map,
+            Allocation,
+            Calibration,
+            Log,
         ]);
         all
     }
@@ -594,7 +712,7 @@ mod tests {
             assert_eq!(action(&contexts, &event(b.key)), Some(b.action), "{b:?}");
         }
         for c in all_contexts() {
-            assert_eq!(action(&[c], &event(Char('Z'))), None);
+            assert_eq!(action(&[c], &event(Char('Q'))), None);
         }
     }
 
@@ -650,19 +768,32 @@ mod tests {
         assert_eq!(normal_key(A::AddFactor), "a");
     }
 
+    /// `DELTATOL_BLESS=1 cargo test --lib the_reference_key_table` writes
+    /// the keymap's table into docs/REFERENCE.md (in place of the table
+    /// that starts with `| key | action |` and ends at the next blank line).
     #[test]
     fn the_reference_key_table_is_the_keymap() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/REFERENCE.md");
         let reference = std::fs::read_to_string(path).expect("docs/REFERENCE.md");
         let table = markdown_table();
-        assert!(
-            reference.contains(&table),
-            "docs/REFERENCE.md's key table is not the keymap's; replace it with:\n\n{table}"
-        );
         assert_eq!(
             reference.matches("| key | action |").count(),
             1,
             "one key table"
+        );
+        if std::env::var_os("DELTATOL_BLESS").is_some() {
+            let begin = reference.find("| key | action |").expect("the table");
+            let end = reference[begin..]
+                .find("\n\n")
+                .map_or(reference.len(), |e| begin + e + 1);
+            let blessed = format!("{}{table}{}", &reference[..begin], &reference[end..]);
+            std::fs::write(path, blessed).expect("docs/REFERENCE.md written");
+            return;
+        }
+        assert!(
+            reference.contains(&table),
+            "docs/REFERENCE.md's key table is not the keymap's: run \
+             `DELTATOL_BLESS=1 cargo test --lib the_reference_key_table`, or replace it with:\n\n{table}"
         );
     }
 }

@@ -122,6 +122,18 @@ pub fn analysis_fields() -> Vec<Field> {
         .collect()
 }
 
+/// `1 et p95 ≤ 300 um`: check `i` (0-based) as the panes number it.
+pub fn check_name(i: usize, c: &crate::study::Check) -> String {
+    format!(
+        "{} {} {} ≤ {} {}",
+        i + 1,
+        c.response,
+        c.statistic,
+        crate::report::number::sig(c.limit),
+        c.response.unit()
+    )
+}
+
 /// The cells of check `i`, left to right.
 pub fn check_cells(i: usize) -> [Field; 3] {
     CheckKey::ALL.map(|k| Field::Check(i, k))
@@ -160,6 +172,8 @@ pub fn rows(study: &Study) -> Vec<Row> {
                     out.push(section(format!("{title} ({})", encoder_note(study))));
                 } else if matches!(leaves.first(), Some(StudyKey::Design(_))) {
                     out.push(section(design_title(study)));
+                } else if matches!(leaves.first(), Some(StudyKey::Calibration(_))) {
+                    out.push(section(calibration_title(study)));
                 } else {
                     out.push(section(title));
                 }
@@ -175,6 +189,21 @@ pub fn rows(study: &Study) -> Vec<Row> {
         }
     }
     out
+}
+
+/// The calibration section's title: the method the study runs now, its
+/// probe pattern and the fit's condition number.
+fn calibration_title(study: &Study) -> String {
+    match crate::report::calibration::calibration_report(study) {
+        Some(r) => format!(
+            "Calibration: method {} ({} parameters) from {}, condition number {}",
+            r.method,
+            r.parameters.len(),
+            r.pattern,
+            crate::report::number::sig(r.condition)
+        ),
+        None => "Calibration: method none, the robots uncalibrated".into(),
+    }
 }
 
 /// The design section's title: what the study runs now.

@@ -61,12 +61,16 @@ pub struct View {
     pub pareto: Scroll,
     /// The help overlay's first row shown.
     pub help: Scroll,
+    /// The message log's scroll.
+    pub log: Scroll,
     /// The checks, analysis or map view, when one is open over the panes.
     pub overlay: Option<Overlay>,
     pub checks: ChecksView,
     pub analysis: AnalysisView,
     pub map: MapView,
     pub allocation: AllocationView,
+    /// The calibration view's scroll.
+    pub calibration: Scroll,
 }
 
 /// A view opened over the panes.
@@ -77,6 +81,8 @@ pub enum Overlay {
     Map,
     /// The tolerance allocation (`O`).
     Allocation,
+    /// A calibrated study's fit (`F`).
+    Calibration,
 }
 
 /// The checks view: the cell under the cursor (row = check, col = cell).
@@ -153,11 +159,13 @@ impl Default for View {
             histogram: HistogramView::default(),
             pareto: Scroll::default(),
             help: Scroll::default(),
+            log: Scroll::default(),
             overlay: None,
             checks: ChecksView::default(),
             analysis: AnalysisView::default(),
             map: MapView::default(),
             allocation: AllocationView::default(),
+            calibration: Scroll::default(),
         }
     }
 }
@@ -288,6 +296,10 @@ pub struct ConfigsView {
     /// The configuration the others are compared with (`m`): the pane
     /// shows each one's B − A ± u against it, the histogram overlays it.
     pub marked: Option<usize>,
+    /// The filter (`/`) the pane lists the configurations through.
+    pub filter: Option<super::filter::Filter>,
+    /// Configurations of the results, listed or not.
+    pub total: usize,
 }
 
 impl Default for ConfigsView {
@@ -298,6 +310,8 @@ impl Default for ConfigsView {
             cursor: 0,
             chosen: None,
             marked: None,
+            filter: None,
+            total: 0,
         }
     }
 }
@@ -308,11 +322,12 @@ impl ConfigsView {
         self.order.get(self.cursor).copied()
     }
 
-    /// Forgets the cursor, the choice and the mark (the design changed).
+    /// Forgets the cursor, the choice, the mark and the filter (the design changed).
     pub fn reset(&mut self) {
         self.chosen = None;
         self.marked = None;
         self.cursor = 0;
+        self.filter = None;
     }
 
     pub fn move_by(&mut self, dy: isize) {
@@ -324,10 +339,17 @@ impl ConfigsView {
 
     /// Sorts the configurations by `value` (per configuration; NaN, nothing
     /// counted yet, last) and `pass`, keeping the cursor on the same one.
-    pub fn reorder(&mut self, value: &[f64], pass: &[Option<CheckVerdict>]) {
+    /// Only the configurations `listed` are kept (the filter's).
+    pub fn reorder(
+        &mut self,
+        value: &[f64],
+        pass: &[Option<CheckVerdict>],
+        listed: &dyn Fn(usize) -> bool,
+    ) {
         let keep = self.selected();
-        let n = value.len();
-        let mut order: Vec<usize> = (0..n).collect();
+        self.total = value.len();
+        let mut order: Vec<usize> = (0..value.len()).filter(|c| listed(*c)).collect();
+        let n = order.len();
         let ascending = |a: &usize, b: &usize| {
             let (x, y) = (value[*a], value[*b]);
             x.is_nan().cmp(&y.is_nan()).then(x.total_cmp(&y))
@@ -383,6 +405,11 @@ impl Scroll {
 
     pub fn reset(&mut self) {
         self.offset = 0;
+    }
+
+    /// Shows the last lines, however many there are at the next draw.
+    pub fn scroll_to_end(&mut self) {
+        self.offset = usize::MAX;
     }
 }
 

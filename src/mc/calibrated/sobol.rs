@@ -206,7 +206,13 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
         let target = b.targets[usize::from(target_from_b)][t];
         b.work.set_target(self.plan, 0, &target);
         b.work.n = 1;
-        let outcome = robot::evaluate(self.plan, self.cal, self.platform, &mut b.work, self.setup.config);
+        let outcome = robot::evaluate(
+            self.plan,
+            self.cal,
+            self.platform,
+            &mut b.work,
+            self.setup.config,
+        );
         let out = match into {
             Dest::Matrix(m) => &mut b.y[m],
             Dest::Column(c) => {

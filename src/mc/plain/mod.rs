@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 use self::map::MapBlock;
 use crate::mc::block::BlockResult;
 use crate::mc::cells::{BlockCells, CellCounts, MapRows, Mapping};
-use crate::mc::kernel::{self, Count, Nominal, Scratch, Trials};
+use crate::mc::kernel::{self, Aim, Count, Scratch, Trials};
 use crate::mc::model::Model;
 use crate::mc::pickfreeze::SobolSetup;
 use crate::mc::plan::{Plain, Plan};

@@ -171,7 +171,14 @@ impl<T: Trials> Job<'_, T> {
         self.draw(b, 0, n);
         let all = 0..self.plan.sources.len();
         Self::load(b, 0, all, n);
-        isa.evaluate(self.trials, self.plan, self.setup.config, &*b.aims[0], &mut b.scratch, n);
+        isa.evaluate(
+            self.trials,
+            self.plan,
+            self.setup.config,
+            &*b.aims[0],
+            &mut b.scratch,
+            n,
+        );
         let rows = &self.setup.rows;
         for (r, &row) in rows.iter().enumerate() {
             for t in 0..n {

@@ -390,7 +390,8 @@ fn chunk_ranges_evaluated_apart_add_up_to_the_whole() {
         None,
     );
     let setup = SobolSetup::new(&study, &plan, &spec).unwrap();
-    let job = crate::mc::plain::sobol::Job::new(&plan, &setup, spec.samples);
+    let job =
+        crate::mc::plain::sobol::Job::new(&crate::mc::plan::Plain, &plan, &setup, spec.samples);
     let mut buffers = job.buffers();
     let pilot = job.pilot(&mut buffers);
     let mut sums = |chunks: std::ops::Range<u64>| job.block(chunks, &pilot, &mut buffers);

@@ -3,7 +3,7 @@
 
 use crossterm::event::KeyEvent;
 
-use super::{App, Command, EditField, Mode};
+use super::{App, Command, Destructive, EditField, Mode};
 use crate::study::{Factor, Param, Study};
 use crate::tui::keymap::{self, Action, Context};
 use crate::tui::session::StudyChange;
@@ -20,27 +20,63 @@ pub(super) enum Line {
     Interrupt,
 }
 
-pub(super) fn edit_line(key: &KeyEvent, buffer: &mut String) -> Line {
+/// A key of a one-line editor on `buffer`, whose cursor is before the
+/// character `cursor` (`None`: at the end).
+pub(super) fn edit_line(key: &KeyEvent, buffer: &mut String, cursor: &mut Option<usize>) -> Line {
+    let n = buffer.chars().count();
+    let at = cursor.unwrap_or(n).min(n);
+    // the byte offset of character `i`
+    let byte = |b: &String, i: usize| b.char_indices().nth(i).map_or(b.len(), |(o, _)| o);
+    let mut moved = |to: usize| {
+        *cursor = (to < n).then_some(to);
+        Line::Changed
+    };
     match keymap::action(&[Context::Prompt], key) {
         Some(Action::Cancel) => Line::Cancel,
         Some(Action::Submit) => Line::Submit,
         Some(Action::Quit) => Line::Interrupt,
-        Some(Action::DeleteChar) => {
-            buffer.pop();
+        Some(Action::DeleteChar) if at > 0 => {
+            buffer.remove(byte(buffer, at - 1));
+            *cursor = cursor.map(|_| at - 1);
             Line::Changed
         }
+        Some(Action::DeleteForward) if at < n => {
+            buffer.remove(byte(buffer, at));
+            *cursor = (at + 1 < n).then_some(at);
+            Line::Changed
+        }
+        Some(Action::CursorLeft) => moved(at.saturating_sub(1)),
+        Some(Action::CursorRight) => moved((at + 1).min(n)),
+        Some(Action::CursorHome) => moved(0),
+        Some(Action::CursorEnd) => moved(n),
         Some(Action::ClearLine) => {
             buffer.clear();
+            *cursor = None;
             Line::Changed
         }
         Some(_) => Line::Unchanged,
         None => match keymap::typed(key) {
             Some(c) => {
-                buffer.push(c);
+                buffer.insert(byte(buffer, at), c);
+                *cursor = cursor.map(|_| at + 1);
                 Line::Changed
             }
             None => Line::Unchanged,
         },
+    }
+}
+
+/// `buffer` with the editor's cursor `▏` before character `cursor`
+/// (`None`: at the end).
+pub fn with_cursor(buffer: &str, cursor: Option<usize>) -> String {
+    match cursor {
+        Some(i) if i < buffer.chars().count() => {
+            let mut out: String = buffer.chars().take(i).collect();
+            out.push('▏');
+            out.extend(buffer.chars().skip(i));
+            out
+        }
+        _ => format!("{buffer}▏"),
     }
 }
 
@@ -50,6 +86,33 @@ impl App {
             return;
         };
         self.start_editing(EditField::Setup(field), out);
+    }
+
+    /// A digit, `.` or `-` typed on a setup cell: its editor opens with
+    /// that character (a choice cannot be typed into: said so).
+    pub(super) fn type_into_cell(&mut self, key: &KeyEvent) {
+        if self.refuse_read_only() {
+            return;
+        }
+        let Some(c) = keymap::typed(key) else {
+            return;
+        };
+        let Some(field) = self.setup_field() else {
+            return self.set_error(format!("no value on this row to type {c} into"));
+        };
+        if fields::is_choice(field) {
+            return self.set_error(format!(
+                "{} is a choice: {} cycles it",
+                describe(&self.session.study, field),
+                keymap::key_name(&[Context::Pane(super::Pane::Setup)], Action::Edit)
+            ));
+        }
+        self.line_cursor = None;
+        self.mode = Mode::Edit {
+            field: EditField::Setup(field),
+            buffer: c.to_string(),
+            error: None,
+        };
     }
 
     /// Opens the cell editor on `field` (a choice is cycled at once).
@@ -64,6 +127,7 @@ impl App {
             self.commit(field, "", out);
             return;
         }
+        self.line_cursor = None;
         self.mode = Mode::Edit {
             field,
             buffer: text,
@@ -86,19 +150,28 @@ impl App {
         };
         let refused = match applied {
             Err(e) => Some(e),
-            Ok(()) => candidate.validate().err().map(|e| e.to_string()),
+            Ok(()) => levels_in_order(&candidate, field)
+                .or_else(|| candidate.validate().err().map(|e| e.to_string())),
         };
         if let Some(e) = refused {
             self.set_error(format!("refused, old value kept: {e}"));
             return Some(e);
         }
-        self.set_study(candidate, out);
+        let what = match field {
+            EditField::Setup(f) | EditField::View(f) => format!(
+                "{}: {}",
+                describe(&self.session.study, f),
+                fields::text(&candidate, f)
+            ),
+        };
+        self.record_edit(candidate, what, out);
         None
     }
 
     /// Takes a validated edit: results become stale and a running run restarts.
-    pub(super) fn set_study(&mut self, study: Study, out: &mut Vec<Command>) {
-        match self.session.set_study(study, out) {
+    pub(super) fn set_study(&mut self, study: Study, out: &mut Vec<Command>) -> StudyChange {
+        let change = self.session.set_study(study, out);
+        match change {
             StudyChange::Unchanged => {}
             StudyChange::Changed => self.message = None,
             StudyChange::Restarted => self.set_info("settings changed: run restarted"),
@@ -106,7 +179,17 @@ impl App {
                 self.mode = Mode::ConfirmRun { restart: true };
                 self.message = None;
             }
+            StudyChange::Reanalysed => {
+                self.message = None;
+                self.reorder_configs();
+                self.refresh_map(out);
+            }
+            StudyChange::ReanalysisFailed => {
+                let why = self.session.reanalysis_error.clone().unwrap_or_default();
+                self.set_error(format!("re-analysis failed, the results are stale: {why}"));
+            }
         }
+        change
     }
 
     pub(super) fn on_edit_key(
@@ -116,7 +199,7 @@ impl App {
         mut buffer: String,
         out: &mut Vec<Command>,
     ) {
-        match edit_line(&key, &mut buffer) {
+        match edit_line(&key, &mut buffer, &mut self.line_cursor) {
             Line::Cancel => {
                 self.mode = Mode::Normal;
                 self.message = None;
@@ -164,7 +247,11 @@ impl App {
             return;
         }
         let n = candidate.factors.len();
-        self.set_study(candidate, out);
+        let what = match candidate.factors.last() {
+            Some(f) => format!("added factor {} on {}", f.name, f.param),
+            None => "added a factor".into(),
+        };
+        self.record_edit(candidate, what, out);
         // Cursor onto the new factor row (row 0 is the section title).
         self.view.setup = SetupView { row: n, col: 0 };
     }
@@ -196,29 +283,42 @@ impl App {
             return;
         }
         let n = candidate.factors.len();
-        self.set_study(candidate, out);
+        self.record_edit(
+            candidate,
+            format!("made the tolerance on {} a factor", t.param),
+            out,
+        );
         self.view.setup = SetupView { row: n, col: 0 };
     }
 
-    /// `d` on a fixed tolerance: the parameter becomes exact.
-    fn delete_tolerance(&mut self, i: usize, out: &mut Vec<Command>) {
+    /// `d` on a fixed tolerance: the parameter becomes exact (after y).
+    fn delete_tolerance(&mut self, i: usize, confirmed: bool, out: &mut Vec<Command>) {
         let mut candidate = self.session.study.clone();
         if i >= candidate.tolerances.len() {
             return;
         }
-        candidate.tolerances.remove(i);
+        let t = candidate.tolerances.remove(i);
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot delete the tolerance: {e}"));
             return;
         }
-        self.set_study(candidate, out);
+        let what = format!(
+            "deleted the tolerance on {} (+/-{})",
+            t.param,
+            fields::num(t.half_width)
+        );
+        if !confirmed {
+            return self.confirm(Destructive::DeleteRow, ask(&what));
+        }
+        self.record_edit(candidate, what, out);
         let rows = self.setup_rows();
         self.view.setup.clamp(&rows, false);
     }
 
-    pub(super) fn delete_factor(&mut self, out: &mut Vec<Command>) {
+    /// `d` on a factor or tolerance row: asks, then (`confirmed`) deletes it.
+    pub(super) fn delete_factor(&mut self, confirmed: bool, out: &mut Vec<Command>) {
         if let Some(Field::ToleranceWidth(i) | Field::ToleranceDist(i)) = self.setup_field() {
-            return self.delete_tolerance(i, out);
+            return self.delete_tolerance(i, confirmed, out);
         }
         let Some(
             Field::FactorName(i)
@@ -235,14 +335,95 @@ impl App {
             return;
         };
         let mut candidate = self.session.study.clone();
-        candidate.factors.remove(i);
+        if i >= candidate.factors.len() {
+            return;
+        }
+        let f = candidate.factors.remove(i);
         if let Err(e) = candidate.validate() {
             self.set_error(format!("cannot delete the factor: {e}"));
             return;
         }
-        self.set_study(candidate, out);
+        let what = format!(
+            "deleted factor {} on {} (levels {} and {})",
+            f.name,
+            f.param,
+            fields::num(f.low),
+            fields::num(f.high)
+        );
+        if !confirmed {
+            return self.confirm(Destructive::DeleteRow, ask(&what));
+        }
+        self.record_edit(candidate, what, out);
         let rows = self.setup_rows();
         self.view.setup.clamp(&rows, false);
+    }
+}
+
+/// The y/n question before the destructive `what` ("deleted factor l1 …").
+pub(super) fn ask(what: &str) -> String {
+    let what = what
+        .strip_prefix("deleted ")
+        .map_or_else(|| what.to_string(), |rest| format!("delete {rest}"));
+    format!("{what}? (y/n; {} undoes)", keymap::normal_key(Action::Undo))
+}
+
+/// A setup cell as the log names it: `factor l1 low`, `slider mm`.
+/// A factor's low or high level edited: refused when the low level is not
+/// below the high one, naming the level edited (the study's own rule names
+/// `high` whichever was typed, and takes low > high).
+fn levels_in_order(study: &Study, field: EditField) -> Option<String> {
+    let (EditField::Setup(f) | EditField::View(f)) = field;
+    let (i, edited, other) = match f {
+        Field::FactorLow(i) => (i, "low", "high"),
+        Field::FactorHigh(i) => (i, "high", "low"),
+        _ => return None,
+    };
+    let factor = study.factors.get(i)?;
+    let (value, against) = if edited == "low" {
+        (factor.low, factor.high)
+    } else {
+        (factor.high, factor.low)
+    };
+    if factor.low == factor.high {
+        Some(format!(
+            "factor {} {edited} {} is its {other} level too: a factor needs two different levels",
+            factor.name, value
+        ))
+    } else if factor.low > factor.high {
+        Some(format!(
+            "factor {} {edited} {} would be {} its {other} level {}: low is the smaller half-width",
+            factor.name,
+            value,
+            if edited == "low" { "above" } else { "below" },
+            against
+        ))
+    } else {
+        None
+    }
+}
+
+fn describe(study: &Study, field: Field) -> String {
+    let factor = |i: usize| study.factors.get(i).map_or("?", |f| f.name.as_str());
+    let tolerance = |i: usize| {
+        study
+            .tolerances
+            .get(i)
+            .map_or_else(|| "?".to_string(), |t| t.param.to_string())
+    };
+    match field {
+        Field::FactorName(i) => format!("factor {} name", factor(i)),
+        Field::FactorParam(i) => format!("factor {} parameter", factor(i)),
+        Field::FactorLow(i) => format!("factor {} low", factor(i)),
+        Field::FactorHigh(i) => format!("factor {} high", factor(i)),
+        Field::FactorDist(i) => format!("factor {} distribution", factor(i)),
+        Field::ToleranceWidth(i) => format!("tolerance on {} half-width", tolerance(i)),
+        Field::ToleranceDist(i) => format!("tolerance on {} distribution", tolerance(i)),
+        Field::Setting(..) => fields::rows(study)
+            .into_iter()
+            .find(|r| r.cells.contains(&field))
+            .map(|r| r.label.trim().to_string())
+            .unwrap_or_else(|| fields::label(study, field)),
+        Field::Check(i, _) => format!("check {} {}", i + 1, fields::label(study, field)),
     }
 }
 

@@ -31,10 +31,14 @@ use super::setup_fields::{self as fields, Field};
 mod allocation;
 mod edits;
 mod files;
+mod filter;
+mod history;
 mod map;
 mod panes;
 mod views;
 
+pub use edits::with_cursor;
+pub use history::{Destructive, History};
 pub use map::MapJob;
 
 pub use super::command::Command;
@@ -64,6 +68,10 @@ pub enum Mode {
         buffer: String,
         error: Option<String>,
     },
+    /// The configurations filter's one-line editor (`/`).
+    Filter {
+        buffer: String,
+    },
     /// The one-line path prompt of `e` / `w`.
     Prompt {
         kind: WriteKind,
@@ -77,6 +85,11 @@ pub enum Mode {
     /// edit during a run asks to restart it with the new settings.
     ConfirmRun {
         restart: bool,
+    },
+    /// A key that throws work away: do it (y/n)?
+    ConfirmDestructive {
+        what: Destructive,
+        question: String,
     },
 }
 
@@ -119,6 +132,17 @@ pub struct App {
     pub map: Option<MapJob>,
     /// Map jobs started so far (the last one's number).
     map_jobs: u64,
+    /// The edits of the study, for undo and redo.
+    pub history: History,
+    /// Every message so far, oldest first (`L` shows them).
+    pub log: Vec<(Level, String)>,
+    /// The message log is open (over whatever mode).
+    pub log_open: bool,
+    /// The one-line editor's cursor: before this character (`None`: at
+    /// the end of the line).
+    pub line_cursor: Option<usize>,
+    /// Colours for a light terminal background (`T`, `DELTATOL_THEME`).
+    pub light: bool,
 }
 
 impl App {
@@ -138,6 +162,11 @@ impl App {
             exit_code: None,
             map: None,
             map_jobs: 0,
+            history: History::default(),
+            log: Vec::new(),
+            log_open: false,
+            line_cursor: None,
+            light: false,
         };
         let rows = app.setup_rows();
         app.view.setup.clamp(&rows, true);
@@ -233,7 +262,8 @@ impl App {
 
     /// The y/n question of a confirmation mode.
     pub fn question(&self) -> Option<String> {
-        match self.mode {
+        match &self.mode {
+            Mode::ConfirmDestructive { question, .. } => Some(question.clone()),
             Mode::ConfirmOverwrite => Some(match &self.pending_write {
                 Some(p) => format!("{} exists: overwrite it? (y/n)", p.path.display()),
                 None => "the file exists: overwrite it? (y/n)".into(),
@@ -242,7 +272,7 @@ impl App {
                 "unsaved edits ({} writes them): quit anyway? (y/n)",
                 keymap::normal_key(Action::WritePreset)
             )),
-            Mode::ConfirmRun { restart } => {
+            &Mode::ConfirmRun { restart } => {
                 let e = self.session.estimate();
                 let what = if restart {
                     "settings changed: a run of them"
@@ -352,11 +382,11 @@ impl App {
     }
 
     fn set_info(&mut self, m: impl Into<String>) {
-        self.message = Some((Level::Info, m.into()));
+        self.say(Level::Info, m.into());
     }
 
     fn set_error(&mut self, m: impl Into<String>) {
-        self.message = Some((Level::Error, m.into()));
+        self.say(Level::Error, m.into());
     }
 
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
@@ -379,17 +409,32 @@ impl App {
             }
             return;
         }
+        if self.log_open {
+            let log = &mut self.view.log;
+            match keymap::action(&[Context::Log, Context::Help], &key) {
+                Some(Action::CloseLog | Action::CloseHelp) => self.log_open = false,
+                Some(Action::Up) => log.by(-1),
+                Some(Action::Down) => log.by(1),
+                Some(Action::PageUp) => log.by(-10),
+                Some(Action::PageDown) => log.by(10),
+                Some(Action::First) => log.by(-1_000_000),
+                Some(Action::Last) => log.by(1_000_000),
+                _ => {}
+            }
+            return;
+        }
         match self.mode.clone() {
             Mode::Normal => match self.view.overlay {
                 Some(overlay) => self.on_view_key(overlay, key, out),
-                None => {
-                    if let Some(action) = keymap::action(&keymap::normal(self.view.focus), &key) {
-                        self.act(action, out);
-                    }
-                }
+                None => match keymap::action(&keymap::normal(self.view.focus), &key) {
+                    Some(Action::TypeIntoCell) => self.type_into_cell(&key),
+                    Some(action) => self.act(action, out),
+                    None => {}
+                },
             },
             Mode::Edit { field, buffer, .. } => self.on_edit_key(key, field, buffer, out),
             Mode::Prompt { kind, buffer } => self.on_prompt_key(key, kind, buffer, out),
+            Mode::Filter { buffer } => self.on_filter_key(key, buffer, out),
             Mode::ConfirmOverwrite => match keymap::action(&[Context::Confirm], &key) {
                 Some(Action::Yes) => {
                     if let Some(p) = &self.pending_write {
@@ -421,6 +466,13 @@ impl App {
                     });
                     }
                     Some(Action::Quit) => self.ask_quit(out),
+                    _ => {}
+                }
+            }
+            Mode::ConfirmDestructive { what, .. } => {
+                match keymap::action(&[Context::Confirm], &key) {
+                    Some(Action::Yes) => self.on_confirmed(what, true, out),
+                    Some(Action::No | Action::Interrupt) => self.on_confirmed(what, false, out),
                     _ => {}
                 }
             }

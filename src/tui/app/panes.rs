@@ -34,7 +34,14 @@ impl App {
             Action::Dismiss => self.message = None,
             Action::Edit => self.start_edit(out),
             Action::AddFactor => self.add_factor(out),
-            Action::DeleteFactor => self.delete_factor(out),
+            Action::DeleteFactor => self.delete_factor(false, out),
+            Action::Undo => self.undo(out),
+            Action::Redo => self.redo(out),
+            Action::OpenLog => {
+                self.log_open = true;
+                // the newest messages first in view
+                self.view.log.scroll_to_end();
+            }
             Action::Run => self.start_run(out),
             Action::CancelRun => {
                 if self.session.cancel_run(out) {
@@ -46,9 +53,23 @@ impl App {
             Action::PrevResponse => self.step_response(-1),
             Action::NextResponse => self.step_response(1),
             Action::Response(i) => {
-                if let Some(r) = self.session.responses().get(usize::from(i)) {
-                    self.view.response = *r;
-                    self.reorder_configs();
+                let responses = self.session.responses();
+                match responses.get(usize::from(i)) {
+                    Some(r) => {
+                        self.view.response = *r;
+                        self.reorder_configs();
+                    }
+                    None => self.set_error(format!(
+                        "no response {}: the study has {} ({})",
+                        i + 1,
+                        responses.len(),
+                        responses
+                            .iter()
+                            .enumerate()
+                            .map(|(n, r)| format!("{} {r}", n + 1))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
                 }
             }
             Action::CycleStatistic => {
@@ -61,8 +82,28 @@ impl App {
             }
             Action::Choose => self.choose(),
             Action::Mark => self.mark(),
+            Action::Filter => {
+                let text = self
+                    .view
+                    .configs
+                    .filter
+                    .as_ref()
+                    .map_or_else(String::new, |f| f.text.clone());
+                self.line_cursor = None;
+                self.mode = Mode::Filter { buffer: text };
+            }
+            Action::JumpWorst => self.jump_to_worst(),
+            Action::ToggleTheme => {
+                self.light = !self.light;
+                self.set_info(if self.light {
+                    "colours for a light background (T: dark)"
+                } else {
+                    "colours for a dark background (T: light)"
+                });
+            }
             Action::Export => self.start_export(),
             Action::WritePreset => {
+                self.line_cursor = None;
                 self.mode = Mode::Prompt {
                     kind: WriteKind::Preset,
                     buffer: export::preset_name(&self.session.source),
@@ -72,6 +113,7 @@ impl App {
             Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
             Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::OpenMap => self.open_map(out),
+            Action::OpenCalibration => self.view.overlay = Some(Overlay::Calibration),
             Action::Optimize => self.optimize(out),
             Action::ToggleInteractions => self.view.toggle_interactions(),
             Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,
@@ -91,9 +133,16 @@ impl App {
             }
             // Keys of the editors, questions and the help overlay.
             Action::CloseHelp
+            | Action::CloseLog
             | Action::Submit
             | Action::Cancel
             | Action::DeleteChar
+            | Action::TypeIntoCell
+            | Action::DeleteForward
+            | Action::CursorLeft
+            | Action::CursorRight
+            | Action::CursorHome
+            | Action::CursorEnd
             | Action::ClearLine
             | Action::Yes
             | Action::No
@@ -128,12 +177,14 @@ impl App {
             .as_ref()
             .map_or(0, |r| r.digest.configs);
         let value: Vec<f64> = (0..n).map(|c| self.config_value(c)).collect();
-        let pass = self
-            .session
-            .results
-            .as_ref()
-            .map_or(&[][..], |r| &r.digest.pass);
-        self.view.configs.reorder(&value, pass);
+        let results = self.session.results.as_ref();
+        let pass = results.map_or(&[][..], |r| &r.digest.pass);
+        let filter = self.view.configs.filter.clone();
+        let listed = |c: usize| match (&filter, results) {
+            (Some(f), Some(r)) => f.keeps(&r.digest, c),
+            _ => true,
+        };
+        self.view.configs.reorder(&value, pass, &listed);
     }
 
     pub(super) fn step_response(&mut self, d: isize) {

@@ -26,8 +26,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         keys(Action::CancelOptimize),
         keys(Action::CloseView)
     );
-    let title = " Tolerance allocation: the cheapest tolerances meeting every check ";
-    let Some(inner) = view_frame(frame, panes, theme, title, &bottom) else {
+    // the allocation verifies its answer on the run's own (calibrated) robots
+    let robots = if app.session.study.calibrated().is_some() {
+        " (calibrated robots)"
+    } else {
+        ""
+    };
+    let title =
+        format!(" Tolerance allocation{robots}: the cheapest tolerances meeting every check ");
+    let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
         return;
     };
     let w = usize::from(inner.width);
@@ -93,12 +100,12 @@ fn answer(lines: &mut Vec<Line<'static>>, a: &Allocation, app: &App, theme: &The
         Verdict::Found => {
             let corner = match (&a.corner, a.saving_percent()) {
                 (Some(c), Some(s)) => format!(
-                    ", {s:.1} % less than the cheapest passing run of the factorial ({}, {})",
+                    ", {s:.1} % less than the cheapest passing run of the factorial (configuration {}, cost {})",
                     c.label,
                     sig(c.cost)
                 ),
                 (Some(c), None) => format!(
-                    "; the cheapest passing run of the factorial ({}) costs {}",
+                    "; the cheapest passing run of the factorial (configuration {}) costs {}",
                     c.label,
                     sig(c.cost)
                 ),

@@ -18,11 +18,34 @@ use crate::study::{CheckVerdict, Study};
 use crate::tui::app::{App, Pane};
 use crate::tui::digest::Digest;
 use crate::tui::keymap::{Action, normal_key};
+use crate::tui::setup_fields::check_name;
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let view = &app.view.configs;
     let n = view.order.len();
-    let title = format!("Configurations: {n}, sort {}", view.sort.name());
+    // before a run: the edited study's, as the setup pane counts them
+    let title = match &app.session.results {
+        Some(_) => {
+            let row = if n > 0 {
+                format!(", row {}", view.cursor.min(n - 1) + 1)
+            } else {
+                String::new()
+            };
+            match &view.filter {
+                Some(f) => format!(
+                    "Configurations: {n} of {} (/{}){row}, sort {}",
+                    view.total,
+                    f.text,
+                    view.sort.name()
+                ),
+                None => format!("Configurations: {n}{row}, sort {}", view.sort.name()),
+            }
+        }
+        None => format!(
+            "Configurations: {} (not run yet)",
+            app.session.study.configurations()
+        ),
+    };
     let block = pane_block(title, Pane::Configs, app, theme, area.width);
     let inner = block.inner(area);
     frame.render_widget(block, area);
@@ -41,7 +64,11 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // above the table, at most three lines and half the pane (the last
     // ends in `…` when cut), none when only a few rows fit.
     let mut legend = letter_legend(&res.snapshot.study, usize::from(inner.width));
-    legend.extend(check_legend(&res.snapshot.study, usize::from(inner.width)));
+    legend.extend(check_legend(
+        &res.snapshot.study,
+        usize::from(inner.width),
+        app.ascii,
+    ));
     let legend_h = legend
         .len()
         .min(usize::from(inner.height.saturating_sub(3)) / 2)
@@ -151,8 +178,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let header = Row::new(titles).style(theme.header());
     let rows = (inner.height as usize).saturating_sub(1);
-    // whole pages: the first row of the cursor's page
-    let offset = view.cursor.checked_div(rows).map_or(0, |page| page * rows);
+    // whole pages: the first row of the cursor's page; the last page ends
+    // at the pane's bottom (`G` shows a full page, not one row at the top)
+    let offset = view
+        .cursor
+        .checked_div(rows)
+        .map_or(0, |page| page * rows)
+        .min(view.order.len().saturating_sub(rows));
     let body = view
         .order
         .iter()
@@ -177,9 +209,17 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 Cell::from(res.digest.label(c).to_string()),
             ];
             if levels {
-                let levels: String = (0..k)
-                    .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
-                    .collect();
+                // more factors than the column holds: the last place is `…`
+                let levels: String = if k > levels_w {
+                    (0..levels_w - 1)
+                        .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
+                        .chain(std::iter::once('…'))
+                        .collect()
+                } else {
+                    (0..k)
+                        .map(|j| if res.digest.high(c, j) { '+' } else { '-' })
+                        .collect()
+                };
                 cells.push(Cell::from(levels));
             }
             cells.push(Cell::from(
@@ -264,7 +304,7 @@ fn letter_legend(study: &Study, width: usize) -> Vec<String> {
 }
 
 /// `checks: 1 et p95 ≤ 300 um, 2 …` (C opens them), wrapped to `width`.
-fn check_legend(study: &Study, width: usize) -> Vec<String> {
+fn check_legend(study: &Study, width: usize, ascii: bool) -> Vec<String> {
     if study.checks.is_empty() {
         return Vec::new();
     }
@@ -279,19 +319,13 @@ fn check_legend(study: &Study, width: usize) -> Vec<String> {
         checks.join(", "),
         normal_key(Action::OpenChecks)
     );
+    // on a plain terminal the stand-ins before the line is wrapped
+    let text = if ascii {
+        crate::tui::plain::to_ascii(&text)
+    } else {
+        text
+    };
     wrap(&text, width)
-}
-
-/// `1 et p95 ≤ 300 um`: check `i` (0-based) as the panes number it.
-pub fn check_name(i: usize, c: &crate::study::Check) -> String {
-    format!(
-        "{} {} {} ≤ {} {}",
-        i + 1,
-        c.response,
-        c.statistic,
-        crate::report::number::sig(c.limit),
-        c.response.unit()
-    )
 }
 
 /// `FAIL 1,2`: the checks configuration `c` fails, with the reason when

@@ -208,6 +208,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 theme.error()
             };
         }
+        if app.ascii {
+            t = crate::tui::plain::to_ascii(&t);
+        }
         text(t, style, &mut lines);
     }
     // the chart between the lines above and the two axis rows
@@ -428,7 +431,10 @@ mod tests {
 
     #[test]
     fn a_flat_histogram_draws_flat_columns_at_any_width() {
-        let theme = Theme { color: false };
+        let theme = Theme {
+            color: false,
+            light: false,
+        };
         for (bins, width) in [
             (144, 43),
             (256, 70),
@@ -457,7 +463,10 @@ mod tests {
 
     #[test]
     fn the_marked_histogram_is_an_x_at_the_top_of_its_columns() {
-        let theme = Theme { color: false };
+        let theme = Theme {
+            color: false,
+            light: false,
+        };
         // the selected: all in column 0; the marked: half its trials in
         // column 1 and half in column 2 (shares on one scale)
         let lines = overlay(&[10.0, 0.0, 0.0], &[0.0, 5.0, 5.0], 4, &theme);
@@ -471,7 +480,10 @@ mod tests {
 
     #[test]
     fn the_axis_rows_mark_and_label() {
-        let theme = Theme { color: false };
+        let theme = Theme {
+            color: false,
+            light: false,
+        };
         let [marks, labels] = axis_lines(
             0.0,
             100.0,

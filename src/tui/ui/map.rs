@@ -23,16 +23,6 @@ use crate::study::Statistic;
 use crate::tui::app::App;
 use crate::tui::keymap::{Action, Context, key_name, normal_key};
 
-/// The colour of each step of the ramp (colour mode only; the characters
-/// carry the step in every mode).
-const LEVEL_COLORS: [Color; 5] = [
-    Color::Blue,
-    Color::Cyan,
-    Color::Green,
-    Color::Yellow,
-    Color::Red,
-];
-
 /// The views' least rows before the optional lines are shown.
 const MIN_ROWS: usize = 8;
 
@@ -52,11 +42,11 @@ fn bounds(grid: &Grid, cell: Cell) -> String {
     )
 }
 
-/// Text for the screen: on a plain terminal the two symbols the ASCII
-/// pass has no stand-in for are spelled out.
+/// Text for the screen: on a plain terminal in ASCII before it is laid
+/// out (`theta`, `deg` are much wider than the symbols).
 fn text(app: &App, s: &str) -> String {
     if app.ascii {
-        s.replace('θ', "theta").replace('°', " deg")
+        crate::tui::plain::to_ascii(s)
     } else {
         s.to_string()
     }
@@ -304,7 +294,7 @@ fn draw_views(
         let (symbol, mut style) = match (v, scale) {
             (Some(v), Some(s)) => {
                 let l = s.level(v);
-                (ramp[l], theme.fg(LEVEL_COLORS[l]))
+                (ramp[l], theme.level(l))
             }
             _ => (" ", Style::default()),
         };

@@ -9,14 +9,17 @@
 
 mod allocation;
 mod analysis;
+mod calibration;
 mod checks;
 mod configs;
 mod effects;
 mod help;
 mod histogram;
+mod log;
 mod map;
 mod pareto;
 mod setup;
+
 mod status;
 
 use ratatui::Frame;
@@ -34,12 +37,42 @@ pub const MIN_HEIGHT: u16 = 16;
 
 /// Styles; without colour, bold and reverse carry the meaning. Only the
 /// eight basic colours are used, so an 8-colour terminal shows them all.
+/// The colours: none (`NO_COLOR`), or the eight basic ones for a dark or
+/// a light terminal background. Each colour carries one meaning: on a
+/// dark background yellow is only `stale` (and the map's fourth step),
+/// magenta the reference line and the histogram's markers; on a light one
+/// neither yellow nor cyan is used (both fade on white).
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub color: bool,
+    /// A light terminal background (`T`, `DELTATOL_THEME=light`).
+    pub light: bool,
 }
 
 impl Theme {
+    /// The accent of borders and key hints: cyan on dark, blue on light.
+    fn accent(&self) -> Color {
+        if self.light { Color::Blue } else { Color::Cyan }
+    }
+    /// The colour of step `l` (0–4) of the map's ramp.
+    pub fn level(&self, l: usize) -> Style {
+        let dark = [
+            Color::Blue,
+            Color::Cyan,
+            Color::Green,
+            Color::Yellow,
+            Color::Red,
+        ];
+        let light = [
+            Color::Blue,
+            Color::Green,
+            Color::Magenta,
+            Color::Red,
+            Color::Black,
+        ];
+        let ramp = if self.light { light } else { dark };
+        self.fg(ramp[l.min(4)])
+    }
     pub fn fg(&self, c: Color) -> Style {
         if self.color {
             Style::default().fg(c)
@@ -50,7 +83,7 @@ impl Theme {
     pub fn border(&self, focused: bool) -> Style {
         match (focused, self.color) {
             (true, true) => Style::default()
-                .fg(Color::Cyan)
+                .fg(self.accent())
                 .add_modifier(Modifier::BOLD),
             (true, false) => Style::default().add_modifier(Modifier::BOLD),
             (false, _) => Style::default(),
@@ -66,7 +99,7 @@ impl Theme {
         self.fg(Color::Blue)
     }
     pub fn reference(&self) -> Style {
-        self.fg(Color::Yellow).add_modifier(Modifier::BOLD)
+        self.fg(Color::Magenta).add_modifier(Modifier::BOLD)
     }
     pub fn selected(&self) -> Style {
         Style::default().add_modifier(Modifier::REVERSED)
@@ -80,7 +113,11 @@ impl Theme {
     pub fn stale(&self) -> Style {
         if self.color {
             Style::default()
-                .fg(Color::Yellow)
+                .fg(if self.light {
+                    Color::Red
+                } else {
+                    Color::Yellow
+                })
                 .add_modifier(Modifier::BOLD)
         } else {
             Style::default().add_modifier(Modifier::REVERSED)
@@ -93,7 +130,7 @@ impl Theme {
     }
     /// The key hints.
     pub fn hint(&self) -> Style {
-        self.fg(Color::Cyan)
+        self.fg(self.accent())
     }
     pub fn header(&self) -> Style {
         Style::default().add_modifier(Modifier::UNDERLINED)
@@ -235,6 +272,17 @@ pub fn fit_spans(spans: Vec<Span<'static>>, width: usize) -> Vec<Span<'static>> 
     out
 }
 
+/// Which robots a view of a calibrated run scores, for its title:
+/// ` (calibrated robots)` or ` (UNCALIBRATED robots)` as the panes show
+/// them (`u`); empty for other runs.
+pub fn side(app: &App) -> &'static str {
+    match (app.session.has_views(), app.session.uncalibrated) {
+        (false, _) => "",
+        (true, false) => " (calibrated robots)",
+        (true, true) => " (UNCALIBRATED robots)",
+    }
+}
+
 /// The bordered block of a pane `width` wide; the title says `stale` when
 /// the results on screen came from other settings than the edited ones,
 /// and is cut to fit with a `…`.
@@ -342,6 +390,7 @@ pub fn layout(area: Rect, app: &App, status_height: u16) -> Areas {
 pub fn draw(frame: &mut Frame, app: &App) {
     let theme = Theme {
         color: !app.no_color,
+        light: app.light,
     };
     let area = frame.area();
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
@@ -384,19 +433,18 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Some(Overlay::Analysis) => analysis::render(frame, panes, app, &theme),
         Some(Overlay::Map) => map::render(frame, panes, app, &theme),
         Some(Overlay::Allocation) => allocation::render(frame, panes, app, &theme),
+        Some(Overlay::Calibration) => calibration::render(frame, panes, app, &theme),
         None => {}
     }
     status::render(frame, a.status, app, &theme, bottom);
+    if app.log_open {
+        log::render(frame, area, app, &theme);
+    }
     if app.help {
         help::render(frame, area, app, &theme);
     }
     if app.ascii {
-        let buffer = frame.buffer_mut();
-        for cell in buffer.content.iter_mut() {
-            if let Some(a) = super::plain::ascii(cell.symbol()) {
-                cell.set_symbol(a);
-            }
-        }
+        super::plain::asciify(frame.buffer_mut());
     }
 }
 

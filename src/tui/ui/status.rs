@@ -13,9 +13,9 @@ use ratatui::widgets::Paragraph;
 
 use super::{Theme, cut, pad, wrap};
 use crate::report::number::sig;
-use crate::tui::app::{App, Level, Mode, RunStatus, Session};
+use crate::tui::app::{App, Level, Mode, RunStatus, Session, with_cursor};
 use crate::tui::event::WriteKind;
-use crate::tui::keymap::{self, Context, EDIT_HINTS, NORMAL_HINTS, PROMPT_HINTS};
+use crate::tui::keymap::{self, Context, EDIT_HINTS, FILTER_HINTS, NORMAL_HINTS, PROMPT_HINTS};
 
 /// The key hints of normal mode (the keymap does not change).
 static NORMAL: LazyLock<String> =
@@ -230,24 +230,40 @@ pub fn bottom_lines(
             .collect()
     };
     let mut lines = match &app.mode {
-        Mode::Prompt { kind, buffer } => {
-            let what = match kind {
-                WriteKind::Export => "export to",
-                WriteKind::Preset => "write preset to",
-                WriteKind::Report => "write the HTML report to",
+        Mode::Prompt { .. } | Mode::Filter { .. } => {
+            let (label, buffer, hints) = match &app.mode {
+                Mode::Prompt { kind, buffer } => (
+                    match kind {
+                        WriteKind::Export => " export to: ",
+                        WriteKind::Preset => " write preset to: ",
+                        WriteKind::Report => " write the HTML report to: ",
+                    },
+                    buffer,
+                    keymap::hints(&[Context::Prompt], PROMPT_HINTS),
+                ),
+                Mode::Filter { buffer } => (
+                    " filter (abc, l1+ s-, pass, fail): ",
+                    buffer,
+                    keymap::hints(&[Context::Prompt], FILTER_HINTS),
+                ),
+                _ => return Vec::new(),
             };
-            let label = format!(" {what}: ");
-            let hints = format!("  {}", keymap::hints(&[Context::Prompt], PROMPT_HINTS));
+            let label = label.to_string();
+            let hints = format!("  {hints}");
             // the end of a long path, so the cursor stays in sight
             let room = w
                 .saturating_sub(label.chars().count() + hints.chars().count() + 1)
                 .max(8);
-            let n = buffer.chars().count();
+            let line = with_cursor(buffer, app.line_cursor);
+            let n = line.chars().count();
+            // the part around the cursor
+            let at = line.chars().position(|c| c == '▏').unwrap_or(n);
             let shown: String = if n > room {
-                let tail: String = buffer.chars().skip(n - room + 1).collect();
+                let skip = (at + 2).saturating_sub(room).min(n - room + 1);
+                let tail: String = line.chars().skip(skip).take(room - 1).collect();
                 format!("…{tail}")
             } else {
-                buffer.clone()
+                line
             };
             // why the last path was refused, above the prompt
             let mut lines = match &app.message {
@@ -256,12 +272,15 @@ pub fn bottom_lines(
             };
             lines.push(Line::from(vec![
                 Span::styled(label, theme.title()),
-                Span::raw(format!("{shown}▏")),
+                Span::raw(shown),
                 Span::styled(hints, theme.hint()),
             ]));
             lines
         }
-        Mode::ConfirmOverwrite | Mode::ConfirmQuit | Mode::ConfirmRun { .. } => {
+        Mode::ConfirmOverwrite
+        | Mode::ConfirmQuit
+        | Mode::ConfirmRun { .. }
+        | Mode::ConfirmDestructive { .. } => {
             wrapped(&app.question().unwrap_or_default(), theme.stale())
         }
         Mode::Edit { error, .. } => {
@@ -288,7 +307,10 @@ pub fn bottom_lines(
         },
     };
     if lines.len() > max.max(1) {
-        let keep_last = matches!(app.mode, Mode::Edit { .. } | Mode::Prompt { .. });
+        let keep_last = matches!(
+            app.mode,
+            Mode::Edit { .. } | Mode::Prompt { .. } | Mode::Filter { .. }
+        );
         let last = keep_last.then(|| lines.pop()).flatten();
         lines.truncate(max.max(1) - usize::from(last.is_some()));
         if let Some(l) = lines.last_mut() {
