@@ -1,4 +1,4 @@
-//! The plain model's visit of a block: every (chunk, configuration) of a
+//! A position-major model's visit of a block: every (chunk, configuration) of a
 //! range of work units of one replicate, evaluated in a fixed order.
 //! Nothing here depends on the thread that runs it.
 
