@@ -13,7 +13,7 @@ use sha2::{Digest, Sha256};
 use crate::analysis::sobol::SobolSums;
 use crate::error::Error;
 use crate::fsutil;
-use crate::mc::shard::ShardSpec;
+use crate::mc::shard::{MAX_SHARDS, ShardSpec};
 use crate::mc::sobol::SobolSpec;
 use crate::state::{STATE_CAP_BYTES, preset_identity};
 use crate::study::{Response, Study};
@@ -115,7 +115,7 @@ impl SobolState {
                 self.samples, spec.samples
             ));
         }
-        if self.index >= self.shards {
+        if !(1..=MAX_SHARDS).contains(&self.shards) || self.index >= self.shards {
             return Err(format!("shard {} of {}", self.index, self.shards));
         }
         Ok(())
