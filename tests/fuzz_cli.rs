@@ -9,9 +9,10 @@
 //!   after a number printed in full (it would push the reason out).
 //!
 //! The cases are the same on every run: `DELTATOL_FUZZ_SEED` (default 27)
-//! seeds them, `DELTATOL_FUZZ_CASES` sets how many (default 3,000: 40 %
-//! presets, 20 % state files, 40 % CSVs; under a minute of a debug build on
-//! two cores). A failure names the family, the case and the command, and
+//! seeds them, `DELTATOL_FUZZ_CASES` sets how many (default 3,000 in CI,
+//! where `.ci/run` sets `DELTATOL_CI`, and 1,000 in a plain `cargo test`,
+//! which a newcomer runs first: 40 % presets, 20 % state files, 40 % CSVs;
+//! 3,000 take about a minute and a half of a debug build on two cores). A failure names the family, the case and the command, and
 //! keeps the input in the system's temporary directory.
 
 mod support;
@@ -31,12 +32,17 @@ use support::mutate::{NASTY, Rng, apply};
 const RUN_BUDGET: u64 = 100_000;
 
 /// The cases of a family with `share` of them: `DELTATOL_FUZZ_CASES` in
-/// all (default 3,000).
+/// all (default 3,000 in CI, 1,000 otherwise).
 fn cases(share: f64) -> usize {
+    let default = if std::env::var_os("DELTATOL_CI").is_some() {
+        3000
+    } else {
+        1000
+    };
     let all: usize = std::env::var("DELTATOL_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(3000);
+        .unwrap_or(default);
     (all as f64 * share).round() as usize
 }
 
