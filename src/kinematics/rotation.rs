@@ -49,8 +49,8 @@ pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
 /// left out, θ⁸/9!, is below 10⁻²² of the kept ones).
 const SERIES_ANGLE_RAD: f64 = 1e-2;
 
-/// exp([ω]×): the rotation by |ω| about ω/|ω| (Rodrigues),
-/// I + (sin θ/θ)·[ω]× + ((1 − cos θ)/θ²)·[ω]×².
+/// exp(\[ω\]×): the rotation by |ω| about ω/|ω| (Rodrigues),
+/// I + (sin θ/θ)·\[ω\]× + ((1 − cos θ)/θ²)·\[ω\]×².
 #[inline(always)]
 pub fn exp(w: [f64; 3]) -> Mat3 {
     let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];

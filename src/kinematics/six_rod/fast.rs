@@ -12,7 +12,7 @@
 //!
 //! For a given R the three sums are three spheres: P is their
 //! intersection, in closed form. That leaves the three differences for the
-//! rotation ω (R = exp([ω]×)). Turning the platform by δω changes δ by
+//! rotation ω (R = exp(\[ω\]×)). Turning the platform by δω changes δ by
 //! δω × R·hp and v̄ by a term that meets δ, itself small, so
 //! ∂g_i/∂ω ≈ ((R·hp_i) × v̄_i)ᵀ =: M_i. The chord iteration
 //! ω ← ω − M⁻¹·g, M taken once at ω = 0 (where P is the parallelogram's
@@ -38,7 +38,7 @@ pub const STEPS: usize = 8;
 /// The fast solve stops when its next step is below this, rad: the
 /// rotation is then within about as much of the root, and P, which a turn
 /// by δω moves by about 2·Rp·|δω|, well within 10⁻⁹ mm of it. (Newton's
-/// [`ROTATION_TOL_RAD`] stop is on a quadratically convergent step, whose
+/// `ROTATION_TOL_RAD` stop is on a quadratically convergent step, whose
 /// error after it is far smaller than the step.)
 pub const STEP_TOL_RAD: f64 = 1e-11;
 /// The largest rotation (rad) the fast solve takes: the exponential map's

@@ -2,7 +2,7 @@
 //! (P, ω), no allocation (docs/six-rod.md, "The pose").
 //!
 //! Unknowns: the reference point P and the rotation R, updated as
-//! R ← exp([δω]×)·R (δω a small rotation in the world frame). Residual of
+//! R ← exp(\[δω\]×)·R (δω a small rotation in the world frame). Residual of
 //! rod k, in mm (its root is the root of |v_k| − l_k):
 //!
 //!   f_k = (|v_k|² − l_k²) / (2 l_k),   v_k = P + R·b_k − A_k.

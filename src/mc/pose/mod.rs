@@ -2,10 +2,10 @@
 //! kinematics of `crate::kinematics::six_rod` (docs/six-rod.md), a
 //! `six_rod` study or a parallelogram on leaning rails. `Plan::new`
 //! decides it once: the plan's model is then `ModelPlan::Posed` (a
-//! [`PosePlan`], position-major: its chunk evaluation is [`chunk`], the
-//! [`Trials`] of the position-major models) or `ModelPlan::CalibratedPosed`
-//! (robot-major: the calibrated robot's [`crate::mc::calibrated::Platform`]
-//! is [`calibrated`]'s). Everything else (streams, draws, accumulation, the
+//! [`PosePlan`], position-major: its chunk evaluation is `chunk`, the
+//! `Trials` of the position-major models) or `ModelPlan::CalibratedPosed`
+//! (robot-major: the calibrated robot's `Platform`
+//! is `calibrated`'s). Everything else (streams, draws, accumulation, the
 //! fit, the pilot, the map) is the other models'.
 //!
 //! A trial: the as-built machine from the trial's perturbation of every

@@ -22,7 +22,7 @@
 //! **Evaluation** (`mc::plain::sobol`; the setup, its inputs, groups and
 //! matrices, is `mc::pickfreeze`): per chunk of 256 samples, A's and B's draws and
 //! targets once, then A, B and every matrix AB through the run's own kernel
-//! (one target per trial, [`crate::mc::aim::Aims`]); an AB differs from A in
+//! (one target per trial, `Aims`); an AB differs from A in
 //! the rows of its sources (swapped in from B and back) or in its targets,
 //! and one that swaps neither a wrist encoder nor the target skips the
 //! wrist (its wrist responses are A's). A sample at which any evaluation
