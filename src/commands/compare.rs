@@ -239,7 +239,7 @@ fn histograms(
     responses: &[Response],
     (ra, la): (&Snapshot, &str),
     (rb, lb): (&Snapshot, &str),
-) -> Vec<(String, String, Series, Series)> {
+) -> Vec<(String, String, [Series; 2])> {
     let series = |snap: &Snapshot, side: &str, label: &str, response: Response| {
         let ri = snap.table.response_index(response)?;
         let sum = snap.table.summary(0, ri);
@@ -257,8 +257,7 @@ fn histograms(
             Some((
                 r.name().to_string(),
                 r.unit().to_string(),
-                series(ra, "A", la, r)?,
-                series(rb, "B", lb, r)?,
+                [series(ra, "A", la, r)?, series(rb, "B", lb, r)?],
             ))
         })
         .collect()

@@ -11,7 +11,7 @@ use super::colour::{NOT_SIGNIFICANT, REFERENCE, SIGNIFICANT};
 use super::distributions::{self, Series};
 use super::effects::WIDTH;
 use super::svg::{Anchor, Svg, escape, fit};
-use super::workspace::sector_path;
+use super::workspace::{colour_bar, sector_path};
 use super::{Doc, Figure, Rendered, unit_label};
 use crate::mc::map::Grid;
 use crate::report::compare::{CompareReport, DeltaReport, MapDeltaReport, verdict_line};
@@ -21,8 +21,8 @@ use crate::report::number::{sig, sig_u};
 pub struct ComparePage<'a> {
     pub report: &'a CompareReport,
     /// Per response: its name, its unit (as the JSON names it) and the
-    /// two sides' histograms.
-    pub histograms: Vec<(String, String, Series, Series)>,
+    /// two sides' histograms, A's then B's.
+    pub histograms: Vec<(String, String, [Series; 2])>,
     /// With `--map`: the cells' geometry.
     pub grid: Option<Grid>,
 }
@@ -53,7 +53,8 @@ pub fn render(page: &ComparePage) -> Rendered {
     }
     if !page.histograms.is_empty() {
         doc.section("histograms", "Error histograms");
-        for (response, unit, a, b) in &page.histograms {
+        for (response, unit, series) in &page.histograms {
+            let [a, b] = series;
             let caption = format!(
                 "The error {response} of A ({}) and of B ({}) on one axis, in {}; dashed \
                  verticals mark each side's 95th percentile{}.",
@@ -66,11 +67,10 @@ pub fn render(page: &ComparePage) -> Rendered {
                     " (at ±p95)"
                 }
             );
-            let series = [clone_series(a), clone_series(b)];
             doc.figure(distributions::histograms(
                 unit,
                 response,
-                &series,
+                series,
                 format!("{response}-histograms"),
                 "A and B",
                 caption,
@@ -98,16 +98,6 @@ pub fn render(page: &ComparePage) -> Rendered {
 
 fn label(s: &crate::report::compare::SideReport) -> String {
     format!("{} {}", s.preset, s.config)
-}
-
-fn clone_series(s: &Series) -> Series {
-    Series {
-        name: s.name.clone(),
-        config: s.config.clone(),
-        histogram: s.histogram.clone(),
-        p95: s.p95,
-        p95_u: s.p95_u,
-    }
 }
 
 /// The sides, their checks and how they are paired.
@@ -439,39 +429,16 @@ fn delta_map(map: &MapDeltaReport, grid: &Grid) -> Figure {
         }
     }
     // the legend: −max … 0 … +max
-    let y = height - 48.0;
-    let (x0, x1) = (80.0, WIDTH - 80.0);
-    let steps = 64;
-    let w = (x1 - x0) / f64::from(steps);
-    for i in 0..steps {
-        let t = 2.0 * (f64::from(i) + 0.5) / f64::from(steps) - 1.0;
-        s.tag("rect")
-            .num("x", x0 + w * f64::from(i))
-            .num("y", y)
-            .num("width", w + 0.3)
-            .num("height", 14.0)
-            .attr("fill", &diverging(t))
-            .close();
-    }
-    s.tag("rect")
-        .num("x", x0)
-        .num("y", y)
-        .num("width", x1 - x0)
-        .num("height", 14.0)
-        .attr("fill", "none")
-        .attr("stroke", "#333")
-        .close();
-    let sc = Scale::new((ticks.lo, ticks.hi), (x0, x1));
-    axis::x_axis(
+    colour_bar(
         &mut s,
-        &sc,
+        (80.0, WIDTH - 80.0),
+        height - 48.0,
         &ticks,
-        y + 14.0,
-        y + 14.0,
         &format!(
             "B − A of {} {} ({unit}); white: no position",
             map.response, map.statistic
         ),
+        |t| diverging(2.0 * t - 1.0),
     );
     let caption = format!(
         "B − A of {} {} in each cell of the working volume (rings of equal area, sectors \

@@ -320,10 +320,16 @@ fn outline(s: &mut Svg, d: &str) {
         .close();
 }
 
-/// The colour legend: a bar from `ticks.lo` to `ticks.hi` with its ticks,
-/// and the white of a cell without data.
-fn legend(s: &mut Svg, ticks: &Ticks, y: f64, label: &str) {
-    let (x0, x1) = (80.0, WIDTH - 180.0);
+/// A colour bar from `x0` to `x1` at row `y`: `colour` of 0..1 along it,
+/// labelled with `ticks` (`ticks.lo` at `x0`, `ticks.hi` at `x1`) and `label`.
+pub(super) fn colour_bar(
+    s: &mut Svg,
+    (x0, x1): (f64, f64),
+    y: f64,
+    ticks: &Ticks,
+    label: &str,
+    colour: impl Fn(f64) -> String,
+) {
     let steps = 64;
     let w = (x1 - x0) / f64::from(steps);
     for i in 0..steps {
@@ -333,7 +339,7 @@ fn legend(s: &mut Svg, ticks: &Ticks, y: f64, label: &str) {
             .num("y", y)
             .num("width", w + 0.3)
             .num("height", 14.0)
-            .attr("fill", &viridis(t))
+            .attr("fill", &colour(t))
             .close();
     }
     s.tag("rect")
@@ -346,6 +352,13 @@ fn legend(s: &mut Svg, ticks: &Ticks, y: f64, label: &str) {
         .close();
     let scale = Scale::new((ticks.lo, ticks.hi), (x0, x1));
     axis::x_axis(s, &scale, ticks, y + 14.0, y + 14.0, label);
+}
+
+/// The colour legend: a viridis bar from `ticks.lo` to `ticks.hi` with its
+/// ticks, and the white of a cell without data.
+fn legend(s: &mut Svg, ticks: &Ticks, y: f64, label: &str) {
+    let (x0, x1) = (80.0, WIDTH - 180.0);
+    colour_bar(s, (x0, x1), y, ticks, label, viridis);
     let wx = x1 + 30.0;
     s.tag("rect")
         .num("x", wx)
