@@ -428,34 +428,21 @@ pub fn main_effects(run: &RunJson, response: &str, a: &AnalysisJson) -> Figure {
     let yt = Ticks::new(lo, hi, 5);
     let title = format!("Main effects on {response} {}", a.statistic);
     let mut s = Svg::new(WIDTH, height, &title);
+    let y_label = &format!("{} ({unit})", a.statistic);
     let factors: Vec<(&str, &str, f64, f64)> = run
         .factors
         .iter()
         .map(|f| (f.name.as_str(), f.unit.as_str(), f.low, f.high))
         .collect();
     for (i, m) in mains.iter().enumerate() {
-        let (r, c) = (i / cols, i % cols);
-        let x0 = left + c as f64 * pw;
-        let y0 = r as f64 * ph + plot_top;
-        let y = Scale::new((yt.lo, yt.hi), (y0 + plot_h, y0));
-        if c == 0 {
-            axis::y_axis(
-                &mut s,
-                &y,
-                &yt,
-                left,
-                left,
-                (14.0, &format!("{} ({unit})", a.statistic)),
-            );
-        }
-        s.tag("rect")
-            .num("x", x0 + 2.0)
-            .num("y", y0)
-            .num("width", pw - 4.0)
-            .num("height", plot_h)
-            .attr("fill", "none")
-            .attr("stroke", axis::GRID)
-            .close();
+        let (x0, y0, y) = panel(
+            &mut s,
+            (left, cols, pw),
+            (ph, plot_top, plot_h),
+            i,
+            &yt,
+            y_label,
+        );
         if let Some(g) = a.grand_mean.filter(|g| g.is_finite()) {
             s.dashed((x0 + 2.0, y.at(g)), (x0 + pw - 2.0, y.at(g)), "#999", "3 3");
         }
@@ -556,6 +543,36 @@ fn significant_pairs(a: &AnalysisJson) -> Vec<(&str, &super::model::InteractionJ
         .collect()
 }
 
+/// Panel `i` of a grid of small multiples `cols` wide, each `pw` wide and
+/// `ph` tall from `left`, its plot `plot_h` tall from `plot_top`: its frame,
+/// and the y axis (`y_label`, on `yt`) left of the first column. Returns the
+/// panel's left and plot top (px) and its y scale.
+fn panel(
+    s: &mut Svg,
+    (left, cols, pw): (f64, usize, f64),
+    (ph, plot_top, plot_h): (f64, f64, f64),
+    i: usize,
+    yt: &Ticks,
+    y_label: &str,
+) -> (f64, f64, Scale) {
+    let (r, c) = (i / cols, i % cols);
+    let x0 = left + c as f64 * pw;
+    let y0 = r as f64 * ph + plot_top;
+    let y = Scale::new((yt.lo, yt.hi), (y0 + plot_h, y0));
+    if c == 0 {
+        axis::y_axis(s, &y, yt, left, left, (14.0, y_label));
+    }
+    s.tag("rect")
+        .num("x", x0 + 2.0)
+        .num("y", y0)
+        .num("width", pw - 4.0)
+        .num("height", plot_h)
+        .attr("fill", "none")
+        .attr("stroke", axis::GRID)
+        .close();
+    (x0, y0, y)
+}
+
 /// The interaction plots of `response`'s significant two-factor
 /// interactions (`None` when there are none).
 pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<Figure> {
@@ -583,29 +600,16 @@ pub fn interactions(run: &RunJson, response: &str, a: &AnalysisJson) -> Option<F
         a.statistic
     );
     let mut s = Svg::new(WIDTH, height, &title);
+    let y_label = &format!("{} ({unit})", a.statistic);
     for (k, (term, inter)) in shown.iter().enumerate() {
-        let (r, c) = (k / cols, k % cols);
-        let x0 = left + c as f64 * pw;
-        let y0 = r as f64 * ph + plot_top;
-        let y = Scale::new((yt.lo, yt.hi), (y0 + plot_h, y0));
-        if c == 0 {
-            axis::y_axis(
-                &mut s,
-                &y,
-                &yt,
-                left,
-                left,
-                (14.0, &format!("{} ({unit})", a.statistic)),
-            );
-        }
-        s.tag("rect")
-            .num("x", x0 + 2.0)
-            .num("y", y0)
-            .num("width", pw - 4.0)
-            .num("height", plot_h)
-            .attr("fill", "none")
-            .attr("stroke", axis::GRID)
-            .close();
+        let (x0, y0, y) = panel(
+            &mut s,
+            (left, cols, pw),
+            (ph, plot_top, plot_h),
+            k,
+            &yt,
+            y_label,
+        );
         let xs = [x0 + pw * 0.25, x0 + pw * 0.75];
         for (j, &style) in LINES.iter().take(2).enumerate() {
             let pts: Vec<(f64, f64)> = (0..2)
