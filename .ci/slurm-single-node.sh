@@ -3,7 +3,7 @@
 # array recipe (recipes/slurm-array.sbatch):
 #   sudo apt-get install slurm-wlm munge      # Debian 12: Slurm 22.05
 #   .ci/slurm-single-node.sh start
-#   SLURM_CONF=/tmp/deltatol-slurm/slurm.conf cargo test --test recipes -- --ignored
+#   SLURM_CONF=/tmp/deltatol-slurm/slurm.conf cargo test --test it recipes:: -- --ignored
 #   .ci/slurm-single-node.sh stop
 # Runs as root (slurmd must); everything lives in /tmp/deltatol-slurm.
 set -euo pipefail

@@ -4,7 +4,7 @@
 //!
 //! The formulas are those of `crate::kinematics`, inlined and arranged so
 //! the compiler can vectorize the trial loop. The scalar reference of the
-//! tests (`tests/support/reference.rs`) evaluates them plainly, and the
+//! tests (`tests/it/support/reference.rs`) evaluates them plainly, and the
 //! tests hold the two to 1e-12.
 
 use crate::kinematics::{ARCSEC_PER_RAD, UM_PER_MM, delta, wrist};

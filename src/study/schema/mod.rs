@@ -30,7 +30,7 @@
 //! ```
 //!
 //! Then the reference's key table is regenerated (`DELTATOL_BLESS=1 cargo
-//! test --test presets key_table`), and struct literals that list every field of the table
+//! test --test it presets::key_table`), and struct literals that list every field of the table
 //! (not `..Default::default()`) name the new one; with `.tui`, the explorer
 //! shows a new row.
 //!
