@@ -173,13 +173,13 @@ pub struct CompareArgs {
     /// preset's analysis.statistic), and the cells where |Δ| > 2u.
     #[arg(long)]
     pub map: bool,
-    /// With --map: equal-area rings (1..=64).
+    /// With --map: equal-area rings (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 4, requires = "map")]
     pub rings: u32,
-    /// With --map: angular sectors, counter-clockwise from +x (1..=64).
+    /// With --map: angular sectors, counter-clockwise from +x (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 12, requires = "map")]
     pub sectors: u32,
-    /// With --map: layers of equal height (1..=64).
+    /// With --map: layers of equal height (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 4, requires = "map")]
     pub layers: u32,
     #[command(flatten)]
@@ -213,13 +213,13 @@ pub struct MapArgs {
     /// The statistic drawn [default: the preset's analysis.statistic].
     #[arg(long, value_name = "S", value_parser = parse_statistic)]
     pub statistic: Option<Statistic>,
-    /// Equal-area rings (1..=64).
+    /// Equal-area rings (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub rings: u32,
-    /// Angular sectors, counter-clockwise from +x (1..=64).
+    /// Angular sectors, counter-clockwise from +x (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 12)]
     pub sectors: u32,
-    /// Layers of equal height (1..=64).
+    /// Layers of equal height (1 to 64).
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub layers: u32,
     /// A calibrated study: map the same robots uncalibrated (default: calibrated).
@@ -265,7 +265,7 @@ pub struct EngineArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    #[arg(long, value_parser = parse_threads)]
     pub threads: Option<u16>,
 }
 
@@ -304,7 +304,7 @@ pub struct ReportArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    #[arg(long, value_parser = parse_threads)]
     pub threads: Option<u16>,
     /// No progress bar and no note of what was written.
     #[arg(long, short)]
@@ -327,7 +327,7 @@ pub struct SobolArgs {
     /// Samples N, rows of each of the matrices A and B: N·(k + 2) model
     /// evaluations for k inputs, plus N per group; with --until, the cap.
     #[arg(long, value_name = "N", default_value_t = crate::mc::sobol::DEFAULT_SAMPLES,
-          value_parser = clap::value_parser!(u64).range(1..=crate::mc::sobol::MAX_SAMPLES))]
+          value_parser = parse_sobol_samples)]
     pub samples: u64,
     /// Stop after the first round at which every index's 2u is at most W
     /// (e.g. 0.01); --samples is the cap.
@@ -352,6 +352,28 @@ pub struct SobolArgs {
     /// into its report: the same bits as the run on one machine.
     #[arg(long, value_name = "STATE", num_args = 1.., conflicts_with = "until")]
     pub merge: Vec<PathBuf>,
+}
+
+/// A whole number from `min` to `max`, said in words (clap's own range
+/// check writes Rust's `1..=65535`).
+fn parse_whole(text: &str, min: u64, max: u64) -> Result<u64, String> {
+    match text.trim().parse::<u64>() {
+        Ok(n) if (min..=max).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "`{text}` is not a whole number from {min} to {max}"
+        )),
+    }
+}
+
+/// `--threads`: 1 to 65535.
+fn parse_threads(text: &str) -> Result<u16, String> {
+    let n = parse_whole(text, 1, u64::from(u16::MAX))?;
+    u16::try_from(n).map_err(|e| e.to_string())
+}
+
+/// `sobol --samples`: 1 to `mc::sobol::MAX_SAMPLES`.
+fn parse_sobol_samples(text: &str) -> Result<u64, String> {
+    parse_whole(text, 1, crate::mc::sobol::MAX_SAMPLES)
 }
 
 /// A width of an index's interval: a number in (0, 1].

@@ -124,7 +124,7 @@ impl State {
     fn check(&self) -> Result<(), String> {
         if !(1..=MAX_SHARDS).contains(&self.shards) {
             return Err(format!(
-                "`shards` is {}, not in 1 ..= {MAX_SHARDS}",
+                "`shards` is {}, not from 1 to {MAX_SHARDS}",
                 self.shards
             ));
         }

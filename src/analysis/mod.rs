@@ -295,7 +295,7 @@ fn analyze_layout(
     let alpha = options.alpha;
     if !(ALPHA_MIN..=ALPHA_MAX).contains(&alpha) {
         return Err(AnalysisError::Alpha(format!(
-            "must be a finite number in {ALPHA_MIN}..={ALPHA_MAX} (got {alpha:?})"
+            "must be a finite number from {ALPHA_MIN} to {ALPHA_MAX} (got {alpha:?})"
         )));
     }
     let configs = layout.runs();

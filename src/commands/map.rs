@@ -176,7 +176,7 @@ pub fn run(args: &MapArgs) -> Result<u8, Error> {
 pub(crate) fn spec_error(e: &MapSpecError) -> Error {
     Error::input(match e {
         MapSpecError::Divisions { axis, value } => format!(
-            "--{} {value}: must be in 1..={}",
+            "--{} {value}: must be from 1 to {}",
             axis.name(),
             crate::mc::map::MAX_DIVISIONS
         ),

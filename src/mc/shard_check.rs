@@ -30,13 +30,13 @@ impl ShardResult {
     pub fn check(&self, study: &Study, covers: &[u32], count: u32) -> Result<(), String> {
         if !(self.seconds.is_finite() && (0.0..=MAX_SECONDS).contains(&self.seconds)) {
             return Err(format!(
-                "`seconds` is {}, not a wall time in 0 ..= {MAX_SECONDS:e} s",
+                "`seconds` is {}, not a wall time from 0 to {MAX_SECONDS:e} s",
                 shown(self.seconds)
             ));
         }
         if !(1..=MAX_THREADS).contains(&self.threads) {
             return Err(format!(
-                "`threads` is {}, not in 1 ..= {MAX_THREADS}",
+                "`threads` is {}, not from 1 to {MAX_THREADS}",
                 self.threads
             ));
         }

@@ -70,7 +70,7 @@ impl FactorCost {
                 let options: Vec<GradeOption> =
                     grades_in_range(f, g)?.into_iter().map(option).collect();
                 if options.is_empty() {
-                    return Err(format!("no grade in the search range {min} ..= {max}"));
+                    return Err(format!("no grade in the search range {min} to {max}"));
                 }
                 Domain::Graded { options, all }
             }

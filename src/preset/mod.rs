@@ -226,10 +226,10 @@ fn schema_error(
         return locate::format_error(origin, text, span, Some(&key), "missing required key");
     }
     let message = message
-        .replace("expected u32", "expected an integer in 0..=4294967295")
+        .replace("expected u32", "expected an integer from 0 to 4294967295")
         .replace(
             "expected u64",
-            &format!("expected an integer in 0..={MAX_TOML_INTEGER}"),
+            &format!("expected an integer from 0 to {MAX_TOML_INTEGER}"),
         )
         .replace("expected f64", "expected a number");
     locate::format_error(origin, text, span, path.as_ref(), &message)

@@ -257,7 +257,7 @@ pub(super) fn validate(study: &Study) -> Result<(), InvalidStudy> {
             at(K::ProbeNoise),
             format!(
                 "σ = {sigma:?} mm is a normal noise of half-width 3σ = {half_width:?} mm; that \
-                 half-width must be in 0..={MAX_PROBE_NOISE_MM} mm: a probe that scatters more \
+                 half-width must be from 0 to {MAX_PROBE_NOISE_MM} mm: a probe that scatters more \
                  cannot calibrate"
             ),
         ));

@@ -290,7 +290,7 @@ pub(super) fn costs(
                 return Err(InvalidStudy::new(
                     key(FactorKey::Grades),
                     format!(
-                        "{system}: no grade IT5 … IT12 of `{}` lies in the search range {lo:?} ..= {hi:?} mm; \
+                        "{system}: no grade IT5 … IT12 of `{}` lies in the search range {lo:?} to {hi:?} mm; \
                          widen it with `min` / `max`",
                         f.param
                     ),

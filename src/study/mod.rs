@@ -98,7 +98,7 @@ settings_table! {
         /// Fixed tolerances of parameters that are not factors; a parameter in neither is exact.
         Tolerances => tolerances: Vec<Tolerance> = Vec::new(),
             Def::optional("tolerances").section("Fixed tolerances ±", 2);
-        /// The factors, 0..=12; their order sets the letters a, b, c, …
+        /// The factors, 0 to 12; their order sets the letters a, b, c, …
         Factors => factors: Vec<Factor> = Vec::new(),
             Def::optional("factor").section("Factors", 0);
         /// Pass/fail requirements every configuration must meet.

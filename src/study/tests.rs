@@ -126,7 +126,7 @@ fn per_key_rules_word_their_range() {
     let e = s.validate().unwrap_err();
     assert_eq!(
         e.to_string(),
-        "`monte_carlo.replicates`: must be in 1..=1000 (got 5000)"
+        "`monte_carlo.replicates`: must be from 1 to 1000 (got 5000)"
     );
     let mut s = base();
     s.workspace.wrist_tilt_deg = 80.0;
@@ -138,7 +138,7 @@ fn per_key_rules_word_their_range() {
     s.analysis.alpha = 1.0;
     assert_eq!(
         s.validate().unwrap_err().to_string(),
-        "`analysis.alpha`: must be a finite number in 0.0001..=0.5 (got 1.0)"
+        "`analysis.alpha`: must be a finite number from 0.0001 to 0.5 (got 1.0)"
     );
     let mut s = base();
     s.monte_carlo.seed = u64::MAX;
@@ -218,7 +218,7 @@ fn the_key_table_lists_every_setting() {
         assert!(table.contains(key), "{key} missing:\n{table}");
     }
     assert!(
-        table.contains("| `monte_carlo.replicates` | integer | `1` | in 1..=1000 |"),
+        table.contains("| `monte_carlo.replicates` | integer | `1` | from 1 to 1000 |"),
         "{table}"
     );
 }

@@ -1,5 +1,5 @@
 //! The rules between settings, one validator per section. Each setting's
-//! own rule (`≥ 0`, `in 1..=1000`, …) is in its definition and checked
+//! own rule (`≥ 0`, `from 1 to 1000`, …) is in its definition and checked
 //! first, for the whole study; then these run in file order. Errors name
 //! the key through the typed keys, and a factor by its name.
 
@@ -483,7 +483,7 @@ pub(super) fn check_magnitude(
                 return Err(InvalidStudy::new(
                     key.clone(),
                     format!(
-                        "must be in 0..={MAX_PROBE_NOISE_MM} mm (got {half_width:?}): a probe that \
+                        "must be from 0 to {MAX_PROBE_NOISE_MM} mm (got {half_width:?}): a probe that \
                          scatters more cannot calibrate"
                     ),
                 ));
@@ -499,7 +499,7 @@ pub(super) fn check_magnitude(
             if half_width > MAX_ANGLE_DEG {
                 return Err(InvalidStudy::new(
                     key.clone(),
-                    format!("must be in 0..={MAX_ANGLE_DEG} deg (got {half_width:?})"),
+                    format!("must be from 0 to {MAX_ANGLE_DEG} deg (got {half_width:?})"),
                 ));
             }
             if half_width > 0.0 && half_width < MIN_HALF_WIDTH_DEG {
@@ -528,7 +528,7 @@ pub(super) fn check_magnitude(
         return Err(InvalidStudy::new(
             key.clone(),
             format!(
-                "{half_width:?} mm is more than 5 % of {what} ({reference:?} mm); allowed 0..={max:?} mm"
+                "{half_width:?} mm is more than 5 % of {what} ({reference:?} mm); allowed 0 to {max:?} mm"
             ),
         ));
     }

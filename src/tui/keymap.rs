@@ -60,6 +60,8 @@ pub enum Action {
     Report,
     ToggleInteractions,
     TogglePooled,
+    /// The Pareto pane: the next ranking (the analysis's, |effect|, %).
+    CycleParetoRank,
     /// A calibrated run: calibrated / uncalibrated statistics.
     ToggleCalibration,
     /// Open the checks view.
@@ -496,6 +498,11 @@ pub const KEYMAP: &[Row] = &[
         keys: "p",
         what: "histogram: selected configuration / all pooled",
         bindings: &[bind(Normal, Char('p'), A::TogglePooled)],
+    },
+    Row {
+        keys: "P",
+        what: "rank the Pareto by |t|, |effect|, %",
+        bindings: &[bind(Normal, Char('P'), A::CycleParetoRank)],
     },
     Row {
         keys: "Ctrl-L Ctrl-Z",

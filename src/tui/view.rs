@@ -59,6 +59,8 @@ pub struct View {
     pub histogram: HistogramView,
     /// The Pareto pane's first bar shown.
     pub pareto: Scroll,
+    /// What the Pareto pane's bars rank.
+    pub pareto_rank: ParetoRank,
     /// The help overlay's first row shown.
     pub help: Scroll,
     /// The message log's scroll.
@@ -158,6 +160,7 @@ impl Default for View {
             effects: EffectsView::default(),
             histogram: HistogramView::default(),
             pareto: Scroll::default(),
+            pareto_rank: ParetoRank::default(),
             help: Scroll::default(),
             log: Scroll::default(),
             overlay: None,
@@ -418,6 +421,29 @@ impl Scroll {
 pub struct EffectsView {
     pub interactions: bool,
     pub scroll: Scroll,
+}
+
+/// What the Pareto pane ranks: the analysis's own bars (|t| against t crit
+/// where the design has pure error, |effect| against Lenth's ME where it
+/// has none), |effect|, or the share of the total sum of squares.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ParetoRank {
+    #[default]
+    Analysis,
+    Effect,
+    Percent,
+}
+
+impl ParetoRank {
+    /// The next ranking; where the analysis's bars are already |effect|
+    /// (`standardized` false), `Effect` is skipped.
+    pub fn next(self, standardized: bool) -> ParetoRank {
+        match self {
+            ParetoRank::Analysis if standardized => ParetoRank::Effect,
+            ParetoRank::Analysis | ParetoRank::Effect => ParetoRank::Percent,
+            ParetoRank::Percent => ParetoRank::Analysis,
+        }
+    }
 }
 
 /// The histogram pane: the selected configuration or all pooled.

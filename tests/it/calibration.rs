@@ -362,7 +362,7 @@ fn bad_calibration_input_is_refused_with_the_key_and_exit_2() {
         (
             "[calibration]\nmethod = \"standard6\"\nprobe_bias = 0.05",
             "calibration.probe_bias",
-            "-0.025..=0.025",
+            "from -0.025 to 0.025",
         ),
         (
             "[calibration]\nmethod = \"standard6\"\npattern = \"rrf11\"",

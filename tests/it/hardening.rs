@@ -364,7 +364,7 @@ fn encoder_accuracies_follow_the_half_width_rule() {
     );
     refused(
         |t| t.replace("wrist = 0.0", "wrist = 6.0"),
-        &["`encoders.wrist`", "0..=5 deg"],
+        &["`encoders.wrist`", "0 to 5 deg"],
     );
 }
 

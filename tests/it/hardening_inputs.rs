@@ -172,7 +172,11 @@ fn the_calibration_probe_noise_is_bounded_like_a_probe_noise_half_width() {
             "probe_noise = 0.005",
             &format!("probe_noise = {sigma}"),
         );
-        refused("run", &text, &["calibration.probe_noise", "3σ", "0..=1 mm"]);
+        refused(
+            "run",
+            &text,
+            &["calibration.probe_noise", "3σ", "0 to 1 mm"],
+        );
     }
     // 3σ = 0.99 mm is within it, as a factor or tolerance of 0.99 mm is
     let text = edit(&base, "probe_noise = 0.005", "probe_noise = 0.33");

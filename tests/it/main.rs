@@ -35,6 +35,7 @@ mod shard;
 mod six_rod;
 mod six_rod_everywhere;
 mod sobol;
+mod tui_aliases;
 mod tui_allocation;
 mod tui_app;
 mod tui_calibrated;

@@ -442,11 +442,11 @@ fn bad_arguments_are_refused_with_exit_2_and_the_flag_named() {
     };
     refused(
         &["map", "thesis", "--rings", "0"],
-        "--rings 0: must be in 1..=64",
+        "--rings 0: must be from 1 to 64",
     );
     refused(
         &["map", "thesis", "--sectors", "65"],
-        "--sectors 65: must be in 1..=64",
+        "--sectors 65: must be from 1 to 64",
     );
     refused(
         &[

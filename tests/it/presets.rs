@@ -557,7 +557,7 @@ fn wrong_type() {
     ));
     assert_at(&m, 4, 23, &["`geometry.rail_radius[2]`", "invalid type"]);
     let m = input_error(&replace("samples = 1000", "samples = 1000\nseed = -1"));
-    assert_at(&m, 15, 8, &["`monte_carlo.seed`", "integer in 0..="]);
+    assert_at(&m, 15, 8, &["`monte_carlo.seed`", "integer from 0 to "]);
     let m = input_error(&replace(
         "samples = 1000",
         "samples = 1000\ncommon_random_numbers = 1",
@@ -651,7 +651,7 @@ fn unknown_response_and_wrong_limit_key() {
 fn semantic_errors_point_at_their_key() {
     // Negative value.
     let m = input_error(&replace("radius = 80.0", "radius = -5"));
-    assert_at(&m, 8, 1, &["`workspace.radius`", "0..=10000"]);
+    assert_at(&m, 8, 1, &["`workspace.radius`", "from 0 to 10000"]);
     // Zero positions.
     let m = input_error(&replace("positions = 100", "positions = 0"));
     assert_at(&m, 13, 1, &["`monte_carlo.positions`", "≥ 1"]);

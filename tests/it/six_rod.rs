@@ -482,7 +482,7 @@ fn bad_six_rod_input_is_refused_naming_the_key() {
     refused(
         set("rail_lean_tangential = 0.05", "rail_lean_tangential = 5.5"),
         "rail_lean_tangential",
-        "0..=5 deg",
+        "0 to 5 deg",
     );
     refused(
         set(
@@ -490,7 +490,7 @@ fn bad_six_rod_input_is_refused_naming_the_key() {
             "\"rail_lean_radial[2]\" = 6.0",
         ),
         "rail_lean_radial[2]",
-        "0..=5 deg",
+        "0 to 5 deg",
     );
     // 5 % of a 215 mm rod is 10.75 mm
     refused(

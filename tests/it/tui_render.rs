@@ -494,12 +494,12 @@ fn the_help_overlay_scrolls_at_60x16() {
     app.update(key(KeyCode::Char('?')));
     let s = screen(&app, 60, 16);
     assert!(s.contains("lines 1–14 of"), "{s}");
-    assert!(!s.contains("write the edited study"), "{s}");
+    assert!(!s.contains("rank the Pareto by"), "{s}");
     app.update(key(KeyCode::Char('G')));
     let s = screen(&app, 60, 16);
     // (since `O`, the last row, "export the chosen" is one line above the last page)
     for what in [
-        "write the edited study",
+        "rank the Pareto by",
         "main effects / two-way",
         "histogram: selected",
         "checks: see and edit",
@@ -769,37 +769,6 @@ fn a_plain_terminal_gets_ascii_only() {
     app.update(key(KeyCode::Esc));
     app.update(key(KeyCode::Char('C')));
     assert!(screen(&app, 80, 24).is_ascii());
-}
-
-#[test]
-fn a_fraction_is_labelled_by_its_runs_and_shows_its_aliases() {
-    // 5 factors in 8 runs (resolution III): run 0 has the generated factors
-    // at the levels their generators give, so it is not the Yates `(1)`
-    let mut s = study(5);
-    s.design = Some(deltatol::study::design::DesignSettings {
-        runs: Some(8),
-        ..Default::default()
-    });
-    assert_eq!(s.configurations(), 8);
-    let labels = s.labels();
-    assert_ne!(labels[0], "(1)", "{labels:?}");
-    let mut snap = snapshot(&s, 2000, 4, 4);
-    snap.analysis =
-        deltatol::mc::analyze::analyze_table(&s, &snap.table, deltatol::study::Statistic::Std)
-            .unwrap();
-    assert!(
-        snap.analysis[0]
-            .effects
-            .iter()
-            .any(|e| !e.aliases.is_empty())
-    );
-    let mut app = app_with_snapshot(s, snap);
-    let text = screen(&app, 120, 40);
-    assert!(text.contains(&format!(" {} ", labels[0])), "{text}");
-    app.update(key(KeyCode::Char('A')));
-    let text = screen(&app, 120, 60);
-    // each estimate with the rest of its alias set
-    assert!(text.contains("+ l2*r1 + l3*r2"), "{text}");
 }
 
 #[test]

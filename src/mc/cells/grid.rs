@@ -51,7 +51,7 @@ impl Default for MapSpec {
 /// A cut the map refuses.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum MapSpecError {
-    #[error("{} = {value}: must be in 1..={MAX_DIVISIONS}", .axis.name())]
+    #[error("{} = {value}: must be from 1 to {MAX_DIVISIONS}", .axis.name())]
     Divisions { axis: Axis, value: u32 },
     #[error(
         "{rings} rings × {sectors} sectors × {layers} layers = {cells} cells: at most {MAX_CELLS}"
@@ -267,7 +267,7 @@ mod tests {
         };
         assert_eq!(
             zero.validate().unwrap_err().to_string(),
-            "rings = 0: must be in 1..=64"
+            "rings = 0: must be from 1 to 64"
         );
         let many = MapSpec {
             rings: 64,

@@ -116,7 +116,7 @@ pub enum SobolError {
     Response(Response),
     #[error("no responses to estimate")]
     NoResponses,
-    #[error("samples must be in 1..={MAX_SAMPLES}, got {0}")]
+    #[error("samples must be from 1 to {MAX_SAMPLES}, got {0}")]
     Samples(u64),
     /// No inputs at all (every source exact, the target fixed).
     #[error(transparent)]

@@ -161,7 +161,7 @@ impl Rule {
     }
 
     /// The rule in words, for messages and the key table: `> 0`, `≥ 1`,
-    /// `in 1..=1000`, `in 0 ≤ wrist_tilt < 80` (`name` is the key).
+    /// `from 1 to 1000`, `in 0 ≤ wrist_tilt < 80` (`name` is the key).
     pub fn describe(self, name: &str) -> String {
         let (min, max) = match self {
             Rule::Any => return String::new(),
@@ -180,7 +180,7 @@ impl Rule {
         };
         match (lower, upper) {
             (None, None) => String::new(),
-            (Some((a, "≤", _)), Some((b, "≤"))) => format!("in {a}..={b}"),
+            (Some((a, "≤", _)), Some((b, "≤"))) => format!("from {a} to {b}"),
             (Some((a, _, alone)), None) => format!("{alone} {a}"),
             (None, Some((b, op))) => format!("{op} {b}"),
             (Some((a, op_a, _)), Some((b, op_b))) => format!("in {a} {op_a} {name} {op_b} {b}"),

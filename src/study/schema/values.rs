@@ -48,7 +48,7 @@ fn parse_f64(text: &str) -> Result<f64, String> {
 fn parse_integer<T: std::str::FromStr + fmt::Display>(text: &str, max: T) -> Result<T, String> {
     let t = text.trim();
     t.parse::<T>()
-        .map_err(|_| format!("`{t}` is not a whole number in 0..={max}"))
+        .map_err(|_| format!("`{t}` is not a whole number from 0 to {max}"))
 }
 
 fn invalid(at: &KeyPath) -> impl FnOnce(String) -> InvalidStudy + '_ {

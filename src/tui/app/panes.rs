@@ -1,9 +1,11 @@
 //! Normal mode: what a key does to the panes, the run and the choice.
 
 use super::{App, Command, Mode, Overlay, Pane};
+use crate::analysis::ParetoKind;
 use crate::tui::event::WriteKind;
 use crate::tui::export;
 use crate::tui::keymap::{self, Action};
+use crate::tui::view::ParetoRank;
 
 impl App {
     /// Carries out a key of normal mode.
@@ -117,6 +119,7 @@ impl App {
             Action::Optimize => self.optimize(out),
             Action::ToggleInteractions => self.view.toggle_interactions(),
             Action::TogglePooled => self.view.histogram.pooled = !self.view.histogram.pooled,
+            Action::CycleParetoRank => self.cycle_pareto_rank(),
             Action::ToggleCalibration => {
                 if self.session.toggle_calibration(out) {
                     self.reorder_configs();
@@ -283,5 +286,24 @@ impl App {
                 keymap::normal_key(Action::Run)
             )),
         }
+    }
+
+    /// `P`: the Pareto pane's next ranking.
+    pub(super) fn cycle_pareto_rank(&mut self) {
+        let standardized = self.session.analysis().is_none_or(|(a, _)| {
+            a.first()
+                .is_none_or(|a| a.pareto.kind == ParetoKind::Standardized)
+        });
+        let rank = self.view.pareto_rank.next(standardized);
+        self.view.pareto_rank = rank;
+        self.view.pareto.reset();
+        self.set_info(match rank {
+            ParetoRank::Analysis if standardized => "Pareto: ranked by |t| against t crit",
+            ParetoRank::Analysis => "Pareto: ranked by |effect| against Lenth's ME",
+            ParetoRank::Effect => "Pareto: ranked by |effect|, the reference line t crit × se",
+            ParetoRank::Percent => {
+                "Pareto: ranked by % of the total sum of squares (no reference line)"
+            }
+        });
     }
 }

@@ -1,6 +1,7 @@
 //! The effects pane: the main-effects table (mean at low and high level,
 //! effect, p) of the selected response, or with `i` the two-way interaction
-//! table (means at the four level pairs).
+//! table (means at the four level pairs). In a fraction each row names
+//! the rest of its alias set after a `+`: the estimate is their sum.
 //!
 //! Number columns are as wide as their widest number; names get what is
 //! left. The table scrolls by the pane's scroll line.
@@ -10,7 +11,7 @@ use ratatui::layout::{Constraint, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Cell, Row, Table, TableState};
 
-use super::pareto::SIGNIFICANT;
+use super::pareto::{SIGNIFICANT, with_aliases};
 use super::{Theme, cut, notice, num_fit, pane_block, pval};
 use crate::analysis::{Analysis, Interaction, MainEffect};
 use crate::report::number::{sig, sig_u};
@@ -77,9 +78,12 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         .max(4);
     // the p column ends with the significance mark (or a blank)
     let pw = widest(m.iter().map(|m| pval(m.p))).unwrap_or(1).max(1) + 1;
-    let names = widest(m.iter().map(|m| m.factor.clone()))
-        .unwrap_or(6)
-        .max(6);
+    // a fraction's main effect is the sum of its alias set
+    let name = |m: &MainEffect| {
+        let aliases = a.effects.iter().find(|e| e.term == m.factor);
+        with_aliases(&m.factor, aliases.map_or(&[][..], |e| e.aliases.as_slice()))
+    };
+    let names = widest(m.iter().map(name)).unwrap_or(6).max(6);
     let means = 3 + 3 * (vw + 1) + pw < w;
     let numbers = if means { 3 } else { 1 };
     if 3 + numbers * (vw + 1) + pw + 1 > w {
@@ -126,7 +130,7 @@ fn main_effects<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         .map(|m| {
             let significant = withheld.is_none() && m.p.is_some_and(|p| p < alpha);
             let mark = if significant { SIGNIFICANT } else { " " };
-            let mut cells = vec![Cell::from(cut(&m.factor, nw))];
+            let mut cells = vec![Cell::from(cut(&name(m), nw))];
             if means {
                 cells.extend([
                     right(num_fit(m.low_mean, vw)),
@@ -170,11 +174,28 @@ fn interactions<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
     )
     .unwrap_or(4)
     .max(4);
-    let pair = |i: &Interaction| format!("{}×{}", i.a, i.b);
-    let names = widest(it.iter().map(pair)).unwrap_or(4).max(4);
-    // letters: `a×b` for factors 1 and 2
-    let letters = names + 4 * (vw + 1) > w;
-    let names = if letters { 3 } else { names };
+    // a fraction's interaction is the sum of its alias set
+    let aliases = |i: &Interaction| {
+        let term = format!("{}*{}", i.a, i.b);
+        a.effects
+            .iter()
+            .find(|e| e.term == term)
+            .map_or(&[][..], |e| e.aliases.as_slice())
+    };
+    let pair = |i: &Interaction| with_aliases(&format!("{}×{}", i.a, i.b), aliases(i));
+    let plain = widest(it.iter().map(|i| format!("{}×{}", i.a, i.b)))
+        .unwrap_or(4)
+        .max(4);
+    // letters: `a×b` for factors 1 and 2 (`a×b+` when aliased); the alias
+    // sets get what the numbers leave
+    let letters = plain + 4 * (vw + 1) > w;
+    let names = if letters {
+        3 + usize::from(it.iter().any(|i| !aliases(i).is_empty()))
+    } else {
+        widest(it.iter().map(pair))
+            .unwrap_or(4)
+            .clamp(plain, w.saturating_sub(4 * (vw + 1)).max(plain))
+    };
     if names + 4 * (vw + 1) > w {
         vw = (w.saturating_sub(names) / 4).saturating_sub(1).max(1);
     }
@@ -213,7 +234,12 @@ fn interactions<'a>(a: &Analysis, w: usize, app: &App, theme: &Theme) -> (Table<
         it.iter()
             .map(|i| {
                 let name = if letters {
-                    format!("{}×{}", letter(&i.a), letter(&i.b))
+                    let short = format!("{}×{}", letter(&i.a), letter(&i.b));
+                    if aliases(i).is_empty() {
+                        short
+                    } else {
+                        format!("{short}+")
+                    }
                 } else {
                     pair(i)
                 };

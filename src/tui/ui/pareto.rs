@@ -2,7 +2,9 @@
 //! horizontal bars exactly as the analysis orders them (largest first), the
 //! reference (t critical value or Lenth's ME) as a marker column, and
 //! significant bars marked with colour and a `●` before the term (a `*`
-//! joins the factors of an interaction). The header is the legend.
+//! joins the factors of an interaction; in a fraction, `+` the rest of the
+//! term's alias set). The header is the legend. `P` ranks by |effect| or by
+//! the share of the total sum of squares instead ([`ParetoRank`]).
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
@@ -10,46 +12,143 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::{Theme, cut, notice, num_fit, pad, pane_block, rpad, wrap};
-use crate::analysis::{Pareto, ParetoBar, ParetoKind};
+use crate::analysis::{Analysis, ParetoBar, ParetoKind};
 use crate::report::number::sig;
 use crate::tui::app::{App, Pane};
 use crate::tui::keymap::{Action, normal_key};
-use crate::tui::view::Scroll;
+use crate::tui::view::{ParetoRank, Scroll};
 
 /// The mark of a significant term.
 pub const SIGNIFICANT: &str = "●";
 
-/// `(value label, reference label)` for a Pareto kind.
-fn kind_labels(kind: ParetoKind) -> (&'static str, &'static str) {
-    match kind {
-        ParetoKind::Standardized => ("|t|", "t crit"),
-        ParetoKind::Effect => ("|effect|", "Lenth ME"),
+/// A bar as the pane draws it: the term with its aliases, the value ranked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bar {
+    /// The term, and in a fraction the rest of its alias set: `a*b + c*d`.
+    pub term: String,
+    pub value: f64,
+    pub significant: bool,
+}
+
+/// What the pane ranks: the bars in order, largest first, the reference
+/// line and what both are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ranked {
+    pub bars: Vec<Bar>,
+    pub reference: Option<f64>,
+    /// `|t|`, `|effect|` or `% of SS`.
+    pub value_label: &'static str,
+    /// `t crit`, `Lenth ME`, `t crit × se`; empty without a reference.
+    pub reference_label: &'static str,
+    /// Some term is aliased (a fraction).
+    pub aliased: bool,
+}
+
+/// A term and the rest of its alias set, as the analysis view writes it.
+pub fn with_aliases(term: &str, aliases: &[String]) -> String {
+    if aliases.is_empty() {
+        term.to_string()
+    } else {
+        format!("{term} + {}", aliases.join(" + "))
     }
 }
 
+/// The bars of `a` ranked by `rank`. The terms and their significance are
+/// the analysis's; only the value and the order change. With |effect|
+/// where the analysis ranks |t|, the reference is t crit × se, the effect
+/// a term needs to be significant (every estimate of a two-level design has
+/// the same se; where they differ there is no line).
+pub fn ranked(a: &Analysis, rank: ParetoRank) -> Ranked {
+    let p = &a.pareto;
+    let effect = |term: &str| a.effects.iter().find(|e| e.term == term);
+    let aliases = |term: &str| effect(term).map_or(&[][..], |e| e.aliases.as_slice());
+    let rank = match (rank, p.kind) {
+        (ParetoRank::Effect, ParetoKind::Effect) => ParetoRank::Analysis,
+        (r, _) => r,
+    };
+    let value = |b: &ParetoBar| match rank {
+        ParetoRank::Analysis => b.value,
+        ParetoRank::Effect => effect(&b.term).map_or(f64::NAN, |e| e.effect.abs()),
+        ParetoRank::Percent => effect(&b.term).map_or(f64::NAN, |e| e.percent),
+    };
+    let mut bars: Vec<Bar> = p
+        .bars
+        .iter()
+        .map(|b| Bar {
+            term: with_aliases(&b.term, aliases(&b.term)),
+            value: value(b),
+            significant: b.significant,
+        })
+        .collect();
+    if rank != ParetoRank::Analysis {
+        // stable: ties keep the analysis's order; NaN last
+        bars.sort_by(|x, y| match (x.value.is_nan(), y.value.is_nan()) {
+            (false, false) => y.value.total_cmp(&x.value),
+            (a, b) => a.cmp(&b),
+        });
+    }
+    let aliased = p.bars.iter().any(|b| !aliases(&b.term).is_empty());
+    let (value_label, reference_label, reference) = match (rank, p.kind) {
+        (ParetoRank::Analysis, ParetoKind::Standardized) => ("|t|", "t crit", p.reference),
+        (ParetoRank::Analysis, ParetoKind::Effect) => ("|effect|", "Lenth ME", p.reference),
+        (ParetoRank::Effect, _) => (
+            "|effect|",
+            "t crit × se",
+            common_se(a).zip(p.reference).map(|(se, t)| t * se),
+        ),
+        (ParetoRank::Percent, _) => ("% of SS", "", None),
+    };
+    Ranked {
+        bars,
+        reference,
+        value_label,
+        reference_label,
+        aliased,
+    }
+}
+
+/// The standard error every ranked estimate shares, if they share one.
+fn common_se(a: &Analysis) -> Option<f64> {
+    let mut ses = a
+        .effects
+        .iter()
+        .filter(|e| a.pareto.bars.iter().any(|b| b.term == e.term))
+        .map(|e| e.se);
+    let first = ses.next()??;
+    ses.all(|se| se.is_some_and(|se| (se - first).abs() <= 1e-9 * first.abs()))
+        .then_some(first)
+        .filter(|se| se.is_finite() && *se > 0.0)
+}
+
 /// The legend in one line: `│ t crit 2.018 · ● 10`.
-fn short_legend(a: &crate::analysis::Analysis, significant: usize) -> String {
-    let (_, ref_label) = kind_labels(a.pareto.kind);
-    match a.pareto.reference {
-        Some(r) => format!("│ {ref_label} {} · {SIGNIFICANT} {significant}", sig(r)),
+fn short_legend(r: &Ranked, significant: usize) -> String {
+    match r.reference {
+        Some(v) => format!(
+            "│ {} {} · {SIGNIFICANT} {significant}",
+            r.reference_label,
+            sig(v)
+        ),
         None => format!("{SIGNIFICANT} {significant}"),
     }
 }
 
-/// The legend, one line each: what the reference line is, and the mark
-/// (what the bars are is in the title).
-fn legend(a: &crate::analysis::Analysis, significant: usize) -> [String; 2] {
-    let (_, ref_label) = kind_labels(a.pareto.kind);
-    [
-        match a.pareto.reference {
-            Some(r) => format!("│ = {ref_label} {} (reference)", sig(r)),
+/// The legend, one line each: what the reference line is, the mark, and in
+/// a fraction what `+` joins (what the bars are is in the title).
+fn legend(r: &Ranked, significant: usize) -> Vec<String> {
+    let mut out = vec![
+        match r.reference {
+            Some(v) => format!("│ = {} {} (reference)", r.reference_label, sig(v)),
             None => "no reference line".to_string(),
         },
         format!(
             "{SIGNIFICANT} = significant ({significant} of {})",
-            a.pareto.bars.len()
+            r.bars.len()
         ),
-    ]
+    ];
+    if r.aliased {
+        out.push("a + b = aliased: one estimate of their sum".to_string());
+    }
+    out
 }
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
@@ -58,8 +157,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let title = match &analysis {
         Some((a, _)) if !a.is_empty() => {
             let a = &a[app.response_index().min(a.len() - 1)];
-            let (value_label, _) = kind_labels(a.pareto.kind);
-            format!("Pareto: {response} {}, {value_label}", a.statistic)
+            let ranked = ranked(a, app.view.pareto_rank);
+            format!("Pareto: {response} {}, {}", a.statistic, ranked.value_label)
         }
         _ => format!("Pareto: {response}"),
     };
@@ -91,20 +190,26 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     };
     let mut lines = Vec::new();
     let withheld = app.significance_withheld();
+    let ranked = ranked(a, app.view.pareto_rank);
     let significant = if withheld.is_some() {
         0
     } else {
-        a.pareto.bars.iter().filter(|b| b.significant).count()
+        ranked.bars.iter().filter(|b| b.significant).count()
     };
     let w = inner.width as usize;
-    let [reference, mark] = legend(a, significant);
     // the legend wraps (its numbers are never cut), a space in from the
-    // border; when it would leave fewer than three bars, in short
+    // border; when it would leave fewer than three bars, without the
+    // aliases' line, then in short
     let wrapped = |text: &str| wrap(text, w.saturating_sub(1));
-    let mut legend_lines = wrapped(&reference);
-    legend_lines.extend(wrapped(&mark));
+    let full = legend(&ranked, significant);
+    let lines_of =
+        |texts: &[String]| -> Vec<String> { texts.iter().flat_map(|t| wrapped(t)).collect() };
+    let mut legend_lines = lines_of(&full);
     if usize::from(inner.height) < legend_lines.len() + 4 {
-        legend_lines = wrapped(&short_legend(a, significant));
+        legend_lines = lines_of(&full[..2]);
+    }
+    if usize::from(inner.height) < legend_lines.len() + 4 {
+        legend_lines = wrapped(&short_legend(&ranked, significant));
     }
     lines.extend(legend_lines.into_iter().map(|l| Line::raw(format!(" {l}"))));
     if pending {
@@ -130,7 +235,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let rows = (inner.height as usize).saturating_sub(lines.len());
     lines.extend(bar_lines(
-        &a.pareto,
+        &ranked,
         withheld.is_none(),
         &app.view.pareto,
         w,
@@ -144,14 +249,14 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
 /// do not all fit, the last line says which are shown); bars are marked
 /// significant only when `significance` is drawn.
 pub fn bar_lines(
-    p: &Pareto,
+    p: &Ranked,
     significance: bool,
     scroll: &Scroll,
     width: usize,
     rows: usize,
     theme: &Theme,
 ) -> Vec<Line<'static>> {
-    let significant = |b: &ParetoBar| significance && b.significant;
+    let significant = |b: &Bar| significance && b.significant;
     let mut out = Vec::new();
     if rows == 0 {
         return out;
@@ -174,7 +279,7 @@ pub fn bar_lines(
         .map(|b| b.term.chars().count())
         .max()
         .unwrap_or(1)
-        .clamp(2, 14)
+        .clamp(2, 14.max(width * 2 / 5))
         + 3;
     let value_w = 8;
     let bar_w = width.saturating_sub(term_w + value_w + 1).max(1);
@@ -198,7 +303,7 @@ pub fn bar_lines(
         let len = scale(b.value);
         let mut spans = Vec::new();
         let mark = if significant(b) { SIGNIFICANT } else { " " };
-        let term = pad(&format!("{mark} {}", b.term), term_w);
+        let term = pad(&cut(&format!("{mark} {}", b.term), term_w - 1), term_w);
         let style = if significant(b) {
             theme.significant()
         } else {

@@ -324,6 +324,15 @@ pub fn screen(app: &App, w: u16, h: u16) -> String {
 
 /// The words of the pane whose top border holds `title`.
 pub fn pane_words(s: &str, title: &str) -> Vec<String> {
+    pane_lines(s, title)
+        .iter()
+        .flat_map(|l| l.split_whitespace().map(str::to_string).collect::<Vec<_>>())
+        .collect()
+}
+
+/// The lines inside the pane whose top border holds `title`, without its
+/// borders.
+pub fn pane_lines(s: &str, title: &str) -> Vec<String> {
     let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
     let text: Vec<String> = s.lines().map(str::to_string).collect();
     let Some((top, line)) = text.iter().enumerate().find(|(_, l)| l.contains(title)) else {
@@ -333,13 +342,12 @@ pub fn pane_words(s: &str, title: &str) -> Vec<String> {
     let col = line[..byte].chars().count();
     let left = lines[top][..col].iter().rposition(|c| *c == '┌').unwrap();
     let right = left + lines[top][left..].iter().position(|c| *c == '┐').unwrap();
-    let mut words = Vec::new();
+    let mut out = Vec::new();
     for l in &lines[top + 1..] {
         if l.get(left) == Some(&'└') {
             break;
         }
-        let inner: String = l[left + 1..right.min(l.len())].iter().collect();
-        words.extend(inner.split_whitespace().map(str::to_string));
+        out.push(l[left + 1..right.min(l.len())].iter().collect());
     }
-    words
+    out
 }
