@@ -15,7 +15,7 @@ use crate::mc::shard::ShardSpec;
 use crate::mc::sobol::{DEFAULT_SAMPLES, SobolError, SobolSnapshot, SobolSpec};
 use crate::mc::{Engine, RunState};
 use crate::report::sobol::{Chosen, SobolReport, SobolSubject, csv, text};
-use crate::study::sobol::default_config;
+use crate::study::sobol::{default_config, default_responses};
 use crate::study::{Response, Study};
 use crate::{fsutil, report, signals};
 
@@ -155,12 +155,10 @@ fn responses(study: &Study, asked: &[Response]) -> Result<Vec<Response>, Error> 
              over all of a robot's targets), so it has no Sobol indices",
         ));
     }
-    let mut out: Vec<Response> = simulated
+    Ok(default_responses(study)
         .into_iter()
-        .filter(|r| *r != Response::Ed && (asked.is_empty() || asked.contains(r)))
-        .collect();
-    out.dedup();
-    Ok(out)
+        .filter(|r| asked.is_empty() || asked.contains(r))
+        .collect())
 }
 
 /// A refusal of the run as the user's error (exit 2), naming the preset.

@@ -112,6 +112,19 @@ pub fn default_config(study: &Study) -> (usize, Chosen) {
     (c, Chosen::MostHigh)
 }
 
+/// The responses Sobol indices are estimated of unless asked otherwise:
+/// every one the study simulates but `ed` (which needs all of a robot's
+/// targets at once, so is no function of one target).
+pub fn default_responses(study: &Study) -> Vec<super::Response> {
+    let mut out: Vec<super::Response> = study
+        .responses()
+        .into_iter()
+        .filter(|r| *r != super::Response::Ed)
+        .collect();
+    out.dedup();
+    out
+}
+
 /// The key of group `g`'s setting `key`.
 pub fn group_key(study: &Study, g: usize, key: SobolGroupKey) -> KeyPath {
     let label = study

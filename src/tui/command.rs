@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use crate::mc::StatsTable;
 use crate::mc::map::MapSpec;
+use crate::mc::sobol::SobolSpec;
 use crate::study::{Statistic, Study};
 
 use super::event::WriteKind;
@@ -53,6 +54,15 @@ pub enum Command {
     },
     /// Stop the map job.
     CancelMap,
+    /// Stop any Sobol job and start one: the indices of `spec` (its
+    /// configuration, responses and samples) for `study`, as job `job`.
+    StartSobol {
+        job: u64,
+        study: Arc<Study>,
+        spec: Box<SobolSpec>,
+    },
+    /// Stop the Sobol job.
+    CancelSobol,
     Quit,
     /// Repaint the whole screen (Ctrl-L, a resize, SIGCONT).
     Redraw,

@@ -12,6 +12,7 @@ use crossterm::event::{KeyEvent, KeyEventKind};
 use crate::analysis::Analysis;
 use crate::mc::Snapshot;
 use crate::mc::map::{MapSummaries, WorkspaceMap};
+use crate::mc::sobol::SobolSnapshot;
 use crate::optimize::{Allocation, Progress};
 use crate::study::Statistic;
 
@@ -75,6 +76,17 @@ pub enum Event {
     },
     /// Map job `job` failed.
     MapFailed {
+        job: u64,
+        message: String,
+    },
+    /// A snapshot of Sobol job `job` (one per round, the last one done or
+    /// cancelled).
+    Sobol {
+        job: u64,
+        snapshot: Arc<SobolSnapshot>,
+    },
+    /// Sobol job `job` failed (or could not start).
+    SobolFailed {
         job: u64,
         message: String,
     },

@@ -90,6 +90,8 @@ pub const GLYPHS: &[Glyph] = &[
     g("θ", "theta", "the angle around the z axis"),
     g("°", " deg", "degrees"),
     g("σ", "sigma", "a standard deviation"),
+    g("Σ", "sum ", "the sum of (ΣS: of the first-order indices)"),
+    g("²", "^2", "squared (a variance's unit)"),
     g("é", "e", "e acute"),
     g("─", "-", "a box's horizontal line"),
     g("━", "-", "a box's horizontal line"),
@@ -112,6 +114,11 @@ pub const GLYPHS: &[Glyph] = &[
     g("▆", ":", "a bar six eighths high"),
     g("▇", "#", "a bar seven eighths high"),
     g("█", "#", "a full bar"),
+    g(
+        "░",
+        "=",
+        "the light part of a bar (the Sobol view's ST beyond S)",
+    ),
 ];
 
 /// The ASCII stand-in of a symbol drawn on a plain terminal ([`GLYPHS`];

@@ -14,6 +14,7 @@ use crate::fsutil::write_atomic;
 use crate::mc::Snapshot;
 use crate::mc::analyze::analyze_table;
 use crate::mc::map::{MapSpec, WorkspaceMap};
+use crate::mc::sobol::{SobolSnapshot, SobolSpec};
 use crate::mc::{Engine, EngineError, RunHandle};
 
 use super::app::Command;
@@ -30,11 +31,13 @@ pub struct Runtime {
     engine: Option<Arc<Engine>>,
     /// The map job, on the engine's pool beside the run.
     map: Option<MapHandle>,
+    /// The Sobol view's job, on the same pool.
+    sobol: Option<MapHandle>,
     /// The stop flag of the tolerance allocation going, if one is.
     allocation: Option<Arc<AtomicBool>>,
 }
 
-/// A map job on its own thread.
+/// A map or Sobol job on its own thread.
 struct MapHandle {
     cancel: Arc<AtomicBool>,
     /// Detached when dropped: the job ends after the blocks in progress.
@@ -99,6 +102,7 @@ impl Runtime {
             threads,
             engine: None,
             map: None,
+            sobol: None,
             allocation: None,
         }
     }
@@ -179,6 +183,16 @@ impl Runtime {
                 }
             }
             Command::CancelMap => self.cancel_map(),
+            Command::StartSobol { job, study, spec } => {
+                self.cancel_sobol();
+                match self.spawn_sobol(job, study, *spec) {
+                    Ok(handle) => self.sobol = Some(handle),
+                    Err(message) => {
+                        let _ = self.tx.send(Event::SobolFailed { job, message });
+                    }
+                }
+            }
+            Command::CancelSobol => self.cancel_sobol(),
             Command::Optimize { job, study } => {
                 self.cancel_allocation();
                 let flag = Arc::new(AtomicBool::new(false));
@@ -194,6 +208,7 @@ impl Runtime {
             Command::Quit => {
                 self.cancel();
                 self.cancel_map();
+                self.cancel_sobol();
                 self.cancel_allocation();
             }
             // the terminal's, done by the main loop's caller
@@ -213,6 +228,13 @@ impl Runtime {
     /// Stops the map job without waiting for it.
     fn cancel_map(&mut self) {
         if let Some(h) = self.map.take() {
+            h.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Stops the Sobol job without waiting for it.
+    fn cancel_sobol(&mut self) {
+        if let Some(h) = self.sobol.take() {
             h.cancel.store(true, Ordering::Relaxed);
         }
     }
@@ -268,6 +290,46 @@ impl Runtime {
                 }
             })
             .map_err(|e| format!("cannot start the map thread: {e}"))?;
+        Ok(MapHandle {
+            cancel,
+            _thread: thread,
+        })
+    }
+
+    /// Starts Sobol job `job` on a thread of its own: a snapshot per round
+    /// (the last one done or cancelled) and its failure come back as events.
+    fn spawn_sobol(
+        &mut self,
+        job: u64,
+        study: Arc<crate::study::Study>,
+        spec: SobolSpec,
+    ) -> Result<MapHandle, String> {
+        let engine = self.engine().map_err(|e| e.to_string())?;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&cancel);
+        let tx = self.tx.clone();
+        let thread = std::thread::Builder::new()
+            .name("tui-sobol".into())
+            .spawn(move || {
+                let mut publish = |s: &SobolSnapshot| {
+                    let _ = tx.send(Event::Sobol {
+                        job,
+                        snapshot: Arc::new(s.clone()),
+                    });
+                };
+                let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
+                    engine.sobol(&study, &spec, &flag, &mut publish)
+                }));
+                let failed = match outcome {
+                    Ok(Ok(_)) => None,
+                    Ok(Err(e)) => Some(e.to_string()),
+                    Err(_) => Some("the Sobol job panicked".to_string()),
+                };
+                if let Some(message) = failed {
+                    let _ = tx.send(Event::SobolFailed { job, message });
+                }
+            })
+            .map_err(|e| format!("cannot start the Sobol thread: {e}"))?;
         Ok(MapHandle {
             cancel,
             _thread: thread,
@@ -357,6 +419,7 @@ impl Drop for Runtime {
     fn drop(&mut self) {
         self.cancel();
         self.cancel_map();
+        self.cancel_sobol();
         self.cancel_allocation();
     }
 }

@@ -71,6 +71,7 @@ pub struct View {
     pub allocation: AllocationView,
     /// The calibration view's scroll.
     pub calibration: Scroll,
+    pub sobol: SobolView,
 }
 
 /// A view opened over the panes.
@@ -83,6 +84,16 @@ pub enum Overlay {
     Allocation,
     /// A calibrated study's fit (`F`).
     Calibration,
+    /// The Sobol indices of the selected configuration (`S`).
+    Sobol,
+}
+
+/// The Sobol view: the groups folded (each one line) or unfolded (each
+/// followed by its inputs), and the scroll of its lines.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SobolView {
+    pub unfolded: bool,
+    pub scroll: Scroll,
 }
 
 /// The checks view: the cell under the cursor (row = check, col = cell).
@@ -166,6 +177,7 @@ impl Default for View {
             map: MapView::default(),
             allocation: AllocationView::default(),
             calibration: Scroll::default(),
+            sobol: SobolView::default(),
         }
     }
 }

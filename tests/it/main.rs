@@ -49,5 +49,6 @@ mod tui_reanalysis;
 mod tui_render;
 mod tui_report;
 mod tui_small;
+mod tui_sobol;
 mod tui_theme;
 mod uncertainty;

@@ -35,17 +35,19 @@ mod filter;
 mod history;
 mod map;
 mod panes;
+mod sobol;
 mod views;
 
 pub use edits::with_cursor;
 pub use history::{Destructive, History};
 pub use map::MapJob;
+pub use sobol::SobolJob;
 
 pub use super::command::Command;
 pub use super::session::{Reanalysis, Results, RunStatus, Session};
 pub use super::view::{
     AllocationView, ConfigsView, EffectsView, HistogramView, MapView, Overlay, Pane, SetupView,
-    SortMode, View,
+    SobolView, SortMode, View,
 };
 pub use allocation::{AllocationJob, AllocationStatus};
 
@@ -132,6 +134,13 @@ pub struct App {
     pub map: Option<MapJob>,
     /// Map jobs started so far (the last one's number).
     map_jobs: u64,
+    /// The Sobol view's job and its latest snapshot.
+    pub sobol: Option<SobolJob>,
+    /// Sobol jobs started so far (the last one's number).
+    sobol_jobs: u64,
+    /// Samples (rows of A and B) of the Sobol view's jobs: `deltatol
+    /// sobol`'s default, [`crate::mc::sobol::DEFAULT_SAMPLES`].
+    pub sobol_samples: u64,
     /// The edits of the study, for undo and redo.
     pub history: History,
     /// Every message so far, oldest first (`L` shows them).
@@ -162,6 +171,9 @@ impl App {
             exit_code: None,
             map: None,
             map_jobs: 0,
+            sobol: None,
+            sobol_jobs: 0,
+            sobol_samples: crate::mc::sobol::DEFAULT_SAMPLES,
             history: History::default(),
             log: Vec::new(),
             log_open: false,
@@ -334,6 +346,7 @@ impl App {
                     }
                     self.reorder_configs();
                     self.refresh_map(&mut out);
+                    self.refresh_sobol(&mut out);
                 }
             }
             Event::Map {
@@ -342,6 +355,8 @@ impl App {
                 summaries,
             } => self.on_map(job, map, summaries),
             Event::MapFailed { job, message } => self.on_map_failed(job, message),
+            Event::Sobol { job, snapshot } => self.on_sobol(job, snapshot),
+            Event::SobolFailed { job, message } => self.on_sobol_failed(job, message),
             Event::RunFailed {
                 generation,
                 message,

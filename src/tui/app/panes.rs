@@ -113,6 +113,7 @@ impl App {
             Action::OpenChecks => self.view.overlay = Some(Overlay::Checks),
             Action::OpenAnalysis => self.view.overlay = Some(Overlay::Analysis),
             Action::OpenMap => self.open_map(out),
+            Action::OpenSobol => self.open_sobol(out),
             Action::OpenCalibration => self.view.overlay = Some(Overlay::Calibration),
             Action::Optimize => self.optimize(out),
             Action::ToggleInteractions => self.view.toggle_interactions(),
@@ -148,6 +149,7 @@ impl App {
             | Action::No
             | Action::Interrupt
             | Action::CloseView
+            | Action::ToggleGroups
             | Action::ApplyAllocation
             | Action::CancelOptimize
             | Action::AddCheck

@@ -17,6 +17,7 @@ impl App {
             Overlay::Map => Context::Map,
             Overlay::Allocation => Context::Allocation,
             Overlay::Calibration => Context::Calibration,
+            Overlay::Sobol => Context::Sobol,
         };
         let Some(action) = keymap::action(&[context, Context::Normal], &key) else {
             return;
@@ -30,6 +31,17 @@ impl App {
                 // another view (C, A) may have taken its place
                 self.left_map(out);
                 self.map_shown_changed();
+            }
+            return;
+        }
+        if overlay == Overlay::Sobol {
+            if !self.on_sobol_key(action, out) {
+                if matches!(action, Action::NextPane | Action::PrevPane) {
+                    self.view.overlay = None;
+                }
+                self.act(action, out);
+                // another view (M, C, A) may have taken its place
+                self.left_sobol(out);
             }
             return;
         }

@@ -19,6 +19,7 @@ mod log;
 mod map;
 mod pareto;
 mod setup;
+mod sobol;
 
 mod status;
 
@@ -434,6 +435,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Some(Overlay::Map) => map::render(frame, panes, app, &theme),
         Some(Overlay::Allocation) => allocation::render(frame, panes, app, &theme),
         Some(Overlay::Calibration) => calibration::render(frame, panes, app, &theme),
+        Some(Overlay::Sobol) => sobol::render(frame, panes, app, &theme),
         None => {}
     }
     status::render(frame, a.status, app, &theme, bottom);
