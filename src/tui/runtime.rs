@@ -30,18 +30,44 @@ pub struct Runtime {
     /// buffers serve every run after it.
     engine: Option<Arc<Engine>>,
     /// The map job, on the engine's pool beside the run.
-    map: Option<MapHandle>,
+    map: Option<JobHandle>,
     /// The Sobol view's job, on the same pool.
-    sobol: Option<MapHandle>,
+    sobol: Option<JobHandle>,
     /// The stop flag of the tolerance allocation going, if one is.
     allocation: Option<Arc<AtomicBool>>,
 }
 
 /// A map or Sobol job on its own thread.
-struct MapHandle {
+struct JobHandle {
     cancel: Arc<AtomicBool>,
     /// Detached when dropped: the job ends after the blocks in progress.
     _thread: JoinHandle<()>,
+}
+
+/// Runs `work` (a map or Sobol job, `what`) on a thread of its own with a
+/// stop flag; `failed` gets its error, or word that it panicked.
+fn spawn_job(
+    what: &'static str,
+    work: impl FnOnce(&AtomicBool) -> Result<(), String> + Send + 'static,
+    failed: impl FnOnce(String) + Send + 'static,
+) -> Result<JobHandle, String> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    let thread = std::thread::Builder::new()
+        .name(format!("tui-{}", what.to_lowercase()))
+        .spawn(move || {
+            let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| work(&flag)));
+            match outcome {
+                Ok(Ok(())) => {}
+                Ok(Err(message)) => failed(message),
+                Err(_) => failed(format!("the {what} job panicked")),
+            }
+        })
+        .map_err(|e| format!("cannot start the {what} thread: {e}"))?;
+    Ok(JobHandle {
+        cancel,
+        _thread: thread,
+    })
 }
 
 /// Writes a file for `e` / `w`: refuses a directory, and an existing file
@@ -261,14 +287,12 @@ impl Runtime {
         study: Arc<crate::study::Study>,
         config: usize,
         spec: MapSpec,
-    ) -> Result<MapHandle, String> {
+    ) -> Result<JobHandle, String> {
         let engine = self.engine().map_err(|e| e.to_string())?;
-        let cancel = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&cancel);
-        let tx = self.tx.clone();
-        let thread = std::thread::Builder::new()
-            .name("tui-map".into())
-            .spawn(move || {
+        let (tx, failed) = (self.tx.clone(), self.tx.clone());
+        spawn_job(
+            "map",
+            move |flag| {
                 let mut publish = |m: &WorkspaceMap| {
                     let summaries = Arc::new(m.summaries());
                     let _ = tx.send(Event::Map {
@@ -277,23 +301,15 @@ impl Runtime {
                         summaries,
                     });
                 };
-                let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    engine.map(&study, config, spec, &flag, &mut publish)
-                }));
-                let failed = match outcome {
-                    Ok(Ok(_)) => None,
-                    Ok(Err(e)) => Some(e.to_string()),
-                    Err(_) => Some("the map job panicked".to_string()),
-                };
-                if let Some(message) = failed {
-                    let _ = tx.send(Event::MapFailed { job, message });
-                }
-            })
-            .map_err(|e| format!("cannot start the map thread: {e}"))?;
-        Ok(MapHandle {
-            cancel,
-            _thread: thread,
-        })
+                engine
+                    .map(&study, config, spec, flag, &mut publish)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            },
+            move |message| {
+                let _ = failed.send(Event::MapFailed { job, message });
+            },
+        )
     }
 
     /// Starts Sobol job `job` on a thread of its own: a snapshot per round
@@ -303,37 +319,27 @@ impl Runtime {
         job: u64,
         study: Arc<crate::study::Study>,
         spec: SobolSpec,
-    ) -> Result<MapHandle, String> {
+    ) -> Result<JobHandle, String> {
         let engine = self.engine().map_err(|e| e.to_string())?;
-        let cancel = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&cancel);
-        let tx = self.tx.clone();
-        let thread = std::thread::Builder::new()
-            .name("tui-sobol".into())
-            .spawn(move || {
+        let (tx, failed) = (self.tx.clone(), self.tx.clone());
+        spawn_job(
+            "Sobol",
+            move |flag| {
                 let mut publish = |s: &SobolSnapshot| {
                     let _ = tx.send(Event::Sobol {
                         job,
                         snapshot: Arc::new(s.clone()),
                     });
                 };
-                let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    engine.sobol(&study, &spec, &flag, &mut publish)
-                }));
-                let failed = match outcome {
-                    Ok(Ok(_)) => None,
-                    Ok(Err(e)) => Some(e.to_string()),
-                    Err(_) => Some("the Sobol job panicked".to_string()),
-                };
-                if let Some(message) = failed {
-                    let _ = tx.send(Event::SobolFailed { job, message });
-                }
-            })
-            .map_err(|e| format!("cannot start the Sobol thread: {e}"))?;
-        Ok(MapHandle {
-            cancel,
-            _thread: thread,
-        })
+                engine
+                    .sobol(&study, &spec, flag, &mut publish)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            },
+            move |message| {
+                let _ = failed.send(Event::SobolFailed { job, message });
+            },
+        )
     }
 
     /// Runs the allocation of `study` on a thread of its own (its Monte

@@ -14,7 +14,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::checks::view_frame;
-use super::{Theme, cut, wrap};
+use super::{Theme, cut};
 use crate::mc::RunState;
 use crate::mc::map::{Cell, Grid, MapSummaries, WorkspaceMap};
 use crate::report::map::{RAMP, RAMP_ASCII, Scale, TopMark, shaded, short, side_view, top_view};
@@ -42,14 +42,9 @@ fn bounds(grid: &Grid, cell: Cell) -> String {
     )
 }
 
-/// Text for the screen: on a plain terminal in ASCII before it is laid
-/// out (`theta`, `deg` are much wider than the symbols).
+/// Text for the screen ([`super::screen_text`]).
 fn text(app: &App, s: &str) -> String {
-    if app.ascii {
-        crate::tui::plain::to_ascii(s)
-    } else {
-        s.to_string()
-    }
+    super::screen_text(app.ascii, s)
 }
 
 pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
@@ -82,12 +77,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         return;
     };
     let w = usize::from(inner.width);
-    let lines_of = |s: &str, style: Style| -> Vec<Line<'static>> {
-        wrap(&text(app, s), w)
-            .into_iter()
-            .map(|l| Line::styled(l, style))
-            .collect()
-    };
+    let lines_of = |s: &str, style: Style| super::screen_lines(app.ascii, s, w, style);
     let job = app.map.as_ref();
     let (map, sums) = match job.and_then(|j| j.map.as_ref()) {
         Some((m, s)) => (m.shown(uncalibrated), s.shown(uncalibrated)),

@@ -189,6 +189,24 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
+/// Text for the screen: on a plain terminal (`ascii`) in ASCII before it
+/// is laid out (`θ`, `°` are much narrower than `theta`, ` deg`).
+pub fn screen_text(ascii: bool, s: &str) -> String {
+    if ascii {
+        crate::tui::plain::to_ascii(s)
+    } else {
+        s.to_string()
+    }
+}
+
+/// [`screen_text`] of `s`, word-wrapped to `w`, each line in `style`.
+pub fn screen_lines(ascii: bool, s: &str, w: usize, style: Style) -> Vec<Line<'static>> {
+    wrap(&screen_text(ascii, s), w)
+        .into_iter()
+        .map(|l| Line::styled(l, style))
+        .collect()
+}
+
 /// `x` in at most `w` characters: [`sig`]'s four digits, or rounded to
 /// fewer when that is wider. A number is rounded, never cut.
 /// `x ± u` ([`sig_u`]) when it fits in `w`, else [`num_fit`] of `x` alone.

@@ -16,7 +16,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::checks::view_frame;
-use super::{Theme, pad, wrap};
+use super::{Theme, pad, screen_lines, screen_text};
 use crate::analysis::sobol::{Index, ResponseIndices};
 use crate::mc::RunState;
 use crate::mc::sobol::{SobolSetup, SobolSnapshot};
@@ -33,17 +33,9 @@ const LIGHT: &str = "░";
 /// The fewest columns of a bar before the flag moves to a line of its own.
 const MIN_BAR: usize = 10;
 
-/// Text for the screen: on a plain terminal in ASCII before it is laid out.
+/// Text for the screen ([`super::screen_text`]).
 fn text(app: &App, s: &str) -> String {
-    text_ascii(app.ascii, s)
-}
-
-fn text_ascii(ascii: bool, s: &str) -> String {
-    if ascii {
-        crate::tui::plain::to_ascii(s)
-    } else {
-        s.to_string()
-    }
+    screen_text(app.ascii, s)
 }
 
 pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
@@ -84,12 +76,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         return;
     };
     let w = usize::from(inner.width);
-    let lines_of = |s: &str, style: Style| -> Vec<Line<'static>> {
-        wrap(&text(app, s), w)
-            .into_iter()
-            .map(|l| Line::styled(l, style))
-            .collect()
-    };
+    let lines_of = |s: &str, style: Style| screen_lines(app.ascii, s, w, style);
     let message = |frame: &mut Frame, what: &str| {
         frame.render_widget(Paragraph::new(lines_of(what, theme.dim())), inner);
     };
@@ -333,8 +320,8 @@ impl Layout {
         format!(
             "{} {} {} {bar}",
             pad("input", self.name),
-            pad(&text_ascii(self.ascii, "S ± u"), self.s),
-            pad(&text_ascii(self.ascii, "ST ± u"), self.st),
+            pad(&screen_text(self.ascii, "S ± u"), self.s),
+            pad(&screen_text(self.ascii, "ST ± u"), self.st),
         )
     }
 
@@ -424,4 +411,21 @@ pub fn bar_cells(s: f64, st: f64, width: usize) -> (usize, usize) {
     let full = cells(s);
     let total = cells(st).max(full);
     (full, total - full)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bar_cells;
+
+    #[test]
+    fn a_bar_draws_s_full_and_the_rest_of_st_light() {
+        assert_eq!(bar_cells(0.5, 0.75, 20), (10, 5));
+        // a negative or unknown S draws nothing of its own
+        assert_eq!(bar_cells(-0.01, 0.2, 10), (0, 2));
+        assert_eq!(bar_cells(f64::NAN, f64::NAN, 10), (0, 0));
+        // S above ST by noise: no light part; past 1: the whole bar
+        assert_eq!(bar_cells(0.31, 0.29, 10), (3, 0));
+        assert_eq!(bar_cells(1.02, 1.05, 8), (8, 0));
+        assert_eq!(bar_cells(0.5, 0.5, 0), (0, 0));
+    }
 }
