@@ -19,6 +19,7 @@ mod log;
 mod map;
 mod pareto;
 mod setup;
+mod sobol;
 
 mod status;
 
@@ -186,6 +187,24 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
         lines.push(line);
     }
     lines
+}
+
+/// Text for the screen: on a plain terminal (`ascii`) in ASCII before it
+/// is laid out (`θ`, `°` are much narrower than `theta`, ` deg`).
+pub fn screen_text(ascii: bool, s: &str) -> String {
+    if ascii {
+        crate::tui::plain::to_ascii(s)
+    } else {
+        s.to_string()
+    }
+}
+
+/// [`screen_text`] of `s`, word-wrapped to `w`, each line in `style`.
+pub fn screen_lines(ascii: bool, s: &str, w: usize, style: Style) -> Vec<Line<'static>> {
+    wrap(&screen_text(ascii, s), w)
+        .into_iter()
+        .map(|l| Line::styled(l, style))
+        .collect()
 }
 
 /// `x` in at most `w` characters: [`sig`]'s four digits, or rounded to
@@ -434,6 +453,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Some(Overlay::Map) => map::render(frame, panes, app, &theme),
         Some(Overlay::Allocation) => allocation::render(frame, panes, app, &theme),
         Some(Overlay::Calibration) => calibration::render(frame, panes, app, &theme),
+        Some(Overlay::Sobol) => sobol::render(frame, panes, app, &theme),
         None => {}
     }
     status::render(frame, a.status, app, &theme, bottom);
