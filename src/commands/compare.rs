@@ -5,16 +5,21 @@
 //! statistics in the factorial run exactly). With the same seed, working
 //! volume and sizes, both sides draw the same targets and the same unit
 //! draws, so their difference is paired (see [`crate::compare`]). The cost
-//! is two one-configuration runs.
+//! is two one-configuration runs; with `--map` two maps, each side's
+//! statistics pooled from its map's cells (the same trials, see
+//! [`WorkspaceMap::pooled_table`]) instead of a run of their own.
+
+use std::sync::Arc;
+use std::time::Duration;
 
 use crate::cli::CompareArgs;
 use crate::commands::map::{find_config, spec_error};
 use crate::commands::{check_threads, input_file, load_study, progress_bar, resolve_outputs};
-use crate::compare::{self, Side, Stats, pairing::unpaired};
+use crate::compare::{self, Side, pairing::unpaired};
 use crate::error::{Error, exit};
 use crate::mc::calibrated::view::uncalibrated_table;
 use crate::mc::map::{MapSpec, WorkspaceMap};
-use crate::mc::{Engine, Snapshot, StatsTable};
+use crate::mc::{Engine, RunState, Snapshot, StatsTable};
 use crate::optimize::cost::FactorCost;
 use crate::report::compare::{
     CellDelta, CompareReport, DeltaReport, MapDeltaReport, PairingReport, SideCheck, SideReport,
@@ -106,23 +111,40 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     }
     let signals = signals::Stop::install()?;
     let engine = Engine::new(threads).map_err(|e| Error::internal(e.to_string()))?;
-    let run_side = |study: &Study, name: &str| -> Result<Snapshot, Error> {
+    let quiet = args.output.quiet;
+    // with `--map` each side's map run is its run: its cells pooled are its
+    // statistics (the same trials), so nothing runs twice
+    let run_side = |study: &Study, name: &str| -> Result<Ran, Error> {
         let bar = progress_bar(
             study.total_trials(),
             format!("{name}: {}", study.name),
-            args.output.quiet,
+            quiet,
         );
-        let snapshot = engine
-            .run(study, signals.flag(), &mut |s| {
-                if let Some(bar) = &bar {
-                    bar.set_position(s.trials_done);
-                }
-            })
-            .map_err(|e| Error::internal(e.to_string()))?;
+        let ran = match spec {
+            Some(spec) => Ran::of_map(
+                engine
+                    .map(study, 0, spec, signals.flag(), &mut |m| {
+                        if let Some(bar) = &bar {
+                            bar.set_position(m.trials_done);
+                        }
+                    })
+                    .map_err(|e| Error::internal(e.to_string()))?,
+            ),
+            None => Ran::of_run(
+                study,
+                engine
+                    .run(study, signals.flag(), &mut |s| {
+                        if let Some(bar) = &bar {
+                            bar.set_position(s.trials_done);
+                        }
+                    })
+                    .map_err(|e| Error::internal(e.to_string()))?,
+            ),
+        };
         if let Some(bar) = bar {
             bar.finish_and_clear();
         }
-        Ok(snapshot)
+        Ok(ran)
     };
     let ra = run_side(&sa, "A")?;
     let rb = if signals.exit_code().is_none() {
@@ -136,27 +158,16 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
         return Ok(code);
     }
     let paired = why_not.is_none() && !args.unpaired;
-    let views = views(&sa, &ra, &sb, &rb, &responses, &statistics, paired);
-    let mut grid = None;
-    let map = match spec {
-        Some(spec) => {
+    let views = views(&ra, &rb, &responses, &statistics, paired);
+    let grid = ra.map.as_ref().map(|m| m.grid);
+    let map = match (spec, &ra.map, &rb.map) {
+        (Some(spec), Some(ma), Some(mb)) => {
             let response = args.response.first().copied().unwrap_or(Response::Et);
             let statistic = args
                 .statistic
                 .first()
                 .copied()
                 .unwrap_or(a.study.analysis.statistic);
-            let map_of = |study: &Study| {
-                engine
-                    .map(study, 0, spec, signals.flag(), &mut |_| {})
-                    .map_err(|e| Error::internal(e.to_string()))
-            };
-            let (ma, mb) = (map_of(&sa)?, map_of(&sb)?);
-            grid = Some(ma.grid);
-            if let Some(code) = signals.exit_code() {
-                eprintln!("deltatol: stopped by a signal during the maps; nothing written");
-                return Ok(code);
-            }
             Some(map_deltas(
                 ma.shown(false),
                 mb.shown(false),
@@ -165,7 +176,7 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
                 paired,
             ))
         }
-        None => None,
+        _ => None,
     };
     let checks: Vec<Check> = {
         let mut all = a.study.checks.clone();
@@ -201,7 +212,7 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
     let html_text = args.html.as_ref().map(|_| {
         let page = ComparePage {
             report: &report,
-            histograms: histograms(&responses, (&ra, &a.label), (&rb, &b.label)),
+            histograms: histograms(&responses, (&ra.table, &a.label), (&rb.table, &b.label)),
             grid,
         };
         report::html::compare::render(&page).html
@@ -237,16 +248,16 @@ pub fn run(args: &CompareArgs) -> Result<u8, Error> {
 /// configuration), with their p95 ± u.
 fn histograms(
     responses: &[Response],
-    (ra, la): (&Snapshot, &str),
-    (rb, lb): (&Snapshot, &str),
+    (ra, la): (&StatsTable, &str),
+    (rb, lb): (&StatsTable, &str),
 ) -> Vec<(String, String, [Series; 2])> {
-    let series = |snap: &Snapshot, side: &str, label: &str, response: Response| {
-        let ri = snap.table.response_index(response)?;
-        let sum = snap.table.summary(0, ri);
+    let series = |table: &StatsTable, side: &str, label: &str, response: Response| {
+        let ri = table.response_index(response)?;
+        let sum = table.summary(0, ri);
         Some(Series {
             name: format!("{side} {label}"),
             config: label.to_string(),
-            histogram: snap.table.histogram(0, ri),
+            histogram: table.histogram(0, ri),
             p95: sum.get(Statistic::P95),
             p95_u: sum.u_of(Statistic::P95),
         })
@@ -303,13 +314,53 @@ fn responses(args: &CompareArgs, a: &Study, b: &Study) -> Result<Vec<Response>, 
     Ok(args.response.clone())
 }
 
+/// What a side's statistics are read from: its run's table, or with
+/// `--map` its map's cells pooled ([`WorkspaceMap::pooled_table`]).
+struct Ran {
+    /// The side's one configuration (as run: calibrated, for a calibrated
+    /// study).
+    table: StatsTable,
+    /// A calibrated study: the same robots uncalibrated.
+    uncalibrated: Option<StatsTable>,
+    /// With `--map`: the side's map.
+    map: Option<WorkspaceMap>,
+    state: RunState,
+    trials_done: u64,
+    elapsed: Duration,
+    threads: usize,
+}
+
+impl Ran {
+    fn of_run(study: &Study, s: Snapshot) -> Ran {
+        Ran {
+            uncalibrated: uncalibrated_table(study, &s.table),
+            table: Arc::unwrap_or_clone(s.table),
+            map: None,
+            state: s.state,
+            trials_done: s.trials_done,
+            elapsed: s.elapsed,
+            threads: s.threads,
+        }
+    }
+
+    fn of_map(m: WorkspaceMap) -> Ran {
+        Ran {
+            table: m.pooled_table(),
+            uncalibrated: m.uncalibrated.as_ref().map(|u| u.pooled_table()),
+            state: m.state,
+            trials_done: m.trials_done,
+            elapsed: m.elapsed,
+            threads: m.threads,
+            map: Some(m),
+        }
+    }
+}
+
 /// The views compared: the robots as run, and for two calibrated sides the
 /// same robots uncalibrated too.
 fn views(
-    sa: &Study,
-    ra: &Snapshot,
-    sb: &Study,
-    rb: &Snapshot,
+    ra: &Ran,
+    rb: &Ran,
     responses: &[Response],
     statistics: &[Statistic],
     paired: bool,
@@ -333,25 +384,19 @@ fn views(
         .map(DeltaReport::from)
         .collect(),
     };
-    match (sa.calibrated().is_some(), sb.calibrated().is_some()) {
-        (true, true) => {
-            let mut out = vec![view("calibrated", &ra.table, &rb.table)];
-            if let (Some(ua), Some(ub)) = (
-                uncalibrated_table(sa, &ra.table),
-                uncalibrated_table(sb, &rb.table),
-            ) {
-                out.push(view("uncalibrated", &ua, &ub));
-            }
-            out
-        }
-        (false, false) => vec![view("as built", &ra.table, &rb.table)],
+    match (&ra.uncalibrated, &rb.uncalibrated) {
+        (Some(ua), Some(ub)) => vec![
+            view("calibrated", &ra.table, &rb.table),
+            view("uncalibrated", ua, ub),
+        ],
+        (None, None) => vec![view("as built", &ra.table, &rb.table)],
         _ => vec![view("as run", &ra.table, &rb.table)],
     }
 }
 
 /// A side's report: its cost, and every check scored on its configuration
 /// (no data fails).
-fn side_report(g: &Given, s: &Snapshot, checks: &[Check]) -> SideReport {
+fn side_report(g: &Given, s: &Ran, checks: &[Check]) -> SideReport {
     let table = &s.table;
     let checks = checks
         .iter()
@@ -406,15 +451,9 @@ fn map_deltas(
     (response, statistic): (Response, Statistic),
     paired: bool,
 ) -> MapDeltaReport {
-    let (ra, rb) = (a.response_index(response), b.response_index(response));
     let cells: Vec<CellDelta> = (0..a.grid.cells())
         .filter_map(|cell| {
-            let (ra, rb) = (ra?, rb?);
-            let stats = |m: &WorkspaceMap, r: usize| Stats {
-                summary: m.summary_of([cell], r),
-                batches: m.batch_sums_of([cell], r),
-            };
-            let d = compare::delta_of(&stats(a, ra), &stats(b, rb), response, statistic, paired);
+            let d = compare::cells_delta(a, b, [cell], (response, statistic), paired)?;
             let at = a.grid.cell(cell);
             Some(CellDelta {
                 ring: at.ring,

@@ -25,6 +25,7 @@
 
 pub mod pairing;
 
+use crate::mc::map::WorkspaceMap;
 use crate::mc::uncertainty::{BATCHES, Influence, from_influences};
 use crate::mc::{StatsTable, Summary};
 use crate::study::{Response, Statistic};
@@ -106,6 +107,18 @@ impl Stats {
         Stats {
             summary: side.table.summary(side.config, response),
             batches: side.table.batch_sums(side.config, response),
+        }
+    }
+
+    /// `response` (its row) of a map's `cells`, pooled.
+    pub fn of_cells(
+        map: &WorkspaceMap,
+        cells: impl IntoIterator<Item = usize> + Clone,
+        response: usize,
+    ) -> Stats {
+        Stats {
+            summary: map.summary_of(cells.clone(), response),
+            batches: map.batch_sums_of(cells, response),
         }
     }
 
@@ -205,6 +218,27 @@ pub fn delta(
         statistic,
         paired,
     )
+}
+
+/// B − A of `statistic` of `response` in `cells` (pooled) of two maps of
+/// the same grid (the same working volume and cut): one cell's is what
+/// `compare --map` reports per cell and the explorer's map shows. `None`
+/// when a map does not hold the response.
+pub fn cells_delta(
+    a: &WorkspaceMap,
+    b: &WorkspaceMap,
+    cells: impl IntoIterator<Item = usize> + Clone,
+    (response, statistic): (Response, Statistic),
+    paired: bool,
+) -> Option<Delta> {
+    let (ra, rb) = (a.response_index(response)?, b.response_index(response)?);
+    Some(delta_of(
+        &Stats::of_cells(a, cells.clone(), ra),
+        &Stats::of_cells(b, cells, rb),
+        response,
+        statistic,
+        paired,
+    ))
 }
 
 /// Every (response, statistic) asked for that both tables hold, in A's

@@ -189,6 +189,25 @@ impl BatchSums {
         }
     }
 
+    /// Every configuration's sums added into one configuration's (a map's
+    /// cells into its configuration): exact, in any order.
+    pub fn pooled(&self) -> BatchSums {
+        let r = self.responses;
+        let mut out = BatchSums::new(1, r);
+        for b in 0..BATCHES {
+            for config in 0..self.configs {
+                let cell = b * self.configs + config;
+                out.n[b] += self.n[cell];
+                for ri in 0..r {
+                    let (to, from) = (b * r + ri, cell * r + ri);
+                    out.sum[to] = add_exact(out.sum[to], self.sum[from]);
+                    out.sq[to] = add_exact(out.sq[to], self.sq[from]);
+                }
+            }
+        }
+        out
+    }
+
     pub fn clear(&mut self) {
         self.n.fill(0);
         self.sum.fill(0);

@@ -53,6 +53,16 @@ pub enum Command {
     },
     /// Stop the map job.
     CancelMap,
+    /// Stop any job of the marked configuration's map and start one (the
+    /// map view's Δ, `d`): beside the map job, on the same executor.
+    StartMarkedMap {
+        job: u64,
+        study: Arc<Study>,
+        config: usize,
+        spec: MapSpec,
+    },
+    /// Stop the marked configuration's map job.
+    CancelMarkedMap,
     Quit,
     /// Repaint the whole screen (Ctrl-L, a resize, SIGCONT).
     Redraw,

@@ -68,6 +68,8 @@ pub enum Action {
     OpenAnalysis,
     /// Open the workspace map view.
     OpenMap,
+    /// The map view: Δ per cell against the marked configuration, or not.
+    MapDelta,
     /// Open the calibration view (a calibrated study's fit).
     OpenCalibration,
     /// Close the checks, analysis or map view.
@@ -464,10 +466,11 @@ pub const KEYMAP: &[Row] = &[
         bindings: &[bind(Normal, Char('m'), A::Mark)],
     },
     Row {
-        keys: "M",
-        what: "map: where in the working volume the error is, for the selected configuration",
+        keys: "M d",
+        what: "map: where in the working volume the error is, for the selected configuration; d in it: Δ per cell vs the marked one (m), beyond 2u as + or −",
         bindings: &[
             bind(Normal, Char('M'), A::OpenMap),
+            bind(Map, Char('d'), A::MapDelta),
             bind(Map, Char('M'), A::CloseView),
             bind(Map, Char('q'), A::CloseView),
         ],

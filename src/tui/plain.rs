@@ -90,6 +90,11 @@ pub const GLYPHS: &[Glyph] = &[
     g("θ", "theta", "the angle around the z axis"),
     g("°", " deg", "degrees"),
     g("σ", "sigma", "a standard deviation"),
+    g(
+        "Δ",
+        "delta",
+        "a difference (against the marked configuration)",
+    ),
     g("é", "e", "e acute"),
     g("─", "-", "a box's horizontal line"),
     g("━", "-", "a box's horizontal line"),

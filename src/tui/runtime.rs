@@ -30,6 +30,8 @@ pub struct Runtime {
     engine: Option<Arc<Engine>>,
     /// The map job, on the engine's pool beside the run.
     map: Option<MapHandle>,
+    /// The marked configuration's map job (the map view's Δ), beside it.
+    marked_map: Option<MapHandle>,
     /// The stop flag of the tolerance allocation going, if one is.
     allocation: Option<Arc<AtomicBool>>,
 }
@@ -39,6 +41,13 @@ struct MapHandle {
     cancel: Arc<AtomicBool>,
     /// Detached when dropped: the job ends after the blocks in progress.
     _thread: JoinHandle<()>,
+}
+
+/// Stops the map job of `slot`, if any, without waiting for it.
+fn cancel_map(slot: &mut Option<MapHandle>) {
+    if let Some(h) = slot.take() {
+        h.cancel.store(true, Ordering::Relaxed);
+    }
 }
 
 /// Writes a file for `e` / `w`: refuses a directory, and an existing file
@@ -99,6 +108,7 @@ impl Runtime {
             threads,
             engine: None,
             map: None,
+            marked_map: None,
             allocation: None,
         }
     }
@@ -179,6 +189,21 @@ impl Runtime {
                 }
             }
             Command::CancelMap => self.cancel_map(),
+            Command::StartMarkedMap {
+                job,
+                study,
+                config,
+                spec,
+            } => {
+                cancel_map(&mut self.marked_map);
+                match self.spawn_map(job, study, config, spec) {
+                    Ok(handle) => self.marked_map = Some(handle),
+                    Err(message) => {
+                        let _ = self.tx.send(Event::MapFailed { job, message });
+                    }
+                }
+            }
+            Command::CancelMarkedMap => cancel_map(&mut self.marked_map),
             Command::Optimize { job, study } => {
                 self.cancel_allocation();
                 let flag = Arc::new(AtomicBool::new(false));
@@ -194,6 +219,7 @@ impl Runtime {
             Command::Quit => {
                 self.cancel();
                 self.cancel_map();
+                cancel_map(&mut self.marked_map);
                 self.cancel_allocation();
             }
             // the terminal's, done by the main loop's caller
@@ -212,9 +238,7 @@ impl Runtime {
 
     /// Stops the map job without waiting for it.
     fn cancel_map(&mut self) {
-        if let Some(h) = self.map.take() {
-            h.cancel.store(true, Ordering::Relaxed);
-        }
+        cancel_map(&mut self.map);
     }
 
     fn cancel_allocation(&mut self) {

@@ -121,6 +121,9 @@ pub struct AnalysisView {
 pub struct MapView {
     pub cursor: map::Cell,
     pub follow: bool,
+    /// `d`: the map shows Δ per cell against the marked configuration
+    /// (while one is marked).
+    pub delta: bool,
 }
 
 impl Default for MapView {
@@ -128,6 +131,7 @@ impl Default for MapView {
         MapView {
             cursor: map::Cell::default(),
             follow: true,
+            delta: false,
         }
     }
 }

@@ -53,7 +53,7 @@ use crate::mc::plan::Plan;
 use crate::mc::stats::{BINS, Histogram, Moments};
 use crate::mc::table::Layout;
 use crate::mc::uncertainty::{BATCHES, BatchSums, scale_of, uncertainty};
-use crate::mc::{RunState, Summary};
+use crate::mc::{RunState, StatsTable, Summary};
 use crate::study::{InvalidStudy, Response, Statistic};
 
 /// Fewest batches that must hold a cell's trials for its uncertainties (two
@@ -247,6 +247,33 @@ impl WorkspaceMap {
             s.u = uncertainty(&batches, &m, &h);
         }
         s
+    }
+
+    /// The map's cells pooled into the table of its one configuration (one
+    /// replicate): what `deltatol compare --map` reads each side's
+    /// statistics from, so that it needs no second run. The same
+    /// trials as the run's table of that configuration: the histogram
+    /// counts, the infeasible counts and the batch sums are integers added
+    /// exactly, so they are the run's; the moments are merged cell by cell
+    /// (the run merges them block by block), so the mean, std and rms agree
+    /// with the run's to rounding, not to the bit.
+    pub fn pooled_table(&self) -> StatsTable {
+        let r = self.responses.len();
+        let mut t = StatsTable::new(1, 1, self.responses.clone(), self.ranges.clone());
+        let cells = self.grid.cells();
+        for ri in 0..r {
+            t.moments[ri] = self.moments_of(0..cells, ri);
+        }
+        for (c, counts) in self.counts.chunks(r.max(1) * Layout::HISTOGRAM).enumerate() {
+            if c < cells {
+                for (a, b) in t.counts.iter_mut().zip(counts) {
+                    *a += b;
+                }
+            }
+        }
+        t.infeasible[0] = self.infeasible.iter().sum();
+        t.batches = self.batches.pooled();
+        t
     }
 
     /// Target positions that fell in `cell` (each gives all its trials to

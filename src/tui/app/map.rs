@@ -17,7 +17,7 @@ use crate::mc::RunState;
 use crate::mc::map::{MapSpec, MapSummaries, WorkspaceMap};
 use crate::mc::until::stopped_study;
 use crate::study::Study;
-use crate::tui::keymap::Action;
+use crate::tui::keymap::{self, Action, Context};
 use crate::tui::reanalyse::same_run;
 
 /// A map job of the view and what it has published.
@@ -72,6 +72,7 @@ impl App {
         if self.view.overlay != Some(Overlay::Map) {
             return;
         }
+        self.refresh_marked_map(out);
         let Some((study, config)) = self.wanted_map() else {
             if self.map_waits_for_the_run() && self.map.take().is_some_and(|j| !j.finished()) {
                 // a map of earlier results: it would not follow this run's stop
@@ -104,6 +105,114 @@ impl App {
         });
     }
 
+    /// The marked configuration the map view's Δ is against: while `d`
+    /// is on and a configuration other than the one mapped is marked.
+    pub fn map_delta_against(&self) -> Option<usize> {
+        let marked = self.view.configs.marked?;
+        (self.view.map.delta && self.view.configs.selected() != Some(marked)).then_some(marked)
+    }
+
+    /// Starts the marked configuration's map job the Δ needs, unless it
+    /// has it, or stops the one it no longer needs.
+    pub(super) fn refresh_marked_map(&mut self, out: &mut Vec<Command>) {
+        let wanted = self
+            .map_delta_against()
+            .filter(|_| self.view.overlay == Some(Overlay::Map))
+            .zip(self.wanted_map())
+            .map(|(marked, (study, _))| (study, marked));
+        let Some((study, config)) = wanted else {
+            if self.marked_map.as_ref().is_some_and(|j| !j.finished()) {
+                out.push(Command::CancelMarkedMap);
+            }
+            // a finished map of the configuration still marked is kept
+            if self.marked_map.as_ref().map(|j| j.config) != self.view.configs.marked
+                || self.marked_map.as_ref().is_some_and(|j| !j.finished())
+            {
+                self.marked_map = None;
+            }
+            return;
+        };
+        if let Some(j) = &self.marked_map
+            && j.config == config
+            && (Arc::ptr_eq(&j.study, &study) || same_run(&j.study, &study))
+        {
+            return;
+        }
+        self.map_jobs += 1;
+        let spec = MapSpec::default();
+        self.marked_map = Some(MapJob {
+            job: self.map_jobs,
+            study: Arc::clone(&study),
+            config,
+            spec,
+            map: None,
+            error: None,
+        });
+        out.push(Command::StartMarkedMap {
+            job: self.map_jobs,
+            study,
+            config,
+            spec,
+        });
+    }
+
+    /// `d` in the map view: Δ per cell against the marked configuration,
+    /// or the map itself again.
+    fn toggle_map_delta(&mut self, out: &mut Vec<Command>) {
+        let mark = keymap::normal_key(Action::Mark);
+        let (Some(marked), Some(r)) = (self.view.configs.marked, &self.session.results) else {
+            self.view.map.delta = false;
+            return self.set_error(format!(
+                "no configuration marked: {mark} on a configuration (configurations pane)                  marks the one the map's Δ is against"
+            ));
+        };
+        self.view.map.delta = !self.view.map.delta;
+        let label = r.digest.label(marked).to_string();
+        let key = keymap::key_name(&[Context::Map], Action::MapDelta);
+        if self.view.map.delta {
+            self.set_info(format!(
+                "map: Δ = this configuration − {label} per cell ± u(Δ), as compare --map;                  + / − beyond 2u; {key} shows the map itself"
+            ));
+        } else {
+            self.set_info(format!(
+                "map: the configuration itself ({key}: Δ vs {label})"
+            ));
+        }
+        self.refresh_marked_map(out);
+    }
+
+    /// B − A of the response and statistic shown in map cell `cell`: the
+    /// configuration mapped against the marked one (`None` without the
+    /// Δ on, or before both maps hold data).
+    pub fn map_cell_delta(&self, cell: usize) -> Option<crate::compare::Delta> {
+        self.map_cells_delta(std::iter::once(cell))
+    }
+
+    /// [`App::map_cell_delta`] of `cells` pooled (a column, a ring and
+    /// layer of the views).
+    pub fn map_cells_delta(
+        &self,
+        cells: impl IntoIterator<Item = usize> + Clone,
+    ) -> Option<crate::compare::Delta> {
+        self.map_delta_against()?;
+        let uncalibrated = self.session.uncalibrated;
+        let (b, _) = self.map.as_ref()?.map.as_ref()?;
+        let (a, _) = self.marked_map.as_ref()?.map.as_ref()?;
+        let paired = self
+            .marked_map
+            .as_ref()?
+            .study
+            .monte_carlo
+            .common_random_numbers;
+        crate::compare::cells_delta(
+            a.shown(uncalibrated),
+            b.shown(uncalibrated),
+            cells,
+            (self.view.response, self.session.statistic),
+            paired,
+        )
+    }
+
     pub(super) fn open_map(&mut self, out: &mut Vec<Command>) {
         self.view.overlay = Some(Overlay::Map);
         self.refresh_map(out);
@@ -125,6 +234,9 @@ impl App {
             self.map = None;
             out.push(Command::CancelMap);
         }
+        if self.view.overlay != Some(Overlay::Map) {
+            self.refresh_marked_map(out);
+        }
     }
 
     /// A snapshot of map job `job`.
@@ -134,6 +246,11 @@ impl App {
         map: Arc<WorkspaceMap>,
         summaries: Arc<MapSummaries>,
     ) {
+        if let Some(j) = self.marked_map.as_mut().filter(|j| j.job == job) {
+            j.map = Some((map, summaries));
+            j.error = None;
+            return;
+        }
         let Some(j) = self.map.as_mut().filter(|j| j.job == job) else {
             return;
         };
@@ -146,7 +263,8 @@ impl App {
 
     /// Map job `job` failed.
     pub(super) fn on_map_failed(&mut self, job: u64, message: String) {
-        if let Some(j) = self.map.as_mut().filter(|j| j.job == job) {
+        let marked = self.marked_map.as_mut().filter(|j| j.job == job);
+        if let Some(j) = self.map.as_mut().filter(|j| j.job == job).or(marked) {
             j.error = Some(message.clone());
             self.set_error(format!("map failed: {message}"));
         }
@@ -182,6 +300,10 @@ impl App {
             Action::Left => (0, -1, 0),
             Action::PageUp => (0, 0, 1),
             Action::PageDown => (0, 0, -1),
+            Action::MapDelta => {
+                self.toggle_map_delta(out);
+                return true;
+            }
             _ => return false,
         };
         self.view.map.move_by(spec, rings, sectors, layers);

@@ -130,6 +130,8 @@ pub struct App {
     pub exit_code: Option<u8>,
     /// The map view's job and its latest map.
     pub map: Option<MapJob>,
+    /// The marked configuration's map, for the map view's Δ (`d`).
+    pub marked_map: Option<MapJob>,
     /// Map jobs started so far (the last one's number).
     map_jobs: u64,
     /// The edits of the study, for undo and redo.
@@ -161,6 +163,7 @@ impl App {
             quit: false,
             exit_code: None,
             map: None,
+            marked_map: None,
             map_jobs: 0,
             history: History::default(),
             log: Vec::new(),

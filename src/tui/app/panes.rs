@@ -81,7 +81,7 @@ impl App {
                 self.reorder_configs();
             }
             Action::Choose => self.choose(),
-            Action::Mark => self.mark(),
+            Action::Mark => self.mark(out),
             Action::Filter => {
                 let text = self
                     .view
@@ -148,6 +148,7 @@ impl App {
             | Action::No
             | Action::Interrupt
             | Action::CloseView
+            | Action::MapDelta
             | Action::ApplyAllocation
             | Action::CancelOptimize
             | Action::AddCheck
@@ -243,7 +244,15 @@ impl App {
     }
 
     /// `m`: marks the configuration under the cursor, or unmarks it.
-    pub(super) fn mark(&mut self) {
+    pub(super) fn mark(&mut self, out: &mut Vec<Command>) {
+        self.mark_configuration();
+        if self.view.configs.marked.is_none() {
+            self.view.map.delta = false;
+        }
+        self.refresh_marked_map(out);
+    }
+
+    fn mark_configuration(&mut self) {
         let (Some(c), Some(r)) = (self.view.configs.selected(), &self.session.results) else {
             return self.set_error(format!(
                 "no configurations yet: press {} to run",

@@ -69,15 +69,27 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         .and_then(|j| j.map.as_ref())
         .and_then(|(m, _)| m.shown(uncalibrated).robots)
         .map_or(String::new(), |r| format!(", {}", r.name()));
-    let title = match &label {
-        Some(l) => format!(
+    // `d`: Δ per cell against the marked configuration
+    let against = app.map_delta_against().and_then(|m| {
+        let r = app.session.results.as_ref()?;
+        Some(r.digest.label(m).to_string())
+    });
+    let title = match (&label, &against) {
+        (Some(l), Some(m)) => format!(
+            " Map: Δ vs {m}: {response} {statistic} of {l} − {m}, {}{robots} ",
+            response.unit()
+        ),
+        (Some(l), None) => format!(
             " Map: {response} {statistic}, {}, configuration {l}{robots} ",
             response.unit()
         ),
-        None => format!(" Map: {response} {statistic}{robots} "),
+        (None, _) => format!(" Map: {response} {statistic}{robots} "),
     };
     let close = key_name(&[Context::Map], Action::CloseView);
-    let bottom = format!(" ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {close} close ");
+    let delta_key = key_name(&[Context::Map], Action::MapDelta);
+    let bottom = format!(
+        " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {delta_key} Δ vs marked · {close} close "
+    );
     let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
         return;
     };
@@ -116,6 +128,22 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         frame.render_widget(Paragraph::new(lines_of(&what, theme.dim())), inner);
         return;
     };
+    if let Some(m) = &against {
+        let marked = app.marked_map.as_ref();
+        let what = match marked.and_then(|j| j.error.as_deref()) {
+            Some(e) => Some(format!(
+                "the map of the marked configuration {m} failed: {e}"
+            )),
+            None if marked.and_then(|j| j.map.as_ref()).is_none() => {
+                Some(format!("mapping the marked configuration {m}…"))
+            }
+            None => None,
+        };
+        if let Some(what) = what {
+            frame.render_widget(Paragraph::new(lines_of(&what, theme.dim())), inner);
+            return;
+        }
+    }
     let unit = response.unit();
     let ramp = if app.ascii { &RAMP_ASCII } else { &RAMP };
     let grid = &map.grid;
@@ -134,28 +162,38 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     } else {
         ""
     };
+    let marked_here = app.view.map.delta
+        && app.view.configs.marked.is_some()
+        && app.view.configs.marked == app.view.configs.selected();
+    let note = if marked_here {
+        " · this is the marked configuration: its Δ is 0; the Δ shows on another one"
+    } else {
+        ""
+    };
     let head = lines_of(
         &format!(
-            "{state} · 1 2 3: towers · {} cells, {empty} without a position, at most {most} in one{stale}",
+            "{state} · 1 2 3: towers · {} cells, {empty} without a position, at most {most} in one{stale}{note}",
             grid.cells()
         ),
         theme.dim(),
     );
-    let column = |ring: u32, sector: u32| shaded(sums.column(ring, sector, ri), statistic);
-    let side = |ring: u32, layer: u32| shaded(sums.side(ring, layer, ri), statistic);
-    let top_scale = Scale::of(
-        (0..spec.rings).flat_map(|ring| (0..spec.sectors).filter_map(move |s| column(ring, s))),
-    );
-    let side_scale = Scale::of(
-        (0..spec.rings).flat_map(|ring| (0..spec.layers).filter_map(move |l| side(ring, l))),
-    );
+    // what each column of the top view and each (ring, layer) of the side
+    // view shows: |statistic|, or |Δ| with a sign beyond 2u
+    let shades = Shades::of(app, map, sums, ri, against.is_some());
+    let top_scale = Scale::of(shades.top.iter().filter_map(|s| s.map(|s| s.0)));
+    let side_scale = Scale::of(shades.side.iter().filter_map(|s| s.map(|s| s.0)));
+    let shown = if against.is_some() {
+        format!("Δ {statistic}")
+    } else {
+        statistic.to_string()
+    };
     let legend = |what: &str, scale: Option<Scale>, rest: &str| match scale {
         Some(s) => {
             let steps: Vec<String> = (0..5)
                 .map(|l| format!("{} {}", ramp[l], sig(s.bounds(l).0)))
                 .collect();
             format!(
-                "{what} |{statistic}|: {}–{} {unit}{rest}",
+                "{what} |{shown}|: {}–{} {unit}{rest}",
                 steps.join(" "),
                 sig(s.hi)
             )
@@ -163,7 +201,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         None => format!("{what}: no data yet"),
     };
     let mut tail = lines_of(&legend("top", top_scale, ", blank: none"), Style::default());
-    tail.extend(lines_of(&legend("side", side_scale, ""), Style::default()));
+    let side_rest = if against.is_some() {
+        "; + / −: Δ beyond +2u / −2u"
+    } else {
+        ""
+    };
+    tail.extend(lines_of(
+        &legend("side", side_scale, side_rest),
+        Style::default(),
+    ));
     let cursor = app.view.map.cursor;
     let cursor = Cell {
         ring: cursor.ring.min(spec.rings - 1),
@@ -203,6 +249,15 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         stats_line(false)
     };
     tail.extend(lines_of(&line, Style::default()));
+    if let (Some(m), Some(l)) = (&against, &label) {
+        tail.extend(
+            delta_lines(app, map, c, (l, m), w)
+                .into_iter()
+                .flat_map(|(line, style)| {
+                    lines_of(&line, if style { theme.title() } else { theme.dim() })
+                }),
+        );
+    }
     let mut optional = lines_of(
         &format!(
             "its column (all z) {statistic} {}, its ring and layer (all θ) {}",
@@ -247,8 +302,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
             app,
             theme,
             map,
-            sums,
-            ri,
+            &shades,
             (top_scale, side_scale),
             Rect {
                 x: inner.x,
@@ -270,13 +324,12 @@ fn draw_views(
     app: &App,
     theme: &Theme,
     map: &WorkspaceMap,
-    sums: &MapSummaries,
-    ri: usize,
+    shades: &Shades,
     (top_scale, side_scale): (Option<Scale>, Option<Scale>),
     area: Rect,
 ) {
-    let statistic = app.session.statistic;
     let grid = &map.grid;
+    let spec = grid.spec;
     let ramp = if app.ascii { &RAMP_ASCII } else { &RAMP };
     let cursor = app.view.map.cursor;
     let w = usize::from(area.width);
@@ -290,11 +343,11 @@ fn draw_views(
     }
     let gap = 3;
     let side_cols = w.saturating_sub(top_cols + gap);
-    let shade = |v: Option<f64>, scale: Option<Scale>, selected: bool| {
+    let shade = |v: Option<(f64, Option<&'static str>)>, scale: Option<Scale>, selected: bool| {
         let (symbol, mut style) = match (v, scale) {
-            (Some(v), Some(s)) => {
+            (Some((v, sign)), Some(s)) => {
                 let l = s.level(v);
-                (ramp[l], theme.level(l))
+                (sign.unwrap_or(ramp[l]), theme.level(l))
             }
             _ => (" ", Style::default()),
         };
@@ -323,7 +376,7 @@ fn draw_views(
                     theme.fg(Color::Magenta).add_modifier(Modifier::BOLD),
                 ),
                 TopMark::Column { ring, sector } => shade(
-                    shaded(sums.column(ring, sector, ri), statistic),
+                    shades.top[(ring * spec.sectors + sector) as usize],
                     top_scale,
                     ring == cursor.ring && sector == cursor.sector,
                 ),
@@ -358,7 +411,7 @@ fn draw_views(
             .iter()
             .map(|&(ring, layer)| {
                 shade(
-                    shaded(sums.side(ring, layer, ri), statistic),
+                    shades.side[(ring * spec.layers + layer) as usize],
                     side_scale,
                     ring == cursor.ring && layer == cursor.layer,
                 )
@@ -374,4 +427,101 @@ fn draw_views(
             ..area
         },
     );
+}
+
+/// A shade of the views: the magnitude that picks its ramp level, and the
+/// sign drawn in its place when it is a Δ beyond 2u.
+type Shade = Option<(f64, Option<&'static str>)>;
+
+/// What the views shade: `[ring][sector]` of the top view, `[ring][layer]`
+/// of the side view.
+struct Shades {
+    top: Vec<Shade>,
+    side: Vec<Shade>,
+}
+
+impl Shades {
+    /// |statistic| of the map, or with `delta` |Δ| against the marked
+    /// configuration's map (the cells of each pooled, as `compare` pools
+    /// them), `+` or `−` beyond 2u.
+    fn of(app: &App, map: &WorkspaceMap, sums: &MapSummaries, ri: usize, delta: bool) -> Shades {
+        let statistic = app.session.statistic;
+        let spec = map.grid.spec;
+        let of = |cells: &mut dyn Iterator<Item = usize>, summary: &crate::mc::Summary| -> Shade {
+            if !delta {
+                return shaded(summary, statistic).map(|v| (v, None));
+            }
+            let cells: Vec<usize> = cells.collect();
+            let d = app.map_cells_delta(cells)?;
+            let v = d.delta.value;
+            let sign = d.significant().then_some(if v > 0.0 { "+" } else { "−" });
+            v.is_finite().then_some((v.abs(), sign))
+        };
+        let mut top = Vec::with_capacity((spec.rings * spec.sectors) as usize);
+        let mut side = Vec::with_capacity((spec.rings * spec.layers) as usize);
+        for ring in 0..spec.rings {
+            for sector in 0..spec.sectors {
+                top.push(of(
+                    &mut map.column(ring, sector),
+                    sums.column(ring, sector, ri),
+                ));
+            }
+            for layer in 0..spec.layers {
+                side.push(of(
+                    &mut map.ring_layer(ring, layer),
+                    sums.side(ring, layer, ri),
+                ));
+            }
+        }
+        Shades { top, side }
+    }
+}
+
+/// The Δ of the cell under the cursor (`c`) against the marked
+/// configuration, with both sides, and how many cells differ beyond 2u;
+/// `true`: the line is the cursor's.
+fn delta_lines(
+    app: &App,
+    map: &WorkspaceMap,
+    c: usize,
+    (label, marked): (&str, &str),
+    w: usize,
+) -> Vec<(String, bool)> {
+    let statistic = app.session.statistic;
+    let unit = app.view.response.unit();
+    let mut out = Vec::new();
+    if let Some(d) = app.map_cell_delta(c) {
+        let verdict = if d.significant() {
+            "beyond 2u"
+        } else {
+            "within 2u"
+        };
+        let full = format!(
+            "Δ {statistic} {} {unit} ({label} {} − {marked} {}), {verdict}",
+            sig_u(d.delta.value, d.delta.u),
+            sig_u(d.b.value, d.b.u),
+            sig_u(d.a.value, d.a.u),
+        );
+        let line = if full.chars().count() <= w {
+            full
+        } else {
+            format!(
+                "Δ {statistic} {} {unit}, {verdict}",
+                sig_u(d.delta.value, d.delta.u)
+            )
+        };
+        out.push((line, true));
+    }
+    let deltas: Vec<_> = (0..map.grid.cells())
+        .filter_map(|cell| app.map_cell_delta(cell))
+        .collect();
+    let beyond = deltas.iter().filter(|d| d.significant()).count();
+    out.push((
+        format!(
+            "{beyond} of {} cells with |Δ| > 2u(Δ), as compare --map",
+            deltas.len()
+        ),
+        false,
+    ));
+    out
 }
