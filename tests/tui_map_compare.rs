@@ -133,7 +133,7 @@ fn the_map_shows_the_cells_delta_compare_map_reports_and_unmarking_clears_it() {
     assert_eq!(run_maps(&mut app, &cmds), vec![(false, 5)]);
     assert!(app.map_cell_delta(0).is_none(), "no Δ before d");
     let text = screen(&app, 120, 40);
-    assert!(text.contains("d Δ vs marked"), "the hint: {text}");
+    assert!(text.contains("d Δ vs a · Esc close"), "the hint: {text}");
 
     // d: the marked configuration's map is a job of its own
     let cmds = feed(&mut app, "d");

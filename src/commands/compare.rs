@@ -480,5 +480,6 @@ fn map_deltas(
         beyond_2u: cells.iter().filter(|c| c.significant).count(),
         thin: cells.iter().filter(|c| !c.u_delta.is_finite()).count(),
         cells,
+        statistics_from: report::compare::MAP_STATISTICS,
     }
 }

@@ -162,7 +162,14 @@ pub struct MapDeltaReport {
     pub beyond_2u: usize,
     /// Cells with no u(Δ) (too few positions).
     pub thin: usize,
+    /// Where each side's statistics (`a`, `b`, `views`, their checks) come
+    /// from with `--map`: [`MAP_STATISTICS`].
+    pub statistics_from: &'static str,
 }
+
+/// `--map`'s [`MapDeltaReport::statistics_from`]: the map run is each
+/// side's only run.
+pub const MAP_STATISTICS: &str = "map cells pooled";
 
 /// The report of `deltatol compare`.
 #[derive(Clone, Debug, Serialize)]
@@ -398,7 +405,10 @@ fn map_text(m: &MapDeltaReport) -> String {
     if m.thin > 0 {
         out.push_str(&format!(" ({} cells too thin for a u)", m.thin));
     }
-    out.push('\n');
+    out.push_str(
+        "\n(each side's statistics above are its map's cells pooled: the trials of its run, \
+         the mean, std and rms equal to it up to rounding)\n",
+    );
     let mut beyond: Vec<&CellDelta> = m.cells.iter().filter(|c| c.significant).collect();
     beyond.sort_by(|x, y| y.delta.abs().total_cmp(&x.delta.abs()));
     for c in beyond.iter().take(CELLS_NAMED) {

@@ -87,9 +87,22 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     };
     let close = key_name(&[Context::Map], Action::CloseView);
     let delta_key = key_name(&[Context::Map], Action::MapDelta);
-    let bottom = format!(
-        " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {delta_key} Δ vs marked · {close} close "
-    );
+    // `d` while a configuration is marked (without one it only says so)
+    let marked = app.view.configs.marked.and_then(|m| {
+        let r = app.session.results.as_ref()?;
+        Some(r.digest.label(m).to_string())
+    });
+    let bottom = match (&marked, &against) {
+        (None, _) => {
+            format!(" ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {close} close ")
+        }
+        (Some(_), Some(_)) => format!(
+            " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} map · {close} close "
+        ),
+        (Some(m), None) => format!(
+            " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} Δ vs {m} · {close} close "
+        ),
+    };
     let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
         return;
     };
