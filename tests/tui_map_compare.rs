@@ -192,7 +192,15 @@ fn the_map_shows_the_cells_delta_compare_map_reports_and_unmarking_clears_it() {
         "{text}"
     );
     assert!(text.contains("Δ std ") && text.contains("(ac "), "{text}");
-    assert!(text.contains('+') || text.contains('−'), "signs: {text}");
+    let lower = cells
+        .iter()
+        .filter(|c| c["significant"] == true && num(&c["delta"]) < 0.0)
+        .count();
+    assert!(
+        text.contains(&format!("({} higher, {lower} lower)", beyond - lower)),
+        "{text}"
+    );
+    assert!(text.contains("=: within 2u"), "{text}");
     app.ascii = true;
     let ascii = screen(&app, 100, 32);
     app.ascii = false;

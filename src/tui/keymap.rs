@@ -467,7 +467,7 @@ pub const KEYMAP: &[Row] = &[
     },
     Row {
         keys: "M d",
-        what: "map: where in the working volume the error is, for the selected configuration; d in it: Δ per cell vs the marked one (m), beyond 2u as + or −",
+        what: "map: where in the working volume the error is, for the selected configuration; d in it: Δ per cell vs the marked one (m), = within 2u",
         bindings: &[
             bind(Normal, Char('M'), A::OpenMap),
             bind(Map, Char('d'), A::MapDelta),

@@ -171,7 +171,8 @@ impl App {
         let key = keymap::key_name(&[Context::Map], Action::MapDelta);
         if self.view.map.delta {
             self.set_info(format!(
-                "map: Δ = this configuration − {label} per cell ± u(Δ), as compare --map;                  + / − beyond 2u; {key} shows the map itself"
+                "map: Δ = this configuration − {label} per cell ± u(Δ), as compare --map; \
+                 = within 2u, shaded beyond it (reversed: lower); {key} shows the map itself"
             ));
         } else {
             self.set_info(format!(

@@ -92,14 +92,14 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         let r = app.session.results.as_ref()?;
         Some(r.digest.label(m).to_string())
     });
-    let bottom = match (&marked, &against) {
+    let bottom = match (&marked, app.view.map.delta) {
         (None, _) => {
             format!(" ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {close} close ")
         }
-        (Some(_), Some(_)) => format!(
+        (Some(_), true) => format!(
             " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} map · {close} close "
         ),
-        (Some(m), None) => format!(
+        (Some(m), false) => format!(
             " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} Δ vs {m} · {close} close "
         ),
     };
@@ -215,7 +215,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     };
     let mut tail = lines_of(&legend("top", top_scale, ", blank: none"), Style::default());
     let side_rest = if against.is_some() {
-        "; + / −: Δ beyond +2u / −2u"
+        "; =: within 2u; shaded: beyond, reversed if lower"
     } else {
         ""
     };
@@ -356,11 +356,21 @@ fn draw_views(
     }
     let gap = 3;
     let side_cols = w.saturating_sub(top_cols + gap);
-    let shade = |v: Option<(f64, Option<&'static str>)>, scale: Option<Scale>, selected: bool| {
+    let shade = |v: Shade, scale: Option<Scale>, selected: bool| {
         let (symbol, mut style) = match (v, scale) {
-            (Some((v, sign)), Some(s)) => {
+            (Some((_, Some(Beyond::Within))), Some(_)) => (WITHIN, theme.dim()),
+            (Some((v, beyond)), Some(s)) => {
                 let l = s.level(v);
-                (sign.unwrap_or(ramp[l]), theme.level(l))
+                let style = theme.level(l);
+                let lower = beyond == Some(Beyond::Lower);
+                (
+                    ramp[l],
+                    if lower {
+                        style.add_modifier(Modifier::REVERSED)
+                    } else {
+                        style
+                    },
+                )
             }
             _ => (" ", Style::default()),
         };
@@ -442,9 +452,21 @@ fn draw_views(
     );
 }
 
-/// A shade of the views: the magnitude that picks its ramp level, and the
-/// sign drawn in its place when it is a Δ beyond 2u.
-type Shade = Option<(f64, Option<&'static str>)>;
+/// A shade of the views: the magnitude that picks its ramp level, and for
+/// a Δ whether it is beyond 2u and which way.
+type Shade = Option<(f64, Option<Beyond>)>;
+
+/// A Δ against the marked configuration: within 2u (drawn [`WITHIN`]), or
+/// beyond it, higher (shaded) or lower (shaded in reverse video).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Beyond {
+    Within,
+    Higher,
+    Lower,
+}
+
+/// The symbol of a Δ within 2u: no difference beyond the noise.
+const WITHIN: &str = "=";
 
 /// What the views shade: `[ring][sector]` of the top view, `[ring][layer]`
 /// of the side view.
@@ -467,8 +489,12 @@ impl Shades {
             let cells: Vec<usize> = cells.collect();
             let d = app.map_cells_delta(cells)?;
             let v = d.delta.value;
-            let sign = d.significant().then_some(if v > 0.0 { "+" } else { "−" });
-            v.is_finite().then_some((v.abs(), sign))
+            let beyond = match (d.significant(), v > 0.0) {
+                (false, _) => Beyond::Within,
+                (true, true) => Beyond::Higher,
+                (true, false) => Beyond::Lower,
+            };
+            v.is_finite().then_some((v.abs(), Some(beyond)))
         };
         let mut top = Vec::with_capacity((spec.rings * spec.sectors) as usize);
         let mut side = Vec::with_capacity((spec.rings * spec.layers) as usize);
@@ -529,10 +555,15 @@ fn delta_lines(
         .filter_map(|cell| app.map_cell_delta(cell))
         .collect();
     let beyond = deltas.iter().filter(|d| d.significant()).count();
+    let lower = deltas
+        .iter()
+        .filter(|d| d.significant() && d.delta.value < 0.0)
+        .count();
     out.push((
         format!(
-            "{beyond} of {} cells with |Δ| > 2u(Δ), as compare --map",
-            deltas.len()
+            "{beyond} of {} cells with |Δ| > 2u(Δ) ({} higher, {lower} lower), as compare --map",
+            deltas.len(),
+            beyond - lower
         ),
         false,
     ));
