@@ -43,6 +43,34 @@ impl MapJob {
     }
 }
 
+/// A new job in `slot` (numbered after `jobs`) for the map of `config` of
+/// `study`, unless `slot` maps it already (of the same run): its number
+/// and cut.
+fn new_job(
+    slot: &mut Option<MapJob>,
+    jobs: &mut u64,
+    study: &Arc<Study>,
+    config: usize,
+) -> Option<(u64, MapSpec)> {
+    if let Some(j) = slot.as_ref()
+        && j.config == config
+        && (Arc::ptr_eq(&j.study, study) || same_run(&j.study, study))
+    {
+        return None;
+    }
+    *jobs += 1;
+    let spec = MapSpec::default();
+    *slot = Some(MapJob {
+        job: *jobs,
+        study: Arc::clone(study),
+        config,
+        spec,
+        map: None,
+        error: None,
+    });
+    Some((*jobs, spec))
+}
+
 impl App {
     /// The map the view wants: of the results' study, the configuration
     /// under the cursor. With `until`, of the positions the run did (as
@@ -80,25 +108,12 @@ impl App {
             }
             return;
         };
-        if let Some(j) = &self.map
-            && j.config == config
-            && (Arc::ptr_eq(&j.study, &study) || same_run(&j.study, &study))
-        {
+        let Some((job, spec)) = new_job(&mut self.map, &mut self.map_jobs, &study, config) else {
             return;
-        }
-        self.map_jobs += 1;
-        let spec = MapSpec::default();
-        self.map = Some(MapJob {
-            job: self.map_jobs,
-            study: Arc::clone(&study),
-            config,
-            spec,
-            map: None,
-            error: None,
-        });
+        };
         self.view.map.follow = true;
         out.push(Command::StartMap {
-            job: self.map_jobs,
+            job,
             study,
             config,
             spec,
@@ -132,24 +147,12 @@ impl App {
             }
             return;
         };
-        if let Some(j) = &self.marked_map
-            && j.config == config
-            && (Arc::ptr_eq(&j.study, &study) || same_run(&j.study, &study))
-        {
+        let Some((job, spec)) = new_job(&mut self.marked_map, &mut self.map_jobs, &study, config)
+        else {
             return;
-        }
-        self.map_jobs += 1;
-        let spec = MapSpec::default();
-        self.marked_map = Some(MapJob {
-            job: self.map_jobs,
-            study: Arc::clone(&study),
-            config,
-            spec,
-            map: None,
-            error: None,
-        });
+        };
         out.push(Command::StartMarkedMap {
-            job: self.map_jobs,
+            job,
             study,
             config,
             spec,
