@@ -92,6 +92,11 @@ pub const GLYPHS: &[Glyph] = &[
     g("σ", "sigma", "a standard deviation"),
     g("Σ", "sum ", "the sum of (ΣS: of the first-order indices)"),
     g("²", "^2", "squared (a variance's unit)"),
+    g(
+        "Δ",
+        "delta",
+        "a difference (against the marked configuration)",
+    ),
     g("é", "e", "e acute"),
     g("─", "-", "a box's horizontal line"),
     g("━", "-", "a box's horizontal line"),

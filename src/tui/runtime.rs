@@ -33,6 +33,8 @@ pub struct Runtime {
     map: Option<JobHandle>,
     /// The Sobol view's job, on the same pool.
     sobol: Option<JobHandle>,
+    /// The marked configuration's map job (the map view's Δ), beside it.
+    marked_map: Option<JobHandle>,
     /// The stop flag of the tolerance allocation going, if one is.
     allocation: Option<Arc<AtomicBool>>,
 }
@@ -68,6 +70,14 @@ fn spawn_job(
         cancel,
         _thread: thread,
     })
+}
+
+/// Stops the job of `slot` (a map or Sobol job), if any, without waiting
+/// for it.
+fn cancel_job(slot: &mut Option<JobHandle>) {
+    if let Some(h) = slot.take() {
+        h.cancel.store(true, Ordering::Relaxed);
+    }
 }
 
 /// Writes a file for `e` / `w`: refuses a directory, and an existing file
@@ -129,6 +139,7 @@ impl Runtime {
             engine: None,
             map: None,
             sobol: None,
+            marked_map: None,
             allocation: None,
         }
     }
@@ -219,6 +230,21 @@ impl Runtime {
                 }
             }
             Command::CancelSobol => self.cancel_sobol(),
+            Command::StartMarkedMap {
+                job,
+                study,
+                config,
+                spec,
+            } => {
+                cancel_job(&mut self.marked_map);
+                match self.spawn_map(job, study, config, spec) {
+                    Ok(handle) => self.marked_map = Some(handle),
+                    Err(message) => {
+                        let _ = self.tx.send(Event::MapFailed { job, message });
+                    }
+                }
+            }
+            Command::CancelMarkedMap => cancel_job(&mut self.marked_map),
             Command::Optimize { job, study } => {
                 self.cancel_allocation();
                 let flag = Arc::new(AtomicBool::new(false));
@@ -235,6 +261,7 @@ impl Runtime {
                 self.cancel();
                 self.cancel_map();
                 self.cancel_sobol();
+                cancel_job(&mut self.marked_map);
                 self.cancel_allocation();
             }
             // the terminal's, done by the main loop's caller
@@ -253,16 +280,12 @@ impl Runtime {
 
     /// Stops the map job without waiting for it.
     fn cancel_map(&mut self) {
-        if let Some(h) = self.map.take() {
-            h.cancel.store(true, Ordering::Relaxed);
-        }
+        cancel_job(&mut self.map);
     }
 
     /// Stops the Sobol job without waiting for it.
     fn cancel_sobol(&mut self) {
-        if let Some(h) = self.sobol.take() {
-            h.cancel.store(true, Ordering::Relaxed);
-        }
+        cancel_job(&mut self.sobol);
     }
 
     fn cancel_allocation(&mut self) {

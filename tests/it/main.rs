@@ -45,6 +45,7 @@ mod tui_filter;
 mod tui_glyphs;
 mod tui_history;
 mod tui_map;
+mod tui_map_compare;
 mod tui_pty;
 mod tui_reanalysis;
 mod tui_render;
