@@ -290,22 +290,43 @@ fn six_rod_against_parallelogram(
     Ok(())
 }
 
-/// Samples of the Sobol run of `sobol_against_run`: 2^18, whose 25
-/// evaluations per sample on `chains` are about a run of `chains`.
+/// Samples of the Sobol run of `sobol_against_run` at `chains`' full size
+/// (6.4 M samples): 2^18, whose 25 evaluations per sample on `chains` are
+/// about a run of `chains`.
 const SOBOL_SAMPLES: u64 = 1 << 18;
+
+/// The Sobol samples for a run of `run_trials` of `full_trials` samples of
+/// `chains`: [`SOBOL_SAMPLES`] in the same proportion, a power of two, at
+/// least 2^10.
+fn sobol_samples(run_trials: u64, full_trials: u64) -> u64 {
+    let share = (SOBOL_SAMPLES as f64 * run_trials as f64 / full_trials.max(1) as f64) as u64;
+    share.next_power_of_two().clamp(1 << 10, SOBOL_SAMPLES)
+}
 
 /// `deltatol sobol chains` (the all-high configuration, 2^18 samples)
 /// against `deltatol run chains` on each engine, interleaved: the time per
-/// model evaluation against the time per sample of a run.
-fn sobol_against_run(engines: &[Engine], thread_counts: &[usize], repeat: u32) -> Result<(), Stop> {
-    let study = preset::load("chains")?;
+/// model evaluation against the time per sample of a run. For fewer
+/// `samples` than `chains` has, both are scaled down alike.
+fn sobol_against_run(
+    engines: &[Engine],
+    thread_counts: &[usize],
+    samples: u64,
+    repeat: u32,
+) -> Result<(), Stop> {
+    let full = preset::load("chains")?;
+    let study = if samples < full.total_trials() {
+        scaled(&full, samples)
+    } else {
+        full.clone()
+    };
+    let sobol_n = sobol_samples(study.total_trials(), full.total_trials());
     let responses: Vec<_> = study
         .responses()
         .into_iter()
         .filter(|r| *r != crate::study::Response::Ed)
         .collect();
     let (config, _) = crate::study::sobol::default_config(&study);
-    let spec = crate::mc::sobol::SobolSpec::new(config, responses, SOBOL_SAMPLES, None);
+    let spec = crate::mc::sobol::SobolSpec::new(config, responses, sobol_n, None);
     let cancel = AtomicBool::new(false);
     for (engine, &threads) in engines.iter().zip(thread_counts) {
         let (mut run, mut sobol, mut evaluations) = (Vec::new(), Vec::new(), 0);
@@ -320,7 +341,7 @@ fn sobol_against_run(engines: &[Engine], thread_counts: &[usize], repeat: u32) -
         }
         let (run, sobol) = (median(run), median(sobol));
         line(format_args!(
-            "  Sobol of `chains` (all-high, {SOBOL_SAMPLES} samples, {evaluations} evaluations) vs a run of \
+            "  Sobol of `chains` (all-high, {sobol_n} samples, {evaluations} evaluations) vs a run of \
              `chains` ({} samples), {}: {sobol:.2} ns per evaluation vs {run:.2} ns per sample, {:.2}× (median of {})",
             study.total_trials(),
             threads_label(threads).trim_end(),
@@ -375,7 +396,7 @@ fn measure(samples: u64, repeat: u32) -> Result<(), Stop> {
     }
     calibrated_against_uncalibrated(&engines, &thread_counts, samples, repeat)?;
     six_rod_against_parallelogram(&engines, &thread_counts, samples, repeat)?;
-    sobol_against_run(&engines, &thread_counts, repeat)?;
+    sobol_against_run(&engines, &thread_counts, samples, repeat)?;
     let all = engines.last().ok_or_else(|| Error::internal("no engine"))?;
     let firsts: Vec<f64> = (0..repeat.max(5))
         .map(|_| first_snapshot(all, &base).map(|d| d.as_secs_f64() * 1e3))

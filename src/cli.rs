@@ -134,7 +134,9 @@ pub enum Command {
     },
     /// Measure throughput on a fixed workload (the thesis preset, scaled).
     Bench {
-        /// Samples per measured run (configurations × positions × trials).
+        /// Samples per measured run (configurations × positions × trials);
+        /// the calibrated, six-rod and Sobol comparisons shrink alike below
+        /// their presets' 6.4 M samples.
         #[arg(long, default_value_t = 64_000_000)]
         samples: u64,
         /// Runs per thread count; the median is reported.

@@ -494,15 +494,18 @@ fn a_malformed_csv_exits_2_naming_the_line() {
 
 #[test]
 fn bench_reports_throughput_latency_and_memory() {
-    let text = stdout_ok(&["bench", "--samples", "1000000", "--repeat", "1"]);
+    let text = stdout_ok(&["bench", "--samples", "64000", "--repeat", "1"]);
     for needle in [
-        "64 configurations × 15 positions × 1000 samples = 960000 samples per run",
+        "64 configurations × 1 positions × 1000 samples = 64000 samples per run",
         "1 thread :",
         "M samples/s",
         "ns/sample",
         "first complete snapshot",
         "2^12 design",
-        "calibrated vs uncalibrated, `calibrated` (998400 samples, 9984 robots fitted) vs `thesis` (960000 samples)",
+        "calibrated vs uncalibrated, `calibrated` (64000 samples, 640 robots fitted) vs `thesis` (64000 samples)",
+        "six_rod vs parallelogram, `thesis` (64000 samples)",
+        // the Sobol comparison scales with --samples: 2^18 at chains' 6.4 M
+        "Sobol of `chains` (all-high, 4096 samples, 102400 evaluations) vs a run of `chains` (64000 samples)",
         "peak resident memory:",
     ] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
@@ -514,7 +517,7 @@ fn bench_stops_quietly_when_its_reader_goes_away() {
     // `deltatol bench | head -1`: the first line is read, the pipe closed
     use std::io::{BufRead, BufReader};
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_deltatol"))
-        .args(["bench", "--samples", "1000000", "--repeat", "2"])
+        .args(["bench", "--samples", "64000", "--repeat", "2"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
