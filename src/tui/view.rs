@@ -150,16 +150,18 @@ impl Default for MapView {
 }
 
 impl MapView {
-    /// Moves `rings` out, `sectors` counter-clockwise (around the circle)
-    /// and `layers` up, within `spec`; the cursor stops following.
-    pub fn move_by(&mut self, spec: MapSpec, rings: i64, sectors: i64, layers: i64) {
+    /// Moves on the top view's screen (`dx` right, `dy` up: the cell
+    /// beside, [`MapSpec::beside`]) and `layers` up, within `spec`; the
+    /// cursor stops following.
+    pub fn move_by(&mut self, spec: MapSpec, dx: i8, dy: i8, layers: i64) {
         let c = &mut self.cursor;
-        let last = |n: u32| i64::from(n.max(1)) - 1;
-        let clamp = |v: u32, d: i64, n: u32| (i64::from(v) + d).clamp(0, last(n)) as u32;
-        c.ring = clamp(c.ring, rings, spec.rings);
-        c.layer = clamp(c.layer, layers, spec.layers);
-        let n = last(spec.sectors) + 1;
-        c.sector = (i64::from(c.sector).min(n - 1) + sectors).rem_euclid(n) as u32;
+        let last = |n: u32| n.max(1) - 1;
+        c.ring = c.ring.min(last(spec.rings));
+        c.sector = c.sector.min(last(spec.sectors));
+        c.layer = (i64::from(c.layer) + layers).clamp(0, i64::from(last(spec.layers))) as u32;
+        if (dx, dy) != (0, 0) {
+            *c = spec.beside(*c, dx, dy);
+        }
         self.follow = false;
     }
 }

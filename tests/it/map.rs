@@ -481,3 +481,89 @@ fn bad_arguments_are_refused_with_exit_2_and_the_flag_named() {
     refused(&["map", "wrist", "--threads", "65535"], "--threads 65535");
     assert!(!dir.path().join("x").exists());
 }
+
+/// `deltatol map PRESET ARGS --json -`.
+fn map_json(args: &[&str]) -> Value {
+    let out = deltatol()
+        .args(["map", "-q", "--json", "-"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn the_worst_cell_is_ranked_only_among_cells_with_a_u_and_thin_cells_are_counted() {
+    // `thesis`: 100 positions over 192 cells, every cell with data thin
+    let v = map_json(&["thesis", "--config", "a"]);
+    let cells = v["cells"].as_array().unwrap();
+    let (empty, thin) = cells.iter().fold((0, 0), |(e, t), c| {
+        let s = &c["stats"]["et"];
+        match (s["n"].as_u64().unwrap(), s["u"]["mean"].is_null()) {
+            (0, _) => (e + 1, t),
+            (_, true) => (e, t + 1),
+            _ => (e, t),
+        }
+    });
+    assert_eq!((empty, thin), (113, 79), "the issue's count of empty cells");
+    let cov = &v["coverage"];
+    assert_eq!(cov["cells"], 192);
+    assert_eq!(cov["empty"], empty);
+    assert_eq!(cov["thin"], thin);
+    assert!(
+        v["worst"].is_null(),
+        "a single position is not the worst cell"
+    );
+    let text = String::from_utf8(
+        deltatol()
+            .args(["map", "thesis", "--config", "a"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert!(
+        text.contains("Worst cell: none has a u: 100 positions over 192 cells"),
+        "{text}"
+    );
+    assert!(
+        text.contains("Cells: of 192 cells, 113 empty, 79 thin (no u)"),
+        "{text}"
+    );
+
+    // a coarser cut: the worst of the cells with a u, which a thin cell may exceed
+    let v = map_json(&[
+        "thesis",
+        "--config",
+        "a",
+        "--rings",
+        "2",
+        "--sectors",
+        "3",
+        "--layers",
+        "2",
+    ]);
+    let std_of = |c: &Value| c["stats"]["et"]["std"].as_f64();
+    let worst = &v["worst"];
+    let value = worst["value"].as_f64().unwrap();
+    let cells = v["cells"].as_array().unwrap();
+    let at = |c: &Value| (c["ring"].clone(), c["sector"].clone(), c["layer"].clone());
+    let w = cells.iter().find(|c| at(c) == at(worst)).unwrap();
+    assert!(
+        !w["stats"]["et"]["u"]["mean"].is_null(),
+        "the worst cell has a u"
+    );
+    assert_eq!(std_of(w), Some(value));
+    for c in cells
+        .iter()
+        .filter(|c| !c["stats"]["et"]["u"]["mean"].is_null())
+    {
+        assert!(std_of(c).unwrap() <= value, "{c}");
+    }
+    assert_eq!(v["coverage"]["cells"], 12);
+}

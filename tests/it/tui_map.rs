@@ -111,40 +111,42 @@ fn opening_the_view_asks_for_the_map_and_the_arrows_move_the_cell_cursor() {
     let worst = |app: &App| {
         let (map, sums) = app.map.as_ref().unwrap().map.clone().unwrap();
         let r = map.response_index(app.view.response).unwrap();
-        map.grid
-            .cell(sums.worst(r, app.session.statistic).unwrap().0)
+        sums.worst(r, app.session.statistic)
+            .map(|(c, _)| map.grid.cell(c))
     };
-    assert_eq!(app.view.map.cursor, worst(&app));
+    // (a first round too thin for any u has no worst cell yet)
+    if let Some(w) = worst(&app) {
+        assert_eq!(app.view.map.cursor, w);
+    }
     press(&mut app, events.collect());
     assert!(app.map.as_ref().unwrap().finished());
-    assert_eq!(app.view.map.cursor, worst(&app));
+    assert_eq!(Some(app.view.map.cursor), worst(&app));
 
-    // the arrows: ↑ a ring out, → a sector counter-clockwise, PgUp a layer up
-    app.view.map.cursor = Cell {
-        ring: 1,
-        sector: 0,
-        layer: 1,
+    // the arrows move on the screen (the top view: x to the right, y up),
+    // whatever the angle; PgUp a layer up
+    let at = |ring, sector, layer| Cell {
+        ring,
+        sector,
+        layer,
     };
-    press(&mut app, vec![key(KeyCode::Up)]);
-    assert_eq!(app.view.map.cursor.ring, 2);
+    app.view.map.cursor = at(1, 0, 1);
+    press(&mut app, vec![key(KeyCode::Right)]);
+    assert_eq!(app.view.map.cursor, at(2, 0, 1), "right of 0°..30°: out");
     assert!(!app.view.map.follow, "a moved cursor stays");
-    press(&mut app, vec![key(KeyCode::Up), key(KeyCode::Up)]);
-    assert_eq!(app.view.map.cursor.ring, 3, "stops at the rim");
-    press(&mut app, vec![key(KeyCode::Left)]);
-    assert_eq!(app.view.map.cursor.sector, 11, "around the circle");
     press(&mut app, vec![key(KeyCode::Right), key(KeyCode::Right)]);
-    assert_eq!(app.view.map.cursor.sector, 1);
+    assert_eq!(app.view.map.cursor, at(3, 0, 1), "stops at the rim");
+    press(&mut app, vec![key(KeyCode::Down)]);
+    assert_eq!(app.view.map.cursor, at(3, 11, 1), "down, below +x");
+    // on the left half, Right goes in and Left out (by angle, Left went up)
+    app.view.map.cursor = at(2, 6, 1);
+    press(&mut app, vec![key(KeyCode::Right)]);
+    assert_eq!(app.view.map.cursor, at(1, 6, 1));
+    press(&mut app, vec![key(KeyCode::Left)]);
+    assert_eq!(app.view.map.cursor, at(2, 6, 1));
     press(&mut app, vec![key(KeyCode::PageUp), key(KeyCode::PageUp)]);
     assert_eq!(app.view.map.cursor.layer, 3);
-    press(&mut app, vec![key(KeyCode::Down), key(KeyCode::PageDown)]);
-    assert_eq!(
-        app.view.map.cursor,
-        Cell {
-            ring: 2,
-            sector: 1,
-            layer: 2
-        }
-    );
+    press(&mut app, vec![key(KeyCode::PageDown)]);
+    assert_eq!(app.view.map.cursor, at(2, 6, 2));
     // the configurations' cursor did not move
     assert_eq!(app.view.configs.selected(), Some(1));
 
@@ -263,17 +265,22 @@ fn map_view_80x24() {
         "Map: et std, um, configuration a",
         "top: x→ y↑, all z",
         "side: r 0–80 mm →",
-        "1 2 3: towers",
+        "towers 1 2 3",
         "top |std|: · ",
-        "blank: none",
         "cursor r ",
-        "←→ sector · ↑↓ ring · PgUp PgDn layer",
+        "←↑↓→ move · PgUp PgDn layer",
     ] {
         assert!(s.contains(want), "{want:?} in\n{s}");
     }
     for tower in ['1', '2', '3'] {
         assert!(s.contains(tower), "{s}");
     }
+    // "blank: none" read as "no blank cells": the blank ones are counted
+    let words = support::tui::pane_words(&s, "Map: et std").join(" ");
+    assert!(
+        words.contains("192 cells: 0 blank (no position), 3 thin (no u)"),
+        "{words}"
+    );
     assert!(s.contains('█') && s.contains('░'), "{s}");
     insta::assert_snapshot!("map_view_80x24", s);
     // a plain terminal: the same view, its meaning kept in ASCII
@@ -466,4 +473,28 @@ fn with_until_the_map_waits_for_the_run_and_follows_its_stop() {
     again.state = deltatol::mc::RunState::Done;
     let cmds = press(&mut app, vec![snapshot_event(generation, again)]);
     assert!(starts(&cmds).is_empty(), "{cmds:?}");
+}
+
+#[test]
+fn a_thin_cell_says_so_and_is_never_the_worst() {
+    let mut app = mapped_app();
+    let (map, sums) = app.map.as_ref().unwrap().map.clone().unwrap();
+    let r = map.response_index(app.view.response).unwrap();
+    let cells = map.grid.cells();
+    let thin: Vec<usize> = (0..cells)
+        .filter(|&c| sums.cell(c, r).n > 0 && !sums.has_u(c, r))
+        .collect();
+    assert_eq!(thin.len(), 3, "the fixture's thin cells");
+    let (worst, _) = sums.worst(r, app.session.statistic).unwrap();
+    assert!(sums.has_u(worst, r), "the worst cell has a u");
+    // a thin cell's |std| may exceed the worst's: it is still not ranked
+    assert_eq!(app.view.map.cursor, map.grid.cell(worst));
+    app.view.map.cursor = map.grid.cell(thin[0]);
+    let s = screen(&app, 100, 32);
+    let words = support::tui::pane_words(&s, "Map: et std").join(" ");
+    assert!(words.contains("thin (no u): n "), "{words}");
+    app.view.map.cursor = map.grid.cell(worst);
+    let s = screen(&app, 100, 32);
+    let words = support::tui::pane_words(&s, "Map: et std").join(" ");
+    assert!(!words.contains("thin (no u): n "), "{words}");
 }

@@ -94,6 +94,46 @@ impl MapSpec {
     }
 }
 
+impl MapSpec {
+    /// The cell beside `cell` on the top view (x to the right, y up), in
+    /// the direction (`dx`, `dy`): the first cell of another column met
+    /// walking from `cell`'s centre that way, in the same layer. `cell`
+    /// itself where the walk leaves the cylinder first. So the arrow keys
+    /// move the cursor on the screen, whatever the angle.
+    pub fn beside(self, cell: Cell, dx: i8, dy: i8) -> Cell {
+        let unit = Grid {
+            spec: self,
+            radius_mm: 1.0,
+            z_min_mm: 0.0,
+            z_max_mm: 1.0,
+        };
+        let r = ((f64::from(cell.ring) + 0.5) / f64::from(self.rings.max(1))).sqrt();
+        let t =
+            (f64::from(cell.sector) + 0.5) * std::f64::consts::TAU / f64::from(self.sectors.max(1));
+        let (mut x, mut y) = (r * t.cos(), r * t.sin());
+        // steps far finer than the narrowest cell (the inner ring's sectors
+        // at 64 sectors are ~0.1 wide at its centre)
+        const STEP: f64 = 1.0 / 1024.0;
+        for _ in 0..4096 {
+            x += f64::from(dx) * STEP;
+            y += f64::from(dy) * STEP;
+            let rho = x.hypot(y);
+            if rho > 1.0 {
+                break;
+            }
+            let (ring, sector) = (unit.ring_of(rho), unit.sector_of(y.atan2(x)));
+            if (ring, sector) != (cell.ring, cell.sector) {
+                return Cell {
+                    ring,
+                    sector,
+                    layer: cell.layer,
+                };
+            }
+        }
+        cell
+    }
+}
+
 /// One cell: ring (from the centre out), sector (counter-clockwise from
 /// +x) and layer (from z_min up), all 0-based.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -256,6 +296,42 @@ mod tests {
             ..grid
         };
         assert_eq!(point.ring_of(0.0), 0);
+    }
+
+    #[test]
+    fn the_arrows_move_on_the_top_view_whatever_the_angle() {
+        let spec = MapSpec::default(); // 4 rings, 12 sectors of 30°
+        let at = |ring, sector| Cell {
+            ring,
+            sector,
+            layer: 2,
+        };
+        // on the right half (sector 0: 0° to 30°), Right goes out
+        assert_eq!(spec.beside(at(1, 0), 1, 0), at(2, 0));
+        // on the left half (sector 6: 180° to 210°), Right goes in, Left out:
+        // by angle alone, Left moved up there
+        assert_eq!(spec.beside(at(2, 6), 1, 0), at(1, 6));
+        assert_eq!(spec.beside(at(2, 6), -1, 0), at(3, 6));
+        // at the top (sector 3: 90° to 120°), Up goes out, Right clockwise
+        assert_eq!(spec.beside(at(1, 3), 0, 1), at(2, 3));
+        assert_eq!(spec.beside(at(2, 3), 1, 0).sector, 2);
+        // at the bottom (sector 9: 270° to 300°), Up goes in
+        assert_eq!(spec.beside(at(2, 9), 0, 1), at(1, 9));
+        // through the centre: the inner ring's opposite side
+        let across = spec.beside(at(0, 0), -1, 0);
+        assert_eq!((across.ring, across.layer), (0, 2));
+        assert_ne!(across.sector, 0);
+        // at the rim, outwards: the cell stays
+        assert_eq!(spec.beside(at(3, 0), 1, 0), at(3, 0));
+        // every move from every cell ends in a cell of the cut
+        for ring in 0..4 {
+            for sector in 0..12 {
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let c = spec.beside(at(ring, sector), dx, dy);
+                    assert!(c.ring < 4 && c.sector < 12 && c.layer == 2, "{c:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -404,16 +404,71 @@ impl MapSummaries {
         &self.side[i * self.responses + response]
     }
 
-    /// The cell with the largest |statistic| of those with data, and that value.
+    /// Whether cell `cell` holds enough of the run for a Monte Carlo
+    /// uncertainty: its trials in at least [`MIN_BATCHES`] batches.
+    pub fn has_u(&self, cell: usize, response: usize) -> bool {
+        self.cell(cell, response).u.mean.is_finite()
+    }
+
+    /// The cell with the largest |statistic| among those with a u
+    /// ([`MapSummaries::has_u`]), and that value. A thin cell (a position
+    /// or two) is noise, not the worst place: it is never ranked.
     pub fn worst(&self, response: usize, statistic: Statistic) -> Option<(usize, f64)> {
         let cells = self.cells.len() / self.responses.max(1);
         let mut worst: Option<(usize, f64)> = None;
         for c in 0..cells {
             let v = self.cell(c, response).get(statistic);
-            if v.is_finite() && worst.is_none_or(|(_, w)| v.abs() > w.abs()) {
+            if v.is_finite()
+                && self.has_u(c, response)
+                && worst.is_none_or(|(_, w)| v.abs() > w.abs())
+            {
                 worst = Some((c, v));
             }
         }
         worst
+    }
+
+    /// How many cells are empty (no position) and how many are thin (data
+    /// but no u), of all cells, for `response`.
+    pub fn coverage(&self, response: usize) -> Coverage {
+        let cells = self.cells.len() / self.responses.max(1);
+        let mut out = Coverage {
+            cells,
+            empty: 0,
+            thin: 0,
+        };
+        for c in 0..cells {
+            if self.cell(c, response).n == 0 {
+                out.empty += 1;
+            } else if !self.has_u(c, response) {
+                out.thin += 1;
+            }
+        }
+        out
+    }
+}
+
+/// Of a map's cells, how many are empty and how many thin
+/// ([`MapSummaries::coverage`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Coverage {
+    pub cells: usize,
+    /// No trial: no target position fell in the cell.
+    pub empty: usize,
+    /// Trials in fewer than [`MIN_BATCHES`] batches: no u, left out of the
+    /// worst cell.
+    pub thin: usize,
+}
+
+impl Coverage {
+    /// "113 of 192 cells empty, 40 thin (no u: left out of the worst)", or
+    /// `None` when every cell has a u.
+    pub fn describe(&self) -> Option<String> {
+        let parts: Vec<String> = [(self.empty, "empty"), (self.thin, "thin (no u)")]
+            .into_iter()
+            .filter(|(n, _)| *n > 0)
+            .map(|(n, what)| format!("{n} {what}"))
+            .collect();
+        (!parts.is_empty()).then(|| format!("of {} cells, {}", self.cells, parts.join(", ")))
     }
 }

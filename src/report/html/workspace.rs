@@ -12,7 +12,7 @@ use super::effects::WIDTH;
 use super::svg::{self, Anchor, Svg};
 use super::{Figure, unit_label};
 use crate::mc::Summary;
-use crate::mc::map::{MapSummaries, WorkspaceMap};
+use crate::mc::map::{MIN_BATCHES, MapSummaries, WorkspaceMap};
 use crate::report::map::{describe_cell, shaded};
 use crate::report::number::{sig, sig_u};
 use crate::study::{Response, Statistic};
@@ -291,13 +291,10 @@ pub fn map_figure(m: &MapFigure) -> Option<Figure> {
             stat = stat.name()
         ));
     }
-    let empty = (0..grid.cells())
-        .filter(|&i| m.sums.positions[i] == 0)
-        .count();
-    if empty > 0 {
+    if let Some(c) = m.sums.coverage(ri).describe() {
         caption.push_str(&format!(
-            " {empty} of {} cells hold no position.",
-            grid.cells()
+            " Cells: {c}; a thin cell (trials in fewer than {MIN_BATCHES} batches, no u) is \
+             noise and is not ranked."
         ));
     }
     Some(Figure::new("workspace-map".into(), s.finish(), caption))

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::{Chosen, MapSubject};
 use crate::mc::Summary;
-use crate::mc::map::{Grid, MapSummaries, WorkspaceMap};
+use crate::mc::map::{Coverage, Grid, MapSummaries, WorkspaceMap};
 use crate::report::fields::{ByResponse, StatsReport};
 use crate::report::json::MonteCarloReport;
 
@@ -36,8 +36,11 @@ pub struct MapReport<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub until: Option<UntilReport>,
     pub cells: Vec<CellReport>,
-    /// The cell with the largest |statistic| of `response`.
+    /// The cell with the largest |statistic| of `response` among the cells
+    /// with a u (a thin cell is never ranked).
     pub worst: Option<WorstReport>,
+    /// How many cells of `response` are empty and how many thin.
+    pub coverage: Coverage,
     /// Every cell pooled: the configuration's statistics.
     pub overall: ByResponse<StatsReport>,
     pub samples: u64,
@@ -149,8 +152,9 @@ impl MapReport<'_> {
                 stats: by_response(&|r| *sums.cell(c, r)),
             })
             .collect();
-        let worst = map
-            .response_index(subject.response)
+        let ri = map.response_index(subject.response);
+        let coverage = sums.coverage(ri.unwrap_or(0));
+        let worst = ri
             .and_then(|ri| sums.worst(ri, subject.statistic))
             .map(|(c, value)| WorstReport {
                 at: CellBounds::of(grid, c),
@@ -214,6 +218,7 @@ impl MapReport<'_> {
             }),
             cells,
             worst,
+            coverage,
             overall: by_response(&|r| sums.overall[r]),
             samples: map.trials_done,
             infeasible: map.infeasible.iter().sum(),

@@ -365,9 +365,26 @@ pub fn text(map: &WorkspaceMap, sums: &MapSummaries, subject: &MapSubject, ascii
                 describe_stats(sums.cell(c, ri), sums.positions[c], unit)
             );
         }
-        None => {
+        None if sums.overall[ri].n == 0 => {
             let _ = writeln!(out, "Worst cell: none yet (no feasible trial)");
         }
+        None => {
+            let _ = writeln!(
+                out,
+                "Worst cell: none has a u: {} positions over {} cells leave every cell with \
+                 data thin; map more positions ([monte_carlo] positions) or fewer cells \
+                 (--rings, --sectors, --layers)",
+                sums.positions.iter().sum::<u64>(),
+                grid.cells()
+            );
+        }
+    }
+    if let Some(c) = sums.coverage(ri).describe() {
+        let _ = writeln!(
+            out,
+            "Cells: {c}; a thin cell has trials in fewer than {MIN_BATCHES} batches: \
+             noise, not ranked"
+        );
     }
     let all = &sums.overall[ri];
     let _ = writeln!(

@@ -293,15 +293,15 @@ impl App {
     /// A key of the map view; false when it is not the view's own.
     pub(super) fn on_map_key(&mut self, action: Action, out: &mut Vec<Command>) -> bool {
         let spec = self.map.as_ref().map_or(MapSpec::default(), |j| j.spec);
-        let (rings, sectors, layers) = match action {
+        let (dx, dy, layers) = match action {
             Action::CloseView => {
                 self.close_map(out);
                 return true;
             }
-            Action::Up => (1, 0, 0),
-            Action::Down => (-1, 0, 0),
-            Action::Right => (0, 1, 0),
-            Action::Left => (0, -1, 0),
+            Action::Up => (0, 1, 0),
+            Action::Down => (0, -1, 0),
+            Action::Right => (1, 0, 0),
+            Action::Left => (-1, 0, 0),
             Action::PageUp => (0, 0, 1),
             Action::PageDown => (0, 0, -1),
             Action::MapDelta => {
@@ -310,7 +310,7 @@ impl App {
             }
             _ => return false,
         };
-        self.view.map.move_by(spec, rings, sectors, layers);
+        self.view.map.move_by(spec, dx, dy, layers);
         true
     }
 

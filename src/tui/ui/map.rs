@@ -89,13 +89,13 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     });
     let bottom = match (&marked, app.view.map.delta) {
         (None, _) => {
-            format!(" ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] response · {close} close ")
+            format!(" ←↑↓→ move · PgUp PgDn layer · [ ] response · {close} close ")
         }
-        (Some(_), true) => format!(
-            " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} map · {close} close "
-        ),
+        (Some(_), true) => {
+            format!(" ←↑↓→ move · PgUp PgDn layer · [ ] resp · {delta_key} map · {close} close ")
+        }
         (Some(m), false) => format!(
-            " ←→ sector · ↑↓ ring · PgUp PgDn layer · [ ] resp · {delta_key} Δ vs {m} · {close} close "
+            " ←↑↓→ move · PgUp PgDn layer · [ ] resp · {delta_key} Δ vs {m} · {close} close "
         ),
     };
     let Some(inner) = view_frame(frame, panes, theme, &title, &bottom) else {
@@ -153,8 +153,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     let spec = grid.spec;
 
     // the lines above and below the views
-    let empty = sums.positions.iter().filter(|p| **p == 0).count();
-    let most = sums.positions.iter().max().copied().unwrap_or(0);
+    let coverage = sums.coverage(ri);
     let state = match map.state {
         RunState::Running => format!("mapping, round {} of {}", map.round, map.rounds),
         RunState::Done => "done".to_string(),
@@ -175,8 +174,8 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
     };
     let head = lines_of(
         &format!(
-            "{state} · 1 2 3: towers · {} cells, {empty} without a position, at most {most} in one{stale}{note}",
-            grid.cells()
+            "{state} · towers 1 2 3 · {} cells: {} blank (no position), {} thin (no u){stale}{note}",
+            coverage.cells, coverage.empty, coverage.thin
         ),
         theme.dim(),
     );
@@ -203,7 +202,7 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
         }
         None => format!("{what}: no data yet"),
     };
-    let mut tail = lines_of(&legend("top", top_scale, ", blank: none"), Style::default());
+    let mut tail = lines_of(&legend("top", top_scale, ""), Style::default());
     let side_rest = if against.is_some() {
         "; =: within 2u; shaded: beyond, reversed if lower"
     } else {
@@ -234,8 +233,14 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
                 sig(s.get(st))
             }
         };
+        // a thin cell's numbers are a position or two: said first
+        let thin = if s.n > 0 && !sums.has_u(c, ri) {
+            "thin (no u): "
+        } else {
+            ""
+        };
         format!(
-            "n {} ({} pos.), mean {}, std {}, rms {}, p95 {}, max {} {unit}",
+            "{thin}n {} ({} pos.), mean {}, std {}, rms {}, p95 {}, max {} {unit}",
             s.n,
             sums.positions[c],
             stat(Statistic::Mean),
@@ -278,7 +283,18 @@ pub fn render(frame: &mut Frame, panes: Rect, app: &App, theme: &Theme) {
             ),
             theme.error(),
         ));
+    } else if sums.overall[ri].n > 0 {
+        optional.extend(lines_of(
+            &format!(
+                "worst cell: none has a u ({} positions over {} cells: every cell with data \
+                 is thin); more positions or a coarser cut",
+                sums.positions.iter().sum::<u64>(),
+                grid.cells()
+            ),
+            theme.dim(),
+        ));
     }
+
     // the views take what is left, at least 5 rows: the optional lines go first
     let h = usize::from(inner.height);
     let fixed = head.len() + tail.len() + 1;
