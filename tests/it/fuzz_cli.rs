@@ -10,7 +10,7 @@
 //!
 //! The cases are the same on every run: `DELTATOL_FUZZ_SEED` (default 27)
 //! seeds them, `DELTATOL_FUZZ_CASES` sets how many (default 3,000 in CI,
-//! where `.ci/run` sets `DELTATOL_CI`, and 1,000 in a plain `cargo test`,
+//! where `.ci/run` sets `DELTATOL_CI`, and 300 in a plain `cargo test`,
 //! which a newcomer runs first: 40 % presets, 20 % state files, 40 % CSVs;
 //! 3,000 take about a minute and a half of a debug build on two cores). A failure names the family, the case and the command, and
 //! keeps the input in the system's temporary directory.
@@ -32,12 +32,12 @@ use support::mutate::{NASTY, Rng, apply};
 const RUN_BUDGET: u64 = 100_000;
 
 /// The cases of a family with `share` of them: `DELTATOL_FUZZ_CASES` in
-/// all (default 3,000 in CI, 1,000 otherwise).
+/// all (default 3,000 in CI, 300 otherwise).
 fn cases(share: f64) -> usize {
     let default = if std::env::var_os("DELTATOL_CI").is_some() {
         3000
     } else {
-        1000
+        300
     };
     let all: usize = std::env::var("DELTATOL_FUZZ_CASES")
         .ok()

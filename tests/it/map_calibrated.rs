@@ -20,11 +20,11 @@ fn deltatol() -> Command {
     Command::new(env!("CARGO_BIN_EXE_deltatol"))
 }
 
-/// The `calibrated` preset, small: 90 robots of 70 targets.
+/// The `calibrated` preset, small: 48 robots of 40 targets.
 fn calibrated(crn: bool, replicates: u32) -> Study {
     let mut s = deltatol::preset::load("calibrated").unwrap();
-    s.monte_carlo.samples = 90;
-    s.monte_carlo.positions = 70;
+    s.monte_carlo.samples = 48;
+    s.monte_carlo.positions = 40;
     s.monte_carlo.replicates = replicates;
     s.monte_carlo.common_random_numbers = crn;
     s

@@ -78,11 +78,27 @@ fn report(path: &Path) -> Value {
     v
 }
 
-/// The report of one `run full`.
-fn single_run(dir: &Path) -> Value {
+/// `full` at 20 of its 100 positions, as `small.toml` in `dir`: the recipes'
+/// commands run on it (the same 128 configurations, rounds and shards) in a
+/// fifth of the debug build's time.
+fn small_full(dir: &Path) -> PathBuf {
+    let text = deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == "full")
+        .map(|(_, t)| t.replace("positions = 100", "positions = 20"))
+        .expect("the full preset");
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The report of one `run PRESET` (a preset name or a path).
+fn single_run(dir: &Path, preset: &Path) -> Value {
     let out = dir.join("single.json");
     let status = Command::new(BIN)
-        .args(["run", "full", "--quiet", "--json"])
+        .arg("run")
+        .arg(preset)
+        .args(["--quiet", "--json"])
         .arg(&out)
         .status()
         .unwrap();
@@ -134,9 +150,10 @@ fn gnu_parallel_recipe_on_this_machine() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
+    let preset = small_full(dir.path());
     let out = Command::new("sh")
         .arg(recipe("parallel-ssh.sh"))
-        .args(["full", "5", ":"])
+        .args(["small.toml", "5", ":"])
         .current_dir(dir.path())
         .env("PATH", path_env())
         .env("HOME", dir.path())
@@ -149,8 +166,8 @@ fn gnu_parallel_recipe_on_this_machine() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(
-        report(&dir.path().join("full.json")),
-        single_run(dir.path())
+        report(&dir.path().join("small.toml.json")),
+        single_run(dir.path(), &preset)
     );
 }
 
@@ -172,6 +189,12 @@ fn kubernetes_indexed_job_command_for_every_index() {
     let states = dir.path().join("states");
     std::fs::create_dir(&states).unwrap();
     let command = command.replace("/states", &states.display().to_string());
+    let preset = small_full(dir.path());
+    assert!(command.contains("deltatol run full "), "{command}");
+    let command = command.replace(
+        "deltatol run full ",
+        &format!("deltatol run {} ", preset.display()),
+    );
     // the pods, all at once
     let pods: Vec<_> = (0..completions)
         .map(|i| {
@@ -195,7 +218,7 @@ fn kubernetes_indexed_job_command_for_every_index() {
         .status()
         .unwrap();
     assert!(status.success());
-    assert_eq!(report(&merged), single_run(dir.path()));
+    assert_eq!(report(&merged), single_run(dir.path(), &preset));
 }
 
 /// Needs a running Slurm (`ci/slurm-single-node.sh start`).
@@ -241,7 +264,7 @@ fn slurm_array_recipe_on_a_single_node_slurm() {
         std::thread::sleep(Duration::from_millis(500));
     }
     // the merge job renames its report into place: it is complete
-    assert_eq!(report(&merged), single_run(d));
+    assert_eq!(report(&merged), single_run(d, Path::new("full")));
     let states = std::fs::read_dir(d.join("states"))
         .unwrap()
         .filter(|e| {

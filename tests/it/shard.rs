@@ -74,8 +74,12 @@ fn merge(states: &[PathBuf], dir: &Path, name: &str, extra: &[&str]) -> Output {
 fn one_two_three_and_seven_shards_of_full_merge_to_the_run_in_any_order() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
+    // `full`'s 128 configurations at 20 of its 100 positions: the same
+    // rounds and blocks to split, a fifth of the debug build's time
+    let preset = small_preset(d, 20);
+    let p = preset.to_str().unwrap();
     let run = deltatol()
-        .args(["run", "full", "--quiet", "--json"])
+        .args(["run", p, "--quiet", "--json"])
         .arg(d.join("run.json"))
         .arg("--csv")
         .arg(d.join("run.csv"))
@@ -85,7 +89,7 @@ fn one_two_three_and_seven_shards_of_full_merge_to_the_run_in_any_order() {
     let expected = without_timing(&d.join("run.json"));
     let expected_csv = std::fs::read(d.join("run.csv")).unwrap();
     for n in [1u32, 2, 3, 7] {
-        let mut states = run_shards(d, "full", n, &[]);
+        let mut states = run_shards(d, p, n, &[]);
         // given reversed, then rotated
         for order in 0..2 {
             if order == 0 {

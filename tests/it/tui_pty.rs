@@ -370,8 +370,17 @@ fn lang_c_and_vt100_get_ascii_and_8_colour_codes() {
         [("TERM", "vt100"), ("LANG", "en_US.UTF-8")],
     ] {
         let dir = tempfile::tempdir().unwrap();
+        // `thesis` at 10 of its 100 positions: the same screens, a tenth
+        // of the debug build's run
+        let small = dir.path().join("thesis.toml");
+        let text = deltatol::preset::embedded()
+            .iter()
+            .find(|(n, _)| *n == "thesis")
+            .map(|(_, t)| t.replace("positions = 100", "positions = 10"))
+            .unwrap();
+        std::fs::write(&small, text).unwrap();
         let mut s = start_with(
-            &["tui", "thesis"],
+            &["tui", small.to_str().unwrap()],
             dir.path(),
             false,
             &[env[0], env[1], ("LC_ALL", "")],
