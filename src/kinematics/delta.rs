@@ -20,6 +20,7 @@
 //! chains and its k3 is garbled in the transcription.
 
 use super::Robot;
+use super::real::{Real, cross, dot, sub};
 
 /// Slider heights that put the TCP at `p`, or `None` if a link cannot reach.
 pub fn inverse(robot: &Robot, p: [f64; 3]) -> Option<[f64; 3]> {
@@ -57,16 +58,24 @@ pub fn intersect_spheres_unchecked(c: [[f64; 3]; 3], r: [f64; 3]) -> ([f64; 3], 
 /// [`intersect_spheres_unchecked`] of the spheres' squared radii `r2`.
 #[inline(always)]
 pub fn intersect_spheres_squared(c: [[f64; 3]; 3], r2: [f64; 3]) -> ([f64; 3], bool) {
-    let a2 = [c[1][0] - c[0][0], c[1][1] - c[0][1], c[1][2] - c[0][2]];
-    let a3 = [c[2][0] - c[0][0], c[2][1] - c[0][1], c[2][2] - c[0][2]];
+    intersect_spheres_squared_of(c, r2)
+}
+
+/// [`intersect_spheres_squared`] on any [`Real`]: lane by lane, the same
+/// operations and bits.
+#[inline(always)]
+pub fn intersect_spheres_squared_of<T: Real>(c: [[T; 3]; 3], r2: [T; 3]) -> ([T; 3], T::Mask) {
+    let a2 = sub(c[1], c[0]);
+    let a3 = sub(c[2], c[0]);
     let r1sq = r2[0];
-    let d22 = a2[0] * a2[0] + a2[1] * a2[1] + a2[2] * a2[2];
-    let d33 = a3[0] * a3[0] + a3[1] * a3[1] + a3[2] * a3[2];
-    let d23 = a2[0] * a3[0] + a2[1] * a3[1] + a2[2] * a3[2];
-    let g2 = 0.5 * (d22 + r1sq - r2[1]);
-    let g3 = 0.5 * (d33 + r1sq - r2[2]);
+    let d22 = dot(a2, a2);
+    let d33 = dot(a3, a3);
+    let d23 = dot(a2, a3);
+    let half = T::splat(0.5);
+    let g2 = half * (d22 + r1sq - r2[1]);
+    let g3 = half * (d33 + r1sq - r2[2]);
     let det = d22 * d33 - d23 * d23;
-    let inv = 1.0 / det;
+    let inv = T::splat(1.0) / det;
     let x = (g2 * d33 - g3 * d23) * inv;
     let y = (g3 * d22 - g2 * d23) * inv;
     let r0 = [
@@ -74,14 +83,11 @@ pub fn intersect_spheres_squared(c: [[f64; 3]; 3], r2: [f64; 3]) -> ([f64; 3], b
         x * a2[1] + y * a3[1],
         x * a2[2] + y * a3[2],
     ];
-    let n = [
-        a2[1] * a3[2] - a2[2] * a3[1],
-        a2[2] * a3[0] - a2[0] * a3[2],
-        a2[0] * a3[1] - a2[1] * a3[0],
-    ];
-    let h2 = (r1sq - (r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2])) * inv;
-    let ok = (det > 0.0) & (h2 >= 0.0);
-    let t = h2.max(0.0).sqrt().copysign(n[2]);
+    let n = cross(a2, a3);
+    let h2 = (r1sq - dot(r0, r0)) * inv;
+    let zero = T::splat(0.0);
+    let ok = det.gt(zero) & h2.ge(zero);
+    let t = h2.max_zero().sqrt().copysign(n[2]);
     (
         [
             c[0][0] + r0[0] + t * n[0],

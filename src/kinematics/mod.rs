@@ -14,6 +14,7 @@
 
 pub mod delta;
 pub mod rail;
+pub mod real;
 pub mod rotation;
 pub mod six_rod;
 pub mod tilt;

@@ -21,6 +21,8 @@
 //! lean leaves w_i = t̂_i; a tangential lean tilts it by θt (the carriage's
 //! two joints are then at heights that differ by spacing·sin θt).
 
+use super::real::Real;
+
 /// The lean of one rail from vertical, about its foot at z = 0, rad.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Lean {
@@ -68,11 +70,19 @@ impl RailFrame {
 
     /// The carriage's centre at travel `q_mm` on the rail whose foot is at
     /// radius `radius_mm`: F + q·u.
+    #[inline(always)]
     pub fn carriage(&self, radius_mm: f64, q_mm: f64) -> [f64; 3] {
+        self.carriage_of(radius_mm, q_mm)
+    }
+
+    /// [`RailFrame::carriage`] on any [`Real`] (the same operations).
+    #[inline(always)]
+    pub fn carriage_of<T: Real>(&self, radius_mm: T, q_mm: T) -> [T; 3] {
+        let c = T::splat;
         [
-            radius_mm * self.radial[0] + q_mm * self.along[0],
-            radius_mm * self.radial[1] + q_mm * self.along[1],
-            q_mm * self.along[2],
+            radius_mm * c(self.radial[0]) + q_mm * c(self.along[0]),
+            radius_mm * c(self.radial[1]) + q_mm * c(self.along[1]),
+            q_mm * c(self.along[2]),
         ]
     }
 }

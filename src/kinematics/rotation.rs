@@ -17,6 +17,8 @@
 //! The platform normal is n = R·ẑ (the third column); the tilt is its angle
 //! from ẑ, atan2(√(R₀₂² + R₁₂²), R₂₂), and does not depend on the twist.
 
+use super::real::Real;
+
 /// A rotation matrix, rows first.
 pub type Mat3 = [[f64; 3]; 3];
 
@@ -65,34 +67,43 @@ pub fn exp(w: [f64; 3]) -> Mat3 {
 /// the rotation: the caller checks).
 #[inline(always)]
 pub fn exp_series(w: [f64; 3]) -> Mat3 {
+    exp_series_of(w)
+}
+
+/// [`exp_series`] on any [`Real`]: lane by lane, the same operations and
+/// bits.
+#[inline(always)]
+pub fn exp_series_of<T: Real>(w: [T; 3]) -> [[T; 3]; 3] {
     let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    let c = T::splat;
     // the coefficients' reciprocals: multiplications, not divisions
     rodrigues(
         w,
-        1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0) * (1.0 - t2 * (1.0 / 42.0))),
-        0.5 - t2 * (1.0 / 24.0) * (1.0 - t2 * (1.0 / 30.0) * (1.0 - t2 * (1.0 / 56.0))),
+        c(1.0) - t2 * c(1.0 / 6.0) * (c(1.0) - t2 * c(1.0 / 20.0) * (c(1.0) - t2 * c(1.0 / 42.0))),
+        c(0.5) - t2 * c(1.0 / 24.0) * (c(1.0) - t2 * c(1.0 / 30.0) * (c(1.0) - t2 * c(1.0 / 56.0))),
     )
 }
 
-/// I + a·[ω]× + b·[ω]×².
+/// I + a·\[ω\]× + b·\[ω\]×².
 #[inline(always)]
-fn rodrigues(w: [f64; 3], a: f64, b: f64) -> Mat3 {
+fn rodrigues<T: Real>(w: [T; 3], a: T, b: T) -> [[T; 3]; 3] {
     let [x, y, z] = w;
+    let one = T::splat(1.0);
     [
         [
-            1.0 - b * (y * y + z * z),
+            one - b * (y * y + z * z),
             -a * z + b * x * y,
             a * y + b * x * z,
         ],
         [
             a * z + b * x * y,
-            1.0 - b * (x * x + z * z),
+            one - b * (x * x + z * z),
             -a * x + b * y * z,
         ],
         [
             -a * y + b * x * z,
             a * x + b * y * z,
-            1.0 - b * (x * x + y * y),
+            one - b * (x * x + y * y),
         ],
     ]
 }

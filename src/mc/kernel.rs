@@ -80,8 +80,9 @@ pub(crate) trait Trials: Sync {
     /// `aim` says where the trials aim: a run's chunk shares one
     /// position's [`Nominal`], a Sobol chunk has one per trial
     /// ([`crate::mc::aim::Aims`]).
-    fn evaluate<A: Aim>(
+    fn evaluate<I: Isa, A: Aim>(
         &self,
+        isa: I,
         plan: &Plan,
         config: usize,
         aim: &A,

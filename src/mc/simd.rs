@@ -7,14 +7,34 @@
 //! statistics compiled for it too. There is no FMA, so every path rounds
 //! alike and gives the same bits.
 //!
+//! The six-rod fast solve runs four trials at a time through
+//! [`Isa::six_rod_fast`]: on the baseline one after the other, on AVX2 in
+//! the four lanes of a vector (`f64x4`), the same bits.
+//!
 //! The trial evaluation stays a function of its own per instruction set:
 //! inlined into the block's loop it took 18 % more instructions (callgrind,
 //! `run thesis`). A value of [`Avx2`] exists only where the CPU has AVX2,
 //! which is what makes its paths safe to call.
 
+#[cfg(target_arch = "x86_64")]
+mod f64x4;
+
+use crate::kinematics::CHAINS;
+use crate::kinematics::real::Real;
+use crate::kinematics::six_rod::{Pose, fast};
 use crate::mc::kernel::{Aim, Scratch, Trials};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
+
+/// Trials per call of [`Isa::six_rod_fast`].
+pub(crate) const LANES: usize = 4;
+
+/// [`LANES`] trials of the six-rod fast solve: their pairs on any
+/// [`Real`], lane by lane from trial `lane` of the group (the baseline
+/// asks for each trial on f64, AVX2 for all four from lane 0).
+pub(crate) trait SixRodLanes {
+    fn pairs<T: Real>(&self, lane: usize) -> [fast::PairOf<T>; CHAINS];
+}
 
 /// Work compiled for each instruction set.
 pub(crate) trait Kernel {
@@ -28,6 +48,10 @@ pub(crate) trait Isa: Copy {
     /// Moments of `xs` and the histogram slot of each (see
     /// [`crate::mc::stats::chunk_pass_portable`]: the same bits on every path).
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments;
+
+    /// [`fast::solve`] of the [`LANES`] trials of `group` (`[l]` is lane
+    /// l's pose and acceptance), bit for bit.
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES];
 
     /// `trials`' evaluation of a chunk ([`Trials::evaluate`]) compiled for
     /// this instruction set.
@@ -53,6 +77,16 @@ impl Isa for Portable {
     }
 
     #[inline(always)]
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES] {
+        [
+            fast::solve(&group.pairs(0)),
+            fast::solve(&group.pairs(1)),
+            fast::solve(&group.pairs(2)),
+            fast::solve(&group.pairs(3)),
+        ]
+    }
+
+    #[inline(always)]
     fn evaluate<T: Trials, A: Aim>(
         self,
         trials: &T,
@@ -75,13 +109,14 @@ fn evaluate_portable<T: Trials, A: Aim>(
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    trials.evaluate(plan, config, aim, scratch, n)
+    trials.evaluate(Portable, plan, config, aim, scratch, n)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
 fn evaluate_avx2<T: Trials, A: Aim>(
+    isa: Avx2,
     trials: &T,
     plan: &Plan,
     config: usize,
@@ -89,7 +124,7 @@ fn evaluate_avx2<T: Trials, A: Aim>(
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    trials.evaluate(plan, config, aim, scratch, n)
+    trials.evaluate(isa, plan, config, aim, scratch, n)
 }
 
 /// Proof that the CPU has AVX2: made only by [`Avx2::detect`].
@@ -113,6 +148,12 @@ impl Isa for Avx2 {
     }
 
     #[inline(always)]
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES] {
+        // SAFETY: an `Avx2` exists only if the CPU has AVX2.
+        unsafe { f64x4::solve_six_rod(group) }
+    }
+
+    #[inline(always)]
     fn evaluate<T: Trials, A: Aim>(
         self,
         trials: &T,
@@ -123,7 +164,7 @@ impl Isa for Avx2 {
         n: usize,
     ) -> usize {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
-        unsafe { evaluate_avx2(trials, plan, config, aim, scratch, n) }
+        unsafe { evaluate_avx2(self, trials, plan, config, aim, scratch, n) }
     }
 }
 

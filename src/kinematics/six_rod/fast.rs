@@ -25,12 +25,19 @@
 //! by 10⁻⁹ mm. A trial that has not got there (a large rotation, a
 //! singular M, spheres that do not meet) is not accepted, and the kernel
 //! solves it again with [`super::solve`].
+//!
+//! The code is written once on a [`Real`]: [`solve`] runs it on f64, and
+//! the Monte Carlo on four trials at a time in the lanes of a vector
+//! ([`solve_of`]). A lane that has stopped is frozen (its state selected
+//! back) while the others step on, so each lane stops where [`solve`]
+//! would and gives its bits.
 
 use super::Pose;
 use super::solve::POSITION_TOL_MM;
 use crate::kinematics::CHAINS;
-use crate::kinematics::delta::intersect_spheres_squared;
-use crate::kinematics::rotation::{self, Mat3};
+use crate::kinematics::delta::intersect_spheres_squared_of;
+use crate::kinematics::real::{Real, cross, dot, sub};
+use crate::kinematics::rotation::exp_series_of;
 
 /// Chord steps of the fast solve at the most (a tolerance-sized robot
 /// takes two to four).
@@ -46,70 +53,96 @@ pub const STEP_TOL_RAD: f64 = 1e-11;
 const LARGEST_ROTATION_RAD: f64 = 1e-2;
 
 /// One pair at the commanded travel, world frame (platform frame for the
-/// joints, whose z is 0), mm.
+/// joints, whose z is 0), mm; on any [`Real`] (one trial per lane).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Pair {
+pub struct PairOf<T> {
     /// C_i: the carriage's centre.
-    pub carriage: [f64; 3],
+    pub carriage: [T; 3],
     /// hc_i: half the carriage's pair vector, a joint minus the centre.
-    pub carriage_half: [f64; 3],
+    pub carriage_half: [T; 3],
     /// b_i: the pair's centre on the platform (x, y).
-    pub joint: [f64; 2],
+    pub joint: [T; 2],
     /// hp_i: half the platform's pair vector, a joint minus the centre.
-    pub joint_half: [f64; 2],
+    pub joint_half: [T; 2],
     /// l_i: the pair's mean rod.
-    pub length: f64,
+    pub length: T,
     /// m_i: rod a minus rod b.
-    pub mismatch: f64,
+    pub mismatch: T,
 }
+
+/// One trial's pair.
+pub type Pair = PairOf<f64>;
+
+/// A rotation matrix of [`Real`]s, rows first.
+type Mat<T> = [[T; 3]; 3];
 
 /// What one evaluation at a rotation gives.
 #[derive(Clone, Copy)]
-struct Eval {
-    p: [f64; 3],
-    r: Mat3,
+struct Eval<T: Real> {
+    p: [T; 3],
+    r: Mat<T>,
     /// v̄_i, δ_i and g_i of each pair.
-    centre_line: [[f64; 3]; CHAINS],
-    delta: [[f64; 3]; CHAINS],
-    g: [f64; CHAINS],
-    solved: bool,
+    centre_line: [[T; 3]; CHAINS],
+    delta: [[T; 3]; CHAINS],
+    g: [T; CHAINS],
+    solved: T::Mask,
+}
+
+/// `a` where `m` holds, else `b`, lane by lane.
+#[inline(always)]
+fn select3<T: Real>(m: T::Mask, a: [T; 3], b: [T; 3]) -> [T; 3] {
+    [
+        T::select(m, a[0], b[0]),
+        T::select(m, a[1], b[1]),
+        T::select(m, a[2], b[2]),
+    ]
+}
+
+/// [`select3`] of three rows.
+#[inline(always)]
+fn select33<T: Real>(m: T::Mask, a: &[[T; 3]; 3], b: &[[T; 3]; 3]) -> [[T; 3]; 3] {
+    [
+        select3(m, a[0], b[0]),
+        select3(m, a[1], b[1]),
+        select3(m, a[2], b[2]),
+    ]
+}
+
+/// [`select3`] of evaluations.
+#[inline(always)]
+fn select_eval<T: Real>(m: T::Mask, a: &Eval<T>, b: &Eval<T>) -> Eval<T> {
+    Eval {
+        p: select3(m, a.p, b.p),
+        r: select33(m, &a.r, &b.r),
+        centre_line: select33(m, &a.centre_line, &b.centre_line),
+        delta: select33(m, &a.delta, &b.delta),
+        g: select3(m, a.g, b.g),
+        solved: T::select_mask(m, a.solved, b.solved),
+    }
 }
 
 /// The pairs at the rotation `r`.
 #[inline(always)]
-fn evaluate(pairs: &[Pair; CHAINS], r: Mat3) -> Eval {
-    let mut centres = [[0.0; 3]; CHAINS];
-    let mut r2 = [0.0; CHAINS];
-    let mut delta = [[0.0; 3]; CHAINS];
+fn evaluate<T: Real>(pairs: &[PairOf<T>; CHAINS], r: Mat<T>) -> Eval<T> {
+    let zero = T::splat(0.0);
+    let mut centres = [[zero; 3]; CHAINS];
+    let mut r2 = [zero; CHAINS];
+    let mut delta = [[zero; 3]; CHAINS];
     for i in 0..CHAINS {
         let p = &pairs[i];
         let rb = apply_xy(&r, p.joint);
         let rh = apply_xy(&r, p.joint_half);
-        let d = [
-            rh[0] - p.carriage_half[0],
-            rh[1] - p.carriage_half[1],
-            rh[2] - p.carriage_half[2],
-        ];
+        let d = sub(rh, p.carriage_half);
         delta[i] = d;
-        centres[i] = [
-            p.carriage[0] - rb[0],
-            p.carriage[1] - rb[1],
-            p.carriage[2] - rb[2],
-        ];
-        r2[i] = p.length * p.length + 0.25 * p.mismatch * p.mismatch
-            - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        centres[i] = sub(p.carriage, rb);
+        r2[i] = p.length * p.length + T::splat(0.25) * p.mismatch * p.mismatch - dot(d, d);
     }
-    let (p, solved) = intersect_spheres_squared(centres, r2);
-    let mut centre_line = [[0.0; 3]; CHAINS];
-    let mut g = [0.0; CHAINS];
+    let (p, solved) = intersect_spheres_squared_of(centres, r2);
+    let mut centre_line = [[zero; 3]; CHAINS];
+    let mut g = [zero; CHAINS];
     for i in 0..CHAINS {
-        let v = [
-            p[0] - centres[i][0],
-            p[1] - centres[i][1],
-            p[2] - centres[i][2],
-        ];
-        let d = delta[i];
-        g[i] = v[0] * d[0] + v[1] * d[1] + v[2] * d[2] - 0.5 * pairs[i].length * pairs[i].mismatch;
+        let v = sub(p, centres[i]);
+        g[i] = dot(v, delta[i]) - T::splat(0.5) * pairs[i].length * pairs[i].mismatch;
         centre_line[i] = v;
     }
     Eval {
@@ -124,7 +157,7 @@ fn evaluate(pairs: &[Pair; CHAINS], r: Mat3) -> Eval {
 
 /// R·(x, y, 0).
 #[inline(always)]
-fn apply_xy(r: &Mat3, v: [f64; 2]) -> [f64; 3] {
+fn apply_xy<T: Real>(r: &Mat<T>, v: [T; 2]) -> [T; 3] {
     [
         r[0][0] * v[0] + r[0][1] * v[1],
         r[1][0] * v[0] + r[1][1] * v[1],
@@ -132,18 +165,21 @@ fn apply_xy(r: &Mat3, v: [f64; 2]) -> [f64; 3] {
     ]
 }
 
+/// The chord step M⁻¹·g, M⁻¹'s columns `cols` over the determinant
+/// (`inv` its reciprocal).
 #[inline(always)]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+fn step<T: Real>(cols: &[[T; 3]; 3], inv: T, g: [T; CHAINS]) -> [T; 3] {
+    let mut s = g;
+    for (k, s) in s.iter_mut().enumerate() {
+        *s = (cols[0][k] * g[0] + cols[1][k] * g[1] + cols[2][k] * g[2]) * inv;
+    }
+    s
 }
 
+/// |v| ≤ tol.
 #[inline(always)]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+fn small<T: Real>(v: [T; 3], tol: f64) -> T::Mask {
+    dot(v, v).le(T::splat(tol * tol))
 }
 
 /// The pose of the platform on `pairs`, and whether it is accepted: every
@@ -152,56 +188,61 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// unaccepted pose is to be solved again by [`super::solve::solve`].
 #[inline(always)]
 pub fn solve(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
-    solve_steps::<true, STEPS>(pairs)
+    let (p_mm, r, ok) = solve_of(pairs);
+    (Pose { p_mm, r }, ok)
 }
 
-/// The chord iteration, stopping at convergence (`EARLY`) or after
-/// `STEPS` steps.
+/// [`solve`] on any [`Real`]: P, R and whether each lane's pose is
+/// accepted. The chord iteration runs while some lane has not stopped
+/// (converged, or [`STEPS`] steps taken); a stopped lane keeps its state.
 #[inline(always)]
-fn solve_steps<const EARLY: bool, const STEPS: usize>(pairs: &[Pair; CHAINS]) -> (Pose, bool) {
+pub fn solve_of<T: Real>(pairs: &[PairOf<T>; CHAINS]) -> ([T; 3], Mat<T>, T::Mask) {
+    let (zero, one) = (T::splat(0.0), T::splat(1.0));
     // R = I at ω = 0 (exp_series(0) is I exactly)
-    let mut e = evaluate(pairs, rotation::IDENTITY);
+    let identity = [[one, zero, zero], [zero, one, zero], [zero, zero, one]];
+    let mut e = evaluate(pairs, identity);
     let mut solved = e.solved;
     // M's rows (R = I) and M⁻¹'s columns, the adjugate over the determinant
-    let half = |i: usize| [pairs[i].joint_half[0], pairs[i].joint_half[1], 0.0];
-    let rows = [
-        cross(half(0), e.centre_line[0]),
-        cross(half(1), e.centre_line[1]),
-        cross(half(2), e.centre_line[2]),
-    ];
+    let mut rows = [[zero; 3]; CHAINS];
+    for (i, row) in rows.iter_mut().enumerate() {
+        let half = [pairs[i].joint_half[0], pairs[i].joint_half[1], zero];
+        *row = cross(half, e.centre_line[i]);
+    }
     let det = dot(rows[0], cross(rows[1], rows[2]));
-    let inv = 1.0 / det;
+    let inv = one / det;
     let cols = [
         cross(rows[1], rows[2]),
         cross(rows[2], rows[0]),
         cross(rows[0], rows[1]),
     ];
-    let step_of = |g: [f64; CHAINS]| -> [f64; 3] {
-        let k = |k: usize| (cols[0][k] * g[0] + cols[1][k] * g[1] + cols[2][k] * g[2]) * inv;
-        [k(0), k(1), k(2)]
-    };
-    let small = |v: [f64; 3], tol: f64| dot(v, v) <= tol * tol;
-    let mut w = [0.0; 3];
-    let mut converged = false;
+    let fit_tol = T::splat(0.5 * POSITION_TOL_MM);
+    let mut w = [zero; 3];
+    // lanes still stepping, and whether each converged where it stopped
+    let mut stepping = T::all_lanes();
+    let mut converged = !stepping;
     for k in 0..=STEPS {
-        let s = step_of(e.g);
-        let mut fits = true;
-        for (g, pair) in e.g.iter().zip(pairs) {
-            fits &= g.abs() <= 0.5 * POSITION_TOL_MM * pair.length;
+        let s = step(&cols, inv, e.g);
+        let mut fits = T::all_lanes();
+        for i in 0..CHAINS {
+            fits = fits & e.g[i].abs().le(fit_tol * pairs[i].length);
         }
-        converged = small(s, STEP_TOL_RAD) & fits;
-        if k == STEPS || (EARLY && converged) {
+        let now = small(s, STEP_TOL_RAD) & fits;
+        converged = T::select_mask(stepping, now, converged);
+        stepping = stepping & !now;
+        if k == STEPS || !T::any(stepping) {
             break;
         }
-        w = [w[0] - s[0], w[1] - s[1], w[2] - s[2]];
-        e = evaluate(pairs, rotation::exp_series(w));
-        solved &= e.solved;
+        let next_w = sub(w, s);
+        w = select3(stepping, next_w, w);
+        let next = evaluate(pairs, exp_series_of(w));
+        solved = T::select_mask(stepping, solved & next.solved, solved);
+        e = select_eval(stepping, &next, &e);
     }
-    let mut ok = converged & solved & det.is_finite() & (det != 0.0);
-    ok &= small(w, LARGEST_ROTATION_RAD);
+    let mut ok = converged & solved & det.is_finite() & det.ne(zero);
+    ok = ok & small(w, LARGEST_ROTATION_RAD);
     for i in 0..CHAINS {
         let (v, d) = (e.centre_line[i], e.delta[i]);
-        ok &= (v[2] + d[2] > 0.0) & (v[2] - d[2] > 0.0);
+        ok = ok & (v[2] + d[2]).gt(zero) & (v[2] - d[2]).gt(zero);
     }
-    (Pose { p_mm: e.p, r: e.r }, ok)
+    (e.p, e.r, ok)
 }

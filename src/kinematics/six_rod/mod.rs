@@ -28,6 +28,7 @@ pub mod solve;
 use super::Robot;
 use super::delta::intersect_spheres;
 use super::rail::{Lean, RailFrame};
+use super::real::Real;
 use super::rotation::{self, Mat3};
 use crate::kinematics::CHAINS;
 
@@ -136,25 +137,51 @@ impl SixRod {
         joints: &Joints,
         q_mm: [f64; CHAINS],
     ) -> [fast::Pair; CHAINS] {
-        let r = &self.robot;
-        let p = &self.pairs;
-        let mut out = [fast::Pair::default(); CHAINS];
-        for (i, pair) in out.iter_mut().enumerate() {
-            let rail = &rails[i];
-            let (sj, cj) = joints[i];
-            let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
-            let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
-            let w = rail.cross;
-            *pair = fast::Pair {
-                carriage: rail.carriage(r.rail_radius_mm[i], q_mm[i]),
-                carriage_half: [half_c * w[0], half_c * w[1], half_c * w[2]],
-                joint: [r.platform_radius_mm[i] * cj, r.platform_radius_mm[i] * sj],
-                joint_half: [-half_p * sj, half_p * cj],
-                length: r.link_mm[i],
-                mismatch: p.mismatch_mm[i],
-            };
-        }
+        self.pairs_on_of(rails, joints, q_mm)
+    }
+
+    /// [`SixRod::pairs_on`] at travels on any [`Real`] (one set per lane):
+    /// the same operations.
+    #[inline(always)]
+    pub fn pairs_on_of<T: Real>(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [T; CHAINS],
+    ) -> [fast::PairOf<T>; CHAINS] {
+        let mut out = [self.pair_on(rails, joints, q_mm, 0); CHAINS];
+        out[1] = self.pair_on(rails, joints, q_mm, 1);
+        out[2] = self.pair_on(rails, joints, q_mm, 2);
         out
+    }
+
+    /// Pair `i` of [`SixRod::pairs_on_of`] (no closures or iterators: on a
+    /// vector of lanes, everything is inlined into the caller).
+    #[inline(always)]
+    fn pair_on<T: Real>(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [T; CHAINS],
+        i: usize,
+    ) -> fast::PairOf<T> {
+        let (r, p, c) = (&self.robot, &self.pairs, T::splat);
+        let rail = &rails[i];
+        let (sj, cj) = joints[i];
+        let half_c = 0.5 * (p.spacing_mm[i] + p.carriage_spacing_mm[i]);
+        let half_p = 0.5 * (p.spacing_mm[i] + p.platform_spacing_mm[i]);
+        let w = rail.cross;
+        fast::PairOf {
+            carriage: rail.carriage_of(c(r.rail_radius_mm[i]), q_mm[i]),
+            carriage_half: [c(half_c * w[0]), c(half_c * w[1]), c(half_c * w[2])],
+            joint: [
+                c(r.platform_radius_mm[i] * cj),
+                c(r.platform_radius_mm[i] * sj),
+            ],
+            joint_half: [c(-half_p * sj), c(half_p * cj)],
+            length: c(r.link_mm[i]),
+            mismatch: c(p.mismatch_mm[i]),
+        }
     }
 
     /// The pose at carriage travels `q_mm` by Newton's method
@@ -181,6 +208,18 @@ impl SixRod {
         if ok {
             return Some(pose);
         }
+        self.pose_newton(rails, joints, q_mm)
+    }
+
+    /// The pose by Newton's method from the parallelogram's solution on
+    /// the rails (where the fast solve does not accept its pose).
+    #[inline(always)]
+    pub fn pose_newton(
+        &self,
+        rails: &[RailFrame; CHAINS],
+        joints: &Joints,
+        q_mm: [f64; CHAINS],
+    ) -> Option<Pose> {
         let start = forward_on_rails(&self.robot, rails, joints, q_mm)?;
         solve::solve(&self.rods_on(rails, joints, q_mm), start).map(|s| s.pose)
     }

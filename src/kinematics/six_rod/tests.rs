@@ -477,3 +477,105 @@ fn the_fast_solve_is_the_newton_solve() {
     // the ten times worse (1 mm, 1°: rotations of 10⁻² rad) are left to Newton
     assert!(refused <= trials / 10, "{refused} refused");
 }
+
+/// Trial kinds for the lanes test: exact pairs (no chord step), a
+/// tolerance-sized robot (two to four steps), ten and fifty times worse
+/// (many run out of steps or rotate too far), and pairs with no pose
+/// (rods too short for the spheres to meet, or no spacing: M singular).
+fn lanes_trial(rng: &mut impl rand::Rng, kind: usize) -> [fast::Pair; CHAINS] {
+    let mut s = match kind {
+        0 => {
+            let mut s = thesis();
+            for i in 0..3 {
+                s.robot.link_mm[i] += uniform(rng, 0.1);
+                s.robot.platform_radius_mm[i] += uniform(rng, 0.1);
+            }
+            s
+        }
+        1 => perturbed(rng, 0.1, 0.1),
+        2 => perturbed(rng, 1.0, 1.0),
+        3 => perturbed(rng, 5.0, 3.0),
+        _ => perturbed(rng, 0.1, 0.1),
+    };
+    let q = command(&thesis(), workspace_point(rng));
+    let (rails, joints) = (s.rails(), s.joints());
+    let mut pairs = s.pairs_on(&rails, &joints, q);
+    if kind == 4 {
+        pairs[1].length = 20.0;
+    } else if kind == 5 {
+        s.pairs.spacing_mm = [0.0; 3];
+        pairs = s.pairs_on(&rails, &joints, q);
+    }
+    pairs
+}
+
+/// Four trials' pairs, each field's lanes side by side.
+struct Four([[fast::Pair; CHAINS]; crate::mc::simd::LANES]);
+
+impl crate::mc::simd::SixRodLanes for Four {
+    fn pairs<T: crate::kinematics::real::Real>(&self, lane: usize) -> [fast::PairOf<T>; CHAINS] {
+        let pair = |i: usize| {
+            let at = |f: &dyn Fn(&fast::Pair) -> f64| T::load(&self.0.map(|p| f(&p[i]))[lane..]);
+            fast::PairOf {
+                carriage: [0, 1, 2].map(|k| at(&|p| p.carriage[k])),
+                carriage_half: [0, 1, 2].map(|k| at(&|p| p.carriage_half[k])),
+                joint: [0, 1].map(|k| at(&|p| p.joint[k])),
+                joint_half: [0, 1].map(|k| at(&|p| p.joint_half[k])),
+                length: at(&|p| p.length),
+                mismatch: at(&|p| p.mismatch),
+            }
+        };
+        [pair(0), pair(1), pair(2)]
+    }
+}
+
+#[test]
+fn the_fast_solve_on_avx2_lanes_is_the_scalar_solve_bit_for_bit() {
+    use crate::mc::simd::{self, Isa, LANES, TestIsa};
+    let test =
+        "kinematics::six_rod::tests::the_fast_solve_on_avx2_lanes_is_the_scalar_solve_bit_for_bit";
+    let Some([_, TestIsa::Avx2(avx2)]) = simd::avx2_against_baseline(test) else {
+        return;
+    };
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(43);
+    let (mut accepted, mut refused, mut mixed) = (0, 0, 0);
+    for group in 0..4000 {
+        // mostly mixed kinds in one vector; every fifth group one kind
+        let kinds: [usize; LANES] = if group % 5 == 0 {
+            [group / 5 % 6; LANES]
+        } else {
+            std::array::from_fn(|_| rng.random_range(0..6))
+        };
+        let pairs = kinds.map(|k| lanes_trial(&mut rng, k));
+        let lanes = avx2.six_rod_fast(&Four(pairs));
+        let scalar = simd::Portable.six_rod_fast(&Four(pairs));
+        for l in 0..LANES {
+            let ((lp, lok), (sp, sok)) = (lanes[l], scalar[l]);
+            assert_eq!(lok, sok, "group {group} lane {l} (kind {})", kinds[l]);
+            assert_eq!(sok, fast::solve(&pairs[l]).1);
+            for i in 0..3 {
+                assert_eq!(
+                    lp.p_mm[i].to_bits(),
+                    sp.p_mm[i].to_bits(),
+                    "group {group} lane {l} P"
+                );
+                for j in 0..3 {
+                    assert_eq!(
+                        lp.r[i][j].to_bits(),
+                        sp.r[i][j].to_bits(),
+                        "group {group} lane {l} R"
+                    );
+                }
+            }
+        }
+        let ok = scalar.iter().filter(|(_, ok)| *ok).count();
+        accepted += ok;
+        refused += LANES - ok;
+        mixed += usize::from(ok > 0 && ok < LANES);
+    }
+    // the cases happened: accepted and refused lanes, and both in one vector
+    assert!(
+        accepted > 4000 && refused > 2000 && mixed > 1000,
+        "{accepted} {refused} {mixed}"
+    );
+}

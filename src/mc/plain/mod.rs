@@ -27,8 +27,9 @@ use crate::mc::visit::visit;
 
 impl Trials for Plain {
     #[inline(always)]
-    fn evaluate<A: Aim>(
+    fn evaluate<I: Isa, A: Aim>(
         &self,
+        _isa: I,
         plan: &Plan,
         config: usize,
         aim: &A,

@@ -19,12 +19,17 @@
 use super::{WristTrial, machine, pose, responses};
 use crate::calibration::fast::{FastFit, Spheres};
 use crate::kinematics::CHAINS;
+use crate::kinematics::rail::RailFrame;
+use crate::kinematics::real::Real;
 use crate::kinematics::rotation;
-use crate::kinematics::six_rod::SixRod;
+use crate::kinematics::six_rod::fast::PairOf;
+use crate::kinematics::six_rod::{Joints, SixRod};
 use crate::mc::calibrated::robot::{Platform, Work};
 use crate::mc::kernel::ROWS;
 use crate::mc::plan::calibrated::SIDE;
 use crate::mc::plan::{Plan, PosePlan, quantity};
+use crate::mc::simd::{self, Isa, Kernel, LANES, SixRodLanes};
+use crate::study::Model;
 
 impl Platform for PosePlan {
     /// The as-built robot on six rods (or a parallelogram on leaning rails).
@@ -131,7 +136,9 @@ fn descend(gap: impl Fn(f64) -> Option<f64>) -> Option<f64> {
 /// `work.out` and `work.ok`: commanded with the `belief` (calibrated) and
 /// with the nominal geometry (uncalibrated), as `robot::targets` commands
 /// them, the platform where the pose model puts it, the errors against the
-/// real bed. `h`, `hr`: nominal and real wrist offsets.
+/// real bed. `h`, `hr`: nominal and real wrist offsets. On six rods the
+/// fast solve takes two targets' four poses at a time, on the CPU's best
+/// instruction set (`simd::dispatch`: the same bits on every one).
 #[allow(clippy::too_many_arguments)] // the robot's pieces, all needed
 pub(crate) fn targets(
     plan: &PosePlan,
@@ -143,49 +150,158 @@ pub(crate) fn targets(
     h: f64,
     hr: f64,
 ) {
-    let (n, stride) = (work.n, work.tx.len());
-    let (rails, joints) = plan.frames(machine);
-    for t in 0..n {
-        let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
-        let ideal = pz + real.bed(px, py);
-        let command = pz + belief.bed(px, py);
-        let mut reach = true;
-        // loops, not `array::from_fn` (which is not inlined)
-        let (mut qu, mut qc) = ([0.0; CHAINS], [0.0; CHAINS]);
-        for i in 0..CHAINS {
-            let dq = work.dq[i][t];
-            qu[i] = work.q0[i][t] + real.endstop_mm[i] + dq;
-            let dx = px - belief.centre[i][0];
-            let dy = py - belief.centre[i][1];
-            let h2 = belief.link_mm[i] * belief.link_mm[i] - dx * dx - dy * dy;
-            reach &= h2 > 0.0;
-            qc[i] = (command - h2.max(0.0).sqrt()) - belief.endstop_mm[i] + real.endstop_mm[i] + dq;
-        }
-        let w = wrist.then(|| WristTrial {
-            target: (work.alpha[t], work.beta[t]),
-            theta: (
-                work.theta[0][t] + work.dw[0][t],
-                work.theta[1][t] + work.dw[1][t],
-            ),
-        });
-        let poses = (
-            pose(plan.model, machine, &rails, &joints, qc),
-            pose(plan.model, machine, &rails, &joints, qu),
-        );
-        let mut sides = [[f64::NAN; ROWS]; 2];
-        let ok = match poses {
-            (Some(c), Some(u)) if reach => {
-                responses(plan.model, &c, [px, py, ideal], h, hr, w, &mut sides[0]);
-                responses(plan.model, &u, [px, py, ideal], h, hr, w, &mut sides[1]);
-                true
-            }
-            _ => false,
-        };
-        for (side, rows) in sides.iter().enumerate() {
-            for (r, v) in rows.iter().enumerate() {
-                work.out[(side * SIDE + r) * stride + t] = *v;
-            }
-        }
-        work.ok[t] = ok;
+    simd::dispatch(Targets {
+        plan,
+        wrist,
+        work,
+        machine,
+        real,
+        belief,
+        h,
+        hr,
+    });
+}
+
+/// [`targets`]' work, compiled for each instruction set.
+struct Targets<'a> {
+    plan: &'a PosePlan,
+    wrist: bool,
+    work: &'a mut Work,
+    machine: &'a SixRod,
+    real: &'a Spheres,
+    belief: &'a Spheres,
+    h: f64,
+    hr: f64,
+}
+
+/// Four poses of one machine: lane l at the travels `q_mm[i][l]`.
+struct Poses<'a> {
+    machine: &'a SixRod,
+    rails: &'a [RailFrame; CHAINS],
+    joints: &'a Joints,
+    q_mm: [[f64; LANES]; CHAINS],
+}
+
+impl SixRodLanes for Poses<'_> {
+    #[inline(always)]
+    fn pairs<T: Real>(&self, lane: usize) -> [PairOf<T>; CHAINS] {
+        let q = [
+            T::load(&self.q_mm[0][lane..]),
+            T::load(&self.q_mm[1][lane..]),
+            T::load(&self.q_mm[2][lane..]),
+        ];
+        self.machine.pairs_on_of(self.rails, self.joints, q)
     }
+}
+
+/// Targets per group of [`LANES`] poses (each commanded two ways).
+const PER_GROUP: usize = LANES / 2;
+
+impl Kernel for Targets<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<I: Isa>(self, isa: I) {
+        let Targets {
+            plan,
+            wrist,
+            work,
+            machine,
+            real,
+            belief,
+            h,
+            hr,
+        } = self;
+        let (n, stride) = (work.n, work.tx.len());
+        let (rails, joints) = plan.frames(machine);
+        for t0 in (0..n).step_by(PER_GROUP) {
+            let count = (n - t0).min(PER_GROUP);
+            // the travels of each target (a short group repeats its last),
+            // calibrated (lane 2k) and uncalibrated (lane 2k + 1)
+            let mut q_mm = [[0.0; LANES]; CHAINS];
+            let mut reach = [true; PER_GROUP];
+            for (k, reach) in reach.iter_mut().enumerate() {
+                let t = t0 + k.min(count - 1);
+                let (qc, qu, r) = travels(work, real, belief, t);
+                *reach = r;
+                for i in 0..CHAINS {
+                    q_mm[i][2 * k] = qc[i];
+                    q_mm[i][2 * k + 1] = qu[i];
+                }
+            }
+            let mut fast = [None; LANES];
+            if plan.model == Model::SixRod {
+                let group = Poses {
+                    machine,
+                    rails: &rails,
+                    joints: &joints,
+                    q_mm,
+                };
+                for (f, (pose, ok)) in fast.iter_mut().zip(isa.six_rod_fast(&group)) {
+                    *f = ok.then_some(pose);
+                }
+            }
+            for (k, &reach) in reach.iter().enumerate().take(count) {
+                let t = t0 + k;
+                let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
+                let ideal = pz + real.bed(px, py);
+                let w = wrist.then(|| WristTrial {
+                    target: (work.alpha[t], work.beta[t]),
+                    theta: (
+                        work.theta[0][t] + work.dw[0][t],
+                        work.theta[1][t] + work.dw[1][t],
+                    ),
+                });
+                let solve = |lane: usize| {
+                    let q = [q_mm[0][lane], q_mm[1][lane], q_mm[2][lane]];
+                    match (plan.model, fast[lane]) {
+                        (Model::SixRod, Some(pose)) => Some(pose),
+                        (Model::SixRod, None) => machine.pose_newton(&rails, &joints, q),
+                        _ => pose(plan.model, machine, &rails, &joints, q),
+                    }
+                };
+                let mut sides = [[f64::NAN; ROWS]; 2];
+                let ok = match (solve(2 * k), solve(2 * k + 1)) {
+                    (Some(c), Some(u)) if reach => {
+                        responses(plan.model, &c, [px, py, ideal], h, hr, w, &mut sides[0]);
+                        responses(plan.model, &u, [px, py, ideal], h, hr, w, &mut sides[1]);
+                        true
+                    }
+                    _ => false,
+                };
+                for (side, rows) in sides.iter().enumerate() {
+                    for (r, v) in rows.iter().enumerate() {
+                        work.out[(side * SIDE + r) * stride + t] = *v;
+                    }
+                }
+                work.ok[t] = ok;
+            }
+        }
+    }
+}
+
+/// Target `t`'s travels commanded with the `belief` and with the nominal
+/// geometry (mm), and whether the belief reaches it.
+#[inline(always)]
+fn travels(
+    work: &Work,
+    real: &Spheres,
+    belief: &Spheres,
+    t: usize,
+) -> ([f64; CHAINS], [f64; CHAINS], bool) {
+    let (px, py, pz) = (work.tx[t], work.ty[t], work.tz[t]);
+    let command = pz + belief.bed(px, py);
+    let mut reach = true;
+    // loops, not `array::from_fn` (which is not inlined)
+    let (mut qu, mut qc) = ([0.0; CHAINS], [0.0; CHAINS]);
+    for i in 0..CHAINS {
+        let dq = work.dq[i][t];
+        qu[i] = work.q0[i][t] + real.endstop_mm[i] + dq;
+        let dx = px - belief.centre[i][0];
+        let dy = py - belief.centre[i][1];
+        let h2 = belief.link_mm[i] * belief.link_mm[i] - dx * dx - dy * dy;
+        reach &= h2 > 0.0;
+        qc[i] = (command - h2.max(0.0).sqrt()) - belief.endstop_mm[i] + real.endstop_mm[i] + dq;
+    }
+    (qc, qu, reach)
 }

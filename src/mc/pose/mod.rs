@@ -16,24 +16,27 @@
 pub(crate) mod calibrated;
 
 use crate::kinematics::rail::{Lean, RailFrame};
+use crate::kinematics::real::Real;
 use crate::kinematics::rotation::{self, IDENTITY};
 use crate::kinematics::six_rod::{Joints, Pose, SixRod, fast, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
 use crate::mc::kernel::{Aim, CHUNK, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
 use crate::mc::plan::{Plan, PosePlan, quantity};
+use crate::mc::simd::{Isa, LANES, SixRodLanes};
 use crate::study::{Model, Response};
 
 impl Trials for PosePlan {
     #[inline(always)]
-    fn evaluate<A: Aim>(
+    fn evaluate<I: Isa, A: Aim>(
         &self,
+        isa: I,
         plan: &Plan,
         config: usize,
         aim: &A,
         scratch: &mut Scratch,
         n: usize,
     ) -> usize {
-        chunk(plan, self, config, aim, scratch, n)
+        chunk(isa, plan, self, config, aim, scratch, n)
     }
 }
 
@@ -217,48 +220,102 @@ impl Trial<'_> {
     }
 }
 
-/// The pairs of the as-built six-rod robot with perturbations `d` at
-/// travels `q_mm` on the nominal `rails` and `joints`: what [`machine`]
-/// and then `SixRod::pairs_on` give, operation for operation, without
-/// building the machine (the trial's hot path when no source moves a rail).
-#[inline(always)]
-fn pairs_on_nominal_frames(
-    pose_plan: &PosePlan,
-    rails: &[RailFrame; CHAINS],
-    joints: &Joints,
-    trial: Trial<'_>,
-    q_mm: [f64; CHAINS],
-) -> [fast::Pair; CHAINS] {
-    use quantity::*;
-    let d = |q: usize| trial.d(q);
-    let r = &pose_plan.nominal.robot;
-    let spacing = pose_plan.nominal.pairs.spacing_mm;
-    // a loop, not `array::from_fn`: that one is not inlined
-    let mut pairs = [fast::Pair::default(); CHAINS];
-    for (i, pair) in pairs.iter_mut().enumerate() {
-        let rail = &rails[i];
-        let (sj, cj) = joints[i];
-        let half_c = 0.5 * (spacing[i] + d(CARRIAGE_SPACING + i));
-        let half_p = 0.5 * (spacing[i] + d(PLATFORM_SPACING + i));
+/// The six-rod pairs of [`LANES`] trials from trial `t0` on the nominal
+/// `rails` and `joints`, for the fast solve (`Isa::six_rod_fast`).
+struct Group<'a> {
+    pose_plan: &'a PosePlan,
+    rails: &'a [RailFrame; CHAINS],
+    joints: &'a Joints,
+    rows: &'a [f64],
+    t0: usize,
+    /// Each chain's travel, lane by lane, mm.
+    q_mm: [[f64; LANES]; CHAINS],
+}
+
+impl SixRodLanes for Group<'_> {
+    /// The pairs of the as-built six-rod robot of the trials from `t0 +
+    /// lane` on: what [`machine`] and then `SixRod::pairs_on` give,
+    /// operation for operation, without building the machine (the trial's
+    /// hot path when no source moves a rail). Past the chunk's last trial,
+    /// the lanes read its rows' stale entries, and their poses are not
+    /// used.
+    #[inline(always)]
+    fn pairs<T: Real>(&self, lane: usize) -> [fast::PairOf<T>; CHAINS] {
+        // no closures: one is a function of its own, not compiled for the
+        // instruction set of the lanes
+        let mut out = [self.pair::<T>(lane, 0); CHAINS];
+        out[1] = self.pair(lane, 1);
+        out[2] = self.pair(lane, 2);
+        out
+    }
+}
+
+impl Group<'_> {
+    /// Chain `i`'s pair of [`SixRodLanes::pairs`].
+    #[inline(always)]
+    fn pair<T: Real>(&self, lane: usize, i: usize) -> fast::PairOf<T> {
+        use quantity::*;
+        let t = self.t0 + lane;
+        let rows = self.rows;
+        let r = &self.pose_plan.nominal.robot;
+        let spacing = T::splat(self.pose_plan.nominal.pairs.spacing_mm[i]);
+        let rail = &self.rails[i];
+        let (sj, cj) = (T::splat(self.joints[i].0), T::splat(self.joints[i].1));
+        let half = T::splat(0.5);
+        let half_c = half * (spacing + T::load(&rows[(CARRIAGE_SPACING + i) * CHUNK + t..]));
+        let half_p = half * (spacing + T::load(&rows[(PLATFORM_SPACING + i) * CHUNK + t..]));
         let w = rail.cross;
-        let rp = r.platform_radius_mm[i] + d(PLATFORM_RADIUS + i);
-        *pair = fast::Pair {
-            carriage: rail.carriage(r.rail_radius_mm[i] + d(RAIL_RADIUS + i), q_mm[i]),
-            carriage_half: [half_c * w[0], half_c * w[1], half_c * w[2]],
+        let rp =
+            T::splat(r.platform_radius_mm[i]) + T::load(&rows[(PLATFORM_RADIUS + i) * CHUNK + t..]);
+        let q = T::load(&self.q_mm[i][lane..]);
+        let radius =
+            T::splat(r.rail_radius_mm[i]) + T::load(&rows[(RAIL_RADIUS + i) * CHUNK + t..]);
+        fast::PairOf {
+            carriage: rail.carriage_of(radius, q),
+            carriage_half: [
+                half_c * T::splat(w[0]),
+                half_c * T::splat(w[1]),
+                half_c * T::splat(w[2]),
+            ],
             joint: [rp * cj, rp * sj],
             joint_half: [-half_p * sj, half_p * cj],
-            length: r.link_mm[i] + d(LINK + i),
-            mismatch: d(ROD_MISMATCH + i),
-        };
+            length: T::splat(r.link_mm[i]) + T::load(&rows[(LINK + i) * CHUNK + t..]),
+            mismatch: T::load(&rows[(ROD_MISMATCH + i) * CHUNK + t..]),
+        }
     }
-    pairs
+}
+
+/// Where trial `t` aims and its wrist: the carriages' travels (commands
+/// plus slider errors), mm, and the wrist's targets and motors.
+#[inline(always)]
+fn commands<A: Aim>(plan: &Plan, aim: &A, trial: Trial<'_>) -> ([f64; CHAINS], Option<WristTrial>) {
+    use quantity::*;
+    let (t, d) = (trial.t, |q: usize| trial.d(q));
+    let mut q = aim.q_mm(t);
+    let (alpha_rad, beta_rad) = aim.alpha_beta_rad(t);
+    let theta_rad = aim.theta_rad(t);
+    for (i, qi) in q.iter_mut().enumerate() {
+        *qi += d(SLIDER + i);
+    }
+    let wrist = plan.wrist.then(|| WristTrial {
+        target: (alpha_rad, beta_rad),
+        theta: (
+            theta_rad.0 + d(WRIST_JOINT),
+            theta_rad.1 + d(WRIST_JOINT + 1),
+        ),
+    });
+    (q, wrist)
 }
 
 /// Trials `0..n` of a chunk of an uncalibrated plan with a pose plan:
 /// responses into `scratch.out`, feasibility into `scratch.ok`; returns
-/// the infeasible count (what `mc::kernel::evaluate` returns).
+/// the infeasible count (what `mc::kernel::evaluate` returns). Six rods on
+/// the nominal rails take the fast solve [`LANES`] trials at a time
+/// (`isa`'s; a short last group repeats its last trial); the machine is
+/// built only for a trial it does not accept.
 #[inline(always)]
-pub(crate) fn chunk<A: Aim>(
+pub(crate) fn chunk<I: Isa, A: Aim>(
+    isa: I,
     plan: &Plan,
     pose_plan: &PosePlan,
     config: usize,
@@ -266,7 +323,6 @@ pub(crate) fn chunk<A: Aim>(
     scratch: &mut Scratch,
     n: usize,
 ) -> usize {
-    use quantity::*;
     let mut infeasible = 0;
     let h = plan.robot.wrist_offset_mm;
     let model = pose_plan.model;
@@ -274,48 +330,57 @@ pub(crate) fn chunk<A: Aim>(
     // perturbations, the machine built only for a trial it does not accept
     let fixed = pose_plan.fixed_frames().filter(|_| model == Model::SixRod);
     quantities(plan, config, &scratch.draws, &mut scratch.quantities, n);
-    for t in 0..n {
-        let trial = Trial {
+    for t0 in (0..n).step_by(LANES) {
+        let lanes = (n - t0).min(LANES);
+        let trial = |l: usize| Trial {
             rows: &scratch.quantities,
-            t,
+            t: t0 + l.min(lanes - 1),
         };
-        let d = |q: usize| trial.d(q);
-        let mut q = aim.q_mm(t);
-        let (alpha_rad, beta_rad) = aim.alpha_beta_rad(t);
-        let theta_rad = aim.theta_rad(t);
-        for (i, qi) in q.iter_mut().enumerate() {
-            *qi += d(SLIDER + i);
+        let mut cmds = [([0.0; CHAINS], None); LANES];
+        for (l, c) in cmds.iter_mut().enumerate() {
+            *c = commands(plan, aim, trial(l));
         }
-        let wrist = plan.wrist.then(|| WristTrial {
-            target: (alpha_rad, beta_rad),
-            theta: (
-                theta_rad.0 + d(WRIST_JOINT),
-                theta_rad.1 + d(WRIST_JOINT + 1),
-            ),
-        });
-        let mut solved = None;
+        let mut fast_poses = [None; LANES];
         if let Some((rails, joints)) = fixed {
-            let pairs = pairs_on_nominal_frames(pose_plan, rails, joints, trial, q);
-            let (pose, ok) = fast::solve(&pairs);
-            if ok {
-                solved = Some(pose);
+            let mut q_mm = [[0.0; LANES]; CHAINS];
+            for (l, (q, _)) in cmds.iter().enumerate() {
+                for i in 0..CHAINS {
+                    q_mm[i][l] = q[i];
+                }
+            }
+            let group = Group {
+                pose_plan,
+                rails,
+                joints,
+                rows: &scratch.quantities,
+                t0,
+                q_mm,
+            };
+            let solved = isa.six_rod_fast(&group);
+            for (f, (pose, ok)) in fast_poses.iter_mut().zip(solved) {
+                *f = ok.then_some(pose);
             }
         }
-        if solved.is_none() {
-            let real = machine(pose_plan, &trial.all());
-            let (rails, joints) = pose_plan.frames(&real);
-            solved = pose(model, &real, &rails, &joints, q);
+        for (l, fast_pose) in fast_poses.iter().enumerate().take(lanes) {
+            let trial = trial(l);
+            let t = trial.t;
+            let (q, wrist) = cmds[l];
+            let solved = fast_pose.or_else(|| {
+                let real = machine(pose_plan, &trial.all());
+                let (rails, joints) = pose_plan.frames(&real);
+                pose(model, &real, &rails, &joints, q)
+            });
+            let mut out = [f64::NAN; ROWS];
+            if let Some(p) = &solved {
+                let hr = h + trial.d(quantity::WRIST_OFFSET);
+                responses(model, p, aim.p_mm(t), h, hr, wrist, &mut out);
+            }
+            for (r, v) in out.iter().enumerate() {
+                scratch.out[r * CHUNK + t] = *v;
+            }
+            scratch.ok[t] = solved.is_some();
+            infeasible += usize::from(solved.is_none());
         }
-        let mut out = [f64::NAN; ROWS];
-        if let Some(p) = &solved {
-            let hr = h + d(WRIST_OFFSET);
-            responses(model, p, aim.p_mm(t), h, hr, wrist, &mut out);
-        }
-        for (r, v) in out.iter().enumerate() {
-            scratch.out[r * CHUNK + t] = *v;
-        }
-        scratch.ok[t] = solved.is_some();
-        infeasible += usize::from(solved.is_none());
     }
     infeasible
 }
