@@ -21,7 +21,7 @@ mod f64x4;
 
 use crate::kinematics::CHAINS;
 use crate::kinematics::real::Real;
-use crate::kinematics::six_rod::{Pose, fast};
+use crate::kinematics::six_rod::{Solved, fast};
 use crate::mc::kernel::{Aim, Scratch, Trials};
 use crate::mc::plan::Plan;
 use crate::mc::stats::{Moments, chunk_pass_portable};
@@ -49,9 +49,9 @@ pub(crate) trait Isa: Copy {
     /// [`crate::mc::stats::chunk_pass_portable`]: the same bits on every path).
     fn chunk_pass(self, xs: &[f64], lo: f64, inv_width: f64, slots: &mut [i32]) -> Moments;
 
-    /// [`fast::solve`] of the [`LANES`] trials of `group` (`[l]` is lane
-    /// l's pose and acceptance), bit for bit.
-    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES];
+    /// [`Solved::of`] the [`LANES`] trials of `group` (`[l]` is lane l's
+    /// pose, its ratios and acceptance), bit for bit.
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [Solved; LANES];
 
     /// `trials`' evaluation of a chunk ([`Trials::evaluate`]) compiled for
     /// this instruction set.
@@ -77,12 +77,12 @@ impl Isa for Portable {
     }
 
     #[inline(always)]
-    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES] {
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [Solved; LANES] {
         [
-            fast::solve(&group.pairs(0)),
-            fast::solve(&group.pairs(1)),
-            fast::solve(&group.pairs(2)),
-            fast::solve(&group.pairs(3)),
+            Solved::of(&group.pairs(0)),
+            Solved::of(&group.pairs(1)),
+            Solved::of(&group.pairs(2)),
+            Solved::of(&group.pairs(3)),
         ]
     }
 
@@ -148,7 +148,7 @@ impl Isa for Avx2 {
     }
 
     #[inline(always)]
-    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [(Pose, bool); LANES] {
+    fn six_rod_fast<G: SixRodLanes>(self, group: &G) -> [Solved; LANES] {
         // SAFETY: an `Avx2` exists only if the CPU has AVX2.
         unsafe { f64x4::solve_six_rod(group) }
     }

@@ -79,6 +79,71 @@ pub struct Pose {
     pub r: Mat3,
 }
 
+/// What the responses need of a pose's rotation R, its divisions and
+/// square roots: the ratios whose arctangents are the roll, pitch, twist
+/// (`rotation::angles`) and tilt, and 1 − n_z of the normal n = R·ẑ
+/// without cancellation; on any [`Real`] (one pose per lane, the same
+/// operations and bits as on f64).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RatiosOf<T> {
+    /// −R₁₂/R₂₂.
+    pub roll: T,
+    /// R₀₂/√(R₀₀² + R₀₁²).
+    pub pitch: T,
+    /// −R₀₁/R₀₀.
+    pub twist: T,
+    /// √(R₀₂² + R₁₂²)/R₂₂.
+    pub tilt: T,
+    /// (R₀₂² + R₁₂²)/(1 + R₂₂).
+    pub one_minus_nz: T,
+}
+
+/// One pose's ratios.
+pub type Ratios = RatiosOf<f64>;
+
+impl<T: Real> RatiosOf<T> {
+    /// The ratios of the rotation `r` (rows first).
+    #[inline(always)]
+    pub fn of(r: &[[T; 3]; 3]) -> RatiosOf<T> {
+        let lateral2 = r[0][2] * r[0][2] + r[1][2] * r[1][2];
+        RatiosOf {
+            roll: -r[1][2] / r[2][2],
+            pitch: r[0][2] / (r[0][0] * r[0][0] + r[0][1] * r[0][1]).sqrt(),
+            twist: -r[0][1] / r[0][0],
+            tilt: lateral2.sqrt() / r[2][2],
+            one_minus_nz: lateral2 / (T::splat(1.0) + r[2][2]),
+        }
+    }
+}
+
+/// The fast solve's pose of one trial, its ratios, and whether the pose
+/// is accepted ([`fast::solve`]; an unaccepted one is to be solved again).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solved {
+    pub pose: Pose,
+    pub ratios: Ratios,
+    pub ok: bool,
+}
+
+impl Solved {
+    /// [`fast::solve`] of `pairs`, with the pose's ratios.
+    #[inline(always)]
+    pub fn of(pairs: &[fast::Pair; CHAINS]) -> Solved {
+        let (pose, ok) = fast::solve(pairs);
+        Solved {
+            pose,
+            ratios: Ratios::of(&pose.r),
+            ok,
+        }
+    }
+
+    /// The pose and its ratios where accepted.
+    #[inline(always)]
+    pub fn accepted(self) -> Option<(Pose, Ratios)> {
+        self.ok.then_some((self.pose, self.ratios))
+    }
+}
+
 /// (sin ψ_i, cos ψ_i) of each chain's platform joint angle.
 pub type Joints = [(f64, f64); CHAINS];
 

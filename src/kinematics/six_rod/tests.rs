@@ -529,6 +529,14 @@ impl crate::mc::simd::SixRodLanes for Four {
     }
 }
 
+/// The bits of a solve's P, R and ratios.
+fn bits(s: &Solved) -> Vec<u64> {
+    let (p, r, q) = (s.pose.p_mm, s.pose.r, s.ratios);
+    let ratios = [q.roll, q.pitch, q.twist, q.tilt, q.one_minus_nz];
+    let all = p.iter().chain(r.iter().flatten()).chain(&ratios);
+    all.map(|x| x.to_bits()).collect()
+}
+
 #[test]
 fn the_fast_solve_on_avx2_lanes_is_the_scalar_solve_bit_for_bit() {
     use crate::mc::simd::{self, Isa, LANES, TestIsa};
@@ -550,25 +558,16 @@ fn the_fast_solve_on_avx2_lanes_is_the_scalar_solve_bit_for_bit() {
         let lanes = avx2.six_rod_fast(&Four(pairs));
         let scalar = simd::Portable.six_rod_fast(&Four(pairs));
         for l in 0..LANES {
-            let ((lp, lok), (sp, sok)) = (lanes[l], scalar[l]);
-            assert_eq!(lok, sok, "group {group} lane {l} (kind {})", kinds[l]);
-            assert_eq!(sok, fast::solve(&pairs[l]).1);
-            for i in 0..3 {
-                assert_eq!(
-                    lp.p_mm[i].to_bits(),
-                    sp.p_mm[i].to_bits(),
-                    "group {group} lane {l} P"
-                );
-                for j in 0..3 {
-                    assert_eq!(
-                        lp.r[i][j].to_bits(),
-                        sp.r[i][j].to_bits(),
-                        "group {group} lane {l} R"
-                    );
-                }
-            }
+            let (lane, one) = (lanes[l], scalar[l]);
+            let what = format!("group {group} lane {l} (kind {})", kinds[l]);
+            assert_eq!(lane.ok, one.ok, "{what}");
+            // the scalar path is the fast solve of the trial alone
+            assert_eq!(one.ok, fast::solve(&pairs[l]).1, "{what}");
+            assert_eq!(bits(&one), bits(&Solved::of(&pairs[l])), "{what}");
+            // P, R and the ratios, NaN or not, accepted or not
+            assert_eq!(bits(&lane), bits(&one), "{what}");
         }
-        let ok = scalar.iter().filter(|(_, ok)| *ok).count();
+        let ok = scalar.iter().filter(|s| s.ok).count();
         accepted += ok;
         refused += LANES - ok;
         mixed += usize::from(ok > 0 && ok < LANES);

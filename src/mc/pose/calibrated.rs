@@ -163,15 +163,15 @@ pub(crate) fn targets(
 }
 
 /// [`targets`]' work, compiled for each instruction set.
-struct Targets<'a> {
-    plan: &'a PosePlan,
-    wrist: bool,
-    work: &'a mut Work,
-    machine: &'a SixRod,
-    real: &'a Spheres,
-    belief: &'a Spheres,
-    h: f64,
-    hr: f64,
+pub(super) struct Targets<'a> {
+    pub(super) plan: &'a PosePlan,
+    pub(super) wrist: bool,
+    pub(super) work: &'a mut Work,
+    pub(super) machine: &'a SixRod,
+    pub(super) real: &'a Spheres,
+    pub(super) belief: &'a Spheres,
+    pub(super) h: f64,
+    pub(super) hr: f64,
 }
 
 /// Four poses of one machine: lane l at the travels `q_mm[i][l]`.
@@ -237,8 +237,8 @@ impl Kernel for Targets<'_> {
                     joints: &joints,
                     q_mm,
                 };
-                for (f, (pose, ok)) in fast.iter_mut().zip(isa.six_rod_fast(&group)) {
-                    *f = ok.then_some(pose);
+                for (f, s) in fast.iter_mut().zip(isa.six_rod_fast(&group)) {
+                    *f = s.accepted();
                 }
             }
             for (k, &reach) in reach.iter().enumerate().take(count) {
@@ -252,19 +252,24 @@ impl Kernel for Targets<'_> {
                         work.theta[1][t] + work.dw[1][t],
                     ),
                 });
+                // the pose and, from the fast solve, its ratios
                 let solve = |lane: usize| {
                     let q = [q_mm[0][lane], q_mm[1][lane], q_mm[2][lane]];
                     match (plan.model, fast[lane]) {
-                        (Model::SixRod, Some(pose)) => Some(pose),
-                        (Model::SixRod, None) => machine.pose_newton(&rails, &joints, q),
-                        _ => pose(plan.model, machine, &rails, &joints, q),
+                        (Model::SixRod, Some((pose, ratios))) => Some((pose, Some(ratios))),
+                        (Model::SixRod, None) => {
+                            machine.pose_newton(&rails, &joints, q).map(|p| (p, None))
+                        }
+                        _ => pose(plan.model, machine, &rails, &joints, q).map(|p| (p, None)),
                     }
                 };
                 let mut sides = [[f64::NAN; ROWS]; 2];
+                let at = [px, py, ideal];
                 let ok = match (solve(2 * k), solve(2 * k + 1)) {
-                    (Some(c), Some(u)) if reach => {
-                        responses(plan.model, &c, [px, py, ideal], h, hr, w, &mut sides[0]);
-                        responses(plan.model, &u, [px, py, ideal], h, hr, w, &mut sides[1]);
+                    (Some((c, qc)), Some((u, qu))) if reach => {
+                        let (m, sides) = (plan.model, &mut sides);
+                        responses(m, &c, qc.as_ref(), at, h, hr, w, &mut sides[0]);
+                        responses(m, &u, qu.as_ref(), at, h, hr, w, &mut sides[1]);
                         true
                     }
                     _ => false,

@@ -18,7 +18,7 @@ pub(crate) mod calibrated;
 use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::real::Real;
 use crate::kinematics::rotation::{self, IDENTITY};
-use crate::kinematics::six_rod::{Joints, Pose, SixRod, fast, forward_on_rails};
+use crate::kinematics::six_rod::{Joints, Pose, Ratios, SixRod, fast, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
 use crate::mc::kernel::{Aim, CHUNK, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
 use crate::mc::plan::{Plan, PosePlan, quantity};
@@ -103,7 +103,9 @@ pub struct WristTrial {
 
 /// Every response of a trial whose platform is at `pose` and should be
 /// at `ideal` (mm), with nominal and real wrist offsets `h`, `hr` (mm),
-/// into `out` (`Response::index` order, µm and arcsec).
+/// into `out` (`Response::index` order, µm and arcsec). A six-rod pose
+/// comes with its [`Ratios`] where the fast solve has them (`None`:
+/// computed here, the same bits).
 ///
 /// A parallelogram's responses are the thesis' (`kinematics::tilt`, the
 /// tilt from the position error). A six-rod platform's are its true
@@ -112,9 +114,11 @@ pub struct WristTrial {
 /// R: the wrist responses are the angles of R·Rx(α′)·Ry(β′) in the same
 /// convention minus the targets.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // the trial's pieces, all needed
 pub fn responses(
     model: Model,
     pose: &Pose,
+    ratios: Option<&Ratios>,
     ideal: [f64; 3],
     h: f64,
     hr: f64,
@@ -146,18 +150,20 @@ pub fn responses(
             // rotation::angles and tilt, by the series for small angles
             // (R₂₂ and R₀₀ are near 1)
             let r = &pose.r;
-            let roll = small_atan(-r[1][2] / r[2][2]);
-            let pitch = small_atan(r[0][2] / (r[0][0] * r[0][0] + r[0][1] * r[0][1]).sqrt());
-            let twist = small_atan(-r[0][1] / r[0][0]);
-            let lateral2 = r[0][2] * r[0][2] + r[1][2] * r[1][2];
-            let tilt = small_atan(lateral2.sqrt() / r[2][2]);
+            let q = match ratios {
+                Some(q) => *q,
+                None => Ratios::of(r),
+            };
+            let roll = small_atan(q.roll);
+            let pitch = small_atan(q.pitch);
+            let twist = small_atan(q.twist);
+            let tilt = small_atan(q.tilt);
             out[Response::Roll.index()] = roll * ARCSEC_PER_RAD;
             out[Response::Pitch.index()] = pitch * ARCSEC_PER_RAD;
             out[Response::Twist.index()] = twist * ARCSEC_PER_RAD;
             out[Response::Tilt.index()] = tilt * ARCSEC_PER_RAD;
             let dh = hr - h;
-            let one_minus_nz = lateral2 / (1.0 + r[2][2]);
-            let shift = (dh * dh + 2.0 * h * hr * one_minus_nz).sqrt();
+            let shift = (dh * dh + 2.0 * h * hr * q.one_minus_nz).sqrt();
             out[Response::Shift.index()] = shift * UM_PER_MM;
             if let Some(w) = wrist {
                 let tool = rotation::mul(
@@ -357,23 +363,26 @@ pub(crate) fn chunk<I: Isa, A: Aim>(
                 q_mm,
             };
             let solved = isa.six_rod_fast(&group);
-            for (f, (pose, ok)) in fast_poses.iter_mut().zip(solved) {
-                *f = ok.then_some(pose);
+            for (f, s) in fast_poses.iter_mut().zip(solved) {
+                *f = s.accepted();
             }
         }
         for (l, fast_pose) in fast_poses.iter().enumerate().take(lanes) {
             let trial = trial(l);
             let t = trial.t;
             let (q, wrist) = cmds[l];
-            let solved = fast_pose.or_else(|| {
-                let real = machine(pose_plan, &trial.all());
-                let (rails, joints) = pose_plan.frames(&real);
-                pose(model, &real, &rails, &joints, q)
-            });
+            let (solved, ratios) = match fast_pose {
+                Some((pose, ratios)) => (Some(*pose), Some(ratios)),
+                None => {
+                    let real = machine(pose_plan, &trial.all());
+                    let (rails, joints) = pose_plan.frames(&real);
+                    (pose(model, &real, &rails, &joints, q), None)
+                }
+            };
             let mut out = [f64::NAN; ROWS];
             if let Some(p) = &solved {
                 let hr = h + trial.d(quantity::WRIST_OFFSET);
-                responses(model, p, aim.p_mm(t), h, hr, wrist, &mut out);
+                responses(model, p, ratios, aim.p_mm(t), h, hr, wrist, &mut out);
             }
             for (r, v) in out.iter().enumerate() {
                 scratch.out[r * CHUNK + t] = *v;

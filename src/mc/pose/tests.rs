@@ -24,6 +24,11 @@ fn tolerance(param: Param, half_width: f64, distribution: Distribution) -> Toler
 /// (the wrist composed with the rotation); `moving` adds a rail angle
 /// and a lean (the trials build their own rails).
 fn six_rod(moving: bool) -> Study {
+    six_rod_of(moving, 300)
+}
+
+/// [`six_rod`] with `samples` trials per position.
+fn six_rod_of(moving: bool, samples: u32) -> Study {
     let mut s = Study {
         tolerances: vec![
             tolerance(Param::RodMismatch(Some(0)), 0.05, Distribution::Uniform),
@@ -42,7 +47,7 @@ fn six_rod(moving: bool) -> Study {
     s.geometry.rod_spacing_mm = Some([40.0; 3]);
     s.encoders.slider_mm = 0.005;
     s.encoders.wrist_deg = 5.0 / 3600.0;
-    s.monte_carlo.samples = 300;
+    s.monte_carlo.samples = samples;
     s
 }
 
@@ -52,8 +57,11 @@ fn avx2_and_the_baseline_give_a_six_rod_block_the_same_bits() {
     let Some(isas) = simd::avx2_against_baseline(test) else {
         return;
     };
-    for moving in [false, true] {
-        let plan = Plan::new(&six_rod(moving));
+    // 300 trials per position: chunks of 256 and 44, whole groups of four
+    // trials; 303: a last group of three (its fourth lane unused), and 301:
+    // of one
+    for (moving, samples) in [(false, 300), (true, 300), (false, 303), (false, 301)] {
+        let plan = Plan::new(&six_rod_of(moving, samples));
         let ModelPlan::Posed(pose) = &plan.model else {
             panic!("a six-rod study takes the pose model");
         };
@@ -80,7 +88,7 @@ fn avx2_and_the_baseline_give_a_six_rod_block_the_same_bits() {
             (isa.run(kernel), counts, batches)
         });
         assert!(baseline.0.trials > 0 && baseline.1.iter().any(|&c| c > 0));
-        assert_eq!(avx2, baseline, "moving rails: {moving}");
+        assert_eq!(avx2, baseline, "moving rails: {moving}, {samples} samples");
     }
 }
 
@@ -129,4 +137,70 @@ fn avx2_and_the_baseline_give_a_calibrated_six_rod_block_the_same_bits() {
     assert_eq!(baseline.0.trials, 2 * 300);
     assert!(baseline.1.iter().any(|&c| c > 0) && baseline.2.n.iter().any(|&n| n > 0));
     assert_eq!(avx2, baseline);
+}
+
+#[test]
+fn avx2_and_the_baseline_give_a_calibrated_six_rods_targets_the_same_bits() {
+    use super::calibrated::Targets;
+    use crate::calibration::fast::Spheres;
+    use crate::mc::calibrated::robot::{self, Platform, real_machine, robot_deltas};
+    let test =
+        "pose::tests::avx2_and_the_baseline_give_a_calibrated_six_rods_targets_the_same_bits";
+    let Some(isas) = simd::avx2_against_baseline(test) else {
+        return;
+    };
+    // targets calibrated and uncalibrated, four poses per fast solve: 7
+    // targets leave a last group of one target (two poses); larger errors
+    // leave some poses to Newton
+    let mut s = six_rod_of(false, 6);
+    s.tolerances.extend([
+        tolerance(Param::RodMismatch(None), 2.0, Distribution::Uniform),
+        tolerance(Param::CarriageSpacing(None), 3.0, Distribution::Uniform),
+    ]);
+    s.encoders.slider_mm = 0.05;
+    s.calibration = Some(CalibrationSettings {
+        method: crate::calibration::Method::Standard6,
+        probe_offset_mm: Some([0.0, 10.0, -20.0]),
+        ..CalibrationSettings::default()
+    });
+    s.monte_carlo.positions = 7;
+    let plan = Plan::new(&s);
+    let ModelPlan::CalibratedPosed(both) = &plan.model else {
+        panic!("a calibrated six-rod study takes the calibrated pose model");
+    };
+    let mut work = Work::new(&plan, &both.cal, 7);
+    let mut checked = 0;
+    robot::visit(
+        &plan,
+        &both.cal,
+        &both.pose,
+        0,
+        0..6,
+        7,
+        0..plan.configs,
+        &mut work,
+        |config, _, work, _| {
+            let deltas = robot_deltas(&plan, &both.cal, work, config);
+            let (real, hr) = real_machine(&plan, &deltas);
+            let real = Spheres::of(&real);
+            let machine = both.pose.machine(&deltas);
+            let [baseline, avx2] = isas.map(|isa| {
+                isa.run(Targets {
+                    plan: &both.pose,
+                    wrist: plan.wrist,
+                    work: &mut *work,
+                    machine: &machine,
+                    real: &real,
+                    belief: &real,
+                    h: plan.robot.wrist_offset_mm,
+                    hr,
+                });
+                let bits: Vec<u64> = work.out.iter().map(|x| x.to_bits()).collect();
+                (bits, work.ok.clone())
+            });
+            assert_eq!(avx2, baseline, "config {config}");
+            checked += usize::from(baseline.1.iter().any(|&ok| ok));
+        },
+    );
+    assert!(checked > 0, "no robot reached a target");
 }

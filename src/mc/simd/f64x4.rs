@@ -18,8 +18,7 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 use super::{LANES, SixRodLanes};
 use crate::kinematics::real::Real;
-use crate::kinematics::six_rod::Pose;
-use crate::kinematics::six_rod::fast;
+use crate::kinematics::six_rod::{Pose, RatiosOf, Solved, fast};
 
 /// Four lanes of f64.
 #[derive(Clone, Copy)]
@@ -30,14 +29,6 @@ pub(super) struct F64x4(__m256d);
 pub(super) struct Mask4(__m256d);
 
 impl F64x4 {
-    /// The lanes `x[0]` (lowest) to `x[3]`.
-    #[inline(always)]
-    pub(super) fn from_lanes(x: [f64; 4]) -> F64x4 {
-        // SAFETY: the module's invariant (AVX2 is present); an unaligned load
-        // of four f64 from an array of four.
-        F64x4(unsafe { _mm256_loadu_pd(x.as_ptr()) })
-    }
-
     /// The lanes, lowest first.
     #[inline(always)]
     pub(super) fn lanes(self) -> [f64; 4] {
@@ -122,8 +113,10 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn load(x: &[f64]) -> F64x4 {
-        let x: &[f64; 4] = x[..4].try_into().unwrap_or_else(|_| unreachable!());
-        F64x4::from_lanes(*x)
+        let x = &x[..4];
+        // SAFETY: the module's invariant; an unaligned load of the four f64
+        // of `x` (the slicing checked that there are four).
+        F64x4(unsafe { _mm256_loadu_pd(x.as_ptr()) })
     }
     #[inline(always)]
     fn sqrt(self) -> F64x4 {
@@ -194,12 +187,13 @@ impl Real for F64x4 {
     }
 }
 
-/// [`fast::solve`] of the four trials of `group`, one per lane: trial l's
-/// pose and acceptance are `[l]` of the result, bit for bit
-/// [`fast::solve`]'s.
+/// [`Solved::of`] the four trials of `group`, one per lane: trial l's
+/// pose, ratios and acceptance are `[l]` of the result, bit for bit
+/// [`Solved::of`]'s.
 #[target_feature(enable = "avx2")]
-pub(super) fn solve_six_rod<G: SixRodLanes>(group: &G) -> [(Pose, bool); LANES] {
+pub(super) fn solve_six_rod<G: SixRodLanes>(group: &G) -> [Solved; LANES] {
     let (p, r, ok) = fast::solve_of(&group.pairs::<F64x4>(0));
+    let q = RatiosOf::of(&r);
     // each entry's lanes, stored (no closures: they would be functions of
     // their own, compiled without AVX)
     let p = [p[0].lanes(), p[1].lanes(), p[2].lanes()];
@@ -207,18 +201,26 @@ pub(super) fn solve_six_rod<G: SixRodLanes>(group: &G) -> [(Pose, bool); LANES] 
     for i in 0..3 {
         rows[i] = [r[i][0].lanes(), r[i][1].lanes(), r[i][2].lanes()];
     }
+    let q = [
+        q.roll.lanes(),
+        q.pitch.lanes(),
+        q.twist.lanes(),
+        q.tilt.lanes(),
+        q.one_minus_nz.lanes(),
+    ];
     let ok = ok.lanes();
-    let mut out = [(
-        Pose {
+    let mut out = [Solved {
+        pose: Pose {
             p_mm: [0.0; 3],
             r: [[0.0; 3]; 3],
         },
-        false,
-    ); LANES];
+        ratios: RatiosOf::default(),
+        ok: false,
+    }; LANES];
     for (l, o) in out.iter_mut().enumerate() {
         let entry = |i: usize, j: usize| rows[i][j][l];
-        *o = (
-            Pose {
+        *o = Solved {
+            pose: Pose {
                 p_mm: [p[0][l], p[1][l], p[2][l]],
                 r: [
                     [entry(0, 0), entry(0, 1), entry(0, 2)],
@@ -226,8 +228,15 @@ pub(super) fn solve_six_rod<G: SixRodLanes>(group: &G) -> [(Pose, bool); LANES] 
                     [entry(2, 0), entry(2, 1), entry(2, 2)],
                 ],
             },
-            ok[l],
-        );
+            ratios: RatiosOf {
+                roll: q[0][l],
+                pitch: q[1][l],
+                twist: q[2][l],
+                tilt: q[3][l],
+                one_minus_nz: q[4][l],
+            },
+            ok: ok[l],
+        };
     }
     out
 }
