@@ -222,10 +222,10 @@ pub fn solve_of<T: Real>(pairs: &[PairOf<T>; CHAINS]) -> ([T; 3], Mat<T>, T::Mas
     let mut converged = !stepping;
     for k in 0..=STEPS {
         let s = step(&cols, inv, e.g);
-        let mut fits = T::all_lanes();
-        for i in 0..CHAINS {
-            fits = fits & e.g[i].abs().le(fit_tol * pairs[i].length);
-        }
+        // every pair's |g_i| (CHAINS = 3; no iterator in the lanes' code)
+        let fits = e.g[0].abs().le(fit_tol * pairs[0].length)
+            & e.g[1].abs().le(fit_tol * pairs[1].length)
+            & e.g[2].abs().le(fit_tol * pairs[2].length);
         let now = small(s, STEP_TOL_RAD) & fits;
         converged = T::select_mask(stepping, now, converged);
         stepping = stepping & !now;
