@@ -126,6 +126,22 @@ pub struct Solved {
 }
 
 impl Solved {
+    /// No pose (not accepted): a trial the fast solve does not take.
+    pub const REFUSED: Solved = Solved {
+        pose: Pose {
+            p_mm: [0.0; 3],
+            r: [[0.0; 3]; 3],
+        },
+        ratios: RatiosOf {
+            roll: 0.0,
+            pitch: 0.0,
+            twist: 0.0,
+            tilt: 0.0,
+            one_minus_nz: 0.0,
+        },
+        ok: false,
+    };
+
     /// [`fast::solve`] of `pairs`, with the pose's ratios.
     #[inline(always)]
     pub fn of(pairs: &[fast::Pair; CHAINS]) -> Solved {

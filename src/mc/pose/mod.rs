@@ -18,7 +18,7 @@ pub(crate) mod calibrated;
 use crate::kinematics::rail::{Lean, RailFrame};
 use crate::kinematics::real::Real;
 use crate::kinematics::rotation::{self, IDENTITY};
-use crate::kinematics::six_rod::{Joints, Pose, Ratios, SixRod, fast, forward_on_rails};
+use crate::kinematics::six_rod::{Joints, Pose, Ratios, SixRod, Solved, fast, forward_on_rails};
 use crate::kinematics::{ARCSEC_PER_RAD, CHAINS, UM_PER_MM, tilt, wrist};
 use crate::mc::kernel::{Aim, CHUNK, ROWS, SERIES_LIMIT, Scratch, Trials, atan_series};
 use crate::mc::plan::{Plan, PosePlan, quantity};
@@ -346,8 +346,9 @@ pub(crate) fn chunk<I: Isa, A: Aim>(
         for (l, c) in cmds.iter_mut().enumerate() {
             *c = commands(plan, aim, trial(l));
         }
-        let mut fast_poses = [None; LANES];
-        if let Some((rails, joints)) = fixed {
+        // read in place, not copied (the lanes' stores would not forward
+        // to wider loads)
+        let fast = if let Some((rails, joints)) = fixed {
             let mut q_mm = [[0.0; LANES]; CHAINS];
             for (l, (q, _)) in cmds.iter().enumerate() {
                 for i in 0..CHAINS {
@@ -362,25 +363,25 @@ pub(crate) fn chunk<I: Isa, A: Aim>(
                 t0,
                 q_mm,
             };
-            let solved = isa.six_rod_fast(&group);
-            for (f, s) in fast_poses.iter_mut().zip(solved) {
-                *f = s.accepted();
-            }
-        }
-        for (l, fast_pose) in fast_poses.iter().enumerate().take(lanes) {
+            isa.six_rod_fast(&group)
+        } else {
+            [Solved::REFUSED; LANES]
+        };
+        for (l, fast) in fast.iter().enumerate().take(lanes) {
             let trial = trial(l);
             let t = trial.t;
             let (q, wrist) = cmds[l];
-            let (solved, ratios) = match fast_pose {
-                Some((pose, ratios)) => (Some(*pose), Some(ratios)),
-                None => {
-                    let real = machine(pose_plan, &trial.all());
-                    let (rails, joints) = pose_plan.frames(&real);
-                    (pose(model, &real, &rails, &joints, q), None)
-                }
+            let newton;
+            let (solved, ratios) = if fast.ok {
+                (Some(&fast.pose), Some(&fast.ratios))
+            } else {
+                let real = machine(pose_plan, &trial.all());
+                let (rails, joints) = pose_plan.frames(&real);
+                newton = pose(model, &real, &rails, &joints, q);
+                (newton.as_ref(), None)
             };
             let mut out = [f64::NAN; ROWS];
-            if let Some(p) = &solved {
+            if let Some(p) = solved {
                 let hr = h + trial.d(quantity::WRIST_OFFSET);
                 responses(model, p, ratios, aim.p_mm(t), h, hr, wrist, &mut out);
             }
