@@ -18,6 +18,8 @@
 
 #[cfg(target_arch = "x86_64")]
 mod f64x4;
+#[cfg(test)]
+mod six_rod_tests;
 
 use crate::kinematics::CHAINS;
 use crate::kinematics::real::Real;

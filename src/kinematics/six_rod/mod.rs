@@ -353,4 +353,4 @@ impl Pose {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
