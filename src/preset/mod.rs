@@ -53,9 +53,14 @@ fn read(name_or_path: &str) -> Result<(String, String), Error> {
 }
 
 /// Loads an embedded preset by name, or a preset file by path (see `read`).
+/// A setting that has no effect (a factor overrides it) is warned of on
+/// standard error ([`warnings`]), here and in [`load_with`] and
+/// [`load_source`].
 pub fn load(name_or_path: &str) -> Result<Study, Error> {
     let (text, origin) = read(name_or_path)?;
-    parse(&text, &origin)
+    let study = parse(&text, &origin)?;
+    warn(&study, &origin);
+    Ok(study)
 }
 
 /// Like [`load`], then the rules of one command beyond the study's own
@@ -71,6 +76,7 @@ pub fn load_with(
         let root = DeTable::parse(&text).map_err(|_| Error::input(format!("{origin}: {e}")))?;
         return Err(located(&root, &text, &origin, &e));
     }
+    warn(&study, &origin);
     Ok(study)
 }
 
@@ -91,6 +97,7 @@ fn located(root: &toml::Spanned<DeTable<'_>>, text: &str, origin: &str, e: &Inva
 pub fn load_source(name_or_path: &str) -> Result<(Study, Source), Error> {
     let (text, origin) = read(name_or_path)?;
     let study = parse(&text, &origin)?;
+    warn(&study, &origin);
     let document = text.parse::<DocumentMut>().ok();
     Ok((study, Source { document }))
 }
@@ -244,6 +251,39 @@ pub fn embedded() -> &'static [(&'static str, &'static str)] {
 /// comment lines.
 pub fn to_toml(study: &Study, header: &str) -> String {
     write::to_toml(study, header)
+}
+
+/// A chosen configuration (`Study::configuration_study`) as a new preset
+/// document, preceded by `header` as `#` comment lines: every setting it
+/// uses written out, the settings its tolerances override
+/// ([`Study::overridden`]) left out, and no comment of the preset it came
+/// from (they tell of that study's design, not of one configuration).
+pub fn export_toml(configuration: &Study, header: &str) -> String {
+    let omitted: Vec<StudyKey> = configuration
+        .overridden()
+        .into_iter()
+        .map(|o| o.key)
+        .collect();
+    write::to_toml_omitting(configuration, header, &omitted)
+}
+
+/// The settings of `study` that have no effect, each as a warning naming
+/// the key and what sets its quantity instead (`warning: x.toml: [encoders]
+/// slider = 0.5 has no effect: factor enc_slider varies slider_encoder
+/// (levels 0.005, 0.02)`).
+pub fn warnings(study: &Study, origin: &str) -> Vec<String> {
+    study
+        .without_effect()
+        .into_iter()
+        .map(|o| format!("warning: {origin}: {o}"))
+        .collect()
+}
+
+/// Prints [`warnings`] on standard error.
+fn warn(study: &Study, origin: &str) {
+    for w in warnings(study, origin) {
+        eprintln!("{w}");
+    }
 }
 
 /// The table of preset keys in docs/REFERENCE.md, generated from the

@@ -4,10 +4,11 @@
 //! that its comments, key order and number forms stay where nothing changed.
 //! Floats are written in a form that reads back bit-exactly.
 
-use toml_edit::DocumentMut;
+use toml_edit::{DocumentMut, Item, TableLike};
 
-use crate::study::Study;
 use crate::study::schema::Fill;
+use crate::study::schema::Table;
+use crate::study::{Study, StudyKey};
 
 /// `header` as `# ` comment lines and a blank line (nothing if empty).
 fn header_comment(header: &str) -> String {
@@ -37,6 +38,45 @@ pub(crate) fn to_toml(study: &Study, header: &str) -> String {
         },
     );
     format!("{}{doc}", header_comment(header))
+}
+
+/// The study as a new preset document without the settings `omitted`
+/// (a table left empty goes too), preceded by `header`.
+pub(crate) fn to_toml_omitting(study: &Study, header: &str, omitted: &[StudyKey]) -> String {
+    let mut doc = DocumentMut::new();
+    study.write_fields(
+        doc.as_table_mut(),
+        Fill {
+            inline: false,
+            fresh: true,
+        },
+    );
+    for key in omitted {
+        let mut defs = Vec::new();
+        Study::defs_to(*key, &mut defs);
+        let keys: Vec<&str> = defs.iter().map(|d| d.key).collect();
+        remove(doc.as_table_mut(), &keys);
+    }
+    format!("{}{doc}", header_comment(header))
+}
+
+/// Removes the key at `path` of `table`, and a table it leaves empty.
+fn remove(table: &mut dyn TableLike, path: &[&str]) {
+    match path {
+        [] => {}
+        [key] => {
+            table.remove(key);
+        }
+        [first, rest @ ..] => {
+            let Some(inner) = table.get_mut(first).and_then(Item::as_table_like_mut) else {
+                return;
+            };
+            remove(inner, rest);
+            if inner.is_empty() {
+                table.remove(first);
+            }
+        }
+    }
 }
 
 /// The study written into `original` (the document it was read from),

@@ -15,6 +15,7 @@ mod choice;
 pub mod cost;
 pub mod design;
 mod lists;
+mod overridden;
 mod param;
 pub mod schema;
 mod six_rod;
@@ -32,6 +33,7 @@ pub use cost::{GradeCosts, GradeSystem, Reciprocal, ReciprocalKey};
 pub use lists::{
     Basis, Check, CheckKey, CheckVerdict, LimitMismatch, Spread, SpreadKey, Tolerance,
 };
+pub use overridden::{Overridden, OverriddenBy};
 pub use param::{Param, parameter_names};
 pub use schema::{InvalidStudy, KeyPath, Segment};
 
@@ -441,14 +443,28 @@ impl Study {
     }
 
     /// The chosen configuration as a study without factors: every factor
-    /// becomes a fixed tolerance at its level in `config`, everything else is
-    /// kept. Random streams are keyed by parameter, not by list position, so
+    /// becomes a fixed tolerance at its level in `config`, the description
+    /// says which configuration it is, the settings the factors overrode
+    /// ([`Study::overridden`]) are back at their defaults, everything else
+    /// is kept. Random streams are keyed by parameter, not by list position, so
     /// running this study with the same seed reproduces the statistics of
     /// `config` in the factorial run exactly.
     pub fn configuration_study(&self, config: usize) -> Study {
         let mut out = self.clone();
         out.factors.clear();
         out.design = None;
+        // the source's description tells of its design, not of this one
+        if let Some(label) = self
+            .labels()
+            .get(config)
+            .filter(|_| !self.factors.is_empty())
+        {
+            out.description = format!(
+                "configuration {label} of the study \"{}\": its {} factors fixed at their levels",
+                self.name,
+                self.factors.len()
+            );
+        }
         // one design built, not one per factor
         let mask = self
             .run_levels()
@@ -478,6 +494,9 @@ impl Study {
                 g.inputs.0 = names;
             }
         }
+        // what the factors overrode still has no effect: back to its default,
+        // so that the export holds only what the configuration uses
+        out.reset_overridden();
         out
     }
 }

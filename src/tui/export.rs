@@ -81,8 +81,11 @@ pub fn preset_name(source: &str) -> String {
 }
 
 /// The export of configuration `config` of the results on screen: the
-/// study the results came from, reduced to that configuration, with a
-/// header naming the source, the levels, the seed and the key results.
+/// study the results came from, reduced to that configuration
+/// (`Study::configuration_study`) and written afresh
+/// ([`preset::export_toml`]: what the configuration uses, and none of the
+/// source's comments, which tell of its design), with a generated header
+/// naming the source, the levels, the seed and the key results.
 pub fn configuration(session: &Session, config: usize) -> Option<String> {
     let r = session.results.as_ref()?;
     let study = &r.snapshot.study;
@@ -152,12 +155,26 @@ pub fn configuration(session: &Session, config: usize) -> Option<String> {
         },
         key.join("; ")
     ));
+    let exported = study.configuration_study(config);
+    if k > 0 {
+        header.push_str(
+            "The factors are the fixed tolerances of [tolerances] at these levels; \
+             the rest is the source study's.\n",
+        );
+    }
+    let omitted: Vec<String> = exported.overridden().iter().map(|o| o.key_name()).collect();
+    if !omitted.is_empty() {
+        header.push_str(&format!(
+            "Left out, as the tolerances set their quantity: {}.\n",
+            omitted.join(", ")
+        ));
+    }
+    header.push_str(
+        "Written afresh: the comments of the source preset tell of its design, not of one \
+         configuration.\n",
+    );
     header.push_str("Reproduce with: deltatol run <this file>");
-    Some(preset::to_toml_from(
-        session.origin.as_ref(),
-        &study.configuration_study(config),
-        &header,
-    ))
+    Some(preset::export_toml(&exported, &header))
 }
 
 /// The edited study as a preset.

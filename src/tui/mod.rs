@@ -86,6 +86,10 @@ pub fn run(study: Study, options: TuiOptions) -> Result<u8, Error> {
     let mut app = App::new(study, options.source, colors_off(options.no_color));
     app.light = light;
     app.session.origin = options.origin;
+    // said on standard error too, before the screen was taken
+    for w in crate::preset::warnings(&app.session.study, &app.session.source) {
+        app.warn(w);
+    }
     app.home = std::env::var_os("HOME")
         .filter(|h| !h.is_empty())
         .map(std::path::PathBuf::from);

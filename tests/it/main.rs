@@ -41,6 +41,7 @@ mod tui_app;
 mod tui_calibrated;
 mod tui_compare;
 mod tui_engine;
+mod tui_export;
 mod tui_filter;
 mod tui_glyphs;
 mod tui_history;

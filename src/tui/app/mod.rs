@@ -407,6 +407,12 @@ impl App {
         self.say(Level::Error, m.into());
     }
 
+    /// A warning about the study as it was read (a setting that has no
+    /// effect), on the status line and in the log.
+    pub fn warn(&mut self, m: impl Into<String>) {
+        self.say(Level::Error, m.into());
+    }
+
     fn on_key(&mut self, key: KeyEvent, out: &mut Vec<Command>) {
         match keymap::action(&[Context::Anywhere], &key) {
             Some(Action::Redraw) => return out.push(Command::Redraw),
