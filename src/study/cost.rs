@@ -14,8 +14,10 @@ use serde::de::{Deserialize, Deserializer};
 use strum::{IntoStaticStr, VariantArray};
 use toml_edit::Item;
 
+use super::schema::values::parse_f64;
 use super::schema::{
-    Choice, Def, InvalidStudy, KeyPath, Rule, Value, float_value, settings_table, write_scalar,
+    Choice, Def, InvalidStudy, KeyPath, Rule, Table, Value, float_value, number_text,
+    settings_table, write_scalar,
 };
 use super::{Factor, FactorKey, Geometry, Param, Study, StudyKey};
 use crate::iso286;
@@ -85,6 +87,25 @@ impl Value for GradeCosts {
     fn write(&self, _def: &Def, item: &mut Item) {
         let array: toml_edit::Array = self.0.iter().map(|x| float_value(*x)).collect();
         write_scalar(self, item, toml_edit::Value::Array(array));
+    }
+    /// One cell: the costs separated by spaces (commas may separate them
+    /// too when typed).
+    fn cells(&self) -> Vec<String> {
+        vec![
+            self.0
+                .iter()
+                .map(|x| number_text(*x))
+                .collect::<Vec<_>>()
+                .join(" "),
+        ]
+    }
+    fn set_cell(&mut self, _cell: usize, text: &str) -> Result<(), String> {
+        self.0 = text
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|t| !t.is_empty())
+            .map(parse_f64)
+            .collect::<Result<_, _>>()?;
+        Ok(())
     }
     fn check(&self, def: &Def, at: &KeyPath) -> Result<(), InvalidStudy> {
         let n = iso286::GRADES.len();
@@ -174,6 +195,31 @@ pub fn nominal_size_mm(param: Param, g: &Geometry) -> Result<f64, String> {
             "`{param}` is an encoder, which has no nominal length for ISO 286 grades (give it a `cost` model)"
         )),
     }
+}
+
+impl FactorKey {
+    /// Whether the setting is one of the allocation's (`deltatol
+    /// optimize`, `O` in the explorer): the cost model, the grades and
+    /// their costs, the search range.
+    pub fn is_cost(self) -> bool {
+        matches!(
+            self,
+            FactorKey::Cost(_)
+                | FactorKey::Grades
+                | FactorKey::GradeCosts
+                | FactorKey::Min
+                | FactorKey::Max
+        )
+    }
+}
+
+/// The allocation's settings of a factor ([`FactorKey::is_cost`]), in the
+/// schema's order.
+pub fn cost_keys() -> Vec<FactorKey> {
+    Factor::leaves()
+        .into_iter()
+        .filter(|k| k.is_cost())
+        .collect()
 }
 
 /// The search range `[min, max]` of a factor: its keys, else its levels.

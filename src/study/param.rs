@@ -222,6 +222,17 @@ impl Param {
         })
     }
 
+    /// The parameter's name without its index (`link_length` of
+    /// `link_length[2]`).
+    pub fn base_name(self) -> &'static str {
+        self.base().0.name()
+    }
+
+    /// The 0-based chain (or joint, or tower) index, if the parameter has one.
+    pub fn index(self) -> Option<u8> {
+        self.base().1
+    }
+
     fn base(self) -> (Base, Option<u8>) {
         match self {
             Param::LinkLength(i) => (Base::LinkLength, i),

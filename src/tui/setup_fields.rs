@@ -10,10 +10,11 @@
 //! laid out here. Parsing a cell is the setting type's (`Value::set_cell`);
 //! validation is `Study::validate`'s, never rules of our own.
 
-use crate::study::schema::{Cell, Def, Table, Value, number_text};
+use crate::study::cost::cost_keys;
+use crate::study::schema::{Cell, Def, KeyPath, Table, Value, number_text};
 use crate::study::{
-    Check, CheckKey, Distribution, EncodersKey, Factor, FactorKey, MonteCarloKey, Param, Response,
-    Statistic, Study, StudyKey,
+    Check, CheckKey, Distribution, EncodersKey, Factor, FactorKey, GradeSystem, MonteCarloKey,
+    Param, Response, Statistic, Study, StudyKey,
 };
 
 /// One editable cell.
@@ -24,6 +25,9 @@ pub enum Field {
     FactorLow(usize),
     FactorHigh(usize),
     FactorDist(usize),
+    /// A setting of the allocation of factor `.0` (a [`FactorKey::is_cost`]
+    /// key: `cost` a, b, k, `grades`, `grade_costs`, `min`, `max`).
+    FactorCost(usize, FactorKey),
     ToleranceWidth(usize),
     ToleranceDist(usize),
     /// Cell `.1` of a setting of the study's tables (per-chain values have
@@ -159,8 +163,46 @@ pub fn new_check(study: &Study, limit: Option<f64>) -> Check {
     }
 }
 
-/// The rows of the setup pane for `study`, top to bottom.
+/// The rows of the setup pane for `study`, top to bottom: the sections of
+/// the schema by rank, then the costs of the factors (the allocation's
+/// settings, for `O`).
 pub fn rows(study: &Study) -> Vec<Row> {
+    let mut out = sections_rows(study);
+    cost_rows(study, &mut out);
+    out
+}
+
+/// The title of the costs section.
+pub const COSTS_TITLE: &str = "Costs for the allocation (O): a + b/t^k, or grades";
+
+/// One row per factor: its allocation settings, labelled by its name.
+fn cost_rows(study: &Study, out: &mut Vec<Row>) {
+    if study.factors.is_empty() {
+        return;
+    }
+    out.push(section(COSTS_TITLE));
+    let keys = cost_keys();
+    for (i, f) in study.factors.iter().enumerate() {
+        out.push(row(
+            f.name.clone(),
+            keys.iter().map(|k| Field::FactorCost(i, *k)).collect(),
+        ));
+    }
+}
+
+/// The column title of an allocation setting: its key (`a`, `grades`).
+pub fn cost_title(key: FactorKey) -> &'static str {
+    let mut defs = Vec::new();
+    Factor::defs_to(key, &mut defs);
+    defs.last().map_or("", |d| d.key)
+}
+
+/// `cost.b`: an allocation setting's key under its factor.
+pub fn cost_key_path(key: FactorKey) -> KeyPath {
+    KeyPath::root().then::<Factor>(key)
+}
+
+fn sections_rows(study: &Study) -> Vec<Row> {
     let mut out = Vec::new();
     for (def, leaves) in sections() {
         let title = def.tui.unwrap_or(def.key);
@@ -241,17 +283,57 @@ fn factor_rows(study: &Study, title: &str, out: &mut Vec<Row>) {
     }
 }
 
+/// The fixed tolerances, one row per parameter: the chains of a per-chain
+/// parameter share a row (`link_length 1 2 3`), their half-widths first,
+/// then their distributions; each cell is still its own tolerance's.
 fn tolerance_rows(study: &Study, title: &str, out: &mut Vec<Row>) {
     if study.tolerances.is_empty() {
         return;
     }
     out.push(section(title));
+    // (base name, members), in the order of each base's first tolerance
+    let mut groups: Vec<(&'static str, Vec<usize>)> = Vec::new();
     for (i, t) in study.tolerances.iter().enumerate() {
-        out.push(row(
-            t.param.to_string(),
-            vec![Field::ToleranceWidth(i), Field::ToleranceDist(i)],
-        ));
+        let chained = t.param.index().is_some();
+        match groups
+            .iter_mut()
+            .find(|(base, m)| chained && *base == t.param.base_name() && is_chained(study, m))
+        {
+            Some((_, members)) => members.push(i),
+            None => groups.push((t.param.base_name(), vec![i])),
+        }
     }
+    for (_, mut members) in groups {
+        members.sort_by_key(|i| study.tolerances[*i].param.index());
+        let label = match members.as_slice() {
+            [one] => study.tolerances[*one].param.to_string(),
+            _ => {
+                let indices: Vec<String> = members
+                    .iter()
+                    .filter_map(|i| study.tolerances[*i].param.index())
+                    .map(|c| (c + 1).to_string())
+                    .collect();
+                format!(
+                    "{} {}",
+                    study.tolerances[members[0]].param.base_name(),
+                    indices.join(" ")
+                )
+            }
+        };
+        let cells = members
+            .iter()
+            .map(|i| Field::ToleranceWidth(*i))
+            .chain(members.iter().map(|i| Field::ToleranceDist(*i)))
+            .collect();
+        out.push(row(label, cells));
+    }
+}
+
+/// Whether the tolerances `members` are of a per-chain parameter.
+fn is_chained(study: &Study, members: &[usize]) -> bool {
+    members
+        .iter()
+        .all(|i| study.tolerances[*i].param.index().is_some())
 }
 
 /// Which factors vary the encoders, or how to make one.
@@ -279,6 +361,7 @@ fn factor_key(field: Field) -> Option<(usize, FactorKey)> {
         Field::FactorLow(i) => Some((i, FactorKey::Low)),
         Field::FactorHigh(i) => Some((i, FactorKey::High)),
         Field::FactorDist(i) => Some((i, FactorKey::Distribution)),
+        Field::FactorCost(i, key) => Some((i, key)),
         _ => None,
     }
 }
@@ -375,6 +458,30 @@ pub fn apply(study: &mut Study, field: Field, text: &str) -> Result<(), String> 
         Field::Check(i, key) => {
             let c = study.checks.get_mut(i).ok_or_else(missing)?;
             edit(c.cell_mut(key), 0, text)
+        }
+        Field::FactorCost(i, key) => {
+            let f = study.factors.get_mut(i).ok_or_else(missing)?;
+            match key {
+                // an empty a, b or k: no cost model
+                FactorKey::Cost(_) if text.trim().is_empty() => {
+                    f.cost = None;
+                    Ok(())
+                }
+                // one grade system: Enter sets it or unsets it
+                FactorKey::Grades => {
+                    f.grades = match f.grades {
+                        Some(_) => None,
+                        None => Some(GradeSystem::default()),
+                    };
+                    Ok(())
+                }
+                _ => {
+                    let name = f.name.clone();
+                    let value = f.cell_mut(key).ok_or_else(missing)?;
+                    edit(value, 0, text)
+                        .map_err(|e| format!("factor {name}: `{}`: {e}", cost_key_path(key)))
+                }
+            }
         }
         _ => {
             let (i, key) = factor_key(field).ok_or_else(missing)?;

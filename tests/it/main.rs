@@ -40,6 +40,7 @@ mod tui_allocation;
 mod tui_app;
 mod tui_calibrated;
 mod tui_compare;
+mod tui_costs;
 mod tui_engine;
 mod tui_export;
 mod tui_filter;

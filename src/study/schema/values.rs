@@ -29,7 +29,7 @@ pub fn number_text(x: f64) -> String {
     format!("{x}")
 }
 
-fn parse_f64(text: &str) -> Result<f64, String> {
+pub(crate) fn parse_f64(text: &str) -> Result<f64, String> {
     let t = text.trim();
     let x = t
         .parse::<f64>()

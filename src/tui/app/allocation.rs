@@ -80,7 +80,7 @@ fn refusal(study: &Study) -> Option<String> {
     if !uncosted.is_empty() {
         return Some(format!(
             "no cost on factor{} {}: give each factor `cost = {{ a, b, k }}` or `grades = \"iso286\"` \
-             in the preset (see docs/GUIDE.md)",
+             in the setup pane's Costs rows, or in the preset (see docs/GUIDE.md)",
             if uncosted.len() == 1 { "" } else { "s" },
             uncosted.join(", ")
         ));

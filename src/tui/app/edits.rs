@@ -416,6 +416,9 @@ fn describe(study: &Study, field: Field) -> String {
         Field::FactorLow(i) => format!("factor {} low", factor(i)),
         Field::FactorHigh(i) => format!("factor {} high", factor(i)),
         Field::FactorDist(i) => format!("factor {} distribution", factor(i)),
+        Field::FactorCost(i, key) => {
+            format!("factor {} {}", factor(i), fields::cost_key_path(key))
+        }
         Field::ToleranceWidth(i) => format!("tolerance on {} half-width", tolerance(i)),
         Field::ToleranceDist(i) => format!("tolerance on {} distribution", tolerance(i)),
         Field::Setting(..) => fields::rows(study)

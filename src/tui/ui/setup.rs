@@ -13,8 +13,8 @@ use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 
-use super::{Theme, cut, fit_spans, pad, pane_block, wrap};
-use crate::study::{Param, Study};
+use super::{Theme, cut, fit_spans, pad, pane_block, screen_text, wrap};
+use crate::study::{FactorKey, Param, Study};
 use crate::tui::app::{App, EditField, Mode, Pane, with_cursor};
 use crate::tui::setup_fields::{self as fields, Field, Row};
 
@@ -68,6 +68,153 @@ impl Columns {
             c.name -= 1;
         }
         c
+    }
+}
+
+/// The fixed tolerances' columns: one row per parameter, the chains'
+/// half-widths then their distributions (`link_length 1 2 3  0.01 0.01
+/// 0.01  uniform uniform uniform`).
+struct ToleranceColumns {
+    label: usize,
+    num: usize,
+    dist: usize,
+}
+
+impl ToleranceColumns {
+    fn fit(study: &Study, rows: &[Row], width: usize) -> ToleranceColumns {
+        let tolerance_rows = || rows.iter().filter(|r| is_tolerance_row(r));
+        let label = tolerance_rows()
+            .map(|r| r.label.chars().count())
+            .max()
+            .unwrap_or(0);
+        let widest = |f: fn(&Field) -> bool| {
+            tolerance_rows()
+                .flat_map(|r| r.cells.iter().filter(|c| f(c)))
+                .map(|c| short_number(&fields::text(study, *c)).chars().count())
+                .max()
+                .unwrap_or(0)
+        };
+        let chains = tolerance_rows()
+            .map(|r| r.cells.len() / 2)
+            .max()
+            .unwrap_or(1);
+        let mut c = ToleranceColumns {
+            label,
+            num: widest(|f| matches!(f, Field::ToleranceWidth(_))).max(4),
+            dist: widest(|f| matches!(f, Field::ToleranceDist(_))).max(4),
+        };
+        let total = |c: &ToleranceColumns| c.label + 1 + chains * (c.num + 1 + c.dist + 1);
+        if total(&c) > width {
+            c.dist = 4;
+        }
+        while total(&c) > width && c.label > 8 {
+            c.label -= 1;
+        }
+        c
+    }
+}
+
+fn is_tolerance_row(row: &Row) -> bool {
+    matches!(row.cells.first(), Some(Field::ToleranceWidth(_)))
+}
+
+fn is_cost_row(row: &Row) -> bool {
+    matches!(row.cells.first(), Some(Field::FactorCost(..)))
+}
+
+/// The costs' columns: the factor's name, then one column per setting of
+/// the allocation, as wide as its widest value or its title; the grade
+/// costs narrow first when the pane is narrow.
+struct CostColumns {
+    label: usize,
+    keys: Vec<FactorKey>,
+    widths: Vec<usize>,
+}
+
+impl CostColumns {
+    fn fit(study: &Study, rows: &[Row], width: usize, ascii: bool) -> CostColumns {
+        let keys = crate::study::cost::cost_keys();
+        let cost_rows: Vec<&Row> = rows.iter().filter(|r| is_cost_row(r)).collect();
+        let label = cost_rows
+            .iter()
+            .map(|r| r.label.chars().count())
+            .max()
+            .unwrap_or(1)
+            .clamp(2, 10);
+        let mut widths: Vec<usize> = keys
+            .iter()
+            .map(|k| {
+                cost_rows
+                    .iter()
+                    .filter_map(|r| r.cells.iter().find(|c| **c == cost_cell(r, *k)))
+                    .map(|c| cost_text(study, *c, ascii).chars().count())
+                    .max()
+                    .unwrap_or(1)
+                    .max(fields::cost_title(*k).chars().count())
+            })
+            .collect();
+        let total = |w: &[usize]| label + 1 + w.iter().map(|x| x + 1).sum::<usize>();
+        if let Some(g) = keys.iter().position(|k| *k == FactorKey::GradeCosts) {
+            while total(&widths) > width && widths[g] > 6 {
+                widths[g] -= 1;
+            }
+        }
+        CostColumns {
+            label,
+            keys,
+            widths,
+        }
+    }
+
+    fn width_of(&self, key: FactorKey) -> usize {
+        self.keys
+            .iter()
+            .position(|k| *k == key)
+            .and_then(|i| self.widths.get(i))
+            .copied()
+            .unwrap_or(1)
+    }
+
+    /// The column titles, under the section title.
+    fn titles(&self) -> String {
+        let mut t = pad("", self.label + 1);
+        for (k, w) in self.keys.iter().zip(&self.widths) {
+            t.push_str(&pad(fields::cost_title(*k), *w));
+            t.push(' ');
+        }
+        t.trim_end().to_string()
+    }
+}
+
+/// The cell of `key` in the cost row `row` (its factor's).
+fn cost_cell(row: &Row, key: FactorKey) -> Field {
+    match row.cells.first() {
+        Some(Field::FactorCost(i, _)) => Field::FactorCost(*i, key),
+        _ => Field::FactorCost(usize::MAX, key),
+    }
+}
+
+/// A cost cell's text: `—` when the setting is unset (`--` in ASCII,
+/// converted before the columns are laid out).
+fn cost_text(study: &Study, field: Field, ascii: bool) -> String {
+    let t = fields::text(study, field);
+    if t.is_empty() {
+        screen_text(ascii, "—")
+    } else if t.contains(' ') {
+        t
+    } else {
+        short_number(&t)
+    }
+}
+
+/// A tolerance row's label cut to `w`, keeping its chains (`link_le… 1 2
+/// 3`) or its index (`link_l…[1]`).
+fn cut_tolerance_label(label: &str, w: usize) -> String {
+    match label.split_once(' ') {
+        Some((base, chains)) if w > chains.chars().count() + 2 => {
+            format!("{} {chains}", cut(base, w - chains.chars().count() - 1))
+        }
+        _ => cut_keeping_index(label, w),
     }
 }
 
@@ -166,6 +313,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
 fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize, Line<'static>)> {
     let study = &app.session.study;
     let cols = Columns::fit(study, width);
+    let tols = ToleranceColumns::fit(study, rows, width);
+    let costs = CostColumns::fit(study, rows, width, app.ascii);
     let k = study.factors.len();
     let editing = match &app.mode {
         Mode::Edit {
@@ -198,6 +347,9 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
                 );
                 out.push((i, Line::styled(cut(&t, width), theme.dim())));
             }
+            if row.label == fields::COSTS_TITLE {
+                out.push((i, Line::styled(cut(&costs.titles(), width), theme.dim())));
+            }
             continue;
         }
         let mut spans: Vec<Span<'static>> = Vec::new();
@@ -207,8 +359,13 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
             let n = fields::text(study, *field).chars().count();
             if tight { n.max(1) } else { n.max(7) }
         };
+        let (is_tolerance, is_cost) = (is_tolerance_row(row), is_cost_row(row));
         let label_w = if is_factor {
             2
+        } else if is_tolerance {
+            tols.label + 1
+        } else if is_cost {
+            costs.label + 1
         } else {
             let loose: usize = row.cells.iter().map(|f| cell_w(f, false) + 1).sum();
             let tight: usize = row.cells.iter().map(|f| cell_w(f, true) + 1).sum();
@@ -218,17 +375,23 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
                 width.saturating_sub(tight).clamp(6, 13)
             }
         };
-        let tight = !is_factor && label_w < 13;
+        let tight = !is_factor && !is_tolerance && !is_cost && label_w < 13;
         // the label ends in the space before the first cell
-        spans.push(Span::raw(pad(&cut(&row.label, label_w - 1), label_w)));
+        let label = if is_tolerance {
+            cut_tolerance_label(&row.label, label_w - 1)
+        } else {
+            cut(&row.label, label_w - 1)
+        };
+        spans.push(Span::raw(pad(&label, label_w)));
         for (j, field) in row.cells.iter().enumerate() {
             let w = match field {
                 Field::FactorName(_) => cols.name,
                 Field::FactorParam(_) => cols.param,
                 Field::FactorLow(_) | Field::FactorHigh(_) => cols.num,
                 Field::FactorDist(_) => cols.dist,
-                Field::ToleranceDist(_) if tight || cols.short_dist => 4,
-                Field::ToleranceDist(_) => 10,
+                Field::ToleranceWidth(_) => tols.num,
+                Field::ToleranceDist(_) => tols.dist,
+                Field::FactorCost(_, key) => costs.width_of(*key),
                 f => cell_w(f, tight),
             };
             let here = focused
@@ -249,6 +412,7 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
                             pad(&t.chars().take(w).collect::<String>(), w)
                         }
                         Field::FactorParam(_) => pad(&cut_keeping_index(&t, w), w),
+                        Field::FactorCost(..) => pad(&cost_text(study, *field, app.ascii), w),
                         _ => pad(&short_number(&t), w),
                     }
                 }
