@@ -97,6 +97,17 @@ fn the_export_of_an_encoder_factor_holds_what_runs_and_its_comments_are_true() {
         app.session.study.factors[j].param,
         Param::SliderEncoder(None)
     );
+    // the explorer says at once that the 0.5 no longer does anything
+    let m = app.message.clone().unwrap().1;
+    assert!(
+        m.contains(
+            "[encoders] slider = 0.5 has no effect: factor enc_slider varies slider_encoder"
+        ),
+        "{m}"
+    );
+    let setup = support::tui::pane_words(&support::tui::screen(&app, 100, 32), "Setup").join(" ");
+    assert!(setup.contains("slider mm has no effect"), "{setup}");
+    assert!(!setup.contains("hold elsewhere"), "{setup}");
     edit(&mut app, &mut rt, Field::FactorLow(j), "0.005");
     edit(&mut app, &mut rt, Field::FactorHigh(j), "0.02");
     assert_eq!(app.session.study.encoders.slider_mm, 0.5);

@@ -247,10 +247,17 @@ impl App {
             return;
         }
         let n = candidate.factors.len();
-        let what = match candidate.factors.last() {
+        let mut what = match candidate.factors.last() {
             Some(f) => format!("added factor {} on {}", f.name, f.param),
             None => "added a factor".into(),
         };
+        // a setting the new factor overrides is said to have no effect now
+        let before = study.without_effect();
+        for o in candidate.without_effect() {
+            if !before.iter().any(|b| b.key == o.key) {
+                what.push_str(&format!("; {o}"));
+            }
+        }
         self.record_edit(candidate, what, out);
         // Cursor onto the new factor row (row 0 is the section title).
         self.view.setup = SetupView { row: n, col: 0 };

@@ -14,7 +14,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 
 use super::{Theme, cut, fit_spans, pad, pane_block, screen_text, wrap};
-use crate::study::{FactorKey, Param, Study};
+use crate::study::{FactorKey, Param, Study, StudyKey};
 use crate::tui::app::{App, EditField, Mode, Pane, with_cursor};
 use crate::tui::setup_fields::{self as fields, Field, Row};
 
@@ -244,12 +244,34 @@ fn encoders_title(study: &Study) -> String {
         })
         .map(|f| format!("{} varies {}", f.name, f.param))
         .collect();
-    if varying.is_empty() {
+    // the settings the factors and tolerances override everywhere
+    let unused: Vec<String> = study
+        .overridden()
+        .iter()
+        .filter(|o| matches!(o.key, StudyKey::Encoders(_)))
+        .map(|o| fields::label(study, Field::Setting(o.key, 0)))
+        .collect();
+    if varying.is_empty() && unused.is_empty() {
         "Encoders ± (a: make one a factor)".into()
-    } else {
+    } else if unused.is_empty() {
         format!(
             "Encoders ± ({}; the values below hold elsewhere)",
             varying.join(", ")
+        )
+    } else {
+        let (verb, pronoun) = if unused.len() == 1 {
+            ("has", "it")
+        } else {
+            ("have", "them")
+        };
+        let varying = if varying.is_empty() {
+            String::new()
+        } else {
+            format!("{}; ", varying.join(", "))
+        };
+        format!(
+            "Encoders ± ({varying}{} {verb} no effect: factors or tolerances set {pronoun})",
+            unused.join(" and ")
         )
     }
 }
