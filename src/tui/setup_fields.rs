@@ -7,11 +7,15 @@
 //! rank, a setting's `Def::tui` label; the analysis view shows the
 //! `[analysis]` settings with a label; a check's cells are its
 //! [`CheckKey`]s); only the lists (factors, fixed tolerances, checks) are
-//! laid out here. Parsing a cell is the setting type's (`Value::set_cell`);
+//! laid out here, and the factors' costs (their [`FactorKey::is_cost`]
+//! settings), one row per factor after the sections. Parsing a cell is the
+//! setting type's (`Value::set_cell`), but for two editing conventions of
+//! the costs: an empty `a`, `b` or `k` removes the cost model, and Enter
+//! on `grades` goes through the grade systems and back to none;
 //! validation is `Study::validate`'s, never rules of our own.
 
 use crate::study::cost::cost_keys;
-use crate::study::schema::{Cell, Def, KeyPath, Table, Value, number_text};
+use crate::study::schema::{Cell, Choice, Def, KeyPath, Table, Value, number_text};
 use crate::study::{
     Check, CheckKey, Distribution, EncodersKey, Factor, FactorKey, GradeSystem, MonteCarloKey,
     Param, Response, Statistic, Study, StudyKey,
@@ -467,11 +471,16 @@ pub fn apply(study: &mut Study, field: Field, text: &str) -> Result<(), String> 
                     f.cost = None;
                     Ok(())
                 }
-                // one grade system: Enter sets it or unsets it
+                // Enter goes through the grade systems, then none
                 FactorKey::Grades => {
+                    let all = GradeSystem::all();
                     f.grades = match f.grades {
-                        Some(_) => None,
-                        None => Some(GradeSystem::default()),
+                        None => all.first().copied(),
+                        Some(g) => all
+                            .iter()
+                            .position(|x| *x == g)
+                            .and_then(|i| all.get(i + 1))
+                            .copied(),
                     };
                     Ok(())
                 }

@@ -1,7 +1,8 @@
 //! The setup pane: the editable table of factors, encoders, fixed
-//! tolerances, Monte Carlo settings, nominal geometry and working volume,
-//! with the cell under the cursor highlighted, the inline editor, and the
-//! reason an edit was refused.
+//! tolerances (one row per parameter, its chains side by side), Monte
+//! Carlo settings, nominal geometry, working volume and the factors'
+//! costs, with the cell under the cursor highlighted, the inline editor,
+//! and the reason an edit was refused.
 //!
 //! Everything is fitted to the pane's width: section titles and notes
 //! wrap, columns narrow (a parameter keeps its `[i]`), and a line that
