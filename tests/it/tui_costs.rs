@@ -345,3 +345,33 @@ fn fixed_tolerances_of_the_three_chains_take_one_line_at_100_and_160_columns() {
     let m = message(&app);
     assert!(m.contains("link_length[2]"), "{m}");
 }
+
+/// The setup pane at 80×24 with the cursor on `field`, in UTF-8 and ASCII.
+fn both_at_80x24(mut app: App, field: Field) -> (String, String) {
+    goto(&mut app, field);
+    app.ascii = false;
+    let utf8 = screen(&app, 80, 24);
+    app.ascii = true;
+    let ascii = screen(&app, 80, 24);
+    assert!(ascii.is_ascii(), "{ascii}");
+    (utf8, ascii)
+}
+
+#[test]
+fn the_costs_and_the_tolerance_rows_at_80x24_in_utf8_and_ascii() {
+    let costed = deltatol::preset::load("examples/thesis-costs.toml").unwrap();
+    let (utf8, ascii) = both_at_80x24(
+        App::new(costed, "thesis-costs.toml", true),
+        Field::FactorCost(3, FactorKey::GradeCosts),
+    );
+    // unset settings are a dash, `--` in ASCII, and the columns still align
+    assert!(utf8.contains("iso286") && utf8.contains('—'), "{utf8}");
+    assert!(ascii.contains("iso286") && ascii.contains("--"), "{ascii}");
+    insta::assert_snapshot!("costs_utf8_80x24", utf8);
+    insta::assert_snapshot!("costs_ascii_80x24", ascii);
+    let wrist = deltatol::preset::load("wrist").unwrap();
+    let (utf8, ascii) = both_at_80x24(App::new(wrist, "wrist", true), Field::ToleranceWidth(0));
+    assert!(utf8.contains("link_length 1 2 3"), "{utf8}");
+    insta::assert_snapshot!("tolerances_utf8_80x24", utf8);
+    insta::assert_snapshot!("tolerances_ascii_80x24", ascii);
+}

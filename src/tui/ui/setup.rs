@@ -78,7 +78,11 @@ impl Columns {
 struct ToleranceColumns {
     label: usize,
     num: usize,
+    /// The distributions' width in the widest row.
     dist: usize,
+    /// The names' width at full length.
+    full_dist: usize,
+    width: usize,
 }
 
 impl ToleranceColumns {
@@ -99,19 +103,39 @@ impl ToleranceColumns {
             .map(|r| r.cells.len() / 2)
             .max()
             .unwrap_or(1);
+        let full_dist = widest(|f| matches!(f, Field::ToleranceDist(_))).max(4);
         let mut c = ToleranceColumns {
             label,
             num: widest(|f| matches!(f, Field::ToleranceWidth(_))).max(4),
-            dist: widest(|f| matches!(f, Field::ToleranceDist(_))).max(4),
+            dist: full_dist,
+            full_dist,
+            width,
         };
         let total = |c: &ToleranceColumns| c.label + 1 + chains * (c.num + 1 + c.dist + 1);
-        if total(&c) > width {
-            c.dist = 4;
+        // narrow: the distributions shorten (`unif`, then `u`) before a
+        // parameter's name is cut
+        for short in [4, 1] {
+            if total(&c) > width {
+                c.dist = short;
+            }
         }
         while total(&c) > width && c.label > 8 {
             c.label -= 1;
         }
         c
+    }
+
+    /// The distributions' width in a row of `chains` tolerances: a row of
+    /// fewer than the widest has room for longer names.
+    fn dist_in(&self, chains: usize) -> usize {
+        let room = self
+            .width
+            .saturating_sub(self.label + 1 + chains * (self.num + 1));
+        [self.full_dist, 4, 1]
+            .into_iter()
+            .find(|d| chains * (d + 1) <= room)
+            .unwrap_or(1)
+            .max(self.dist)
     }
 }
 
@@ -413,7 +437,7 @@ fn all_lines(app: &App, rows: &[Row], width: usize, theme: &Theme) -> Vec<(usize
                 Field::FactorLow(_) | Field::FactorHigh(_) => cols.num,
                 Field::FactorDist(_) => cols.dist,
                 Field::ToleranceWidth(_) => tols.num,
-                Field::ToleranceDist(_) => tols.dist,
+                Field::ToleranceDist(_) => tols.dist_in(row.cells.len() / 2),
                 Field::FactorCost(_, key) => costs.width_of(*key),
                 f => cell_w(f, tight),
             };
