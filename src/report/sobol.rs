@@ -40,6 +40,10 @@ pub struct SobolReport<'a> {
     pub left_out: u64,
     pub evaluations: u64,
     pub evaluations_per_sample: u64,
+    /// A calibrated study's clusters of samples that share a robot; absent
+    /// in a plain study (every sample its own).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<ClusterReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub until: Option<UntilReport>,
     pub inputs: Vec<InputReport>,
@@ -64,6 +68,14 @@ pub struct Estimators {
     pub first_order: &'static str,
     pub total: &'static str,
     pub uncertainty: &'static str,
+}
+
+#[derive(Serialize)]
+pub struct ClusterReport {
+    /// Samples per robot (M; a chunk's last cluster can be shorter).
+    pub samples: usize,
+    /// Robots of A among the samples evaluated (left out ones included).
+    pub robots: u64,
 }
 
 #[derive(Serialize)]
@@ -185,6 +197,10 @@ impl<'a> SobolReport<'a> {
             left_out: snapshot.left_out,
             evaluations: snapshot.evaluations,
             evaluations_per_sample: setup.evaluations_per_sample(),
+            cluster: (setup.cluster > 1).then(|| ClusterReport {
+                samples: setup.cluster,
+                robots: setup.robots(snapshot.samples_done),
+            }),
             until: snapshot.until.map(|u| UntilReport {
                 width: u.width,
                 widest: u.widest,
@@ -308,6 +324,13 @@ pub fn text(snapshot: &SobolSnapshot, subject: &SobolSubject<'_>) -> String {
             String::new()
         }
     ));
+    if setup.cluster > 1 {
+        out.push_str(&format!(
+            "clusters of {} samples share a robot: {} robots in A, each fitted once per matrix\n",
+            setup.cluster,
+            setup.robots(snapshot.samples_done)
+        ));
+    }
     if let Some(u) = snapshot.until {
         out.push_str(&format!(
             "until: every 2u ≤ {}: {} (largest 2u {})\n",

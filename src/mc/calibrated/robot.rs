@@ -217,6 +217,24 @@ impl Work {
         }
     }
 
+    /// Targets `at..at + m` of `from` (set by [`Work::set_target`]) as
+    /// targets `to..to + m`, their nominal commands with them.
+    #[inline(always)]
+    pub fn copy_targets(&mut self, to: usize, from: &Work, at: usize, m: usize) {
+        let (dst, src) = (to..to + m, at..at + m);
+        self.tx[dst.clone()].copy_from_slice(&from.tx[src.clone()]);
+        self.ty[dst.clone()].copy_from_slice(&from.ty[src.clone()]);
+        self.tz[dst.clone()].copy_from_slice(&from.tz[src.clone()]);
+        self.alpha[dst.clone()].copy_from_slice(&from.alpha[src.clone()]);
+        self.beta[dst.clone()].copy_from_slice(&from.beta[src.clone()]);
+        for (d, s) in self.q0.iter_mut().zip(&from.q0) {
+            d[dst.clone()].copy_from_slice(&s[src.clone()]);
+        }
+        for (d, s) in self.theta.iter_mut().zip(&from.theta) {
+            d[dst.clone()].copy_from_slice(&s[src.clone()]);
+        }
+    }
+
     /// Draws robot `robot` of replicate `rep`: its targets `0..targets`
     /// and the unit draws of every source; `key` is the configuration's
     /// own key without common random numbers.

@@ -8,7 +8,7 @@
 
 use std::ops::Range;
 
-use crate::analysis::sobol::{Columns, Group, Pilot, SobolSums, Subjects, SubjectsError};
+use crate::analysis::sobol::{CHUNK, Columns, Group, Pilot, SobolSums, Subjects, SubjectsError};
 use crate::mc::executor::Lost;
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::{Target, mix64};
@@ -59,6 +59,9 @@ pub struct SobolSpec {
     /// Every trial at this target, the position no input (the tests'
     /// linear regime at one position).
     pub(crate) fixed_target: Option<Target>,
+    /// A calibrated study's samples per robot instead of
+    /// [`SobolSetup::cluster`]'s choice (the tests' unclustered estimator).
+    pub(crate) cluster: Option<usize>,
 }
 
 impl SobolSpec {
@@ -69,6 +72,7 @@ impl SobolSpec {
             samples,
             until,
             fixed_target: None,
+            cluster: None,
         }
     }
 }
@@ -167,6 +171,27 @@ pub struct SobolSetup {
     /// Whether each response is the wrist's.
     pub(crate) wrist_rows: Vec<bool>,
     pub(crate) fixed_target: Option<Target>,
+    /// Samples per robot: a calibrated study's samples come in clusters of
+    /// this many consecutive samples of a chunk that share their robot
+    /// inputs (in A and in B) and differ in their targets and target
+    /// readings, so one fit serves them all ([`cluster_size`]); 1 in a
+    /// plain study.
+    pub cluster: usize,
+}
+
+/// The samples per robot of a Sobol run: in a calibrated study its run's
+/// targets per robot (`[monte_carlo] positions`), at most a chunk (a
+/// cluster never crosses a chunk, so never a batch); 1 in a plain study
+/// (a sample's evaluation is one trial already) and with a fixed target
+/// (the samples of a cluster would differ in nothing but their target
+/// readings).
+pub(crate) fn cluster_size(plan: &Plan, spec: &SobolSpec) -> usize {
+    if plan.model.calibration().is_none() || spec.fixed_target.is_some() {
+        return 1;
+    }
+    spec.cluster
+        .unwrap_or(plan.trials_per_cluster as usize)
+        .clamp(1, CHUNK)
 }
 
 impl SobolSetup {
@@ -233,12 +258,20 @@ impl SobolSetup {
             columns,
             swaps,
             fixed_target: spec.fixed_target,
+            cluster: cluster_size(plan, spec),
         })
     }
 
     /// Model evaluations per sample: A, B and every matrix AB not skipped.
     pub fn evaluations_per_sample(&self) -> u64 {
         2 + self.swaps.iter().filter(|s| !s.skip).count() as u64
+    }
+
+    /// Robots of A among the first `samples` samples: one per cluster
+    /// (clusters start at every chunk's start), `samples` in a plain study.
+    pub fn robots(&self, samples: u64) -> u64 {
+        let (chunk, m) = (CHUNK as u64, self.cluster as u64);
+        samples / chunk * chunk.div_ceil(m) + (samples % chunk).div_ceil(m)
     }
 }
 
