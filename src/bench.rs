@@ -5,8 +5,8 @@
 //! first snapshot of the unscaled preset and one analysis of a 2^12 design,
 //! a run of the `calibrated` preset against one of `thesis`, the
 //! `thesis` and `calibrated` studies on six rods against them, and the
-//! Sobol indices of `chains` against a run of it (time per model
-//! evaluation against time per sample).
+//! Sobol indices of `chains` and of `calibrated` against a run of each
+//! (time per model evaluation against time per sample).
 //! With `--scaling`, the per-sample time at three sizes a decade apart,
 //! measured interleaved so that all three see the same machine.
 
@@ -290,13 +290,13 @@ fn six_rod_against_parallelogram(
     Ok(())
 }
 
-/// Samples of the Sobol run of `sobol_against_run` at `chains`' full size
-/// (6.4 M samples): 2^18, whose 25 evaluations per sample on `chains` are
-/// about a run of `chains`.
+/// Samples of a Sobol run of `sobol_against_run` at its preset's full size
+/// (6.4 M samples, `chains` and `calibrated` alike): 2^18, whose 25
+/// evaluations per sample on `chains` are about a run of `chains`.
 const SOBOL_SAMPLES: u64 = 1 << 18;
 
-/// The Sobol samples for a run of `run_trials` of `full_trials` samples of
-/// `chains`: [`SOBOL_SAMPLES`] in the same proportion, a power of two, at
+/// The Sobol samples for a run of `run_trials` of its preset's
+/// `full_trials` samples: [`SOBOL_SAMPLES`] in the same proportion, a power of two, at
 /// least 2^10.
 fn sobol_samples(run_trials: u64, full_trials: u64) -> u64 {
     let share = (SOBOL_SAMPLES as f64 * run_trials as f64 / full_trials.max(1) as f64) as u64;
@@ -306,7 +306,10 @@ fn sobol_samples(run_trials: u64, full_trials: u64) -> u64 {
 /// `deltatol sobol chains` (the all-high configuration, 2^18 samples)
 /// against `deltatol run chains` on each engine, interleaved: the time per
 /// model evaluation against the time per sample of a run. For fewer
-/// `samples` than `chains` has, both are scaled down alike.
+/// `samples` than `chains` has, both are scaled down alike. Then the same
+/// of `calibrated` (its samples in clusters of the run's 100 targets per
+/// robot) against a run of it, both scaled as in
+/// [`calibrated_against_uncalibrated`].
 fn sobol_against_run(
     engines: &[Engine],
     thread_counts: &[usize],
@@ -320,29 +323,58 @@ fn sobol_against_run(
         full.clone()
     };
     let sobol_n = sobol_samples(study.total_trials(), full.total_trials());
+    sobol_lines(engines, thread_counts, "chains", &study, sobol_n, repeat)?;
+    let full = preset::load("calibrated")?;
+    let (_, study) = thesis_and_calibrated(samples)?;
+    let sobol_n = sobol_samples(study.total_trials(), full.total_trials());
+    sobol_lines(
+        engines,
+        thread_counts,
+        "calibrated",
+        &study,
+        sobol_n,
+        repeat,
+    )
+}
+
+/// The Sobol indices of `study` (preset `name`, all-high, `sobol_n`
+/// samples) against a run of it on each engine, interleaved, `repeat`
+/// times: one line per engine.
+fn sobol_lines(
+    engines: &[Engine],
+    thread_counts: &[usize],
+    name: &str,
+    study: &crate::study::Study,
+    sobol_n: u64,
+    repeat: u32,
+) -> Result<(), Stop> {
     let responses: Vec<_> = study
         .responses()
         .into_iter()
         .filter(|r| *r != crate::study::Response::Ed)
         .collect();
-    let (config, _) = crate::study::sobol::default_config(&study);
+    let (config, _) = crate::study::sobol::default_config(study);
     let spec = crate::mc::sobol::SobolSpec::new(config, responses, sobol_n, None);
     let cancel = AtomicBool::new(false);
     for (engine, &threads) in engines.iter().zip(thread_counts) {
-        let (mut run, mut sobol, mut evaluations) = (Vec::new(), Vec::new(), 0);
+        let (mut run, mut sobol, mut evaluations, mut cluster) =
+            (Vec::new(), Vec::new(), 0, String::new());
         for _ in 0..repeat.max(1) {
-            run.push(time_run(engine, &study)? * 1e9 / study.total_trials() as f64);
+            run.push(time_run(engine, study)? * 1e9 / study.total_trials() as f64);
             let start = Instant::now();
             let s = engine
-                .sobol(&study, &spec, &cancel, &mut |_| {})
+                .sobol(study, &spec, &cancel, &mut |_| {})
                 .map_err(|e| Error::internal(e.to_string()))?;
-            evaluations = s.evaluations;
             sobol.push(start.elapsed().as_secs_f64() * 1e9 / s.evaluations.max(1) as f64);
+            evaluations = s.evaluations;
+            if s.setup.calibrated {
+                cluster = format!(", clusters of {}", s.setup.cluster);
+            }
         }
         let (run, sobol) = (median(run), median(sobol));
         line(format_args!(
-            "  Sobol of `chains` (all-high, {sobol_n} samples, {evaluations} evaluations) vs a run of \
-             `chains` ({} samples), {}: {sobol:.2} ns per evaluation vs {run:.2} ns per sample, {:.2}× (median of {})",
+            "  Sobol of `{name}` (all-high, {sobol_n} samples, {evaluations} evaluations{cluster}) vs a run of \
+             `{name}` ({} samples), {}: {sobol:.2} ns per evaluation vs {run:.2} ns per sample, {:.2}× (median of {})",
             study.total_trials(),
             threads_label(threads).trim_end(),
             sobol / run,

@@ -40,8 +40,8 @@ pub struct SobolReport<'a> {
     pub left_out: u64,
     pub evaluations: u64,
     pub evaluations_per_sample: u64,
-    /// A calibrated study's clusters of samples that share a robot; absent
-    /// in a plain study (every sample its own).
+    /// A calibrated study's clusters of samples that share a robot (see
+    /// `docs/sobol.md`); absent in a plain study (every sample its own).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cluster: Option<ClusterReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -197,7 +197,7 @@ impl<'a> SobolReport<'a> {
             left_out: snapshot.left_out,
             evaluations: snapshot.evaluations,
             evaluations_per_sample: setup.evaluations_per_sample(),
-            cluster: (setup.cluster > 1).then(|| ClusterReport {
+            cluster: setup.calibrated.then(|| ClusterReport {
                 samples: setup.cluster,
                 robots: setup.robots(snapshot.samples_done),
             }),
@@ -324,10 +324,11 @@ pub fn text(snapshot: &SobolSnapshot, subject: &SobolSubject<'_>) -> String {
             String::new()
         }
     ));
-    if setup.cluster > 1 {
+    if setup.calibrated {
+        let m = setup.cluster;
         out.push_str(&format!(
-            "clusters of {} samples share a robot: {} robots in A, each fitted once per matrix\n",
-            setup.cluster,
+            "clusters of {m} sample{} share a robot: {} robots in A, each fitted once per matrix\n",
+            if m == 1 { "" } else { "s" },
             setup.robots(snapshot.samples_done)
         ));
     }

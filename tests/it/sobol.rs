@@ -1,5 +1,5 @@
 //! `deltatol sobol` end to end: the same bits on one and two threads, the
-//! JSON schema, the CSV and the text with their flags, `--until`, the
+//! JSON schema (a calibrated study's clusters), the CSV and the text with their flags, `--until`, the
 //! preset's groups, and the refusals (exit 2, the key or flag named, no
 //! output file left behind). The estimator's own tests are beside it
 //! (`src/analysis/sobol/tests.rs`, `src/mc/sobol/tests.rs`).
@@ -147,6 +147,46 @@ fn the_json_names_every_input_group_and_index() {
         v["estimators"]["first_order"],
         "Saltelli et al. 2010, table 2 (b)"
     );
+}
+
+#[test]
+fn a_calibrated_run_reports_its_clusters_and_a_plain_one_does_not() {
+    // `calibrated`: 100 targets per robot, so clusters of 100 samples; 600
+    // samples are chunks of 256, 256 and 88: 3 + 3 + 1 robots in A
+    let args = |preset: &'static str| {
+        [
+            "sobol",
+            preset,
+            "--samples",
+            "600",
+            "--response",
+            "et",
+            "--json",
+            "-",
+        ]
+    };
+    let v = stripped(&ok(&args("calibrated")).stdout);
+    assert_eq!(
+        v["cluster"],
+        serde_json::json!({ "samples": 100, "robots": 7 })
+    );
+    let text = ok(&[
+        "sobol",
+        "calibrated",
+        "--samples",
+        "600",
+        "--response",
+        "et",
+    ])
+    .stdout;
+    let text = String::from_utf8_lossy(&text);
+    assert!(
+        text.contains("clusters of 100 samples share a robot: 7 robots in A"),
+        "{text}"
+    );
+    let plain = stripped(&ok(&args("chains")).stdout);
+    assert!(plain.get("cluster").is_none(), "{plain}");
+    assert!(plain.get("evaluations_per_sample").is_some());
 }
 
 #[test]

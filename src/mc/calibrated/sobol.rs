@@ -236,12 +236,13 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
     }
 
     /// Chunk `chunk`'s draws of A and B: every source's per-robot draws of
-    /// the chunk's clusters, then a reading source's per-target draws, from
-    /// the source's own stream; and the targets (keyed as the plain
+    /// a whole chunk's clusters (so that a short last chunk's draws are the
+    /// first of a whole one's), then a reading source's per-target draws,
+    /// from the source's own stream; and the targets (keyed as the plain
     /// chunks').
     fn draw(&self, b: &mut CalibratedBuffers, chunk: u64, n: usize) {
         let plan = self.plan;
-        let clusters = n.div_ceil(self.cluster);
+        let clusters = CHUNK.div_ceil(self.cluster);
         for m in 0..2 {
             let mut reading = self.target_offsets.iter();
             for (s, source) in plan.sources.iter().enumerate() {

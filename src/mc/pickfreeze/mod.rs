@@ -177,6 +177,8 @@ pub struct SobolSetup {
     /// readings, so one fit serves them all ([`cluster_size`]); 1 in a
     /// plain study.
     pub cluster: usize,
+    /// A calibrated study: a sample is a robot and one of its targets.
+    pub calibrated: bool,
 }
 
 /// The samples per robot of a Sobol run: in a calibrated study its run's
@@ -259,6 +261,7 @@ impl SobolSetup {
             swaps,
             fixed_target: spec.fixed_target,
             cluster: cluster_size(plan, spec),
+            calibrated: plan.model.calibration().is_some(),
         })
     }
 

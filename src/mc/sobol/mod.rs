@@ -29,11 +29,15 @@
 //! is infeasible or not finite is left out of every sum (and counted).
 //!
 //! **A calibrated study** (`mc::calibrated::sobol`): a sample is a robot and one target;
-//! every evaluation builds its robot, probes it (with its probe noise and
+//! an evaluation builds its robot, probes it (with its probe noise and
 //! carriage reading errors at the probe points), fits it and commands the
 //! target with the fitted geometry: the indices are of the calibrated
-//! errors. The model is chosen once, by `Plan::with_model`
-//! (`Model::sobol`).
+//! errors. The samples of a chunk come in clusters of M (the run's targets
+//! per robot, [`SobolSetup::cluster`]) that share their robot draws in A
+//! and in B, so one fit serves a cluster's M targets as a run's fit serves
+//! its robot's; a cluster never crosses a chunk, so the batches (whole
+//! chunks) stay independent and u sees the clusters. The model is chosen
+//! once, by `Plan::with_model` (`Model::sobol`).
 //!
 //! **Rounds** (`run`): the chunks are cut into rounds (16 chunks, doubling,
 //! at most a 16th of the samples), each into blocks; a block's sums are
@@ -46,6 +50,8 @@
 mod run;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_cluster;
 
 use std::sync::Arc;
 use std::time::Duration;
