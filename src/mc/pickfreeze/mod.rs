@@ -174,7 +174,7 @@ pub struct SobolSetup {
     /// Samples per robot: a calibrated study's samples come in clusters of
     /// this many consecutive samples of a chunk that share their robot
     /// inputs (in A and in B) and differ in their targets and target
-    /// readings, so one fit serves them all ([`cluster_size`]); 1 in a
+    /// readings, so one fit serves them all (`cluster_size`); 1 in a
     /// plain study.
     pub cluster: usize,
     /// A calibrated study: a sample is a robot and one of its targets.
