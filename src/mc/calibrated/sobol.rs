@@ -17,8 +17,9 @@
 //! the batches see it, as a cluster never crosses a chunk. A matrix's robot
 //! of a cluster is then probed and fitted once and commanded to the M
 //! targets, as a run shares one fit over its robot's targets; matrices
-//! whose robots are the same (AB of the position, or of inputs exact in
-//! this configuration, is A's robot) share one fit ([`Fit`]). `ed` (the
+//! whose robots are the same (AB of the position is A's robot; a source
+//! exact in this configuration changes no robot) share one fit ([`Fit`]);
+//! docs/sobol.md says why u stays right. `ed` (the
 //! error after the best rigid motion over all of a robot's targets) is no
 //! function of one target and has no indices. A sample whose fit does not
 //! converge in some evaluation is left out, as an infeasible one is.
