@@ -307,9 +307,9 @@ fn sobol_samples(run_trials: u64, full_trials: u64) -> u64 {
 /// against `deltatol run chains` on each engine, interleaved: the time per
 /// model evaluation against the time per sample of a run. For fewer
 /// `samples` than `chains` has, both are scaled down alike. Then the same
-/// of `calibrated` (its samples in clusters of the run's 100 targets per
-/// robot) against a run of it, both scaled as in
-/// [`calibrated_against_uncalibrated`].
+/// of `calibrated` against a run of it, both scaled as in
+/// [`calibrated_against_uncalibrated`]: at the default samples per robot
+/// (`[sobol] targets_per_robot`), then at the run's targets per robot.
 fn sobol_against_run(
     engines: &[Engine],
     thread_counts: &[usize],
@@ -325,8 +325,22 @@ fn sobol_against_run(
     let sobol_n = sobol_samples(study.total_trials(), full.total_trials());
     sobol_lines(engines, thread_counts, "chains", &study, sobol_n, repeat)?;
     let full = preset::load("calibrated")?;
-    let (_, study) = thesis_and_calibrated(samples)?;
+    let (_, mut study) = thesis_and_calibrated(samples)?;
     let sobol_n = sobol_samples(study.total_trials(), full.total_trials());
+    sobol_lines(
+        engines,
+        thread_counts,
+        "calibrated",
+        &study,
+        sobol_n,
+        repeat,
+    )?;
+    // one fit per run's targets of a robot, as the run has
+    let targets = study.monte_carlo.positions;
+    study
+        .sobol
+        .get_or_insert_with(Default::default)
+        .targets_per_robot = Some(targets);
     sobol_lines(
         engines,
         thread_counts,

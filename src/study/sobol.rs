@@ -10,6 +10,7 @@
 use super::check_name;
 use super::schema::{Def, InvalidStudy, KeyPath, Rule, StringList, settings_table};
 use super::{CHAINS, Param, Study, StudyKey};
+use crate::analysis::sobol::CHUNK;
 
 /// The input of the target position (and wrist target).
 pub const POSITION: &str = "position";
@@ -26,6 +27,24 @@ settings_table! {
     pub struct SobolSettings / SobolKey {
         /// `[[sobol.group]]`: a named set of inputs whose closed indices are reported.
         Groups => groups: Vec<SobolGroup> = Vec::new(), Def::optional("group");
+        /// A calibrated study's samples per robot (default 4): one fit serves that many targets; more cost less per sample, but the samples of a robot are alike, and the total indices need longer to reach a given u (docs/sobol.md).
+        TargetsPerRobot => targets_per_robot: Option<u32> = None,
+            Def::optional("targets_per_robot").rule(Rule::between(1.0, CHUNK as f64));
+    }
+}
+
+/// [`SobolSettings::targets_per_robot`] where the preset does not say: the
+/// lowest time to a given u measured on `calibrated` (docs/sobol.md: the
+/// median u² · t of its indices is lowest at 4 to 10 samples per robot, and
+/// the worst index's at 4).
+pub const DEFAULT_TARGETS_PER_ROBOT: u32 = 4;
+
+impl SobolSettings {
+    /// Samples per robot in a calibrated study's Sobol run.
+    pub fn targets_per_robot(settings: Option<&SobolSettings>) -> u32 {
+        settings
+            .and_then(|s| s.targets_per_robot)
+            .unwrap_or(DEFAULT_TARGETS_PER_ROBOT)
     }
 }
 

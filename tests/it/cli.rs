@@ -506,7 +506,9 @@ fn bench_reports_throughput_latency_and_memory() {
         "six_rod vs parallelogram, `thesis` (64000 samples)",
         // the Sobol comparison scales with --samples: 2^18 at chains' 6.4 M
         "Sobol of `chains` (all-high, 4096 samples, 102400 evaluations) vs a run of `chains` (64000 samples)",
-        // and the calibrated one, its samples in clusters of the run's 100 targets per robot
+        // and the calibrated one at the default 4 samples per robot, then in
+        // clusters of the run's 100 targets per robot
+        "Sobol of `calibrated` (all-high, 4096 samples, 40960 evaluations, clusters of 4) vs a run of `calibrated` (64000 samples)",
         "Sobol of `calibrated` (all-high, 4096 samples, 40960 evaluations, clusters of 100) vs a run of `calibrated` (64000 samples)",
         "peak resident memory:",
     ] {

@@ -385,6 +385,7 @@ fn everything() -> Study {
                 inputs: schema::StringList(vec!["wrist_encoder".into()]),
             },
         ],
+        targets_per_robot: Some(7),
     });
     s
 }

@@ -149,11 +149,21 @@ fn the_json_names_every_input_group_and_index() {
     );
 }
 
+/// `calibrated` with `[sobol] targets_per_robot = m` appended.
+fn calibrated_with(dir: &Path, m: &str) -> PathBuf {
+    let text = deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == "calibrated")
+        .map(|(_, t)| t.to_string())
+        .unwrap();
+    let path = dir.join("calibrated-m.toml");
+    std::fs::write(&path, format!("{text}\n[sobol]\ntargets_per_robot = {m}\n")).unwrap();
+    path
+}
+
 #[test]
 fn a_calibrated_run_reports_its_clusters_and_a_plain_one_does_not() {
-    // `calibrated`: 100 targets per robot, so clusters of 100 samples; 600
-    // samples are chunks of 256, 256 and 88: 3 + 3 + 1 robots in A
-    let args = |preset: &'static str| {
+    let args = |preset: &str| {
         [
             "sobol",
             preset,
@@ -164,27 +174,33 @@ fn a_calibrated_run_reports_its_clusters_and_a_plain_one_does_not() {
             "--json",
             "-",
         ]
+        .map(String::from)
     };
-    let v = stripped(&ok(&args("calibrated")).stdout);
+    let json = |preset: &str| {
+        let args = args(preset);
+        stripped(&ok(&args.iter().map(String::as_str).collect::<Vec<_>>()).stdout)
+    };
+    // the default, 4 samples a robot: 600 samples are chunks of 256, 256
+    // and 88, so 64 + 64 + 22 robots in A
     assert_eq!(
-        v["cluster"],
+        json("calibrated")["cluster"],
+        serde_json::json!({ "samples": 4, "robots": 150 })
+    );
+    // the run's 100 targets a robot: 3 + 3 + 1 robots
+    let dir = tempfile::tempdir().unwrap();
+    let hundred = calibrated_with(dir.path(), "100");
+    let hundred = hundred.to_str().unwrap();
+    assert_eq!(
+        json(hundred)["cluster"],
         serde_json::json!({ "samples": 100, "robots": 7 })
     );
-    let text = ok(&[
-        "sobol",
-        "calibrated",
-        "--samples",
-        "600",
-        "--response",
-        "et",
-    ])
-    .stdout;
+    let text = ok(&["sobol", hundred, "--samples", "600", "--response", "et"]).stdout;
     let text = String::from_utf8_lossy(&text);
     assert!(
         text.contains("clusters of 100 samples share a robot: 7 robots in A"),
         "{text}"
     );
-    let plain = stripped(&ok(&args("chains")).stdout);
+    let plain = json("chains");
     assert!(plain.get("cluster").is_none(), "{plain}");
     assert!(plain.get("evaluations_per_sample").is_some());
 }
@@ -331,6 +347,11 @@ fn bad_input_is_refused_with_exit_2_naming_the_key_or_flag() {
     refused(&["sobol", "thesis", "--until", "0"], "--until");
     refused(&["sobol", "thesis", "--samples", "0"], "--samples");
     refused(&["sobol", "no-such-preset"], "no-such-preset");
+    for m in ["0", "257", "2.5"] {
+        let bad = calibrated_with(dir.path(), m);
+        refused(&["sobol", bad.to_str().unwrap()], "targets_per_robot");
+        refused(&["sobol", bad.to_str().unwrap()], "calibrated-m.toml:");
+    }
 }
 
 #[test]

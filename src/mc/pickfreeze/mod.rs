@@ -13,7 +13,9 @@ use crate::mc::executor::Lost;
 use crate::mc::plan::{Plan, quantity};
 use crate::mc::sampling::{Target, mix64};
 use crate::mc::sources::atomic;
-use crate::study::sobol::{ENCODERS, InputName, POSITION, SobolGroupKey, chain_group, group_key};
+use crate::study::sobol::{
+    ENCODERS, InputName, POSITION, SobolGroupKey, SobolSettings, chain_group, group_key,
+};
 use crate::study::{CHAINS, Distribution, InvalidStudy, Param, Response, Study};
 
 /// Key mixed into every Sobol stream (its draws are not a run's).
@@ -181,19 +183,19 @@ pub struct SobolSetup {
     pub calibrated: bool,
 }
 
-/// The samples per robot of a Sobol run: in a calibrated study its run's
-/// targets per robot (`[monte_carlo] positions`), at most a chunk (a
-/// cluster never crosses a chunk, so never a batch); 1 in a plain study
-/// (a sample's evaluation is one trial already) and with a fixed target
-/// (the samples of a cluster would differ in nothing but their target
-/// readings).
-pub(crate) fn cluster_size(plan: &Plan, spec: &SobolSpec) -> usize {
+/// The samples per robot of a Sobol run: in a calibrated study
+/// `[sobol] targets_per_robot` (default
+/// [`DEFAULT_TARGETS_PER_ROBOT`](crate::study::sobol::DEFAULT_TARGETS_PER_ROBOT)),
+/// at most a chunk (a cluster never crosses a chunk, so never a batch); 1 in
+/// a plain study (a sample's evaluation is one trial already) and with a
+/// fixed target (the samples of a cluster would differ in nothing but their
+/// target readings).
+pub(crate) fn cluster_size(study: &Study, plan: &Plan, spec: &SobolSpec) -> usize {
     if plan.model.calibration().is_none() || spec.fixed_target.is_some() {
         return 1;
     }
-    spec.cluster
-        .unwrap_or(plan.trials_per_cluster as usize)
-        .clamp(1, CHUNK)
+    let preset = SobolSettings::targets_per_robot(study.sobol.as_ref()) as usize;
+    spec.cluster.unwrap_or(preset).clamp(1, CHUNK)
 }
 
 impl SobolSetup {
@@ -260,7 +262,7 @@ impl SobolSetup {
             columns,
             swaps,
             fixed_target: spec.fixed_target,
-            cluster: cluster_size(plan, spec),
+            cluster: cluster_size(study, plan, spec),
             calibrated: plan.model.calibration().is_some(),
         })
     }

@@ -155,6 +155,7 @@ fn first_order_below_total_and_groups_contain_their_members() {
             name: "links".into(),
             inputs: StringList(vec!["l1".into(), "link_length[2]".into(), "l3".into()]),
         }],
+        ..Default::default()
     });
     let spec = SobolSpec::new(
         all_high(&study),
@@ -204,6 +205,7 @@ fn a_group_naming_what_the_study_does_not_draw_is_refused_at_its_key() {
             name: "bed".into(),
             inputs: StringList(vec!["l1".into(), "link_length".into()]),
         }],
+        ..Default::default()
     });
     study.validate().unwrap();
     let plan = Plan::new(&study);
@@ -338,10 +340,12 @@ fn a_calibrated_study_fits_every_robot_and_keeps_the_bits() {
     // `calibrated`: standard6 fits the endstops, the delta radius and two
     // tower angles; the link lengths it does not fit
     let study = crate::preset::load("calibrated").unwrap();
+    // 16 chunks: S ≤ ST is checked within 3 u, and a u from fewer chunks
+    // is itself too rough for that
     let spec = SobolSpec::new(
         all_high(&study),
         vec![Response::Et, Response::Ez],
-        1024,
+        4096,
         None,
     );
     let one = run(&study, &spec, 1);
@@ -372,7 +376,11 @@ fn a_calibrated_study_fits_every_robot_and_keeps_the_bits() {
     for ix in &one.indices {
         for row in 0..setup.subjects.rows() {
             let (s, st) = (ix.first[row], ix.total[row]);
-            assert!(s.value <= st.value + 3.0 * (s.u.powi(2) + st.u.powi(2)).sqrt());
+            assert!(
+                s.value <= st.value + 3.0 * (s.u.powi(2) + st.u.powi(2)).sqrt(),
+                "{} {s:?} {st:?}",
+                setup.subjects.name(row)
+            );
         }
     }
 }

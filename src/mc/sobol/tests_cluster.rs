@@ -11,11 +11,14 @@ use crate::mc::Engine;
 use crate::mc::plan::Plan;
 use crate::study::{Response, Study};
 
-/// `calibrated` with `positions` targets per robot (a run's, so the
-/// clusters' size).
-fn calibrated(positions: u32) -> Study {
+/// `calibrated` with `[sobol] targets_per_robot = m` (the clusters' size;
+/// not validated here, so a test can pass more than a chunk).
+fn calibrated(m: u32) -> Study {
     let mut study = crate::preset::load("calibrated").unwrap();
-    study.monte_carlo.positions = positions;
+    study
+        .sobol
+        .get_or_insert_with(Default::default)
+        .targets_per_robot = Some(m);
     study
 }
 
@@ -65,10 +68,16 @@ fn every_index(s: &SobolSnapshot) -> Vec<(String, Index)> {
 }
 
 #[test]
-fn clusters_follow_the_runs_targets_per_robot_within_a_chunk() {
+fn clusters_follow_targets_per_robot_within_a_chunk() {
     let setup = |study: &Study, cluster| {
         SobolSetup::new(study, &Plan::new(study), &spec(study, 1000, cluster)).unwrap()
     };
+    // without the key: the default, whatever the run's targets per robot
+    let preset = crate::preset::load("calibrated").unwrap();
+    assert_eq!(preset.monte_carlo.positions, 100);
+    let default = crate::study::sobol::DEFAULT_TARGETS_PER_ROBOT as usize;
+    assert_eq!(setup(&preset, None).cluster, default);
+    assert_eq!(setup(&preset, None).robots(256), 256 / default as u64);
     let study = calibrated(100);
     let s = setup(&study, None);
     assert!(s.calibrated);
