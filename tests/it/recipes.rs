@@ -92,10 +92,12 @@ fn small_full(dir: &Path) -> PathBuf {
     path
 }
 
-/// The report of one `run PRESET` (a preset name or a path).
+/// The report of one `run PRESET` (a preset name, or a path relative to
+/// `dir` as the recipes name it: the report's `source` is that name).
 fn single_run(dir: &Path, preset: &Path) -> Value {
     let out = dir.join("single.json");
     let status = Command::new(BIN)
+        .current_dir(dir)
         .arg("run")
         .arg(preset)
         .args(["--quiet", "--json"])
@@ -150,7 +152,7 @@ fn gnu_parallel_recipe_on_this_machine() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let preset = small_full(dir.path());
+    small_full(dir.path());
     let out = Command::new("sh")
         .arg(recipe("parallel-ssh.sh"))
         .args(["small.toml", "5", ":"])
@@ -167,7 +169,7 @@ fn gnu_parallel_recipe_on_this_machine() {
     );
     assert_eq!(
         report(&dir.path().join("small.toml.json")),
-        single_run(dir.path(), &preset)
+        single_run(dir.path(), Path::new("small.toml"))
     );
 }
 
