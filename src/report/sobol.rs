@@ -327,7 +327,7 @@ pub fn text(snapshot: &SobolSnapshot, subject: &SobolSubject<'_>) -> String {
     if setup.calibrated {
         let m = setup.cluster;
         out.push_str(&format!(
-            "clusters of {m} sample{} share a robot: {} robots in A, each fitted once per matrix\n",
+            "clusters of {m} sample{} share a robot: {} robots in A, each fitted at most once per matrix\n",
             if m == 1 { "" } else { "s" },
             setup.robots(snapshot.samples_done)
         ));

@@ -112,7 +112,7 @@ settings_table! {
         /// The firmware's delta calibration of every robot (absent: none).
         Calibration(CalibrationKey) => calibration: Option<CalibrationSettings> = None,
             Def::optional("calibration").section("Calibration (method none: uncalibrated)", 7);
-        /// Groups of inputs for `deltatol sobol` (absent: only the built-in ones).
+        /// `deltatol sobol`: groups of inputs (absent: only the built-in ones) and a calibrated study's samples per robot.
         Sobol(sobol::SobolKey) => sobol: Option<sobol::SobolSettings> = None,
             Def::optional("sobol");
     }

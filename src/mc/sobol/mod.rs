@@ -32,8 +32,8 @@
 //! an evaluation builds its robot, probes it (with its probe noise and
 //! carriage reading errors at the probe points), fits it and commands the
 //! target with the fitted geometry: the indices are of the calibrated
-//! errors. The samples of a chunk come in clusters of M (the run's targets
-//! per robot, [`SobolSetup::cluster`]) that share their robot draws in A
+//! errors. The samples of a chunk come in clusters of M (`[sobol]
+//! targets_per_robot`, [`SobolSetup::cluster`]) that share their robot draws in A
 //! and in B, so one fit serves a cluster's M targets as a run's fit serves
 //! its robot's; a cluster never crosses a chunk, so the batches (whole
 //! chunks) stay independent and u sees the clusters. The model is chosen
