@@ -272,11 +272,20 @@ pub fn export_toml(configuration: &Study, header: &str) -> String {
 /// slider = 0.5 has no effect: factor enc_slider varies slider_encoder
 /// (levels 0.005, 0.02)`).
 pub fn warnings(study: &Study, origin: &str) -> Vec<String> {
-    study
+    let mut out: Vec<String> = study
         .without_effect()
         .into_iter()
         .map(|o| format!("warning: {origin}: {o}"))
-        .collect()
+        .collect();
+    // a plain study's Sobol samples are each their own robot already
+    let per_robot = study.sobol.as_ref().and_then(|s| s.targets_per_robot);
+    if let (Some(m), None) = (per_robot, study.calibrated()) {
+        out.push(format!(
+            "warning: {origin}: [sobol] targets_per_robot = {m} has no effect: \
+             the study is not calibrated, so every Sobol sample is its own robot"
+        ));
+    }
+    out
 }
 
 /// Prints [`warnings`] on standard error.

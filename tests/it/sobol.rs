@@ -206,6 +206,38 @@ fn a_calibrated_run_reports_its_clusters_and_a_plain_one_does_not() {
 }
 
 #[test]
+fn targets_per_robot_in_a_plain_study_is_warned_of_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == "thesis")
+        .map(|(_, t)| format!("{t}\n[sobol]\ntargets_per_robot = 8\n"))
+        .unwrap();
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(&plain, text).unwrap();
+    let p = plain.to_str().unwrap();
+    let out = ok(&["sobol", p, "--samples", "256", "--response", "et"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "warning: {p}: [sobol] targets_per_robot = 8 has no effect: the study is not calibrated"
+        )),
+        "{stderr}"
+    );
+    // where it has an effect, nothing is said
+    let calibrated = calibrated_with(dir.path(), "8");
+    let out = ok(&[
+        "sobol",
+        calibrated.to_str().unwrap(),
+        "--samples",
+        "256",
+        "--response",
+        "et",
+    ]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+}
+
+#[test]
 fn text_and_csv_carry_the_same_indices() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("s.csv");
