@@ -33,6 +33,7 @@ use crate::mc::pickfreeze::{SobolEval, SobolSetup, sobol_key};
 use crate::mc::plan::Plan;
 use crate::mc::plan::calibrated::{CalibratedPlan, Role};
 use crate::mc::sampling::{self, TARGET};
+use crate::mc::simd::{self, Isa, Kernel};
 
 /// What every block of a calibrated Sobol run shares.
 pub(crate) struct CalibratedJob<'a, P> {
@@ -311,6 +312,7 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
     /// targets of every matrix the fit serves; their calibrated responses
     /// into `y[r·CHUNK + t]`, and `keep[t]` cleared where the fit did not
     /// converge or the target was not reached.
+    #[inline(always)]
     fn evaluate(&self, b: &mut CalibratedBuffers, fit: &Fit, cl: usize, start: usize, m: usize) {
         let points = self.points;
         for (s, role) in self.cal.roles.iter().enumerate() {
@@ -360,6 +362,7 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
     }
 
     /// Every cluster of a chunk of `n` samples in every one of `fits`.
+    #[inline(always)]
     fn evaluate_chunk(&self, b: &mut CalibratedBuffers, fits: &[Fit], n: usize) {
         b.keep[..n].fill(true);
         let mut start = 0;
@@ -373,6 +376,7 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
     }
 
     /// The pilot: chunk 0's A, its converged and feasible samples.
+    #[inline(always)]
     fn pilot_of(&self, b: &mut CalibratedBuffers) -> Pilot {
         let n = self.len_of(0);
         self.draw(b, 0, n);
@@ -387,6 +391,7 @@ impl<'a, P: Platform> CalibratedJob<'a, P> {
     }
 
     /// The sums of `chunks`.
+    #[inline(always)]
     fn block_of(&self, chunks: Range<u64>, pilot: &Pilot, b: &mut CalibratedBuffers) -> SobolSums {
         let r = self.setup.rows.len();
         let mut out = SobolSums::new(r, self.setup.columns.len());
@@ -456,7 +461,7 @@ impl<P: Platform> SobolEval for CalibratedJob<'_, P> {
         self.make_buffers()
     }
     fn pilot(&self, buffers: &mut CalibratedBuffers) -> Pilot {
-        self.pilot_of(buffers)
+        simd::dispatch(CalibratedPilot { job: self, buffers })
     }
     fn block(
         &self,
@@ -464,6 +469,45 @@ impl<P: Platform> SobolEval for CalibratedJob<'_, P> {
         pilot: &Pilot,
         buffers: &mut CalibratedBuffers,
     ) -> SobolSums {
-        self.block_of(chunks, pilot, buffers)
+        simd::dispatch(CalibratedSobolBlock {
+            job: self,
+            chunks,
+            pilot,
+            buffers,
+        })
+    }
+}
+
+/// The pilot of a calibrated Sobol run, compiled per instruction set as a
+/// run's block is (the fits, the targets and the sums inlined into it).
+pub(crate) struct CalibratedPilot<'a, P> {
+    pub job: &'a CalibratedJob<'a, P>,
+    pub buffers: &'a mut CalibratedBuffers,
+}
+
+impl<P: Platform> Kernel for CalibratedPilot<'_, P> {
+    type Output = Pilot;
+
+    #[inline(always)]
+    fn run<I: Isa>(self, _isa: I) -> Pilot {
+        self.job.pilot_of(self.buffers)
+    }
+}
+
+/// The sums of `chunks` of a calibrated Sobol run, compiled per
+/// instruction set.
+pub(crate) struct CalibratedSobolBlock<'a, P> {
+    pub job: &'a CalibratedJob<'a, P>,
+    pub chunks: Range<u64>,
+    pub pilot: &'a Pilot,
+    pub buffers: &'a mut CalibratedBuffers,
+}
+
+impl<P: Platform> Kernel for CalibratedSobolBlock<'_, P> {
+    type Output = SobolSums;
+
+    #[inline(always)]
+    fn run<I: Isa>(self, _isa: I) -> SobolSums {
+        self.job.block_of(self.chunks, self.pilot, self.buffers)
     }
 }

@@ -208,3 +208,45 @@ fn a_clustered_calibrated_run_has_the_same_bits_on_one_and_two_threads_and_in_pa
     assert_eq!(parts, whole);
     assert_eq!(&whole, one.sums.as_ref());
 }
+
+#[test]
+fn avx2_and_the_baseline_give_a_calibrated_sobol_block_the_same_bits() {
+    use crate::mc::calibrated::sobol::{CalibratedJob, CalibratedPilot, CalibratedSobolBlock};
+    use crate::mc::pickfreeze::SobolEval;
+    use crate::mc::simd;
+    let test = "mc::sobol::tests_cluster::avx2_and_the_baseline_give_a_calibrated_sobol_block_the_same_bits";
+    let Some(isas) = simd::avx2_against_baseline(test) else {
+        return;
+    };
+    // clusters of 7 and a short last chunk, as above
+    let study = calibrated(7);
+    let samples = 3 * CHUNK as u64 + 200;
+    let spec = spec(&study, samples, None);
+    let plan = Plan::new(&study);
+    let setup = SobolSetup::new(&study, &plan, &spec).unwrap();
+    let cal = plan.model.calibration().unwrap();
+    let job = CalibratedJob::new(
+        &plan,
+        cal,
+        &crate::mc::calibrated::Translating,
+        &setup,
+        samples,
+    );
+    let [baseline, avx2] = isas.map(|isa| {
+        let mut buffers = job.buffers();
+        let pilot = isa.run(CalibratedPilot {
+            job: &job,
+            buffers: &mut buffers,
+        });
+        let sums = isa.run(CalibratedSobolBlock {
+            job: &job,
+            chunks: 0..4,
+            pilot: &pilot,
+            buffers: &mut buffers,
+        });
+        (format!("{pilot:?}"), sums)
+    });
+    assert_eq!(baseline.0, avx2.0, "the pilots");
+    assert_eq!(baseline.1, avx2.1, "the sums");
+    assert!(baseline.1.left_out < samples);
+}
