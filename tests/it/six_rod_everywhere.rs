@@ -9,11 +9,11 @@ use crate::support;
 
 use std::path::{Path, PathBuf};
 
+use crate::support::tui::{feed, goto};
 use assert_cmd::Command;
 use crossterm::event::KeyCode;
 use deltatol::study::{CalibrationKey, GeometryKey, Model, Param, StudyKey};
-use deltatol::tui::app::{App, Command as AppCommand, Mode, Pane};
-use deltatol::tui::event::Event;
+use deltatol::tui::app::{App, Mode};
 use deltatol::tui::setup_fields::Field;
 use serde_json::Value;
 use support::tui::{chars, ctrl, key, study};
@@ -192,23 +192,6 @@ fn shards_of_a_calibrated_six_rod_study_merge_bit_for_bit() {
         let tilt = ab[side]["tilt"]["max"].as_f64();
         assert!(tilt.is_some_and(|t| t > 10.0), "{side}: {}", ab[side]);
     }
-}
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<AppCommand> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
-
-fn goto(app: &mut App, field: Field) {
-    let rows = app.setup_rows();
-    let (row, col) = rows
-        .iter()
-        .enumerate()
-        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
-        .unwrap_or_else(|| panic!("{field:?} on screen"));
-    app.view.focus = Pane::Setup;
-    app.view.setup.row = row;
-    app.view.setup.col = col;
-    assert_eq!(app.setup_field(), Some(field));
 }
 
 /// Types `text` into the cell (Enter alone on a choice: it cycles).

@@ -21,7 +21,9 @@ use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use support::tui::{buffer_text, chars, key};
 
-const STUDY: &str = r#"name = "costed"
+/// A study with a cost model on l1 and ISO 286 grades on Rp (also the
+/// explorer cost tests').
+pub(crate) const STUDY: &str = r#"name = "costed"
 [geometry]
 link_length = 215.0
 rail_radius = 125.5
@@ -58,11 +60,11 @@ statistic = "p95"
 max_um = 60.0
 "#;
 
-fn study() -> Study {
+pub(crate) fn study() -> Study {
     deltatol::preset::parse(STUDY, "<test>").unwrap()
 }
 
-fn allocation_of(study: &Study) -> Arc<Allocation> {
+pub(crate) fn allocation_of(study: &Study) -> Arc<Allocation> {
     let engine = Engine::new(Some(1)).unwrap();
     Arc::new(allocate(study, &engine, &AtomicBool::new(false), &mut |_| {}).unwrap())
 }

@@ -4,6 +4,7 @@
 
 use crate::support;
 
+use crate::support::tui::{feed, goto};
 use crossterm::event::KeyCode;
 use deltatol::study::{CheckVerdict, Statistic};
 use deltatol::tui::app::{App, Command, Mode, Pane, RunStatus};
@@ -11,23 +12,6 @@ use deltatol::tui::event::{Event, WriteKind};
 use deltatol::tui::runtime::write_file;
 use deltatol::tui::setup_fields::Field;
 use support::tui::{app_with_results, chars, ctrl, key, snapshot, snapshot_event, study};
-
-pub(crate) fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
-
-pub(crate) fn goto(app: &mut App, field: Field) {
-    let rows = app.setup_rows();
-    let (row, col) = rows
-        .iter()
-        .enumerate()
-        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
-        .expect("field on screen");
-    app.view.focus = Pane::Setup;
-    app.view.setup.row = row;
-    app.view.setup.col = col;
-    assert_eq!(app.setup_field(), Some(field));
-}
 
 /// Replaces the cell's text with `text` and presses Enter.
 pub(crate) fn edit(app: &mut App, field: Field, text: &str) -> Vec<Command> {

@@ -4,7 +4,8 @@
 //! and the path prompt.
 
 use crate::support;
-use crate::tui_app::{feed, goto, perform_writes};
+use crate::support::tui::{feed, goto};
+use crate::tui_app::perform_writes;
 
 use crossterm::event::KeyCode;
 use deltatol::tui::app::{App, Command, Mode};

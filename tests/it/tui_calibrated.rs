@@ -7,17 +7,13 @@ use crate::support;
 
 use std::sync::atomic::AtomicBool;
 
+use crate::support::tui::feed;
 use crossterm::event::KeyCode;
 use deltatol::mc::Engine;
 use deltatol::mc::calibrated::view::calibration_summary;
 use deltatol::report::number::{sig, sig_u};
-use deltatol::tui::app::{App, Command, Overlay};
-use deltatol::tui::event::Event;
+use deltatol::tui::app::{App, Overlay};
 use support::tui::{app_with_snapshot, chars, key, screen};
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
 
 fn small_calibrated() -> deltatol::study::Study {
     let mut s = deltatol::preset::load("calibrated").unwrap();

@@ -8,78 +8,16 @@
 use crate::support;
 
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
+use crate::support::tui::{feed, goto};
+use crate::tui_allocation::{allocation_of, study};
 use crossterm::event::KeyCode;
-use deltatol::optimize::{Allocation, allocate};
-use deltatol::study::{FactorKey, GradeSystem, ReciprocalKey, Study};
-use deltatol::tui::app::{App, Command, Mode, Pane};
+use deltatol::optimize::Allocation;
+use deltatol::study::{FactorKey, GradeSystem, ReciprocalKey};
+use deltatol::tui::app::{App, Command, Mode};
 use deltatol::tui::event::Event;
 use deltatol::tui::setup_fields::{self as fields, Field};
 use support::tui::{chars, ctrl, key, pane_lines, screen};
-
-const STUDY: &str = r#"name = "costed"
-[geometry]
-link_length = 215.0
-rail_radius = 125.5
-platform_radius = 19.9
-wrist_offset = 50.0
-[workspace]
-radius = 80.0
-z_min = 200.0
-z_max = 400.0
-wrist_tilt = 30.0
-[monte_carlo]
-positions = 8
-samples = 64
-seed = 3
-
-[[factor]]
-name = "l1"
-parameter = "link_length[1]"
-low = 0.01
-high = 0.1
-cost = { a = 1.0, b = 0.05, k = 1.0 }
-
-[[factor]]
-name = "Rp"
-parameter = "platform_radius"
-low = 0.015
-high = 0.15
-grades = "iso286"
-grade_costs = [5.0, 4.0, 3.0, 2.5, 2.0, 1.5, 1.2, 1.0]
-
-[[check]]
-response = "et"
-statistic = "p95"
-max_um = 60.0
-"#;
-
-fn study() -> Study {
-    deltatol::preset::parse(STUDY, "<test>").unwrap()
-}
-
-fn allocation_of(study: &Study) -> Arc<Allocation> {
-    let engine = deltatol::mc::Engine::new(Some(1)).unwrap();
-    Arc::new(allocate(study, &engine, &AtomicBool::new(false), &mut |_| {}).unwrap())
-}
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
-
-fn goto(app: &mut App, field: Field) {
-    let rows = app.setup_rows();
-    let (row, col) = rows
-        .iter()
-        .enumerate()
-        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
-        .unwrap_or_else(|| panic!("{field:?} is not a setup cell"));
-    app.view.focus = Pane::Setup;
-    app.view.setup.row = row;
-    app.view.setup.col = col;
-    assert_eq!(app.setup_field(), Some(field));
-}
 
 /// Replaces the cell's text with `text` and presses Enter.
 fn edit(app: &mut App, field: Field, text: &str) -> Vec<Command> {

@@ -6,50 +6,27 @@
 use crate::support;
 
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::{self, Receiver};
-use std::time::{Duration, Instant};
+use std::sync::mpsc::{self};
+use std::time::Duration;
 
+use crate::support::tui::{press, until};
 use crossterm::event::KeyCode;
 use deltatol::mc::Engine;
 use deltatol::tui::app::{App, Mode, Pane, RunStatus};
-use deltatol::tui::event::Event;
 use deltatol::tui::runtime::Runtime;
 use deltatol::tui::setup_fields::Field;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use support::tui::{buffer_text, chars, ctrl, key, study};
 
+/// How long a run of the test studies may take on a debug build.
+const WITHIN: std::time::Duration = std::time::Duration::from_secs(60);
+
 fn small_study() -> deltatol::study::Study {
     let mut s = study(3);
     s.monte_carlo.positions = 8;
     s.monte_carlo.samples = 50;
     s
-}
-
-/// Feeds `events`, carrying out the commands.
-fn press(app: &mut App, rt: &mut Runtime, events: Vec<Event>) {
-    for e in events {
-        for c in app.update(e) {
-            rt.execute(c);
-        }
-    }
-}
-
-/// Applies channel events until `done(app)`, at most 60 s.
-fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&App) -> bool) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while !done(app) {
-        assert!(
-            app.session.run != RunStatus::Failed,
-            "run failed: {:?}",
-            app.session.run_error
-        );
-        let left = deadline.saturating_duration_since(Instant::now());
-        let e = rx
-            .recv_timeout(left)
-            .unwrap_or_else(|_| panic!("timed out; message {:?}", app.message));
-        press(app, rt, vec![e]);
-    }
 }
 
 #[test]
@@ -72,7 +49,7 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
     press(&mut app, &mut rt, ev);
     assert_eq!(app.session.study.monte_carlo.seed, 42);
     assert_eq!(app.session.run, RunStatus::Running);
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.session.run == RunStatus::Finished
     });
     assert!(
@@ -99,7 +76,7 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
     ev.extend(chars(path.to_str().unwrap()));
     ev.push(key(KeyCode::Enter));
     press(&mut app, &mut rt, ev);
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.message
             .as_ref()
             .is_some_and(|(_, m)| m.contains("exported"))
@@ -126,7 +103,7 @@ fn edit_run_export_and_the_export_reproduces_the_statistics() {
 
     // `s` re-analyses off the UI thread and the result comes back.
     press(&mut app, &mut rt, chars("s"));
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.session.analysis().is_some_and(|(_, p)| !p)
     });
     assert_eq!(app.session.analysis().unwrap().0[0].statistic, "mean");
@@ -141,7 +118,9 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     s.monte_carlo.positions = 2000;
     let mut app = App::new(s, "fixture", true);
     press(&mut app, &mut rt, chars("r"));
-    until(&mut app, &mut rt, &rx, |a| a.session.results.is_some());
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
+        a.session.results.is_some()
+    });
     assert_eq!(app.session.generation, 1);
     // Edit the positions while running: generation 2.
     app.view.setup.row = app
@@ -155,7 +134,7 @@ fn editing_during_a_run_restarts_it_and_old_snapshots_are_ignored() {
     press(&mut app, &mut rt, ev);
     assert_eq!(app.session.generation, 2);
     assert!(app.session.stale());
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.session.run == RunStatus::Finished && a.session.results_generation == 2
     });
     assert!(!app.session.stale());
@@ -201,7 +180,7 @@ fn alpha_and_a_limit_edited_after_a_run_read_as_a_run_of_the_edited_study() {
     let mut rt = Runtime::with_threads(tx, Some(2));
     let mut app = App::new(small_study(), "fixture", true);
     press(&mut app, &mut rt, chars("r"));
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.session.run == RunStatus::Finished
     });
     let generation = app.session.generation;

@@ -8,54 +8,20 @@
 use crate::support;
 
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::{self, Receiver};
-use std::time::{Duration, Instant};
+use std::sync::mpsc::{self};
 
+use crate::support::tui::{goto, press, until};
 use assert_cmd::Command as Cmd;
 use crossterm::event::KeyCode;
 use deltatol::mc::Engine;
 use deltatol::study::Param;
 use deltatol::tui::app::{App, Pane, RunStatus};
-use deltatol::tui::event::Event;
 use deltatol::tui::runtime::Runtime;
 use deltatol::tui::setup_fields::Field;
 use support::tui::{chars, ctrl, key};
 
-fn press(app: &mut App, rt: &mut Runtime, events: Vec<Event>) {
-    for e in events {
-        for c in app.update(e) {
-            rt.execute(c);
-        }
-    }
-}
-
-fn until(app: &mut App, rt: &mut Runtime, rx: &Receiver<Event>, done: impl Fn(&App) -> bool) {
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while !done(app) {
-        assert!(
-            app.session.run != RunStatus::Failed,
-            "run failed: {:?}",
-            app.session.run_error
-        );
-        let left = deadline.saturating_duration_since(Instant::now());
-        let e = rx
-            .recv_timeout(left)
-            .unwrap_or_else(|_| panic!("timed out; message {:?}", app.message));
-        press(app, rt, vec![e]);
-    }
-}
-
-fn goto(app: &mut App, field: Field) {
-    let rows = app.setup_rows();
-    let (row, col) = rows
-        .iter()
-        .enumerate()
-        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
-        .expect("field on screen");
-    app.view.focus = Pane::Setup;
-    app.view.setup.row = row;
-    app.view.setup.col = col;
-}
+/// How long a run of the thesis-sized study may take on a debug build.
+const WITHIN: std::time::Duration = std::time::Duration::from_secs(120);
 
 fn edit(app: &mut App, rt: &mut Runtime, field: Field, text: &str) {
     goto(app, field);
@@ -113,7 +79,7 @@ fn the_export_of_an_encoder_factor_holds_what_runs_and_its_comments_are_true() {
     assert_eq!(app.session.study.encoders.slider_mm, 0.5);
 
     press(&mut app, &mut rt, chars("r"));
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.session.run == RunStatus::Finished
     });
     let res = app.session.results.clone().unwrap();
@@ -130,7 +96,7 @@ fn the_export_of_an_encoder_factor_holds_what_runs_and_its_comments_are_true() {
     ev.extend(chars(path.to_str().unwrap()));
     ev.push(key(KeyCode::Enter));
     press(&mut app, &mut rt, ev);
-    until(&mut app, &mut rt, &rx, |a| {
+    until(&mut app, &mut rt, &rx, WITHIN, |a| {
         a.message
             .as_ref()
             .is_some_and(|(_, m)| m.contains("exported"))

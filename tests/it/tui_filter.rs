@@ -5,14 +5,10 @@
 
 use crate::support;
 
+use crate::support::tui::feed;
 use crossterm::event::KeyCode;
-use deltatol::tui::app::{App, Command, Mode, Pane};
-use deltatol::tui::event::Event;
+use deltatol::tui::app::{App, Mode, Pane};
 use support::tui::{app_with_results, chars, ctrl, key, screen, study};
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
 
 /// `/`, the line cleared, `text`, Enter.
 fn filter(app: &mut App, text: &str) {

@@ -5,6 +5,7 @@
 
 use crate::support;
 
+use crate::support::tui::feed;
 use crossterm::event::KeyCode;
 use deltatol::mc::analyze::analyze_table;
 use deltatol::study::Statistic;
@@ -12,10 +13,6 @@ use deltatol::tui::app::{App, Command, Pane};
 use deltatol::tui::event::Event;
 use deltatol::tui::setup_fields::Field;
 use support::tui::{app_with_results, chars, ctrl, key, screen, snapshot, snapshot_event, study};
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
 
 fn runs(cmds: &[Command]) -> usize {
     cmds.iter()

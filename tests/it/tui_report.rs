@@ -3,16 +3,13 @@
 
 use crate::support;
 
+use crate::support::tui::feed;
 use crossterm::event::KeyCode;
 use deltatol::tui::app::{App, Command, Mode};
 use deltatol::tui::event::{Event, WriteKind};
 use deltatol::tui::runtime::write_file;
 use scraper::{Html, Selector};
 use support::tui::{app_with_results, chars, ctrl, key, study};
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
 
 /// Types `path` into the open prompt, presses Enter and writes what the
 /// app asks for as the runtime does; the number of files written.

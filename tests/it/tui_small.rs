@@ -7,27 +7,11 @@
 
 use crate::support;
 
+use crate::support::tui::{feed, goto};
 use crossterm::event::KeyCode;
-use deltatol::tui::app::{App, Command, EditField, Mode, Pane};
-use deltatol::tui::event::Event;
+use deltatol::tui::app::{App, EditField, Mode, Pane};
 use deltatol::tui::setup_fields::Field;
 use support::tui::{app_with_results, chars, ctrl, key, screen, study};
-
-fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
-    events.into_iter().flat_map(|e| app.update(e)).collect()
-}
-
-fn goto(app: &mut App, field: Field) {
-    let rows = app.setup_rows();
-    let (row, col) = rows
-        .iter()
-        .enumerate()
-        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
-        .expect("field on screen");
-    app.view.focus = Pane::Setup;
-    app.view.setup.row = row;
-    app.view.setup.col = col;
-}
 
 fn editing(app: &App) -> Option<(String, Option<String>)> {
     match &app.mode {

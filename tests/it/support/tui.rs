@@ -20,9 +20,11 @@ use deltatol::mc::stats::{BINS, slot};
 use deltatol::mc::{RunState, Snapshot, StatsTable};
 use deltatol::study::{Check, Distribution, Factor, Param, Response, Statistic, Study};
 
-use deltatol::tui::app::App;
+use deltatol::tui::app::{App, Command, Pane, RunStatus};
 use deltatol::tui::digest::Digest;
 use deltatol::tui::event::Event;
+use deltatol::tui::runtime::Runtime;
+use deltatol::tui::setup_fields::Field;
 
 /// A valid study with `k` ≤ 10 factors on link lengths, rail radii,
 /// platform radii and the wrist offset, and one check on et std.
@@ -350,4 +352,56 @@ pub fn pane_lines(s: &str, title: &str) -> Vec<String> {
         out.push(l[left + 1..right.min(l.len())].iter().collect());
     }
     out
+}
+
+/// Feeds `events` to the app's update function, returning its commands
+/// (not carried out).
+pub fn feed(app: &mut App, events: Vec<Event>) -> Vec<Command> {
+    events.into_iter().flat_map(|e| app.update(e)).collect()
+}
+
+/// Puts the setup pane's cursor on `field`, which must be on screen.
+pub fn goto(app: &mut App, field: Field) {
+    let rows = app.setup_rows();
+    let (row, col) = rows
+        .iter()
+        .enumerate()
+        .find_map(|(i, r)| r.cells.iter().position(|c| *c == field).map(|j| (i, j)))
+        .unwrap_or_else(|| panic!("{field:?} is not a setup cell"));
+    app.view.focus = Pane::Setup;
+    app.view.setup.row = row;
+    app.view.setup.col = col;
+    assert_eq!(app.setup_field(), Some(field));
+}
+
+/// Feeds `events`, carrying out the commands.
+pub fn press(app: &mut App, rt: &mut Runtime, events: Vec<Event>) {
+    for e in events {
+        for c in app.update(e) {
+            rt.execute(c);
+        }
+    }
+}
+
+/// Applies channel events until `done(app)`, at most `within`.
+pub fn until(
+    app: &mut App,
+    rt: &mut Runtime,
+    rx: &std::sync::mpsc::Receiver<Event>,
+    within: Duration,
+    done: impl Fn(&App) -> bool,
+) {
+    let deadline = std::time::Instant::now() + within;
+    while !done(app) {
+        assert!(
+            app.session.run != RunStatus::Failed,
+            "run failed: {:?}",
+            app.session.run_error
+        );
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        let e = rx
+            .recv_timeout(left)
+            .unwrap_or_else(|_| panic!("timed out; message {:?}", app.message));
+        press(app, rt, vec![e]);
+    }
 }
