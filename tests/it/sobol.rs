@@ -31,16 +31,25 @@ fn ok(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// The text of embedded preset `name`.
+fn embedded(name: &str) -> String {
+    deltatol::preset::embedded()
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| t.to_string())
+        .unwrap()
+}
+
+/// Embedded preset `name` with `extra` appended, written as `file` in `dir`.
+fn appended(dir: &Path, name: &str, file: &str, extra: &str) -> PathBuf {
+    let path = dir.join(file);
+    std::fs::write(&path, format!("{}\n{extra}", embedded(name))).unwrap();
+    path
+}
+
 /// `chains` with a `[[sobol.group]]` section appended.
 fn with_groups(dir: &Path, groups: &str) -> PathBuf {
-    let text = deltatol::preset::embedded()
-        .iter()
-        .find(|(n, _)| *n == "chains")
-        .map(|(_, t)| t.to_string())
-        .unwrap();
-    let path = dir.join("chains-groups.toml");
-    std::fs::write(&path, format!("{text}\n{groups}")).unwrap();
-    path
+    appended(dir, "chains", "chains-groups.toml", groups)
 }
 
 #[test]
@@ -151,14 +160,8 @@ fn the_json_names_every_input_group_and_index() {
 
 /// `calibrated` with `[sobol] targets_per_robot = m` appended.
 fn calibrated_with(dir: &Path, m: &str) -> PathBuf {
-    let text = deltatol::preset::embedded()
-        .iter()
-        .find(|(n, _)| *n == "calibrated")
-        .map(|(_, t)| t.to_string())
-        .unwrap();
-    let path = dir.join("calibrated-m.toml");
-    std::fs::write(&path, format!("{text}\n[sobol]\ntargets_per_robot = {m}\n")).unwrap();
-    path
+    let extra = format!("[sobol]\ntargets_per_robot = {m}\n");
+    appended(dir, "calibrated", "calibrated-m.toml", &extra)
 }
 
 #[test]
@@ -208,13 +211,8 @@ fn a_calibrated_run_reports_its_clusters_and_a_plain_one_does_not() {
 #[test]
 fn targets_per_robot_in_a_plain_study_is_warned_of_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
-    let text = deltatol::preset::embedded()
-        .iter()
-        .find(|(n, _)| *n == "thesis")
-        .map(|(_, t)| format!("{t}\n[sobol]\ntargets_per_robot = 8\n"))
-        .unwrap();
-    let plain = dir.path().join("plain.toml");
-    std::fs::write(&plain, text).unwrap();
+    let extra = "[sobol]\ntargets_per_robot = 8\n";
+    let plain = appended(dir.path(), "thesis", "plain.toml", extra);
     let p = plain.to_str().unwrap();
     let out = ok(&["sobol", p, "--samples", "256", "--response", "et"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -453,11 +451,7 @@ fn merged_shards_give_the_bits_of_the_single_run() {
 #[test]
 fn analysis_sobol_puts_the_indices_beside_the_factorial_analysis() {
     let dir = tempfile::tempdir().unwrap();
-    let text = deltatol::preset::embedded()
-        .iter()
-        .find(|(n, _)| *n == "wrist")
-        .map(|(_, t)| t.to_string())
-        .unwrap();
+    let text = embedded("wrist");
     assert!(text.contains("[analysis]\n"));
     let path = dir.path().join("wrist-sobol.toml");
     std::fs::write(

@@ -6,7 +6,7 @@
 use crate::support;
 
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::{self};
+use std::sync::mpsc;
 use std::time::Duration;
 
 use crate::support::tui::{press, until};

@@ -8,7 +8,7 @@
 use crate::support;
 
 use std::sync::atomic::AtomicBool;
-use std::sync::mpsc::{self};
+use std::sync::mpsc;
 
 use crate::support::tui::{goto, press, until};
 use assert_cmd::Command as Cmd;
